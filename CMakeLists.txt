@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.22)
+project(asered VERSION 0.1.0 LANGUAGES C CXX)
+
+option(ASE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ASE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(ASE_WARNINGS "Compile project targets with -Wall -Wextra" ON)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+
+function(ase_warnings target)
+  if(ASE_WARNINGS)
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  endif()
+endfunction()
+
+# The numerics library: no DDS.
+add_library(ase_core
+  common/state_space.cpp
+  common/lapack.cpp
+  common/lyapunov.cpp
+  common/time_scaling.cpp
+  common/gramians.cpp
+  common/conditioning.cpp
+  common/stable_split.cpp
+  common/balanced_truncation.cpp
+  common/frequency_response.cpp
+  common/alpha_sweep.cpp
+  common/thread_pool.cpp
+  common/jobs.cpp
+  common/io/json.cpp
+  common/io/mat.cpp
+  common/io/model_file.cpp
+)
+target_include_directories(ase_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_compile_features(ase_core PUBLIC cxx_std_17)
+target_link_libraries(ase_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE PkgConfig::MATIO PkgConfig::OPENBLAS)
+ase_warnings(ase_core)
+
+add_executable(ase-client client/main.cpp)
+target_link_libraries(ase-client PRIVATE ase_core)
+ase_warnings(ase-client)
+
+if(ASE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

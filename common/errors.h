@@ -1,0 +1,29 @@
+#pragma once
+// The project's exception types. Contract violations (wrong shapes, NaN/Inf,
+// an unstable A where a stable one is required, unreadable files) throw;
+// iterative outcomes (no convergence) are reported in result structs.
+
+#include <stdexcept>
+#include <string>
+
+namespace ase {
+
+/// Bad input: the message names the function, the argument and the problem.
+class InvalidInput : public std::invalid_argument {
+ public:
+  explicit InvalidInput(const std::string& what) : std::invalid_argument(what) {}
+};
+
+/// A numerical kernel failed (LAPACK info != 0, a singular pencil, ...).
+class NumericalError : public std::runtime_error {
+ public:
+  explicit NumericalError(const std::string& what) : std::runtime_error(what) {}
+};
+
+/// A cooperative cancellation request was honoured.
+class Cancelled : public std::runtime_error {
+ public:
+  explicit Cancelled(const std::string& what) : std::runtime_error(what) {}
+};
+
+}  // namespace ase

@@ -1,0 +1,47 @@
+#pragma once
+// Controllability and observability Gramians of a stable system
+//   A W_c + W_c A^T + B B^T = 0,   A^T W_o + W_o A + C^T C = 0   ([H] eqs 51-54)
+// from ONE real Schur form of A, with residual diagnostics ([H] eqs 76-77) and
+// the Hankel singular values sigma_i = sqrt(lambda_i(W_c W_o)).
+
+#include <Eigen/Dense>
+
+#include "job_control.h"
+#include "lapack.h"
+#include "lyapunov.h"
+
+namespace ase {
+
+enum class LyapunovMethod {
+  kHammarling,      ///< Cholesky factors directly (SLICOT SB03OD); default
+  kBartelsStewart,  ///< full Gramians (DGEES + DTRSYL3), factors by eigendecomposition
+};
+
+struct GramianResult {
+  Eigen::MatrixXd L_c, L_o;  ///< W_c = L_c L_c^T, W_o = L_o L_o^T
+  Eigen::MatrixXd W_c, W_o;
+  LyapunovResidual residual_c, residual_o;
+  /// Hankel singular values, descending: the singular values of L_o^T L_c
+  /// (square-root approach: relative accuracy is kept far below sigma_1,
+  /// unlike forming eig(W_c W_o)).
+  Eigen::VectorXd hsv;
+  /// Thin SVD of L_o^T L_c = U_h diag(hsv) V_h^T (for square-root balancing).
+  Eigen::MatrixXd U_h, V_h;
+};
+
+/// @pre schur is the real Schur form of A (A = U T U^T) and A is Hurwitz.
+/// @throws InvalidInput on shape mismatch or unstable A; Cancelled via ctl.
+/// Cost: O(n^3): two Lyapunov solves on the shared Schur form, two residual
+/// evaluations (4 GEMMs) and one n x n SVD.
+GramianResult compute_gramians(const lapack::RealSchur& schur,
+                               const Eigen::Ref<const Eigen::MatrixXd>& A,
+                               const Eigen::Ref<const Eigen::MatrixXd>& B,
+                               const Eigen::Ref<const Eigen::MatrixXd>& C,
+                               LyapunovMethod method = LyapunovMethod::kHammarling,
+                               const JobControl* ctl = nullptr);
+
+/// Factor L with X = L L^T of a symmetric positive semidefinite X, by the
+/// symmetric eigendecomposition with negative (rounding) eigenvalues set to 0.
+Eigen::MatrixXd psd_factor(const Eigen::Ref<const Eigen::MatrixXd>& X);
+
+}  // namespace ase

@@ -1,0 +1,60 @@
+#pragma once
+// Thin, checked wrappers over the LAPACK kernels the numerics rely on
+// (OpenBLAS's LAPACK, column-major). Every wrapper turns INFO != 0 into an
+// ase::NumericalError naming the routine and INFO, once, here.
+
+#include <Eigen/Dense>
+
+#include <complex>
+#include <functional>
+
+namespace ase::lapack {
+
+/// Real Schur form A = U T U^T (DGEES, Francis double-shift QR, O(n^3)).
+/// T is upper quasi-triangular in Schur canonical form (2x2 blocks have equal
+/// diagonals and off-diagonals of opposite sign).
+/// When `select` is given, the eigenvalues for which it returns true are moved
+/// to the leading block (DGEES with SORT = 'S'), and `n_selected` says how many.
+struct RealSchur {
+  Eigen::MatrixXd T, U;
+  Eigen::VectorXcd eigenvalues;  ///< in the order of the diagonal of T
+  int n_selected = 0;
+};
+RealSchur real_schur(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                     const std::function<bool(std::complex<double>)>& select = nullptr);
+
+/// Solves op(A) X + isgn X op(B) = scale C for X, A and B upper
+/// quasi-triangular in Schur canonical form (DTRSYL3, the blocked level-3
+/// variant of DTRSYL, LAPACK >= 3.10). Overwrites C with X and returns scale
+/// (<= 1, chosen by LAPACK to avoid overflow).
+/// @throws NumericalError when A and -isgn B have (nearly) common eigenvalues
+///         (INFO = 1: LAPACK perturbed them) or on illegal arguments.
+double trsyl(char trans_a, char trans_b, int isgn, const Eigen::Ref<const Eigen::MatrixXd>& A,
+             const Eigen::Ref<const Eigen::MatrixXd>& B, Eigen::Ref<Eigen::MatrixXd> C);
+
+/// Same as trsyl but with the unblocked DTRSYL: for the thin (1 or 2 row)
+/// right-hand sides of Hammarling's method, where DTRSYL3's blocking does not pay.
+double trsyl_unblocked(char trans_a, char trans_b, int isgn,
+                       const Eigen::Ref<const Eigen::MatrixXd>& A,
+                       const Eigen::Ref<const Eigen::MatrixXd>& B, Eigen::Ref<Eigen::MatrixXd> C);
+
+/// Number of threads OpenBLAS may use in the calling process (all callers).
+/// The thread pool sets this so that workers x BLAS threads <= cores.
+void set_blas_threads(int threads);
+int blas_threads();
+
+}  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// Singular values, descending (DGESDD, JOBZ = 'N'). O(n^3).
+Eigen::VectorXd singular_values(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+/// Thin SVD M = U diag(s) V^T (DGESDD, JOBZ = 'S'), s descending. O(n^3).
+struct Svd {
+  Eigen::MatrixXd U, V;
+  Eigen::VectorXd s;
+};
+Svd svd(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+}  // namespace ase::lapack

@@ -1,0 +1,39 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Reference data lives outside the repository (../shared/data relative to the
+# project root); tests read it from there and skip with a message when absent.
+set(ASE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "reference data folder")
+
+add_library(ase_test_support STATIC test_data.cpp)
+target_link_libraries(ase_test_support PUBLIC ase_core GTest::gtest)
+target_compile_definitions(ase_test_support PUBLIC ASE_SHARED_DATA_DIR="${ASE_SHARED_DATA_DIR}")
+
+set(ASE_UNIT_TESTS
+  state_space_test
+  lyapunov_test
+  time_scaling_test
+  conditioning_test
+  balanced_truncation_test
+  frequency_response_test
+  alpha_sweep_test
+  io_test
+  reference_data_test
+)
+foreach(t ${ASE_UNIT_TESTS})
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE ase_test_support GTest::gtest_main)
+  ase_warnings(${t})
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+
+# The command line, end to end (exit codes, JSON document, error messages).
+add_test(NAME cli_reduce_json
+  COMMAND ${CMAKE_COMMAND} -DCLIENT=$<TARGET_FILE:ase-client> -DSRC=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
+
+if(ASE_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(ase_benchmark benchmark_reduction.cpp)
+  target_link_libraries(ase_benchmark PRIVATE ase_test_support benchmark::benchmark)
+endif()
