@@ -194,14 +194,19 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
           Eigen::VectorXd t = es.eigenvectors().col(idx[i]).real();
           const double s2 = std::max(lam(idx[i]).real(), 0.0);
           const double q = t.dot(g.W_o * t);
-          if (q > 0 && s2 > 0) t *= std::sqrt(std::sqrt(s2) / q);
+          // Scale so that t^T W~o t = sigma~_i (the square-root value).
+          if (q > 0 && i < k) t *= std::sqrt(hsv_tilde(i) / q);
           T_tilde.col(i) = t;
           if (i < k && hsv_tilde(i) > 0)
             worst = std::max(worst, std::abs(std::sqrt(s2) - hsv_tilde(i)) / hsv_tilde(i));
         }
-        const Eigen::MatrixXd T_inv = T_tilde.partialPivLu().inverse();
+        // Rows 1..k of T~^{-1} from T~^T W~o T~ = sigma~ (no inverse of the
+        // full, possibly ill-conditioned T~): T~^{-1} = sigma~^{-1} T~^T W~o.
         Vs = T_tilde.leftCols(k);
-        Ws = T_inv.topRows(k).transpose();
+        Ws = g.W_o * Vs * hsv_tilde.head(k).cwiseInverse().asDiagonal();
+        for (int i = 0; i < k; ++i)
+          if (std::abs(lam(idx[i]).imag()) > 1e-8 * std::abs(lam(idx[i])))
+            res.notes += "eig method: a kept eigenvalue of W~c W~o is complex (numerically); ";
         std::ostringstream os;
         os << "eig method: sqrt(eig(W~c W~o)) deviates from the square-root HSVs by up to "
            << worst << " (relative) over the kept states. ";
@@ -210,9 +215,23 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
       }
     }
   }
-  // To original coordinates: x = R x~ ([H] eq 63: T = R T~), x~ = V_s x_s.
   const Eigen::VectorXd& rdiag = ts.r;
   const Eigen::VectorXd rinv = rdiag.cwiseInverse();
+  if (res.minimal_order > 0) {
+    const int km = res.minimal_order;
+    const Eigen::VectorXd isq = hsv_tilde.head(km).cwiseSqrt().cwiseInverse();
+    const double cb = std::sqrt(alpha / beta);
+    const Eigen::MatrixXd Vb =
+        rdiag.asDiagonal() * (sp.V_s * (g.L_c * g.V_h.leftCols(km) * isq.asDiagonal())) * cb;
+    const Eigen::MatrixXd Wb =
+        rinv.asDiagonal() * (sp.W_s * (g.L_o * g.U_h.leftCols(km) * isq.asDiagonal())) / cb;
+    res.balanced_stable.A = Wb.transpose() * sys.A * Vb;
+    res.balanced_stable.B = Wb.transpose() * sys.B;
+    res.balanced_stable.C = sys.C * Vb;
+    res.balanced_stable.D = sys.D;
+    res.balanced_stable.output_kind = sys.output_kind;
+  }
+  // To original coordinates: x = R x~ ([H] eq 63: T = R T~), x~ = V_s x_s.
   Eigen::MatrixXd V = rdiag.asDiagonal() * (sp.V_s * Vs) * c;
   Eigen::MatrixXd W = rinv.asDiagonal() * (sp.W_s * Ws) / c;
   const Eigen::MatrixXd Vu = rdiag.asDiagonal() * sp.V_u;
@@ -253,6 +272,17 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   red.time_unit = sys.time_unit;
   red.name = sys.name.empty() ? std::string("reduced") : sys.name + " (reduced)";
   if (nr > 0) red.validate("balanced_truncation (reduced model)");
+  // Stable parts in original units (unscale of the recast Schur-coordinate part).
+  res.stable_part.A = alpha * sp.T_s;
+  res.stable_part.B = alpha * sp.B_s;
+  res.stable_part.C = beta * sp.C_s;
+  res.stable_part.D = sys.D;
+  res.stable_part.output_kind = sys.output_kind;
+  res.reduced_stable_part.A = Ar;
+  res.reduced_stable_part.B = Br;
+  res.reduced_stable_part.C = Cr;
+  res.reduced_stable_part.D = Dr;
+  res.reduced_stable_part.output_kind = sys.output_kind;
   res.reduced = std::move(red);
   res.order = nr;
   res.V.resize(sys.n(), nu + k);

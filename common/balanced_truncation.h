@@ -83,6 +83,15 @@ struct BalancedTruncationResult {
   /// The projection in original coordinates: x ~ V x_r, x_r = W^T x (W^T V = I).
   /// For kSpa these span the balanced realization before residualization.
   Eigen::MatrixXd V, W;
+  /// The stable part G_s of the model and of the reduced model (original time
+  /// units; the reduced model's D goes with them). G - G_r = G_s - G_r,s exactly,
+  /// since the unstable part is kept: error estimates use these.
+  StateSpace stable_part, reduced_stable_part;
+  /// The square-root balanced realization of the stable part at its minimal
+  /// order (original units): W_c = W_o = diag(hsv(1:minimal_order)). Its
+  /// leading stable_kept states are the kSqrt truncation; used for the
+  /// cancellation-free error estimate (estimate_truncation_error).
+  StateSpace balanced_stable;
   std::string notes;  ///< warnings (order capped at the minimal order, ...)
 };
 

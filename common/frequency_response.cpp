@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <memory>
 #include <cmath>
 #include <functional>
 #include <iomanip>
@@ -479,6 +480,55 @@ HinfEstimate estimate_hinf_error(const StateSpace& G, const StateSpace& Gr,
   };
   const Eigen::MatrixXd dD = G.D - Gr.D;
   return grid_and_refine(f, std::move(candidates), sigma_max(dD), refine_iterations);
+}
+
+}  // namespace ase
+
+namespace ase {
+
+HinfEstimate estimate_truncation_error(const StateSpace& balanced, int r,
+                                       const Eigen::VectorXd& omega_grid, int refine_iterations) {
+  const char* fn = "estimate_truncation_error";
+  balanced.validate(fn);
+  check_grid(omega_grid, fn);
+  const int k = balanced.n();
+  if (r < 0 || r > k) {
+    throw InvalidInput(std::string(fn) + ": r = " + std::to_string(r) + " is not in [0, " +
+                       std::to_string(k) + "]");
+  }
+  if (r == k) return HinfEstimate{0.0, 0.0, 0};
+  const int m = balanced.m(), p = balanced.p(), q = k - r;
+  // H2 = (A, [0; I], C, 0): p x q.   F = (A11, B1, A21, B2): q x m (static when r = 0).
+  StateSpace h2;
+  h2.A = balanced.A;
+  h2.B = Eigen::MatrixXd::Zero(k, q);
+  h2.B.bottomRows(q).setIdentity();
+  h2.C = balanced.C;
+  h2.D = Eigen::MatrixXd::Zero(p, q);
+  const FrequencyResponseEvaluator ev_h2(h2);
+  std::unique_ptr<FrequencyResponseEvaluator> ev_f;
+  if (r > 0) {
+    StateSpace f;
+    f.A = balanced.A.topLeftCorner(r, r);
+    f.B = balanced.B.topRows(r);
+    f.C = balanced.A.bottomLeftCorner(q, r);
+    f.D = balanced.B.bottomRows(q);
+    ev_f = std::make_unique<FrequencyResponseEvaluator>(f);
+  }
+  const Eigen::MatrixXcd B2 = balanced.B.bottomRows(q).cast<cd>();
+  std::vector<double> candidates(omega_grid.data(), omega_grid.data() + omega_grid.size());
+  add_pole_frequencies(ev_h2.hessenberg(), fn, &candidates);
+  if (ev_f) add_pole_frequencies(ev_f->hessenberg(), fn, &candidates);
+  (void)m;
+  const auto fval = [&](double w) -> Sample {
+    try {
+      const Eigen::MatrixXcd F = ev_f ? ev_f->evaluate(w) : B2;
+      return {Status::kFinite, sigma_max(Eigen::MatrixXcd(ev_h2.evaluate(w) * F))};
+    } catch (const NumericalError&) {
+      return {Status::kInfinite, kInf};
+    }
+  };
+  return grid_and_refine(fval, std::move(candidates), 0.0, refine_iterations);
 }
 
 }  // namespace ase

@@ -195,3 +195,21 @@ HinfEstimate estimate_hinf_error(const StateSpace& G, const StateSpace& Gr,
                                  const Eigen::VectorXd& omega_grid, int refine_iterations = 40);
 
 }  // namespace ase
+
+namespace ase {
+
+/// ||G - G_r||_inf for a balanced truncation, evaluated without subtracting
+/// two large responses. `balanced` = (A, B, C, D) of order k, partitioned at r
+/// (A11 = A(1:r,1:r), ...); G_r = (A11, B1, C1, D) is its truncation. Then
+///   G(s) - G_r(s) = H2(s) F(s),  F(s) = A21 (sI - A11)^{-1} B1 + B2,
+///   H2(s) = C (sI - A)^{-1} [0; I_{k-r}],
+/// (change of variables z = x - [I; 0] x_r in the error system), so the error
+/// is computed with the relative accuracy of its own size even where |G| is
+/// 1e10 times larger (lightly damped resonances). Same grid/refinement as
+/// estimate_hinf_norm; a lower bound of the true norm.
+/// @throws InvalidInput when r is not in [0, k] or the grid is invalid.
+HinfEstimate estimate_truncation_error(const StateSpace& balanced, int r,
+                                       const Eigen::VectorXd& omega_grid,
+                                       int refine_iterations = 40);
+
+}  // namespace ase

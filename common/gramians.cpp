@@ -12,46 +12,84 @@ Eigen::MatrixXd psd_factor(const Eigen::Ref<const Eigen::MatrixXd>& X) {
   return es.eigenvectors() * d.asDiagonal();
 }
 
-GramianResult compute_gramians(const lapack::RealSchur& schur,
-                               const Eigen::Ref<const Eigen::MatrixXd>& A,
-                               const Eigen::Ref<const Eigen::MatrixXd>& B,
-                               const Eigen::Ref<const Eigen::MatrixXd>& C, LyapunovMethod method,
-                               const JobControl* ctl) {
+namespace {
+
+void check_shapes(const lapack::RealSchur& schur, const Eigen::Ref<const Eigen::MatrixXd>& A,
+                  Eigen::Index rows, Eigen::Index cols, bool input) {
   const Eigen::Index n = A.rows();
-  if (A.cols() != n || B.rows() != n || C.cols() != n || schur.T.rows() != n) {
+  const bool ok = A.cols() == n && schur.T.rows() == n && (input ? rows == n : cols == n);
+  if (!ok) {
     std::ostringstream os;
-    os << "compute_gramians: shapes disagree (A " << A.rows() << "x" << A.cols() << ", B "
-       << B.rows() << "x" << B.cols() << ", C " << C.rows() << "x" << C.cols() << ", Schur "
-       << schur.T.rows() << ")";
+    os << (input ? "controllability_gramian: B is " : "observability_gramian: C is ") << rows
+       << "x" << cols << ", A is " << A.rows() << "x" << A.cols() << ", Schur form "
+       << schur.T.rows();
     throw InvalidInput(os.str());
   }
   const double abscissa = spectral_abscissa(schur);
   if (!(abscissa < 0)) {
     std::ostringstream os;
-    os << "compute_gramians: A is not Hurwitz (largest eigenvalue real part " << abscissa
-       << "); split off the unstable part first";
+    os << (input ? "controllability_gramian" : "observability_gramian")
+       << ": A is not Hurwitz (largest eigenvalue real part " << abscissa
+       << "); Gramians need a stable system, split off the unstable part first";
     throw InvalidInput(os.str());
   }
-  GramianResult g;
+}
+
+}  // namespace
+
+GramianFactor controllability_gramian(const lapack::RealSchur& schur,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& B,
+                                      LyapunovMethod method) {
+  check_shapes(schur, A, B.rows(), B.cols(), true);
+  GramianFactor g;
   const Eigen::MatrixXd BBt = B * B.transpose();
-  const Eigen::MatrixXd CtC = C.transpose() * C;
-  if (ctl) ctl->check("controllability Gramian");
   if (method == LyapunovMethod::kHammarling) {
-    g.L_c = lyapunov_factor(schur, B, LyapunovForm::kControllability);
-    if (ctl) ctl->check("observability Gramian");
-    g.L_o = lyapunov_factor(schur, C, LyapunovForm::kObservability);
-    g.W_c = g.L_c * g.L_c.transpose();
-    g.W_o = g.L_o * g.L_o.transpose();
+    g.L = lyapunov_factor(schur, B, LyapunovForm::kControllability);
+    g.W = g.L * g.L.transpose();
   } else {
-    g.W_c = solve_lyapunov(schur, BBt, LyapunovForm::kControllability);
-    if (ctl) ctl->check("observability Gramian");
-    g.W_o = solve_lyapunov(schur, CtC, LyapunovForm::kObservability);
-    g.L_c = psd_factor(g.W_c);
-    g.L_o = psd_factor(g.W_o);
+    g.W = solve_lyapunov(schur, BBt, LyapunovForm::kControllability);
+    g.L = psd_factor(g.W);
   }
-  g.residual_c = lyapunov_residual(A, g.W_c, BBt, LyapunovForm::kControllability);
-  g.residual_o = lyapunov_residual(A, g.W_o, CtC, LyapunovForm::kObservability);
+  g.residual = lyapunov_residual(A, g.W, BBt, LyapunovForm::kControllability);
+  return g;
+}
+
+GramianFactor observability_gramian(const lapack::RealSchur& schur,
+                                    const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                    const Eigen::Ref<const Eigen::MatrixXd>& C,
+                                    LyapunovMethod method) {
+  check_shapes(schur, A, C.rows(), C.cols(), false);
+  GramianFactor g;
+  const Eigen::MatrixXd CtC = C.transpose() * C;
+  if (method == LyapunovMethod::kHammarling) {
+    g.L = lyapunov_factor(schur, C, LyapunovForm::kObservability);
+    g.W = g.L * g.L.transpose();
+  } else {
+    g.W = solve_lyapunov(schur, CtC, LyapunovForm::kObservability);
+    g.L = psd_factor(g.W);
+  }
+  g.residual = lyapunov_residual(A, g.W, CtC, LyapunovForm::kObservability);
+  return g;
+}
+
+GramianResult compute_gramians(const lapack::RealSchur& schur,
+                               const Eigen::Ref<const Eigen::MatrixXd>& A,
+                               const Eigen::Ref<const Eigen::MatrixXd>& B,
+                               const Eigen::Ref<const Eigen::MatrixXd>& C, LyapunovMethod method,
+                               const JobControl* ctl) {
+  if (ctl) ctl->check("controllability Gramian");
+  GramianFactor c = controllability_gramian(schur, A, B, method);
+  if (ctl) ctl->check("observability Gramian");
+  GramianFactor o = observability_gramian(schur, A, C, method);
   if (ctl) ctl->check("Hankel singular values");
+  GramianResult g;
+  g.L_c = std::move(c.L);
+  g.W_c = std::move(c.W);
+  g.residual_c = c.residual;
+  g.L_o = std::move(o.L);
+  g.W_o = std::move(o.W);
+  g.residual_o = o.residual;
   lapack::Svd s = lapack::svd(g.L_o.transpose() * g.L_c);
   g.hsv = std::move(s.s);
   g.U_h = std::move(s.U);

@@ -40,6 +40,23 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
                                LyapunovMethod method = LyapunovMethod::kHammarling,
                                const JobControl* ctl = nullptr);
 
+/// One Gramian: W = L L^T with its residual.
+struct GramianFactor {
+  Eigen::MatrixXd L, W;
+  LyapunovResidual residual;
+};
+/// Controllability Gramian of (A, B): A W + W A^T + B B^T = 0. Same
+/// preconditions and errors as compute_gramians. O(n^3) given the Schur form.
+GramianFactor controllability_gramian(const lapack::RealSchur& schur,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& B,
+                                      LyapunovMethod method = LyapunovMethod::kHammarling);
+/// Observability Gramian of (A, C): A^T W + W A + C^T C = 0.
+GramianFactor observability_gramian(const lapack::RealSchur& schur,
+                                    const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                    const Eigen::Ref<const Eigen::MatrixXd>& C,
+                                    LyapunovMethod method = LyapunovMethod::kHammarling);
+
 /// Factor L with X = L L^T of a symmetric positive semidefinite X, by the
 /// symmetric eigendecomposition with negative (rounding) eigenvalues set to 0.
 Eigen::MatrixXd psd_factor(const Eigen::Ref<const Eigen::MatrixXd>& X);

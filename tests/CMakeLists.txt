@@ -22,7 +22,7 @@ set(ASE_UNIT_TESTS
 )
 foreach(t ${ASE_UNIT_TESTS})
   add_executable(${t} ${t}.cpp)
-  target_link_libraries(${t} PRIVATE ase_test_support GTest::gtest_main)
+  target_link_libraries(${t} PRIVATE ase_test_support GTest::gmock GTest::gtest_main)
   ase_warnings(${t})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()

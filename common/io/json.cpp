@@ -1,5 +1,6 @@
 #include "io/json.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -124,7 +125,53 @@ StateSpace state_space_from_json_impl(const json& j, const std::string& context,
   return sys;
 }
 
+void pretty_into(const json& j, int indent, std::string& out) {
+  const std::string pad(static_cast<std::size_t>(indent) + 2, ' ');
+  if (j.is_object()) {
+    if (j.empty()) {
+      out += "{}";
+      return;
+    }
+    out += "{\n";
+    bool first = true;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      if (!first) out += ",\n";
+      first = false;
+      out += pad + json(it.key()).dump() + ": ";
+      pretty_into(it.value(), indent + 2, out);
+    }
+    out += "\n" + std::string(static_cast<std::size_t>(indent), ' ') + "}";
+  } else if (j.is_array()) {
+    if (j.empty()) {
+      out += "[]";
+      return;
+    }
+    const bool flat = std::none_of(j.begin(), j.end(), [](const json& e) { return e.is_structured(); });
+    if (flat) {
+      out += "[";
+      for (std::size_t k = 0; k < j.size(); ++k) out += (k ? ", " : "") + j[k].dump();
+      out += "]";
+      return;
+    }
+    out += "[\n";
+    for (std::size_t k = 0; k < j.size(); ++k) {
+      if (k) out += ",\n";
+      out += pad;
+      pretty_into(j[k], indent + 2, out);
+    }
+    out += "\n" + std::string(static_cast<std::size_t>(indent), ' ') + "]";
+  } else {
+    out += j.dump();
+  }
+}
+
 }  // namespace
+
+std::string pretty_json(const nlohmann::json& j) {
+  std::string out;
+  pretty_into(j, 0, out);
+  return out;
+}
 
 nlohmann::json matrix_to_json(const Eigen::MatrixXd& M, const std::string& context) {
   json rows = json::array();

@@ -86,13 +86,25 @@ StateSpace state_space_from_json(const nlohmann::json& j, const std::string& con
 /// @throws ase::InvalidInput "model_to_json: ..." when sys fails validate.
 nlohmann::json model_to_json(const StateSpace& sys);
 
+/// Pretty-prints j with 2-space indentation, but writes an array that holds
+/// no arrays or objects on one line, so each matrix row is one line:
+///   "A": [
+///     [-1.0, 2.0],
+///     [0.0, -3.0]
+///   ],
+/// Numbers use nlohmann's shortest round-trip form, as j.dump() does.
+/// @throws nlohmann::json::type_error (316) when a string is not valid UTF-8.
+std::string pretty_json(const nlohmann::json& j);
+
 /// Reads a whole document into a ModelFile (sys with name and time_unit, the
 /// optional E; reference_hsv and source are left empty).
 /// @throws ase::InvalidInput starting with `context` when the document is
 /// not an object, "format" is missing or not "ase-model/1", a key is unknown,
 /// "name"/"time_unit" is not a string (or time_unit is empty),
-/// "state_space" is missing, or state_space_from_json fails (its messages
-/// are prefixed "<context>: state_space.").
+/// "state_space" is missing, or the state_space object fails as in
+/// state_space_from_json (keys and entries are then named
+/// "state_space.B", "state_space.state_kinds[1]"; shape and NaN messages come
+/// from StateSpace::validate(context), e.g. "<context>: B has 3 rows, A has 4").
 ModelFile model_from_json(const nlohmann::json& doc, const std::string& context);
 
 }  // namespace ase

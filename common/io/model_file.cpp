@@ -164,7 +164,7 @@ void write_model_file(const std::string& path, const StateSpace& sys) {
   if (ext == ".json") {
     std::string text;
     try {
-      text = model_to_json(sys).dump(2) + "\n";
+      text = pretty_json(model_to_json(sys)) + "\n";
     } catch (const nlohmann::json::exception& e) {  // e.g. a name that is not valid UTF-8
       throw InvalidInput(ctx + ": cannot serialize the model: " + e.what());
     }

@@ -43,7 +43,8 @@ struct ModelFile {
 ModelFile read_model_file(const std::string& path);
 
 /// Writes sys by extension (case-insensitive), replacing any existing file:
-///  * .json: model_to_json(sys) pretty-printed with 2-space indentation;
+///  * .json: model_to_json(sys) printed by pretty_json (2-space indentation,
+///    one matrix row per line);
 ///    doubles use nlohmann's shortest round-trip form (<= 17 significant
 ///    digits), so read_model_file gives back bit-identical matrices;
 ///  * .mat: A, B, C, D as MAT v5 double matrices. name, time_unit,
