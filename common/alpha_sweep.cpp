@@ -64,18 +64,31 @@ AlphaPoint sweep_point(const StateSpace& sys, const std::vector<StateSpace>& out
     return pt;
   }
   const GramianFactor gc = controllability_gramian(sp.schur_s, sp.T_s, sp.B_s, o.lyapunov);
-  pt.eps_c = gc.residual.eps;
-  pt.rel_residual_c = gc.residual.relative;
+  // eps of [H] eqs 76-77 in the recast coordinates when the model is stable
+  // (the split is then only an orthogonal change of basis); in the Schur
+  // coordinates of the stable part otherwise.
+  const bool whole = sp.n_unstable == 0;
+  const LyapunovResidual rc =
+      whole ? residual_in_original_coordinates(ts.sys.A, sp.V_s, gc.W, ts.sys.B,
+                                               LyapunovForm::kControllability)
+            : gc.residual;
+  pt.eps_c = rc.eps;
+  pt.rel_residual_c = rc.relative;
   Eigen::Index row = 0;
   for (size_t k = 0; k < outputs.size(); ++k) {
     const Eigen::Index p = outputs[k].p();
     const GramianFactor go =
         observability_gramian(sp.schur_s, sp.T_s, sp.C_s.middleRows(row, p), o.lyapunov);
+    const LyapunovResidual ro =
+        whole ? residual_in_original_coordinates(ts.sys.A, sp.V_s, go.W,
+                                                 C_all.middleRows(row, p),
+                                                 LyapunovForm::kObservability)
+              : go.residual;
     row += p;
     OutputPoint op;
     op.kind = outputs[k].output_kind;
-    op.eps_o = go.residual.eps;
-    op.rel_residual_o = go.residual.relative;
+    op.eps_o = ro.eps;
+    op.rel_residual_o = ro.relative;
     op.hsv = betas[k] * lapack::singular_values(go.L.transpose() * gc.L);  // [H] eq 62
     pt.outputs.push_back(std::move(op));
   }

@@ -140,10 +140,18 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   if (ns > 0) {
     if (ctl) ctl->report(0.3, "Gramians");
     g = compute_gramians(sp.schur_s, sp.T_s, sp.B_s, sp.C_s, o.lyapunov, ctl);
-    res.diagnostics.eps_c = g.residual_c.eps;
-    res.diagnostics.eps_o = g.residual_o.eps;
-    res.diagnostics.rel_residual_c = g.residual_c.relative;
-    res.diagnostics.rel_residual_o = g.residual_o.relative;
+    // [H] eqs 76-77 in the recast coordinates when the model is stable.
+    LyapunovResidual rc = g.residual_c, ro = g.residual_o;
+    if (nu == 0) {
+      rc = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.W_c, ts.sys.B,
+                                            LyapunovForm::kControllability);
+      ro = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.W_o, ts.sys.C,
+                                            LyapunovForm::kObservability);
+    }
+    res.diagnostics.eps_c = rc.eps;
+    res.diagnostics.eps_o = ro.eps;
+    res.diagnostics.rel_residual_c = rc.relative;
+    res.diagnostics.rel_residual_o = ro.relative;
   }
   const Eigen::VectorXd hsv_tilde = ns > 0 ? g.hsv : Eigen::VectorXd();
   res.hsv = beta * hsv_tilde;  // [H] eq 62: sigma = beta sigma~

@@ -73,6 +73,18 @@ GramianFactor observability_gramian(const lapack::RealSchur& schur,
   return g;
 }
 
+LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& U,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& W_s,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& G,
+                                                  LyapunovForm form) {
+  const Eigen::MatrixXd W = U * W_s * U.transpose();
+  const Eigen::MatrixXd Q = form == LyapunovForm::kControllability
+                                ? Eigen::MatrixXd(G * G.transpose())
+                                : Eigen::MatrixXd(G.transpose() * G);
+  return lyapunov_residual(A, 0.5 * (W + W.transpose()), Q, form);
+}
+
 GramianResult compute_gramians(const lapack::RealSchur& schur,
                                const Eigen::Ref<const Eigen::MatrixXd>& A,
                                const Eigen::Ref<const Eigen::MatrixXd>& B,

@@ -57,6 +57,16 @@ GramianFactor observability_gramian(const lapack::RealSchur& schur,
                                     const Eigen::Ref<const Eigen::MatrixXd>& C,
                                     LyapunovMethod method = LyapunovMethod::kHammarling);
 
+/// Residual of a Gramian W_s computed in Schur coordinates (A = U T U^T),
+/// evaluated in the ORIGINAL coordinates of A, as the paper's eps of eqs 76-77
+/// is: W = U W_s U^T and Q = G G^T (controllability, G n x m) or G^T G
+/// (observability, G p x n). Costs 4 GEMMs.
+LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& U,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& W_s,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& G,
+                                                  LyapunovForm form);
+
 /// Factor L with X = L L^T of a symmetric positive semidefinite X, by the
 /// symmetric eigendecomposition with negative (rounding) eigenvalues set to 0.
 Eigen::MatrixXd psd_factor(const Eigen::Ref<const Eigen::MatrixXd>& X);
