@@ -42,9 +42,13 @@ add_library(ase_core
 )
 target_include_directories(ase_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_features(ase_core PUBLIC cxx_std_17)
+# Eigen hands its large matrix products to OpenBLAS's DGEMM (blocked,
+# multithreaded kernels) instead of its own single-threaded GEMM. PUBLIC so
+# every translation unit instantiates Eigen's products the same way.
+target_compile_definitions(ase_core PUBLIC EIGEN_USE_BLAS)
 target_link_libraries(ase_core
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE PkgConfig::MATIO PkgConfig::OPENBLAS)
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads PkgConfig::OPENBLAS
+  PRIVATE PkgConfig::MATIO)
 ase_warnings(ase_core)
 
 add_executable(ase-client client/main.cpp)

@@ -63,11 +63,12 @@ AlphaPoint sweep_point(const StateSpace& sys, const std::vector<StateSpace>& out
     pt.error = "no stable part: every eigenvalue is unstable or marginal";
     return pt;
   }
-  const GramianFactor gc = controllability_gramian(sp.schur_s, sp.T_s, sp.B_s, o.lyapunov);
+  const bool whole = sp.n_unstable == 0;
+  const GramianFactor gc =
+      controllability_gramian(sp.schur_s, sp.T_s, sp.B_s, o.lyapunov, /*residual=*/!whole);
   // eps of [H] eqs 76-77 in the recast coordinates when the model is stable
   // (the split is then only an orthogonal change of basis); in the Schur
   // coordinates of the stable part otherwise.
-  const bool whole = sp.n_unstable == 0;
   const LyapunovResidual rc =
       whole ? residual_in_original_coordinates(ts.sys.A, sp.V_s, gc.W, ts.sys.B,
                                                LyapunovForm::kControllability)
@@ -78,7 +79,8 @@ AlphaPoint sweep_point(const StateSpace& sys, const std::vector<StateSpace>& out
   for (size_t k = 0; k < outputs.size(); ++k) {
     const Eigen::Index p = outputs[k].p();
     const GramianFactor go =
-        observability_gramian(sp.schur_s, sp.T_s, sp.C_s.middleRows(row, p), o.lyapunov);
+        observability_gramian(sp.schur_s, sp.T_s, sp.C_s.middleRows(row, p), o.lyapunov,
+                              /*residual=*/!whole);
     const LyapunovResidual ro =
         whole ? residual_in_original_coordinates(ts.sys.A, sp.V_s, go.W,
                                                  C_all.middleRows(row, p),

@@ -139,7 +139,8 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   GramianResult g;
   if (ns > 0) {
     if (ctl) ctl->report(0.3, "Gramians");
-    g = compute_gramians(sp.schur_s, sp.T_s, sp.B_s, sp.C_s, o.lyapunov, ctl);
+    g = compute_gramians(sp.schur_s, sp.T_s, sp.B_s, sp.C_s, o.lyapunov, ctl,
+                         /*residuals=*/nu > 0);
     // [H] eqs 76-77 in the recast coordinates when the model is stable.
     LyapunovResidual rc = g.residual_c, ro = g.residual_o;
     if (nu == 0) {

@@ -40,7 +40,7 @@ void check_shapes(const lapack::RealSchur& schur, const Eigen::Ref<const Eigen::
 GramianFactor controllability_gramian(const lapack::RealSchur& schur,
                                       const Eigen::Ref<const Eigen::MatrixXd>& A,
                                       const Eigen::Ref<const Eigen::MatrixXd>& B,
-                                      LyapunovMethod method) {
+                                      LyapunovMethod method, bool residual) {
   check_shapes(schur, A, B.rows(), B.cols(), true);
   GramianFactor g;
   const Eigen::MatrixXd BBt = B * B.transpose();
@@ -51,14 +51,14 @@ GramianFactor controllability_gramian(const lapack::RealSchur& schur,
     g.W = solve_lyapunov(schur, BBt, LyapunovForm::kControllability);
     g.L = psd_factor(g.W);
   }
-  g.residual = lyapunov_residual(A, g.W, BBt, LyapunovForm::kControllability);
+  if (residual) g.residual = lyapunov_residual(A, g.W, BBt, LyapunovForm::kControllability);
   return g;
 }
 
 GramianFactor observability_gramian(const lapack::RealSchur& schur,
                                     const Eigen::Ref<const Eigen::MatrixXd>& A,
                                     const Eigen::Ref<const Eigen::MatrixXd>& C,
-                                    LyapunovMethod method) {
+                                    LyapunovMethod method, bool residual) {
   check_shapes(schur, A, C.rows(), C.cols(), false);
   GramianFactor g;
   const Eigen::MatrixXd CtC = C.transpose() * C;
@@ -69,7 +69,7 @@ GramianFactor observability_gramian(const lapack::RealSchur& schur,
     g.W = solve_lyapunov(schur, CtC, LyapunovForm::kObservability);
     g.L = psd_factor(g.W);
   }
-  g.residual = lyapunov_residual(A, g.W, CtC, LyapunovForm::kObservability);
+  if (residual) g.residual = lyapunov_residual(A, g.W, CtC, LyapunovForm::kObservability);
   return g;
 }
 
@@ -89,11 +89,11 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
                                const Eigen::Ref<const Eigen::MatrixXd>& A,
                                const Eigen::Ref<const Eigen::MatrixXd>& B,
                                const Eigen::Ref<const Eigen::MatrixXd>& C, LyapunovMethod method,
-                               const JobControl* ctl) {
+                               const JobControl* ctl, bool residuals) {
   if (ctl) ctl->check("controllability Gramian");
-  GramianFactor c = controllability_gramian(schur, A, B, method);
+  GramianFactor c = controllability_gramian(schur, A, B, method, residuals);
   if (ctl) ctl->check("observability Gramian");
-  GramianFactor o = observability_gramian(schur, A, C, method);
+  GramianFactor o = observability_gramian(schur, A, C, method, residuals);
   if (ctl) ctl->check("Hankel singular values");
   GramianResult g;
   g.L_c = std::move(c.L);

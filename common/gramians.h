@@ -38,9 +38,10 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
                                const Eigen::Ref<const Eigen::MatrixXd>& B,
                                const Eigen::Ref<const Eigen::MatrixXd>& C,
                                LyapunovMethod method = LyapunovMethod::kHammarling,
-                               const JobControl* ctl = nullptr);
+                               const JobControl* ctl = nullptr, bool residuals = true);
 
-/// One Gramian: W = L L^T with its residual.
+/// One Gramian: W = L L^T with its residual (left zero when `residual` is
+/// false, e.g. when the caller evaluates it in other coordinates).
 struct GramianFactor {
   Eigen::MatrixXd L, W;
   LyapunovResidual residual;
@@ -50,12 +51,14 @@ struct GramianFactor {
 GramianFactor controllability_gramian(const lapack::RealSchur& schur,
                                       const Eigen::Ref<const Eigen::MatrixXd>& A,
                                       const Eigen::Ref<const Eigen::MatrixXd>& B,
-                                      LyapunovMethod method = LyapunovMethod::kHammarling);
+                                      LyapunovMethod method = LyapunovMethod::kHammarling,
+                                      bool residual = true);
 /// Observability Gramian of (A, C): A^T W + W A + C^T C = 0.
 GramianFactor observability_gramian(const lapack::RealSchur& schur,
                                     const Eigen::Ref<const Eigen::MatrixXd>& A,
                                     const Eigen::Ref<const Eigen::MatrixXd>& C,
-                                    LyapunovMethod method = LyapunovMethod::kHammarling);
+                                    LyapunovMethod method = LyapunovMethod::kHammarling,
+                                    bool residual = true);
 
 /// Residual of a Gramian W_s computed in Schur coordinates (A = U T U^T),
 /// evaluated in the ORIGINAL coordinates of A, as the paper's eps of eqs 76-77

@@ -66,6 +66,50 @@ void givens_rows(RowMatrix& R, int i, int k, int c) {
   rk[0] = 0;
 }
 
+// Solves t11^T Z + Z T22 = C for Z (s x N, s <= 2), T22 upper quasi-triangular
+// in Schur canonical form, overwriting C. This is DTRSYL('T','N',+1) for the
+// thin right-hand sides of Hammarling's method, without DTRSYL's O(N^2) norm
+// evaluations per call (which made it the bottleneck): columns are swept left
+// to right in panels of 64, the contribution of finished panels is subtracted
+// with one GEMM per panel, and each 1x1 or 2x2 diagonal block of T22 gives a
+// Kronecker system of order s*w <= 4 (as LAPACK DLASY2 solves).
+void solve_thin_sylvester(const Eigen::Ref<const Eigen::MatrixXd>& t11,
+                          const Eigen::Ref<const Eigen::MatrixXd>& T22, Eigen::MatrixXd& Z) {
+  const int s = static_cast<int>(Z.rows());
+  const int N = static_cast<int>(Z.cols());
+  constexpr int kPanel = 64;
+  int c = 0;
+  while (c < N) {
+    int c1 = std::min(N, c + kPanel);
+    if (c1 < N && T22(c1, c1 - 1) != 0.0) ++c1;  // keep 2x2 blocks whole
+    if (c > 0) Z.middleCols(c, c1 - c).noalias() -= Z.leftCols(c) * T22.block(0, c, c, c1 - c);
+    int l = c;
+    while (l < c1) {
+      const int w = (l + 1 < c1 && T22(l + 1, l) != 0.0) ? 2 : 1;
+      if (l > c) Z.middleCols(l, w).noalias() -= Z.middleCols(c, l - c) * T22.block(c, l, l - c, w);
+      // (I_w (x) t11^T + T_ll^T (x) I_s) vec(X) = vec(C_l)
+      const int q = s * w;
+      Eigen::Matrix4d K = Eigen::Matrix4d::Zero();
+      Eigen::Vector4d rhs = Eigen::Vector4d::Zero();
+      for (int b = 0; b < w; ++b) {
+        for (int a = 0; a < w; ++a) {
+          const double tab = T22(l + a, l + b);  // (T_ll^T)(b, a)
+          for (int i = 0; i < s; ++i) K(b * s + i, a * s + i) += tab;
+        }
+        for (int i = 0; i < s; ++i) {
+          for (int k = 0; k < s; ++k) K(b * s + i, b * s + k) += t11(k, i);
+          rhs(b * s + i) = Z(i, l + b);
+        }
+      }
+      const Eigen::VectorXd x = K.topLeftCorner(q, q).fullPivLu().solve(rhs.head(q));
+      for (int b = 0; b < w; ++b)
+        for (int i = 0; i < s; ++i) Z(i, l + b) = x(b * s + i);
+      l += w;
+    }
+    c = c1;
+  }
+}
+
 }  // namespace
 
 double spectral_abscissa(const lapack::RealSchur& schur) {
@@ -158,10 +202,7 @@ Eigen::MatrixXd hammarling_upper(const Eigen::Ref<const Eigen::MatrixXd>& T,
     } else {
       // (1,2) block:  t11^T Z + Z T22 = -r11^T r12 - Y11 t12,  Z = u11^T u12.
       Z = -(r11.transpose() * r12) - Y11 * t12;
-      if (n2 > 0) {
-        const double scale = lapack::trsyl_unblocked('T', 'N', 1, T.block(j, j, s, s), T22, Z);
-        if (scale != 1.0) Z /= scale;
-      }
+      if (n2 > 0) solve_thin_sylvester(T.block(j, j, s, s), T22, Z);
       if (singular) {
         // Rank-deficient 2x2 factor (cannot happen for a stable complex pair
         // with r11 != 0, which is always observable); least squares keeps going.
