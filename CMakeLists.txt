@@ -51,8 +51,35 @@ target_link_libraries(ase_core
   PRIVATE PkgConfig::MATIO)
 ase_warnings(ase_core)
 
+# The wire: IDL types (generated into the build tree) and the one conversion
+# layer between them and the core types.
+add_subdirectory(idl)
+add_library(ase_wire common/wire/convert.cpp)
+target_link_libraries(ase_wire PUBLIC ase_core ase_idl)
+ase_warnings(ase_wire)
+
+# DDS entities (RAII, QoS per topic), shared by server and client.
+add_library(ase_dds server/dds_support.cpp)
+target_include_directories(ase_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/server)
+target_link_libraries(ase_dds PUBLIC ase_idl)
+ase_warnings(ase_dds)
+
+add_library(ase_server server/reduction_server.cpp)
+target_include_directories(ase_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/server)
+target_link_libraries(ase_server PUBLIC ase_wire ase_dds)
+ase_warnings(ase_server)
+
+add_executable(asered server/main.cpp)
+target_link_libraries(asered PRIVATE ase_server)
+ase_warnings(asered)
+
+add_library(ase_client client/client.cpp)
+target_include_directories(ase_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client)
+target_link_libraries(ase_client PUBLIC ase_wire ase_dds)
+ase_warnings(ase_client)
+
 add_executable(ase-client client/main.cpp)
-target_link_libraries(ase-client PRIVATE ase_core)
+target_link_libraries(ase-client PRIVATE ase_client ase_server)
 ase_warnings(ase-client)
 
 if(ASE_BUILD_TESTS)

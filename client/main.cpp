@@ -1,6 +1,8 @@
-// ase-client: the command line of DESIGN.md over the job layer.
+// ase-client: the command line of DESIGN.md over ase::Client (DDS).
 //
-//   ase-client [--domain N] [--server ID] [--embedded] [--json] [--timeout S] COMMAND ...
+//   ase-client [--domain N] [--server ID] [--embedded] [--json] [--timeout S]
+//              [--profile FILE.xml] [--client-id ID] COMMAND ...
+//     servers | publish MODEL [--id ID] | status JOB | cancel JOB | result JOB [-o OUT]
 //     sweep  MODEL [--alpha-min A --alpha-max B --points K | --alpha LIST]
 //                  [--output displacement|velocity|acceleration[,...]]
 //                  [--lyapunov hammarling|bartels-stewart] [--no-sensitivity]
@@ -8,9 +10,12 @@
 //                  [--method eig|sqrt|bfsqrt|spa] [--stability-boundary X]
 //                  [--lyapunov hammarling|bartels-stewart] [-o OUT]
 //
-// --embedded runs the job in this process. Exit status: 0 when the job
-// succeeded, 1 when it failed (reason on stderr), 2 for a usage error.
+// --embedded starts an in-process asered on a private domain (loopback only)
+// and talks to it over DDS like any other client. Exit status: 0 when the job
+// succeeded, 1 when it failed (reason on stderr) or no server answered within
+// --timeout, 2 for a usage error.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -19,10 +24,20 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "client.h"
 #include "errors.h"
 #include "io/model_file.h"
 #include "jobs.h"
+#include "reduction_server.h"
 #include "thread_pool.h"
+#include "wire/convert.h"
 
 namespace {
 
@@ -31,7 +46,11 @@ struct Usage : std::runtime_error {
 };
 
 const char* kUsage =
-    "usage: ase-client [--domain N] [--server ID] [--embedded] [--json] [--timeout S] COMMAND ...\n"
+    "usage: ase-client [--domain N] [--server ID] [--embedded] [--json] [--timeout S]\n"
+    "                  [--profile FILE.xml] [--client-id ID] COMMAND ...\n"
+    "  servers                          live servers and their load\n"
+    "  publish MODEL [--id ID]          publish a model, print its model_id\n"
+    "  status JOB | cancel JOB | result JOB [-o OUT]\n"
     "  sweep  MODEL [--alpha-min A --alpha-max B --points K | --alpha LIST]\n"
     "               [--output displacement|velocity|acceleration[,...]]\n"
     "               [--lyapunov hammarling|bartels-stewart] [--no-sensitivity]\n"
@@ -159,14 +178,50 @@ void print_sweep_text(const nlohmann::json& r) {
             << r["criterion"].get<std::string>() << ")\n";
 }
 
+void progress_bar(double f, const std::string& stage) {
+  static bool tty = isatty(2);
+  if (!tty) return;
+  const int width = 30, filled = static_cast<int>(f * width + 0.5);
+  std::fprintf(stderr, "\r  [%s%s] %3d%%  %-28.28s", std::string(filled, '#').c_str(),
+               std::string(width - filled, '.').c_str(), static_cast<int>(100 * f + 0.5), stage.c_str());
+  std::fflush(stderr);
+}
+
+int report(const ase::JobOutcome& o, bool json, const std::string& command, const std::string& out_path) {
+  if (isatty(2)) std::fprintf(stderr, "\r%80s\r", "");
+  if (!o.succeeded()) {
+    std::cerr << "ase-client: job " << o.job_id << " " << ase::wire::to_string(o.state) << " on "
+              << o.server_id << ": " << o.message << "\n";
+    return 1;
+  }
+  const nlohmann::json result = nlohmann::json::parse(o.document);
+  const std::string kind = result.value("job", command);
+  if (kind == "reduce" && !out_path.empty()) ase::write_reduce_result(out_path, result);
+  if (json) {
+    std::cout << result.dump(2) << "\n";
+  } else if (kind == "sweep") {
+    print_sweep_text(result);
+  } else {
+    print_reduce_text(result);
+    if (!out_path.empty()) std::cout << "wrote " << out_path << "\n";
+  }
+  return 0;
+}
+
 int run(int argc, char** argv) {
   Args args(std::vector<std::string>(argv + 1, argv + argc));
   bool embedded = false, json = false;
+  ase::Client::Options copt;
+  double timeout_s = 10;
   while (!args.empty() && args.peek().rfind("--", 0) == 0) {
     const std::string f = args.next();
     if (f == "--embedded") embedded = true;
     else if (f == "--json") json = true;
-    else if (f == "--domain" || f == "--server" || f == "--timeout") args.value(f);
+    else if (f == "--domain") copt.domain = to_int(f, args.value(f));
+    else if (f == "--server") copt.server = args.value(f);
+    else if (f == "--timeout") timeout_s = to_double(f, args.value(f));
+    else if (f == "--profile") copt.profile = args.value(f);
+    else if (f == "--client-id") copt.client_id = args.value(f);
     else if (f == "--help" || f == "-h") {
       std::cout << kUsage;
       return 0;
@@ -174,13 +229,19 @@ int run(int argc, char** argv) {
   }
   if (args.empty()) throw Usage("no command given");
   const std::string command = args.next();
-  if (command != "sweep" && command != "reduce") throw Usage("unknown command '" + command + "'");
-  if (args.empty()) throw Usage(command + ": no MODEL given");
-  const std::string model_path = args.next();
+  const std::vector<std::string> known = {"sweep", "reduce", "servers", "publish", "status", "cancel", "result"};
+  if (std::find(known.begin(), known.end(), command) == known.end()) throw Usage("unknown command '" + command + "'");
 
-  ase::ReduceJob reduce;
-  ase::AlphaSweepOptions sweep;
-  std::string out_path;
+  std::string target;  // MODEL or JOB
+  if (command != "servers") {
+    if (args.empty()) throw Usage(command + ": no " + std::string(command == "status" || command == "cancel" || command == "result" ? "JOB" : "MODEL") + " given");
+    target = args.next();
+  }
+  ase::JobSpec spec;
+  spec.kind = command == "sweep" ? ase_wire::JOB_SWEEP : ase_wire::JOB_REDUCE;
+  ase::ReduceJob& reduce = spec.reduce;
+  ase::AlphaSweepOptions& sweep = spec.sweep;
+  std::string out_path, publish_id;
   bool have_rule = false;
   while (!args.empty()) {
     const std::string f = args.next();
@@ -192,7 +253,7 @@ int run(int argc, char** argv) {
     } else if (command == "sweep" && f == "--output") {
       for (const auto& s : split(args.value(f), ',')) sweep.output_kinds.push_back(ase::parse_output_kind(s));
     } else if (command == "sweep" && f == "--no-sensitivity") sweep.sensitivity = false;
-    else if (f == "--lyapunov") {
+    else if ((command == "sweep" || command == "reduce") && f == "--lyapunov") {
       const auto m = parse_lyapunov(args.value(f));
       sweep.lyapunov = m;
       reduce.options.lyapunov = m;
@@ -213,32 +274,99 @@ int run(int argc, char** argv) {
       reduce.options.method = ase::parse_balance_method(args.value(f));
     } else if (command == "reduce" && f == "--stability-boundary") {
       reduce.options.stability_boundary = to_double(f, args.value(f));
-    } else if (command == "reduce" && (f == "-o" || f == "--out")) {
+    } else if ((command == "reduce" || command == "result") && (f == "-o" || f == "--out")) {
       out_path = args.value(f);
+    } else if (command == "publish" && f == "--id") {
+      publish_id = args.value(f);
+    } else if ((command == "sweep" || command == "reduce") && f == "--time-limit") {
+      spec.time_limit_s = to_double(f, args.value(f));
     } else throw Usage(command + ": unknown option " + f);
   }
   if (command == "reduce" && !have_rule) throw Usage("reduce: give --order, --hsv-tol or --error-bound");
+  if (!(timeout_s > 0)) throw Usage("--timeout must be positive");
 
-  if (!embedded) {
-    std::cerr << "ase-client: this build has no DDS transport yet; run the job in process with "
-                 "--embedded\n";
-    return 2;
+  // A model argument that is a file is read (and checked) here, before any DDS.
+  std::optional<ase::ModelFile> model;
+  if ((command == "sweep" || command == "reduce" || command == "publish") && std::filesystem::exists(target)) {
+    model = ase::read_model_file(target);
+  } else if (command == "publish") {
+    throw ase::InvalidInput("publish: cannot read " + target + ": no such file");
+  } else if ((command == "sweep" || command == "reduce") &&
+             (target.find('/') != std::string::npos || target.find(".json") != std::string::npos ||
+              target.find(".mat") != std::string::npos)) {
+    throw ase::InvalidInput("read_model_file: " + target + ": no such file");
   }
-  const ase::ModelFile model = ase::read_model_file(model_path);
-  ase::ThreadPool pool(0);
-  nlohmann::json result;
-  if (command == "sweep") {
-    result = ase::run_sweep_job(model.sys, sweep, &pool, nullptr);
-    if (json) std::cout << result.dump(2) << "\n";
-    else print_sweep_text(result);
-  } else {
-    result = ase::run_reduce_job(model.sys, reduce, &pool, nullptr);
-    if (!out_path.empty()) ase::write_reduce_result(out_path, result);
-    if (json) std::cout << result.dump(2) << "\n";
-    else print_reduce_text(result);
-    if (!out_path.empty() && !json) std::cout << "wrote " << out_path << "\n";
+
+  std::unique_ptr<ase::server::ReductionServer> local;
+  if (embedded) {
+    ase::server::ServerOptions so;
+    so.domain = 100 + static_cast<int>(getpid() % 100);  // private domain, loopback only
+    so.profile = copt.profile;
+    so.id = "embedded-" + std::to_string(getpid());
+    local = std::make_unique<ase::server::ReductionServer>(so);
+    copt.domain = so.domain;
+    copt.server = so.id;
   }
-  return 0;
+  ase::Client client(copt);
+  const auto timeout = std::chrono::milliseconds(static_cast<long long>(timeout_s * 1000));
+
+  if (command == "servers") {
+    const auto list = client.servers(std::min(timeout, std::chrono::milliseconds(2000)));
+    if (json) {
+      nlohmann::json a = nlohmann::json::array();
+      for (const auto& s : list)
+        a.push_back({{"id", s.id}, {"version", s.version}, {"workers", s.workers}, {"queue_depth", s.queue_depth},
+                     {"running", s.running}, {"jobs_done", s.jobs_done}, {"capabilities", s.capabilities}});
+      std::cout << nlohmann::json{{"servers", a}}.dump(2) << "\n";
+    } else {
+      std::printf("%-36s %8s %8s %8s %10s\n", "server", "workers", "running", "queued", "jobs done");
+      for (const auto& s : list)
+        std::printf("%-36s %8d %8d %8d %10llu\n", s.id.c_str(), s.workers, s.running, s.queue_depth,
+                    static_cast<unsigned long long>(s.jobs_done));
+    }
+    if (list.empty()) {
+      std::cerr << "ase-client: no server answered on domain " << copt.domain << "\n";
+      return 1;
+    }
+    return 0;
+  }
+  if (command == "publish") {
+    const std::string id = client.publish_model(model->sys, publish_id);
+    // Transient-local: the sample stays available while this process lives.
+    client.servers(std::chrono::milliseconds(1500));
+    std::cout << id << "\n";
+    return 0;
+  }
+  if (command == "status" || command == "cancel" || command == "result") {
+    if (command == "cancel") client.cancel(target);
+    if (command == "result") {
+      const auto o = client.wait(target, timeout);
+      if (!o) {
+        std::cerr << "ase-client: no result for job " << target << " within " << timeout_s << " s\n";
+        return 1;
+      }
+      return report(*o, json, "result", out_path);
+    }
+    const auto st = client.status(target, timeout);
+    if (!st) {
+      std::cerr << "ase-client: no status for job " << target << " within " << timeout_s << " s\n";
+      return 1;
+    }
+    std::cout << target << " " << ase::wire::to_string(st->state()) << " " << static_cast<int>(100 * st->progress())
+              << "% " << st->stage() << (st->message().empty() ? "" : " (" + st->message() + ")") << "\n";
+    return 0;
+  }
+  if (model) spec.model = model->sys;
+  else spec.model_id = target;
+  const std::string job = client.submit(spec, timeout);
+  const auto outcome = client.wait(job, std::chrono::hours(24), json ? nullptr : progress_bar);
+  if (!outcome) {
+    std::cerr << "ase-client: job " << job << " did not finish\n";
+    return 1;
+  }
+  const int rc = report(*outcome, json, command, out_path);
+  if (local) local->stop();
+  return rc;
 }
 
 }  // namespace

@@ -1,0 +1,251 @@
+#include "client.h"
+
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <unistd.h>
+
+#include <random>
+#include <stdexcept>
+
+#include "dds_support.h"
+#include "wire/convert.h"
+
+namespace ase {
+
+namespace fdds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+class Client::Listener : public fdds::DataReaderListener {
+ public:
+  enum class Kind { kStatus, kResult, kServer };
+  Listener(Client* c, Kind k) : c_(c), k_(k) {}
+  void on_data_available(fdds::DataReader* reader) override {
+    fdds::SampleInfo info;
+    if (k_ == Kind::kStatus) {
+      ase_wire::JobStatus s;
+      while (reader->take_next_sample(&s, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+        if (info.valid_data) c_->on_status(s);
+    } else if (k_ == Kind::kResult) {
+      ase_wire::JobResult r;
+      while (reader->take_next_sample(&r, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+        if (info.valid_data) c_->on_result(std::move(r));
+    } else {
+      ase_wire::ServerAnnouncement a;
+      while (reader->take_next_sample(&a, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+        if (info.valid_data) c_->on_server(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE);
+    }
+  }
+
+ private:
+  Client* c_;
+  Kind k_;
+};
+
+namespace {
+std::string default_client_id() {
+  const char* user = std::getenv("USER");
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  return std::string(user ? user : "analyst") + "@" + host;
+}
+}  // namespace
+
+Client::Client(Options options) : options_(std::move(options)) {
+  if (options_.client_id.empty()) options_.client_id = default_client_id();
+  participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile,
+                                                    "ase-client " + options_.client_id);
+  request_writer_ = participant_->writer(dds::kTopicRequest);
+  cancel_writer_ = participant_->writer(dds::kTopicCancel);
+  model_writer_ = participant_->writer(dds::kTopicModel);
+  status_listener_ = std::make_unique<Listener>(this, Listener::Kind::kStatus);
+  result_listener_ = std::make_unique<Listener>(this, Listener::Kind::kResult);
+  server_listener_ = std::make_unique<Listener>(this, Listener::Kind::kServer);
+  participant_->reader(participant_->client_filter(dds::kTopicStatus, options_.client_id),
+                       status_listener_.get());
+  participant_->reader(participant_->client_filter(dds::kTopicResult, options_.client_id),
+                       result_listener_.get());
+  participant_->reader(dds::kTopicServer, server_listener_.get());
+}
+
+Client::~Client() { participant_->shutdown(); }
+
+void Client::on_status(const ase_wire::JobStatus& s) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = status_.find(s.job_id());
+    // Keep the newest; a terminal state is never overwritten by an older sample.
+    if (it != status_.end() && wire::is_terminal(it->second.state()) && !wire::is_terminal(s.state())) return;
+    status_[s.job_id()] = s;
+  }
+  cv_.notify_all();
+}
+
+void Client::on_result(ase_wire::JobResult&& r) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    JobOutcome o;
+    o.job_id = r.job_id();
+    o.server_id = r.server_id();
+    o.state = r.state();
+    o.message = r.message();
+    o.document = std::move(r.document());
+    results_[o.job_id] = std::move(o);
+  }
+  cv_.notify_all();
+}
+
+void Client::on_server(const ase_wire::ServerAnnouncement& a, bool alive) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!alive || !a.accepting()) {
+    servers_.erase(a.server_id());
+    return;
+  }
+  ServerInfo s;
+  s.id = a.server_id();
+  s.version = a.version();
+  s.workers = static_cast<int>(a.workers());
+  s.queue_depth = static_cast<int>(a.queue_depth());
+  s.queue_capacity = static_cast<int>(a.queue_capacity());
+  s.running = static_cast<int>(a.running());
+  s.jobs_done = a.jobs_done();
+  s.accepting = a.accepting();
+  s.capabilities = a.capabilities();
+  servers_[s.id] = {s, Clock::now()};
+  cv_.notify_all();
+}
+
+std::vector<ServerInfo> Client::servers(std::chrono::milliseconds wait) {
+  std::unique_lock<std::mutex> lock(mu_);
+  cv_.wait_for(lock, wait, [&] { return false; });
+  std::vector<ServerInfo> out;
+  const auto now = Clock::now();
+  for (const auto& [id, entry] : servers_)
+    if (now - entry.second < std::chrono::seconds(5)) out.push_back(entry.first);
+  return out;
+}
+
+std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
+  sys.validate("publish_model");
+  if (model_id.empty()) model_id = (sys.name.empty() ? "model" : sys.name) + "-" + wire::content_hash(sys);
+  ase_wire::ModelSample m;
+  m.model_id(model_id);
+  m.content_hash(wire::content_hash(sys));
+  m.client_id(options_.client_id);
+  m.model(wire::to_wire(sys));
+  if (model_writer_->write(&m) != true) throw std::runtime_error("publish_model: the DDS write failed");
+  return model_id;
+}
+
+std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server_timeout) {
+  std::string target = options_.server;
+  if (target.empty()) {
+    // The least loaded live server that runs this kind of job.
+    std::unique_lock<std::mutex> lock(mu_);
+    const std::string kind = wire::to_string(spec.kind);
+    auto pick = [&]() -> std::string {
+      const ServerInfo* best = nullptr;
+      for (const auto& [id, entry] : servers_) {
+        const ServerInfo& s = entry.first;
+        bool capable = false;
+        for (const auto& c : s.capabilities) capable |= (c == kind);
+        if (!capable) continue;
+        if (!best || s.load() < best->load()) best = &s;
+      }
+      return best ? best->id : std::string();
+    };
+    cv_.wait_for(lock, server_timeout, [&] { return !pick().empty(); });
+    target = pick();
+    if (target.empty()) {
+      throw std::runtime_error("no asered server for '" + kind + "' jobs answered within " +
+                               std::to_string(server_timeout.count() / 1000.0) +
+                               " s on domain " + std::to_string(options_.domain) +
+                               " (is one running? see `asered --help`)");
+    }
+  }
+  ase_wire::JobRequest r;
+  std::random_device rd;
+  std::string job_id;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    job_id = options_.client_id + "/" + std::to_string(getpid()) + "-" + std::to_string(++counter_) +
+             "-" + std::to_string(rd() % 100000);
+  }
+  r.job_id(job_id);
+  r.client_id(options_.client_id);
+  r.target_server(target);
+  r.kind(spec.kind);
+  r.model_id(spec.model_id);
+  r.has_inline_model(spec.model.has_value());
+  if (spec.model) r.inline_model(wire::to_wire(*spec.model));
+  r.reduce(wire::to_wire(spec.reduce));
+  r.sweep(wire::to_wire(spec.sweep));
+  r.time_limit_s(spec.time_limit_s);
+  if (request_writer_->write(&r) != true) throw std::runtime_error("submit: the DDS write failed");
+  return job_id;
+}
+
+std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::milliseconds timeout,
+                                       const std::function<void(double, const std::string&)>& progress) {
+  const auto until = Clock::now() + timeout;
+  std::unique_lock<std::mutex> lock(mu_);
+  uint64_t seen_seq = 0;
+  for (;;) {
+    auto r = results_.find(job_id);
+    if (r != results_.end()) {
+      forget_request(job_id);
+      return r->second;
+    }
+    auto s = status_.find(job_id);
+    if (s != status_.end()) {
+      const ase_wire::JobStatus st = s->second;
+      if (st.state() == ase_wire::JOB_REJECTED) {
+        JobOutcome o;
+        o.job_id = job_id;
+        o.server_id = st.server_id();
+        o.state = st.state();
+        o.message = st.message();
+        forget_request(job_id);
+        return o;
+      }
+      if (progress && st.sequence_number() != seen_seq && st.state() == ase_wire::JOB_RUNNING) {
+        seen_seq = st.sequence_number();
+        lock.unlock();
+        progress(st.progress(), st.stage());
+        lock.lock();
+        continue;
+      }
+    }
+    if (cv_.wait_until(lock, until) == std::cv_status::timeout) {
+      auto r2 = results_.find(job_id);
+      if (r2 != results_.end()) return r2->second;
+      return std::nullopt;
+    }
+  }
+}
+
+void Client::forget_request(const std::string& job_id) {
+  ase_wire::JobRequest key;
+  key.job_id(job_id);
+  const auto handle = request_writer_->lookup_instance(&key);
+  if (handle != eprosima::fastrtps::rtps::c_InstanceHandle_Unknown) {
+    request_writer_->unregister_instance(&key, handle);
+  }
+}
+
+void Client::cancel(const std::string& job_id) {
+  ase_wire::CancelRequest c;
+  c.job_id(job_id);
+  c.client_id(options_.client_id);
+  cancel_writer_->write(&c);
+}
+
+std::optional<ase_wire::JobStatus> Client::status(const std::string& job_id,
+                                                  std::chrono::milliseconds wait) {
+  std::unique_lock<std::mutex> lock(mu_);
+  cv_.wait_for(lock, wait, [&] { return status_.count(job_id) > 0; });
+  auto it = status_.find(job_id);
+  if (it == status_.end()) return std::nullopt;
+  return it->second;
+}
+
+}  // namespace ase

@@ -1,0 +1,109 @@
+#pragma once
+// ase::Client: the thin client of the reduction service (submit, wait with a
+// progress callback, cancel, fetch a result, list servers, publish models).
+// It reads only its own jobs: the status and result readers use a content
+// filter on client_id.
+
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "alpha_sweep.h"
+#include "ase.h"
+#include "jobs.h"
+#include "state_space.h"
+
+namespace eprosima::fastdds::dds {
+class DataWriter;
+}
+
+namespace ase {
+
+namespace dds {
+class Participant;
+}
+
+struct ServerInfo {
+  std::string id, version;
+  int workers = 0, queue_depth = 0, queue_capacity = 0, running = 0;
+  uint64_t jobs_done = 0;
+  bool accepting = false;
+  std::vector<std::string> capabilities;
+  double load() const { return workers > 0 ? double(running + queue_depth) / workers : 1e9; }
+};
+
+struct JobOutcome {
+  std::string job_id, server_id;
+  ase_wire::JobState state = ase_wire::JOB_QUEUED;
+  std::string message;   ///< reason for failed / cancelled / rejected
+  std::string document;  ///< the JSON result document (succeeded jobs)
+  bool succeeded() const { return state == ase_wire::JOB_SUCCEEDED; }
+};
+
+struct JobSpec {
+  ase_wire::JobKind kind = ase_wire::JOB_REDUCE;
+  std::string model_id;               ///< a published model, or
+  std::optional<StateSpace> model;    ///< a model sent inline
+  ReduceJob reduce;
+  AlphaSweepOptions sweep;
+  double time_limit_s = 0;
+};
+
+class Client {
+ public:
+  struct Options {
+    int domain = 0;
+    std::string profile;    ///< Fast DDS XML profile (empty: loopback or the env default)
+    std::string client_id;  ///< empty: $USER@host
+    std::string server;     ///< empty: pick the least loaded live server
+  };
+  /// @throws dds::DdsError when DDS cannot start.
+  explicit Client(Options options);
+  ~Client();
+
+  const std::string& client_id() const { return options_.client_id; }
+
+  /// Live servers heard from within `wait`.
+  std::vector<ServerInfo> servers(std::chrono::milliseconds wait);
+  /// Publishes a model (transient-local) and returns its model_id (given or
+  /// derived from the content hash).
+  std::string publish_model(const StateSpace& sys, std::string model_id = "");
+  /// Submits a job to the named server or the least loaded live one.
+  /// @throws std::runtime_error naming the timeout when no server answers.
+  std::string submit(const JobSpec& spec, std::chrono::milliseconds server_timeout);
+  /// Waits for the terminal state. progress(fraction, stage) is called on the
+  /// caller's thread for every RUNNING status. Returns nullopt on timeout.
+  std::optional<JobOutcome> wait(const std::string& job_id, std::chrono::milliseconds timeout,
+                                 const std::function<void(double, const std::string&)>& progress = nullptr);
+  void cancel(const std::string& job_id);
+  /// The last known status of a job (state, progress, stage, message).
+  std::optional<ase_wire::JobStatus> status(const std::string& job_id, std::chrono::milliseconds wait);
+
+ private:
+  class Listener;
+  void on_status(const ase_wire::JobStatus& s);
+  void on_result(ase_wire::JobResult&& r);
+  void on_server(const ase_wire::ServerAnnouncement& a, bool alive);
+  void forget_request(const std::string& job_id);
+
+  Options options_;
+  std::unique_ptr<dds::Participant> participant_;
+  eprosima::fastdds::dds::DataWriter* request_writer_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* cancel_writer_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* model_writer_ = nullptr;
+  std::unique_ptr<Listener> status_listener_, result_listener_, server_listener_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<std::string, ase_wire::JobStatus> status_;
+  std::map<std::string, JobOutcome> results_;
+  std::map<std::string, std::pair<ServerInfo, std::chrono::steady_clock::time_point>> servers_;
+  uint64_t counter_ = 0;
+};
+
+}  // namespace ase

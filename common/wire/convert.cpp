@@ -1,0 +1,277 @@
+#include "convert.h"
+
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "errors.h"
+
+namespace ase::wire {
+
+ase_wire::DenseMatrix to_wire(const Eigen::MatrixXd& M) {
+  ase_wire::DenseMatrix w;
+  w.rows(static_cast<uint32_t>(M.rows()));
+  w.cols(static_cast<uint32_t>(M.cols()));
+  w.values(std::vector<double>(M.data(), M.data() + M.size()));
+  return w;
+}
+
+Eigen::MatrixXd from_wire(const ase_wire::DenseMatrix& w, const std::string& field) {
+  const uint64_t expected = static_cast<uint64_t>(w.rows()) * w.cols();
+  if (w.values().size() != expected) {
+    std::ostringstream os;
+    os << field << ": " << w.values().size() << " values for a " << w.rows() << " x " << w.cols()
+       << " matrix";
+    throw InvalidInput(os.str());
+  }
+  Eigen::MatrixXd M(w.rows(), w.cols());
+  if (expected > 0) std::memcpy(M.data(), w.values().data(), expected * sizeof(double));
+  return M;
+}
+
+namespace {
+
+StateKind kind_from_wire(ase_wire::WireStateKind k, const std::string& ctx) {
+  switch (k) {
+    case ase_wire::SK_DISPLACEMENT: return StateKind::kDisplacement;
+    case ase_wire::SK_VELOCITY: return StateKind::kVelocity;
+    case ase_wire::SK_ACCELERATION: return StateKind::kAcceleration;
+    case ase_wire::SK_LAG: return StateKind::kLag;
+    case ase_wire::SK_ACTUATOR: return StateKind::kActuator;
+    case ase_wire::SK_GUST: return StateKind::kGust;
+    case ase_wire::SK_OTHER: return StateKind::kOther;
+  }
+  throw InvalidInput(ctx + ": unknown state kind value " + std::to_string(static_cast<int>(k)));
+}
+
+ase_wire::WireStateKind kind_to_wire(StateKind k) {
+  switch (k) {
+    case StateKind::kDisplacement: return ase_wire::SK_DISPLACEMENT;
+    case StateKind::kVelocity: return ase_wire::SK_VELOCITY;
+    case StateKind::kAcceleration: return ase_wire::SK_ACCELERATION;
+    case StateKind::kLag: return ase_wire::SK_LAG;
+    case StateKind::kActuator: return ase_wire::SK_ACTUATOR;
+    case StateKind::kGust: return ase_wire::SK_GUST;
+    case StateKind::kOther: return ase_wire::SK_OTHER;
+  }
+  return ase_wire::SK_OTHER;
+}
+
+OutputKind output_from_wire(ase_wire::WireOutputKind k, const std::string& ctx) {
+  switch (k) {
+    case ase_wire::OK_DISPLACEMENT: return OutputKind::kDisplacement;
+    case ase_wire::OK_VELOCITY: return OutputKind::kVelocity;
+    case ase_wire::OK_ACCELERATION: return OutputKind::kAcceleration;
+    case ase_wire::OK_UNSPECIFIED: return OutputKind::kUnspecified;
+  }
+  throw InvalidInput(ctx + ": unknown output kind value " + std::to_string(static_cast<int>(k)));
+}
+
+ase_wire::WireOutputKind output_to_wire(OutputKind k) {
+  switch (k) {
+    case OutputKind::kDisplacement: return ase_wire::OK_DISPLACEMENT;
+    case OutputKind::kVelocity: return ase_wire::OK_VELOCITY;
+    case OutputKind::kAcceleration: return ase_wire::OK_ACCELERATION;
+    case OutputKind::kUnspecified: return ase_wire::OK_UNSPECIFIED;
+  }
+  return ase_wire::OK_UNSPECIFIED;
+}
+
+LyapunovMethod lyap_from_wire(ase_wire::WireLyapunov l) {
+  if (l == ase_wire::LYAP_HAMMARLING) return LyapunovMethod::kHammarling;
+  if (l == ase_wire::LYAP_BARTELS_STEWART) return LyapunovMethod::kBartelsStewart;
+  throw InvalidInput("job parameters: unknown Lyapunov method value " +
+                     std::to_string(static_cast<int>(l)));
+}
+ase_wire::WireLyapunov lyap_to_wire(LyapunovMethod m) {
+  return m == LyapunovMethod::kHammarling ? ase_wire::LYAP_HAMMARLING
+                                          : ase_wire::LYAP_BARTELS_STEWART;
+}
+
+}  // namespace
+
+ase_wire::StateSpaceData to_wire(const StateSpace& sys) {
+  ase_wire::StateSpaceData w;
+  w.name(sys.name);
+  w.time_unit(sys.time_unit);
+  w.a(to_wire(sys.A));
+  w.b(to_wire(sys.B));
+  w.c(to_wire(sys.C));
+  w.d(to_wire(sys.D));
+  std::vector<ase_wire::WireStateKind> kinds;
+  for (StateKind k : sys.state_kinds) kinds.push_back(kind_to_wire(k));
+  w.state_kinds(kinds);
+  w.output_kind(output_to_wire(sys.output_kind));
+  w.sparse(false);
+  return w;
+}
+
+StateSpace from_wire(const ase_wire::StateSpaceData& w, const std::string& ctx, int max_states) {
+  const int64_t n = w.sparse() ? w.a_sparse().rows() : w.a().rows();
+  if (max_states > 0 && n > max_states) {
+    std::ostringstream os;
+    os << ctx << ": the model has " << n << " states, above this server's limit of " << max_states
+       << " (asered --max-states)";
+    throw InvalidInput(os.str());
+  }
+  StateSpace s;
+  s.name = w.name();
+  s.time_unit = w.time_unit().empty() ? "s" : w.time_unit();
+  if (w.sparse()) {
+    const auto& sp = w.a_sparse();
+    const size_t nnz = sp.values().size();
+    if (sp.row_index().size() != nnz || sp.col_index().size() != nnz) {
+      throw InvalidInput(ctx + ": sparse A has index and value sequences of different lengths");
+    }
+    s.A = Eigen::MatrixXd::Zero(sp.rows(), sp.cols());
+    for (size_t k = 0; k < nnz; ++k) {
+      if (sp.row_index()[k] >= sp.rows() || sp.col_index()[k] >= sp.cols()) {
+        throw InvalidInput(ctx + ": sparse A has an entry outside its shape");
+      }
+      s.A(sp.row_index()[k], sp.col_index()[k]) += sp.values()[k];
+    }
+  } else {
+    s.A = from_wire(w.a(), ctx + ": A");
+  }
+  s.B = from_wire(w.b(), ctx + ": B");
+  s.C = from_wire(w.c(), ctx + ": C");
+  s.D = from_wire(w.d(), ctx + ": D");
+  if (s.D.size() == 0) s.D = Eigen::MatrixXd::Zero(s.C.rows(), s.B.cols());
+  for (auto k : w.state_kinds()) s.state_kinds.push_back(kind_from_wire(k, ctx));
+  s.output_kind = output_from_wire(w.output_kind(), ctx);
+  s.validate(ctx);
+  return s;
+}
+
+ase_wire::ReduceParameters to_wire(const ReduceJob& job) {
+  ase_wire::ReduceParameters p;
+  const BalancedTruncationOptions& o = job.options;
+  switch (o.method) {
+    case BalanceMethod::kEig: p.method(ase_wire::BT_EIG); break;
+    case BalanceMethod::kSqrt: p.method(ase_wire::BT_SQRT); break;
+    case BalanceMethod::kBfSqrt: p.method(ase_wire::BT_BFSQRT); break;
+    case BalanceMethod::kSpa: p.method(ase_wire::BT_SPA); break;
+  }
+  if (o.order) {
+    p.order_rule(ase_wire::ORDER_FIXED);
+    p.order(*o.order);
+  } else if (o.hsv_tol) {
+    p.order_rule(ase_wire::ORDER_HSV_TOL);
+    p.hsv_tol(*o.hsv_tol);
+  } else {
+    p.order_rule(ase_wire::ORDER_ERROR_BOUND);
+    p.error_bound(o.error_bound.value_or(0.0));
+  }
+  p.auto_alpha(job.auto_alpha);
+  p.alpha(o.alpha);
+  p.stability_boundary(o.stability_boundary);
+  p.lyapunov(lyap_to_wire(o.lyapunov));
+  return p;
+}
+
+ReduceJob from_wire(const ase_wire::ReduceParameters& p) {
+  ReduceJob job;
+  BalancedTruncationOptions& o = job.options;
+  switch (p.method()) {
+    case ase_wire::BT_EIG: o.method = BalanceMethod::kEig; break;
+    case ase_wire::BT_SQRT: o.method = BalanceMethod::kSqrt; break;
+    case ase_wire::BT_BFSQRT: o.method = BalanceMethod::kBfSqrt; break;
+    case ase_wire::BT_SPA: o.method = BalanceMethod::kSpa; break;
+    default:
+      throw InvalidInput("reduce parameters: unknown method value " +
+                         std::to_string(static_cast<int>(p.method())));
+  }
+  switch (p.order_rule()) {
+    case ase_wire::ORDER_FIXED: o.order = p.order(); break;
+    case ase_wire::ORDER_HSV_TOL: o.hsv_tol = p.hsv_tol(); break;
+    case ase_wire::ORDER_ERROR_BOUND: o.error_bound = p.error_bound(); break;
+    default:
+      throw InvalidInput("reduce parameters: unknown order rule value " +
+                         std::to_string(static_cast<int>(p.order_rule())));
+  }
+  job.auto_alpha = p.auto_alpha();
+  o.alpha = p.alpha();
+  o.stability_boundary = p.stability_boundary();
+  o.lyapunov = lyap_from_wire(p.lyapunov());
+  return job;
+}
+
+ase_wire::SweepParameters to_wire(const AlphaSweepOptions& o) {
+  ase_wire::SweepParameters p;
+  p.alphas(o.alphas);
+  p.alpha_min(o.alpha_min);
+  p.alpha_max(o.alpha_max);
+  p.points(o.points);
+  std::vector<ase_wire::WireOutputKind> kinds;
+  for (OutputKind k : o.output_kinds) kinds.push_back(output_to_wire(k));
+  p.output_kinds(kinds);
+  p.sensitivity(o.sensitivity);
+  p.lyapunov(lyap_to_wire(o.lyapunov));
+  return p;
+}
+
+AlphaSweepOptions from_wire(const ase_wire::SweepParameters& p) {
+  AlphaSweepOptions o;
+  o.alphas = p.alphas();
+  o.alpha_min = p.alpha_min();
+  o.alpha_max = p.alpha_max();
+  o.points = p.points();
+  for (auto k : p.output_kinds()) o.output_kinds.push_back(output_from_wire(k, "sweep parameters"));
+  o.sensitivity = p.sensitivity();
+  o.lyapunov = lyap_from_wire(p.lyapunov());
+  return o;
+}
+
+std::string content_hash(const StateSpace& sys) {
+  uint64_t h = 1469598103934665603ULL;
+  auto mix = [&h](const void* data, size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < bytes; ++i) {
+      h ^= p[i];
+      h *= 1099511628211ULL;
+    }
+  };
+  for (const Eigen::MatrixXd* M : {&sys.A, &sys.B, &sys.C, &sys.D}) {
+    const int64_t shape[2] = {M->rows(), M->cols()};
+    mix(shape, sizeof shape);
+    mix(M->data(), sizeof(double) * M->size());
+  }
+  for (StateKind k : sys.state_kinds) {
+    const int v = static_cast<int>(k);
+    mix(&v, sizeof v);
+  }
+  const int ok = static_cast<int>(sys.output_kind);
+  mix(&ok, sizeof ok);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string to_string(ase_wire::JobState s) {
+  switch (s) {
+    case ase_wire::JOB_QUEUED: return "queued";
+    case ase_wire::JOB_RUNNING: return "running";
+    case ase_wire::JOB_SUCCEEDED: return "succeeded";
+    case ase_wire::JOB_FAILED: return "failed";
+    case ase_wire::JOB_CANCELLED: return "cancelled";
+    case ase_wire::JOB_REJECTED: return "rejected";
+  }
+  return "unknown";
+}
+
+std::string to_string(ase_wire::JobKind k) {
+  switch (k) {
+    case ase_wire::JOB_SWEEP: return "sweep";
+    case ase_wire::JOB_REDUCE: return "reduce";
+    case ase_wire::JOB_SYNTHESIZE: return "synthesize";
+    case ase_wire::JOB_ANALYZE: return "analyze";
+  }
+  return "unknown";
+}
+
+bool is_terminal(ase_wire::JobState s) {
+  return s == ase_wire::JOB_SUCCEEDED || s == ase_wire::JOB_FAILED ||
+         s == ase_wire::JOB_CANCELLED || s == ase_wire::JOB_REJECTED;
+}
+
+}  // namespace ase::wire

@@ -1,0 +1,206 @@
+#include "dds_support.h"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <cstdlib>
+#include <mutex>
+
+#include "asePubSubTypes.h"
+#include "aseTypeObject.h"
+
+namespace ase::dds {
+
+void check(const ReturnCode_t& rc, const std::string& what) {
+  if (rc != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(what + ": DDS return code " + std::to_string(rc()));
+  }
+}
+
+namespace {
+
+void register_type_objects() {
+  static std::once_flag once;
+  std::call_once(once, [] { registeraseTypes(); });
+}
+
+fdds::TypeSupport type_for(const std::string& topic) {
+  if (topic == kTopicServer) return fdds::TypeSupport(new ase_wire::ServerAnnouncementPubSubType());
+  if (topic == kTopicModel) return fdds::TypeSupport(new ase_wire::ModelSamplePubSubType());
+  if (topic == kTopicRequest) return fdds::TypeSupport(new ase_wire::JobRequestPubSubType());
+  if (topic == kTopicStatus) return fdds::TypeSupport(new ase_wire::JobStatusPubSubType());
+  if (topic == kTopicResult) return fdds::TypeSupport(new ase_wire::JobResultPubSubType());
+  if (topic == kTopicCancel) return fdds::TypeSupport(new ase_wire::CancelRequestPubSubType());
+  throw DdsError("unknown topic " + topic);
+}
+
+// Requests are transient-local too, keep last 1 per job: a request written
+// before the server's reader has matched (see DESIGN.md, Fast DDS notes) is
+// still delivered; the client unregisters it once the job has ended.
+bool keep_last_one(const std::string& topic) {
+  return topic == kTopicServer || topic == kTopicStatus || topic == kTopicResult ||
+         topic == kTopicRequest;
+}
+bool transient_local(const std::string& topic) {
+  return keep_last_one(topic) || topic == kTopicModel;
+}
+
+fdds::DomainParticipantQos loopback_qos() {
+  using namespace eprosima::fastdds::rtps;
+  fdds::DomainParticipantQos qos = fdds::DomainParticipantFactory::get_instance()->get_default_participant_qos();
+  auto udp = std::make_shared<UDPv4TransportDescriptor>();
+  udp->interfaceWhiteList.emplace_back("127.0.0.1");
+  udp->maxInitialPeersRange = 32;
+  udp->sendBufferSize = 4 * 1024 * 1024;
+  udp->receiveBufferSize = 4 * 1024 * 1024;
+  auto shm = std::make_shared<SharedMemTransportDescriptor>();
+  shm->segment_size(64 * 1024 * 1024);
+  qos.transport().user_transports.clear();
+  qos.transport().user_transports.push_back(shm);
+  qos.transport().user_transports.push_back(udp);
+  qos.transport().use_builtin_transports = false;
+  eprosima::fastrtps::rtps::Locator_t peer;
+  peer.kind = LOCATOR_KIND_UDPv4;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
+  qos.wire_protocol().builtin.initialPeersList.clear();
+  qos.wire_protocol().builtin.initialPeersList.push_back(peer);
+  return qos;
+}
+
+}  // namespace
+
+fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth) {
+  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind =
+      transient_local(topic) ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  if (keep_last_one(topic)) {
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = topic == kTopicResult ? result_depth : 1;
+  } else {
+    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  }
+  q.resource_limits().max_samples = 0;  // <= 0: unlimited
+  q.resource_limits().max_instances = 0;
+  q.resource_limits().max_samples_per_instance = 0;
+  q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000);
+  q.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;  // large samples are fragmented
+  return q;
+}
+
+fdds::DataReaderQos reader_qos(const std::string& topic) {
+  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind =
+      transient_local(topic) ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  if (keep_last_one(topic)) {
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = 1;
+  } else {
+    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  }
+  q.resource_limits().max_samples = 0;
+  q.resource_limits().max_instances = 0;
+  q.resource_limits().max_samples_per_instance = 0;
+  return q;
+}
+
+Participant::Participant(int domain, const std::string& profile_file, const std::string& name) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  register_type_objects();
+  fdds::DomainParticipantQos qos;
+  if (!profile_file.empty()) {
+    if (factory->load_XML_profiles_file(profile_file) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("cannot load the Fast DDS profile file " + profile_file);
+    }
+    qos = factory->get_default_participant_qos();
+  } else if (std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE") != nullptr) {
+    qos = factory->get_default_participant_qos();
+  } else {
+    qos = loopback_qos();
+  }
+  qos.name(name);
+  participant_ = factory->create_participant(domain, qos, nullptr, fdds::StatusMask::none());
+  if (participant_ == nullptr) {
+    throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain));
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    shutdown();
+    throw DdsError("cannot create the DDS publisher/subscriber");
+  }
+}
+
+Participant::~Participant() { shutdown(); }
+
+fdds::Topic* Participant::topic(const std::string& name) {
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  fdds::TypeSupport type = type_for(name);
+  check(type.register_type(participant_), "register_type " + name);
+  fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw DdsError("cannot create topic " + name);
+  topics_[name] = t;
+  return t;
+}
+
+fdds::ContentFilteredTopic* Participant::client_filter(const std::string& name,
+                                                       const std::string& client_id) {
+  if (client_id.find('\'') != std::string::npos) {
+    throw DdsError("client id must not contain a quote: " + client_id);
+  }
+  const std::string filter_name = name + "/client/" + client_id + "/" + std::to_string(filters_.size());
+  fdds::ContentFilteredTopic* f = participant_->create_contentfilteredtopic(
+      filter_name, topic(name), "client_id = %0", {"'" + client_id + "'"});
+  if (f == nullptr) throw DdsError("cannot create the content filter on " + name);
+  filters_.push_back(f);
+  return f;
+}
+
+fdds::DataWriter* Participant::writer(const std::string& topic_name,
+                                      fdds::DataWriterListener* listener, int result_depth) {
+  fdds::DataWriter* w = publisher_->create_datawriter(
+      topic(topic_name), writer_qos(topic_name, result_depth), listener,
+      listener ? fdds::StatusMask::all() : fdds::StatusMask::none());
+  if (w == nullptr) throw DdsError("cannot create a writer on " + topic_name);
+  writers_.push_back(w);
+  return w;
+}
+
+fdds::DataReader* Participant::reader(fdds::TopicDescription* topic,
+                                      fdds::DataReaderListener* listener) {
+  const std::string base = topic->get_name().rfind("/client/") != std::string::npos
+                               ? topic->get_name().substr(0, topic->get_name().rfind("/client/"))
+                               : topic->get_name();
+  fdds::DataReader* r = subscriber_->create_datareader(
+      topic, reader_qos(base), listener,
+      listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
+  if (r == nullptr) throw DdsError("cannot create a reader on " + topic->get_name());
+  readers_.push_back(r);
+  return r;
+}
+
+void Participant::shutdown() {
+  if (participant_ == nullptr) return;
+  for (fdds::DataReader* r : readers_) {
+    r->set_listener(nullptr);
+    subscriber_->delete_datareader(r);
+  }
+  readers_.clear();
+  for (fdds::DataWriter* w : writers_) publisher_->delete_datawriter(w);
+  writers_.clear();
+  for (fdds::ContentFilteredTopic* f : filters_) participant_->delete_contentfilteredtopic(f);
+  filters_.clear();
+  if (publisher_) participant_->delete_publisher(publisher_);
+  if (subscriber_) participant_->delete_subscriber(subscriber_);
+  for (auto& [n, t] : topics_) participant_->delete_topic(t);
+  topics_.clear();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  participant_ = nullptr;
+}
+
+}  // namespace ase::dds

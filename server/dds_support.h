@@ -1,0 +1,85 @@
+#pragma once
+// RAII around the Fast DDS entities of one DomainParticipant, and the QoS of
+// each ase/* topic (DESIGN.md, "The wire"). ReturnCode_t and nullptr results
+// are turned into ase::DdsError here, once.
+//
+// Transport policy (never leave loopback unless asked to):
+//   --profile FILE.xml given      -> the file's default participant profile;
+//   FASTRTPS_DEFAULT_PROFILES_FILE -> Fast DDS's default profile from it;
+//   neither                       -> a loopback-only configuration built in code:
+//                                    UDPv4 restricted to 127.0.0.1, shared memory,
+//                                    initial peers 127.0.0.1 (32 participants).
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace ase::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+
+class DdsError : public std::runtime_error {
+ public:
+  explicit DdsError(const std::string& what) : std::runtime_error(what) {}
+};
+
+inline constexpr const char* kTopicServer = "ase/server";
+inline constexpr const char* kTopicModel = "ase/model";
+inline constexpr const char* kTopicRequest = "ase/job/request";
+inline constexpr const char* kTopicStatus = "ase/job/status";
+inline constexpr const char* kTopicResult = "ase/job/result";
+inline constexpr const char* kTopicCancel = "ase/job/cancel";
+
+/// Throws DdsError("<what>: <return code>") unless rc is RETCODE_OK.
+void check(const ReturnCode_t& rc, const std::string& what);
+
+/// QoS per topic (DESIGN.md): reliable everywhere; transient-local and keep
+/// last 1 per instance for server, status and result (so late joiners see the
+/// last state of every job); keep all for requests, models and cancels;
+/// 100 ms heartbeats; no instance limits.
+fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth = 1);
+fdds::DataReaderQos reader_qos(const std::string& topic);
+
+class Participant {
+ public:
+  /// @throws DdsError when the participant cannot be created (bad profile...).
+  Participant(int domain, const std::string& profile_file, const std::string& name);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  fdds::DomainParticipant* get() const { return participant_; }
+  fdds::Topic* topic(const std::string& name);
+  /// A content-filtered view of `name` for one client: client_id = 'id'.
+  fdds::ContentFilteredTopic* client_filter(const std::string& name, const std::string& client_id);
+  fdds::DataWriter* writer(const std::string& topic, fdds::DataWriterListener* listener = nullptr,
+                           int result_depth = 1);
+  fdds::DataReader* reader(fdds::TopicDescription* topic, fdds::DataReaderListener* listener);
+  fdds::DataReader* reader(const std::string& topic, fdds::DataReaderListener* listener) {
+    return reader(this->topic(topic), listener);
+  }
+  /// Deletes every entity (readers first so no listener runs afterwards).
+  void shutdown();
+
+ private:
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, fdds::Topic*> topics_;
+  std::vector<fdds::DataReader*> readers_;
+  std::vector<fdds::DataWriter*> writers_;
+  std::vector<fdds::ContentFilteredTopic*> filters_;
+};
+
+}  // namespace ase::dds

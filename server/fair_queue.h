@@ -1,0 +1,87 @@
+#pragma once
+// A bounded job queue that is fair across clients: one FIFO per client and
+// round-robin between clients, so one analyst's 100 queued jobs do not starve
+// another analyst's single job (each pop serves the next client in turn).
+
+#include <condition_variable>
+#include <deque>
+#include <list>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+
+namespace ase::server {
+
+template <class Job>
+class FairQueue {
+ public:
+  explicit FairQueue(size_t capacity) : capacity_(capacity) {}
+
+  /// False when the queue is full (the caller rejects the job) or closed.
+  bool push(const std::string& client, Job job) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (closed_ || size_ >= capacity_) return false;
+      auto& q = per_client_[client];
+      if (q.empty()) rotation_.push_back(client);
+      q.push_back(std::move(job));
+      ++size_;
+    }
+    cv_.notify_one();
+    return true;
+  }
+
+  /// Blocks until a job is available or the queue is closed (then nullopt).
+  std::optional<Job> pop() {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [this] { return closed_ || size_ > 0; });
+    if (size_ == 0) return std::nullopt;
+    const std::string client = rotation_.front();
+    rotation_.pop_front();
+    auto it = per_client_.find(client);
+    Job job = std::move(it->second.front());
+    it->second.pop_front();
+    if (it->second.empty()) per_client_.erase(it);
+    else rotation_.push_back(client);  // back of the line
+    --size_;
+    return job;
+  }
+
+  /// Removes every queued job (for shutdown), returning them.
+  std::deque<Job> drain() {
+    std::lock_guard<std::mutex> lock(mu_);
+    std::deque<Job> all;
+    for (auto& [c, q] : per_client_)
+      for (auto& j : q) all.push_back(std::move(j));
+    per_client_.clear();
+    rotation_.clear();
+    size_ = 0;
+    return all;
+  }
+
+  void close() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      closed_ = true;
+    }
+    cv_.notify_all();
+  }
+
+  size_t size() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return size_;
+  }
+  size_t capacity() const { return capacity_; }
+
+ private:
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<std::string, std::deque<Job>> per_client_;
+  std::list<std::string> rotation_;
+  size_t size_ = 0;
+  size_t capacity_;
+  bool closed_ = false;
+};
+
+}  // namespace ase::server

@@ -1,0 +1,463 @@
+#include "reduction_server.h"
+
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <unistd.h>
+
+#include <iostream>
+
+#include "errors.h"
+#include "io/json.h"
+#include "jobs.h"
+#include "lapack.h"
+#include "thread_pool.h"
+#include "wire/convert.h"
+
+namespace ase::server {
+
+namespace fdds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+constexpr const char* kVersion = "0.2.0";
+
+std::string default_id() {
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  return std::string("asered-") + host + "-" + std::to_string(getpid());
+}
+}  // namespace
+
+// --- listeners: take samples and hand them over; no numerics here ----------
+
+class ReductionServer::RequestListener : public fdds::DataReaderListener {
+ public:
+  explicit RequestListener(ReductionServer* s) : s_(s) {}
+  void on_data_available(fdds::DataReader* reader) override {
+    ase_wire::JobRequest req;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&req, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) s_->on_request(std::move(req));
+    }
+  }
+
+ private:
+  ReductionServer* s_;
+};
+
+class ReductionServer::CancelListener : public fdds::DataReaderListener {
+ public:
+  explicit CancelListener(ReductionServer* s) : s_(s) {}
+  void on_data_available(fdds::DataReader* reader) override {
+    ase_wire::CancelRequest c;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&c, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) s_->on_cancel(c);
+    }
+  }
+
+ private:
+  ReductionServer* s_;
+};
+
+class ReductionServer::ModelListener : public fdds::DataReaderListener {
+ public:
+  explicit ModelListener(ReductionServer* s) : s_(s) {}
+  void on_data_available(fdds::DataReader* reader) override {
+    ase_wire::ModelSample m;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) s_->on_model(std::move(m));
+    }
+  }
+
+ private:
+  ReductionServer* s_;
+};
+
+class ReductionServer::ServerListener : public fdds::DataReaderListener {
+ public:
+  explicit ServerListener(ReductionServer* s) : s_(s) {}
+  void on_data_available(fdds::DataReader* reader) override {
+    ase_wire::ServerAnnouncement a;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&a, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      const bool alive = info.valid_data && info.instance_state == fdds::ALIVE_INSTANCE_STATE;
+      if (info.valid_data) s_->on_announcement(a, alive && a.accepting());
+    }
+  }
+
+ private:
+  ReductionServer* s_;
+};
+
+// --- lifecycle ----------------------------------------------------------------
+
+ReductionServer::ReductionServer(ServerOptions options)
+    : options_(std::move(options)), queue_(options_.queue_capacity) {
+  id_ = options_.id.empty() ? default_id() : options_.id;
+  const int workers = options_.workers > 0 ? options_.workers : ThreadPool::hardware_cores();
+  // Workers x BLAS threads <= cores (see thread_pool.h): each job runs serially.
+  lapack::set_blas_threads(std::max(1, ThreadPool::hardware_cores() / workers));
+  participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile, id_);
+  status_writer_ = participant_->writer(dds::kTopicStatus);
+  result_writer_ = participant_->writer(dds::kTopicResult);
+  server_writer_ = participant_->writer(dds::kTopicServer);
+  request_listener_ = std::make_unique<RequestListener>(this);
+  cancel_listener_ = std::make_unique<CancelListener>(this);
+  model_listener_ = std::make_unique<ModelListener>(this);
+  server_listener_ = std::make_unique<ServerListener>(this);
+  {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    peers_[id_] = Clock::now();
+  }
+  participant_->reader(dds::kTopicServer, server_listener_.get());
+  participant_->reader(dds::kTopicModel, model_listener_.get());
+  participant_->reader(dds::kTopicCancel, cancel_listener_.get());
+  participant_->reader(dds::kTopicRequest, request_listener_.get());
+  for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { worker_loop(); });
+  watchdog_ = std::thread([this] { watchdog_loop(); });
+  announce();
+}
+
+ReductionServer::~ReductionServer() { stop(); }
+
+void ReductionServer::stop() {
+  if (stopped_.exchange(true)) return;
+  accepting_ = false;
+  for (Job& j : queue_.drain()) {
+    publish_status(j.request, ase_wire::JOB_REJECTED, 0, "", "server " + id_ + " shutting down");
+  }
+  if (!options_.finish_running_on_stop) {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    for (auto& [job, flag] : cancel_flags_) {
+      cancel_reason_[job] = "server " + id_ + " shutting down";
+      flag->store(true);
+    }
+  }
+  queue_.close();
+  for (auto& t : workers_) t.join();
+  workers_.clear();
+  watchdog_stop_ = true;
+  watchdog_cv_.notify_all();
+  if (watchdog_.joinable()) watchdog_.join();
+  announce();  // accepting = false
+  // Let the final statuses and results reach their readers before teardown.
+  status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  result_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  server_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+  participant_->shutdown();
+}
+
+size_t ReductionServer::cached_models() const {
+  std::lock_guard<std::mutex> lock(state_mu_);
+  return models_.size();
+}
+
+// --- incoming samples -----------------------------------------------------------
+
+bool ReductionServer::should_take(const ase_wire::JobRequest& r) {
+  if (!r.target_server().empty()) return r.target_server() == id_;
+  std::lock_guard<std::mutex> lock(state_mu_);
+  const auto now = Clock::now();
+  const auto fresh = std::chrono::duration<double>(3 * options_.announce_period_s + 1.0);
+  for (const auto& [peer, seen] : peers_) {
+    if (peer < id_ && now - seen < fresh) return false;  // the smallest live id takes it
+  }
+  return true;
+}
+
+void ReductionServer::on_request(ase_wire::JobRequest&& r) {
+  if (!should_take(r)) return;
+  {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    if (!seen_jobs_.emplace(r.job_id(), true).second) return;  // duplicate sample
+  }
+  if (!accepting_) {
+    publish_status(r, ase_wire::JOB_REJECTED, 0, "", "server " + id_ + " shutting down");
+    return;
+  }
+  if (r.job_id().empty() || r.client_id().empty()) {
+    publish_status(r, ase_wire::JOB_REJECTED, 0, "", "request without job_id or client_id");
+    return;
+  }
+  if (r.kind() != ase_wire::JOB_SWEEP && r.kind() != ase_wire::JOB_REDUCE) {
+    publish_status(r, ase_wire::JOB_REJECTED, 0, "",
+                   "job kind '" + wire::to_string(r.kind()) + "' is not supported by " + id_ +
+                       " (supported: sweep, reduce)");
+    return;
+  }
+  if (!r.has_inline_model() && r.model_id().empty()) {
+    publish_status(r, ase_wire::JOB_REJECTED, 0, "", "request names no model (model_id empty, no inline model)");
+    return;
+  }
+  Job job;
+  job.cancel = std::make_shared<std::atomic<bool>>(false);
+  job.received = Clock::now();
+  {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    cancel_flags_[r.job_id()] = job.cancel;
+  }
+  job.request = std::move(r);
+  const ase_wire::JobRequest& req = job.request;
+  // Publish QUEUED before the job can start so the states stay in order.
+  publish_status(req, ase_wire::JOB_QUEUED, 0, "queued", "");
+  ase_wire::JobRequest copy_for_reject = req;
+  const std::string client = req.client_id();
+  if (!queue_.push(client, std::move(job))) {
+    {
+      std::lock_guard<std::mutex> lock(state_mu_);
+      cancel_flags_.erase(copy_for_reject.job_id());
+    }
+    publish_status(copy_for_reject, ase_wire::JOB_REJECTED, 0, "",
+                   "queue full (" + std::to_string(queue_.capacity()) + " jobs waiting on " + id_ + ")");
+  }
+}
+
+void ReductionServer::on_cancel(const ase_wire::CancelRequest& c) {
+  std::lock_guard<std::mutex> lock(state_mu_);
+  auto it = cancel_flags_.find(c.job_id());
+  if (it == cancel_flags_.end()) return;  // not ours, or already finished
+  cancel_reason_[c.job_id()] = "cancelled by " + c.client_id();
+  it->second->store(true);
+}
+
+void ReductionServer::on_model(ase_wire::ModelSample&& m) {
+  try {
+    auto sys = std::make_shared<const StateSpace>(
+        wire::from_wire(m.model(), "model '" + m.model_id() + "'", options_.max_states));
+    const size_t bytes =
+        sizeof(double) * (sys->A.size() + sys->B.size() + sys->C.size() + sys->D.size());
+    std::lock_guard<std::mutex> lock(state_mu_);
+    auto old = models_.find(m.model_id());
+    if (old != models_.end()) {
+      model_bytes_ -= old->second.bytes;
+      models_.erase(old);
+    }
+    models_[m.model_id()] = CachedModel{wire::content_hash(*sys), sys, bytes, ++lru_clock_};
+    model_bytes_ += bytes;
+    while (model_bytes_ > options_.model_cache_bytes && models_.size() > 1) {
+      auto lru = models_.begin();
+      for (auto it = models_.begin(); it != models_.end(); ++it)
+        if (it->second.last_used < lru->second.last_used) lru = it;
+      model_bytes_ -= lru->second.bytes;
+      models_.erase(lru);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << id_ << ": ignored model '" << m.model_id() << "': " << e.what() << "\n";
+  }
+  watchdog_cv_.notify_all();  // wakes workers waiting for this model
+}
+
+void ReductionServer::on_announcement(const ase_wire::ServerAnnouncement& a, bool alive) {
+  std::lock_guard<std::mutex> lock(state_mu_);
+  if (alive) peers_[a.server_id()] = Clock::now();
+  else if (a.server_id() != id_) peers_.erase(a.server_id());
+}
+
+// --- workers --------------------------------------------------------------------
+
+std::shared_ptr<const StateSpace> ReductionServer::model_for(const ase_wire::JobRequest& r) {
+  if (r.has_inline_model()) {
+    return std::make_shared<const StateSpace>(
+        wire::from_wire(r.inline_model(), "job " + r.job_id() + ": inline model", options_.max_states));
+  }
+  std::unique_lock<std::mutex> lock(state_mu_);
+  // The model sample may still be in flight on its own topic: wait briefly.
+  const auto until = Clock::now() + std::chrono::seconds(5);
+  for (;;) {
+    auto it = models_.find(r.model_id());
+    if (it != models_.end()) {
+      it->second.last_used = ++lru_clock_;
+      return it->second.sys;
+    }
+    if (watchdog_cv_.wait_until(lock, until) == std::cv_status::timeout) break;
+  }
+  throw InvalidInput("unknown model_id '" + r.model_id() + "' (publish it on ase/model first: ase-client publish MODEL)");
+}
+
+void ReductionServer::worker_loop() {
+  while (auto job = queue_.pop()) run_job(*job);
+}
+
+void ReductionServer::run_job(Job& job) {
+  const ase_wire::JobRequest& r = job.request;
+  const std::string jid = r.job_id();
+  auto finish = [&](ase_wire::JobState state, const std::string& message, ase_wire::JobResult* res) {
+    ase_wire::JobResult empty;
+    ase_wire::JobResult& out = res ? *res : empty;
+    out.job_id(jid);
+    out.client_id(r.client_id());
+    out.server_id(id_);
+    out.kind(r.kind());
+    out.state(state);
+    out.message(message);
+    out.elapsed_s(std::chrono::duration<double>(Clock::now() - job.received).count());
+    publish_result(out);
+    publish_status(r, state, state == ase_wire::JOB_SUCCEEDED ? 1.0 : 0.0,
+                   state == ase_wire::JOB_SUCCEEDED ? "done" : "", message);
+    std::lock_guard<std::mutex> lock(state_mu_);
+    cancel_flags_.erase(jid);
+    deadlines_.erase(jid);
+    cancel_reason_.erase(jid);
+    finished_.emplace_back(jid, Clock::now());
+    ++jobs_done_;
+  };
+  if (job.cancel->load()) {
+    std::string why;
+    {
+      std::lock_guard<std::mutex> lock(state_mu_);
+      why = cancel_reason_[jid];
+    }
+    finish(ase_wire::JOB_CANCELLED, why.empty() ? "cancelled before it started" : why + " before it started", nullptr);
+    return;
+  }
+  const double limit = r.time_limit_s() > 0 ? r.time_limit_s() : options_.default_time_limit_s;
+  {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    deadlines_[jid] = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(limit));
+  }
+  ++running_;
+  publish_status(r, ase_wire::JOB_RUNNING, 0.0, "starting", "");
+  JobControl ctl;
+  ctl.cancel = job.cancel.get();
+  auto last = Clock::now() - std::chrono::seconds(1);
+  std::string last_stage;
+  ctl.progress = [&](double f, const std::string& stage) {
+    const auto now = Clock::now();
+    if (stage != last_stage || now - last >= std::chrono::milliseconds(200)) {
+      last = now;
+      last_stage = stage;
+      publish_status(r, ase_wire::JOB_RUNNING, std::min(1.0, std::max(0.0, f)), stage, "");
+    }
+  };
+  try {
+    const std::shared_ptr<const StateSpace> sys = model_for(r);
+    nlohmann::json doc;
+    ase_wire::JobResult res;
+    if (r.kind() == ase_wire::JOB_REDUCE) {
+      doc = run_reduce_job(*sys, wire::from_wire(r.reduce()), nullptr, &ctl);
+      if (!doc["reduced"].is_null()) {
+        res.has_reduced(true);
+        res.reduced(wire::to_wire(state_space_from_json(doc["reduced"], "result")));
+      }
+      res.hsv(doc["hsv"].get<std::vector<double>>());
+    } else {
+      doc = run_sweep_job(*sys, wire::from_wire(r.sweep()), nullptr, &ctl);
+      std::vector<ase_wire::SweepPointData> pts;
+      for (const auto& p : doc["points"]) {
+        ase_wire::SweepPointData d;
+        d.alpha(p["alpha"]);
+        d.cond_a_tilde(p["cond_A_tilde"]);
+        d.eps_c(p["eps_c"]);
+        d.rel_residual_c(p["rel_residual_c"]);
+        std::vector<double> eo, ro;
+        for (auto it = p["eps_o"].begin(); it != p["eps_o"].end(); ++it) eo.push_back(*it);
+        for (auto it = p["rel_residual_o"].begin(); it != p["rel_residual_o"].end(); ++it) ro.push_back(*it);
+        d.eps_o(eo);
+        d.rel_residual_o(ro);
+        d.lhs(p.value("lhs", 0.0));
+        d.rhs(p.value("rhs", 0.0));
+        d.error(p.value("error", std::string()));
+        pts.push_back(d);
+      }
+      res.sweep_points(pts);
+    }
+    doc["server"] = id_;
+    res.document(doc.dump());
+    --running_;
+    finish(ase_wire::JOB_SUCCEEDED, "", &res);
+  } catch (const Cancelled&) {
+    --running_;
+    std::string why;
+    {
+      std::lock_guard<std::mutex> lock(state_mu_);
+      why = cancel_reason_[jid];
+    }
+    if (why.rfind("time limit", 0) == 0) finish(ase_wire::JOB_FAILED, why, nullptr);
+    else finish(ase_wire::JOB_CANCELLED, why.empty() ? "cancelled" : why, nullptr);
+  } catch (const std::exception& e) {
+    --running_;
+    finish(ase_wire::JOB_FAILED, e.what(), nullptr);
+  }
+}
+
+void ReductionServer::watchdog_loop() {
+  auto next_announce = Clock::now();
+  std::unique_lock<std::mutex> lock(state_mu_);
+  while (!watchdog_stop_) {
+    watchdog_cv_.wait_for(lock, std::chrono::milliseconds(100));
+    if (watchdog_stop_) break;
+    const auto now = Clock::now();
+    for (const auto& [job, deadline] : deadlines_) {
+      if (now > deadline && cancel_flags_.count(job) && !cancel_flags_[job]->load()) {
+        cancel_reason_[job] = "time limit exceeded";
+        cancel_flags_[job]->store(true);
+      }
+    }
+    // Result retention: forget the oldest finished results.
+    std::vector<std::string> expire;
+    while (!finished_.empty() &&
+           (finished_.size() > options_.result_retention_count ||
+            std::chrono::duration<double>(now - finished_.front().second).count() > options_.result_retention_s)) {
+      expire.push_back(finished_.front().first);
+      finished_.pop_front();
+    }
+    if (now >= next_announce || !expire.empty()) {
+      lock.unlock();
+      for (const std::string& job : expire) {
+        ase_wire::JobResult key;
+        key.job_id(job);
+        std::lock_guard<std::mutex> w(write_mu_);
+        result_writer_->unregister_instance(&key, result_writer_->lookup_instance(&key));
+        ase_wire::JobStatus skey;
+        skey.job_id(job);
+        status_writer_->unregister_instance(&skey, status_writer_->lookup_instance(&skey));
+      }
+      if (now >= next_announce) {
+        announce();
+        next_announce = now + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double>(options_.announce_period_s));
+      }
+      lock.lock();
+    }
+  }
+}
+
+void ReductionServer::announce() {
+  ase_wire::ServerAnnouncement a;
+  a.server_id(id_);
+  a.version(kVersion);
+  a.workers(static_cast<uint32_t>(options_.workers > 0 ? options_.workers : ThreadPool::hardware_cores()));
+  a.queue_depth(static_cast<uint32_t>(queue_.size()));
+  a.queue_capacity(static_cast<uint32_t>(queue_.capacity()));
+  a.running(static_cast<uint32_t>(std::max(0, running_.load())));
+  a.jobs_done(jobs_done_.load());
+  a.capabilities({"sweep", "reduce"});
+  a.accepting(accepting_.load());
+  std::lock_guard<std::mutex> lock(write_mu_);
+  server_writer_->write(&a);
+}
+
+void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::JobState state,
+                                     double progress, const std::string& stage,
+                                     const std::string& message) {
+  ase_wire::JobStatus s;
+  s.job_id(r.job_id());
+  s.client_id(r.client_id());
+  s.server_id(id_);
+  s.state(state);
+  s.progress(progress);
+  s.stage(stage);
+  s.message(message);
+  s.sequence_number(++sequence_);
+  std::lock_guard<std::mutex> lock(write_mu_);
+  status_writer_->write(&s);
+}
+
+void ReductionServer::publish_result(ase_wire::JobResult& result) {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  result_writer_->write(&result);
+}
+
+}  // namespace ase::server

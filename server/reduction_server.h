@@ -1,0 +1,135 @@
+#pragma once
+// asered's core: DDS endpoints, the fair job queue, the worker threads, the
+// model cache and result retention. Listeners only validate and enqueue;
+// workers run the job layer (common/jobs.h). No numerics here.
+//
+// Lifecycle of a job (one terminal state each, as rclcpp_action goals):
+//   request -> QUEUED (or REJECTED: queue full, unknown kind, missing model)
+//           -> RUNNING (progress 0..1 and a stage, at most every 0.2 s)
+//           -> SUCCEEDED | FAILED (reason) | CANCELLED
+// Cancellation is cooperative: the worker's JobControl is checked inside the
+// numerics' long loops; a queued job that is cancelled never starts. A job
+// over its time limit is cancelled the same way and ends FAILED.
+//
+// Load sharing: a request names its target server; a request with no target
+// is taken by the live server with the smallest id (from the announcements),
+// so every job runs on exactly one server.
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ase.h"
+#include "dds_support.h"
+#include "fair_queue.h"
+#include "state_space.h"
+
+namespace ase::server {
+
+struct ServerOptions {
+  int domain = 0;
+  int workers = 0;              ///< <= 0: the number of cores
+  std::string profile;          ///< Fast DDS XML profile (empty: see dds_support.h)
+  std::string id;               ///< empty: asered-<host>-<pid>
+  size_t queue_capacity = 256;  ///< queued jobs beyond this are REJECTED
+  int max_states = 5000;        ///< larger models are rejected (dense O(n^3) numerics)
+  double default_time_limit_s = 3600;
+  size_t model_cache_bytes = size_t(2) << 30;  ///< LRU eviction above this
+  size_t result_retention_count = 1000;        ///< finished results kept for late fetches
+  double result_retention_s = 24 * 3600;
+  bool finish_running_on_stop = false;  ///< else running jobs are cancelled on SIGTERM
+  double announce_period_s = 1.0;
+};
+
+class ReductionServer {
+ public:
+  /// Creates the DDS entities and starts the workers. @throws dds::DdsError.
+  explicit ReductionServer(ServerOptions options);
+  ~ReductionServer();
+  ReductionServer(const ReductionServer&) = delete;
+  ReductionServer& operator=(const ReductionServer&) = delete;
+
+  /// Stops accepting, cancels (or finishes) running jobs, rejects queued ones
+  /// with "server shutting down", publishes their final status, joins every
+  /// thread and tears DDS down. Idempotent.
+  void stop();
+
+  const std::string& id() const { return id_; }
+  int workers() const { return static_cast<int>(workers_.size()); }
+  size_t cached_models() const;
+  uint64_t jobs_done() const { return jobs_done_.load(); }
+
+ private:
+  struct Job {
+    ase_wire::JobRequest request;
+    std::shared_ptr<std::atomic<bool>> cancel;
+    std::chrono::steady_clock::time_point received;
+  };
+  struct CachedModel {
+    std::string hash;
+    std::shared_ptr<const StateSpace> sys;
+    size_t bytes = 0;
+    uint64_t last_used = 0;
+  };
+  class RequestListener;
+  class CancelListener;
+  class ModelListener;
+  class ServerListener;
+
+  void on_request(ase_wire::JobRequest&& request);
+  void on_cancel(const ase_wire::CancelRequest& cancel);
+  void on_model(ase_wire::ModelSample&& model);
+  void on_announcement(const ase_wire::ServerAnnouncement& a, bool alive);
+  bool should_take(const ase_wire::JobRequest& r);
+  void worker_loop();
+  void run_job(Job& job);
+  void watchdog_loop();
+  void announce();
+  void publish_status(const ase_wire::JobRequest& r, ase_wire::JobState state, double progress,
+                      const std::string& stage, const std::string& message);
+  void publish_result(ase_wire::JobResult& result);
+  std::shared_ptr<const StateSpace> model_for(const ase_wire::JobRequest& r);
+
+  ServerOptions options_;
+  std::string id_;
+  std::unique_ptr<dds::Participant> participant_;
+  dds::fdds::DataWriter* status_writer_ = nullptr;
+  dds::fdds::DataWriter* result_writer_ = nullptr;
+  dds::fdds::DataWriter* server_writer_ = nullptr;
+  std::unique_ptr<RequestListener> request_listener_;
+  std::unique_ptr<CancelListener> cancel_listener_;
+  std::unique_ptr<ModelListener> model_listener_;
+  std::unique_ptr<ServerListener> server_listener_;
+
+  FairQueue<Job> queue_;
+  std::vector<std::thread> workers_;
+  std::thread watchdog_;
+  std::atomic<bool> accepting_{true};
+  std::atomic<bool> stopped_{false};
+  std::atomic<bool> watchdog_stop_{false};
+  std::atomic<int> running_{0};
+  std::atomic<uint64_t> jobs_done_{0};
+  std::atomic<uint64_t> sequence_{0};
+
+  std::mutex write_mu_;  // serializes DDS writes from workers and listeners
+  mutable std::mutex state_mu_;
+  std::condition_variable watchdog_cv_;
+  std::map<std::string, std::shared_ptr<std::atomic<bool>>> cancel_flags_;  // queued + running
+  std::map<std::string, std::chrono::steady_clock::time_point> deadlines_;  // running
+  std::map<std::string, std::string> cancel_reason_;
+  std::map<std::string, CachedModel> models_;
+  size_t model_bytes_ = 0;
+  uint64_t lru_clock_ = 0;
+  std::map<std::string, std::chrono::steady_clock::time_point> peers_;  // live servers
+  std::map<std::string, bool> seen_jobs_;                                  // job ids taken
+  std::deque<std::pair<std::string, std::chrono::steady_clock::time_point>> finished_;
+};
+
+}  // namespace ase::server
