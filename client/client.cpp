@@ -4,6 +4,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <unistd.h>
 
+#include <cmath>
 #include <random>
 #include <stdexcept>
 
@@ -116,7 +117,11 @@ void Client::on_server(const ase_wire::ServerAnnouncement& a, bool alive) {
 
 std::vector<ServerInfo> Client::servers(std::chrono::milliseconds wait) {
   std::unique_lock<std::mutex> lock(mu_);
-  cv_.wait_for(lock, wait, [&] { return false; });
+  // Until the first server is heard from (or `wait` passes), then a little
+  // longer to hear from the others.
+  if (cv_.wait_for(lock, wait, [&] { return !servers_.empty(); })) {
+    cv_.wait_for(lock, std::chrono::milliseconds(400), [] { return false; });
+  }
   std::vector<ServerInfo> out;
   const auto now = Clock::now();
   for (const auto& [id, entry] : servers_)
@@ -142,16 +147,20 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
     // The least loaded live server that runs this kind of job.
     std::unique_lock<std::mutex> lock(mu_);
     const std::string kind = wire::to_string(spec.kind);
+    // Least announced load; ties (announcements are periodic, so loads are
+    // often equal between them) are broken round-robin by this client's
+    // submission counter, so a burst of jobs spreads over the servers.
     auto pick = [&]() -> std::string {
-      const ServerInfo* best = nullptr;
+      std::vector<const ServerInfo*> best;
       for (const auto& [id, entry] : servers_) {
         const ServerInfo& s = entry.first;
         bool capable = false;
         for (const auto& c : s.capabilities) capable |= (c == kind);
-        if (!capable) continue;
-        if (!best || s.load() < best->load()) best = &s;
+        if (!capable || Clock::now() - entry.second > std::chrono::seconds(5)) continue;
+        if (best.empty() || s.load() < best.front()->load() - 1e-12) best = {&s};
+        else if (std::abs(s.load() - best.front()->load()) <= 1e-12) best.push_back(&s);
       }
-      return best ? best->id : std::string();
+      return best.empty() ? std::string() : best[counter_ % best.size()]->id;
     };
     cv_.wait_for(lock, server_timeout, [&] { return !pick().empty(); });
     target = pick();

@@ -69,7 +69,8 @@ class Client {
 
   const std::string& client_id() const { return options_.client_id; }
 
-  /// Live servers heard from within `wait`.
+  /// Live servers: waits up to `wait` for the first announcement, then 0.4 s
+  /// more for the others.
   std::vector<ServerInfo> servers(std::chrono::milliseconds wait);
   /// Publishes a model (transient-local) and returns its model_id (given or
   /// derived from the content hash).

@@ -300,7 +300,7 @@ int run(int argc, char** argv) {
   std::unique_ptr<ase::server::ReductionServer> local;
   if (embedded) {
     ase::server::ServerOptions so;
-    so.domain = 100 + static_cast<int>(getpid() % 100);  // private domain, loopback only
+    so.domain = 200 + static_cast<int>(getpid() % 30);  // private domain (200-229), loopback only
     so.profile = copt.profile;
     so.id = "embedded-" + std::to_string(getpid());
     local = std::make_unique<ase::server::ReductionServer>(so);
@@ -311,7 +311,7 @@ int run(int argc, char** argv) {
   const auto timeout = std::chrono::milliseconds(static_cast<long long>(timeout_s * 1000));
 
   if (command == "servers") {
-    const auto list = client.servers(std::min(timeout, std::chrono::milliseconds(2000)));
+    const auto list = client.servers(timeout);
     if (json) {
       nlohmann::json a = nlohmann::json::array();
       for (const auto& s : list)

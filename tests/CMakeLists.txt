@@ -27,10 +27,28 @@ foreach(t ${ASE_UNIT_TESTS})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
+# DDS loopback integration tests (in-process servers and clients, own domain ids).
+add_executable(dds_service_test dds_service_test.cpp)
+target_link_libraries(dds_service_test PRIVATE ase_test_support ase_server ase_client GTest::gmock GTest::gtest_main)
+ase_warnings(dds_service_test)
+gtest_discover_tests(dds_service_test DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
+# Separate processes: asered + ase-client over DDS, equal to --embedded bit
+# for bit, SIGTERM shutdown.
+add_test(NAME service_processes
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(service_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 # The command line, end to end (exit codes, JSON document, error messages).
 add_test(NAME cli_reduce_json
   COMMAND ${CMAKE_COMMAND} -DCLIENT=$<TARGET_FILE:ase-client> -DSRC=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
+set_tests_properties(cli_reduce_json PROPERTIES
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 if(ASE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

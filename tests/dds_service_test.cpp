@@ -1,0 +1,274 @@
+// DDS loopback integration tests of asered's core (ReductionServer) and
+// ase::Client: each test runs on its own domain id (150-179), loopback only.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <set>
+#include <thread>
+
+#include "client.h"
+#include "io/json.h"
+#include "jobs.h"
+#include "reduction_server.h"
+#include "test_models.h"
+
+namespace ase {
+namespace {
+
+using namespace std::chrono_literals;
+using ::testing::HasSubstr;
+using server::ReductionServer;
+using server::ServerOptions;
+
+ServerOptions server_options(int domain, const std::string& id) {
+  ServerOptions o;
+  o.domain = domain;
+  o.id = id;
+  o.workers = 2;
+  o.announce_period_s = 0.2;
+  return o;
+}
+
+Client::Options client_options(int domain, const std::string& id, const std::string& server = "") {
+  Client::Options o;
+  o.domain = domain;
+  o.client_id = id;
+  o.server = server;
+  return o;
+}
+
+JobSpec reduce_spec(const StateSpace& sys, int order) {
+  JobSpec s;
+  s.kind = ase_wire::JOB_REDUCE;
+  s.model = sys;
+  s.reduce.options.order = order;
+  return s;
+}
+
+JobSpec sweep_spec(const StateSpace& sys, int points) {
+  JobSpec s;
+  s.kind = ase_wire::JOB_SWEEP;
+  s.model = sys;
+  s.sweep.points = points;
+  return s;
+}
+
+TEST(DdsService, PublishedModelServesSeveralJobsWithResultsEqualToTheJobLayer) {
+  ReductionServer srv(server_options(150, "srv150"));
+  Client c(client_options(150, "alice"));
+  const StateSpace sys = test::random_stable_system(30, 2, 2, 17);
+  const std::string model_id = c.publish_model(sys, "rand30");
+  for (int order : {4, 8, 12}) {
+    JobSpec spec;
+    spec.kind = ase_wire::JOB_REDUCE;
+    spec.model_id = model_id;
+    spec.reduce.options.order = order;
+    const std::string job = c.submit(spec, 10s);
+    const auto out = c.wait(job, 60s);
+    ASSERT_TRUE(out.has_value());
+    ASSERT_TRUE(out->succeeded()) << out->message;
+    EXPECT_EQ(out->server_id, "srv150");
+    nlohmann::json got = nlohmann::json::parse(out->document);
+    const nlohmann::json direct = run_reduce_job(sys, spec.reduce, nullptr, nullptr);
+    // Bit for bit: the same numbers as running the job layer directly.
+    EXPECT_EQ(got["hsv"].dump(), direct["hsv"].dump());
+    EXPECT_EQ(got["reduced"].dump(), direct["reduced"].dump());
+    EXPECT_EQ(got["order"], order);
+  }
+  EXPECT_EQ(srv.cached_models(), 1u);
+}
+
+TEST(DdsService, FourAnalystsAtOnceEachGetExactlyTheirOwnTenResults) {
+  ReductionServer srv(server_options(151, "srv151"));
+  const StateSpace sys = test::random_stable_system(12, 1, 1, 3);
+  std::vector<std::set<std::string>> got(4);
+  std::vector<std::set<std::string>> submitted(4);
+  std::atomic<int> failures{0};
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 4; ++k) {
+    threads.emplace_back([&, k] {
+      Client c(client_options(151, "analyst" + std::to_string(k)));
+      std::vector<std::string> jobs;
+      for (int i = 0; i < 10; ++i) {
+        const JobSpec spec = (i % 2) ? sweep_spec(sys, 3) : reduce_spec(sys, 2 + i % 5);
+        jobs.push_back(c.submit(spec, 10s));
+        submitted[k].insert(jobs.back());
+      }
+      for (const std::string& j : jobs) {
+        const auto out = c.wait(j, 60s);
+        if (!out || !out->succeeded()) ++failures;
+        else got[k].insert(out->job_id);
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(got[k], submitted[k]) << "analyst " << k;
+    EXPECT_EQ(got[k].size(), 10u);
+  }
+  EXPECT_EQ(srv.jobs_done(), 40u);
+}
+
+TEST(DdsService, CancellationTakesEffectInsideALongJob) {
+  ReductionServer srv(server_options(152, "srv152"));
+  Client c(client_options(152, "carol"));
+  const StateSpace big = test::random_stable_system(250, 2, 2, 5);
+  JobSpec spec = sweep_spec(big, 200);
+  const std::string job = c.submit(spec, 10s);
+  std::atomic<bool> running{false};
+  std::thread watcher([&] {
+    c.wait(job, 60s, [&](double, const std::string&) { running = true; });
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!running && std::chrono::steady_clock::now() - t0 < 30s) std::this_thread::sleep_for(10ms);
+  ASSERT_TRUE(running.load());
+  c.cancel(job);
+  const auto out = c.wait(job, 30s);
+  watcher.join();
+  ASSERT_TRUE(out.has_value());
+  EXPECT_EQ(out->state, ase_wire::JOB_CANCELLED) << out->message;
+  EXPECT_THAT(out->message, HasSubstr("cancelled by carol"));
+  // The server keeps serving.
+  const auto next = c.wait(c.submit(reduce_spec(test::random_stable_system(8, 1, 1, 2), 3), 10s), 30s);
+  ASSERT_TRUE(next.has_value());
+  EXPECT_TRUE(next->succeeded());
+}
+
+TEST(DdsService, LateJoiningClientFetchesAFinishedResultByJobId) {
+  ReductionServer srv(server_options(153, "srv153"));
+  std::string job;
+  {
+    Client c(client_options(153, "dave"));
+    job = c.submit(reduce_spec(test::random_stable_system(10, 1, 1, 9), 3), 10s);
+    ASSERT_TRUE(c.wait(job, 30s)->succeeded());
+  }
+  Client later(client_options(153, "dave"));
+  const auto out = later.wait(job, 10s);
+  ASSERT_TRUE(out.has_value());
+  EXPECT_TRUE(out->succeeded());
+  EXPECT_EQ(nlohmann::json::parse(out->document)["order"], 3);
+  // Another analyst does not see dave's jobs (content filter on client_id).
+  Client other(client_options(153, "erin"));
+  EXPECT_FALSE(other.wait(job, 1500ms).has_value());
+}
+
+TEST(DdsService, BadInputEndsThatJobOnlyWithAMessageNamingTheProblem) {
+  ServerOptions so = server_options(154, "srv154");
+  so.max_states = 40;
+  ReductionServer srv(so);
+  Client c(client_options(154, "frank", "srv154"));  // named: the server itself must reject
+  StateSpace nan = test::random_stable_system(5, 1, 1, 1);
+  nan.A(2, 3) = std::nan("");
+  StateSpace shape = test::random_stable_system(5, 1, 1, 1);
+  shape.B = Eigen::MatrixXd::Ones(4, 1);
+  StateSpace unstable = test::random_stable_system(5, 1, 1, 1);
+  unstable.A = Eigen::MatrixXd::Identity(5, 5);
+  const StateSpace oversized = test::random_stable_system(60, 1, 1, 1);
+  struct Case {
+    JobSpec spec;
+    ase_wire::JobState state;
+    std::string message;
+  };
+  std::vector<Case> cases;
+  cases.push_back({reduce_spec(nan, 2), ase_wire::JOB_FAILED, "A(2,3) is NaN"});
+  cases.push_back({reduce_spec(shape, 2), ase_wire::JOB_FAILED, "B has 4 rows, A has 5"});
+  cases.push_back({reduce_spec(unstable, 2), ase_wire::JOB_FAILED, "below the number of unstable states (5)"});
+  cases.push_back({reduce_spec(oversized, 2), ase_wire::JOB_FAILED, "above this server's limit of 40"});
+  JobSpec unknown_model;
+  unknown_model.kind = ase_wire::JOB_REDUCE;
+  unknown_model.model_id = "no-such-model";
+  unknown_model.reduce.options.order = 2;
+  cases.push_back({unknown_model, ase_wire::JOB_FAILED, "unknown model_id 'no-such-model'"});
+  JobSpec synth = reduce_spec(test::random_stable_system(5, 1, 1, 1), 2);
+  synth.kind = ase_wire::JOB_SYNTHESIZE;
+  cases.push_back({synth, ase_wire::JOB_REJECTED, "'synthesize' is not supported"});
+  JobSpec no_rule = reduce_spec(test::random_stable_system(5, 1, 1, 1), 2);
+  no_rule.reduce.options.order = -3;
+  cases.push_back({no_rule, ase_wire::JOB_FAILED, "options.order must be >= 0"});
+  for (const Case& k : cases) {
+    const auto out = c.wait(c.submit(k.spec, 10s), 30s);
+    ASSERT_TRUE(out.has_value()) << k.message;
+    EXPECT_EQ(out->state, k.state) << k.message << " / got: " << out->message;
+    EXPECT_THAT(out->message, HasSubstr(k.message));
+  }
+  const auto ok = c.wait(c.submit(reduce_spec(test::random_stable_system(8, 1, 1, 4), 3), 10s), 30s);
+  ASSERT_TRUE(ok.has_value());
+  EXPECT_TRUE(ok->succeeded()) << ok->message;
+}
+
+TEST(DdsService, FullQueueRejectsAndTimeLimitFails) {
+  ServerOptions so = server_options(155, "srv155");
+  so.workers = 1;
+  so.queue_capacity = 1;
+  ReductionServer srv(so);
+  Client c(client_options(155, "gina"));
+  const StateSpace big = test::random_stable_system(200, 2, 2, 6);
+  JobSpec slow = sweep_spec(big, 100);
+  slow.time_limit_s = 0.5;
+  std::vector<std::string> jobs;
+  for (int i = 0; i < 4; ++i) jobs.push_back(c.submit(slow, 10s));
+  int rejected = 0, timed_out = 0;
+  for (const auto& j : jobs) {
+    const auto out = c.wait(j, 60s);
+    ASSERT_TRUE(out.has_value());
+    if (out->state == ase_wire::JOB_REJECTED) {
+      EXPECT_THAT(out->message, HasSubstr("queue full"));
+      ++rejected;
+    } else {
+      EXPECT_EQ(out->state, ase_wire::JOB_FAILED) << out->message;
+      EXPECT_THAT(out->message, HasSubstr("time limit"));
+      ++timed_out;
+    }
+  }
+  EXPECT_GE(rejected, 1);
+  EXPECT_GE(timed_out, 1);
+}
+
+TEST(DdsService, TwoServersShareTwentyJobsAndNoneRunsTwice) {
+  ReductionServer a(server_options(156, "srvA"));
+  ReductionServer b(server_options(156, "srvB"));
+  Client c(client_options(156, "hank"));
+  // Wait until both servers are announced.
+  for (int i = 0; i < 50 && c.servers(100ms).size() < 2; ++i) {
+  }
+  ASSERT_EQ(c.servers(100ms).size(), 2u);
+  const StateSpace sys = test::random_stable_system(10, 1, 1, 12);
+  std::vector<std::string> jobs;
+  for (int i = 0; i < 20; ++i) jobs.push_back(c.submit(reduce_spec(sys, 3), 10s));
+  std::map<std::string, int> by_server;
+  for (const auto& j : jobs) {
+    const auto out = c.wait(j, 60s);
+    ASSERT_TRUE(out.has_value());
+    ASSERT_TRUE(out->succeeded()) << out->message;
+    ++by_server[out->server_id];
+  }
+  EXPECT_EQ(a.jobs_done() + b.jobs_done(), 20u);  // none run twice
+  EXPECT_GT(by_server["srvA"], 0);
+  EXPECT_GT(by_server["srvB"], 0);
+}
+
+TEST(DdsService, A2000StateDenseModelTravelsAndIsReduced) {
+  ServerOptions so = server_options(157, "srv157");
+  so.max_states = 2000;
+  ReductionServer srv(so);
+  Client c(client_options(157, "ivan"));
+  const StateSpace sys = test::random_stable_system(2000, 2, 2, 21);
+  const std::string model_id = c.publish_model(sys, "big2000");
+  JobSpec spec;
+  spec.kind = ase_wire::JOB_REDUCE;
+  spec.model_id = model_id;
+  spec.reduce.options.order = 20;
+  const auto out = c.wait(c.submit(spec, 10s), 600s);
+  ASSERT_TRUE(out.has_value());
+  ASSERT_TRUE(out->succeeded()) << out->message;
+  const nlohmann::json doc = nlohmann::json::parse(out->document);
+  EXPECT_EQ(doc["order"], 20);
+  EXPECT_EQ(doc["hsv"].size(), 2000u);
+  EXPECT_LE(doc["hinf_error_estimate"].get<double>(), doc["error_bound"].get<double>() * (1 + 1e-6));
+}
+
+}  // namespace
+}  // namespace ase

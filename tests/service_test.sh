@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# asered and ase-client as separate processes on domain 171 (loopback only):
+# a reduction through the server equals the --embedded one bit for bit; a
+# client with no server answering fails clearly; SIGTERM ends asered with
+# exit 0 after publishing the final status of a running job.
+set -euo pipefail
+ASERED=$1
+CLIENT=$2
+SRC=$3
+DOMAIN=171
+MODEL=$SRC/examples/hammerand3.json
+tmp=$(mktemp -d)
+server_pid=""
+cleanup() { [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null || true; rm -rf "$tmp"; }
+trap cleanup EXIT
+
+# No server: a clear message and a non-zero exit within --timeout.
+if "$CLIENT" --domain $DOMAIN --timeout 1 reduce "$MODEL" --order 2 2>"$tmp/err"; then
+  echo "FAIL: reduce without a server succeeded"; exit 1
+fi
+grep -q "no asered server" "$tmp/err" || { echo "FAIL: unclear message: $(cat "$tmp/err")"; exit 1; }
+
+"$ASERED" --domain $DOMAIN --id proc-server --workers 2 2>"$tmp/server.log" &
+server_pid=$!
+
+"$CLIENT" --domain $DOMAIN --json reduce "$MODEL" --order 2 --alpha 1000 > "$tmp/remote.json"
+"$CLIENT" --embedded --json reduce "$MODEL" --order 2 --alpha 1000 > "$tmp/embedded.json"
+# Identical documents except the server's name.
+grep -v '"server"' "$tmp/remote.json" > "$tmp/a"
+grep -v '"server"' "$tmp/embedded.json" > "$tmp/b"
+cmp -s "$tmp/a" "$tmp/b" || { echo "FAIL: remote and embedded results differ"; diff "$tmp/a" "$tmp/b" | head; exit 1; }
+grep -q '"server": "proc-server"' "$tmp/remote.json" || { echo "FAIL: not run on proc-server"; exit 1; }
+
+# Publish a model once and refer to it by id.
+"$CLIENT" --domain $DOMAIN servers > "$tmp/servers.txt" || true
+grep -q proc-server "$tmp/servers.txt" || { echo "FAIL: server not listed: $(cat "$tmp/servers.txt")"; cat "$tmp/server.log"; exit 1; }
+
+# A long job is running when SIGTERM arrives: the client sees a terminal state.
+python3 - "$tmp/big.json" <<'PY'
+import json, random, sys
+random.seed(4)
+n = 220
+A = [[(-1.0 - i * 0.05 if i == j else random.gauss(0, 0.01)) for j in range(n)] for i in range(n)]
+B = [[random.gauss(0, 1)] for _ in range(n)]
+C = [[random.gauss(0, 1) for _ in range(n)]]
+json.dump({"format": "ase-model/1", "name": "big", "state_space": {"A": A, "B": B, "C": C}}, open(sys.argv[1], "w"))
+PY
+set +e
+"$CLIENT" --domain $DOMAIN sweep "$tmp/big.json" --points 400 2>"$tmp/long.err" >/dev/null &
+client_pid=$!
+sleep 3
+kill -TERM "$server_pid"
+wait "$server_pid"; server_rc=$?
+server_pid=""
+wait "$client_pid"; client_rc=$?
+set -e
+[ $server_rc -eq 0 ] || { echo "FAIL: asered exited $server_rc"; cat "$tmp/server.log"; exit 1; }
+[ $client_rc -ne 0 ] || { echo "FAIL: the interrupted job reported success"; exit 1; }
+grep -q -E "cancelled.*shutting down|shutting down" "$tmp/long.err" || { echo "FAIL: client saw: $(cat "$tmp/long.err")"; exit 1; }
+grep -q "stopping" "$tmp/server.log" || { echo "FAIL: no clean stop in the log"; exit 1; }
+echo "service_processes: 1 passed, 0 failed"
