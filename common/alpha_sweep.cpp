@@ -70,7 +70,7 @@ AlphaPoint sweep_point(const StateSpace& sys, const std::vector<StateSpace>& out
   // (the split is then only an orthogonal change of basis); in the Schur
   // coordinates of the stable part otherwise.
   const LyapunovResidual rc =
-      whole ? residual_in_original_coordinates(ts.sys.A, sp.V_s, gc.W, ts.sys.B,
+      whole ? residual_in_original_coordinates(ts.sys.A, sp.V_s, gc.L, ts.sys.B,
                                                LyapunovForm::kControllability)
             : gc.residual;
   pt.eps_c = rc.eps;
@@ -82,7 +82,7 @@ AlphaPoint sweep_point(const StateSpace& sys, const std::vector<StateSpace>& out
         observability_gramian(sp.schur_s, sp.T_s, sp.C_s.middleRows(row, p), o.lyapunov,
                               /*residual=*/!whole);
     const LyapunovResidual ro =
-        whole ? residual_in_original_coordinates(ts.sys.A, sp.V_s, go.W,
+        whole ? residual_in_original_coordinates(ts.sys.A, sp.V_s, go.L,
                                                  C_all.middleRows(row, p),
                                                  LyapunovForm::kObservability)
               : go.residual;

@@ -144,9 +144,9 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
     // [H] eqs 76-77 in the recast coordinates when the model is stable.
     LyapunovResidual rc = g.residual_c, ro = g.residual_o;
     if (nu == 0) {
-      rc = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.W_c, ts.sys.B,
+      rc = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.L_c, ts.sys.B,
                                             LyapunovForm::kControllability);
-      ro = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.W_o, ts.sys.C,
+      ro = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.L_o, ts.sys.C,
                                             LyapunovForm::kObservability);
     }
     res.diagnostics.eps_c = rc.eps;

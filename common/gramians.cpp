@@ -75,14 +75,15 @@ GramianFactor observability_gramian(const lapack::RealSchur& schur,
 
 LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& U,
-                                                  const Eigen::Ref<const Eigen::MatrixXd>& W_s,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& L_s,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& G,
                                                   LyapunovForm form) {
-  const Eigen::MatrixXd W = U * W_s * U.transpose();
+  const Eigen::MatrixXd UL = U * L_s;
+  const Eigen::MatrixXd W = UL * UL.transpose();
   const Eigen::MatrixXd Q = form == LyapunovForm::kControllability
                                 ? Eigen::MatrixXd(G * G.transpose())
                                 : Eigen::MatrixXd(G.transpose() * G);
-  return lyapunov_residual(A, 0.5 * (W + W.transpose()), Q, form);
+  return lyapunov_residual(A, W, Q, form);
 }
 
 GramianResult compute_gramians(const lapack::RealSchur& schur,

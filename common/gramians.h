@@ -60,13 +60,13 @@ GramianFactor observability_gramian(const lapack::RealSchur& schur,
                                     LyapunovMethod method = LyapunovMethod::kHammarling,
                                     bool residual = true);
 
-/// Residual of a Gramian W_s computed in Schur coordinates (A = U T U^T),
-/// evaluated in the ORIGINAL coordinates of A, as the paper's eps of eqs 76-77
-/// is: W = U W_s U^T and Q = G G^T (controllability, G n x m) or G^T G
-/// (observability, G p x n). Costs 4 GEMMs.
+/// Residual of a Gramian W_s = L_s L_s^T computed in Schur coordinates
+/// (A = U T U^T), evaluated in the ORIGINAL coordinates of A, as the paper's
+/// eps of eqs 76-77 is: W = (U L_s)(U L_s)^T and Q = G G^T (controllability,
+/// G n x m) or G^T G (observability, G p x n). Costs 3 GEMMs.
 LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& U,
-                                                  const Eigen::Ref<const Eigen::MatrixXd>& W_s,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& L_s,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& G,
                                                   LyapunovForm form);
 

@@ -182,3 +182,49 @@ Eigen::VectorXd singular_values(const Eigen::Ref<const Eigen::MatrixXd>& M) {
 Svd svd(const Eigen::Ref<const Eigen::MatrixXd>& M) { return gesdd(M, 'S'); }
 
 }  // namespace ase::lapack
+
+extern "C" void dgeqrf_(const int* m, const int* n, double* a, const int* lda, double* tau,
+                        double* work, const int* lwork, int* info);
+
+namespace ase::lapack {
+
+Eigen::MatrixXd qr_r(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const int m = static_cast<int>(M.rows()), n = static_cast<int>(M.cols());
+  const int k = std::min(m, n);
+  if (k == 0) return Eigen::MatrixXd::Zero(k, n);
+  Eigen::MatrixXd a = M;
+  std::vector<double> tau(k);
+  int info = 0, lwork = -1;
+  double wq = 0;
+  dgeqrf_(&m, &n, a.data(), &m, tau.data(), &wq, &lwork, &info);
+  check_info("DGEQRF", info);
+  lwork = std::max(1, static_cast<int>(wq));
+  std::vector<double> work(lwork);
+  dgeqrf_(&m, &n, a.data(), &m, tau.data(), work.data(), &lwork, &info);
+  check_info("DGEQRF", info);
+  return a.topRows(k).triangularView<Eigen::Upper>();
+}
+
+}  // namespace ase::lapack
+
+extern "C" void dtpqrt_(const int* m, const int* n, const int* l, const int* nb, double* a,
+                        const int* lda, double* b, const int* ldb, double* t, const int* ldt,
+                        double* work, int* info);
+
+namespace ase::lapack {
+
+void triangular_pair_qr(Eigen::MatrixXd& A, Eigen::MatrixXd& B) {
+  const int n = static_cast<int>(A.rows());
+  if (A.cols() != n || B.rows() != n || B.cols() != n) {
+    throw InvalidInput("triangular_pair_qr: A and B must be n x n");
+  }
+  if (n == 0) return;
+  const int nb = std::min(n, 64);
+  std::vector<double> t(static_cast<size_t>(nb) * n), work(static_cast<size_t>(nb) * n);
+  int info = 0;
+  dtpqrt_(&n, &n, &n, &nb, A.data(), &n, B.data(), &n, t.data(), &nb, work.data(), &info);
+  check_info("DTPQRT", info);
+  A = A.triangularView<Eigen::Upper>();
+}
+
+}  // namespace ase::lapack

@@ -58,3 +58,20 @@ struct Svd {
 Svd svd(const Eigen::Ref<const Eigen::MatrixXd>& M);
 
 }  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// The upper triangular (or trapezoidal) R of a QR factorization M = Q R,
+/// min(m, n) x n (DGEQRF, blocked Householder). O(m n^2).
+Eigen::MatrixXd qr_r(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+}  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// R of the QR factorization of [A; B] for A and B both n x n upper
+/// triangular (DTPQRT with L = M = N): R^T R = A^T A + B^T B. Overwrites A with
+/// R. About (2/3) n^3 flops instead of (10/3) n^3 for a dense QR of [A; B].
+void triangular_pair_qr(Eigen::MatrixXd& A, Eigen::MatrixXd& B);
+
+}  // namespace ase::lapack

@@ -13,8 +13,9 @@
 //   Cholesky factor when Q = G G^T (or G^T G) is given by a factor, as SLICOT
 //   SB03OD/SB03OT do: the factor is computed directly, never the product, so
 //   tiny Gramian eigenvalues (and Hankel singular values) keep their relative
-//   accuracy. O(n^3): a 1- or 2-row Sylvester solve (DTRSYL) and a rank-s
-//   Givens update of the triangular right-hand-side factor per Schur block.
+//   accuracy. O(n^3): a thin triangular solve and a Givens update of the
+//   right-hand-side factor per eigenvalue (complex arithmetic for the 2x2
+//   blocks, as Hammarling 1982 sec. 5 treats complex eigenvalues).
 
 #include <Eigen/Dense>
 
@@ -48,7 +49,18 @@ Eigen::MatrixXd solve_lyapunov(const Eigen::Ref<const Eigen::MatrixXd>& A,
 Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
                                 const Eigen::Ref<const Eigen::MatrixXd>& G, LyapunovForm form);
 
-/// The kernel of lyapunov_factor, exposed for tests: for T upper
+/// The kernel of lyapunov_factor: for T upper quasi-triangular in Schur
+/// canonical form and stable, and R0 (k x n), the real n x n factor F with
+///   T^T Y + Y T = -R0^T R0,   Y = F F^T,
+/// by Hammarling's method in complex arithmetic (each 2x2 block is
+/// triangularized by a 2x2 unitary, so every step is a well-conditioned 1x1
+/// step). O(n^3): per step a thin triangular solve against the trailing T
+/// (panelled GEMVs) and a Givens fold of one new row into the right-hand-side
+/// factor, whose row count stays min(k, n).
+Eigen::MatrixXd hammarling_factor(const Eigen::Ref<const Eigen::MatrixXd>& T,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& R0);
+
+/// For tests: for T upper
 /// quasi-triangular in Schur canonical form and stable, and R0 (k x n), returns
 /// the upper triangular U with  T^T (U^T U) + (U^T U) T = -R0^T R0.
 Eigen::MatrixXd hammarling_upper(const Eigen::Ref<const Eigen::MatrixXd>& T,

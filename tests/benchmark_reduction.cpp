@@ -23,6 +23,12 @@
 //   BM_*_ISS12A                   the NICONET ISS12A model (n = 1412, m = p = 3);
 //                                 skipped with an error when the data is absent
 //
+// Counters: n; hsv1 (sigma_1); res_c / res_o, the scale-invariant relative
+// Lyapunov residuals ||A W + W A^T + Q||_F / (2 ||A||_F ||W||_F + ||Q||_F)
+// (about n * eps when the Gramian is right: speed is only worth reporting
+// together with them); for BT also order (of the reduced model) and err_bound
+// (2 * sum of the truncated HSVs).
+//
 // Random test models (deterministic): for size n, std::mt19937 seeded with
 // kSeed + n (so a model does not depend on which benchmarks ran before it):
 //   A = Q (D + N) Q^T, where
@@ -166,32 +172,42 @@ void run_schur(benchmark::State& state, const ase::StateSpace& sys) {
 
 void run_gramians_shared(benchmark::State& state, const ase::StateSpace& sys,
                          ase::LyapunovMethod method) {
-  double hsv1 = 0;
+  double hsv1 = 0, res_c = 0, res_o = 0;
   for (auto _ : state) {
     const ase::lapack::RealSchur schur = ase::lapack::real_schur(sys.A);
     ase::GramianResult g = ase::compute_gramians(schur, sys.A, sys.B, sys.C, method);
     benchmark::DoNotOptimize(g.hsv.data());
     benchmark::ClobberMemory();
     hsv1 = g.hsv.size() ? g.hsv(0) : 0.0;
+    res_c = g.residual_c.relative;
+    res_o = g.residual_o.relative;
   }
   state.counters["n"] = sys.n();
   state.counters["hsv1"] = hsv1;
+  // Scale-invariant Lyapunov residuals (about n * eps for a backward-stable
+  // solve): a fast but wrong Gramian shows up here.
+  state.counters["res_c"] = res_c;
+  state.counters["res_o"] = res_o;
 }
 
 void run_balanced_truncation(benchmark::State& state, const ase::StateSpace& sys) {
   const ase::BalancedTruncationOptions o = bt_options();
   int order = 0;
-  double bound = 0;
+  double bound = 0, res_c = 0, res_o = 0;
   for (auto _ : state) {
     ase::BalancedTruncationResult r = ase::balanced_truncation(sys, o);
     benchmark::DoNotOptimize(r.reduced.A.data());
     benchmark::ClobberMemory();
     order = r.order;
     bound = r.error_bound;
+    res_c = r.diagnostics.rel_residual_c;
+    res_o = r.diagnostics.rel_residual_o;
   }
   state.counters["n"] = sys.n();
   state.counters["order"] = order;
-  state.counters["err_bound"] = bound;
+  state.counters["err_bound"] = bound;  // 2 * sum of the truncated HSVs
+  state.counters["res_c"] = res_c;
+  state.counters["res_o"] = res_o;
 }
 
 void run_two_dense_solves(benchmark::State& state, const ase::StateSpace& sys) {

@@ -97,6 +97,40 @@ TEST(Lyapunov, HammarlingKeepsTinyGramianEigenvaluesThatBartelsStewartLoses) {
   }
 }
 
+TEST(Lyapunov, HammarlingStaysAccurateForNearlyRealNonNormalComplexPairs) {
+  // 2x2 Schur blocks [a b; c a] with |b| >> |c| and a tiny imaginary part
+  // sqrt(-bc): the real 2x2 step (Y11 and its Cholesky factor) loses many
+  // digits here; the complex formulation keeps the residual at round-off.
+  const int blocks = 30;
+  const int n = 2 * blocks + 1;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> U01(0.0, 1.0);
+  for (int k = 0; k < blocks; ++k) {
+    const double a = -std::pow(10.0, 2 * U01(rng)), b = std::pow(10.0, 3 * U01(rng)),
+                 c = -std::pow(10.0, -6 * U01(rng));
+    A(2 * k, 2 * k) = a;
+    A(2 * k + 1, 2 * k + 1) = a;
+    A(2 * k, 2 * k + 1) = b;
+    A(2 * k + 1, 2 * k) = c;
+  }
+  A(n - 1, n - 1) = -3;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 2; j < n; ++j) A(i, j) = 0.3 * (U01(rng) - 0.5);
+  const Eigen::MatrixXd B = test::gaussian(n, 1, rng);
+  const auto schur = lapack::real_schur(A);
+  const Eigen::MatrixXd L = lyapunov_factor(schur, B, LyapunovForm::kControllability);
+  const Eigen::MatrixXd X = L * L.transpose();
+  const LyapunovResidual r =
+      lyapunov_residual(A, X, B * B.transpose(), LyapunovForm::kControllability);
+  EXPECT_LT(r.relative, 100 * n * eps());
+  const Eigen::MatrixXd Xbs = solve_lyapunov(schur, B * B.transpose(), LyapunovForm::kControllability);
+  EXPECT_LT(rel(X, Xbs), 1e-10);
+  const Eigen::MatrixXd Lo = lyapunov_factor(schur, B.transpose(), LyapunovForm::kObservability);
+  EXPECT_LT(lyapunov_residual(A, Lo * Lo.transpose(), B * B.transpose(), LyapunovForm::kObservability).relative,
+            100 * n * eps());
+}
+
 TEST(Lyapunov, MatchesSlicotSB03ODExample) {
   ASE_REQUIRE_DATA("slicot/SB03OD.dat");
   // SB03OD with DICO = 'C', TRANS = 'N' solves A^T X + X A = -B^T B, X = U^T U.
