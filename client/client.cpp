@@ -138,6 +138,9 @@ std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
   m.client_id(options_.client_id);
   m.model(wire::to_wire(sys));
   if (model_writer_->write(&m) != true) throw std::runtime_error("publish_model: the DDS write failed");
+  // Reliable: wait until every matched server has acknowledged the sample, so
+  // a job submitted next finds the model in the server's cache.
+  model_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(30, 0));
   return model_id;
 }
 

@@ -40,12 +40,13 @@ void check_shapes(const lapack::RealSchur& schur, const Eigen::Ref<const Eigen::
 GramianFactor controllability_gramian(const lapack::RealSchur& schur,
                                       const Eigen::Ref<const Eigen::MatrixXd>& A,
                                       const Eigen::Ref<const Eigen::MatrixXd>& B,
-                                      LyapunovMethod method, bool residual) {
+                                      LyapunovMethod method, bool residual,
+                                      const JobControl* ctl) {
   check_shapes(schur, A, B.rows(), B.cols(), true);
   GramianFactor g;
   const Eigen::MatrixXd BBt = B * B.transpose();
   if (method == LyapunovMethod::kHammarling) {
-    g.L = lyapunov_factor(schur, B, LyapunovForm::kControllability);
+    g.L = lyapunov_factor(schur, B, LyapunovForm::kControllability, ctl);
     g.W = g.L * g.L.transpose();
   } else {
     g.W = solve_lyapunov(schur, BBt, LyapunovForm::kControllability);
@@ -58,12 +59,13 @@ GramianFactor controllability_gramian(const lapack::RealSchur& schur,
 GramianFactor observability_gramian(const lapack::RealSchur& schur,
                                     const Eigen::Ref<const Eigen::MatrixXd>& A,
                                     const Eigen::Ref<const Eigen::MatrixXd>& C,
-                                    LyapunovMethod method, bool residual) {
+                                    LyapunovMethod method, bool residual,
+                                    const JobControl* ctl) {
   check_shapes(schur, A, C.rows(), C.cols(), false);
   GramianFactor g;
   const Eigen::MatrixXd CtC = C.transpose() * C;
   if (method == LyapunovMethod::kHammarling) {
-    g.L = lyapunov_factor(schur, C, LyapunovForm::kObservability);
+    g.L = lyapunov_factor(schur, C, LyapunovForm::kObservability, ctl);
     g.W = g.L * g.L.transpose();
   } else {
     g.W = solve_lyapunov(schur, CtC, LyapunovForm::kObservability);
@@ -92,9 +94,9 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
                                const Eigen::Ref<const Eigen::MatrixXd>& C, LyapunovMethod method,
                                const JobControl* ctl, bool residuals) {
   if (ctl) ctl->check("controllability Gramian");
-  GramianFactor c = controllability_gramian(schur, A, B, method, residuals);
+  GramianFactor c = controllability_gramian(schur, A, B, method, residuals, ctl);
   if (ctl) ctl->check("observability Gramian");
-  GramianFactor o = observability_gramian(schur, A, C, method, residuals);
+  GramianFactor o = observability_gramian(schur, A, C, method, residuals, ctl);
   if (ctl) ctl->check("Hankel singular values");
   GramianResult g;
   g.L_c = std::move(c.L);

@@ -52,13 +52,13 @@ GramianFactor controllability_gramian(const lapack::RealSchur& schur,
                                       const Eigen::Ref<const Eigen::MatrixXd>& A,
                                       const Eigen::Ref<const Eigen::MatrixXd>& B,
                                       LyapunovMethod method = LyapunovMethod::kHammarling,
-                                      bool residual = true);
+                                      bool residual = true, const JobControl* ctl = nullptr);
 /// Observability Gramian of (A, C): A^T W + W A + C^T C = 0.
 GramianFactor observability_gramian(const lapack::RealSchur& schur,
                                     const Eigen::Ref<const Eigen::MatrixXd>& A,
                                     const Eigen::Ref<const Eigen::MatrixXd>& C,
                                     LyapunovMethod method = LyapunovMethod::kHammarling,
-                                    bool residual = true);
+                                    bool residual = true, const JobControl* ctl = nullptr);
 
 /// Residual of a Gramian W_s = L_s L_s^T computed in Schur coordinates
 /// (A = U T U^T), evaluated in the ORIGINAL coordinates of A, as the paper's

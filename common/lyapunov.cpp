@@ -142,7 +142,8 @@ void givens_rows_complex(RowMatrixC& R, int i, int k, int c) {
 // real double eigenvalue.) Returns the real n x n factor F with
 // F F^T = Y,  T^T Y + Y T = -R0^T R0.
 Eigen::MatrixXd hammarling_factor(const Eigen::Ref<const Eigen::MatrixXd>& T,
-                                  const Eigen::Ref<const Eigen::MatrixXd>& R0) {
+                                  const Eigen::Ref<const Eigen::MatrixXd>& R0,
+                                  const JobControl* ctl) {
   const int n = static_cast<int>(T.rows());
   if (T.cols() != n || R0.cols() != n) {
     throw InvalidInput("hammarling_upper: T must be n x n and R0 k x n");
@@ -207,7 +208,12 @@ Eigen::MatrixXd hammarling_factor(const Eigen::Ref<const Eigen::MatrixXd>& T,
   };
 
   int j = 0;
+  int since_check = 0;
   while (j < n) {
+    if (ctl && ++since_check >= 32) {
+      since_check = 0;
+      ctl->check("Hammarling's method");
+    }
     const bool block = j + 1 < n && T(j + 1, j) != 0.0;
     if (!block) {
       const Eigen::RowVectorXcd t12 = T.block(j, j + 1, 1, n - j - 1).cast<cd>();
@@ -291,7 +297,8 @@ Eigen::MatrixXd hammarling_upper(const Eigen::Ref<const Eigen::MatrixXd>& T,
 }
 
 Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
-                                const Eigen::Ref<const Eigen::MatrixXd>& G, LyapunovForm form) {
+                                const Eigen::Ref<const Eigen::MatrixXd>& G, LyapunovForm form,
+                                const JobControl* ctl) {
   check_square_schur(schur, "lyapunov_factor");
   const Eigen::Index n = schur.T.rows();
   const double abscissa = spectral_abscissa(schur);
@@ -309,7 +316,7 @@ Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
       throw InvalidInput(os.str());
     }
     // T^T Y + Y T = -(G U)^T (G U),  Y = Uh^T Uh,  X = (U Uh^T)(U Uh^T)^T.
-    return U * hammarling_factor(schur.T, G * U);
+    return U * hammarling_factor(schur.T, G * U, ctl);
   }
   if (G.rows() != n) {
     std::ostringstream os;
@@ -321,7 +328,7 @@ Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
   // T_flip^T (P Y P) + (P Y P) T_flip = -(G^T U P)^T (G^T U P).
   const Eigen::MatrixXd T_flip = schur.T.transpose().colwise().reverse().rowwise().reverse();
   const Eigen::MatrixXd R0 = (G.transpose() * U).rowwise().reverse();
-  const Eigen::MatrixXd F = hammarling_factor(T_flip, R0);
+  const Eigen::MatrixXd F = hammarling_factor(T_flip, R0, ctl);
   // Y = P F F^T P  =>  X = (U P F)(U P F)^T.
   return U.rowwise().reverse() * F;
 }

@@ -19,6 +19,7 @@
 
 #include <Eigen/Dense>
 
+#include "job_control.h"
 #include "lapack.h"
 
 namespace ase {
@@ -46,8 +47,11 @@ Eigen::MatrixXd solve_lyapunov(const Eigen::Ref<const Eigen::MatrixXd>& A,
 ///         message gives the largest real part).
 /// Cost: O(n^3) given the Schur form (about n^3/3 flops in level-2 kernels plus
 ///       two n^3 GEMMs for the back-transformation).
+/// `ctl` (optional) is checked every 32 eigenvalues: cancellation takes
+/// effect inside the solve, not only between solves.
 Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
-                                const Eigen::Ref<const Eigen::MatrixXd>& G, LyapunovForm form);
+                                const Eigen::Ref<const Eigen::MatrixXd>& G, LyapunovForm form,
+                                const JobControl* ctl = nullptr);
 
 /// The kernel of lyapunov_factor: for T upper quasi-triangular in Schur
 /// canonical form and stable, and R0 (k x n), the real n x n factor F with
@@ -58,7 +62,8 @@ Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
 /// (panelled GEMVs) and a Givens fold of one new row into the right-hand-side
 /// factor, whose row count stays min(k, n).
 Eigen::MatrixXd hammarling_factor(const Eigen::Ref<const Eigen::MatrixXd>& T,
-                                  const Eigen::Ref<const Eigen::MatrixXd>& R0);
+                                  const Eigen::Ref<const Eigen::MatrixXd>& R0,
+                                  const JobControl* ctl = nullptr);
 
 /// For tests: for T upper
 /// quasi-triangular in Schur canonical form and stable, and R0 (k x n), returns

@@ -87,7 +87,15 @@ fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth) {
   q.resource_limits().max_instances = 0;
   q.resource_limits().max_samples_per_instance = 0;
   q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000);
-  q.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;  // large samples are fragmented
+  // Content filters (client_id) are evaluated on the reader side only. With
+  // writer-side filtering, Fast DDS 2.9 spins on "Cannot add RTPS submessage
+  // ... Buffer too small" when a filtered reader joins late while a large
+  // (fragmented) sample for another client is in the history (measured here).
+  q.writer_resource_limits().reader_filters_allocation =
+      eprosima::fastrtps::ResourceLimitedContainerConfig::fixed_size_configuration(0);
+  // Default (synchronous) publish mode: measured here to carry 32 MB samples;
+  // ASYNCHRONOUS mode made the server spin on "Buffer too small" errors when a
+  // reader of a large fragmented sample died (client killed mid-job).
   return q;
 }
 

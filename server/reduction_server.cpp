@@ -293,15 +293,18 @@ void ReductionServer::run_job(Job& job) {
     out.state(state);
     out.message(message);
     out.elapsed_s(std::chrono::duration<double>(Clock::now() - job.received).count());
+    {
+      // Book-keeping first, so anyone who has seen the result sees it counted.
+      std::lock_guard<std::mutex> lock(state_mu_);
+      cancel_flags_.erase(jid);
+      deadlines_.erase(jid);
+      cancel_reason_.erase(jid);
+      finished_.emplace_back(jid, Clock::now());
+      ++jobs_done_;
+    }
     publish_result(out);
     publish_status(r, state, state == ase_wire::JOB_SUCCEEDED ? 1.0 : 0.0,
                    state == ase_wire::JOB_SUCCEEDED ? "done" : "", message);
-    std::lock_guard<std::mutex> lock(state_mu_);
-    cancel_flags_.erase(jid);
-    deadlines_.erase(jid);
-    cancel_reason_.erase(jid);
-    finished_.emplace_back(jid, Clock::now());
-    ++jobs_done_;
   };
   if (job.cancel->load()) {
     std::string why;
@@ -395,6 +398,18 @@ void ReductionServer::watchdog_loop() {
         cancel_flags_[job]->store(true);
       }
     }
+    // Heartbeat: a running job's status is republished at least every 0.5 s,
+    // even while its numerics sit in one long LAPACK call.
+    lock.unlock();
+    std::vector<LastStatus> beats;
+    {
+      std::lock_guard<std::mutex> w(write_mu_);
+      for (auto& [job, ls] : last_running_)
+        if (now - ls.at >= std::chrono::milliseconds(450)) beats.push_back(ls);
+    }
+    for (const LastStatus& b : beats)
+      publish_status(b.request, ase_wire::JOB_RUNNING, b.progress, b.stage, "", /*heartbeat=*/true);
+    lock.lock();
     // Result retention: forget the oldest finished results.
     std::vector<std::string> expire;
     while (!finished_.empty() &&
@@ -441,7 +456,7 @@ void ReductionServer::announce() {
 
 void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::JobState state,
                                      double progress, const std::string& stage,
-                                     const std::string& message) {
+                                     const std::string& message, bool heartbeat) {
   ase_wire::JobStatus s;
   s.job_id(r.job_id());
   s.client_id(r.client_id());
@@ -450,8 +465,20 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   s.progress(progress);
   s.stage(stage);
   s.message(message);
-  s.sequence_number(++sequence_);
+  // write_mu_ also guards last_running_, so a heartbeat can never be written
+  // after the job's terminal status.
   std::lock_guard<std::mutex> lock(write_mu_);
+  if (state == ase_wire::JOB_RUNNING) {
+    auto it = last_running_.find(r.job_id());
+    if (heartbeat && it == last_running_.end()) return;  // finished meanwhile
+    if (it == last_running_.end()) it = last_running_.emplace(r.job_id(), LastStatus{r, 0, "", {}}).first;
+    it->second.progress = progress;
+    it->second.stage = stage;
+    it->second.at = Clock::now();
+  } else {
+    last_running_.erase(r.job_id());
+  }
+  s.sequence_number(++sequence_);
   status_writer_->write(&s);
 }
 

@@ -49,6 +49,8 @@ struct ServerOptions {
 };
 
 class ReductionServer {
+  using Clock = std::chrono::steady_clock;
+
  public:
   /// Creates the DDS entities and starts the workers. @throws dds::DdsError.
   explicit ReductionServer(ServerOptions options);
@@ -93,7 +95,8 @@ class ReductionServer {
   void watchdog_loop();
   void announce();
   void publish_status(const ase_wire::JobRequest& r, ase_wire::JobState state, double progress,
-                      const std::string& stage, const std::string& message);
+                      const std::string& stage, const std::string& message,
+                      bool heartbeat = false);
   void publish_result(ase_wire::JobResult& result);
   std::shared_ptr<const StateSpace> model_for(const ase_wire::JobRequest& r);
 
@@ -124,6 +127,13 @@ class ReductionServer {
   std::map<std::string, std::shared_ptr<std::atomic<bool>>> cancel_flags_;  // queued + running
   std::map<std::string, std::chrono::steady_clock::time_point> deadlines_;  // running
   std::map<std::string, std::string> cancel_reason_;
+  struct LastStatus {
+    ase_wire::JobRequest request;
+    double progress = 0;
+    std::string stage;
+    Clock::time_point at;
+  };
+  std::map<std::string, LastStatus> last_running_;  // guarded by write_mu_ (0.5 s heartbeat)
   std::map<std::string, CachedModel> models_;
   size_t model_bytes_ = 0;
   uint64_t lru_clock_ = 0;

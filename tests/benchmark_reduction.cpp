@@ -1,6 +1,6 @@
 // Google Benchmark program for the dense Gramian / balanced-truncation path.
 //
-//   build/tests/ase_benchmark                        # everything (a few minutes on 2 cores)
+//   build/tests/ase_benchmark                        # everything (about 2 minutes on 2 cores)
 //   build/tests/ase_benchmark --benchmark_filter=BM_BalancedTruncation
 //
 // What is measured (all times are wall-clock per call; the model is built
@@ -20,8 +20,11 @@
 //   BM_SolveLyapunovGivenSchur/n  one Bartels-Stewart solve (B B^T) on a given Schur form
 //   BM_Cond2/n                    cond2(A) (DGESDD, values only), which
 //                                 balanced_truncation computes for its diagnostics
-//   BM_*_ISS12A                   the NICONET ISS12A model (n = 1412, m = p = 3);
-//                                 skipped with an error when the data is absent
+//   BM_*_ISS12A                   the NICONET ISS12A model (n = 1412, m = p = 3):
+//                                 Schur, GramiansShared, BalancedTruncation,
+//                                 TwoDenseLyapunovSolves, LyapunovFactorGivenSchur,
+//                                 SolveLyapunovGivenSchur; skipped with an error
+//                                 when the data is absent
 //
 // Counters: n; hsv1 (sigma_1); res_c / res_o, the scale-invariant relative
 // Lyapunov residuals ||A W + W A^T + Q||_F / (2 ||A||_F ||W||_F + ||Q||_F)
@@ -46,8 +49,9 @@
 // so the matrices are reproducible with libstdc++, which Debian uses.)
 //
 // BLAS threads are set to 2 at start (ase::lapack::set_blas_threads) and
-// reported in the context. Eigen's own products (the GEMMs in the library code)
-// run on one thread; LAPACK (DGEES, DTRSYL3, DGESDD) uses OpenBLAS's threads.
+// reported in the context. LAPACK (DGEES, DTRSYL3, DGESDD) uses OpenBLAS's
+// threads; Eigen's large products do too when ase_core is built with
+// EIGEN_USE_BLAS (the context says "eigen_use_blas"), else they run on one thread.
 
 #include <benchmark/benchmark.h>
 
@@ -255,8 +259,7 @@ void BM_TwoDenseLyapunovSolves(benchmark::State& state) {
   run_two_dense_solves(state, random_model(static_cast<int>(state.range(0))));
 }
 
-void BM_LyapunovFactorGivenSchur(benchmark::State& state) {
-  const ase::StateSpace& sys = random_model(static_cast<int>(state.range(0)));
+void run_factor_given_schur(benchmark::State& state, const ase::StateSpace& sys) {
   const ase::lapack::RealSchur schur = ase::lapack::real_schur(sys.A);
   for (auto _ : state) {
     Eigen::MatrixXd L = ase::lyapunov_factor(schur, sys.B, ase::LyapunovForm::kControllability);
@@ -266,8 +269,7 @@ void BM_LyapunovFactorGivenSchur(benchmark::State& state) {
   state.counters["n"] = sys.n();
 }
 
-void BM_SolveLyapunovGivenSchur(benchmark::State& state) {
-  const ase::StateSpace& sys = random_model(static_cast<int>(state.range(0)));
+void run_solve_given_schur(benchmark::State& state, const ase::StateSpace& sys) {
   const ase::lapack::RealSchur schur = ase::lapack::real_schur(sys.A);
   const Eigen::MatrixXd BBt = sys.B * sys.B.transpose();
   for (auto _ : state) {
@@ -276,6 +278,14 @@ void BM_SolveLyapunovGivenSchur(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   state.counters["n"] = sys.n();
+}
+
+void BM_LyapunovFactorGivenSchur(benchmark::State& state) {
+  run_factor_given_schur(state, random_model(static_cast<int>(state.range(0))));
+}
+
+void BM_SolveLyapunovGivenSchur(benchmark::State& state) {
+  run_solve_given_schur(state, random_model(static_cast<int>(state.range(0))));
 }
 
 void BM_Cond2(benchmark::State& state) {
@@ -309,6 +319,14 @@ void BM_TwoDenseLyapunovSolves_ISS12A(benchmark::State& state) {
   if (const ase::StateSpace* sys = iss12a(state)) run_two_dense_solves(state, *sys);
 }
 
+void BM_LyapunovFactorGivenSchur_ISS12A(benchmark::State& state) {
+  if (const ase::StateSpace* sys = iss12a(state)) run_factor_given_schur(state, *sys);
+}
+
+void BM_SolveLyapunovGivenSchur_ISS12A(benchmark::State& state) {
+  if (const ase::StateSpace* sys = iss12a(state)) run_solve_given_schur(state, *sys);
+}
+
 void register_sized(const char* name, void (*fn)(benchmark::State&)) {
   for (int n : {200, 500, 1000, 2000}) {
     benchmark::RegisterBenchmark(name, fn)
@@ -332,6 +350,11 @@ int main(int argc, char** argv) {
   ase::lapack::set_blas_threads(kBlasThreads);
   benchmark::AddCustomContext("blas_threads", std::to_string(ase::lapack::blas_threads()));
   benchmark::AddCustomContext("eigen_threads", std::to_string(Eigen::nbThreads()));
+#ifdef EIGEN_USE_BLAS
+  benchmark::AddCustomContext("eigen_use_blas", "yes");
+#else
+  benchmark::AddCustomContext("eigen_use_blas", "no");
+#endif
   benchmark::AddCustomContext(
       "model", "A = Q (D + N) Q^T, mt19937 seed " + std::to_string(kSeed) +
                    " + n, Re(lambda) in [-100, -0.1], ~1/3 of states in complex pairs, B n x 2, C 2 x n");
@@ -352,6 +375,8 @@ int main(int argc, char** argv) {
   register_iss("BM_GramiansShared_ISS12A", BM_GramiansShared_ISS12A);
   register_iss("BM_BalancedTruncation_ISS12A", BM_BalancedTruncation_ISS12A);
   register_iss("BM_TwoDenseLyapunovSolves_ISS12A", BM_TwoDenseLyapunovSolves_ISS12A);
+  register_iss("BM_LyapunovFactorGivenSchur_ISS12A", BM_LyapunovFactorGivenSchur_ISS12A);
+  register_iss("BM_SolveLyapunovGivenSchur_ISS12A", BM_SolveLyapunovGivenSchur_ISS12A);
 
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

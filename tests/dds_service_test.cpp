@@ -137,6 +137,25 @@ TEST(DdsService, CancellationTakesEffectInsideALongJob) {
   EXPECT_TRUE(next->succeeded());
 }
 
+TEST(DdsService, RunningJobsReportProgressAtLeastTwiceASecond) {
+  ReductionServer srv(server_options(158, "srv158"));
+  Client c(client_options(158, "judy"));
+  const StateSpace big = test::random_stable_system(900, 2, 2, 8);
+  std::vector<std::chrono::steady_clock::time_point> beats;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto out = c.wait(c.submit(reduce_spec(big, 10), 10s), 300s,
+                          [&](double, const std::string&) { beats.push_back(std::chrono::steady_clock::now()); });
+  ASSERT_TRUE(out.has_value());
+  ASSERT_TRUE(out->succeeded()) << out->message;
+  ASSERT_GE(beats.size(), 2u);
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // No gap between consecutive RUNNING statuses above 0.5 s (+ scheduling slack).
+  double worst = 0;
+  for (size_t i = 1; i < beats.size(); ++i)
+    worst = std::max(worst, std::chrono::duration<double>(beats[i] - beats[i - 1]).count());
+  EXPECT_LT(worst, 0.9) << beats.size() << " statuses in " << elapsed << " s";
+}
+
 TEST(DdsService, LateJoiningClientFetchesAFinishedResultByJobId) {
   ReductionServer srv(server_options(153, "srv153"));
   std::string job;

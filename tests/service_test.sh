@@ -36,6 +36,7 @@ grep -q '"server": "proc-server"' "$tmp/remote.json" || { echo "FAIL: not run on
 grep -q proc-server "$tmp/servers.txt" || { echo "FAIL: server not listed: $(cat "$tmp/servers.txt")"; cat "$tmp/server.log"; exit 1; }
 
 # A long job is running when SIGTERM arrives: the client sees a terminal state.
+# (The model is also used first for a client killed mid-job.)
 python3 - "$tmp/big.json" <<'PY'
 import json, random, sys
 random.seed(4)
@@ -45,6 +46,15 @@ B = [[random.gauss(0, 1)] for _ in range(n)]
 C = [[random.gauss(0, 1) for _ in range(n)]]
 json.dump({"format": "ase-model/1", "name": "big", "state_space": {"A": A, "B": B, "C": C}}, open(sys.argv[1], "w"))
 PY
+# A client killed mid-job: the server finishes (or drops) it and keeps serving.
+"$CLIENT" --domain $DOMAIN --client-id doomed sweep "$tmp/big.json" --points 40 >/dev/null 2>&1 &
+doomed=$!
+sleep 2
+kill -KILL "$doomed" 2>/dev/null || true
+wait "$doomed" 2>/dev/null || true
+"$CLIENT" --domain $DOMAIN --json reduce "$MODEL" --order 1 > "$tmp/after_kill.json"
+grep -q '"order": 1' "$tmp/after_kill.json" || { echo "FAIL: server stopped serving after a client was killed"; exit 1; }
+
 set +e
 "$CLIENT" --domain $DOMAIN sweep "$tmp/big.json" --points 400 2>"$tmp/long.err" >/dev/null &
 client_pid=$!
