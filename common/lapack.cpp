@@ -10,9 +10,6 @@ typedef int (*dgees_select_t)(const double*, const double*);
 void dgees_(const char* jobvs, const char* sort, dgees_select_t select, const int* n, double* a,
             const int* lda, int* sdim, double* wr, double* wi, double* vs, const int* ldvs,
             double* work, const int* lwork, int* bwork, int* info);
-void dtrsyl_(const char* trana, const char* tranb, const int* isgn, const int* m, const int* n,
-             const double* a, const int* lda, const double* b, const int* ldb, double* c,
-             const int* ldc, double* scale, int* info);
 void dtrsyl3_(const char* trana, const char* tranb, const int* isgn, const int* m, const int* n,
               const double* a, const int* lda, const double* b, const int* ldb, double* c,
               const int* ldc, double* scale, int* iwork, const int* liwork, double* swork,
@@ -106,26 +103,6 @@ double trsyl(char trans_a, char trans_b, int isgn, const Eigen::Ref<const Eigen:
     throw NumericalError(
         "trsyl: DTRSYL3 reports (nearly) common eigenvalues of op(A) and -isgn*op(B): the "
         "Sylvester/Lyapunov equation is singular or nearly so (is A stable?)");
-  }
-  return scale;
-}
-
-double trsyl_unblocked(char trans_a, char trans_b, int isgn,
-                       const Eigen::Ref<const Eigen::MatrixXd>& A,
-                       const Eigen::Ref<const Eigen::MatrixXd>& B, Eigen::Ref<Eigen::MatrixXd> C) {
-  const int m = static_cast<int>(C.rows()), n = static_cast<int>(C.cols());
-  if (m == 0 || n == 0) return 1.0;
-  const int lda = static_cast<int>(A.outerStride()), ldb = static_cast<int>(B.outerStride());
-  const int ldc = static_cast<int>(C.outerStride());
-  double scale = 1.0;
-  int info = 0;
-  dtrsyl_(&trans_a, &trans_b, &isgn, &m, &n, A.data(), &lda, B.data(), &ldb, C.data(), &ldc,
-          &scale, &info);
-  check_info("DTRSYL", info);
-  if (info == 1) {
-    throw NumericalError(
-        "trsyl_unblocked: DTRSYL reports (nearly) common eigenvalues: the equation is singular "
-        "or nearly so (is A stable?)");
   }
   return scale;
 }

@@ -32,12 +32,6 @@ RealSchur real_schur(const Eigen::Ref<const Eigen::MatrixXd>& A,
 double trsyl(char trans_a, char trans_b, int isgn, const Eigen::Ref<const Eigen::MatrixXd>& A,
              const Eigen::Ref<const Eigen::MatrixXd>& B, Eigen::Ref<Eigen::MatrixXd> C);
 
-/// Same as trsyl but with the unblocked DTRSYL: for the thin (1 or 2 row)
-/// right-hand sides of Hammarling's method, where DTRSYL3's blocking does not pay.
-double trsyl_unblocked(char trans_a, char trans_b, int isgn,
-                       const Eigen::Ref<const Eigen::MatrixXd>& A,
-                       const Eigen::Ref<const Eigen::MatrixXd>& B, Eigen::Ref<Eigen::MatrixXd> C);
-
 /// Number of threads OpenBLAS may use in the calling process (all callers).
 /// The thread pool sets this so that workers x BLAS threads <= cores.
 void set_blas_threads(int threads);
