@@ -16,32 +16,6 @@ namespace ase {
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
-class Client::Listener : public fdds::DataReaderListener {
- public:
-  enum class Kind { kStatus, kResult, kServer };
-  Listener(Client* c, Kind k) : c_(c), k_(k) {}
-  void on_data_available(fdds::DataReader* reader) override {
-    fdds::SampleInfo info;
-    if (k_ == Kind::kStatus) {
-      ase_wire::JobStatus s;
-      while (reader->take_next_sample(&s, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
-        if (info.valid_data) c_->on_status(s);
-    } else if (k_ == Kind::kResult) {
-      ase_wire::JobResult r;
-      while (reader->take_next_sample(&r, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
-        if (info.valid_data) c_->on_result(std::move(r));
-    } else {
-      ase_wire::ServerAnnouncement a;
-      while (reader->take_next_sample(&a, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
-        if (info.valid_data) c_->on_server(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE);
-    }
-  }
-
- private:
-  Client* c_;
-  Kind k_;
-};
-
 namespace {
 std::string default_client_id() {
   const char* user = std::getenv("USER");
@@ -58,9 +32,14 @@ Client::Client(Options options) : options_(std::move(options)) {
   request_writer_ = participant_->writer(dds::kTopicRequest);
   cancel_writer_ = participant_->writer(dds::kTopicCancel);
   model_writer_ = participant_->writer(dds::kTopicModel);
-  status_listener_ = std::make_unique<Listener>(this, Listener::Kind::kStatus);
-  result_listener_ = std::make_unique<Listener>(this, Listener::Kind::kResult);
-  server_listener_ = std::make_unique<Listener>(this, Listener::Kind::kServer);
+  status_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::JobStatus>>(
+      [this](ase_wire::JobStatus&& s, const fdds::SampleInfo&) { on_status(s); });
+  result_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::JobResult>>(
+      [this](ase_wire::JobResult&& r, const fdds::SampleInfo&) { on_result(std::move(r)); });
+  server_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::ServerAnnouncement>>(
+      [this](ase_wire::ServerAnnouncement&& a, const fdds::SampleInfo& info) {
+        on_server(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE);
+      });
   participant_->reader(participant_->client_filter(dds::kTopicStatus, options_.client_id),
                        status_listener_.get());
   participant_->reader(participant_->client_filter(dds::kTopicResult, options_.client_id),

@@ -21,6 +21,7 @@
 
 namespace eprosima::fastdds::dds {
 class DataWriter;
+class DataReaderListener;
 }
 
 namespace ase {
@@ -87,7 +88,6 @@ class Client {
   std::optional<ase_wire::JobStatus> status(const std::string& job_id, std::chrono::milliseconds wait);
 
  private:
-  class Listener;
   void on_status(const ase_wire::JobStatus& s);
   void on_result(ase_wire::JobResult&& r);
   void on_server(const ase_wire::ServerAnnouncement& a, bool alive);
@@ -98,7 +98,8 @@ class Client {
   eprosima::fastdds::dds::DataWriter* request_writer_ = nullptr;
   eprosima::fastdds::dds::DataWriter* cancel_writer_ = nullptr;
   eprosima::fastdds::dds::DataWriter* model_writer_ = nullptr;
-  std::unique_ptr<Listener> status_listener_, result_listener_, server_listener_;
+  std::unique_ptr<eprosima::fastdds::dds::DataReaderListener> status_listener_, result_listener_,
+      server_listener_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::map<std::string, ase_wire::JobStatus> status_;

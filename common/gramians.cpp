@@ -35,6 +35,27 @@ void check_shapes(const lapack::RealSchur& schur, const Eigen::Ref<const Eigen::
   }
 }
 
+// One kernel for both Gramians: G is B (n x m, controllability) or C
+// (p x n, observability).
+GramianFactor gramian(const lapack::RealSchur& schur, const Eigen::Ref<const Eigen::MatrixXd>& A,
+                      const Eigen::Ref<const Eigen::MatrixXd>& G, LyapunovForm form,
+                      LyapunovMethod method, bool residual, const JobControl* ctl) {
+  const bool input = form == LyapunovForm::kControllability;
+  check_shapes(schur, A, G.rows(), G.cols(), input);
+  GramianFactor g;
+  const Eigen::MatrixXd Q = input ? Eigen::MatrixXd(G * G.transpose())
+                                  : Eigen::MatrixXd(G.transpose() * G);
+  if (method == LyapunovMethod::kHammarling) {
+    g.L = lyapunov_factor(schur, G, form, ctl);
+    g.W = g.L * g.L.transpose();
+  } else {
+    g.W = solve_lyapunov(schur, Q, form);
+    g.L = psd_factor(g.W);
+  }
+  if (residual) g.residual = lyapunov_residual(A, g.W, Q, form);
+  return g;
+}
+
 }  // namespace
 
 GramianFactor controllability_gramian(const lapack::RealSchur& schur,
@@ -42,18 +63,7 @@ GramianFactor controllability_gramian(const lapack::RealSchur& schur,
                                       const Eigen::Ref<const Eigen::MatrixXd>& B,
                                       LyapunovMethod method, bool residual,
                                       const JobControl* ctl) {
-  check_shapes(schur, A, B.rows(), B.cols(), true);
-  GramianFactor g;
-  const Eigen::MatrixXd BBt = B * B.transpose();
-  if (method == LyapunovMethod::kHammarling) {
-    g.L = lyapunov_factor(schur, B, LyapunovForm::kControllability, ctl);
-    g.W = g.L * g.L.transpose();
-  } else {
-    g.W = solve_lyapunov(schur, BBt, LyapunovForm::kControllability);
-    g.L = psd_factor(g.W);
-  }
-  if (residual) g.residual = lyapunov_residual(A, g.W, BBt, LyapunovForm::kControllability);
-  return g;
+  return gramian(schur, A, B, LyapunovForm::kControllability, method, residual, ctl);
 }
 
 GramianFactor observability_gramian(const lapack::RealSchur& schur,
@@ -61,18 +71,7 @@ GramianFactor observability_gramian(const lapack::RealSchur& schur,
                                     const Eigen::Ref<const Eigen::MatrixXd>& C,
                                     LyapunovMethod method, bool residual,
                                     const JobControl* ctl) {
-  check_shapes(schur, A, C.rows(), C.cols(), false);
-  GramianFactor g;
-  const Eigen::MatrixXd CtC = C.transpose() * C;
-  if (method == LyapunovMethod::kHammarling) {
-    g.L = lyapunov_factor(schur, C, LyapunovForm::kObservability, ctl);
-    g.W = g.L * g.L.transpose();
-  } else {
-    g.W = solve_lyapunov(schur, CtC, LyapunovForm::kObservability);
-    g.L = psd_factor(g.W);
-  }
-  if (residual) g.residual = lyapunov_residual(A, g.W, CtC, LyapunovForm::kObservability);
-  return g;
+  return gramian(schur, A, C, LyapunovForm::kObservability, method, residual, ctl);
 }
 
 LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,

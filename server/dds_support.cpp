@@ -70,22 +70,29 @@ fdds::DomainParticipantQos loopback_qos() {
   return qos;
 }
 
-}  // namespace
-
-fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth) {
-  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+// Reliability, durability, history and resource limits, shared by the writer
+// and reader QoS of a topic.
+template <class Qos>
+void set_common_qos(Qos& q, const std::string& topic, int depth) {
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind =
       transient_local(topic) ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   if (keep_last_one(topic)) {
     q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    q.history().depth = topic == kTopicResult ? result_depth : 1;
+    q.history().depth = depth;
   } else {
     q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
   }
   q.resource_limits().max_samples = 0;  // <= 0: unlimited
   q.resource_limits().max_instances = 0;
   q.resource_limits().max_samples_per_instance = 0;
+}
+
+}  // namespace
+
+fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth) {
+  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+  set_common_qos(q, topic, topic == kTopicResult ? result_depth : 1);
   q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000);
   // Content filters (client_id) are evaluated on the reader side only. With
   // writer-side filtering, Fast DDS 2.9 spins on "Cannot add RTPS submessage
@@ -101,18 +108,7 @@ fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth) {
 
 fdds::DataReaderQos reader_qos(const std::string& topic) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
-  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  q.durability().kind =
-      transient_local(topic) ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
-  if (keep_last_one(topic)) {
-    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    q.history().depth = 1;
-  } else {
-    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
-  }
-  q.resource_limits().max_samples = 0;
-  q.resource_limits().max_instances = 0;
-  q.resource_limits().max_samples_per_instance = 0;
+  set_common_qos(q, topic, 1);
   return q;
 }
 

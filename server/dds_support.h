@@ -18,6 +18,10 @@
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include <functional>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -50,6 +54,25 @@ void check(const ReturnCode_t& rc, const std::string& what);
 /// 100 ms heartbeats; no instance limits.
 fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth = 1);
 fdds::DataReaderQos reader_qos(const std::string& topic);
+
+/// A listener that takes every available sample of type Sample and hands it
+/// to `on_sample(sample, info)`; no work of its own on the DDS thread.
+template <class Sample>
+class TakeAllListener : public fdds::DataReaderListener {
+ public:
+  using Handler = std::function<void(Sample&&, const fdds::SampleInfo&)>;
+  explicit TakeAllListener(Handler on_sample) : on_sample_(std::move(on_sample)) {}
+  void on_data_available(fdds::DataReader* reader) override {
+    Sample sample;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) on_sample_(std::move(sample), info);
+    }
+  }
+
+ private:
+  Handler on_sample_;
+};
 
 class Participant {
  public:

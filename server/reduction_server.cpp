@@ -28,69 +28,6 @@ std::string default_id() {
 }
 }  // namespace
 
-// --- listeners: take samples and hand them over; no numerics here ----------
-
-class ReductionServer::RequestListener : public fdds::DataReaderListener {
- public:
-  explicit RequestListener(ReductionServer* s) : s_(s) {}
-  void on_data_available(fdds::DataReader* reader) override {
-    ase_wire::JobRequest req;
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&req, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) s_->on_request(std::move(req));
-    }
-  }
-
- private:
-  ReductionServer* s_;
-};
-
-class ReductionServer::CancelListener : public fdds::DataReaderListener {
- public:
-  explicit CancelListener(ReductionServer* s) : s_(s) {}
-  void on_data_available(fdds::DataReader* reader) override {
-    ase_wire::CancelRequest c;
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&c, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) s_->on_cancel(c);
-    }
-  }
-
- private:
-  ReductionServer* s_;
-};
-
-class ReductionServer::ModelListener : public fdds::DataReaderListener {
- public:
-  explicit ModelListener(ReductionServer* s) : s_(s) {}
-  void on_data_available(fdds::DataReader* reader) override {
-    ase_wire::ModelSample m;
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) s_->on_model(std::move(m));
-    }
-  }
-
- private:
-  ReductionServer* s_;
-};
-
-class ReductionServer::ServerListener : public fdds::DataReaderListener {
- public:
-  explicit ServerListener(ReductionServer* s) : s_(s) {}
-  void on_data_available(fdds::DataReader* reader) override {
-    ase_wire::ServerAnnouncement a;
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&a, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      const bool alive = info.valid_data && info.instance_state == fdds::ALIVE_INSTANCE_STATE;
-      if (info.valid_data) s_->on_announcement(a, alive && a.accepting());
-    }
-  }
-
- private:
-  ReductionServer* s_;
-};
-
 // --- lifecycle ----------------------------------------------------------------
 
 ReductionServer::ReductionServer(ServerOptions options)
@@ -103,10 +40,17 @@ ReductionServer::ReductionServer(ServerOptions options)
   status_writer_ = participant_->writer(dds::kTopicStatus);
   result_writer_ = participant_->writer(dds::kTopicResult);
   server_writer_ = participant_->writer(dds::kTopicServer);
-  request_listener_ = std::make_unique<RequestListener>(this);
-  cancel_listener_ = std::make_unique<CancelListener>(this);
-  model_listener_ = std::make_unique<ModelListener>(this);
-  server_listener_ = std::make_unique<ServerListener>(this);
+  // Listeners only hand samples over (no numerics on DDS threads).
+  request_listener_ = std::make_unique<RequestListener>(
+      [this](ase_wire::JobRequest&& r, const fdds::SampleInfo&) { on_request(std::move(r)); });
+  cancel_listener_ = std::make_unique<CancelListener>(
+      [this](ase_wire::CancelRequest&& c, const fdds::SampleInfo&) { on_cancel(c); });
+  model_listener_ = std::make_unique<ModelListener>(
+      [this](ase_wire::ModelSample&& m, const fdds::SampleInfo&) { on_model(std::move(m)); });
+  server_listener_ = std::make_unique<ServerListener>(
+      [this](ase_wire::ServerAnnouncement&& a, const fdds::SampleInfo& info) {
+        on_announcement(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE && a.accepting());
+      });
   {
     std::lock_guard<std::mutex> lock(state_mu_);
     peers_[id_] = Clock::now();

@@ -80,10 +80,10 @@ class ReductionServer {
     size_t bytes = 0;
     uint64_t last_used = 0;
   };
-  class RequestListener;
-  class CancelListener;
-  class ModelListener;
-  class ServerListener;
+  using RequestListener = dds::TakeAllListener<ase_wire::JobRequest>;
+  using CancelListener = dds::TakeAllListener<ase_wire::CancelRequest>;
+  using ModelListener = dds::TakeAllListener<ase_wire::ModelSample>;
+  using ServerListener = dds::TakeAllListener<ase_wire::ServerAnnouncement>;
 
   void on_request(ase_wire::JobRequest&& request);
   void on_cancel(const ase_wire::CancelRequest& cancel);
