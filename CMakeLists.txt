@@ -36,6 +36,11 @@ add_library(ase_core
   common/alpha_sweep.cpp
   common/thread_pool.cpp
   common/jobs.cpp
+  common/aero_strip.cpp
+  common/rfa.cpp
+  common/ase_model.cpp
+  common/wing_generator.cpp
+  common/flutter.cpp
   common/io/json.cpp
   common/io/mat.cpp
   common/io/model_file.cpp

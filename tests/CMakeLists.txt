@@ -19,6 +19,7 @@ set(ASE_UNIT_TESTS
   alpha_sweep_test
   io_test
   reference_data_test
+  ase_model_test
 )
 foreach(t ${ASE_UNIT_TESTS})
   add_executable(${t} ${t}.cpp)

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "state_space.h"
+#include "wing_generator.h"
 
 namespace ase::test {
 
@@ -55,15 +56,8 @@ inline StateSpace random_stable_system(int n, int m, int p, unsigned seed, doubl
 }
 
 /// The three-state example of [H] eqs 79-84 (displacement output).
-inline StateSpace hammerand3() {
-  Eigen::MatrixXd A(3, 3), B(3, 1), C(1, 3);
-  A << 0, 1, 0, -5.9409e7, -13233.2, -1.1526e6, 0, 1, -6821.76;  // eq 79
-  B << 0, -1.4939e9, 0;                                          // eq 80
-  C << 1, 0, 0;                                                  // eq 83
-  return make_state_space(A, B, C, Eigen::MatrixXd(),
-                          {StateKind::kDisplacement, StateKind::kVelocity, StateKind::kLag},
-                          OutputKind::kDisplacement);
-}
+// [H] eqs 79-80, 83: the three-state wing (displacement output).
+inline StateSpace hammerand3() { return hammerand_three_state(); }
 
 inline double eps() { return std::numeric_limits<double>::epsilon(); }
 
