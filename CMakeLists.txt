@@ -44,6 +44,7 @@ add_library(ase_core
   common/io/json.cpp
   common/io/mat.cpp
   common/io/model_file.cpp
+  common/io/ase_json.cpp
 )
 target_include_directories(ase_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_features(ase_core PUBLIC cxx_std_17)

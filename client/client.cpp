@@ -123,6 +123,23 @@ std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
   return model_id;
 }
 
+std::string Client::publish_model(const AseModel& model, std::string model_id) {
+  model.validate("publish_model");
+  const StateSpace sys = assemble(model);
+  const std::string hash = wire::content_hash(model);
+  if (model_id.empty()) model_id = (model.name.empty() ? "ase" : model.name) + "-" + hash;
+  ase_wire::ModelSample m;
+  m.model_id(model_id);
+  m.content_hash(hash);
+  m.client_id(options_.client_id);
+  m.model(wire::to_wire(sys));
+  m.is_ase(true);
+  m.ase(wire::to_wire(model));
+  if (model_writer_->write(&m) != true) throw std::runtime_error("publish_model: the DDS write failed");
+  model_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(30, 0));
+  return model_id;
+}
+
 std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server_timeout) {
   std::string target = options_.server;
   if (target.empty()) {
@@ -168,6 +185,9 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
   r.model_id(spec.model_id);
   r.has_inline_model(spec.model.has_value());
   if (spec.model) r.inline_model(wire::to_wire(*spec.model));
+  r.has_inline_ase(spec.ase.has_value());
+  if (spec.ase) r.inline_ase(wire::to_wire(*spec.ase));
+  r.analyze(wire::to_wire(spec.analyze));
   r.reduce(wire::to_wire(spec.reduce));
   r.sweep(wire::to_wire(spec.sweep));
   r.time_limit_s(spec.time_limit_s);

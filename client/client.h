@@ -51,8 +51,10 @@ struct JobSpec {
   ase_wire::JobKind kind = ase_wire::JOB_REDUCE;
   std::string model_id;               ///< a published model, or
   std::optional<StateSpace> model;    ///< a model sent inline
+  std::optional<AseModel> ase;        ///< an ASE model sent inline (analyze needs one)
   ReduceJob reduce;
   AlphaSweepOptions sweep;
+  FlutterOptions analyze;
   double time_limit_s = 0;
 };
 
@@ -76,6 +78,9 @@ class Client {
   /// Publishes a model (transient-local) and returns its model_id (given or
   /// derived from the content hash).
   std::string publish_model(const StateSpace& sys, std::string model_id = "");
+  /// Publishes an ASE model (its ingredients and, for sweep and reduce jobs
+  /// by id, the state space at its nominal flight condition).
+  std::string publish_model(const AseModel& model, std::string model_id = "");
   /// Submits a job to the named server or the least loaded live one.
   /// @throws std::runtime_error naming the timeout when no server answers.
   std::string submit(const JobSpec& spec, std::chrono::milliseconds server_timeout);

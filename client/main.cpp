@@ -9,6 +9,12 @@
 //     reduce MODEL (--order R | --hsv-tol T | --error-bound E) [--alpha A|auto]
 //                  [--method eig|sqrt|bfsqrt|spa] [--stability-boundary X]
 //                  [--lyapunov hammarling|bartels-stewart] [-o OUT]
+//     analyze MODEL --sweep V|q --from A --to B [--points K]
+//   local (no server):
+//     generate KIND [--params FILE.json] [--modes N] [--lags L] [--lag-values LIST]
+//                   [--velocity V | --q Q] [--output-kind K] [--form hammerand|nasa]
+//                   [--gust] [--gaf TABLE] -o MODEL
+//     rfa TABLE [--lags L | --lag-values LIST] [--fixed-lags] [-o RFA.json]
 //
 // --embedded starts an in-process asered on a private domain (loopback only)
 // and talks to it over DDS like any other client. Exit status: 0 when the job
@@ -33,7 +39,11 @@
 
 #include "client.h"
 #include "errors.h"
+#include "io/ase_json.h"
+#include "io/json.h"
 #include "io/model_file.h"
+#include "time_scaling.h"
+#include "wing_generator.h"
 #include "jobs.h"
 #include "reduction_server.h"
 #include "thread_pool.h"
@@ -56,7 +66,35 @@ const char* kUsage =
     "               [--lyapunov hammarling|bartels-stewart] [--no-sensitivity]\n"
     "  reduce MODEL (--order R | --hsv-tol T | --error-bound E) [--alpha A|auto]\n"
     "               [--method eig|sqrt|bfsqrt|spa] [--stability-boundary X]\n"
-    "               [--lyapunov hammarling|bartels-stewart] [-o OUT]\n";
+    "               [--lyapunov hammarling|bartels-stewart] [-o OUT]\n"
+    "  analyze MODEL --sweep V|q --from A --to B [--points K]\n"
+    "               flutter and root locus of an ASE model (ase-aeroelastic/1)\n"
+    "  generate KIND [--params FILE.json] [--modes N] [--lags L] [--lag-values LIST]\n"
+    "               [--velocity V | --q Q] [--output-kind K] [--form hammerand|nasa]\n"
+    "               [--gust] [--gaf TABLE.json|.mat] -o MODEL     (local, no server)\n"
+    "               KIND: hammerand3 goland wing40 s4t120; see generate --help\n"
+    "  rfa TABLE [--lags L | --lag-values LIST] [--fixed-lags] [-o RFA.json]\n"
+    "               Roger fit of a GAF table (ase-gaf/1 .json or .mat)   (local)\n"
+    "MODEL files: ase-model/1 or ase-aeroelastic/1 (.json) or .mat; an ASE model\n"
+    "is assembled at its nominal flight condition for sweep and reduce.\n";
+
+const char* kGenerateHelp =
+    "usage: ase-client generate KIND [options] -o MODEL\n"
+    "  KIND        hammerand3 ([H] eqs 79-84, a state space), goland (default 5 modes\n"
+    "              incl. the flap mode, 2 lags), wing40 (8 modes, 3 lags: 40 states),\n"
+    "              s4t120 (30 modes, 2 lags, 3 flaps, 8 sensors: 120 states)\n"
+    "  --form F    hammerand: the flap is a structural DOF on an actuator spring\n"
+    "              ([H] eqs 17-24); nasa: the flap is driven by [N] eq 27's actuator,\n"
+    "              with a Dryden gust (eq 28) and its noise input ([N] App. A);\n"
+    "              --modes then counts elastic modes only (goland --modes 5 --lags 2\n"
+    "              --form nasa is [N]'s 25-state plant)\n"
+    "  --modes N   modal coordinates kept      --lags L   aerodynamic lags (RFA)\n"
+    "  --lag-values a,b,..  explicit lags (default: optimized, Tiffany-Adams start)\n"
+    "  --velocity V  nominal speed, m/s (100)  --q Q  nominal dynamic pressure, Pa\n"
+    "              (with --q alone, V = sqrt(2 q / rho))\n"
+    "  --output-kind displacement|velocity|acceleration (acceleration)\n"
+    "  --gust      add the Dryden gust input to the hammerand form\n"
+    "  --gaf FILE  also write the tabulated GAFs (ase-gaf/1 .json or .mat)\n";
 
 double to_double(const std::string& flag, const std::string& v) {
   char* end = nullptr;
@@ -187,6 +225,8 @@ void progress_bar(double f, const std::string& stage) {
   std::fflush(stderr);
 }
 
+void print_analyze_text(const nlohmann::json& r);
+
 int report(const ase::JobOutcome& o, bool json, const std::string& command, const std::string& out_path) {
   if (isatty(2)) std::fprintf(stderr, "\r%80s\r", "");
   if (!o.succeeded()) {
@@ -201,10 +241,197 @@ int report(const ase::JobOutcome& o, bool json, const std::string& command, cons
     std::cout << result.dump(2) << "\n";
   } else if (kind == "sweep") {
     print_sweep_text(result);
+  } else if (kind == "analyze") {
+    print_analyze_text(result);
   } else {
     print_reduce_text(result);
     if (!out_path.empty()) std::cout << "wrote " << out_path << "\n";
   }
+  return 0;
+}
+
+void print_analyze_text(const nlohmann::json& r) {
+  const auto& m = r["model"];
+  std::cout << "model        " << m["name"].get<std::string>() << "  (" << m["form"].get<std::string>()
+            << " form, " << m["modes"] << " modes, " << m["states"] << " states)\n";
+  const auto& sw = r["sweep"];
+  const bool by_v = sw["variable"] == "V";
+  std::cout << "sweep        " << (by_v ? "V" : "q") << " from " << fmt(sw["from"]) << " to " << fmt(sw["to"])
+            << (by_v ? " m/s" : " Pa") << ", " << sw["points"] << " points"
+            << (by_v ? ", rho = " + fmt(r["density"]) + " kg/m^3" : ", V = " + fmt(r["velocity"]) + " m/s") << "\n";
+  if (r["flutter"].is_null()) {
+    std::cout << "flutter      none in the range" << (r["unstable_at_start"].get<bool>() ? " (unstable at the start)" : "")
+              << "\n";
+  } else {
+    const auto& f = r["flutter"];
+    std::cout << "flutter      " << (f["divergence"].get<bool>() ? "divergence" : "flutter") << " at V = "
+              << fmt(f["speed"]) << " m/s, q = " << fmt(f["dynamic_pressure"]) << " Pa, omega = "
+              << fmt(f["frequency"]) << " rad/s\n";
+  }
+  // Root-locus table: frequency / damping of the first tracked branches.
+  const auto& pts = r["points"];
+  if (pts.empty()) return;
+  const size_t nb = std::min<size_t>(4, pts[0]["modes"].size());
+  std::printf("%12s %12s", by_v ? "V (m/s)" : "q (Pa)", "max Re");
+  for (size_t b = 0; b < nb; ++b) std::printf("   branch%zu w, zeta  ", b + 1);
+  std::printf("\n");
+  for (const auto& p : pts) {
+    std::printf("%12.6g %12.4g", p["value"].get<double>(), p["max_real"].get<double>());
+    for (size_t b = 0; b < nb; ++b)
+      std::printf("  %9.4g %9.4f", p["modes"][b]["frequency"].get<double>(), p["modes"][b]["damping"].get<double>());
+    std::printf("\n");
+  }
+}
+
+std::vector<double> parse_list(const std::string& flag, const std::string& v) {
+  std::vector<double> out;
+  for (const auto& s : split(v, ',')) out.push_back(to_double(flag, s));
+  if (out.empty()) throw Usage(flag + ": empty list");
+  return out;
+}
+
+nlohmann::json fit_summary(const std::vector<double>& lags, const ase::RfaFitReport& f) {
+  return {{"lags", lags},
+          {"fit_error", {{"modes", f.modes}, {"controls", f.controls}, {"gusts", f.gusts}, {"overall", f.overall}}},
+          {"fit_rms", {{"modes", f.modes_rms}, {"controls", f.controls_rms}, {"gusts", f.gusts_rms}}}};
+}
+
+int run_generate(Args& args, bool json) {
+  if (!args.empty() && (args.peek() == "--help" || args.peek() == "-h")) {
+    std::cout << kGenerateHelp << ase::wing_override_help();
+    return 0;
+  }
+  if (args.empty()) throw Usage("generate: no KIND given");
+  const std::string kind = args.next();
+  std::string out, params_path, gaf_path;
+  std::optional<int> modes, lags;
+  std::optional<double> velocity, q;
+  std::optional<std::vector<double>> lag_values;
+  std::optional<ase::OutputKind> output_kind;
+  std::optional<ase::AseForm> form;
+  bool gust = false;
+  while (!args.empty()) {
+    const std::string f = args.next();
+    if (f == "-o" || f == "--out") out = args.value(f);
+    else if (f == "--params") params_path = args.value(f);
+    else if (f == "--modes") modes = to_int(f, args.value(f));
+    else if (f == "--lags") lags = to_int(f, args.value(f));
+    else if (f == "--lag-values") lag_values = parse_list(f, args.value(f));
+    else if (f == "--velocity") velocity = to_double(f, args.value(f));
+    else if (f == "--q") q = to_double(f, args.value(f));
+    else if (f == "--output-kind") output_kind = ase::parse_output_kind(args.value(f));
+    else if (f == "--form") form = ase::parse_ase_form(args.value(f));
+    else if (f == "--gust") gust = true;
+    else if (f == "--gaf") gaf_path = args.value(f);
+    else if (f == "--help" || f == "-h") {
+      std::cout << kGenerateHelp << ase::wing_override_help();
+      return 0;
+    } else throw Usage("generate: unknown option " + f);
+  }
+  if (out.empty()) throw Usage("generate: give -o MODEL");
+  if (kind == "hammerand3") {
+    if (modes || lags || lag_values || velocity || q || form || gust || !params_path.empty() || !gaf_path.empty())
+      throw Usage("generate hammerand3: the three-state example of [H] eqs 79-84 takes no model options");
+    ase::StateSpace sys = ase::hammerand_three_state();
+    if (output_kind) sys = ase::with_output_kind(sys, *output_kind);
+    ase::write_model_file(out, sys);
+    if (json) std::cout << nlohmann::json{{"model", out}, {"states", sys.n()}}.dump(2) << "\n";
+    else std::cout << "wrote " << out << "  (hammerand3: 3 states, [H] eqs 79-84)\n";
+    return 0;
+  }
+  ase::WingParameters p = ase::wing_preset(kind);
+  if (!params_path.empty()) {
+    ase::apply_wing_overrides(p, ase::read_json_document(params_path, "generate: --params " + params_path));
+  }
+  if (form) p.form = *form;
+  if (modes) p.modes = *modes;
+  if (lags) p.lags = *lags;
+  if (lag_values) {
+    p.lag_values = *lag_values;
+    p.lags = static_cast<int>(lag_values->size());
+  }
+  if (velocity) p.velocity = *velocity;
+  if (q && !velocity) p.velocity = std::sqrt(2.0 * *q / p.rho);
+  if (output_kind) p.output_kind = *output_kind;
+  p.gust = gust;
+  ase::GeneratedWing g = ase::generate_wing(p);
+  if (q) g.model.flight.dynamic_pressure = *q;
+  if (!gaf_path.empty()) ase::write_gaf_file(gaf_path, g.table);
+  ase::write_ase_model_file(out, g.model);
+  const ase::StateSpace sys = ase::assemble(g.model);
+  std::vector<double> w(g.natural_frequencies.data(), g.natural_frequencies.data() + g.natural_frequencies.size());
+  nlohmann::json summary = {{"model", out},
+                            {"name", g.model.name},
+                            {"form", ase::to_string(g.model.form)},
+                            {"modes", g.model.n_modes()},
+                            {"states", sys.n()},
+                            {"inputs", sys.m()},
+                            {"outputs", sys.p()},
+                            {"velocity", g.model.flight.velocity},
+                            {"dynamic_pressure", g.model.flight.dynamic_pressure},
+                            {"natural_frequencies", w},
+                            {"rfa", fit_summary(g.model.aero.lags, g.fit)}};
+  if (!gaf_path.empty()) summary["gaf"] = gaf_path;
+  if (json) {
+    std::cout << summary.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << "model        " << g.model.name << "  (" << ase::to_string(g.model.form) << " form: " << sys.n()
+            << " states, " << sys.m() << " inputs, " << sys.p() << " outputs, "
+            << ase::to_string(sys.output_kind) << ")\n";
+  std::cout << "flight       V = " << fmt(g.model.flight.velocity) << " m/s, q = " << fmt(g.model.flight.dynamic_pressure)
+            << " Pa (parametric: analyze sweeps V or q)\n";
+  std::cout << "modes (rad/s)";
+  for (double x : w) std::cout << " " << fmt(x);
+  std::cout << "\nRFA lags    ";
+  for (double x : g.model.aero.lags) std::cout << " " << fmt(x);
+  std::cout << "\nfit error    modes " << fmt(100 * g.fit.modes) << "%, controls " << fmt(100 * g.fit.controls)
+            << "%, gusts " << fmt(100 * g.fit.gusts) << "% of max |Q| (k <= " << fmt(g.table.k.back()) << ")\n";
+  std::cout << "wrote " << out << (gaf_path.empty() ? "" : " and " + gaf_path) << "\n";
+  return 0;
+}
+
+int run_rfa(Args& args, bool json) {
+  if (args.empty()) throw Usage("rfa: no TABLE given");
+  const std::string path = args.next();
+  ase::RfaFitOptions o;
+  o.optimize_lags = true;
+  std::string out;
+  while (!args.empty()) {
+    const std::string f = args.next();
+    if (f == "--lags") o.n_lags = to_int(f, args.value(f));
+    else if (f == "--lag-values") o.lags = parse_list(f, args.value(f));
+    else if (f == "--fixed-lags") o.optimize_lags = false;
+    else if (f == "-o" || f == "--out") out = args.value(f);
+    else throw Usage("rfa: unknown option " + f);
+  }
+  const ase::GafTable t = ase::read_gaf_file(path);
+  const ase::RfaFit fit = ase::fit_roger(t, o);
+  nlohmann::json doc = fit_summary(fit.rfa.lags, fit.report);
+  doc["initial_lags"] = fit.initial_lags;
+  doc["table"] = {{"modes", t.n_modes}, {"controls", t.n_controls}, {"gusts", t.n_gusts}, {"frequencies", t.k.size()},
+                  {"k_max", t.k.back()}};
+  if (!out.empty()) {
+    nlohmann::json B = nlohmann::json::array();
+    for (const auto& b : fit.rfa.B) B.push_back(ase::matrix_to_json(b));
+    nlohmann::json rfa = {{"lags", fit.rfa.lags}, {"n_controls", t.n_controls}, {"n_gusts", t.n_gusts},
+                          {"A0", ase::matrix_to_json(fit.rfa.A0)}, {"A1", ase::matrix_to_json(fit.rfa.A1)},
+                          {"A2", ase::matrix_to_json(fit.rfa.A2)}, {"B", B}};
+    ase::write_text_file(out, ase::pretty_json(rfa) + "\n", "rfa");
+    doc["written"] = out;
+  }
+  if (json) {
+    std::cout << doc.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << "table        " << t.n_modes << " modes, " << t.n_controls << " controls, " << t.n_gusts << " gusts, "
+            << t.k.size() << " reduced frequencies up to " << fmt(t.k.back()) << "\n";
+  std::cout << "lags        ";
+  for (double x : fit.rfa.lags) std::cout << " " << fmt(x);
+  std::cout << (o.optimize_lags ? "  (optimized)" : "") << "\n";
+  std::cout << "fit error    modes " << fmt(100 * fit.report.modes) << "%, controls " << fmt(100 * fit.report.controls)
+            << "%, gusts " << fmt(100 * fit.report.gusts) << "% of max |Q| per class\n";
+  if (!out.empty()) std::cout << "wrote " << out << "\n";
   return 0;
 }
 
@@ -229,8 +456,11 @@ int run(int argc, char** argv) {
   }
   if (args.empty()) throw Usage("no command given");
   const std::string command = args.next();
-  const std::vector<std::string> known = {"sweep", "reduce", "servers", "publish", "status", "cancel", "result"};
+  const std::vector<std::string> known = {"sweep", "reduce", "analyze", "servers", "publish",
+                                          "status", "cancel", "result", "generate", "rfa"};
   if (std::find(known.begin(), known.end(), command) == known.end()) throw Usage("unknown command '" + command + "'");
+  if (command == "generate") return run_generate(args, json);
+  if (command == "rfa") return run_rfa(args, json);
 
   std::string target;  // MODEL or JOB
   if (command != "servers") {
@@ -238,7 +468,11 @@ int run(int argc, char** argv) {
     target = args.next();
   }
   ase::JobSpec spec;
-  spec.kind = command == "sweep" ? ase_wire::JOB_SWEEP : ase_wire::JOB_REDUCE;
+  spec.kind = command == "sweep"     ? ase_wire::JOB_SWEEP
+              : command == "analyze" ? ase_wire::JOB_ANALYZE
+                                     : ase_wire::JOB_REDUCE;
+  ase::FlutterOptions& analyze = spec.analyze;
+  bool have_sweep_var = false, have_from = false, have_to = false;
   ase::ReduceJob& reduce = spec.reduce;
   ase::AlphaSweepOptions& sweep = spec.sweep;
   std::string out_path, publish_id;
@@ -278,20 +512,38 @@ int run(int argc, char** argv) {
       out_path = args.value(f);
     } else if (command == "publish" && f == "--id") {
       publish_id = args.value(f);
-    } else if ((command == "sweep" || command == "reduce") && f == "--time-limit") {
+    } else if (command == "analyze" && f == "--sweep") {
+      analyze.variable = ase::parse_sweep_variable(args.value(f));
+      have_sweep_var = true;
+    } else if (command == "analyze" && f == "--from") {
+      analyze.from = to_double(f, args.value(f));
+      have_from = true;
+    } else if (command == "analyze" && f == "--to") {
+      analyze.to = to_double(f, args.value(f));
+      have_to = true;
+    } else if (command == "analyze" && f == "--points") {
+      analyze.points = to_int(f, args.value(f));
+    } else if ((command == "sweep" || command == "reduce" || command == "analyze") && f == "--time-limit") {
       spec.time_limit_s = to_double(f, args.value(f));
     } else throw Usage(command + ": unknown option " + f);
   }
   if (command == "reduce" && !have_rule) throw Usage("reduce: give --order, --hsv-tol or --error-bound");
+  if (command == "analyze" && (!have_sweep_var || !have_from || !have_to))
+    throw Usage("analyze: give --sweep V|q, --from and --to");
   if (!(timeout_s > 0)) throw Usage("--timeout must be positive");
 
   // A model argument that is a file is read (and checked) here, before any DDS.
   std::optional<ase::ModelFile> model;
-  if ((command == "sweep" || command == "reduce" || command == "publish") && std::filesystem::exists(target)) {
+  const bool takes_model = command == "sweep" || command == "reduce" || command == "analyze";
+  if ((takes_model || command == "publish") && std::filesystem::exists(target)) {
     model = ase::read_model_file(target);
+    if (command == "analyze" && !model->ase) {
+      throw ase::InvalidInput("analyze: " + target + " is a plain state space; flutter analysis needs an ASE "
+                              "model (ase-aeroelastic/1, e.g. from ase-client generate goland)");
+    }
   } else if (command == "publish") {
     throw ase::InvalidInput("publish: cannot read " + target + ": no such file");
-  } else if ((command == "sweep" || command == "reduce") &&
+  } else if (takes_model &&
              (target.find('/') != std::string::npos || target.find(".json") != std::string::npos ||
               target.find(".mat") != std::string::npos)) {
     throw ase::InvalidInput("read_model_file: " + target + ": no such file");
@@ -331,7 +583,8 @@ int run(int argc, char** argv) {
     return 0;
   }
   if (command == "publish") {
-    const std::string id = client.publish_model(model->sys, publish_id);
+    const std::string id =
+        model->ase ? client.publish_model(*model->ase, publish_id) : client.publish_model(model->sys, publish_id);
     // Transient-local: the sample stays available while this process lives.
     client.servers(std::chrono::milliseconds(1500));
     std::cout << id << "\n";
@@ -356,7 +609,8 @@ int run(int argc, char** argv) {
               << "% " << st->stage() << (st->message().empty() ? "" : " (" + st->message() + ")") << "\n";
     return 0;
   }
-  if (model) spec.model = model->sys;
+  if (model && command == "analyze") spec.ase = *model->ase;
+  else if (model) spec.model = model->sys;
   else spec.model_id = target;
   const std::string job = client.submit(spec, timeout);
   const auto outcome = client.wait(job, std::chrono::hours(24), json ? nullptr : progress_bar);

@@ -18,6 +18,8 @@
 #include <string>
 
 #include "alpha_sweep.h"
+#include "ase_model.h"
+#include "flutter.h"
 #include "balanced_truncation.h"
 #include "job_control.h"
 #include "state_space.h"
@@ -42,6 +44,19 @@ nlohmann::json run_sweep_job(const StateSpace& sys, const AlphaSweepOptions& job
                              ThreadPool* pool, const JobControl* ctl);
 
 nlohmann::json to_json(const AlphaSweepResult& r);
+
+/// Runs a flutter / root-locus job on an ASE model. The document:
+///   { "job": "analyze", "model": {name, form, modes, states, lags},
+///     "sweep": {variable: "V"|"q", from, to, points}, "density", "velocity",
+///     "points": [{value, velocity, dynamic_pressure, max_real,
+///                 modes: [{frequency, damping, re, im}],   // tracked branches
+///                 eigenvalues: [[re, im], ...]}],
+///     "flutter": null | {speed, dynamic_pressure, frequency, divergence},
+///     "unstable_at_start": bool }
+/// speed is in m/s (the sweep value for a V sweep, the model's velocity for a
+/// q sweep), dynamic_pressure in Pa, frequency in rad/s.
+nlohmann::json run_analyze_job(const AseModel& model, const FlutterOptions& job, ThreadPool* pool,
+                               const JobControl* ctl);
 
 /// Writes a reduce result: .json writes the reduced model in the model format
 /// plus a "reduction" object (hsv, order, bounds, diagnostics), so the file is

@@ -125,13 +125,14 @@ void ReductionServer::on_request(ase_wire::JobRequest&& r) {
     publish_status(r, ase_wire::JOB_REJECTED, 0, "", "request without job_id or client_id");
     return;
   }
-  if (r.kind() != ase_wire::JOB_SWEEP && r.kind() != ase_wire::JOB_REDUCE) {
+  if (r.kind() != ase_wire::JOB_SWEEP && r.kind() != ase_wire::JOB_REDUCE &&
+      r.kind() != ase_wire::JOB_ANALYZE) {
     publish_status(r, ase_wire::JOB_REJECTED, 0, "",
                    "job kind '" + wire::to_string(r.kind()) + "' is not supported by " + id_ +
                        " (supported: sweep, reduce)");
     return;
   }
-  if (!r.has_inline_model() && r.model_id().empty()) {
+  if (!r.has_inline_model() && !r.has_inline_ase() && r.model_id().empty()) {
     publish_status(r, ase_wire::JOB_REJECTED, 0, "", "request names no model (model_id empty, no inline model)");
     return;
   }
@@ -168,8 +169,19 @@ void ReductionServer::on_cancel(const ase_wire::CancelRequest& c) {
 
 void ReductionServer::on_model(ase_wire::ModelSample&& m) {
   try {
-    auto sys = std::make_shared<const StateSpace>(
-        wire::from_wire(m.model(), "model '" + m.model_id() + "'", options_.max_states));
+    std::shared_ptr<const AseModel> ase;
+    std::shared_ptr<const StateSpace> sys;
+    std::string hash;
+    if (m.is_ase()) {
+      ase = std::make_shared<const AseModel>(
+          wire::from_wire(m.ase(), "model '" + m.model_id() + "'", options_.max_states));
+      sys = std::make_shared<const StateSpace>(assemble(*ase));
+      hash = wire::content_hash(*ase);
+    } else {
+      sys = std::make_shared<const StateSpace>(
+          wire::from_wire(m.model(), "model '" + m.model_id() + "'", options_.max_states));
+      hash = wire::content_hash(*sys);
+    }
     const size_t bytes =
         sizeof(double) * (sys->A.size() + sys->B.size() + sys->C.size() + sys->D.size());
     std::lock_guard<std::mutex> lock(state_mu_);
@@ -178,7 +190,7 @@ void ReductionServer::on_model(ase_wire::ModelSample&& m) {
       model_bytes_ -= old->second.bytes;
       models_.erase(old);
     }
-    models_[m.model_id()] = CachedModel{wire::content_hash(*sys), sys, bytes, ++lru_clock_};
+    models_[m.model_id()] = CachedModel{hash, sys, ase, bytes, ++lru_clock_};
     model_bytes_ += bytes;
     while (model_bytes_ > options_.model_cache_bytes && models_.size() > 1) {
       auto lru = models_.begin();
@@ -201,10 +213,18 @@ void ReductionServer::on_announcement(const ase_wire::ServerAnnouncement& a, boo
 
 // --- workers --------------------------------------------------------------------
 
-std::shared_ptr<const StateSpace> ReductionServer::model_for(const ase_wire::JobRequest& r) {
+ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest& r) {
+  if (r.has_inline_ase()) {
+    ModelRef ref;
+    ref.ase = std::make_shared<const AseModel>(
+        wire::from_wire(r.inline_ase(), "job " + r.job_id() + ": inline ASE model", options_.max_states));
+    ref.sys = std::make_shared<const StateSpace>(assemble(*ref.ase));
+    return ref;
+  }
   if (r.has_inline_model()) {
-    return std::make_shared<const StateSpace>(
-        wire::from_wire(r.inline_model(), "job " + r.job_id() + ": inline model", options_.max_states));
+    return ModelRef{std::make_shared<const StateSpace>(wire::from_wire(
+                        r.inline_model(), "job " + r.job_id() + ": inline model", options_.max_states)),
+                    nullptr};
   }
   std::unique_lock<std::mutex> lock(state_mu_);
   // The model sample may still be in flight on its own topic: wait briefly.
@@ -213,7 +233,7 @@ std::shared_ptr<const StateSpace> ReductionServer::model_for(const ase_wire::Job
     auto it = models_.find(r.model_id());
     if (it != models_.end()) {
       it->second.last_used = ++lru_clock_;
-      return it->second.sys;
+      return ModelRef{it->second.sys, it->second.ase};
     }
     if (watchdog_cv_.wait_until(lock, until) == std::cv_status::timeout) break;
   }
@@ -279,10 +299,18 @@ void ReductionServer::run_job(Job& job) {
     }
   };
   try {
-    const std::shared_ptr<const StateSpace> sys = model_for(r);
+    const ModelRef model = model_for(r);
+    const std::shared_ptr<const StateSpace>& sys = model.sys;
     nlohmann::json doc;
     ase_wire::JobResult res;
-    if (r.kind() == ase_wire::JOB_REDUCE) {
+    if (r.kind() == ase_wire::JOB_ANALYZE) {
+      if (!model.ase) {
+        throw InvalidInput("analyze needs an ASE model (ase-aeroelastic/1: structure, aerodynamics, "
+                           "flight condition); '" + (r.model_id().empty() ? std::string("the inline model") : r.model_id()) +
+                           "' is a plain state space");
+      }
+      doc = run_analyze_job(*model.ase, wire::from_wire(r.analyze()), nullptr, &ctl);
+    } else if (r.kind() == ase_wire::JOB_REDUCE) {
       doc = run_reduce_job(*sys, wire::from_wire(r.reduce()), nullptr, &ctl);
       if (!doc["reduced"].is_null()) {
         res.has_reduced(true);
@@ -392,7 +420,7 @@ void ReductionServer::announce() {
   a.queue_capacity(static_cast<uint32_t>(queue_.capacity()));
   a.running(static_cast<uint32_t>(std::max(0, running_.load())));
   a.jobs_done(jobs_done_.load());
-  a.capabilities({"sweep", "reduce"});
+  a.capabilities({"sweep", "reduce", "analyze"});
   a.accepting(accepting_.load());
   std::lock_guard<std::mutex> lock(write_mu_);
   server_writer_->write(&a);

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "ase.h"
+#include "ase_model.h"
 #include "dds_support.h"
 #include "fair_queue.h"
 #include "state_space.h"
@@ -74,9 +75,16 @@ class ReductionServer {
     std::shared_ptr<std::atomic<bool>> cancel;
     std::chrono::steady_clock::time_point received;
   };
+  /// A job's model: the state space, and for an ASE model also its
+  /// ingredients (sys is then the ASE model at its nominal condition).
+  struct ModelRef {
+    std::shared_ptr<const StateSpace> sys;
+    std::shared_ptr<const AseModel> ase;
+  };
   struct CachedModel {
     std::string hash;
     std::shared_ptr<const StateSpace> sys;
+    std::shared_ptr<const AseModel> ase;
     size_t bytes = 0;
     uint64_t last_used = 0;
   };
@@ -98,7 +106,7 @@ class ReductionServer {
                       const std::string& stage, const std::string& message,
                       bool heartbeat = false);
   void publish_result(ase_wire::JobResult& result);
-  std::shared_ptr<const StateSpace> model_for(const ase_wire::JobRequest& r);
+  ModelRef model_for(const ase_wire::JobRequest& r);
 
   ServerOptions options_;
   std::string id_;

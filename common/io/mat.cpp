@@ -2,6 +2,7 @@
 
 #include <matio.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -241,6 +242,73 @@ void write_mat_variables(const std::string& path,
     std::error_code ec;
     std::filesystem::remove(path, ec);
     throw InvalidInput(fn + ": closing the file failed; it was removed");
+  }
+}
+
+size_t MatArray::size() const {
+  size_t n = 1;
+  for (size_t d : dims) n *= d;
+  return dims.empty() ? 0 : n;
+}
+
+MatArray read_mat_array(const std::string& path, const std::string& name) {
+  const std::string fn = "read_mat_array";
+  MatPtr mat = open_for_reading(fn, path);
+  const std::string where = fn + ": " + path + ": variable '" + name + "'";
+  const std::vector<std::string> present = variable_names(mat.get());
+  if (std::find(present.begin(), present.end(), name) == present.end()) {
+    throw InvalidInput(where + " is missing");
+  }
+  VarPtr var(Mat_VarRead(mat.get(), name.c_str()));
+  if (!var) throw InvalidInput(where + " could not be read (corrupt data?)");
+  const matvar_t& v = *var;
+  if (v.class_type == MAT_C_SPARSE) throw InvalidInput(where + " is sparse; a dense array is needed");
+  if (const char* what = class_description(v.class_type)) {
+    throw InvalidInput(where + " is " + what + ", not a numeric array");
+  }
+  MatArray a;
+  for (int d = 0; d < v.rank; ++d) a.dims.push_back(v.dims[d]);
+  const size_t n = a.size();
+  if (n == 0) return a;
+  if (v.data == nullptr) throw InvalidInput(where + " has no data");
+  a.re.resize(n);
+  const void* re = v.data;
+  const void* im = nullptr;
+  if (v.isComplex) {
+    const auto* split = static_cast<const mat_complex_split_t*>(v.data);
+    re = split->Re;
+    im = split->Im;
+    a.im.resize(n);
+  }
+  for (size_t k = 0; k < n; ++k) {
+    if (!element_as_double(re, v.data_type, k, &a.re[k]) ||
+        (im != nullptr && !element_as_double(im, v.data_type, k, &a.im[k]))) {
+      throw InvalidInput(where + " has an element type matio cannot convert");
+    }
+  }
+  return a;
+}
+
+void write_mat_arrays(const std::string& path,
+                      const std::vector<std::pair<std::string, MatArray>>& arrays) {
+  const std::string fn = "write_mat_arrays: " + path;
+  MatPtr mat(Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5));
+  if (!mat) throw InvalidInput(fn + ": cannot create the file");
+  for (const auto& [name, a] : arrays) {
+    if (!is_matlab_identifier(name)) throw InvalidInput(fn + ": '" + name + "' is not a MATLAB identifier");
+    if (a.re.size() != a.size() || (!a.im.empty() && a.im.size() != a.size())) {
+      throw InvalidInput(fn + ": '" + name + "' has data of the wrong length for its dimensions");
+    }
+    std::vector<size_t> dims = a.dims;
+    mat_complex_split_t split{const_cast<double*>(a.re.data()), const_cast<double*>(a.im.data())};
+    VarPtr var(a.im.empty()
+                   ? Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, static_cast<int>(dims.size()),
+                                   dims.data(), const_cast<double*>(a.re.data()), MAT_F_DONT_COPY_DATA)
+                   : Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, static_cast<int>(dims.size()),
+                                   dims.data(), &split, MAT_F_DONT_COPY_DATA | MAT_F_COMPLEX));
+    if (!var || Mat_VarWrite(mat.get(), var.get(), MAT_COMPRESSION_NONE) != 0) {
+      throw InvalidInput(fn + ": matio failed to write '" + name + "'");
+    }
   }
 }
 

@@ -55,4 +55,22 @@ void write_mat_variables(const std::string& path,
                          const std::vector<std::pair<std::string, Eigen::MatrixXd>>& vars,
                          MatVersion version = MatVersion::kV5);
 
+/// An N-D double array, real or complex, column-major as MATLAB stores it
+/// (element (i, j, k) at i + d0 (j + d1 k)). im is empty for a real array.
+struct MatArray {
+  std::vector<size_t> dims;
+  std::vector<double> re, im;
+  size_t size() const;
+};
+/// Reads one numeric variable of any rank (real or complex, any numeric
+/// class cast to double; sparse is rejected).
+/// @throws ase::InvalidInput "read_mat_array: <path>: ..." when the file
+/// cannot be read, the variable is missing ("variable 'Q' is missing") or is
+/// not a dense numeric array.
+MatArray read_mat_array(const std::string& path, const std::string& name);
+/// Writes arrays (complex when im is non-empty) to a MAT v5 file, replacing it.
+/// @throws ase::InvalidInput "write_mat_arrays: <path>: ..." on failure.
+void write_mat_arrays(const std::string& path,
+                      const std::vector<std::pair<std::string, MatArray>>& arrays);
+
 }  // namespace ase

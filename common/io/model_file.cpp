@@ -14,6 +14,7 @@
 #include "errors.h"
 #include "io/json.h"
 #include "io/mat.h"
+#include "io/ase_json.h"
 
 namespace ase {
 
@@ -36,7 +37,7 @@ std::string lower_extension(const std::string& path) {
   throw InvalidInput(fn + ": " + msg);
 }
 
-ModelFile read_json_model(const std::string& path, const std::string& ctx) {
+nlohmann::json read_json_document_impl(const std::string& path, const std::string& ctx) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InvalidInput(ctx + ": cannot be opened for reading");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -63,6 +64,19 @@ ModelFile read_json_model(const std::string& path, const std::string& ctx) {
     doc = nlohmann::json::parse(text, reject_duplicates);
   } catch (const nlohmann::json::exception& e) {
     throw InvalidInput(ctx + ": malformed JSON: " + e.what());
+  }
+  return doc;
+}
+
+ModelFile read_json_model(const std::string& path, const std::string& ctx) {
+  const nlohmann::json doc = read_json_document_impl(path, ctx);
+  if (doc.is_object() && doc.contains("format") && doc["format"] == kAseModelFormatTag) {
+    // An ASE model: assembled at its nominal flight condition.
+    ModelFile out;
+    out.ase = ase_model_from_json(doc, ctx);
+    out.sys = assemble(*out.ase);
+    if (out.sys.name.empty()) out.sys.name = fs::path(path).stem().string();
+    return out;
   }
   ModelFile out = model_from_json(doc, ctx);
   if (!doc.contains("name")) out.sys.name = fs::path(path).stem().string();
@@ -190,6 +204,33 @@ void write_model_file(const std::string& path, const StateSpace& sys) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
     throw InvalidInput(ctx + ": cannot replace the file: " + ec.message());
+  }
+}
+
+nlohmann::json read_json_document(const std::string& path, const std::string& context) {
+  return read_json_document_impl(path, context);
+}
+
+void write_text_file(const std::string& path, const std::string& text, const std::string& fn) {
+  const std::string ctx = fn + ": " + path;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InvalidInput(ctx + ": cannot create " + tmp + " (missing folder or no permission)");
+    out << text;
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw InvalidInput(ctx + ": writing " + tmp + " failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw InvalidInput(ctx + ": renaming " + tmp + " failed: " + ec.message());
   }
 }
 

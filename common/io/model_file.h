@@ -10,6 +10,9 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
+#include "ase_model.h"
 #include "state_space.h"
 
 namespace ase {
@@ -25,6 +28,9 @@ struct ModelFile {
   std::optional<Eigen::VectorXd> reference_hsv;
   /// The path the model was read from.
   std::string source;
+  /// Set when the file is an "ase-aeroelastic/1" model (io/ase_json.h): sys
+  /// is then that model assembled at its nominal flight condition.
+  std::optional<AseModel> ase;
 };
 
 /// Reads a model, choosing the format by the extension (case-insensitive):
@@ -55,5 +61,14 @@ ModelFile read_model_file(const std::string& path);
 /// @throws ase::InvalidInput "write_model_file: <path>: ..." when sys fails
 /// validate, the extension is unknown, or the file cannot be written.
 void write_model_file(const std::string& path, const StateSpace& sys);
+
+/// Parses a JSON file strictly (duplicate keys are errors).
+/// @throws ase::InvalidInput "<context>: cannot be opened ...",
+/// "<context>: malformed JSON: ..." (with line and column).
+nlohmann::json read_json_document(const std::string& path, const std::string& context);
+
+/// Writes text to "<path>.tmp" and renames it over path.
+/// @throws ase::InvalidInput "<fn>: <path>: ..." when writing fails.
+void write_text_file(const std::string& path, const std::string& text, const std::string& fn);
 
 }  // namespace ase

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "errors.h"
+#include "io/ase_json.h"
 
 namespace ase::wire {
 
@@ -242,6 +243,124 @@ std::string content_hash(const StateSpace& sys) {
   }
   const int ok = static_cast<int>(sys.output_kind);
   mix(&ok, sizeof ok);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+ase_wire::AseModelData to_wire(const AseModel& m) {
+  m.validate("to_wire");
+  ase_wire::AseModelData w;
+  w.name(m.name);
+  w.form(to_string(m.form));
+  w.mass(to_wire(m.mass));
+  w.damping(to_wire(m.damping));
+  w.stiffness(to_wire(m.stiffness));
+  w.sensors(to_wire(m.sensors));
+  w.sensor_output(output_to_wire(m.output_kind));
+  w.rfa_a0(to_wire(m.aero.A0));
+  w.rfa_a1(to_wire(m.aero.A1));
+  w.rfa_a2(to_wire(m.aero.A2));
+  std::vector<ase_wire::DenseMatrix> b;
+  for (const auto& B : m.aero.B) b.push_back(to_wire(B));
+  w.rfa_b(b);
+  w.lags(m.aero.lags);
+  w.n_controls(m.aero.n_controls);
+  w.n_gusts(m.aero.n_gusts);
+  w.reference_chord(m.reference_chord);
+  std::vector<ase_wire::ControlSurfaceData> cs;
+  for (const auto& c : m.controls) {
+    ase_wire::ControlSurfaceData d;
+    d.name(c.name);
+    d.r(std::vector<double>(c.r.data(), c.r.data() + c.r.size()));
+    d.stiffness(c.stiffness);
+    d.rate_feedback(c.rate_feedback);
+    d.actuator().num(c.actuator.num);
+    d.actuator().den(c.actuator.den);
+    cs.push_back(d);
+  }
+  w.controls(cs);
+  w.gust_enabled(m.gust.enabled);
+  w.gust_sigma(m.gust.sigma);
+  w.gust_scale_length(m.gust.scale_length);
+  w.velocity(m.flight.velocity);
+  w.dynamic_pressure(m.flight.dynamic_pressure);
+  w.density(m.density);
+  return w;
+}
+
+AseModel from_wire(const ase_wire::AseModelData& w, const std::string& ctx, int max_states) {
+  AseModel m;
+  m.name = w.name();
+  m.form = parse_ase_form(w.form());
+  m.mass = from_wire(w.mass(), ctx + ": mass");
+  m.damping = from_wire(w.damping(), ctx + ": damping");
+  m.stiffness = from_wire(w.stiffness(), ctx + ": stiffness");
+  m.sensors = from_wire(w.sensors(), ctx + ": sensors");
+  m.output_kind = output_from_wire(w.sensor_output(), ctx + ": sensor_output");
+  m.aero.A0 = from_wire(w.rfa_a0(), ctx + ": rfa_a0");
+  m.aero.A1 = from_wire(w.rfa_a1(), ctx + ": rfa_a1");
+  m.aero.A2 = from_wire(w.rfa_a2(), ctx + ": rfa_a2");
+  for (size_t l = 0; l < w.rfa_b().size(); ++l) {
+    m.aero.B.push_back(from_wire(w.rfa_b()[l], ctx + ": rfa_b[" + std::to_string(l) + "]"));
+  }
+  m.aero.lags = w.lags();
+  m.aero.n_modes = static_cast<int>(m.aero.A0.rows());
+  m.aero.n_controls = w.n_controls();
+  m.aero.n_gusts = w.n_gusts();
+  m.reference_chord = w.reference_chord();
+  for (const auto& d : w.controls()) {
+    ControlSurface c;
+    c.name = d.name();
+    c.r = Eigen::Map<const Eigen::RowVectorXd>(d.r().data(), static_cast<int>(d.r().size()));
+    c.stiffness = d.stiffness();
+    c.rate_feedback = d.rate_feedback();
+    c.actuator.num = d.actuator().num();
+    c.actuator.den = d.actuator().den();
+    m.controls.push_back(c);
+  }
+  m.gust.enabled = w.gust_enabled();
+  m.gust.sigma = w.gust_sigma();
+  m.gust.scale_length = w.gust_scale_length();
+  m.flight.velocity = w.velocity();
+  m.flight.dynamic_pressure = w.dynamic_pressure();
+  m.density = w.density();
+  m.validate(ctx);
+  const int n = 2 * m.n_modes() +
+                static_cast<int>(m.aero.lags.size()) *
+                    (m.form == AseForm::kHammerand ? m.n_modes() + m.aero.n_gusts : m.n_modes());
+  if (max_states > 0 && n > max_states) {
+    throw InvalidInput(ctx + ": the ASE model assembles to at least " + std::to_string(n) +
+                       " states, above this server's limit of " + std::to_string(max_states));
+  }
+  return m;
+}
+
+ase_wire::AnalyzeParameters to_wire(const FlutterOptions& o) {
+  ase_wire::AnalyzeParameters p;
+  p.variable(to_string(o.variable));
+  p.from(o.from);
+  p.to(o.to);
+  p.points(o.points);
+  return p;
+}
+
+FlutterOptions from_wire(const ase_wire::AnalyzeParameters& p) {
+  FlutterOptions o;
+  o.variable = parse_sweep_variable(p.variable());
+  o.from = p.from();
+  o.to = p.to();
+  o.points = p.points();
+  return o;
+}
+
+std::string content_hash(const AseModel& m) {
+  const std::string text = ase_model_to_json(m).dump();
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;

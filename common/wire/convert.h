@@ -29,6 +29,15 @@ ReduceJob from_wire(const ase_wire::ReduceParameters& p);
 ase_wire::SweepParameters to_wire(const AlphaSweepOptions& o);
 AlphaSweepOptions from_wire(const ase_wire::SweepParameters& p);
 
+ase_wire::AseModelData to_wire(const AseModel& model);
+/// Validates the result (AseModel::validate) and the assembled size limit.
+AseModel from_wire(const ase_wire::AseModelData& data, const std::string& context,
+                   int max_states = 0);
+ase_wire::AnalyzeParameters to_wire(const FlutterOptions& o);
+FlutterOptions from_wire(const ase_wire::AnalyzeParameters& p);
+/// FNV-1a 64 of the model's JSON document.
+std::string content_hash(const AseModel& model);
+
 /// FNV-1a 64-bit hash of shapes, matrices and kinds, as 16 hex digits: the
 /// model cache key together with model_id.
 std::string content_hash(const StateSpace& sys);
