@@ -610,6 +610,7 @@ int run(int argc, char** argv) {
     return 0;
   }
   if (model && command == "analyze") spec.ase = *model->ase;
+  else if (model && model->ase && command == "sweep") spec.model = ase::assemble_for_outputs(*model->ase, sweep.output_kinds);
   else if (model) spec.model = model->sys;
   else spec.model_id = target;
   const std::string job = client.submit(spec, timeout);

@@ -492,4 +492,15 @@ StateSpace assemble(const AseModel& model, const FlightCondition& fc,
   return sys;
 }
 
+StateSpace assemble_for_outputs(const AseModel& model, const std::vector<OutputKind>& kinds) {
+  AssembleOptions o;
+  for (OutputKind k : kinds) {
+    if (k == OutputKind::kUnspecified) continue;
+    if (o.output_kind == OutputKind::kUnspecified || static_cast<int>(k) < static_cast<int>(o.output_kind)) {
+      o.output_kind = k;
+    }
+  }
+  return assemble(model, model.flight, o);
+}
+
 }  // namespace ase

@@ -155,4 +155,10 @@ StateSpace assemble(const AseModel& model, const FlightCondition& flight,
                     const AssembleOptions& options = {});
 inline StateSpace assemble(const AseModel& model) { return assemble(model, model.flight); }
 
+/// The model at its nominal condition with the lowest-order output among
+/// `kinds` (displacement < velocity < acceleration), so that every requested
+/// kind follows by differentiation (time_scaling.h with_output_kind), as an
+/// alpha sweep over several output kinds needs. Empty kinds: the model's own.
+StateSpace assemble_for_outputs(const AseModel& model, const std::vector<OutputKind>& kinds);
+
 }  // namespace ase

@@ -318,7 +318,9 @@ void ReductionServer::run_job(Job& job) {
       }
       res.hsv(doc["hsv"].get<std::vector<double>>());
     } else {
-      doc = run_sweep_job(*sys, wire::from_wire(r.sweep()), nullptr, &ctl);
+      const AlphaSweepOptions so = wire::from_wire(r.sweep());
+      doc = model.ase ? run_sweep_job(assemble_for_outputs(*model.ase, so.output_kinds), so, nullptr, &ctl)
+                      : run_sweep_job(*sys, so, nullptr, &ctl);
       std::vector<ase_wire::SweepPointData> pts;
       for (const auto& p : doc["points"]) {
         ase_wire::SweepPointData d;

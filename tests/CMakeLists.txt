@@ -51,6 +51,12 @@ add_test(NAME cli_reduce_json
 set_tests_properties(cli_reduce_json PROPERTIES
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+add_test(NAME cli_ase_models
+  COMMAND ${CMAKE_COMMAND} -DCLIENT=$<TARGET_FILE:ase-client> -DSRC=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_ase_test.cmake)
+set_tests_properties(cli_ase_models PROPERTIES
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 if(ASE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_executable(ase_benchmark benchmark_reduction.cpp)

@@ -5,11 +5,14 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <filesystem>
 
 #include "aero_strip.h"
 #include "ase_model.h"
 #include "errors.h"
 #include "flutter.h"
+#include "io/ase_json.h"
+#include "io/model_file.h"
 #include "rfa.h"
 #include "test_models.h"
 #include "time_scaling.h"
@@ -496,6 +499,78 @@ TEST(WingParameters, OverridesAreCheckedByName) {
   p.cg = 1.3;
   EXPECT_THAT(error_of([&] { generate_wing(p); }), HasSubstr("cg = 1.3"));
   EXPECT_THAT(error_of([] { wing_preset("cessna"); }), HasSubstr("unknown example model"));
+}
+
+// --- File formats ------------------------------------------------------------------
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("ase_model_test_" + name)).string();
+}
+
+TEST(AseFiles, ModelRoundTripIsExactAndReadModelFileAssemblesIt) {
+  for (AseForm form : {AseForm::kHammerand, AseForm::kNasa}) {
+    const AseModel m = generate_wing(goland(form, 4 + (form == AseForm::kHammerand), 2)).model;
+    const std::string path = temp_path("model_" + to_string(form) + ".json");
+    write_ase_model_file(path, m);
+    const AseModel back = read_ase_model_file(path);
+    const StateSpace a = assemble(m), b = assemble(back);
+    EXPECT_EQ((a.A - b.A).norm(), 0.0);
+    EXPECT_EQ((a.B - b.B).norm(), 0.0);
+    EXPECT_EQ((a.C - b.C).norm(), 0.0);
+    EXPECT_EQ((a.D - b.D).norm(), 0.0);
+    EXPECT_EQ(back.metadata["kind"], "goland");
+    const ModelFile f = read_model_file(path);
+    ASSERT_TRUE(f.ase.has_value());
+    EXPECT_EQ((f.sys.A - a.A).norm(), 0.0);
+    EXPECT_EQ(f.sys.state_kinds, a.state_kinds);
+    std::filesystem::remove(path);
+  }
+}
+
+TEST(AseFiles, BadModelDocumentsNameTheKey) {
+  const AseModel m = generate_wing(goland(AseForm::kNasa, 4, 2)).model;
+  nlohmann::json doc = ase_model_to_json(m);
+  nlohmann::json bad = doc;
+  bad["structure"]["stifness"] = bad["structure"]["stiffness"];
+  EXPECT_THAT(error_of([&] { ase_model_from_json(bad, "t"); }), HasSubstr("unknown key \"stifness\""));
+  bad = doc;
+  bad["structure"].erase("mass");
+  EXPECT_THAT(error_of([&] { ase_model_from_json(bad, "t"); }), HasSubstr("\"mass\" is missing"));
+  bad = doc;
+  bad["aerodynamics"]["B"][1][0][0] = "NaN";
+  EXPECT_THAT(error_of([&] { ase_model_from_json(bad, "t"); }), HasSubstr("aerodynamics.B[1]"));
+  bad = doc;
+  bad["form"] = "zaero";
+  EXPECT_THAT(error_of([&] { ase_model_from_json(bad, "t"); }), HasSubstr("unknown ASE form 'zaero'"));
+  bad = doc;
+  bad["controls"][0]["r"] = nlohmann::json::array({nlohmann::json::array({1, 2})});
+  EXPECT_THAT(error_of([&] { ase_model_from_json(bad, "t"); }), HasSubstr("hammerand form"));
+  bad = doc;
+  bad["aerodynamics"]["n_gusts"] = 0;
+  EXPECT_THAT(error_of([&] { ase_model_from_json(bad, "t"); }), HasSubstr("gust"));
+  bad = doc;
+  bad["flight"]["velocity"] = -5;
+  EXPECT_NO_THROW(ase_model_from_json(bad, "t"));  // the nominal V is checked at assembly
+  EXPECT_THAT(error_of([&] { assemble(ase_model_from_json(bad, "t")); }), HasSubstr("velocity -5"));
+}
+
+TEST(AseFiles, GafTableRoundTripsThroughJsonAndMat) {
+  const GafTable t = generate_wing(goland(AseForm::kNasa, 3, 2)).table;
+  for (const char* ext : {".json", ".mat"}) {
+    const std::string path = temp_path(std::string("gaf") + ext);
+    write_gaf_file(path, t);
+    const GafTable back = read_gaf_file(path);
+    ASSERT_EQ(back.k, t.k);
+    EXPECT_EQ(back.n_modes, 3);
+    EXPECT_EQ(back.n_controls, 1);
+    EXPECT_EQ(back.n_gusts, 1);
+    for (size_t j = 0; j < t.k.size(); ++j) EXPECT_EQ((back.Q[j] - t.Q[j]).norm(), 0.0) << ext;
+    std::filesystem::remove(path);
+  }
+  nlohmann::json doc = gaf_table_to_json(t);
+  doc["imag"][0][1].erase(0);
+  EXPECT_THAT(error_of([&] { gaf_table_from_json(doc, "t"); }), HasSubstr("imag[0][1] has 15 frequencies"));
+  EXPECT_THAT(error_of([&] { read_gaf_file(temp_path("none.mat")); }), HasSubstr("none.mat"));
 }
 
 }  // namespace

@@ -291,3 +291,64 @@ TEST(DdsService, A2000StateDenseModelTravelsAndIsReduced) {
 
 }  // namespace
 }  // namespace ase
+
+namespace ase {
+namespace {
+
+TEST(DdsService, PublishedAseModelServesAnalyzeSweepAndReduceByIdPlainModelsAreRefused) {
+  // The ASE model travels as its ingredients (AseModelData); the server
+  // assembles it for sweep / reduce and runs the flutter sweep for analyze,
+  // with the same document as the job layer.
+  ReductionServer srv(server_options(159, "srv159"));
+  Client c(client_options(159, "flutter-analyst"));
+  WingParameters p = wing_preset("goland");
+  const AseModel model = generate_wing(p).model;
+  const std::string id = c.publish_model(model, "goland");
+  JobSpec a;
+  a.kind = ase_wire::JOB_ANALYZE;
+  a.model_id = id;
+  a.analyze.variable = SweepVariable::kVelocity;
+  a.analyze.from = 60;
+  a.analyze.to = 200;
+  a.analyze.points = 8;
+  const auto out = c.wait(c.submit(a, 10s), 60s);
+  ASSERT_TRUE(out && out->succeeded()) << (out ? out->message : "no result");
+  const nlohmann::json got = nlohmann::json::parse(out->document);
+  const nlohmann::json direct = run_analyze_job(model, a.analyze, nullptr, nullptr);
+  EXPECT_EQ(got["flutter"].dump(), direct["flutter"].dump());
+  EXPECT_EQ(got["points"].dump(), direct["points"].dump());
+  EXPECT_NEAR(got["flutter"]["speed"].get<double>(), 137.2, 0.03 * 137.2);
+
+  JobSpec r;
+  r.kind = ase_wire::JOB_REDUCE;
+  r.model_id = id;
+  r.reduce.options.order = 6;
+  r.reduce.options.alpha = 1000;
+  const auto red = c.wait(c.submit(r, 10s), 60s);
+  ASSERT_TRUE(red && red->succeeded()) << (red ? red->message : "no result");
+  EXPECT_EQ(nlohmann::json::parse(red->document)["reduced"].dump(),
+            run_reduce_job(assemble(model), r.reduce, nullptr, nullptr)["reduced"].dump());
+
+  // analyze on a plain state space: that job fails with a message; the server goes on.
+  const std::string plain = c.publish_model(test::hammerand3(), "h3");
+  JobSpec bad = a;
+  bad.model_id = plain;
+  const auto fail = c.wait(c.submit(bad, 10s), 60s);
+  ASSERT_TRUE(fail);
+  EXPECT_EQ(fail->state, ase_wire::JOB_FAILED);
+  EXPECT_THAT(fail->message, HasSubstr("plain state space"));
+  // An inline ASE model with a bad sweep range: that job fails, naming it.
+  JobSpec inl = a;
+  inl.model_id.clear();
+  inl.ase = model;
+  inl.analyze.from = 300;
+  const auto f2 = c.wait(c.submit(inl, 10s), 60s);
+  ASSERT_TRUE(f2);
+  EXPECT_EQ(f2->state, ase_wire::JOB_FAILED);
+  EXPECT_THAT(f2->message, HasSubstr("from < to"));
+  const auto again = c.wait(c.submit(a, 10s), 60s);
+  ASSERT_TRUE(again && again->succeeded());
+}
+
+}  // namespace
+}  // namespace ase
