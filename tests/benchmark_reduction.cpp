@@ -70,6 +70,9 @@
 #include "lyapunov.h"
 #include "state_space.h"
 #include "test_data.h"
+#include "flutter.h"
+#include "thread_pool.h"
+#include "wing_generator.h"
 
 namespace {
 
@@ -377,6 +380,37 @@ int main(int argc, char** argv) {
   register_iss("BM_TwoDenseLyapunovSolves_ISS12A", BM_TwoDenseLyapunovSolves_ISS12A);
   register_iss("BM_LyapunovFactorGivenSchur_ISS12A", BM_LyapunovFactorGivenSchur_ISS12A);
   register_iss("BM_SolveLyapunovGivenSchur_ISS12A", BM_SolveLyapunovGivenSchur_ISS12A);
+
+  // ASE modelling: FE modes + strip GAFs + Roger fit (with lag optimization)
+  // per example, assembly, and a flutter sweep (eigenvalues per point).
+  for (const char* kind : {"goland", "wing40", "s4t120"}) {
+    benchmark::RegisterBenchmark((std::string("BM_GenerateWing/") + kind).c_str(),
+                                 [kind](benchmark::State& st) {
+                                   const ase::WingParameters p = ase::wing_preset(kind);
+                                   for (auto _ : st) benchmark::DoNotOptimize(ase::generate_wing(p));
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark((std::string("BM_Assemble/") + kind).c_str(),
+                                 [kind](benchmark::State& st) {
+                                   const ase::AseModel m = ase::generate_wing(ase::wing_preset(kind)).model;
+                                   for (auto _ : st) benchmark::DoNotOptimize(ase::assemble(m));
+                                 })
+        ->Unit(benchmark::kMicrosecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark((std::string("BM_FlutterSweep100/") + kind).c_str(),
+                                 [kind](benchmark::State& st) {
+                                   const ase::AseModel m = ase::generate_wing(ase::wing_preset(kind)).model;
+                                   ase::ThreadPool pool(0);
+                                   ase::FlutterOptions o;
+                                   o.from = 60;
+                                   o.to = 200;
+                                   o.points = 100;
+                                   for (auto _ : st) benchmark::DoNotOptimize(ase::analyze_flutter(m, o, &pool));
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
 
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
