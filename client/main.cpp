@@ -14,7 +14,8 @@
 //     generate KIND [--params FILE.json] [--modes N] [--lags L] [--lag-values LIST]
 //                   [--velocity V | --q Q] [--output-kind K] [--form hammerand|nasa]
 //                   [--gust] [--gaf TABLE] -o MODEL
-//     rfa TABLE [--lags L | --lag-values LIST] [--fixed-lags] [-o RFA.json]
+//     rfa TABLE [--lags L | --lag-values LIST] [--fixed-lags] [--free-steady] [-o RFA.json]
+//       (Q(0) is matched exactly unless --free-steady)
 //
 // --embedded starts an in-process asered on a private domain (loopback only)
 // and talks to it over DDS like any other client. Exit status: 0 when the job
@@ -73,7 +74,7 @@ const char* kUsage =
     "               [--velocity V | --q Q] [--output-kind K] [--form hammerand|nasa]\n"
     "               [--gust] [--gaf TABLE.json|.mat] -o MODEL     (local, no server)\n"
     "               KIND: hammerand3 goland wing40 s4t120; see generate --help\n"
-    "  rfa TABLE [--lags L | --lag-values LIST] [--fixed-lags] [-o RFA.json]\n"
+    "  rfa TABLE [--lags L | --lag-values LIST] [--fixed-lags] [--free-steady] [-o RFA.json]\n"
     "               Roger fit of a GAF table (ase-gaf/1 .json or .mat)   (local)\n"
     "MODEL files: ase-model/1 or ase-aeroelastic/1 (.json) or .mat; an ASE model\n"
     "is assembled at its nominal flight condition for sweep and reduce.\n";
@@ -402,6 +403,7 @@ int run_rfa(Args& args, bool json) {
     if (f == "--lags") o.n_lags = to_int(f, args.value(f));
     else if (f == "--lag-values") o.lags = parse_list(f, args.value(f));
     else if (f == "--fixed-lags") o.optimize_lags = false;
+    else if (f == "--free-steady") o.match_steady = false;
     else if (f == "-o" || f == "--out") out = args.value(f);
     else throw Usage("rfa: unknown option " + f);
   }

@@ -12,6 +12,7 @@
 #include "errors.h"
 #include "flutter.h"
 #include "io/ase_json.h"
+#include "io/json.h"
 #include "io/model_file.h"
 #include "rfa.h"
 #include "test_models.h"
@@ -552,6 +553,35 @@ TEST(AseFiles, BadModelDocumentsNameTheKey) {
   bad["flight"]["velocity"] = -5;
   EXPECT_NO_THROW(ase_model_from_json(bad, "t"));  // the nominal V is checked at assembly
   EXPECT_THAT(error_of([&] { assemble(ase_model_from_json(bad, "t")); }), HasSubstr("velocity -5"));
+}
+
+TEST(AseFiles, FiniteElementStructureIsReducedByEqs2To5) {
+  // The same Goland model written with its FE matrices and mode shapes
+  // (sensor and control rows over the FE DOFs) assembles to the same state
+  // space as the modal file; with "modes" instead of Phi, eq 5 gives the same
+  // natural frequencies.
+  WingParameters p = goland(AseForm::kHammerand, 5, 2);
+  p.lag_values = {0.05, 0.3};
+  const AseModel m = generate_wing(p).model;
+  const WingStructure s = wing_structure(p, true);
+  const ModalReduction r = modal_reduction(s.M, Eigen::MatrixXd::Zero(s.M.rows(), s.M.cols()), s.K, 5);
+  nlohmann::json doc = ase_model_to_json(m);
+  doc["structure"] = {{"fe", {{"M", matrix_to_json(s.M)}, {"K", matrix_to_json(s.K)}, {"Phi", matrix_to_json(r.Phi)}}}};
+  // Sensor and control rows over the FE DOFs: Phi (Phi^T M Phi = I) maps back by Phi^T M.
+  const Eigen::MatrixXd back = r.Phi.transpose() * s.M;  // 5 x ndof, back * Phi = I
+  doc["sensors"]["phi"] = matrix_to_json(m.sensors * back);
+  doc["controls"][0]["r"] = matrix_to_json(m.controls[0].r * back);
+  const AseModel fe = ase_model_from_json(doc, "t");
+  const StateSpace a = assemble(m), b = assemble(fe);
+  EXPECT_LT((a.A - b.A).norm(), 1e-9 * a.A.norm());
+  EXPECT_LT((a.B - b.B).norm(), 1e-9 * a.B.norm());
+  EXPECT_LT((a.C - b.C).norm(), 1e-9 * a.C.norm());
+  doc["structure"]["fe"].erase("Phi");
+  doc["structure"]["fe"]["modes"] = 5;
+  const AseModel fe2 = ase_model_from_json(doc, "t");
+  EXPECT_LT((fe2.stiffness.diagonal() - r.omega.array().square().matrix()).norm(), 1e-9 * r.omega.squaredNorm());
+  doc["structure"]["mass"] = matrix_to_json(m.mass);
+  EXPECT_THAT(error_of([&] { ase_model_from_json(doc, "t"); }), HasSubstr("not both"));
 }
 
 TEST(AseFiles, GafTableRoundTripsThroughJsonAndMat) {

@@ -128,17 +128,58 @@ AseModel ase_model_from_json(const json& doc, const std::string& ctx) {
 
   const json& s = need(doc, "structure", ctx);
   const std::string sc = ctx + ": structure";
-  check_keys(s, {"mass", "damping", "stiffness", "mode_names"}, sc);
-  m.mass = matrix(need(s, "mass", sc), sc + ".mass");
-  m.damping = s.contains("damping") ? matrix(s["damping"], sc + ".damping")
-                                    : Eigen::MatrixXd::Zero(m.mass.rows(), m.mass.cols());
-  m.stiffness = matrix(need(s, "stiffness", sc), sc + ".stiffness");
+  check_keys(s, {"mass", "damping", "stiffness", "mode_names", "fe"}, sc);
+  // Finite-element form ([H] eqs 2-7): M, C_d, K over the FE DOFs and either
+  // the mode shapes Phi or the number of modes to compute by eq 5. Sensor
+  // rows and control rows r may then be given over the FE DOFs; they are
+  // projected on the modes (y = Phi_s Phi xi; delta = r Phi xi, eq 18).
+  Eigen::MatrixXd fe_phi;
+  if (s.contains("fe")) {
+    if (s.contains("mass") || s.contains("stiffness") || s.contains("damping")) {
+      throw InvalidInput(sc + ": give either modal mass/damping/stiffness or \"fe\", not both");
+    }
+    const json& fe = s["fe"];
+    const std::string fc = sc + ".fe";
+    check_keys(fe, {"M", "C", "K", "Phi", "modes"}, fc);
+    const Eigen::MatrixXd M = matrix(need(fe, "M", fc), fc + ".M");
+    const Eigen::MatrixXd K = matrix(need(fe, "K", fc), fc + ".K");
+    const Eigen::MatrixXd C = fe.contains("C") ? matrix(fe["C"], fc + ".C") : Eigen::MatrixXd::Zero(M.rows(), M.cols());
+    if (M.rows() != M.cols() || K.rows() != M.rows() || K.cols() != M.cols() || C.rows() != M.rows() ||
+        C.cols() != M.cols()) {
+      throw InvalidInput(fc + ": M, C and K must be square and of one size");
+    }
+    if (fe.contains("Phi")) {
+      fe_phi = matrix(fe["Phi"], fc + ".Phi");
+      if (fe_phi.rows() != M.rows() || fe_phi.cols() < 1) {
+        throw InvalidInput(fc + ".Phi has " + std::to_string(fe_phi.rows()) + " rows; the FE model has " +
+                           std::to_string(M.rows()) + " DOFs");
+      }
+      m.mass = fe_phi.transpose() * M * fe_phi;       // eq 2
+      m.damping = fe_phi.transpose() * C * fe_phi;    // eq 3
+      m.stiffness = fe_phi.transpose() * K * fe_phi;  // eq 4
+    } else {
+      const ModalReduction r = modal_reduction(M, C, K, integer(need(fe, "modes", fc), fc + ".modes"));
+      fe_phi = r.Phi;
+      m.mass = r.mass;
+      m.damping = r.damping;
+      m.stiffness = r.stiffness;
+    }
+  } else {
+    m.mass = matrix(need(s, "mass", sc), sc + ".mass");
+    m.damping = s.contains("damping") ? matrix(s["damping"], sc + ".damping")
+                                      : Eigen::MatrixXd::Zero(m.mass.rows(), m.mass.cols());
+    m.stiffness = matrix(need(s, "stiffness", sc), sc + ".stiffness");
+  }
   if (s.contains("mode_names")) m.mode_names = strings(s["mode_names"], sc + ".mode_names");
+  auto project = [&](const Eigen::MatrixXd& rows) -> Eigen::MatrixXd {
+    if (fe_phi.size() > 0 && rows.cols() == fe_phi.rows() && rows.cols() != fe_phi.cols()) return rows * fe_phi;
+    return rows;
+  };
 
   const json& se = need(doc, "sensors", ctx);
   const std::string sec = ctx + ": sensors";
   check_keys(se, {"phi", "names", "output_kind"}, sec);
-  m.sensors = matrix(need(se, "phi", sec), sec + ".phi");
+  m.sensors = project(matrix(need(se, "phi", sec), sec + ".phi"));
   if (se.contains("names")) m.sensor_names = strings(se["names"], sec + ".names");
   if (se.contains("output_kind")) {
     m.output_kind = parse_output_kind(text(se["output_kind"], sec + ".output_kind"));
@@ -172,7 +213,7 @@ AseModel ase_model_from_json(const json& doc, const std::string& ctx) {
       if (m.form == AseForm::kHammerand) {
         const Eigen::MatrixXd r = matrix(need(cs[i], "r", cc), cc + ".r");
         if (r.rows() != 1) throw InvalidInput(cc + ".r: expected one row, got " + std::to_string(r.rows()));
-        c.r = r.row(0);
+        c.r = project(r).row(0);
         c.stiffness = number(need(cs[i], "stiffness", cc), cc + ".stiffness");
         c.rate_feedback =
             cs[i].contains("rate_feedback") ? number(cs[i]["rate_feedback"], cc + ".rate_feedback") : 0.0;

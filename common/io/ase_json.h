@@ -8,6 +8,11 @@
 //     "metadata": { ... },
 //     "structure": { "mass": [[..]], "damping": [[..]], "stiffness": [[..]],
 //                    "mode_names": ["mode1", ...] },            // optional
+//        or, finite-element form ([H] eqs 2-7):
+//     "structure": { "fe": { "M": [[..]], "C": [[..]], "K": [[..]],
+//                            "Phi": [[..]] | "modes": N } },    // eq 5 when no Phi
+//        (sensor rows "phi" and control rows "r" may then be given over the FE
+//        DOFs; they are projected on the modes)
 //     "sensors": { "phi": [[..]], "names": [..], "output_kind": "acceleration" },
 //     "aerodynamics": { "reference_chord": 1.8288, "lags": [..],
 //                       "n_controls": 0, "n_gusts": 0,
