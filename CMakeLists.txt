@@ -16,6 +16,19 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 
+# SuiteSparse (Debian 12 libsuitesparse-dev): UMFPACK for the sparse shifted
+# solves of the low-rank ADI method (common/shifted_solver.cpp).
+find_path(UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse)
+find_library(UMFPACK_LIBRARY umfpack)
+find_library(AMD_LIBRARY amd)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig)
+foreach(v UMFPACK_INCLUDE_DIR UMFPACK_LIBRARY AMD_LIBRARY SUITESPARSECONFIG_LIBRARY)
+  if(NOT ${v})
+    message(FATAL_ERROR "SuiteSparse not found (${v}): install libsuitesparse-dev "
+                        "(umfpack.h in /usr/include/suitesparse, libumfpack, libamd, libsuitesparseconfig)")
+  endif()
+endforeach()
+
 function(ase_warnings target)
   if(ASE_WARNINGS)
     target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
@@ -39,6 +52,10 @@ add_library(ase_core
   common/io/json.cpp
   common/io/mat.cpp
   common/io/model_file.cpp
+  common/shifted_solver.cpp
+  common/sparse_model.cpp
+  common/lowrank_adi.cpp
+  common/lowrank_balanced_truncation.cpp
 )
 target_include_directories(ase_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_features(ase_core PUBLIC cxx_std_17)
@@ -48,7 +65,8 @@ target_compile_features(ase_core PUBLIC cxx_std_17)
 target_compile_definitions(ase_core PUBLIC EIGEN_USE_BLAS)
 target_link_libraries(ase_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads PkgConfig::OPENBLAS
-  PRIVATE PkgConfig::MATIO)
+  PRIVATE PkgConfig::MATIO ${UMFPACK_LIBRARY} ${AMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+target_include_directories(ase_core PRIVATE ${UMFPACK_INCLUDE_DIR})
 ase_warnings(ase_core)
 
 # The wire: IDL types (generated into the build tree) and the one conversion

@@ -19,6 +19,7 @@ set(ASE_UNIT_TESTS
   alpha_sweep_test
   io_test
   reference_data_test
+  sparse_test
 )
 foreach(t ${ASE_UNIT_TESTS})
   add_executable(${t} ${t}.cpp)
@@ -49,6 +50,11 @@ add_test(NAME cli_reduce_json
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
 set_tests_properties(cli_reduce_json PROPERTIES
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
+# Low-rank (sparse) reduction timings: a program, not a test.
+add_executable(sparse_benchmark sparse_benchmark.cpp)
+target_link_libraries(sparse_benchmark PRIVATE ase_test_support)
+ase_warnings(sparse_benchmark)
 
 if(ASE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -87,6 +87,40 @@ bool element_as_double(const void* data, matio_types t, std::size_t k, double* o
   }
 }
 
+/// Checks the compressed-column storage of a 2-D sparse variable (rows x cols
+/// = v.dims[0..1]) and calls f(row, col, value) for every live stored entry.
+template <typename F>
+void for_each_sparse_entry(const matvar_t& v, const std::string& where, F&& f) {
+  const std::size_t rows = v.dims[0], cols = v.dims[1];
+  const auto* s = static_cast<const mat_sparse_t*>(v.data);
+  if (s->jc == nullptr || s->njc < cols + 1) {
+    throw InvalidInput(where + " is sparse with " + std::to_string(s->njc) +
+                       " column pointers for " + std::to_string(cols) + " columns");
+  }
+  const std::size_t nnz = s->jc[cols];
+  if (s->jc[0] != 0 || nnz > s->nir || nnz > s->ndata || (nnz > 0 && (s->ir == nullptr || s->data == nullptr))) {
+    throw InvalidInput(where + " is sparse with inconsistent storage (jc[0] = " + std::to_string(s->jc[0]) +
+                       ", jc[cols] = " + std::to_string(nnz) + ", " + std::to_string(s->nir) +
+                       " row indices, " + std::to_string(s->ndata) + " values)");
+  }
+  for (std::size_t c = 0; c < cols; ++c) {
+    if (s->jc[c + 1] < s->jc[c]) {
+      throw InvalidInput(where + " is sparse with decreasing column pointers at column " + std::to_string(c));
+    }
+    for (std::size_t k = s->jc[c]; k < s->jc[c + 1]; ++k) {
+      if (s->ir[k] >= rows) {
+        throw InvalidInput(where + " is sparse with a row index " + std::to_string(s->ir[k]) + " >= " +
+                           std::to_string(rows) + " rows");
+      }
+      double x = 0;
+      if (!element_as_double(s->data, v.data_type, k, &x)) {
+        throw InvalidInput(where + " is sparse with non-numeric element type " + std::to_string(v.data_type));
+      }
+      f(static_cast<std::size_t>(s->ir[k]), c, x);
+    }
+  }
+}
+
 Eigen::MatrixXd convert(const matvar_t& v, const std::string& where) {
   if (v.class_type == MAT_C_EMPTY) return Eigen::MatrixXd(0, 0);
   if (const char* what = class_description(v.class_type)) {
@@ -112,34 +146,10 @@ Eigen::MatrixXd convert(const matvar_t& v, const std::string& where) {
                                             std::to_string(rows) + " x " + std::to_string(cols));
 
   if (v.class_type == MAT_C_SPARSE) {
-    const auto* s = static_cast<const mat_sparse_t*>(v.data);
-    if (s->jc == nullptr || s->njc < cols + 1) {
-      throw InvalidInput(where + " is sparse with " + std::to_string(s->njc) +
-                         " column pointers for " + std::to_string(cols) + " columns");
-    }
-    const std::size_t nnz = s->jc[cols];
-    if (s->jc[0] != 0 || nnz > s->nir || nnz > s->ndata || (nnz > 0 && (s->ir == nullptr || s->data == nullptr))) {
-      throw InvalidInput(where + " is sparse with inconsistent storage (jc[0] = " + std::to_string(s->jc[0]) +
-                         ", jc[cols] = " + std::to_string(nnz) + ", " + std::to_string(s->nir) +
-                         " row indices, " + std::to_string(s->ndata) + " values)");
-    }
-    for (std::size_t c = 0; c < cols; ++c) {
-      if (s->jc[c + 1] < s->jc[c]) {
-        throw InvalidInput(where + " is sparse with decreasing column pointers at column " + std::to_string(c));
-      }
-      for (std::size_t k = s->jc[c]; k < s->jc[c + 1]; ++k) {
-        if (s->ir[k] >= rows) {
-          throw InvalidInput(where + " is sparse with a row index " + std::to_string(s->ir[k]) + " >= " +
-                             std::to_string(rows) + " rows");
-        }
-        double x = 0;
-        if (!element_as_double(s->data, v.data_type, k, &x)) {
-          throw InvalidInput(where + " is sparse with non-numeric element type " + std::to_string(v.data_type));
-        }
-        // MATLAB never stores duplicates; summing them matches sparse(i, j, s) if a writer did.
-        M(static_cast<Eigen::Index>(s->ir[k]), static_cast<Eigen::Index>(c)) += x;
-      }
-    }
+    for_each_sparse_entry(v, where, [&M](std::size_t r, std::size_t c, double x) {
+      // MATLAB never stores duplicates; summing them matches sparse(i, j, s) if a writer did.
+      M(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) += x;
+    });
     return M;
   }
 
@@ -197,6 +207,39 @@ std::map<std::string, Eigen::MatrixXd> read_mat_variables(const std::string& pat
     VarPtr var(Mat_VarRead(mat.get(), name.c_str()));
     if (!var) throw InvalidInput(where + " is listed in the file but could not be read (corrupt data?)");
     out.emplace(name, convert(*var, where));
+  }
+  return out;
+}
+
+std::map<std::string, Eigen::SparseMatrix<double>> read_mat_sparse_variables(
+    const std::string& path, const std::vector<std::string>& names) {
+  const std::string fn = "read_mat_sparse_variables";
+  MatPtr mat = open_for_reading(fn, path);
+  const std::vector<std::string> present_list = variable_names(mat.get());
+  const std::set<std::string> present(present_list.begin(), present_list.end());
+
+  std::map<std::string, Eigen::SparseMatrix<double>> out;
+  for (const std::string& name : names) {
+    if (present.count(name) == 0 || out.count(name) != 0) continue;
+    const std::string where = fn + ": " + path + ": variable '" + name + "'";
+    VarPtr var(Mat_VarRead(mat.get(), name.c_str()));
+    if (!var) throw InvalidInput(where + " is listed in the file but could not be read (corrupt data?)");
+    const bool sparse_2d = var->class_type == MAT_C_SPARSE && !var->isComplex && var->rank == 2 &&
+                           var->dims != nullptr && var->data != nullptr;
+    if (!sparse_2d) {
+      // Dense (or empty) numeric data, and every error case, as read_mat_variables.
+      const Eigen::MatrixXd dense = convert(*var, where);
+      out.emplace(name, dense.sparseView(0.0, 0.0));
+      continue;
+    }
+    std::vector<Eigen::Triplet<double>> triplets;
+    for_each_sparse_entry(*var, where, [&triplets](std::size_t r, std::size_t c, double x) {
+      triplets.emplace_back(static_cast<int>(r), static_cast<int>(c), x);
+    });
+    Eigen::SparseMatrix<double> S(static_cast<Eigen::Index>(var->dims[0]), static_cast<Eigen::Index>(var->dims[1]));
+    S.setFromTriplets(triplets.begin(), triplets.end());  // sums duplicates, as sparse(i, j, s)
+    S.makeCompressed();
+    out.emplace(name, std::move(S));
   }
   return out;
 }

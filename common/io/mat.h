@@ -17,6 +17,7 @@
 // that needs finite data, e.g. read_model_file, checks).
 
 #include <Eigen/Dense>
+#include <Eigen/SparseCore>
 
 #include <map>
 #include <string>
@@ -43,6 +44,14 @@ std::vector<std::string> list_mat_variables(const std::string& path);
 /// "variable 'A' is sparse with a row index 9 >= 5 rows".
 std::map<std::string, Eigen::MatrixXd> read_mat_variables(const std::string& path,
                                                           const std::vector<std::string>& names);
+
+/// As read_mat_variables, but keeps sparse variables sparse (no n x n dense
+/// expansion, for the large NICONET descriptor models such as rail_5177):
+/// sparse variables keep their stored entries (explicit zeros included),
+/// dense numeric ones are converted with their zeros dropped. Same errors,
+/// with the prefix "read_mat_sparse_variables: <path>: ".
+std::map<std::string, Eigen::SparseMatrix<double>> read_mat_sparse_variables(
+    const std::string& path, const std::vector<std::string>& names);
 
 /// Writes `vars` as double matrices, in order, replacing any existing file:
 /// MAT v5 with zlib compression (v7.3/HDF5 when version is kV73, for tests of

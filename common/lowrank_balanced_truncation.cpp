@@ -1,0 +1,122 @@
+#include "lowrank_balanced_truncation.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "errors.h"
+#include "lapack.h"
+
+namespace ase {
+
+LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescriptorModel& model,
+                                                            const LowRankBalancedTruncationOptions& options,
+                                                            const JobControl* ctl) {
+  const std::string fn = "lowrank_balanced_truncation";
+  model.validate(fn);
+  if (!options.order && !options.hsv_tol && !options.error_bound) {
+    throw InvalidInput(fn + ": no order rule: set options.order, options.hsv_tol or options.error_bound");
+  }
+  if (options.order && *options.order < 1) {
+    throw InvalidInput(fn + ": options.order = " + std::to_string(*options.order) + " must be >= 1");
+  }
+  if (!options.order && options.hsv_tol && !(*options.hsv_tol >= 0)) {
+    throw InvalidInput(fn + ": options.hsv_tol must be >= 0");
+  }
+  if (!options.order && !options.hsv_tol && !(*options.error_bound >= 0)) {
+    throw InvalidInput(fn + ": options.error_bound must be >= 0");
+  }
+  if (!(options.alpha > 0) || !std::isfinite(options.alpha)) {
+    std::ostringstream os;
+    os << fn << ": options.alpha = " << options.alpha << " must be positive and finite";
+    throw InvalidInput(os.str());
+  }
+
+  LowRankBalancedTruncationResult out;
+  // 1. Recast in tau = alpha t.
+  const SparseTimeScaledModel ts = time_scale(model, options.alpha);
+  const SparseDescriptorModel& mt = ts.model;
+  out.alpha = ts.alpha;
+  out.beta = ts.beta;
+
+  // 2. Both Gramian factors, sharing the shifts and the LU factors.
+  ShiftedSparseSolver solver(mt.A, mt.E);
+  LowRankAdiOptions adi = options.adi;
+  if (adi.shift_strategy == AdiShiftStrategy::kPenzl) {
+    if (!model.identity_E()) {
+      try {
+        solver.solve_E(mt.B.col(0));
+      } catch (const NumericalError& e) {
+        throw InvalidInput(fn + ": E is singular; the low-rank ADI needs a nonsingular E (" + e.what() + ")");
+      }
+    }
+    std::string notes;
+    adi.shifts = penzl_shifts(solver, adi.penzl_kp, adi.penzl_km, adi.penzl_l0, &notes);
+    adi.shift_strategy = AdiShiftStrategy::kGiven;
+    out.notes = notes;
+  }
+  if (ctl != nullptr) ctl->report(0.05, "low-rank ADI (controllability)");
+  out.adi_c = lowrank_adi(solver, mt.B, AdiEquation::kControllability, adi, ctl);
+  if (ctl != nullptr) ctl->report(0.5, "low-rank ADI (observability)");
+  out.adi_o = lowrank_adi(solver, mt.C, AdiEquation::kObservability, adi, ctl);
+  if (ctl != nullptr) ctl->check("low-rank balanced truncation");
+  solver.clear();
+
+  // 3. Square root: Z_o^T E~ Z_c = U S V^T.
+  const Eigen::MatrixXd& Zc = out.adi_c.Z;
+  const Eigen::MatrixXd& Zo = out.adi_o.Z;
+  const Eigen::MatrixXd EZc = mt.identity_E() ? Zc : Eigen::MatrixXd(mt.E * Zc);
+  const lapack::Svd svd = lapack::svd(Zo.transpose() * EZc);
+  if (svd.s.size() == 0 || !(svd.s(0) > 0)) {
+    throw NumericalError(fn + ": Z_o^T E Z_c is zero: no state is both controllable and observable");
+  }
+  const Eigen::VectorXd& s = svd.s;
+  out.hsv = ts.beta * s;
+  const int k = static_cast<int>(s.size());
+  int minimal = 0;
+  while (minimal < k && s(minimal) > k * std::numeric_limits<double>::epsilon() * s(0)) ++minimal;
+
+  int r = 0;
+  if (options.order) {
+    r = *options.order;
+  } else if (options.hsv_tol) {
+    while (r < k && out.hsv(r) > *options.hsv_tol) ++r;
+  } else {
+    r = k;
+    double tail = 0;
+    while (r > 0 && 2 * (tail + out.hsv(r - 1)) <= *options.error_bound) tail += out.hsv(--r);
+    r = std::max(r, 1);
+  }
+  if (r > minimal) {
+    out.notes += std::string(out.notes.empty() ? "" : "; ") + "order " + std::to_string(r) +
+                 " capped at the numerical rank " + std::to_string(minimal) + " of Z_o^T E Z_c";
+    r = minimal;
+  }
+  out.order = r;
+  out.error_bound = 2 * out.hsv.tail(k - r).sum();
+
+  const Eigen::VectorXd isq = s.head(r).cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd T_l = Zo * (svd.U.leftCols(r) * isq.asDiagonal());
+  const Eigen::MatrixXd T_r = Zc * (svd.V.leftCols(r) * isq.asDiagonal());
+
+  // 4. Back to the original coordinates and time units ([H] eq 63).
+  const double c = std::sqrt(ts.alpha / ts.beta);
+  out.V = ts.r.asDiagonal() * T_r * c;
+  out.W = ts.r.cwiseInverse().asDiagonal() * T_l / c;
+  const Eigen::MatrixXd EV = model.identity_E() ? out.V : Eigen::MatrixXd(model.E * out.V);
+  const Eigen::MatrixXd Er = out.W.transpose() * EV;
+  out.projected_E_deviation = (Er - Eigen::MatrixXd::Identity(r, r)).norm();
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu(Er);
+  StateSpace& red = out.reduced;
+  red.A = lu.solve(out.W.transpose() * (model.A * out.V));
+  red.B = lu.solve(out.W.transpose() * model.B);
+  red.C = model.C * out.V;
+  red.D = model.feedthrough();
+  red.output_kind = model.output_kind;
+  red.name = model.name.empty() ? std::string("reduced") : model.name + "_reduced";
+  red.validate(fn + ": reduced model");
+  if (ctl != nullptr) ctl->report(1.0, "low-rank balanced truncation done");
+  return out;
+}
+
+}  // namespace ase

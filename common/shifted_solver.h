@@ -1,0 +1,78 @@
+#pragma once
+// Sparse LU solves with the shifted matrices a A + b E of a descriptor pencil
+// (A, E), for real or complex b, by UMFPACK (T. A. Davis, "Algorithm 832:
+// UMFPACK V4.3, an unsymmetric-pattern multifrontal method", ACM TOMS 30(2),
+// 2004): umfpack_di_* for real coefficients, umfpack_zi_* (packed complex) for
+// complex ones. Each factorization is kept, keyed by (a, b), so a shift that
+// repeats (cyclic ADI shifts, the two Gramians of balanced truncation, the
+// Arnoldi runs of Penzl's heuristic) is factored once.
+//
+// Used by the low-rank ADI method (lowrank_adi.h), its shift heuristics and
+// the sparse frequency response (sparse_model.h).
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCore>
+
+#include <complex>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace ase {
+
+class ShiftedSparseSolver {
+ public:
+  /// A and E n x n; an E with 0 rows stands for the identity. The solver keeps
+  /// copies of the matrices on the union of their sparsity patterns.
+  /// @throws InvalidInput when A is not square or E is neither empty nor the
+  ///         size of A. Cost: O(nnz(A) + nnz(E)).
+  ShiftedSparseSolver(const Eigen::SparseMatrix<double>& A, const Eigen::SparseMatrix<double>& E);
+  ~ShiftedSparseSolver();
+  ShiftedSparseSolver(const ShiftedSparseSolver&) = delete;
+  ShiftedSparseSolver& operator=(const ShiftedSparseSolver&) = delete;
+
+  int n() const { return n_; }
+
+  /// X = (A + p E)^{-1} R, or (A + p E)^{-T} R when transpose (the plain
+  /// transpose, not the conjugate one, also for complex p).
+  /// @throws NumericalError "A + p E is singular for p = ..." when UMFPACK
+  ///         reports a zero pivot or its reciprocal pivot ratio estimate
+  ///         (Info[UMFPACK_RCOND]) is below n * eps; InvalidInput when R does
+  ///         not have n rows or is not finite.
+  /// Cost: one sparse LU (cached) + O(nnz(L + U)) per column of R.
+  Eigen::MatrixXd solve(double p, const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose = false);
+  Eigen::MatrixXcd solve(std::complex<double> p, const Eigen::Ref<const Eigen::MatrixXcd>& R,
+                         bool transpose = false);
+  /// X = E^{-1} R (or E^{-T} R); the identity when E is empty.
+  /// @throws NumericalError "E is singular ..." as solve does.
+  Eigen::MatrixXd solve_E(const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose = false);
+  /// X = A^{-1} R (or A^{-T} R). @throws NumericalError "A is singular ...".
+  Eigen::MatrixXd solve_A(const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose = false);
+
+  /// E R (E^T R when transpose); R itself when E is empty.
+  Eigen::MatrixXd apply_E(const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose = false) const;
+  /// A R (A^T R when transpose).
+  Eigen::MatrixXd apply_A(const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose = false) const;
+
+  /// Number of LU factorizations computed so far (cache misses).
+  int factorizations() const { return factorizations_; }
+  /// Drops every cached factorization (frees the LU factors).
+  void clear();
+
+ private:
+  struct Factor;
+  /// The factorization of a A + b E, computed on first use.
+  Factor& factor(double a, std::complex<double> b);
+
+  int n_ = 0;
+  bool identity_E_ = false;
+  Eigen::SparseMatrix<double> A_, E_;   // as given (E_ empty for the identity)
+  std::vector<int> Ap_, Ai_;            // union pattern of A and E (CSC)
+  std::vector<double> a_vals_, e_vals_; // A and E on that pattern
+  std::map<std::pair<double, std::pair<double, double>>, std::unique_ptr<Factor>> cache_;
+  int factorizations_ = 0;
+};
+
+}  // namespace ase
