@@ -68,7 +68,7 @@ struct LowRankAdiOptions {
   std::vector<std::complex<double>> shifts;
   /// [P] Algorithm 5.1: Arnoldi steps with E^{-1}A (k_+) and with A^{-1}E
   /// (k_-), and the number of shifts selected (l_0). k_+ + k_- > 2 l_0 is
-  /// recommended; each must be >= 1 and below n.
+  /// recommended; each must be >= 1 (k_+ and k_- are capped at n - 1).
   int penzl_kp = 50, penzl_km = 25, penzl_l0 = 20;
   /// Column compression of Z: singular values s_j < compression_tol * s_1 of
   /// Z are dropped (X changes by < compression_tol^2 ||X||_2, rounding level
@@ -87,7 +87,9 @@ struct LowRankAdiResult {
   double residual = 0;              ///< the last entry of residual_history
   std::vector<std::complex<double>> shifts_used;  ///< in order of use
   int columns_before_compression = 0;
-  int factorizations = 0;           ///< LU factorizations done by the solver (cache misses)
+  /// LU factorizations done by the solver so far (cache misses; with a solver
+  /// shared between calls, e.g. by balanced truncation, the running total).
+  int factorizations = 0;
   std::string notes;                ///< e.g. unstable Ritz values mirrored
 };
 

@@ -1,1 +1,73 @@
-int main() { return 0; }
+// Low-rank balanced truncation of the NICONET rail models to order 20: one
+// row per model with n, ADI iterations and factor ranks (controllability /
+// observability), relative ADI residuals, wall time and peak resident memory
+// (VmHWM of /proc/self/status). Each model runs in its own child process, so
+// VmHWM is that model's peak. Usage: sparse_benchmark [model ...]
+// (default: rail_1357 rail_5177, read from <shared data>/niconet/<model>.mat).
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "lowrank_balanced_truncation.h"
+#include "sparse_model.h"
+#include "test_data.h"
+
+namespace {
+
+long vm_hwm_kib() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::stol(line.substr(6));
+  }
+  return -1;
+}
+
+int run(const std::string& name) {
+  const std::string path = ase::test::data_path("niconet/" + name + ".mat");
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    const ase::SparseDescriptorModel model = ase::read_sparse_mat(path);
+    const auto t1 = std::chrono::steady_clock::now();
+    ase::LowRankBalancedTruncationOptions o;
+    o.order = 20;
+    const ase::LowRankBalancedTruncationResult r = ase::lowrank_balanced_truncation(model, o);
+    const auto t2 = std::chrono::steady_clock::now();
+    const double t_read = std::chrono::duration<double>(t1 - t0).count();
+    const double t_red = std::chrono::duration<double>(t2 - t1).count();
+    std::printf("%-10s %6d %5d/%-5d %5d/%-5d %9.2e/%-9.2e %6d %8.3f %8.3f %9.1f %10.3e %10.3e\n", name.c_str(),
+                model.n(), r.adi_c.iterations, r.adi_o.iterations, static_cast<int>(r.adi_c.Z.cols()),
+                static_cast<int>(r.adi_o.Z.cols()), r.adi_c.residual, r.adi_o.residual, r.adi_c.factorizations,
+                t_read, t_red, vm_hwm_kib() / 1024.0, r.hsv(0), r.error_bound);
+    std::fflush(stdout);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+    return 1;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> models;
+  for (int i = 1; i < argc; ++i) models.emplace_back(argv[i]);
+  if (models.empty()) models = {"rail_1357", "rail_5177"};
+  std::printf("%-10s %6s %11s %11s %19s %6s %8s %8s %9s %10s %10s\n", "model", "n", "ADI it c/o", "rank c/o",
+              "residual c/o", "LUs", "read s", "reduce s", "VmHWM MiB", "sigma_1", "bound r=20");
+  std::fflush(stdout);
+  int failures = 0;
+  for (const std::string& name : models) {
+    const pid_t pid = fork();
+    if (pid == 0) _exit(run(name));
+    int status = 0;
+    if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) ++failures;
+  }
+  return failures == 0 ? 0 : 1;
+}

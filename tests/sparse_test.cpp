@@ -378,6 +378,71 @@ TEST(SparseModel, TimeScalingMatchesDenseTimeScaling) {
   EXPECT_LT(ra.projected_E_deviation, 1e-8);
 }
 
+TEST(SparseModel, TimeScalingOfCoupledEWithMixedKindsMatchesDense) {
+  // E couples displacement and velocity states (not block diagonal), so
+  // E~ = R^{-1} E R differs from E and the check is not vacuous.
+  SparseDescriptorModel m = random_sparse_model(14, 2, 2, 31);
+  for (int i = 0; i < m.n(); ++i) m.state_kinds.push_back(i % 3 == 0 ? StateKind::kVelocity
+                                                          : (i % 3 == 1 ? StateKind::kDisplacement
+                                                                        : StateKind::kAcceleration));
+  m.output_kind = OutputKind::kAcceleration;
+  const double alpha = 8.0;
+  const SparseTimeScaledModel ts = time_scale(m, alpha);
+  EXPECT_GT((Eigen::MatrixXd(ts.model.E) - Eigen::MatrixXd(m.E)).norm(), 0.1);
+  const StateSpace from_sparse = to_dense_state_space(ts.model);
+  const TimeScaledSystem dense = time_scale(to_dense_state_space(m), alpha);
+  EXPECT_DOUBLE_EQ(ts.beta, alpha * alpha);
+  EXPECT_LT((from_sparse.A - dense.sys.A).norm(), 1e-13 * dense.sys.A.norm());
+  EXPECT_LT((from_sparse.B - dense.sys.B).norm(), 1e-13 * dense.sys.B.norm());
+  EXPECT_LT((from_sparse.C - dense.sys.C).norm(), 1e-13 * dense.sys.C.norm());
+  EXPECT_LT((from_sparse.D - dense.sys.D).norm(), 1e-13 * (1 + dense.sys.D.norm()));
+  // Reduction at alpha: same HSVs and reduced transfer function as the dense path at alpha.
+  LowRankBalancedTruncationOptions o;
+  o.order = 5;
+  o.alpha = alpha;
+  const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(m, o);
+  BalancedTruncationOptions bo;
+  bo.order = 5;
+  bo.alpha = alpha;
+  const BalancedTruncationResult d = balanced_truncation(to_dense_state_space(m), bo);
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(r.hsv(i), d.hsv(i), 1e-8 * d.hsv(0)) << i;
+  const Eigen::VectorXd w = Eigen::VectorXd::LinSpaced(5, 0.5, 60.0);
+  const FrequencyResponse g1 = frequency_response(r.reduced, w), g2 = frequency_response(d.reduced, w);
+  for (int k = 0; k < w.size(); ++k) EXPECT_LT(max_sigma(g1.G[k] - g2.G[k]), 1e-6 * max_sigma(g2.G[k]));
+}
+
+TEST(SparseModel, Lf10LowRankReductionAgreesWithDenseAtTheSameTimeScale) {
+  // LF10's poles reach |lambda| ~ 2.5e9 while ||A||_F ~ 6e5: badly scaled.
+  // Measured: the dense path at alpha = 1 gives sigma_1 = 1.041484e-3 but at
+  // alpha = 100 (and the low-rank path at either alpha) 1.041479e-3, so the
+  // time scaling of [H] matters here and the comparison is made at alpha = 100.
+  // The HSVs decay fast (sigma_4 / sigma_1 ~ 3e-7): a tight ADI tolerance is
+  // needed for the small ones.
+  ASE_REQUIRE_DATA("niconet/LF10.mat");
+  const SparseDescriptorModel m = read_sparse_mat(test::data_path("niconet/LF10.mat"));
+  LowRankBalancedTruncationOptions o;
+  o.order = 4;
+  o.alpha = 100;
+  o.adi.tol = 1e-13;
+  const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(m, o);
+  BalancedTruncationOptions bo;
+  bo.order = 4;
+  bo.alpha = 100;
+  // With the default marginal_tol the dense path keeps every pole as
+  // "marginal" (|Re lambda| is tiny relative to ||A~||_F).
+  bo.marginal_tol = 0;
+  const BalancedTruncationResult d = balanced_truncation(to_dense_state_space(m), bo);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.hsv(i), d.hsv(i), 1e-6 * d.hsv(i)) << i;
+  EXPECT_NEAR(r.hsv(3), d.hsv(3), 1e-5 * d.hsv(3));
+  // Same reduced transfer function (original time units) at a few frequencies.
+  Eigen::VectorXd w(4);
+  w << 1.0, 100.0, 1e4, 1e6;
+  const FrequencyResponse g1 = frequency_response(r.reduced, w), g2 = frequency_response(d.reduced, w);
+  for (int k = 0; k < w.size(); ++k) {
+    EXPECT_LT(max_sigma(g1.G[k] - g2.G[k]), 1e-5 * max_sigma(g2.G[k]) + 1e-3 * r.error_bound) << "omega " << w(k);
+  }
+}
+
 TEST(SparseModel, JsonTripletsRoundTrip) {
   SparseDescriptorModel m = random_sparse_model(12, 2, 1, 3);
   m.state_kinds.assign(12, StateKind::kDisplacement);
