@@ -609,3 +609,46 @@ TEST_F(Rail1357, ReducedModelErrorIsBelowTheComputedBound) {
 
 }  // namespace
 }  // namespace ase
+
+namespace ase {
+namespace {
+
+TEST_F(Rail1357, ProjectionShiftsGiveTheSameHankelSingularValues) {
+  LowRankBalancedTruncationOptions o;
+  o.order = 20;
+  o.adi.shift_strategy = AdiShiftStrategy::kProjection;
+  const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(*model_, o);
+  ASSERT_GE(r.hsv.size(), 20);
+  for (int i = 0; i < 20; ++i) EXPECT_NEAR(r.hsv(i), dense_->hsv(i), 1e-6 * dense_->hsv(i)) << "sigma_" << i + 1;
+  std::printf("rail_1357 projection shifts: ADI iterations %d / %d, LU factorizations %d\n", r.adi_c.iterations,
+              r.adi_o.iterations, r.adi_o.factorizations);
+}
+
+TEST(Rail5177, LowRankReductionConvergesAndStaysBelowItsBound) {
+  // 5177 states: dense Gramians would need 27e6-entry matrices; only the
+  // sparse path runs. Error checked on a log grid over the model's band.
+  ASE_REQUIRE_DATA("niconet/rail_5177.mat");
+  const SparseDescriptorModel m = read_sparse_mat(test::data_path("niconet/rail_5177.mat"));
+  ASSERT_EQ(m.n(), 5177);
+  LowRankBalancedTruncationOptions o;
+  o.order = 20;
+  const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(m, o);
+  EXPECT_LE(r.adi_c.residual, 1e-10);
+  EXPECT_LE(r.adi_o.residual, 1e-10);
+  EXPECT_LT(r.adi_c.Z.cols(), 400);
+  EXPECT_LT(r.projected_E_deviation, 1e-8);
+  const Eigen::VectorXd w =
+      Eigen::VectorXd::LinSpaced(25, -8, 4).unaryExpr([](double x) { return std::pow(10.0, x); });
+  const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(m, w);
+  const FrequencyResponse Gr = frequency_response(r.reduced, w);
+  double err = 0;
+  for (int k = 0; k < w.size(); ++k) err = std::max(err, max_sigma(G[k] - Gr.G[k]));
+  std::printf("rail_5177 order 20: ADI iterations %d / %d, ranks %d / %d, grid error %.4g, bound %.4g\n",
+              r.adi_c.iterations, r.adi_o.iterations, static_cast<int>(r.adi_c.Z.cols()),
+              static_cast<int>(r.adi_o.Z.cols()), err, r.error_bound);
+  EXPECT_LE(err, r.error_bound * (1 + 1e-6));
+  EXPECT_GE(err, 0.1 * r.hsv(20));
+}
+
+}  // namespace
+}  // namespace ase
