@@ -321,7 +321,7 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
     last_rank = columns;
   };
 
-  double rel = 1;
+  double rel = 1, progress = 0;
   bool converged = false;
   while (true) {
     if (ctl != nullptr) ctl->check("low-rank ADI iteration");
@@ -359,7 +359,9 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
       throw NumericalError(fn + ": the residual became " + num(rel) + " at iteration " + std::to_string(res.iterations));
     }
     if (ctl != nullptr) {
-      ctl->report(std::min(1.0, std::max(0.0, std::log(rel) / std::log(options.tol))), "low-rank ADI");
+      // The residual need not decrease monotonically; the progress does.
+      progress = std::max(progress, std::min(1.0, std::max(0.0, std::log(rel) / std::log(options.tol))));
+      ctl->report(progress, "low-rank ADI");
     }
     if (rel <= options.tol) {
       converged = true;

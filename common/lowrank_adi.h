@@ -103,8 +103,8 @@ struct LowRankAdiResult {
 ///   shifted matrix A + p E is singular (naming p), when no stable Ritz
 ///   value is found, or when max_iterations is reached ("did not converge in
 ///   <max_iterations> iterations (max_iterations); relative residual <r> >
-///   tol <tol>"); Cancelled via ctl (checked every iteration, progress
-///   reported as -log(residual)/-log(tol)).
+///   tol <tol>"); Cancelled via ctl (checked every iteration; progress,
+///   reported every iteration, is the running maximum of log(residual)/log(tol)).
 /// Cost per shift: one sparse LU of A + p E (cached per shift value; complex
 ///   for complex p), m sparse triangular solve pairs, one multiply by E, and
 ///   O(n m^2) for the residual; compression O(n k^2).

@@ -55,10 +55,20 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
     adi.shift_strategy = AdiShiftStrategy::kGiven;
     out.notes = notes;
   }
+  // Each ADI run reports its own progress in [0, 1]; map it to its share.
+  auto stage = [ctl](double lo, double hi, const std::string& name) {
+    JobControl sub;
+    if (ctl == nullptr) return sub;
+    sub.cancel = ctl->cancel;
+    sub.progress = [ctl, lo, hi, name](double f, const std::string&) { ctl->report(lo + (hi - lo) * f, name); };
+    return sub;
+  };
+  const JobControl ctl_c = stage(0.05, 0.5, "low-rank ADI (controllability)");
+  const JobControl ctl_o = stage(0.5, 0.95, "low-rank ADI (observability)");
   if (ctl != nullptr) ctl->report(0.05, "low-rank ADI (controllability)");
-  out.adi_c = lowrank_adi(solver, mt.B, AdiEquation::kControllability, adi, ctl);
+  out.adi_c = lowrank_adi(solver, mt.B, AdiEquation::kControllability, adi, ctl != nullptr ? &ctl_c : nullptr);
   if (ctl != nullptr) ctl->report(0.5, "low-rank ADI (observability)");
-  out.adi_o = lowrank_adi(solver, mt.C, AdiEquation::kObservability, adi, ctl);
+  out.adi_o = lowrank_adi(solver, mt.C, AdiEquation::kObservability, adi, ctl != nullptr ? &ctl_o : nullptr);
   if (ctl != nullptr) ctl->check("low-rank balanced truncation");
   solver.clear();
 

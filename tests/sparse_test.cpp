@@ -323,6 +323,37 @@ TEST(LowRankAdi, CancellationIsHonouredInsideTheIteration) {
   EXPECT_EQ(reports, 2);
 }
 
+TEST(LowRankBalancedTruncation, ProgressIsMonotoneAndCancellationStopsIt) {
+  const SparseDescriptorModel m = random_sparse_model(60, 2, 2, 13);
+  std::vector<double> seen;
+  JobControl ctl;
+  ctl.progress = [&](double f, const std::string&) { seen.push_back(f); };
+  LowRankBalancedTruncationOptions o;
+  o.order = 5;
+  lowrank_balanced_truncation(m, o, &ctl);
+  ASSERT_GE(seen.size(), 4u);
+  for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_GE(seen[i], seen[i - 1] - 1e-12) << i;
+  EXPECT_DOUBLE_EQ(seen.back(), 1.0);
+  std::atomic<bool> cancel{false};
+  ctl.cancel = &cancel;
+  ctl.progress = [&](double f, const std::string&) {
+    if (f > 0.6) cancel = true;  // inside the observability ADI
+  };
+  EXPECT_THAT([&] { lowrank_balanced_truncation(m, o, &ctl); },
+              ::testing::ThrowsMessage<Cancelled>(HasSubstr("low-rank ADI")));
+}
+
+TEST(LowRankBalancedTruncation, RejectsMissingOrderRule) {
+  const SparseDescriptorModel m = random_sparse_model(10, 1, 1, 13);
+  EXPECT_THAT([&] { lowrank_balanced_truncation(m, {}); },
+              ::testing::ThrowsMessage<InvalidInput>(HasSubstr("no order rule")));
+  LowRankBalancedTruncationOptions o;
+  o.order = 3;
+  o.alpha = -1;
+  EXPECT_THAT([&] { lowrank_balanced_truncation(m, o); },
+              ::testing::ThrowsMessage<InvalidInput>(HasSubstr("options.alpha")));
+}
+
 // ---------------------------------------------------------------------------
 // The descriptor model: second-order form, time scaling, JSON, .mat reader
 
