@@ -7,6 +7,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <atomic>
 #include <complex>
 #include <cstdio>
@@ -616,6 +617,31 @@ TEST_F(Rail1357, LeadingHankelSingularValuesAgreeWithDenseLibrary) {
               lowrank_->adi_c.iterations, lowrank_->adi_o.iterations, static_cast<int>(lowrank_->adi_c.Z.cols()),
               static_cast<int>(lowrank_->adi_o.Z.cols()), lowrank_->adi_c.residual, lowrank_->adi_o.residual,
               ((lr.head(20) - d.head(20)).cwiseQuotient(d.head(20))).cwiseAbs().maxCoeff());
+}
+
+TEST_F(Rail1357, FactorizationsAreReusedAcrossIterationsAndGramians) {
+  // One LU per distinct shift (a conjugate pair shares one complex LU), plus
+  // E and A for Penzl's Arnoldi runs: the cyclic shifts and the second
+  // Gramian add none.
+  std::vector<std::pair<double, double>> distinct;
+  for (const auto* r : {&lowrank_->adi_c, &lowrank_->adi_o}) {
+    for (cplx p : r->shifts_used) {
+      const std::pair<double, double> key(p.real(), std::abs(p.imag()));
+      if (std::find(distinct.begin(), distinct.end(), key) == distinct.end()) distinct.push_back(key);
+    }
+  }
+  EXPECT_GT(lowrank_->adi_c.iterations, static_cast<int>(distinct.size()));  // shifts were cycled
+  EXPECT_EQ(lowrank_->adi_o.factorizations, static_cast<int>(distinct.size()) + 2);
+}
+
+TEST_F(Rail1357, SparseReaderKeepsTheEntriesOfTheDenseReader) {
+  const std::string path = test::data_path("niconet/rail_1357.mat");
+  const auto dense = read_mat_variables(path, {"E", "A", "B", "C"});
+  const auto sparse = read_mat_sparse_variables(path, {"E", "A", "B", "C"});
+  for (const char* name : {"E", "A", "B", "C"}) {
+    EXPECT_EQ((Eigen::MatrixXd(sparse.at(name)) - dense.at(name)).cwiseAbs().maxCoeff(), 0) << name;
+  }
+  EXPECT_EQ((Eigen::MatrixXd(model_->A) - dense.at("A")).cwiseAbs().maxCoeff(), 0);
 }
 
 TEST_F(Rail1357, ReducedModelErrorIsBelowTheComputedBound) {
