@@ -309,7 +309,8 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
   if (shifts.empty()) throw NumericalError(fn + ": no shift parameters could be computed");
 
   std::vector<Eigen::MatrixXd> blocks;
-  Eigen::Index columns = 0, cycle_start_columns = 0, last_rank = 0;
+  std::vector<Eigen::MatrixXd> cycle_blocks;  // kProjection: blocks made with the current shift set
+  Eigen::Index columns = 0, last_rank = 0;
   std::size_t idx = 0;
   auto compress = [&]() {
     Eigen::MatrixXd Z = concat(blocks, n);
@@ -350,6 +351,7 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
                            e.what());
     }
     columns += blocks.back().cols();
+    if (options.shift_strategy == AdiShiftStrategy::kProjection) cycle_blocks.push_back(blocks.back());
     res.iterations += cost;
     res.shifts_used.push_back(p);
     if (cost == 2) res.shifts_used.push_back(std::conj(p));
@@ -371,17 +373,17 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
     if (idx >= shifts.size()) {
       idx = 0;
       if (options.shift_strategy == AdiShiftStrategy::kProjection) {
-        // [BKS14]: new shifts from the columns produced by the last set (at most 150).
-        const Eigen::MatrixXd Z = concat(blocks, n);
-        const Eigen::Index k = std::min<Eigen::Index>(std::max<Eigen::Index>(columns - cycle_start_columns, 1), 150);
-        std::vector<cplx> fresh = projection_shifts(solver, Z.rightCols(std::min(k, Z.cols())), trans, &res.notes);
+        // [BKS14]: new shifts from the columns produced with the last set
+        // (the latest 150 at most).
+        const Eigen::MatrixXd U = concat(cycle_blocks, n);
+        cycle_blocks.clear();
+        std::vector<cplx> fresh =
+            projection_shifts(solver, U.rightCols(std::min<Eigen::Index>(U.cols(), 150)), trans, &res.notes);
         if (!fresh.empty()) shifts = fresh;
-        cycle_start_columns = columns;
       }
     }
     if (options.compression_tol > 0 && columns > std::max<Eigen::Index>(options.compress_columns, 2 * last_rank)) {
       compress();
-      cycle_start_columns = std::min(cycle_start_columns, columns);
     }
   }
   res.residual = rel;
