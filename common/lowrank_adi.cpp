@@ -373,12 +373,14 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
     if (idx >= shifts.size()) {
       idx = 0;
       if (options.shift_strategy == AdiShiftStrategy::kProjection) {
-        // [BKS14]: new shifts from the columns produced with the last set
-        // (the latest 150 at most).
+        // [BKS14]: new shifts from the latest ADI block (the last 2 m
+        // columns: one complex pair, or two real steps). Measured on
+        // rail_1357: 50/46 iterations; projecting onto all the columns of the
+        // last set (up to 150) took 88/128.
         const Eigen::MatrixXd U = concat(cycle_blocks, n);
         cycle_blocks.clear();
         std::vector<cplx> fresh =
-            projection_shifts(solver, U.rightCols(std::min<Eigen::Index>(U.cols(), 150)), trans, &res.notes);
+            projection_shifts(solver, U.rightCols(std::min<Eigen::Index>(U.cols(), 2 * W.cols())), trans, &res.notes);
         if (!fresh.empty()) shifts = fresh;
       }
     }

@@ -52,6 +52,7 @@ enum class AdiShiftStrategy {
   kPenzl,       ///< [P] heuristic, the selected shifts used cyclically
   kProjection,  ///< [BKS14]: Ritz values of the pencil projected onto span(G),
                 ///< then, each time a set is used up, onto the latest ADI block
+                ///< (last 2 m columns of Z); one new LU per iteration
   kGiven,       ///< LowRankAdiOptions::shifts, used cyclically
 };
 std::string to_string(AdiShiftStrategy s);
