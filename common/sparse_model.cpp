@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "errors.h"
@@ -138,8 +139,14 @@ SparseDescriptorModel from_second_order(const Eigen::SparseMatrix<double>& M,
 
 SparseDescriptorModel read_sparse_mat(const std::string& path) {
   const std::string fn = "read_sparse_mat: " + path;
-  const std::vector<std::string> present = list_mat_variables(path);
-  auto vars = read_mat_sparse_variables(path, {"E", "A", "B", "C", "D", "M", "K"});
+  std::vector<std::string> present;
+  std::map<std::string, Eigen::SparseMatrix<double>> vars;
+  try {
+    present = list_mat_variables(path);
+    vars = read_mat_sparse_variables(path, {"E", "A", "B", "C", "D", "M", "K"});
+  } catch (const InvalidInput& e) {
+    throw InvalidInput("read_sparse_mat: " + std::string(e.what()));
+  }
   auto list = [&present]() {
     std::string s;
     for (const auto& v : present) s += (s.empty() ? "" : ", ") + v;

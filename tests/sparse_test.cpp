@@ -171,6 +171,37 @@ TEST(LowRankAdi, ComplexShiftPairsInRealArithmeticMatchDenseSolution) {
   }
 }
 
+TEST(LowRankAdi, EigenvalueShiftsSolveCdPlayerExactlyAfterNSteps) {
+  // With every eigenvalue of A as a shift (60 conjugate pairs, |Im/Re| up to
+  // 100), ADI is exact after n steps (the ADI rational function vanishes on
+  // the spectrum): a check of the real-arithmetic pair step on real data.
+  ASE_REQUIRE_DATA("niconet/CDplayer.mat");
+  const SparseDescriptorModel m = read_sparse_mat(test::data_path("niconet/CDplayer.mat"));
+  ASSERT_TRUE(m.identity_E());
+  const Eigen::MatrixXd A(m.A);
+  Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
+  std::vector<cplx> shifts;
+  for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) {
+    const cplx z = es.eigenvalues()(i);
+    if (z.imag() > 0) {
+      shifts.push_back(z);
+      shifts.push_back(std::conj(z));
+    } else if (z.imag() == 0) {
+      shifts.push_back(z);
+    }
+  }
+  ASSERT_EQ(static_cast<int>(shifts.size()), m.n());
+  LowRankAdiOptions o;
+  o.shift_strategy = AdiShiftStrategy::kGiven;
+  o.shifts = shifts;
+  o.max_iterations = m.n();
+  o.tol = 1e-20;
+  const LowRankAdiResult r = lowrank_adi(m.A, m.E, m.B, AdiEquation::kControllability, o);
+  EXPECT_LE(r.iterations, m.n());
+  const Eigen::MatrixXd P = solve_lyapunov(A, m.B * m.B.transpose(), LyapunovForm::kControllability);
+  EXPECT_LT((r.Z * r.Z.transpose() - P).norm(), 1e-10 * P.norm());
+}
+
 TEST(LowRankAdi, OneComplexPairStepEqualsTwoComplexSteps) {
   // After the pair (p, conj p), the real factor spans the same X as the two
   // complex ADI steps in complex arithmetic: X = V1 V1^H + V2 V2^H scaled.
@@ -527,6 +558,8 @@ TEST(SparseModel, ReaderNamesMissingVariable) {
   EXPECT_THAT([&] { read_sparse_mat(path); },
               ::testing::ThrowsMessage<InvalidInput>(HasSubstr("neither 'A'")));
   std::remove(path.c_str());
+  EXPECT_THAT([&] { read_sparse_mat(path); },
+              ::testing::ThrowsMessage<InvalidInput>(AllOf(HasSubstr("read_sparse_mat"), HasSubstr("does not exist"))));
 }
 
 TEST(SparseModel, Lf10FirstOrderFormHasTheSecondOrderTransferFunction) {
