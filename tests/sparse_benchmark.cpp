@@ -1,8 +1,10 @@
 // Low-rank balanced truncation of the NICONET rail models to order 20: one
 // row per model with n, ADI iterations and factor ranks (controllability /
 // observability), relative ADI residuals, wall time and peak resident memory
-// (VmHWM of /proc/self/status). Each model runs in its own child process, so
-// VmHWM is that model's peak. Usage: sparse_benchmark [model ...]
+// (VmHWM of /proc/self/status, taken before the dense comparison), and for
+// n <= 2000 the time of the dense path (balanced_truncation on E^{-1} A) to
+// the same order. Each model runs in its own child process, so VmHWM is that
+// model's peak. Usage: sparse_benchmark [model ...]
 // (default: rail_1357 rail_5177, read from <shared data>/niconet/<model>.mat).
 
 #include <sys/wait.h>
@@ -14,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "balanced_truncation.h"
 #include "lowrank_balanced_truncation.h"
 #include "sparse_model.h"
 #include "test_data.h"
@@ -41,10 +44,21 @@ int run(const std::string& name) {
     const auto t2 = std::chrono::steady_clock::now();
     const double t_read = std::chrono::duration<double>(t1 - t0).count();
     const double t_red = std::chrono::duration<double>(t2 - t1).count();
-    std::printf("%-10s %6d %5d/%-5d %5d/%-5d %9.2e/%-9.2e %6d %8.3f %8.3f %9.1f %10.3e %10.3e\n", name.c_str(),
+    const double hwm_mib = vm_hwm_kib() / 1024.0;  // before the dense comparison below
+    // The dense path (E^{-1} A, Hammarling, square root) for comparison, where feasible.
+    double t_dense = -1;
+    if (model.n() <= 2000) {
+      const auto t3 = std::chrono::steady_clock::now();
+      ase::BalancedTruncationOptions bo;
+      bo.order = 20;
+      ase::balanced_truncation(ase::to_dense_state_space(model), bo);
+      t_dense = std::chrono::duration<double>(std::chrono::steady_clock::now() - t3).count();
+    }
+    std::printf("%-10s %6d %5d/%-5d %5d/%-5d %9.2e/%-9.2e %6d %8.3f %8.3f %9.1f %10.3e %10.3e %8s\n", name.c_str(),
                 model.n(), r.adi_c.iterations, r.adi_o.iterations, static_cast<int>(r.adi_c.Z.cols()),
-                static_cast<int>(r.adi_o.Z.cols()), r.adi_c.residual, r.adi_o.residual, r.adi_c.factorizations,
-                t_read, t_red, vm_hwm_kib() / 1024.0, r.hsv(0), r.error_bound);
+                static_cast<int>(r.adi_o.Z.cols()), r.adi_c.residual, r.adi_o.residual, r.adi_o.factorizations,
+                t_read, t_red, hwm_mib, r.hsv(0), r.error_bound,
+                t_dense < 0 ? "-" : std::to_string(t_dense).substr(0, 6).c_str());
     std::fflush(stdout);
     return 0;
   } catch (const std::exception& e) {
@@ -59,8 +73,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> models;
   for (int i = 1; i < argc; ++i) models.emplace_back(argv[i]);
   if (models.empty()) models = {"rail_1357", "rail_5177"};
-  std::printf("%-10s %6s %11s %11s %19s %6s %8s %8s %9s %10s %10s\n", "model", "n", "ADI it c/o", "rank c/o",
-              "residual c/o", "LUs", "read s", "reduce s", "VmHWM MiB", "sigma_1", "bound r=20");
+  std::printf("%-10s %6s %11s %11s %19s %6s %8s %8s %9s %10s %10s %8s\n", "model", "n", "ADI it c/o", "rank c/o",
+              "residual c/o", "LUs", "read s", "reduce s", "VmHWM MiB", "sigma_1", "bound r=20", "dense s");
   std::fflush(stdout);
   int failures = 0;
   for (const std::string& name : models) {
