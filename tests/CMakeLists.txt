@@ -20,6 +20,7 @@ set(ASE_UNIT_TESTS
   io_test
   reference_data_test
   ase_model_test
+  sparse_test
 )
 foreach(t ${ASE_UNIT_TESTS})
   add_executable(${t} ${t}.cpp)
@@ -56,6 +57,10 @@ add_test(NAME cli_ase_models
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_ase_test.cmake)
 set_tests_properties(cli_ase_models PROPERTIES
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+# Low-rank (sparse) reduction timings: a program, not a test.
+add_executable(sparse_benchmark sparse_benchmark.cpp)
+target_link_libraries(sparse_benchmark PRIVATE ase_test_support)
+ase_warnings(sparse_benchmark)
 
 if(ASE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
