@@ -27,6 +27,7 @@ add_library(ase_core
   common/state_space.cpp
   common/lapack.cpp
   common/lyapunov.cpp
+  common/riccati.cpp
   common/time_scaling.cpp
   common/gramians.cpp
   common/conditioning.cpp

@@ -205,3 +205,57 @@ void triangular_pair_qr(Eigen::MatrixXd& A, Eigen::MatrixXd& B) {
 }
 
 }  // namespace ase::lapack
+
+extern "C" {
+void dgetrf_(const int* m, const int* n, double* a, const int* lda, int* ipiv, int* info);
+double dlange_(const char* norm, const int* m, const int* n, const double* a, const int* lda,
+               double* work);
+void dgecon_(const char* norm, const int* n, const double* a, const int* lda, const double* anorm,
+             double* rcond, double* work, int* iwork, int* info);
+void dgetrs_(const char* trans, const int* n, const int* nrhs, const double* a, const int* lda,
+             const int* ipiv, double* b, const int* ldb, int* info);
+}
+
+namespace ase::lapack {
+
+Lu lu_factor(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const int n = static_cast<int>(M.rows());
+  if (M.cols() != n) throw InvalidInput("lu_factor: M must be square");
+  Lu out;
+  out.LU = M;
+  out.ipiv.assign(static_cast<size_t>(std::max(1, n)), 0);
+  if (n == 0) {
+    out.rcond = 1;
+    return out;
+  }
+  const char norm = '1';
+  std::vector<double> work(4 * static_cast<size_t>(n));
+  std::vector<int> iwork(n);
+  const double anorm = dlange_(&norm, &n, &n, out.LU.data(), &n, work.data());
+  int info = 0;
+  dgetrf_(&n, &n, out.LU.data(), &n, out.ipiv.data(), &info);
+  check_info("DGETRF", info);
+  if (info > 0) {
+    out.singular = true;
+    out.rcond = 0;
+    return out;
+  }
+  dgecon_(&norm, &n, out.LU.data(), &n, &anorm, &out.rcond, work.data(), iwork.data(), &info);
+  check_info("DGECON", info);
+  return out;
+}
+
+Eigen::MatrixXd lu_solve(const Lu& lu, char trans, const Eigen::Ref<const Eigen::MatrixXd>& B) {
+  const int n = static_cast<int>(lu.LU.rows());
+  if (B.rows() != n) throw InvalidInput("lu_solve: B must have as many rows as the factored matrix");
+  if (lu.singular) throw NumericalError("lu_solve: the factored matrix is exactly singular");
+  Eigen::MatrixXd X = B;
+  const int nrhs = static_cast<int>(X.cols());
+  if (n == 0 || nrhs == 0) return X;
+  int info = 0;
+  dgetrs_(&trans, &n, &nrhs, lu.LU.data(), &n, lu.ipiv.data(), X.data(), &n, &info);
+  check_info("DGETRS", info);
+  return X;
+}
+
+}  // namespace ase::lapack

@@ -7,6 +7,7 @@
 
 #include <complex>
 #include <functional>
+#include <vector>
 
 namespace ase::lapack {
 
@@ -67,5 +68,26 @@ namespace ase::lapack {
 /// triangular (DTPQRT with L = M = N): R^T R = A^T A + B^T B. Overwrites A with
 /// R. About (2/3) n^3 flops instead of (10/3) n^3 for a dense QR of [A; B].
 void triangular_pair_qr(Eigen::MatrixXd& A, Eigen::MatrixXd& B);
+
+}  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// LU factorization with partial pivoting P M = L U (DGETRF, O(n^3)) and the
+/// reciprocal condition number of M in the 1-norm (DGECON, O(n^2)), as SLICOT
+/// SB02MD estimates the conditioning of U11. An exactly singular M (DGETRF
+/// INFO > 0) is not an error here: `singular` is set and rcond = 0, so the
+/// caller can say what the singularity means.
+struct Lu {
+  Eigen::MatrixXd LU;     ///< L (unit lower) and U packed as DGETRF returns them
+  std::vector<int> ipiv;  ///< 1-based pivot indices (DGETRF)
+  double rcond = 0;       ///< 1 / (||M||_1 ||M^-1||_1), estimated
+  bool singular = false;  ///< DGETRF found an exactly zero pivot
+};
+Lu lu_factor(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+/// Solves op(M) X = B with the factors of lu_factor (DGETRS); trans = 'N' or
+/// 'T'. @throws NumericalError when the factorization is singular.
+Eigen::MatrixXd lu_solve(const Lu& lu, char trans, const Eigen::Ref<const Eigen::MatrixXd>& B);
 
 }  // namespace ase::lapack

@@ -20,6 +20,7 @@ set(ASE_UNIT_TESTS
   io_test
   reference_data_test
   ase_model_test
+  riccati_test
 )
 foreach(t ${ASE_UNIT_TESTS})
   add_executable(${t} ${t}.cpp)

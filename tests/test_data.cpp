@@ -485,6 +485,137 @@ SlicotLyapunovResult read_slicot_lyapunov_result(const std::string& path) {
   return r;
 }
 
+SlicotSB02MDExample read_slicot_sb02md_example(const std::string& path) {
+  const std::string fn = "read_slicot_sb02md_example";
+  std::vector<std::string> lines = read_lines(fn, path);
+  if (title_routine(lines) != "SB02MD") {
+    throw InvalidInput(fn + ": " + path + ": the title names routine '" + title_routine(lines) +
+                       "', expected SB02MD");
+  }
+  SlicotSB02MDExample ex;
+  ex.title = trim(lines[0]);
+  ListDirectedInput in(fn, path, std::move(lines), 1);
+  const auto s = in.read(6, "the parameter line N DICO HINV UPLO SCAL SORT");
+  ex.n = in.integer(s[0], "N");
+  ex.dico = in.character(s[1], "DICO");
+  ex.hinv = in.character(s[2], "HINV");
+  ex.uplo = in.character(s[3], "UPLO");
+  ex.scal = in.character(s[4], "SCAL");
+  ex.sort = in.character(s[5], "SORT");
+  require_positive(fn, path, "N", ex.n);
+  // TSB02MD reads A, then Q, then G.
+  ex.A = in.matrix_by_rows(ex.n, ex.n, "A");
+  ex.Q = in.matrix_by_rows(ex.n, ex.n, "Q");
+  ex.G = in.matrix_by_rows(ex.n, ex.n, "G");
+  return ex;
+}
+
+SlicotSB02ODExample read_slicot_sb02od_example(const std::string& path) {
+  const std::string fn = "read_slicot_sb02od_example";
+  std::vector<std::string> lines = read_lines(fn, path);
+  if (title_routine(lines) != "SB02OD") {
+    throw InvalidInput(fn + ": " + path + ": the title names routine '" + title_routine(lines) +
+                       "', expected SB02OD");
+  }
+  SlicotSB02ODExample ex;
+  ex.title = trim(lines[0]);
+  ListDirectedInput in(fn, path, std::move(lines), 1);
+  const auto s = in.read(10, "the parameter line N M P TOL DICO JOBB FACT UPLO JOBL SORT");
+  ex.n = in.integer(s[0], "N");
+  ex.m = in.integer(s[1], "M");
+  ex.p = in.integer(s[2], "P");
+  ex.tol = in.real(s[3], "TOL");
+  ex.dico = in.character(s[4], "DICO");
+  ex.jobb = in.character(s[5], "JOBB");
+  ex.fact = in.character(s[6], "FACT");
+  ex.uplo = in.character(s[7], "UPLO");
+  ex.jobl = in.character(s[8], "JOBL");
+  ex.sort = in.character(s[9], "SORT");
+  require_positive(fn, path, "N", ex.n);
+  require_positive(fn, path, "M", ex.m);
+  if (ex.jobb != 'B') {
+    throw InvalidInput(fn + ": " + path + ": JOBB = '" + std::string(1, ex.jobb) +
+                       "' (G given) is not supported, expected 'B'");
+  }
+  ex.A = in.matrix_by_rows(ex.n, ex.n, "A");
+  ex.B = in.matrix_by_rows(ex.n, ex.m, "B");
+  if (ex.fact == 'N' || ex.fact == 'D') {
+    ex.Q = in.matrix_by_rows(ex.n, ex.n, "Q");
+  } else {
+    require_positive(fn, path, "P", ex.p);
+    ex.C = in.matrix_by_rows(ex.p, ex.n, "C");
+    ex.Q = ex.C->transpose() * *ex.C;
+  }
+  if (ex.fact == 'N' || ex.fact == 'C') {
+    ex.R = in.matrix_by_rows(ex.m, ex.m, "R");
+  } else {
+    require_positive(fn, path, "P", ex.p);
+    ex.D = in.matrix_by_rows(ex.p, ex.m, "D");
+    ex.R = ex.D->transpose() * *ex.D;
+  }
+  if (ex.jobl == 'N') ex.L = in.matrix_by_rows(ex.n, ex.m, "L");
+  return ex;
+}
+
+SlicotRiccatiResult read_slicot_riccati_result(const std::string& path) {
+  const std::string fn = "read_slicot_riccati_result";
+  const SlicotResultFile f = read_slicot_result_file(path);
+  check_info(fn, path, f);
+  SlicotRiccatiResult r;
+  r.routine = first_word(f.title);
+  if (r.routine != "SB02MD" && r.routine != "SB02OD") {
+    throw InvalidInput(fn + ": " + path + ": the title names routine '" + r.routine + "', expected SB02MD or SB02OD");
+  }
+  r.rcond = f.find_scalar("RCOND");
+  const auto& xb = require_block(fn, path, f, "solution matrix X");
+  const auto total = static_cast<Eigen::Index>(xb.flat().size());
+  const auto n = static_cast<Eigen::Index>(std::llround(std::sqrt(static_cast<double>(total))));
+  if (n * n != total || n == 0) {
+    throw InvalidInput(fn + ": " + path + ": \"" + xb.heading + "\" has " + std::to_string(total) +
+                       " numbers, not a square matrix");
+  }
+  r.X = block_matrix(fn, path, xb, n, n);  // TSB02MD / TSB02OD print X row by row
+  return r;
+}
+
+CarexExample read_carex_example(int example) {
+  const std::string fn = "read_carex_example";
+  struct Layout {
+    int n, m, p;
+    const char* name;
+  };
+  Layout layout{};
+  switch (example) {
+    case 3: layout = {4, 2, 0, "CAREX 1.3 (Beale/Shafai 1989: L-1011 aircraft)"}; break;
+    case 4: layout = {8, 2, 0, "CAREX 1.4 (Bhattacharyya et al. 1983: binary distillation column)"}; break;
+    case 5: layout = {9, 3, 0, "CAREX 1.5 (Patnaik et al. 1980: tubular ammonia reactor)"}; break;
+    case 6: layout = {30, 3, 5, "CAREX 1.6 (Davison/Gesing 1978: J-100 jet engine)"}; break;
+    default:
+      throw InvalidInput(fn + ": example 1." + std::to_string(example) +
+                         " has no data file reader, expected 3, 4, 5 or 6");
+  }
+  const std::string path = data_path("slicot/benchmark_data/BB0110" + std::to_string(example) + ".dat");
+  ListDirectedInput in(fn, path, read_lines(fn, path), 0);  // no title line
+  CarexExample ex;
+  ex.name = layout.name;
+  const int n = layout.n;
+  ex.A = in.matrix_by_rows(n, n, "A");
+  ex.B = in.matrix_by_rows(n, layout.m, "B");
+  ex.G = ex.B * ex.B.transpose();  // R = I
+  if (example <= 4) {
+    // BB01AD packs the lower triangle (MA02DD 'Lower'); mirror it the same way.
+    const Eigen::MatrixXd Q0 = in.matrix_by_rows(n, n, "Q");
+    ex.Q = Q0.triangularView<Eigen::Lower>();
+    ex.Q.triangularView<Eigen::StrictlyUpper>() = Q0.transpose().triangularView<Eigen::StrictlyUpper>();
+  } else if (example == 5) {
+    ex.Q = Eigen::MatrixXd::Identity(n, n);
+  } else {
+    ex.C = in.matrix_by_rows(layout.p, n, "C");
+    ex.Q = ex.C->transpose() * *ex.C;
+  }
+  return ex;
+}
+
 ase::ModelFile load_niconet(const std::string& name) {
   return ase::read_model_file(data_path("niconet/" + name + ".mat"));
 }

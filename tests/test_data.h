@@ -175,6 +175,72 @@ struct SlicotLyapunovResult {
 SlicotLyapunovResult read_slicot_lyapunov_result(const std::string& path);
 
 // ---------------------------------------------------------------------------
+// Riccati equations: SLICOT SB02MD / SB02OD examples and CAREX data files
+
+/// SB02MD example input (examples/TSB02MD.f): "N DICO HINV UPLO SCAL SORT",
+/// then A (N x N), Q (N x N), G (N x N), row by row. SB02MD solves
+/// Q + A'X + X A - X G X = 0 (DICO = 'C').
+struct SlicotSB02MDExample {
+  std::string title;
+  int n = 0;
+  char dico = 'C', hinv = 'D', uplo = 'U', scal = 'N', sort = 'S';
+  Eigen::MatrixXd A, Q, G;
+};
+/// @throws ase::InvalidInput "read_slicot_sb02md_example: <path>: ...".
+SlicotSB02MDExample read_slicot_sb02md_example(const std::string& path);
+
+/// SB02OD example input (examples/TSB02OD.f): "N M P TOL DICO JOBB FACT UPLO
+/// JOBL SORT", then A (N x N), B (N x M; only JOBB = 'B' is supported), then
+/// Q (N x N) when FACT = 'N' or 'D', else C (P x N) with Q = C'C; then
+/// R (M x M) when FACT = 'N' or 'C', else D (P x M) with R = D'D; then
+/// L (N x M) when JOBL = 'N'. All row by row. SB02OD solves
+/// A'X + X A - (X B + L) R^-1 (B'X + L') + Q = 0 (DICO = 'C').
+struct SlicotSB02ODExample {
+  std::string title;
+  int n = 0, m = 0, p = 0;
+  double tol = 0;
+  char dico = 'C', jobb = 'B', fact = 'N', uplo = 'U', jobl = 'Z', sort = 'S';
+  Eigen::MatrixXd A, B;
+  Eigen::MatrixXd Q, R;                 ///< as given, or formed from C / D
+  std::optional<Eigen::MatrixXd> C, D;  ///< the factors when FACT says so
+  std::optional<Eigen::MatrixXd> L;     ///< the cross term (JOBL = 'N')
+};
+/// @throws ase::InvalidInput "read_slicot_sb02od_example: <path>: ..." also for
+/// JOBB = 'G' (not supported).
+SlicotSB02ODExample read_slicot_sb02od_example(const std::string& path);
+
+/// SB02MD / SB02OD results: "The solution matrix X is" (row by row, F8.4)
+/// and, for SB02MD, "RCOND = ...".
+struct SlicotRiccatiResult {
+  std::string routine;
+  Eigen::MatrixXd X;
+  std::optional<double> rcond;
+};
+/// @throws ase::InvalidInput "read_slicot_riccati_result: <path>: ...".
+SlicotRiccatiResult read_slicot_riccati_result(const std::string& path);
+
+/// A CAREX example read from its data file slicot/benchmark_data/BB01<k>.dat
+/// [Abels & Benner, CAREX, SLICOT Working Note 1999-14; SLICOT BB01AD]. The
+/// files have no title; BB01AD reads them row by row (one READ per row):
+///   1.3 BB01103.dat (Beale/Shafai 1989, L-1011):   n = 4, m = 2: A, B, Q0 (n x n)
+///   1.4 BB01104.dat (binary distillation column): n = 8, m = 2: A, B, Q0 (n x n)
+///   1.5 BB01105.dat (tubular ammonia reactor):    n = 9, m = 3: A, B
+///   1.6 BB01106.dat (J-100 jet engine):            n = 30, m = 3, p = 5: A, B, C (p x n)
+/// and forms G = B R^-1 B' with R = I (BB01AD IDENT(4) = '1' for all four),
+/// Q = Q0 (C = I) for 1.3, 1.4, Q = I for 1.5 (C = Q0 = I), Q = C'C for 1.6
+/// (Q0 = I). None of the four has a known exact solution.
+struct CarexExample {
+  std::string name;  ///< "CAREX 1.3 (Beale/Shafai 1989: L-1011 aircraft)", ...
+  Eigen::MatrixXd A, B, G, Q;
+  std::optional<Eigen::MatrixXd> C;
+};
+/// `example` is 3, 4, 5 or 6 (CAREX 1.k). Reads
+/// shared_data_dir()/slicot/benchmark_data/BB0110<k>.dat.
+/// @throws ase::InvalidInput "read_carex_example: <path>: ..." for another k,
+/// a short file or a bad number.
+CarexExample read_carex_example(int example);
+
+// ---------------------------------------------------------------------------
 // NICONET models
 
 /// read_model_file(shared_data_dir()/niconet/<name>.mat), e.g. "CDplayer",
