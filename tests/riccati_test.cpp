@@ -159,6 +159,11 @@ TEST_P(CarexTest, SolutionIsStabilizingWithRoundoffResidual) {
   // 1e3 * n * eps: 6.7e-12 for the 30-state jet engine (rcond(U11) ~ 7e-5).
   expect_stabilizing(ex.A, ex.G, ex.Q, a, 1e3 * n * eps(), ex.name + " scaled");
   expect_stabilizing(ex.A, ex.G, ex.Q, b, 1e3 * n * eps(), ex.name + " unscaled");
+  // SB02MD's scaling rule on these data.
+  const double qn = std::sqrt(ex.Q.cwiseAbs().colwise().sum().maxCoeff());
+  const double gn = std::sqrt(ex.G.cwiseAbs().colwise().sum().maxCoeff());
+  EXPECT_NEAR(a.scaling, qn > gn ? qn / gn : 1.0, 10 * eps() * a.scaling) << ex.name;
+  EXPECT_EQ(b.scaling, 1.0);
   // Two realizations of the same Schur method agree to the conditioning of X:
   // a loose bound in rcond(U11), independent of the scaling chosen.
   const double rcond = std::min(a.rcond, b.rcond);
@@ -292,7 +297,59 @@ TEST(Riccati, UncontrollableUnstableModeIsReportedAsNotStabilizable) {
   std::mt19937 rng(3);
   const Eigen::HouseholderQR<Eigen::MatrixXd> qr(test::gaussian(2, 2, rng));
   const Eigen::MatrixXd V = qr.householderQ();
-  EXPECT_THROW(solve_care(V * A * V.transpose(), V * B, Q, R, std::nullopt), NumericalError);
+  try {
+    const RiccatiSolution sol = solve_care(V * A * V.transpose(), V * B, Q, R, std::nullopt);
+    FAIL() << "expected NumericalError, got rcond " << sol.rcond << ", residual " << sol.residual;
+  } catch (const NumericalError& e) {
+    EXPECT_THAT(e.what(), MatchesRegex("solve_care: U11 .*singular.*no stabilizing solution.*stabilizable.*"));
+    std::cout << "[uncontrollable, rotated] " << e.what() << "\n";
+  }
+}
+
+TEST(Riccati, LargeResidualIsReportedAsInaccurateStatus) {
+  // Not an error: the solution is returned with status kInaccurate and a
+  // message giving the residual and the threshold (here forced by a tiny
+  // residual_factor on a random 6-state problem, whose residual is > 0).
+  const RandomLqr p = random_lqr(6, 2, 2, 31);
+  const Eigen::MatrixXd A = p.A, G = p.B * p.B.transpose(), Q = p.Q;
+  RiccatiOptions opt;
+  opt.residual_factor = 1e-300;
+  const RiccatiSolution sol = solve_care(A, G, Q, opt);
+  ASSERT_GT(sol.residual, 0);
+  EXPECT_EQ(sol.status, RiccatiStatus::kInaccurate);
+  EXPECT_THAT(sol.message, MatchesRegex("solve_care: relative residual .* > residual_factor \\* n \\* eps = .*"));
+  const RiccatiSolution ok = solve_care(A, G, Q);
+  EXPECT_EQ(ok.status, RiccatiStatus::kSuccess);
+  EXPECT_TRUE(ok.message.empty());
+}
+
+TEST(Riccati, ScalingFollowsSB02MDRule) {
+  // SB02MD SCAL = 'G': s = sqrt(||Q||_1) / sqrt(||G||_1), only when ||Q||_1 > ||G||_1 > 0.
+  Eigen::MatrixXd A(2, 2), G(2, 2);
+  A << 0, 1, 0, 0;
+  G << 0, 0, 0, 1e-4;
+  const Eigen::MatrixXd Q = 1e4 * Eigen::MatrixXd::Identity(2, 2);
+  const RiccatiSolution scaled = solve_care(A, G, Q);
+  EXPECT_NEAR(scaled.scaling, 1e4, 1e4 * 10 * eps());
+  RiccatiOptions off;
+  off.scale = false;
+  const RiccatiSolution unscaled = solve_care(A, G, Q, off);
+  EXPECT_EQ(unscaled.scaling, 1.0);
+  // Both solve the same equation: X = [sqrt(3) 1; 1 sqrt(3)] * 1e4 (the SB02OD
+  // double integrator with Q = 1e4 I, R = 1e4).
+  Eigen::MatrixXd X_exact(2, 2);
+  X_exact << std::sqrt(3.0), 1, 1, std::sqrt(3.0);
+  X_exact *= 1e4;
+  // ||H||_1 ~ 1e4 from Q against G ~ 1e-4: without scaling the Schur vectors
+  // carry absolute errors ~ eps ||H||, and X loses about 6 digits (measured
+  // 4e-10 relative); with it, X is exact to roundoff.
+  const double err_scaled = (scaled.X - X_exact).norm() / X_exact.norm();
+  const double err_unscaled = (unscaled.X - X_exact).norm() / X_exact.norm();
+  EXPECT_LT(err_scaled, 100 * eps());
+  EXPECT_LT(err_unscaled, 1e-6);
+  std::cout << "[scaling] relative error of X scaled " << err_scaled << ", unscaled " << err_unscaled << "\n";
+  // ||Q|| <= ||G||: no scaling.
+  EXPECT_EQ(solve_care(A, 1e8 * G, Q).scaling, 1.0);
 }
 
 TEST(Riccati, UndampedUnobservableModeHasImaginaryHamiltonianEigenvalues) {
