@@ -70,7 +70,9 @@ struct RiccatiSolution {
   /// eigenvalues of H, in the order of the ordered Schur form.
   Eigen::VectorXcd closed_loop_eigenvalues;
   double rcond = 0;     ///< reciprocal 1-norm condition number of U11 (DGECON)
-  double residual = 0;  ///< relative residual, see riccati_residual()
+  /// Relative residual (riccati_residual()) of the Hamiltonian-form equation
+  /// actually solved: for the LQR form, of (A_r, G, Q_r) below.
+  double residual = 0;
   double scaling = 1;   ///< s of the SB02MD scaling (1 when not applied)
   RiccatiStatus status = RiccatiStatus::kSuccess;
   std::string message;  ///< empty on kSuccess, else what is wrong and by how much

@@ -265,8 +265,8 @@ TEST(Riccati, KalmanGainSolvesTheFilterEquationByDuality) {
   ASSERT_EQ(L.rows(), n);
   ASSERT_EQ(L.cols(), p);
   EXPECT_LT(abscissa(A - L * H), 0);
-  // Recover P = L R_v H^+ ... instead check the filter equation through P from
-  // the dual solve, and that L = P H^T R_v^-1.
+  // The filter equation A P + P A^T - P H^T R_v^-1 H P + G_w R_w G_w^T = 0,
+  // with P from the dual solve, and L = P H^T R_v^-1.
   const Eigen::MatrixXd Gd = H.transpose() * R_v.llt().solve(H);
   const Eigen::MatrixXd W = G_w * R_w * G_w.transpose();
   const RiccatiSolution dual = solve_care(A.transpose(), Gd, 0.5 * (W + W.transpose()));
