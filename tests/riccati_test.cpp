@@ -181,6 +181,68 @@ TEST_P(CarexTest, SolutionIsStabilizingWithRoundoffResidual) {
 INSTANTIATE_TEST_SUITE_P(Carex, CarexTest, ::testing::Values(3, 4, 5, 6),
                          [](const auto& info) { return "Example1_" + std::to_string(info.param); });
 
+// CAREX examples that BB01AD builds in code, with their exact solutions as
+// BB01AD sets them (SLICOT-Reference src/BB01AD.f; Abels & Benner 1999).
+
+// CAREX 1.2 (Laub 1979, Ex. 2: uncontrollable-unobservable data):
+// A = [4 3; -4.5 -3.5], B = [1; -1], R = 1, Q = [9 6; 6 4],
+// X = (1 + sqrt(2)) [9 6; 6 4].
+TEST(Riccati, Carex12MatchesExactSolution) {
+  Eigen::MatrixXd A(2, 2), B(2, 1), Q(2, 2);
+  A << 4, 3, -4.5, -3.5;
+  B << 1, -1;
+  Q << 9, 6, 6, 4;
+  const RiccatiSolution sol = solve_care(A, B, Q, Eigen::MatrixXd::Identity(1, 1), std::nullopt);
+  const Eigen::MatrixXd X_exact = (1 + std::sqrt(2.0)) * Q;
+  const double err = (sol.X - X_exact).norm() / X_exact.norm();
+  EXPECT_LT(err, 1e3 * eps());
+  expect_stabilizing(A, B * B.transpose(), Q, sol, 100 * eps(), "CAREX 1.2");
+  std::cout << "[CAREX 1.2] relative error " << err << ", residual " << sol.residual << "\n";
+}
+
+// CAREX 2.3 (Kenney/Laub/Wette 1989, Ex. 2: ill conditioned as EPS -> oo):
+// A = [0 EPS; 0 0], B = [0; 1], R = 1, Q = I,
+// X = [sqrt(1 + 2 EPS) / EPS, 1; 1, sqrt(1 + 2 EPS)]. Default EPS = 1e6.
+TEST(Riccati, Carex23MatchesExactSolutionAsConditioningWorsens) {
+  for (double e : {1.0, 1e3, 1e6}) {
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2, 2), B(2, 1);
+    A(0, 1) = e;
+    B << 0, 1;
+    const Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(2, 2);
+    const RiccatiSolution sol = solve_care(A, B, Q, Eigen::MatrixXd::Identity(1, 1), std::nullopt);
+    const double t = std::sqrt(1 + 2 * e);
+    Eigen::MatrixXd X_exact(2, 2);
+    X_exact << t / e, 1, 1, t;
+    // Entrywise relative error: X(0,0) ~ 1e-3 is tiny beside X(1,1) ~ 1.4e3 at EPS = 1e6.
+    const double err = ((sol.X - X_exact).array() / X_exact.array()).abs().maxCoeff();
+    // The CARE condition number grows like EPS (CAREX report): allow eps * EPS * 1e3.
+    EXPECT_LT(err, 1e3 * eps() * std::max(1.0, e)) << "EPS = " << e;
+    // The Schur method is not backward stable for ill-conditioned problems:
+    // the residual grows too (measured 6e-13 at EPS = 1e6).
+    expect_stabilizing(A, B * B.transpose(), Q, sol, 100 * eps() * std::max(1.0, e), "CAREX 2.3");
+    std::cout << "[CAREX 2.3, EPS = " << e << "] max entrywise relative error " << err << ", residual "
+              << sol.residual << ", rcond " << sol.rcond << "\n";
+  }
+}
+
+TEST(Riccati, ResidualHelperMeasuresPerturbations) {
+  // CAREX 1.1 / SB02MD: X = [2 1; 1 2] solves it exactly (residual 0 in
+  // exact arithmetic; these small integers are exact in double too).
+  Eigen::MatrixXd A(2, 2), G(2, 2), Q(2, 2), X(2, 2);
+  A << 0, 1, 0, 0;
+  G << 0, 0, 0, 1;
+  Q << 1, 0, 0, 2;
+  X << 2, 1, 1, 2;
+  EXPECT_EQ(riccati_residual(A, G, Q, X), 0.0);
+  // A perturbation of X by d gives a residual of order d.
+  Eigen::MatrixXd Xp = X;
+  Xp(1, 1) += 1e-6;
+  const double r = riccati_residual(A, G, Q, Xp);
+  EXPECT_GT(r, 1e-8);
+  EXPECT_LT(r, 1e-5);
+  EXPECT_THROW(riccati_residual(A, G, Q, Eigen::MatrixXd::Zero(3, 3)), InvalidInput);
+}
+
 // ---------------------------------------------------------------------------
 // Random stabilizable problems (seeded)
 
