@@ -23,12 +23,16 @@
 // Accuracy. The method is backward stable as an eigenvalue computation, not
 // as a Riccati solver: the relative residual
 //   ||A^T X + X A - X G X + Q||_F / (||A^T X||_F + ||X A||_F + ||X G X||_F + ||Q||_F)
-// is of the order of n * eps / rcond(U11) (Laub 1979 sec. V; Petkov,
-// Christov & Konstantinov 1991). Measured in tests/riccati_test.cpp
+// grows, as a rule of thumb, no faster than n * eps / rcond(U11) (X = U21
+// U11^-1 amplifies the errors of the computed invariant subspace by
+// cond(U11); cf. Laub 1979 and the CAREX report). Measured in tests/riccati_test.cpp
 // (OpenBLAS LAPACK, x86-64):
 //   SLICOT SB02MD / SB02OD examples (n = 2):  ~3e-16, X exact to ~15 digits;
 //   CAREX 1.3 (n = 4) 9e-16, 1.4 (n = 8) 1e-14, 1.5 (n = 9) 3e-14 (rcond ~0.1);
 //   CAREX 1.6 (n = 30, J-100 jet engine, rcond(U11) ~7e-5, ||X||_F ~3.6e3): 3e-12;
+//   CAREX 1.2 (n = 2): X exact to 4e-15 relative;
+//   CAREX 2.3 (n = 2, ill conditioned as EPS grows), EPS = 1 / 1e3 / 1e6:
+//     residual 2e-16 / 4e-15 / 6e-13, X entrywise exact to 4e-16 / 2e-14 / 4e-11;
 //   random stabilizable problems n = 5 / 30 / 100: 7e-16 / 3e-14 / 2e-13.
 // Badly conditioned problems (rcond(U11) small, or Hamiltonian eigenvalues
 // near the imaginary axis) lose accuracy in proportion; the status flag
