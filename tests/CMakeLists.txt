@@ -12,6 +12,7 @@ target_compile_definitions(ase_test_support PUBLIC ASE_SHARED_DATA_DIR="${ASE_SH
 set(ASE_UNIT_TESTS
   state_space_test
   lyapunov_test
+  riccati_test
   time_scaling_test
   conditioning_test
   balanced_truncation_test
@@ -20,7 +21,6 @@ set(ASE_UNIT_TESTS
   io_test
   reference_data_test
   ase_model_test
-  riccati_test
 )
 foreach(t ${ASE_UNIT_TESTS})
   add_executable(${t} ${t}.cpp)
