@@ -55,6 +55,8 @@ add_library(ase_core
   common/ase_model.cpp
   common/wing_generator.cpp
   common/flutter.cpp
+  common/controller_synthesis.cpp
+  common/synthesis_job.cpp
   common/io/json.cpp
   common/io/mat.cpp
   common/io/model_file.cpp

@@ -188,6 +188,7 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
   r.has_inline_ase(spec.ase.has_value());
   if (spec.ase) r.inline_ase(wire::to_wire(*spec.ase));
   r.analyze(wire::to_wire(spec.analyze));
+  r.synthesize(wire::to_wire(spec.synthesize));
   r.reduce(wire::to_wire(spec.reduce));
   r.sweep(wire::to_wire(spec.sweep));
   r.time_limit_s(spec.time_limit_s);

@@ -18,6 +18,7 @@
 #include "ase.h"
 #include "jobs.h"
 #include "state_space.h"
+#include "synthesis_job.h"
 
 namespace eprosima::fastdds::dds {
 class DataWriter;
@@ -55,6 +56,7 @@ struct JobSpec {
   ReduceJob reduce;
   AlphaSweepOptions sweep;
   FlutterOptions analyze;
+  SynthesizeJob synthesize;
   double time_limit_s = 0;
 };
 

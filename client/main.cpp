@@ -10,6 +10,9 @@
 //                  [--method eig|sqrt|bfsqrt|spa] [--stability-boundary X]
 //                  [--lyapunov hammarling|bartels-stewart] [-o OUT]
 //     analyze MODEL --sweep V|q --from A --to B [--points K]
+//     synthesize PLANT --order M [--design-q Q | --design-q-factor F] [--q1 X --q2 X
+//                  --rw X --rv X] [--ru LIST] [--key-states auto|LIST]
+//                  [--methods LIST] [--optimizer bfgs|cg] [--max-iterations N]
 //   local (no server):
 //     generate KIND [--params FILE.json] [--modes N] [--lags L] [--lag-values LIST]
 //                   [--velocity V | --q Q] [--output-kind K] [--form hammerand|nasa]
@@ -69,6 +72,11 @@ const char* kUsage =
     "               [--method eig|sqrt|bfsqrt|spa] [--stability-boundary X]\n"
     "               [--lyapunov hammarling|bartels-stewart] [-o OUT]\n"
     "  analyze MODEL --sweep V|q --from A --to B [--points K]\n"
+    "  synthesize PLANT --order M [--design-q Q | --design-q-factor F] [--q1 X] [--q2 X]\n"
+    "               [--rw X] [--rv X] [--ru LIST] [--key-states auto|LIST]\n"
+    "               [--methods lqg,reoptimized,truncated,residualized] [--optimizer bfgs|cg]\n"
+    "               [--max-iterations N]   reduced-order flutter-suppression control laws\n"
+    "               (NASA TP-1876) for a nasa-form plant; see synthesize --help\n"
     "               flutter and root locus of an ASE model (ase-aeroelastic/1)\n"
     "  generate KIND [--params FILE.json] [--modes N] [--lags L] [--lag-values LIST]\n"
     "               [--velocity V | --q Q] [--output-kind K] [--form hammerand|nasa]\n"
@@ -78,6 +86,23 @@ const char* kUsage =
     "               Roger fit of a GAF table (ase-gaf/1 .json or .mat)   (local)\n"
     "MODEL files: ase-model/1 or ase-aeroelastic/1 (.json) or .mat; an ASE model\n"
     "is assembled at its nominal flight condition for sweep and reduce.\n";
+
+const char* kSynthesizeHelp =
+    "usage: ase-client synthesize PLANT --order M [options]\n"
+    "  PLANT is a nasa-form ASE model (ase-client generate goland --modes 5 --lags 2\n"
+    "  --form nasa -o PLANT: actuator of [N] eq 27, Dryden gust of eq 28, tip\n"
+    "  accelerometer). Units: u and the flap in rad, the sensor in m/s^2.\n"
+    "  --design-q Q         design dynamic pressure, Pa\n"
+    "  --design-q-factor F  design at F x the open-loop flutter q at the plant's V (1.3)\n"
+    "  --q1 X  weight on y_D^2 = sensor^2 ([N]: 1e-4)\n"
+    "  --q2 X  weight on u^2 per rad^2 (default 1.64e8 = [N]'s 5e4 per deg^2)\n"
+    "  --rw X --rv X  gust and sensor noise intensities ([N]: 1, 1)\n"
+    "  --ru LIST  fictitious input-noise intensities, rad^2 s (default 0,1e-3,1e-2:\n"
+    "             [N]'s 0, 1e-5, 1e-4 are in its own units and do little in ours)\n"
+    "  --key-states auto|LIST  columns of the plant's modal basis ([N]'s choice:\n"
+    "             the lowest-frequency structural modes and their rates)\n"
+    "  --methods LIST  any of lqg,reoptimized,truncated,residualized\n"
+    "  --optimizer bfgs|cg   (bfgs)    --max-iterations N (400)\n";
 
 const char* kGenerateHelp =
     "usage: ase-client generate KIND [options] -o MODEL\n"
@@ -91,7 +116,8 @@ const char* kGenerateHelp =
     "              --form nasa is [N]'s 25-state plant)\n"
     "  --modes N   modal coordinates kept      --lags L   aerodynamic lags (RFA)\n"
     "  --lag-values a,b,..  explicit lags (default: optimized, Tiffany-Adams start)\n"
-    "  --velocity V  nominal speed, m/s (100)  --q Q  nominal dynamic pressure, Pa\n"
+    "  --velocity V  nominal speed, m/s (100; 160 for --form nasa, where the constant-V\n"
+    "              q root locus has its flutter crossing)  --q Q  nominal dynamic pressure, Pa\n"
     "              (with --q alone, V = sqrt(2 q / rho))\n"
     "  --output-kind displacement|velocity|acceleration (acceleration)\n"
     "  --gust      add the Dryden gust input to the hammerand form\n"
@@ -227,6 +253,7 @@ void progress_bar(double f, const std::string& stage) {
 }
 
 void print_analyze_text(const nlohmann::json& r);
+void print_synthesize_text(const nlohmann::json& r);
 
 int report(const ase::JobOutcome& o, bool json, const std::string& command, const std::string& out_path) {
   if (isatty(2)) std::fprintf(stderr, "\r%80s\r", "");
@@ -244,6 +271,8 @@ int report(const ase::JobOutcome& o, bool json, const std::string& command, cons
     print_sweep_text(result);
   } else if (kind == "analyze") {
     print_analyze_text(result);
+  } else if (kind == "synthesize") {
+    print_synthesize_text(result);
   } else {
     print_reduce_text(result);
     if (!out_path.empty()) std::cout << "wrote " << out_path << "\n";
@@ -281,6 +310,47 @@ void print_analyze_text(const nlohmann::json& r) {
     for (size_t b = 0; b < nb; ++b)
       std::printf("  %9.4g %9.4f", p["modes"][b]["frequency"].get<double>(), p["modes"][b]["damping"].get<double>());
     std::printf("\n");
+  }
+}
+
+void print_synthesize_text(const nlohmann::json& r) {
+  auto num = [](const nlohmann::json& j, const char* f = "%.4g") {
+    if (j.is_null()) return std::string("-");
+    char b[64];
+    std::snprintf(b, sizeof b, f, j.get<double>());
+    return std::string(b);
+  };
+  std::cout << "plant        " << r["plant_order"] << " states, V = " << fmt(r["velocity"]) << " m/s\n";
+  std::cout << "flutter q    " << num(r["open_loop_flutter_q"]) << " Pa (open loop), design q " << num(r["design_q"])
+            << " Pa\n";
+  std::printf("%-13s %5s %9s %10s %8s %8s %9s %9s %7s %16s %16s %10s %5s\n", "method", "order", "R_u", "J",
+              "rms u", "delta", "rate", "sensor", "stable", "GM dB (-/+)", "PM deg (-/+)", "CL flut q", "iter");
+  for (const auto& d : r["designs"]) {
+    auto pick = [](const nlohmann::json& ms, bool neg) {
+      nlohmann::json best = nullptr;
+      for (const auto& m : ms) {
+        const double v = m["value"];
+        if ((neg && v < 0 && (best.is_null() || v > best.get<double>())) ||
+            (!neg && v >= 0 && (best.is_null() || v < best.get<double>())))
+          best = v;
+      }
+      return best;
+    };
+    const bool stable = d.value("closed_loop_stable", false);
+    const nlohmann::json& rms = d.contains("rms") ? d["rms"] : nlohmann::json(nullptr);
+    std::printf("%-13s %5d %9.3g %10s %8s %8s %9s %9s %7s %7s/%-8s %7s/%-8s %10s %5d\n",
+                d["method"].get<std::string>().c_str(), d["order"].get<int>(), d["R_u"].get<double>(),
+                num(d.contains("J") ? d["J"] : nlohmann::json(nullptr)).c_str(),
+                rms.is_null() ? "-" : num(rms["u"]).c_str(), rms.is_null() ? "-" : num(rms["delta"]).c_str(),
+                rms.is_null() ? "-" : num(rms["delta_rate"]).c_str(), rms.is_null() ? "-" : num(rms["sensor"]).c_str(),
+                stable ? "yes" : "NO", num(pick(d.value("gain_margins_db", nlohmann::json::array()), true), "%.1f").c_str(),
+                num(pick(d.value("gain_margins_db", nlohmann::json::array()), false), "%.1f").c_str(),
+                num(pick(d.value("phase_margins_deg", nlohmann::json::array()), true), "%.0f").c_str(),
+                num(pick(d.value("phase_margins_deg", nlohmann::json::array()), false), "%.0f").c_str(),
+                num(d.contains("closed_loop_flutter_q") ? d["closed_loop_flutter_q"] : nlohmann::json(nullptr)).c_str(),
+                d.value("iterations", 0));
+    if (d.contains("start")) std::cout << "              start: " << d["start"].get<std::string>() << "\n";
+    if (d.contains("error")) std::cout << "              error: " << d["error"].get<std::string>() << "\n";
   }
 }
 
@@ -353,6 +423,9 @@ int run_generate(Args& args, bool json) {
   }
   if (velocity) p.velocity = *velocity;
   if (q && !velocity) p.velocity = std::sqrt(2.0 * *q / p.rho);
+  // A flutter-suppression plant: at 160 m/s the constant-V q root locus of the
+  // Goland wing has a flutter crossing (at 100 m/s divergence comes first).
+  if (p.form == ase::AseForm::kNasa && !velocity && !q) p.velocity = 160.0;
   if (output_kind) p.output_kind = *output_kind;
   p.gust = gust;
   ase::GeneratedWing g = ase::generate_wing(p);
@@ -458,11 +531,15 @@ int run(int argc, char** argv) {
   }
   if (args.empty()) throw Usage("no command given");
   const std::string command = args.next();
-  const std::vector<std::string> known = {"sweep", "reduce", "analyze", "servers", "publish",
+  const std::vector<std::string> known = {"sweep", "reduce", "analyze", "synthesize", "servers", "publish",
                                           "status", "cancel", "result", "generate", "rfa"};
   if (std::find(known.begin(), known.end(), command) == known.end()) throw Usage("unknown command '" + command + "'");
   if (command == "generate") return run_generate(args, json);
   if (command == "rfa") return run_rfa(args, json);
+  if (command == "synthesize" && !args.empty() && (args.peek() == "--help" || args.peek() == "-h")) {
+    std::cout << kSynthesizeHelp;
+    return 0;
+  }
 
   std::string target;  // MODEL or JOB
   if (command != "servers") {
@@ -470,9 +547,12 @@ int run(int argc, char** argv) {
     target = args.next();
   }
   ase::JobSpec spec;
-  spec.kind = command == "sweep"     ? ase_wire::JOB_SWEEP
-              : command == "analyze" ? ase_wire::JOB_ANALYZE
-                                     : ase_wire::JOB_REDUCE;
+  spec.kind = command == "sweep"        ? ase_wire::JOB_SWEEP
+              : command == "analyze"    ? ase_wire::JOB_ANALYZE
+              : command == "synthesize" ? ase_wire::JOB_SYNTHESIZE
+                                        : ase_wire::JOB_REDUCE;
+  ase::SynthesizeJob& syn = spec.synthesize;
+  bool have_order = false;
   ase::FlutterOptions& analyze = spec.analyze;
   bool have_sweep_var = false, have_from = false, have_to = false;
   ase::ReduceJob& reduce = spec.reduce;
@@ -525,22 +605,55 @@ int run(int argc, char** argv) {
       have_to = true;
     } else if (command == "analyze" && f == "--points") {
       analyze.points = to_int(f, args.value(f));
-    } else if ((command == "sweep" || command == "reduce" || command == "analyze") && f == "--time-limit") {
+    } else if (command == "synthesize" && f == "--order") {
+      syn.order = to_int(f, args.value(f));
+      have_order = true;
+    } else if (command == "synthesize" && f == "--design-q") {
+      syn.design_q = to_double(f, args.value(f));
+    } else if (command == "synthesize" && f == "--design-q-factor") {
+      syn.design_q_factor = to_double(f, args.value(f));
+    } else if (command == "synthesize" && f == "--q1") {
+      syn.Q1 = to_double(f, args.value(f));
+    } else if (command == "synthesize" && f == "--q2") {
+      syn.Q2 = to_double(f, args.value(f));
+    } else if (command == "synthesize" && f == "--rw") {
+      syn.Rw = to_double(f, args.value(f));
+    } else if (command == "synthesize" && f == "--rv") {
+      syn.Rv = to_double(f, args.value(f));
+    } else if (command == "synthesize" && f == "--ru") {
+      syn.Ru = parse_list(f, args.value(f));
+    } else if (command == "synthesize" && f == "--key-states") {
+      const std::string v = args.value(f);
+      syn.key_states.clear();
+      if (v != "auto")
+        for (double x : parse_list(f, v)) syn.key_states.push_back(static_cast<int>(x));
+    } else if (command == "synthesize" && f == "--methods") {
+      syn.methods = split(args.value(f), ',');
+    } else if (command == "synthesize" && f == "--optimizer") {
+      const std::string v = args.value(f);
+      if (v == "bfgs") syn.optimizer.method = ase::OptimizerMethod::kBfgs;
+      else if (v == "cg") syn.optimizer.method = ase::OptimizerMethod::kConjugateGradient;
+      else throw Usage("--optimizer: expected bfgs or cg, got '" + v + "'");
+    } else if (command == "synthesize" && f == "--max-iterations") {
+      syn.optimizer.max_iterations = to_int(f, args.value(f));
+    } else if ((command == "sweep" || command == "reduce" || command == "analyze" || command == "synthesize") &&
+               f == "--time-limit") {
       spec.time_limit_s = to_double(f, args.value(f));
     } else throw Usage(command + ": unknown option " + f);
   }
   if (command == "reduce" && !have_rule) throw Usage("reduce: give --order, --hsv-tol or --error-bound");
+  if (command == "synthesize" && !have_order) throw Usage("synthesize: give --order M");
   if (command == "analyze" && (!have_sweep_var || !have_from || !have_to))
     throw Usage("analyze: give --sweep V|q, --from and --to");
   if (!(timeout_s > 0)) throw Usage("--timeout must be positive");
 
   // A model argument that is a file is read (and checked) here, before any DDS.
   std::optional<ase::ModelFile> model;
-  const bool takes_model = command == "sweep" || command == "reduce" || command == "analyze";
+  const bool takes_model = command == "sweep" || command == "reduce" || command == "analyze" || command == "synthesize";
   if ((takes_model || command == "publish") && std::filesystem::exists(target)) {
     model = ase::read_model_file(target);
-    if (command == "analyze" && !model->ase) {
-      throw ase::InvalidInput("analyze: " + target + " is a plain state space; flutter analysis needs an ASE "
+    if ((command == "analyze" || command == "synthesize") && !model->ase) {
+      throw ase::InvalidInput(command + ": " + target + " is a plain state space; " + command + " needs an ASE "
                               "model (ase-aeroelastic/1, e.g. from ase-client generate goland)");
     }
   } else if (command == "publish") {
@@ -611,7 +724,7 @@ int run(int argc, char** argv) {
               << "% " << st->stage() << (st->message().empty() ? "" : " (" + st->message() + ")") << "\n";
     return 0;
   }
-  if (model && command == "analyze") spec.ase = *model->ase;
+  if (model && (command == "analyze" || command == "synthesize")) spec.ase = *model->ase;
   else if (model && model->ase && command == "sweep") spec.model = ase::assemble_for_outputs(*model->ase, sweep.output_kinds);
   else if (model) spec.model = model->sys;
   else spec.model_id = target;

@@ -9,6 +9,7 @@
 #include "errors.h"
 #include "io/json.h"
 #include "jobs.h"
+#include "synthesis_job.h"
 #include "lapack.h"
 #include "thread_pool.h"
 #include "wire/convert.h"
@@ -126,7 +127,7 @@ void ReductionServer::on_request(ase_wire::JobRequest&& r) {
     return;
   }
   if (r.kind() != ase_wire::JOB_SWEEP && r.kind() != ase_wire::JOB_REDUCE &&
-      r.kind() != ase_wire::JOB_ANALYZE) {
+      r.kind() != ase_wire::JOB_ANALYZE && r.kind() != ase_wire::JOB_SYNTHESIZE) {
     publish_status(r, ase_wire::JOB_REJECTED, 0, "",
                    "job kind '" + wire::to_string(r.kind()) + "' is not supported by " + id_ +
                        " (supported: sweep, reduce)");
@@ -303,7 +304,14 @@ void ReductionServer::run_job(Job& job) {
     const std::shared_ptr<const StateSpace>& sys = model.sys;
     nlohmann::json doc;
     ase_wire::JobResult res;
-    if (r.kind() == ase_wire::JOB_ANALYZE) {
+    if (r.kind() == ase_wire::JOB_SYNTHESIZE) {
+      if (!model.ase) {
+        throw InvalidInput("synthesize needs an ASE plant of the nasa form (ase-aeroelastic/1); '" +
+                           (r.model_id().empty() ? std::string("the inline model") : r.model_id()) +
+                           "' is a plain state space");
+      }
+      doc = run_synthesize_job(*model.ase, wire::from_wire(r.synthesize()), &ctl);
+    } else if (r.kind() == ase_wire::JOB_ANALYZE) {
       if (!model.ase) {
         throw InvalidInput("analyze needs an ASE model (ase-aeroelastic/1: structure, aerodynamics, "
                            "flight condition); '" + (r.model_id().empty() ? std::string("the inline model") : r.model_id()) +
@@ -422,7 +430,7 @@ void ReductionServer::announce() {
   a.queue_capacity(static_cast<uint32_t>(queue_.capacity()));
   a.running(static_cast<uint32_t>(std::max(0, running_.load())));
   a.jobs_done(jobs_done_.load());
-  a.capabilities({"sweep", "reduce", "analyze"});
+  a.capabilities({"sweep", "reduce", "analyze", "synthesize"});
   a.accepting(accepting_.load());
   std::lock_guard<std::mutex> lock(write_mu_);
   server_writer_->write(&a);

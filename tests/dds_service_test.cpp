@@ -203,7 +203,7 @@ TEST(DdsService, BadInputEndsThatJobOnlyWithAMessageNamingTheProblem) {
   cases.push_back({unknown_model, ase_wire::JOB_FAILED, "unknown model_id 'no-such-model'"});
   JobSpec synth = reduce_spec(test::random_stable_system(5, 1, 1, 1), 2);
   synth.kind = ase_wire::JOB_SYNTHESIZE;
-  cases.push_back({synth, ase_wire::JOB_REJECTED, "'synthesize' is not supported"});
+  cases.push_back({synth, ase_wire::JOB_FAILED, "synthesize needs an ASE plant of the nasa form"});
   JobSpec no_rule = reduce_spec(test::random_stable_system(5, 1, 1, 1), 2);
   no_rule.reduce.options.order = -3;
   cases.push_back({no_rule, ase_wire::JOB_FAILED, "options.order must be >= 0"});

@@ -354,6 +354,50 @@ FlutterOptions from_wire(const ase_wire::AnalyzeParameters& p) {
   return o;
 }
 
+ase_wire::SynthesizeParameters to_wire(const SynthesizeJob& j) {
+  ase_wire::SynthesizeParameters p;
+  p.order(j.order);
+  p.has_design_q(j.design_q.has_value());
+  p.design_q(j.design_q.value_or(0.0));
+  p.design_q_factor(j.design_q_factor);
+  p.q1(j.Q1);
+  p.q2(j.Q2);
+  p.rw(j.Rw);
+  p.rv(j.Rv);
+  p.ru(j.Ru);
+  p.key_states(std::vector<int32_t>(j.key_states.begin(), j.key_states.end()));
+  p.methods(j.methods);
+  p.optimizer(j.optimizer.method == OptimizerMethod::kBfgs ? "bfgs" : "cg");
+  p.max_iterations(j.optimizer.max_iterations);
+  p.tolerance(j.optimizer.tolerance);
+  return p;
+}
+
+SynthesizeJob from_wire(const ase_wire::SynthesizeParameters& p) {
+  SynthesizeJob j;
+  j.order = p.order();
+  if (p.has_design_q()) j.design_q = p.design_q();
+  j.design_q_factor = p.design_q_factor();
+  j.Q1 = p.q1();
+  j.Q2 = p.q2();
+  j.Rw = p.rw();
+  j.Rv = p.rv();
+  j.Ru = p.ru();
+  j.key_states.assign(p.key_states().begin(), p.key_states().end());
+  j.methods = p.methods();
+  if (p.optimizer() == "bfgs") j.optimizer.method = OptimizerMethod::kBfgs;
+  else if (p.optimizer() == "cg") j.optimizer.method = OptimizerMethod::kConjugateGradient;
+  else throw InvalidInput("synthesize: unknown optimizer '" + p.optimizer() + "' (expected bfgs or cg)");
+  j.optimizer.max_iterations = p.max_iterations();
+  j.optimizer.tolerance = p.tolerance();
+  for (const auto& m : j.methods) {
+    if (m != "lqg" && m != "reoptimized" && m != "truncated" && m != "residualized") {
+      throw InvalidInput("synthesize: unknown method '" + m + "' (expected lqg, reoptimized, truncated, residualized)");
+    }
+  }
+  return j;
+}
+
 std::string content_hash(const AseModel& m) {
   const std::string text = ase_model_to_json(m).dump();
   uint64_t h = 1469598103934665603ULL;

@@ -10,6 +10,7 @@
 
 #include "ase.h"  // generated
 #include "jobs.h"
+#include "synthesis_job.h"
 #include "state_space.h"
 
 namespace ase::wire {
@@ -35,6 +36,8 @@ AseModel from_wire(const ase_wire::AseModelData& data, const std::string& contex
                    int max_states = 0);
 ase_wire::AnalyzeParameters to_wire(const FlutterOptions& o);
 FlutterOptions from_wire(const ase_wire::AnalyzeParameters& p);
+ase_wire::SynthesizeParameters to_wire(const SynthesizeJob& job);
+SynthesizeJob from_wire(const ase_wire::SynthesizeParameters& p);
 /// FNV-1a 64 of the model's JSON document.
 std::string content_hash(const AseModel& model);
 

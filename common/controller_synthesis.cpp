@@ -1,0 +1,516 @@
+#include "controller_synthesis.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "errors.h"
+#include "lapack.h"
+#include "lyapunov.h"
+#include "riccati.h"
+
+namespace ase {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string shape(const Eigen::MatrixXd& M) {
+  return std::to_string(M.rows()) + " x " + std::to_string(M.cols());
+}
+
+double max_real(const Eigen::VectorXcd& ev) {
+  double m = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < ev.size(); ++i) m = std::max(m, ev(i).real());
+  return m;
+}
+
+Eigen::MatrixXd select_rows(const Eigen::MatrixXd& M, const std::vector<int>& idx) {
+  Eigen::MatrixXd out(static_cast<int>(idx.size()), M.cols());
+  for (size_t i = 0; i < idx.size(); ++i) out.row(static_cast<int>(i)) = M.row(idx[i]);
+  return out;
+}
+
+Eigen::MatrixXd select_cols(const Eigen::MatrixXd& M, const std::vector<int>& idx) {
+  Eigen::MatrixXd out(M.rows(), static_cast<int>(idx.size()));
+  for (size_t i = 0; i < idx.size(); ++i) out.col(static_cast<int>(i)) = M.col(idx[i]);
+  return out;
+}
+
+}  // namespace
+
+void SynthesisPlant::validate(const std::string& ctx) const {
+  const int n = static_cast<int>(F.rows());
+  if (n == 0 || F.cols() != n) throw InvalidInput(ctx + ": F is " + shape(F) + ", expected square");
+  if (Gu.rows() != n || Gu.cols() == 0) throw InvalidInput(ctx + ": G_u is " + shape(Gu) + ", F is " + shape(F));
+  if (Gw.rows() != n) throw InvalidInput(ctx + ": G_w is " + shape(Gw) + ", F is " + shape(F));
+  if (H.cols() != n || H.rows() == 0) throw InvalidInput(ctx + ": H is " + shape(H) + ", F is " + shape(F));
+  if (HD.cols() != n) throw InvalidInput(ctx + ": H_D is " + shape(HD) + ", F is " + shape(F));
+  for (const Eigen::MatrixXd* M : {&F, &Gu, &Gw, &H, &HD}) {
+    if (!M->allFinite()) throw InvalidInput(ctx + ": the plant has a NaN or infinite entry");
+  }
+}
+
+SynthesisPlant plant_from_state_space(const StateSpace& sys, int nc) {
+  sys.validate("plant_from_state_space");
+  if (nc <= 0 || nc > sys.m()) {
+    throw InvalidInput("plant_from_state_space: " + std::to_string(nc) + " controls of " +
+                       std::to_string(sys.m()) + " inputs");
+  }
+  SynthesisPlant p;
+  p.F = sys.A;
+  p.Gu = sys.B.leftCols(nc);
+  p.Gw = sys.B.rightCols(sys.m() - nc);
+  p.H = sys.C;
+  p.HD = sys.C;
+  p.kinds = sys.state_kinds;
+  return p;
+}
+
+LqgDesign design_lqg(const SynthesisPlant& p, const SynthesisWeights& w, const Eigen::MatrixXd& Ru) {
+  p.validate("design_lqg");
+  const Eigen::MatrixXd Q = p.HD.transpose() * w.Q1 * p.HD;
+  const Eigen::MatrixXd W = p.Gw * w.Rw * p.Gw.transpose() + p.Gu * Ru * p.Gu.transpose();
+  const Eigen::LLT<Eigen::MatrixXd> q2(w.Q2), rv(w.Rv);
+  if (q2.info() != Eigen::Success) throw InvalidInput("design_lqg: Q2 is not positive definite");
+  if (rv.info() != Eigen::Success) throw InvalidInput("design_lqg: R_v is not positive definite");
+  LqgDesign d;
+  // Control Riccati equation F^T S + S F - S G_u Q2^-1 G_u^T S + Q = 0.
+  d.S = solve_care(p.F, p.Gu * q2.solve(p.Gu.transpose()), Q).X;
+  // Filter Riccati equation F P + P F^T - P H^T R_v^-1 H P + W = 0 (dual).
+  d.P = solve_care(p.F.transpose(), p.H.transpose() * rv.solve(p.H), W).X;
+  d.B0 = d.P * p.H.transpose() * rv.solve(Eigen::MatrixXd::Identity(p.H.rows(), p.H.rows()));  // eq C22
+  d.C0 = -q2.solve(p.Gu.transpose() * d.S);                                                    // eq C23
+  d.controller.A = p.F - d.B0 * p.H + p.Gu * d.C0;                                             // eq C1
+  d.controller.B = d.B0;
+  d.controller.C = d.C0;
+  d.controller.D = Eigen::MatrixXd::Zero(p.Gu.cols(), p.H.rows());
+  d.J = (d.S * W).trace() + (d.P * d.C0.transpose() * w.Q2 * d.C0).trace();
+  d.J_alt = (Q * d.P).trace() + (d.S * d.B0 * w.Rv * d.B0.transpose()).trace();
+  return d;
+}
+
+Eigen::MatrixXd closed_loop(const SynthesisPlant& p, const Controller& k) {
+  const int n = p.n(), m = k.order();
+  Eigen::MatrixXd Fa(n + m, n + m);
+  const Eigen::MatrixXd D = k.D.size() ? k.D : Eigen::MatrixXd::Zero(p.Gu.cols(), p.H.rows());
+  Fa << p.F + p.Gu * D * p.H, p.Gu * k.C, k.B * p.H, k.A;  // [N] eq 10 (+ D)
+  return Fa;
+}
+
+CostEvaluation evaluate_cost(const SynthesisPlant& p, const SynthesisWeights& w, const Eigen::MatrixXd& Ru,
+                             const Controller& k) {
+  const int n = p.n(), m = k.order();
+  CostEvaluation e;
+  const Eigen::MatrixXd Fa = closed_loop(p, k);
+  const lapack::RealSchur schur = lapack::real_schur(Fa);
+  e.spectral_abscissa = max_real(schur.eigenvalues);
+  if (!(e.spectral_abscissa < 0.0)) return e;
+  e.stable = true;
+  // eq 11 with R_a of eq 13 and the input noise: G_a R_a G_a^T.
+  Eigen::MatrixXd GRG = Eigen::MatrixXd::Zero(n + m, n + m);
+  GRG.topLeftCorner(n, n) = p.Gw * w.Rw * p.Gw.transpose() + p.Gu * Ru * p.Gu.transpose();
+  GRG.bottomRightCorner(m, m) = k.B * w.Rv * k.B.transpose();
+  // eq 15: Q_a = diag(H_D^T Q1 H_D, C^T Q2 C).
+  Eigen::MatrixXd Qa = Eigen::MatrixXd::Zero(n + m, n + m);
+  Qa.topLeftCorner(n, n) = p.HD.transpose() * w.Q1 * p.HD;
+  Qa.bottomRightCorner(m, m) = k.C.transpose() * w.Q2 * k.C;
+  e.Xa = solve_lyapunov(schur, GRG, LyapunovForm::kControllability);     // eq 11
+  e.Lambda = solve_lyapunov(schur, Qa, LyapunovForm::kObservability);    // eq 20
+  e.J = (Qa * e.Xa).trace();                                             // eq 15
+  const Eigen::MatrixXd Xs = e.Xa.topLeftCorner(n, n), Xsc = e.Xa.topRightCorner(n, m),
+                        Xc = e.Xa.bottomRightCorner(m, m);
+  const Eigen::MatrixXd Ls = e.Lambda.topLeftCorner(n, n), Lsc = e.Lambda.topRightCorner(n, m),
+                        Lc = e.Lambda.bottomRightCorner(m, m);
+  e.dJdA = 2.0 * (Lsc.transpose() * Xsc + Lc * Xc);                                            // eq 16
+  e.dJdB = 2.0 * ((Lsc.transpose() * Xs + Lc * Xsc.transpose()) * p.H.transpose() + Lc * k.B * w.Rv);  // eq 17
+  e.dJdC = 2.0 * (w.Q2 * k.C * Xc + p.Gu.transpose() * (Ls * Xsc + Lsc * Xc));                  // eq 18
+  return e;
+}
+
+ReducedOrderProblem::ReducedOrderProblem(SynthesisPlant plant, SynthesisWeights w, Eigen::MatrixXd Ru,
+                                         std::vector<int> keys)
+    : plant_(std::move(plant)), w_(std::move(w)), Ru_(std::move(Ru)), keys_(std::move(keys)) {
+  plant_.validate("ReducedOrderProblem");
+  if (keys_.empty()) throw InvalidInput("ReducedOrderProblem: no key states (order 0)");
+  std::vector<int> sorted = keys_;
+  std::sort(sorted.begin(), sorted.end());
+  for (size_t i = 0; i < sorted.size(); ++i) {
+    if (sorted[i] < 0 || sorted[i] >= plant_.n()) {
+      throw InvalidInput("ReducedOrderProblem: key state " + std::to_string(sorted[i]) + " is outside 0.." +
+                         std::to_string(plant_.n() - 1));
+    }
+    if (i > 0 && sorted[i] == sorted[i - 1]) {
+      throw InvalidInput("ReducedOrderProblem: key state " + std::to_string(sorted[i]) + " appears twice");
+    }
+  }
+  RFRt_ = select_cols(select_rows(plant_.F, keys_), keys_);
+  RGu_ = select_rows(plant_.Gu, keys_);
+  HRt_ = select_cols(plant_.H, keys_);
+}
+
+Controller ReducedOrderProblem::controller(const Eigen::MatrixXd& B, const Eigen::MatrixXd& C) const {
+  Controller k;
+  k.A = RFRt_ - B * HRt_ + RGu_ * C;  // eq 24
+  k.B = B;
+  k.C = C;
+  k.D = Eigen::MatrixXd::Zero(C.rows(), B.cols());
+  return k;
+}
+
+void ReducedOrderProblem::initial(const LqgDesign& lqg, Eigen::MatrixXd* B, Eigen::MatrixXd* C) const {
+  *B = select_rows(lqg.B0, keys_);  // eq 22
+  *C = select_cols(lqg.C0, keys_);  // eq 23
+}
+
+ReducedOrderProblem::Value ReducedOrderProblem::evaluate(const Eigen::MatrixXd& B, const Eigen::MatrixXd& C) const {
+  const CostEvaluation e = evaluate_cost(plant_, w_, Ru_, controller(B, C));
+  Value v;
+  v.stable = e.stable;
+  if (!e.stable) return v;
+  v.J = e.J;
+  // eq 25: A = R F R^T - B H R^T + R G_u C.
+  v.dJdB = e.dJdB - e.dJdA * HRt_.transpose();
+  v.dJdC = e.dJdC + RGu_.transpose() * e.dJdA;
+  return v;
+}
+
+OptimizeResult optimize_controller(const ReducedOrderProblem& prob, const Eigen::MatrixXd& B0,
+                                   const Eigen::MatrixXd& C0, const OptimizeOptions& o, const JobControl* ctl) {
+  const int nb = static_cast<int>(B0.size()), nc = static_cast<int>(C0.size());
+  const int nv = nb + nc;
+  // Scaled variables theta_i = s_i u_i, s_i = max(|theta0_i|, 1e-3 max |block|).
+  Eigen::VectorXd s(nv), theta0(nv);
+  theta0 << Eigen::Map<const Eigen::VectorXd>(B0.data(), nb), Eigen::Map<const Eigen::VectorXd>(C0.data(), nc);
+  const double bmax = std::max(1e-300, B0.cwiseAbs().maxCoeff()), cmax = std::max(1e-300, C0.cwiseAbs().maxCoeff());
+  for (int i = 0; i < nv; ++i) s(i) = std::max(std::abs(theta0(i)), 1e-3 * (i < nb ? bmax : cmax));
+  auto unpack = [&](const Eigen::VectorXd& u, Eigen::MatrixXd* B, Eigen::MatrixXd* C) {
+    const Eigen::VectorXd th = s.cwiseProduct(u);
+    *B = Eigen::Map<const Eigen::MatrixXd>(th.data(), B0.rows(), B0.cols());
+    *C = Eigen::Map<const Eigen::MatrixXd>(th.data() + nb, C0.rows(), C0.cols());
+  };
+  OptimizeResult res;
+  auto f = [&](const Eigen::VectorXd& u, Eigen::VectorXd* g) {
+    Eigen::MatrixXd B, C;
+    unpack(u, &B, &C);
+    ++res.evaluations;
+    const ReducedOrderProblem::Value v = prob.evaluate(B, C);
+    if (!v.stable) return std::numeric_limits<double>::infinity();
+    if (g != nullptr) {
+      g->resize(nv);
+      g->head(nb) = Eigen::Map<const Eigen::VectorXd>(v.dJdB.data(), nb);
+      g->tail(nc) = Eigen::Map<const Eigen::VectorXd>(v.dJdC.data(), nc);
+      *g = g->cwiseProduct(s);
+    }
+    return v.J;
+  };
+  Eigen::VectorXd u = theta0.cwiseQuotient(s), g;
+  double J = f(u, &g);
+  if (!std::isfinite(J)) {
+    throw InvalidInput("optimize_controller: the starting controller does not stabilize the plant "
+                       "(F_a of [N] eq 10 is unstable)");
+  }
+  const double J0 = J;
+  res.J_history.push_back(J);
+  Eigen::MatrixXd Hinv = Eigen::MatrixXd::Identity(nv, nv);
+  Eigen::VectorXd d = -g, g_prev = g;
+  int small_changes = 0;
+  res.stop_reason = "iteration limit";
+  for (int it = 0; it < o.max_iterations; ++it) {
+    if (ctl != nullptr) ctl->check("the controller optimization");
+    if (g.dot(d) >= 0.0) {  // not a descent direction: restart
+      Hinv.setIdentity();
+      d = -g;
+    }
+    // Armijo backtracking; the first trial step is capped at a unit change
+    // of the scaled variables.
+    double alpha = std::min(1.0, 1.0 / std::max(1e-300, d.cwiseAbs().maxCoeff()));
+    if (it > 0 && o.method == OptimizerMethod::kBfgs) alpha = 1.0;
+    const double slope = g.dot(d);
+    Eigen::VectorXd u_new, g_new;
+    double J_new = std::numeric_limits<double>::infinity();
+    int backtracks = 0;
+    for (; backtracks < 60; ++backtracks) {
+      u_new = u + alpha * d;
+      J_new = f(u_new, &g_new);
+      if (std::isfinite(J_new) && J_new <= J + 1e-4 * alpha * slope) break;
+      alpha *= 0.5;  // unstable F_a or insufficient decrease: back off
+    }
+    if (backtracks == 60) {
+      res.stop_reason = "line search found no decrease (at a minimum to working precision)";
+      res.converged = std::abs(slope) <= 1e-10 * std::max(1.0, std::abs(J));
+      break;
+    }
+    const Eigen::VectorXd step = u_new - u, y = g_new - g;
+    u = u_new;
+    g_prev = g;
+    g = g_new;
+    const double change = std::abs(J - J_new);
+    J = J_new;
+    res.J_history.push_back(J);
+    res.iterations = it + 1;
+    if (ctl != nullptr) ctl->report(std::min(0.99, double(it + 1) / o.max_iterations), "optimizer iteration " + std::to_string(it + 1));
+    small_changes = change < o.tolerance * J0 ? small_changes + 1 : 0;
+    if (small_changes >= 3) {
+      res.converged = true;
+      res.stop_reason = "J changed by less than " + std::to_string(o.tolerance) + " J_0 for three iterations";
+      break;
+    }
+    if (o.method == OptimizerMethod::kBfgs) {
+      const double sy = step.dot(y);
+      if (sy > 1e-12 * step.norm() * y.norm()) {
+        if (it == 0) Hinv *= sy / y.squaredNorm();  // Nocedal & Wright eq 6.20
+        const double rho = 1.0 / sy;
+        const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(nv, nv);
+        Hinv = (I - rho * step * y.transpose()) * Hinv * (I - rho * y * step.transpose()) +
+               rho * step * step.transpose();
+      }
+      d = -Hinv * g;
+    } else {
+      // Polak-Ribiere+, restarted every nv iterations.
+      const double beta = std::max(0.0, g.dot(g - g_prev) / std::max(1e-300, g_prev.squaredNorm()));
+      d = ((it + 1) % nv == 0) ? Eigen::VectorXd(-g) : Eigen::VectorXd(-g + beta * d);
+    }
+  }
+  unpack(u, &res.B, &res.C);
+  res.J = J;
+  return res;
+}
+
+ModalBasis modal_basis(const SynthesisPlant& p) {
+  const int n = p.n();
+  Eigen::EigenSolver<Eigen::MatrixXd> es(p.F);
+  if (es.info() != Eigen::Success) throw NumericalError("modal_basis: the eigenvalue iteration failed");
+  const Eigen::VectorXcd ev = es.eigenvalues();
+  const Eigen::MatrixXcd V = es.eigenvectors();
+  // Order: by |Im| then real part, one column per real eigenvalue, two per pair.
+  std::vector<int> idx;
+  for (int i = 0; i < n; ++i) {
+    if (ev(i).imag() >= 0.0) idx.push_back(i);
+  }
+  std::sort(idx.begin(), idx.end(), [&](int a, int b) {
+    if (std::abs(ev(a)) != std::abs(ev(b))) return std::abs(ev(a)) < std::abs(ev(b));
+    return a < b;
+  });
+  ModalBasis mb;
+  mb.T.resize(n, n);
+  int c = 0;
+  auto share = [&](const Eigen::VectorXcd& v) {
+    if (p.kinds.empty()) return 1.0;
+    double s = 0, t = v.squaredNorm();
+    for (int i = 0; i < n; ++i) {
+      if (p.kinds[i] == StateKind::kDisplacement || p.kinds[i] == StateKind::kVelocity) s += std::norm(v(i));
+    }
+    return t > 0 ? s / t : 0.0;
+  };
+  for (int i : idx) {
+    const Eigen::VectorXcd v = V.col(i);
+    const double sh = share(v);
+    if (ev(i).imag() > 0.0) {
+      if (c + 2 > n) break;
+      mb.T.col(c) = v.real().normalized();
+      mb.T.col(c + 1) = v.imag().normalized();
+      mb.eigenvalue.push_back(ev(i));
+      mb.eigenvalue.push_back(std::conj(ev(i)));
+      mb.structural_share.push_back(sh);
+      mb.structural_share.push_back(sh);
+      c += 2;
+    } else {
+      mb.T.col(c++) = v.real().normalized();
+      mb.eigenvalue.push_back(ev(i));
+      mb.structural_share.push_back(sh);
+    }
+  }
+  if (c != n) throw NumericalError("modal_basis: eigenvalue bookkeeping failed (defective F?)");
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(mb.T);
+  if (!lu.isInvertible()) throw NumericalError("modal_basis: F has no basis of eigenvectors (defective)");
+  mb.Tinv = lu.inverse();
+  return mb;
+}
+
+SynthesisPlant transform(const SynthesisPlant& p, const ModalBasis& b) {
+  SynthesisPlant t;
+  t.F = b.Tinv * p.F * b.T;
+  t.Gu = b.Tinv * p.Gu;
+  t.Gw = b.Tinv * p.Gw;
+  t.H = p.H * b.T;
+  t.HD = p.HD * b.T;
+  return t;
+}
+
+std::vector<int> default_key_states(const ModalBasis& b, int order) {
+  const int n = static_cast<int>(b.eigenvalue.size());
+  if (order <= 0 || order > n) {
+    throw InvalidInput("default_key_states: order " + std::to_string(order) + " for a plant of order " +
+                       std::to_string(n));
+  }
+  std::vector<int> keys;
+  // Structural oscillatory blocks, lowest frequency first (columns are ordered by |lambda|).
+  for (int c = 0; c + 1 < n && static_cast<int>(keys.size()) + 2 <= order; ++c) {
+    if (b.eigenvalue[c].imag() > 0.0 && b.structural_share[c] >= 0.5) {
+      keys.push_back(c);
+      keys.push_back(c + 1);
+      ++c;
+    }
+  }
+  for (int c = 0; c < n && static_cast<int>(keys.size()) < order; ++c) {
+    if (std::find(keys.begin(), keys.end(), c) != keys.end()) continue;
+    if (b.eigenvalue[c].imag() == 0.0 && b.structural_share[c] >= 0.5) keys.push_back(c);
+  }
+  for (int c = 0; c < n && static_cast<int>(keys.size()) < order; ++c) {
+    if (std::find(keys.begin(), keys.end(), c) == keys.end()) keys.push_back(c);
+  }
+  std::sort(keys.begin(), keys.end());
+  return keys;
+}
+
+Controller truncate_controller(const Controller& k, const std::vector<int>& keys) {
+  Controller t;
+  t.A = select_cols(select_rows(k.A, keys), keys);
+  t.B = select_rows(k.B, keys);
+  t.C = select_cols(k.C, keys);
+  t.D = k.D.size() ? k.D : Eigen::MatrixXd::Zero(k.C.rows(), k.B.cols());
+  return t;
+}
+
+Controller residualize_controller(const Controller& k, const std::vector<int>& keys) {
+  std::vector<int> rest;
+  for (int i = 0; i < k.order(); ++i) {
+    if (std::find(keys.begin(), keys.end(), i) == keys.end()) rest.push_back(i);
+  }
+  const Eigen::MatrixXd A11 = select_cols(select_rows(k.A, keys), keys), A12 = select_cols(select_rows(k.A, keys), rest),
+                        A21 = select_cols(select_rows(k.A, rest), keys), A22 = select_cols(select_rows(k.A, rest), rest);
+  const Eigen::MatrixXd B1 = select_rows(k.B, keys), B2 = select_rows(k.B, rest);
+  const Eigen::MatrixXd C1 = select_cols(k.C, keys), C2 = select_cols(k.C, rest);
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(A22);
+  if (!(lu.rcond() > 1e-14)) throw NumericalError("residualize_controller: the residualized block is singular");
+  Controller r;
+  r.A = A11 - A12 * lu.solve(A21);
+  r.B = B1 - A12 * lu.solve(B2);
+  r.C = C1 - C2 * lu.solve(A21);
+  r.D = (k.D.size() ? k.D : Eigen::MatrixXd::Zero(k.C.rows(), k.B.cols())) - C2 * lu.solve(B2);
+  return r;
+}
+
+LoopAnalysis loop_analysis(const SynthesisPlant& p, const Controller& k, double wmin, double wmax, int points) {
+  if (p.Gu.cols() != 1 || p.H.rows() != 1) {
+    throw InvalidInput("loop_analysis: margins are computed for a single-input single-output loop; the "
+                       "plant has " + std::to_string(p.Gu.cols()) + " controls and " + std::to_string(p.H.rows()) +
+                       " sensors");
+  }
+  auto L = [&](double w) {
+    const std::complex<double> s(0.0, w);
+    const int n = p.n(), m = k.order();
+    const Eigen::MatrixXcd Pp = p.H.cast<std::complex<double>>() *
+                                (s * Eigen::MatrixXcd::Identity(n, n) - p.F.cast<std::complex<double>>())
+                                    .partialPivLu()
+                                    .solve(p.Gu.cast<std::complex<double>>());
+    std::complex<double> K = k.D.size() ? k.D(0, 0) : 0.0;
+    if (m > 0) {
+      K += (k.C.cast<std::complex<double>>() *
+            (s * Eigen::MatrixXcd::Identity(m, m) - k.A.cast<std::complex<double>>())
+                .partialPivLu()
+                .solve(k.B.cast<std::complex<double>>()))(0, 0);
+    }
+    return -K * Pp(0, 0);
+  };
+  LoopAnalysis out;
+  out.omega.resize(points);
+  out.loop.resize(points);
+  for (int i = 0; i < points; ++i) {
+    out.omega(i) = wmin * std::pow(wmax / wmin, double(i) / (points - 1));
+    out.loop(i) = L(out.omega(i));
+  }
+  auto refine = [&](double a, double b, const std::function<double(std::complex<double>)>& g) {
+    double ga = g(L(a));
+    for (int it = 0; it < 60; ++it) {
+      const double mid = std::sqrt(a * b);
+      const double gm = g(L(mid));
+      if ((gm > 0) == (ga > 0)) {
+        a = mid;
+        ga = gm;
+      } else {
+        b = mid;
+      }
+    }
+    return std::sqrt(a * b);
+  };
+  const auto im = [](std::complex<double> z) { return z.imag(); };
+  const auto mag = [](std::complex<double> z) { return std::abs(z) - 1.0; };
+  for (int i = 0; i + 1 < points; ++i) {
+    const std::complex<double> a = out.loop(i), b = out.loop(i + 1);
+    if ((a.imag() > 0) != (b.imag() > 0)) {
+      const double w = refine(out.omega(i), out.omega(i + 1), im);
+      const std::complex<double> z = L(w);
+      if (z.real() < 0) out.gain_margins_db.push_back({20.0 * std::log10(1.0 / -z.real()), w});
+    }
+    if ((std::abs(a) > 1) != (std::abs(b) > 1)) {
+      const double w = refine(out.omega(i), out.omega(i + 1), mag);
+      double pm = std::arg(L(w)) * 180.0 / kPi + 180.0;
+      if (pm > 180.0) pm -= 360.0;
+      out.phase_margins_deg.push_back({pm, w});
+    }
+  }
+  return out;
+}
+
+RmsValues closed_loop_rms(const SynthesisPlant& p, const SynthesisWeights& w, const Controller& k, int di, int dri) {
+  const int n = p.n(), m = k.order();
+  const Eigen::MatrixXd Fa = closed_loop(p, k);
+  const lapack::RealSchur schur = lapack::real_schur(Fa);
+  if (!(max_real(schur.eigenvalues) < 0.0)) {
+    throw InvalidInput("closed_loop_rms: the closed loop is unstable; steady-state rms values do not exist");
+  }
+  Eigen::MatrixXd GRG = Eigen::MatrixXd::Zero(n + m, n + m);
+  GRG.topLeftCorner(n, n) = p.Gw * w.Rw * p.Gw.transpose();
+  GRG.bottomRightCorner(m, m) = k.B * w.Rv * k.B.transpose();
+  if (k.D.size() && k.D.norm() > 0) {  // u = ... + D v feeds sensor noise into the plant
+    const Eigen::MatrixXd GD = p.Gu * k.D;
+    GRG.topLeftCorner(n, n) += GD * w.Rv * GD.transpose();
+    GRG.topRightCorner(n, m) = GD * w.Rv * k.B.transpose();
+    GRG.bottomLeftCorner(m, n) = GRG.topRightCorner(n, m).transpose();
+  }
+  const Eigen::MatrixXd X = solve_lyapunov(schur, GRG, LyapunovForm::kControllability);
+  RmsValues r;
+  Eigen::MatrixXd Cu(1, n + m);  // noise-free part of u = D H x + C x_c
+  const Eigen::MatrixXd D = k.D.size() ? k.D : Eigen::MatrixXd::Zero(1, p.H.rows());
+  Cu << (D * p.H).row(0), k.C.row(0);
+  r.u = std::sqrt(std::max(0.0, (Cu * X * Cu.transpose())(0, 0)));
+  Eigen::MatrixXd Cy = Eigen::MatrixXd::Zero(1, n + m);
+  Cy.leftCols(n) = p.H.row(0);
+  r.sensor = std::sqrt(std::max(0.0, (Cy * X * Cy.transpose())(0, 0)));
+  if (di >= 0) r.delta = std::sqrt(std::max(0.0, X(di, di)));
+  if (dri >= 0) r.delta_rate = std::sqrt(std::max(0.0, X(dri, dri)));
+  return r;
+}
+
+TransferFunctionForm controller_transfer_function(const Controller& k) {
+  TransferFunctionForm tf;
+  const int m = k.order();
+  Eigen::EigenSolver<Eigen::MatrixXd> es(k.A, false);
+  for (int i = 0; i < m; ++i) tf.poles.push_back(es.eigenvalues()(i));
+  const double d = k.D.size() ? k.D(0, 0) : 0.0;
+  // Zeros: finite generalized eigenvalues of the Rosenbrock pencil
+  // ([A B; C D], [I 0; 0 0]).
+  Eigen::MatrixXd P(m + 1, m + 1), E = Eigen::MatrixXd::Zero(m + 1, m + 1);
+  P << k.A, k.B.col(0), k.C.row(0), d;
+  E.topLeftCorner(m, m).setIdentity();
+  Eigen::GeneralizedEigenSolver<Eigen::MatrixXd> ges(P, E, false);
+  const Eigen::VectorXcd al = ges.alphas();
+  const Eigen::VectorXd be = ges.betas();
+  const double scale = P.norm();
+  for (int i = 0; i < al.size(); ++i) {
+    if (std::abs(be(i)) > 1e-10 * std::abs(al(i)) && std::abs(be(i)) > 1e-14 * scale) tf.zeros.push_back(al(i) / be(i));
+  }
+  if (d != 0.0) {
+    tf.gain = d;
+  } else {
+    const int r = m - static_cast<int>(tf.zeros.size());
+    Eigen::MatrixXd v = k.B.col(0);
+    for (int i = 1; i < r; ++i) v = k.A * v;
+    tf.gain = (k.C.row(0) * v)(0, 0);
+  }
+  return tf;
+}
+
+}  // namespace ase

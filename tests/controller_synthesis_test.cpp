@@ -1,0 +1,309 @@
+// Reduced-order controller synthesis (NASA TP-1876, [N]): gradients against
+// finite differences, the full-order limit (Appendix C), the optimizer, the
+// comparison controllers, loop margins and the 25-state flutter plant.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <map>
+#include <random>
+
+#include "controller_synthesis.h"
+#include "synthesis_job.h"
+#include "wing_generator.h"
+
+namespace ase {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no exception)";
+}
+
+double abscissa(const Eigen::MatrixXd& A) {
+  return Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues().real().maxCoeff();
+}
+
+SynthesisPlant random_plant(int n, unsigned seed, double shift = 0.5) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  SynthesisPlant p;
+  p.F = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return g(gen); });
+  p.F -= (abscissa(p.F) + shift) * Eigen::MatrixXd::Identity(n, n);  // stable, margin `shift`
+  p.Gu = Eigen::MatrixXd::NullaryExpr(n, 1, [&] { return g(gen); });
+  p.Gw = Eigen::MatrixXd::NullaryExpr(n, 1, [&] { return g(gen); });
+  p.H = Eigen::MatrixXd::NullaryExpr(1, n, [&] { return g(gen); });
+  p.HD = p.H;
+  return p;
+}
+
+SynthesisWeights unit_weights() {
+  SynthesisWeights w;
+  w.Q1 = w.Q2 = w.Rw = w.Rv = Eigen::MatrixXd::Identity(1, 1);
+  return w;
+}
+
+// Central differences of J over every entry of B and C; relative agreement
+// with eq 26 (total gradients with A tied by eq 24).
+void check_gradient(const ReducedOrderProblem& prob, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
+                    double rel) {
+  const auto v = prob.evaluate(B, C);
+  ASSERT_TRUE(v.stable);
+  const double scale = std::max(v.dJdB.cwiseAbs().maxCoeff(), v.dJdC.cwiseAbs().maxCoeff());
+  for (int which = 0; which < 2; ++which) {
+    const Eigen::MatrixXd& X = which == 0 ? B : C;
+    const Eigen::MatrixXd& G = which == 0 ? v.dJdB : v.dJdC;
+    for (int i = 0; i < X.rows(); ++i) {
+      for (int j = 0; j < X.cols(); ++j) {
+        // Central differences with one Richardson step (error O(h^4)), h
+        // relative to the entry (the wing's C entries are ~1e-4).
+        auto central = [&](double h) {
+          Eigen::MatrixXd Bp = B, Bm = B, Cp = C, Cm = C;
+          (which == 0 ? Bp : Cp)(i, j) += h;
+          (which == 0 ? Bm : Cm)(i, j) -= h;
+          return (prob.evaluate(Bp, Cp).J - prob.evaluate(Bm, Cm).J) / (2 * h);
+        };
+        const double h = 1e-4 * std::max(X.cwiseAbs().maxCoeff(), 1e-300);
+        const double fd = (4.0 * central(h / 2) - central(h)) / 3.0;
+        EXPECT_NEAR(G(i, j), fd, rel * std::max(std::abs(fd), 1e-3 * scale))
+            << (which == 0 ? "dJ/dB(" : "dJ/dC(") << i << "," << j << ")";
+      }
+    }
+  }
+}
+
+TEST(Synthesis, GradientsAgreeWithCentralDifferencesOnRandomPlants) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const SynthesisPlant p = random_plant(6, seed);
+    const SynthesisWeights w = unit_weights();
+    const Eigen::MatrixXd Ru = Eigen::MatrixXd::Constant(1, 1, 0.1);
+    const ReducedOrderProblem prob(p, w, Ru, {0, 2, 3});
+    const LqgDesign lqg = design_lqg(p, w, Ru);
+    Eigen::MatrixXd B, C;
+    prob.initial(lqg, &B, &C);
+    check_gradient(prob, B, C, 1e-6);
+  }
+}
+
+SynthesisPlant wing_plant(double q_factor, double* q_flutter = nullptr) {
+  WingParameters p = wing_preset("goland");
+  p.form = AseForm::kNasa;
+  p.modes = 5;
+  p.lags = 2;
+  p.velocity = 160.0;
+  AseModel m = generate_wing(p).model;
+  // Open-loop flutter q at V = 160 m/s for this model: 1.035e4 Pa (from analyze).
+  const double qf = 10348.9;
+  if (q_flutter) *q_flutter = qf;
+  return plant_from_state_space(assemble(m, FlightCondition{160.0, q_factor * qf}), 1);
+}
+
+SynthesisWeights wing_weights() {
+  SynthesizeJob job;
+  SynthesisWeights w;
+  w.Q1 = Eigen::MatrixXd::Constant(1, 1, job.Q1);
+  w.Q2 = Eigen::MatrixXd::Constant(1, 1, job.Q2);
+  w.Rw = Eigen::MatrixXd::Identity(1, 1);
+  w.Rv = Eigen::MatrixXd::Identity(1, 1);
+  return w;
+}
+
+TEST(Synthesis, GradientsAgreeWithCentralDifferencesOnTheWingPlant) {
+  const SynthesisPlant phys = wing_plant(0.8);
+  const ModalBasis basis = modal_basis(phys);
+  const SynthesisPlant p = transform(phys, basis);
+  const SynthesisWeights w = wing_weights();
+  const Eigen::MatrixXd Ru = Eigen::MatrixXd::Zero(1, 1);
+  const ReducedOrderProblem prob(p, w, Ru, default_key_states(basis, 4));
+  Eigen::MatrixXd B, C;
+  prob.initial(design_lqg(p, w, Ru), &B, &C);
+  // Below flutter the LQG state feedback is ~1e-14 (doing nothing is almost
+  // optimal with [N]'s Q2), so take a feedback of a meaningful size.
+  C << 2e-5, -1e-5, 1.5e-5, 0.5e-5;
+  check_gradient(prob, B, C, 1e-6);
+}
+
+TEST(Synthesis, FullOrderWithLqgValuesHasZeroGradientAndTheLqgCost) {
+  // [N] Appendix C: with M = N_s, R = I and A = F - B H + G_u C, the optimum
+  // is the LQG solution, and J equals the LQG cost (eq C25).
+  const SynthesisPlant p = random_plant(7, 11);
+  const SynthesisWeights w = unit_weights();
+  for (double ru : {0.0, 1.0}) {
+    const Eigen::MatrixXd Ru = Eigen::MatrixXd::Constant(1, 1, ru);
+    const LqgDesign lqg = design_lqg(p, w, Ru);
+    EXPECT_NEAR(lqg.J, lqg.J_alt, 1e-9 * lqg.J);
+    std::vector<int> all(7);
+    for (int i = 0; i < 7; ++i) all[i] = i;
+    const ReducedOrderProblem prob(p, w, Ru, all);
+    Eigen::MatrixXd B, C;
+    prob.initial(lqg, &B, &C);
+    const auto v = prob.evaluate(B, C);
+    ASSERT_TRUE(v.stable);
+    EXPECT_NEAR(v.J, lqg.J, 1e-9 * lqg.J);
+    // Gradient relative to J / |theta|: round-off level.
+    const double gscale = v.J / std::max(B.norm(), C.norm());
+    EXPECT_LT(v.dJdB.norm(), 1e-8 * gscale) << ru;
+    EXPECT_LT(v.dJdC.norm(), 1e-8 * gscale) << ru;
+    // Far from the optimum the gradient is not small (the check can fail).
+    const auto v2 = prob.evaluate(1.3 * B, C);
+    if (v2.stable) EXPECT_GT(v2.dJdB.norm(), 1e-4 * gscale);
+  }
+}
+
+TEST(Synthesis, OptimizerDecreasesJMonotonicallyAndStaysStable) {
+  const SynthesisPlant p = random_plant(8, 5);
+  const SynthesisWeights w = unit_weights();
+  const Eigen::MatrixXd Ru = Eigen::MatrixXd::Zero(1, 1);
+  const ReducedOrderProblem prob(p, w, Ru, {0, 1, 2});
+  const LqgDesign lqg = design_lqg(p, w, Ru);
+  Eigen::MatrixXd B, C;
+  prob.initial(lqg, &B, &C);
+  for (OptimizerMethod m : {OptimizerMethod::kBfgs, OptimizerMethod::kConjugateGradient}) {
+    OptimizeOptions o;
+    o.method = m;
+    const OptimizeResult r = optimize_controller(prob, B, C, o);
+    ASSERT_GE(r.J_history.size(), 2u);
+    for (size_t i = 1; i < r.J_history.size(); ++i) {
+      EXPECT_TRUE(std::isfinite(r.J_history[i]));
+      EXPECT_LE(r.J_history[i], r.J_history[i - 1]);
+    }
+    EXPECT_LT(r.J, r.J_history.front());
+    EXPECT_GE(r.J, lqg.J * (1 - 1e-9));  // a reduced controller cannot beat LQG
+    EXPECT_LT(abscissa(closed_loop(p, prob.controller(r.B, r.C))), 0.0);
+  }
+}
+
+TEST(Synthesis, LoopMarginsOfAKnownLoop) {
+  // P = 1 / (s + 1)^3 with the static controller u = -2 y: L = 2 / (s + 1)^3.
+  // Phase crossover at omega = sqrt(3), |L| = 1/4: gain margin 20 log10 4 =
+  // 12.04 dB. |L| = 1 at omega = sqrt(2^(2/3) - 1) = 0.7664, phase margin
+  // 180 - 3 atan(0.7664) = 68.4 deg.
+  SynthesisPlant p;
+  p.F = Eigen::MatrixXd::Zero(3, 3);
+  p.F << -1, 1, 0, 0, -1, 1, 0, 0, -1;
+  p.Gu = Eigen::MatrixXd::Zero(3, 1);
+  p.Gu(2, 0) = 1;
+  p.Gw = p.Gu;
+  p.H = Eigen::MatrixXd::Zero(1, 3);
+  p.H(0, 0) = 1;
+  p.HD = p.H;
+  Controller k;
+  k.A = Eigen::MatrixXd::Constant(1, 1, -1e6);  // a fast first-order roll-off far above
+  k.B = Eigen::MatrixXd::Constant(1, 1, 1e6);
+  k.C = Eigen::MatrixXd::Constant(1, 1, -2.0);
+  k.D = Eigen::MatrixXd::Zero(1, 1);
+  const LoopAnalysis la = loop_analysis(p, k, 0.01, 100.0, 3000);
+  ASSERT_EQ(la.gain_margins_db.size(), 1u);
+  EXPECT_NEAR(la.gain_margins_db[0].value, 20 * std::log10(4.0), 0.01);
+  EXPECT_NEAR(la.gain_margins_db[0].frequency, std::sqrt(3.0), 1e-3);
+  ASSERT_EQ(la.phase_margins_deg.size(), 1u);
+  EXPECT_NEAR(la.phase_margins_deg[0].value, 180 - 3 * std::atan(0.7664) * 180 / M_PI, 0.05);
+}
+
+TEST(Synthesis, ControllerTransferFunctionReproducesTheStateSpace) {
+  Controller k;
+  k.A = Eigen::MatrixXd(3, 3);
+  k.A << -1, 2, 0, -2, -1, 1, 0, 0, -5;
+  k.B = Eigen::MatrixXd(3, 1);
+  k.B << 1, 0.5, 2;
+  k.C = Eigen::MatrixXd(1, 3);
+  k.C << 0.3, -1, 0.7;
+  k.D = Eigen::MatrixXd::Zero(1, 1);
+  const TransferFunctionForm tf = controller_transfer_function(k);
+  EXPECT_EQ(tf.poles.size(), 3u);
+  for (std::complex<double> s : {std::complex<double>(0, 1), std::complex<double>(0.5, 3)}) {
+    std::complex<double> num = tf.gain, den = 1;
+    for (auto z : tf.zeros) num *= (s - z);
+    for (auto pl : tf.poles) den *= (s - pl);
+    const std::complex<double> direct =
+        (k.C.cast<std::complex<double>>() *
+         (s * Eigen::MatrixXcd::Identity(3, 3) - k.A.cast<std::complex<double>>()).partialPivLu().solve(k.B.cast<std::complex<double>>()))(0, 0);
+    EXPECT_LT(std::abs(num / den - direct), 1e-10 * std::abs(direct));
+  }
+}
+
+TEST(Synthesis, ResidualizationKeepsTheSteadyStateGain) {
+  const SynthesisPlant p = random_plant(6, 21);
+  const LqgDesign lqg = design_lqg(p, unit_weights(), Eigen::MatrixXd::Zero(1, 1));
+  const Controller r = residualize_controller(lqg.controller, {0, 1, 2});
+  const Controller t = truncate_controller(lqg.controller, {0, 1, 2});
+  auto dc = [](const Controller& k) {
+    return (k.D - k.C * k.A.partialPivLu().solve(k.B))(0, 0);
+  };
+  EXPECT_NEAR(dc(r), dc(lqg.controller), 1e-9 * std::abs(dc(lqg.controller)));
+  EXPECT_EQ(t.order(), 3);
+  EXPECT_EQ(t.D(0, 0), 0.0);
+}
+
+TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
+  // The 25-state plant (5 modes, 2 lags, [N] eq 27 actuator, eq 28 Dryden)
+  // at 1.3 and 1.44 x the open-loop flutter q: LQG and the 4th-order
+  // reoptimized controller stabilize; J_reopt within 10% of J_lqg at the same
+  // R_u; truncated / residualized are reported (stable or not), and when
+  // stable they are no better than the reoptimized controller.
+  WingParameters p = wing_preset("goland");
+  p.form = AseForm::kNasa;
+  p.modes = 5;
+  p.lags = 2;
+  p.velocity = 160.0;
+  const AseModel m = generate_wing(p).model;
+  for (double factor : {1.3, 1.44}) {
+    SynthesizeJob job;
+    job.design_q_factor = factor;
+    job.Ru = {0.0, 1e-6};
+    const nlohmann::json r = run_synthesize_job(m, job, nullptr);
+    EXPECT_EQ(r["plant_order"], 25);
+    EXPECT_NEAR(r["design_q"].get<double>(), factor * r["open_loop_flutter_q"].get<double>(), 1e-6);
+    std::map<std::pair<std::string, double>, nlohmann::json> by;
+    for (const auto& d : r["designs"]) by[{d["method"].get<std::string>(), d["R_u"].get<double>()}] = d;
+    for (double ru : job.Ru) {
+      const auto& lqg = by.at({"lqg", ru});
+      const auto& re = by.at({"reoptimized", ru});
+      EXPECT_TRUE(lqg["closed_loop_stable"].get<bool>()) << factor << " " << ru;
+      ASSERT_TRUE(re["closed_loop_stable"].get<bool>()) << factor << " " << ru;
+      const double ratio = re["J"].get<double>() / lqg["J"].get<double>();
+      EXPECT_GE(ratio, 1.0 - 1e-9);
+      EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
+      for (const char* cmp : {"truncated", "residualized"}) {
+        const auto& c = by.at({cmp, ru});
+        if (c.value("closed_loop_stable", false) && !c["J"].is_null()) {
+          EXPECT_GE(c["J"].get<double>(), re["J"].get<double>() * (1 - 1e-9)) << cmp;
+        }
+      }
+      // The history of J never increases (the optimizer stays stabilizing).
+      const auto& h = re["J_history"];
+      for (size_t i = 1; i < h.size(); ++i) EXPECT_LE(h[i].get<double>(), h[i - 1].get<double>() * (1 + 1e-12));
+      EXPECT_FALSE(re["gain_margins_db"].empty());
+      EXPECT_FALSE(re["phase_margins_deg"].empty());
+    }
+  }
+}
+
+TEST(Synthesis, BadInputNamesTheProblem) {
+  const SynthesisPlant p = random_plant(5, 3);
+  const SynthesisWeights w = unit_weights();
+  const Eigen::MatrixXd Ru = Eigen::MatrixXd::Zero(1, 1);
+  EXPECT_THAT(error_of([&] { ReducedOrderProblem(p, w, Ru, {0, 7}); }), HasSubstr("outside"));
+  EXPECT_THAT(error_of([&] { ReducedOrderProblem(p, w, Ru, {1, 1}); }), HasSubstr("twice"));
+  const ReducedOrderProblem prob(p, w, Ru, {0, 1});
+  const Eigen::MatrixXd B = Eigen::MatrixXd::Constant(2, 1, 1e4), C = Eigen::MatrixXd::Constant(1, 2, 1e4);
+  if (!prob.evaluate(B, C).stable) {
+    EXPECT_THAT(error_of([&] { optimize_controller(prob, B, C); }), HasSubstr("does not stabilize"));
+  }
+  SynthesisWeights bad = w;
+  bad.Q2(0, 0) = -1;
+  EXPECT_THAT(error_of([&] { design_lqg(p, bad, Ru); }), HasSubstr("Q2"));
+  WingParameters wp = wing_preset("goland");
+  const AseModel ham = generate_wing(wp).model;
+  EXPECT_THAT(error_of([&] { run_synthesize_job(ham, SynthesizeJob{}, nullptr); }), HasSubstr("nasa form"));
+}
+
+}  // namespace
+}  // namespace ase
