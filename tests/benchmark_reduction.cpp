@@ -73,6 +73,8 @@
 #include "flutter.h"
 #include "thread_pool.h"
 #include "wing_generator.h"
+#include "controller_synthesis.h"
+#include "synthesis_job.h"
 
 namespace {
 
@@ -410,6 +412,67 @@ int main(int argc, char** argv) {
                                  })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
+  }
+
+  // Controller synthesis ([N]): one cost + gradient evaluation (two Lyapunov
+  // solves of order N_s + M on one Schur form, eqs 11, 20, 26) - the cost of
+  // one optimizer iteration's function call - for plants of order 25
+  // (5 modes, 2 lags), 65 (10 modes, 4 lags) and 200 (39 modes, 3 lags);
+  // and a whole synthesize job (R_u = 0: LQG, continuation, BFGS to
+  // convergence, comparisons, analysis) for 25 and 65.
+  struct PlantSize {
+    int modes, lags;
+  };
+  for (PlantSize ps : {PlantSize{5, 2}, PlantSize{10, 4}, PlantSize{39, 3}}) {
+    const int ns = ps.modes * (2 + ps.lags) + 5;
+    benchmark::RegisterBenchmark(("BM_SynthesisCostAndGradient/" + std::to_string(ns)).c_str(),
+                                 [ps](benchmark::State& st) {
+                                   ase::WingParameters p = ase::wing_preset("goland");
+                                   p.form = ase::AseForm::kNasa;
+                                   p.modes = ps.modes;
+                                   p.lags = ps.lags;
+                                   p.velocity = 160;
+                                   p.elements = std::max(20, ps.modes);
+                                   const ase::AseModel m = ase::generate_wing(p).model;
+                                   const ase::SynthesisPlant phys = ase::plant_from_state_space(
+                                       ase::assemble(m, ase::FlightCondition{160, 8000}), 1);
+                                   const ase::ModalBasis b = ase::modal_basis(phys);
+                                   const ase::SynthesisPlant pl = ase::transform(phys, b);
+                                   ase::SynthesisWeights w;
+                                   w.Q1 = Eigen::MatrixXd::Constant(1, 1, 1e-4);
+                                   w.Q2 = Eigen::MatrixXd::Constant(1, 1, 1.64e8 * 1e-4);
+                                   w.Rw = w.Rv = Eigen::MatrixXd::Identity(1, 1);
+                                   const Eigen::MatrixXd Ru = Eigen::MatrixXd::Zero(1, 1);
+                                   const ase::ReducedOrderProblem prob(pl, w, Ru, ase::default_key_states(b, 4));
+                                   Eigen::MatrixXd B, C;
+                                   prob.initial(ase::design_lqg(pl, w, Ru), &B, &C);
+                                   for (auto _ : st) benchmark::DoNotOptimize(prob.evaluate(B, C));
+                                   st.counters["plant_order"] = pl.n();
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    if (ns > 100) continue;
+    benchmark::RegisterBenchmark(("BM_SynthesizeJob/" + std::to_string(ns)).c_str(),
+                                 [ps](benchmark::State& st) {
+                                   ase::WingParameters p = ase::wing_preset("goland");
+                                   p.form = ase::AseForm::kNasa;
+                                   p.modes = ps.modes;
+                                   p.lags = ps.lags;
+                                   p.velocity = 160;
+                                   const ase::AseModel m = ase::generate_wing(p).model;
+                                   ase::SynthesizeJob job;
+                                   job.Ru = {0.0};
+                                   job.methods = {"lqg", "reoptimized"};
+                                   int iters = 0;
+                                   for (auto _ : st) {
+                                     const nlohmann::json r = ase::run_synthesize_job(m, job, nullptr);
+                                     for (const auto& d : r["designs"]) iters = std::max(iters, d["iterations"].get<int>());
+                                   }
+                                   st.counters["optimizer_iterations"] = iters;
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->Iterations(1);
   }
 
   benchmark::Initialize(&argc, argv);
