@@ -9,12 +9,6 @@
 namespace ase {
 namespace {
 
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
 std::string shape(const Eigen::MatrixXd& M) {
   return std::to_string(M.rows()) + " x " + std::to_string(M.cols());
 }
@@ -63,8 +57,8 @@ void check_tf(const TransferFunction& tf, const std::string& context, bool requi
     const Eigen::VectorXcd r = poly_roots(tf.den);
     for (int i = 0; i < r.size(); ++i) {
       if (!(r(i).real() < 0.0)) {
-        throw InvalidInput(context + ": pole " + num(r(i).real()) + (r(i).imag() >= 0 ? "+" : "") +
-                           num(r(i).imag()) + "i is not stable");
+        throw InvalidInput(context + ": pole " + format_number(r(i).real()) + (r(i).imag() >= 0 ? "+" : "") +
+                           format_number(r(i).imag()) + "i is not stable");
       }
     }
   }
@@ -93,7 +87,7 @@ TransferFunction nasa_actuator() {
 TransferFunction dryden_filter(double sigma, double l, double V) {
   if (!(sigma > 0.0) || !(l > 0.0) || !(V > 0.0)) {
     throw InvalidInput("dryden_filter: sigma, the scale length and V must be > 0 (got " +
-                       num(sigma) + ", " + num(l) + ", " + num(V) + ")");
+                       format_number(sigma) + ", " + format_number(l) + ", " + format_number(V) + ")");
   }
   // [N] eq 28: sigma sqrt(3V/l) (s + V/(l sqrt 3)) / (s + V/l)^2.
   const double g = sigma * std::sqrt(3.0 * V / l);
@@ -220,10 +214,10 @@ void AseModel::validate(const std::string& ctx) const {
                        " mode rows, the structure " + std::to_string(n) + " modes");
   }
   if (!(reference_chord > 0.0) || !std::isfinite(reference_chord)) {
-    throw InvalidInput(ctx + ": reference_chord " + num(reference_chord) + " is not > 0");
+    throw InvalidInput(ctx + ": reference_chord " + format_number(reference_chord) + " is not > 0");
   }
   if (!(density > 0.0) || !std::isfinite(density)) {
-    throw InvalidInput(ctx + ": density " + num(density) + " is not > 0");
+    throw InvalidInput(ctx + ": density " + format_number(density) + " is not > 0");
   }
   const int nc = static_cast<int>(controls.size());
   if (form == AseForm::kHammerand) {
@@ -241,11 +235,11 @@ void AseModel::validate(const std::string& ctx) const {
       }
       if (!s.r.allFinite()) throw InvalidInput(ctx + ": " + name + ": r is not finite");
       if (!(s.stiffness > 0.0) || !std::isfinite(s.stiffness)) {
-        throw InvalidInput(ctx + ": " + name + ": actuator stiffness " + num(s.stiffness) +
+        throw InvalidInput(ctx + ": " + name + ": actuator stiffness " + format_number(s.stiffness) +
                            " is not > 0");
       }
       if (!(s.rate_feedback >= 0.0) || !std::isfinite(s.rate_feedback)) {
-        throw InvalidInput(ctx + ": " + name + ": rate feedback a = " + num(s.rate_feedback) +
+        throw InvalidInput(ctx + ": " + name + ": rate feedback a = " + format_number(s.rate_feedback) +
                            " is not >= 0");
       }
     }
@@ -310,10 +304,10 @@ StateSpace assemble(const AseModel& model, const FlightCondition& fc,
   model.validate(ctx);
   const double V = fc.velocity, q = fc.dynamic_pressure;
   if (!(V > 0.0) || !std::isfinite(V)) {
-    throw InvalidInput(ctx + ": velocity " + num(V) + " m/s is not > 0");
+    throw InvalidInput(ctx + ": velocity " + format_number(V) + " m/s is not > 0");
   }
   if (!(q >= 0.0) || !std::isfinite(q)) {
-    throw InvalidInput(ctx + ": dynamic pressure " + num(q) + " Pa is not >= 0");
+    throw InvalidInput(ctx + ": dynamic pressure " + format_number(q) + " Pa is not >= 0");
   }
   const bool hammerand = model.form == AseForm::kHammerand;
   const int N = model.n_modes();
@@ -396,8 +390,8 @@ StateSpace assemble(const AseModel& model, const FlightCondition& fc,
   const Eigen::PartialPivLU<Eigen::MatrixXd> Mlu(Mh);
   const double rcond = Mlu.rcond();
   if (!(rcond > 1e-14)) {
-    throw InvalidInput(ctx + ": M^ = M - q (c/2V)^2 A2 (eq 22) is singular at V = " + num(V) +
-                       " m/s, q = " + num(q) + " Pa (reciprocal condition " + num(rcond) + ")");
+    throw InvalidInput(ctx + ": M^ = M - q (c/2V)^2 A2 (eq 22) is singular at V = " + format_number(V) +
+                       " m/s, q = " + format_number(q) + " Pa (reciprocal condition " + format_number(rcond) + ")");
   }
 
   // --- State layout: [xi | xi' | lags | filters].

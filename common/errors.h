@@ -3,6 +3,7 @@
 // an unstable A where a stable one is required, unreadable files) throw;
 // iterative outcomes (no convergence) are reported in result structs.
 
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -25,5 +26,12 @@ class Cancelled : public std::runtime_error {
  public:
   explicit Cancelled(const std::string& what) : std::runtime_error(what) {}
 };
+
+/// A number for an error message: %.6g ("1e-05", "137.2", "nan").
+inline std::string format_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
 
 }  // namespace ase

@@ -11,12 +11,6 @@
 namespace ase {
 namespace {
 
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
 FlightCondition condition(const AseModel& m, SweepVariable v, double x) {
   if (v == SweepVariable::kVelocity) return FlightCondition::from_density(x, m.density);
   return FlightCondition{m.flight.velocity, x};
@@ -33,7 +27,7 @@ Eigen::VectorXcd eigenvalues_at(const AseModel& m, SweepVariable v, double x) {
   } catch (const Cancelled&) {
     throw;
   } catch (const std::exception& e) {
-    throw InvalidInput("analyze_flutter: at " + to_string(v) + " = " + num(x) + ": " + e.what());
+    throw InvalidInput("analyze_flutter: at " + to_string(v) + " = " + format_number(x) + ": " + e.what());
   }
 }
 
@@ -93,7 +87,7 @@ FlutterResult analyze_flutter(const AseModel& model, const FlutterOptions& o, Th
   const std::string ctx = "analyze_flutter";
   model.validate(ctx);
   if (!std::isfinite(o.from) || !std::isfinite(o.to) || !(o.from < o.to)) {
-    throw InvalidInput(ctx + ": the sweep range [" + num(o.from) + ", " + num(o.to) +
+    throw InvalidInput(ctx + ": the sweep range [" + format_number(o.from) + ", " + format_number(o.to) +
                        "] must be finite with from < to");
   }
   if (o.variable == SweepVariable::kVelocity && !(o.from > 0.0)) {

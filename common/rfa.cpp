@@ -8,22 +8,16 @@
 namespace ase {
 namespace {
 
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
 void check_lags(const std::vector<double>& lags, const std::string& context) {
   for (size_t l = 0; l < lags.size(); ++l) {
     if (!(lags[l] > 0.0) || !std::isfinite(lags[l])) {
-      throw InvalidInput(context + ": lag " + std::to_string(l) + " = " + num(lags[l]) +
+      throw InvalidInput(context + ": lag " + std::to_string(l) + " = " + format_number(lags[l]) +
                          " is not a finite value > 0 (a lag pole -2V beta/c must be stable)");
     }
     for (size_t m = 0; m < l; ++m) {
       if (std::abs(lags[l] - lags[m]) <= 1e-12 * std::max(lags[l], lags[m])) {
         throw InvalidInput(context + ": lags " + std::to_string(m) + " and " +
-                           std::to_string(l) + " are equal (" + num(lags[l]) +
+                           std::to_string(l) + " are equal (" + format_number(lags[l]) +
                            "): the fit would be singular");
       }
     }
@@ -45,12 +39,12 @@ void GafTable::validate(const std::string& context) const {
   const int cols = n_modes + n_controls + n_gusts;
   for (size_t j = 0; j < k.size(); ++j) {
     if (!std::isfinite(k[j]) || k[j] < 0.0) {
-      throw InvalidInput(context + ": k[" + std::to_string(j) + "] = " + num(k[j]) +
+      throw InvalidInput(context + ": k[" + std::to_string(j) + "] = " + format_number(k[j]) +
                          " is not a finite value >= 0");
     }
     if (j > 0 && !(k[j] > k[j - 1])) {
       throw InvalidInput(context + ": reduced frequencies must increase strictly (k[" +
-                         std::to_string(j) + "] = " + num(k[j]) + " after " + num(k[j - 1]) + ")");
+                         std::to_string(j) + "] = " + format_number(k[j]) + " after " + format_number(k[j - 1]) + ")");
     }
     if (Q[j].rows() != n_modes || Q[j].cols() != cols) {
       throw InvalidInput(context + ": Q at k[" + std::to_string(j) + "] is " +

@@ -363,20 +363,12 @@ std::vector<Eigen::MatrixXcd> sparse_frequency_response(const SparseDescriptorMo
 
 SparseTimeScaledModel time_scale(const SparseDescriptorModel& model, double alpha) {
   model.validate("time_scale");
-  if (!(alpha > 0) || !std::isfinite(alpha)) {
-    std::ostringstream os;
-    os << "time_scale: alpha must be a positive finite number, got " << alpha;
-    throw InvalidInput(os.str());
-  }
   SparseTimeScaledModel out;
+  out.r = time_scale_vector(model.state_kinds, model.n(), alpha, "time_scale");
   out.alpha = alpha;
   out.beta = output_beta(model.output_kind, alpha);
   const int n = model.n();
-  out.r = Eigen::VectorXd::Ones(n);
   out.used_state_kinds = !model.state_kinds.empty();
-  if (out.used_state_kinds) {
-    for (int i = 0; i < n; ++i) out.r(i) = std::pow(alpha, time_derivative_order(model.state_kinds[i]));
-  }
   const Eigen::VectorXd& r = out.r;
   SparseDescriptorModel& t = out.model;
   t = model;

@@ -15,21 +15,29 @@ double output_beta(OutputKind kind, double alpha) {
   }
 }
 
-TimeScaledSystem time_scale(const StateSpace& sys, double alpha) {
-  sys.validate("time_scale");
+Eigen::VectorXd time_scale_vector(const std::vector<StateKind>& kinds, int n, double alpha,
+                                  const std::string& fn) {
   if (!(alpha > 0) || !std::isfinite(alpha)) {
     std::ostringstream os;
-    os << "time_scale: alpha must be a positive finite number, got " << alpha;
+    os << fn << ": alpha must be a positive finite number, got " << alpha;
     throw InvalidInput(os.str());
   }
+  Eigen::VectorXd r = Eigen::VectorXd::Ones(n);
+  for (int i = 0; i < static_cast<int>(kinds.size()) && i < n; ++i) {
+    r(i) = std::pow(alpha, time_derivative_order(kinds[i]));
+  }
+  return r;
+}
+
+TimeScaledSystem time_scale(const StateSpace& sys, double alpha) {
+  sys.validate("time_scale");
   TimeScaledSystem out;
+  out.r = time_scale_vector(sys.state_kinds, sys.n(), alpha, "time_scale");
   out.alpha = alpha;
   out.beta = output_beta(sys.output_kind, alpha);
   const int n = sys.n();
-  out.r = Eigen::VectorXd::Ones(n);
   out.used_state_kinds = sys.has_state_kinds();
   if (out.used_state_kinds) {
-    for (int i = 0; i < n; ++i) out.r(i) = std::pow(alpha, time_derivative_order(sys.state_kinds[i]));
     out.note = "time scaling with R from the state kinds ([H] eqs 35-38)";
   } else {
     out.note = "no state kinds: plain time scaling A~ = A/alpha, B~ = B/alpha (R = I)";

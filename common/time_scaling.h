@@ -29,6 +29,7 @@
 #include <Eigen/Dense>
 
 #include <string>
+#include <vector>
 
 #include "state_space.h"
 
@@ -36,6 +37,12 @@ namespace ase {
 
 /// beta of [H] eq 41 for an output kind (1 for kUnspecified).
 double output_beta(OutputKind kind, double alpha);
+
+/// The diagonal of R ([H] eq 35): alpha^order for each state kind, ones when
+/// kinds is empty. @throws ase::InvalidInput "<fn>: alpha must be a positive
+/// finite number, got ..." for a bad alpha.
+Eigen::VectorXd time_scale_vector(const std::vector<StateKind>& kinds, int n, double alpha,
+                                  const std::string& fn);
 
 struct TimeScaledSystem {
   StateSpace sys;            ///< A~, B~, C~, D~ (time unit tau = alpha t)

@@ -9,12 +9,6 @@
 namespace ase {
 namespace {
 
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
 // Gauss-Legendre nodes and weights on [0, 1], 6 points (exact to degree 11).
 constexpr int kGauss = 6;
 constexpr double kGx[kGauss] = {0.033765242898423975, 0.16939530676686776, 0.38069040695840156,
@@ -121,7 +115,7 @@ void WingParameters::validate() const {
   const std::string ctx = "wing parameters";
   auto positive = [&](double v, const char* what) {
     if (!(v > 0.0) || !std::isfinite(v)) {
-      throw InvalidInput(ctx + ": " + what + " = " + num(v) + " must be a finite value > 0");
+      throw InvalidInput(ctx + ": " + what + " = " + format_number(v) + " must be a finite value > 0");
     }
   };
   positive(semi_span, "semi_span");
@@ -135,17 +129,17 @@ void WingParameters::validate() const {
   positive(gust_sigma, "gust_sigma");
   positive(gust_scale_length, "gust_scale_length");
   if (!(elastic_axis > 0.0 && elastic_axis < 1.0)) {
-    throw InvalidInput(ctx + ": elastic_axis = " + num(elastic_axis) + " must be in (0, 1)");
+    throw InvalidInput(ctx + ": elastic_axis = " + format_number(elastic_axis) + " must be in (0, 1)");
   }
-  if (!(cg > 0.0 && cg < 1.0)) throw InvalidInput(ctx + ": cg = " + num(cg) + " must be in (0, 1)");
+  if (!(cg > 0.0 && cg < 1.0)) throw InvalidInput(ctx + ": cg = " + format_number(cg) + " must be in (0, 1)");
   const double S = mass_per_length * (cg - elastic_axis) * chord;
   if (!(inertia_ea > S * S / mass_per_length)) {
-    throw InvalidInput(ctx + ": inertia_ea = " + num(inertia_ea) +
+    throw InvalidInput(ctx + ": inertia_ea = " + format_number(inertia_ea) +
                        " is below m x_cg^2: the section inertia about its centre of gravity "
                        "would be negative");
   }
   if (!(damping_ratio >= 0.0 && damping_ratio < 1.0)) {
-    throw InvalidInput(ctx + ": damping_ratio = " + num(damping_ratio) + " must be in [0, 1)");
+    throw InvalidInput(ctx + ": damping_ratio = " + format_number(damping_ratio) + " must be in [0, 1)");
   }
   if (elements < 2 || elements > 400) {
     throw InvalidInput(ctx + ": elements = " + std::to_string(elements) + " must be in [2, 400]");
@@ -155,12 +149,12 @@ void WingParameters::validate() const {
     const FlapParameters& f = flaps[i];
     const std::string n = ctx + ": flap " + std::to_string(i);
     if (!(f.chord_fraction > 0.0 && f.chord_fraction < 1.0 - elastic_axis)) {
-      throw InvalidInput(n + ": chord fraction " + num(f.chord_fraction) +
+      throw InvalidInput(n + ": chord fraction " + format_number(f.chord_fraction) +
                          " must be in (0, 1 - elastic_axis): the hinge must lie aft of the "
                          "elastic axis");
     }
     if (!(f.span_start >= 0.0 && f.span_end <= 1.0 && f.span_end > f.span_start)) {
-      throw InvalidInput(n + ": span [" + num(f.span_start) + ", " + num(f.span_end) +
+      throw InvalidInput(n + ": span [" + format_number(f.span_start) + ", " + format_number(f.span_end) +
                          "] must satisfy 0 <= start < end <= 1");
     }
     positive(f.inertia, "flap inertia");
@@ -216,8 +210,8 @@ WingParameters wing_preset(const std::string& kind) {
     p.sensors.clear();
     const double spans[4] = {0.25, 0.5, 0.75, 1.0};
     for (double s : spans) {
-      p.sensors.push_back({"le_" + num(s), s, 0.1});
-      p.sensors.push_back({"te_" + num(s), s, 0.9});
+      p.sensors.push_back({"le_" + format_number(s), s, 0.1});
+      p.sensors.push_back({"te_" + format_number(s), s, 0.9});
     }
     return p;
   }

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "controller_synthesis.h"
+#include "test_models.h"
 #include "synthesis_job.h"
 #include "wing_generator.h"
 
@@ -18,14 +19,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
+using test::error_of;
 
 double abscissa(const Eigen::MatrixXd& A) {
   return Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues().real().maxCoeff();

@@ -3,7 +3,9 @@
 
 #include <Eigen/Dense>
 
+#include <functional>
 #include <random>
+#include <string>
 
 #include "state_space.h"
 #include "wing_generator.h"
@@ -60,5 +62,16 @@ inline StateSpace random_stable_system(int n, int m, int p, unsigned seed, doubl
 inline StateSpace hammerand3() { return hammerand_three_state(); }
 
 inline double eps() { return std::numeric_limits<double>::epsilon(); }
+
+/// The message of what f throws, or "(no exception)": for asserting that bad
+/// input is named (EXPECT_THAT(error_of(...), HasSubstr("...")).
+inline std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no exception)";
+}
 
 }  // namespace ase::test
