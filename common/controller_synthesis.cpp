@@ -295,17 +295,24 @@ ModalBasis modal_basis(const SynthesisPlant& p) {
   ModalBasis mb;
   mb.T.resize(n, n);
   int c = 0;
-  auto share = [&](const Eigen::VectorXcd& v) {
+  // Structural share of each eigenvalue by its participation factors
+  // |w_ik v_ki| (left and right eigenvectors; scaling-invariant), summed over
+  // the displacement and velocity states: the gust and lag poles drive the
+  // structure (large right-eigenvector entries there) but do not belong to it.
+  const Eigen::MatrixXcd W = V.partialPivLu().inverse();
+  auto share_of = [&](int i) {
     if (p.kinds.empty()) return 1.0;
-    double s = 0, t = v.squaredNorm();
-    for (int i = 0; i < n; ++i) {
-      if (p.kinds[i] == StateKind::kDisplacement || p.kinds[i] == StateKind::kVelocity) s += std::norm(v(i));
+    double s = 0, t = 0;
+    for (int k = 0; k < n; ++k) {
+      const double pf = std::abs(W(i, k) * V(k, i));
+      t += pf;
+      if (p.kinds[k] == StateKind::kDisplacement || p.kinds[k] == StateKind::kVelocity) s += pf;
     }
     return t > 0 ? s / t : 0.0;
   };
   for (int i : idx) {
     const Eigen::VectorXcd v = V.col(i);
-    const double sh = share(v);
+    const double sh = share_of(i);
     if (ev(i).imag() > 0.0) {
       if (c + 2 > n) break;
       mb.T.col(c) = v.real().normalized();
@@ -347,7 +354,7 @@ std::vector<int> default_key_states(const ModalBasis& b, int order) {
   std::vector<int> keys;
   // Structural oscillatory blocks, lowest frequency first (columns are ordered by |lambda|).
   for (int c = 0; c + 1 < n && static_cast<int>(keys.size()) + 2 <= order; ++c) {
-    if (b.eigenvalue[c].imag() > 0.0 && b.structural_share[c] >= 0.5) {
+    if (b.eigenvalue[c].imag() > 1e-6 * std::abs(b.eigenvalue[c]) && b.structural_share[c] >= 0.5) {
       keys.push_back(c);
       keys.push_back(c + 1);
       ++c;

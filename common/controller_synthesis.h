@@ -137,7 +137,9 @@ OptimizeResult optimize_controller(const ReducedOrderProblem& problem, const Eig
 struct ModalBasis {
   Eigen::MatrixXd T, Tinv;
   std::vector<std::complex<double>> eigenvalue;  ///< per column
-  std::vector<double> structural_share;          ///< |v| share in displacement/velocity states
+  /// Share of the eigenvalue's participation factors |w_ik v_ki| in the
+  /// displacement and velocity states (1 when the plant has no state kinds).
+  std::vector<double> structural_share;
 };
 ModalBasis modal_basis(const SynthesisPlant& plant);
 /// The plant in the basis: T^-1 F T, T^-1 G_u, T^-1 G_w, H T, H_D T.

@@ -289,9 +289,13 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
         SynthesisWeights wc = w;
         const double cheap = 1e-4;
         wc.Q2 = w.Q2 * cheap;
+        // The continuation runs at R_u = 0: F_a does not depend on R_u, so
+        // its end point stabilizes the design plant for every R_u and the
+        // final optimization below starts from it.
+        const Eigen::MatrixXd Ru0 = Eigen::MatrixXd::Zero(1, 1);
         const SynthesisPlant p0 = transform(plant_at(model, q0), basis);
-        ReducedOrderProblem pr0(p0, wc, Ru, keys);
-        pr0.initial(design_lqg(p0, wc, Ru), &B, &C);
+        ReducedOrderProblem pr0(p0, wc, Ru0, keys);
+        pr0.initial(design_lqg(p0, wc, Ru0), &B, &C);
         if (!pr0.evaluate(B, C).stable) {
           throw InvalidInput(ctx + ": the truncated LQG controller does not stabilize the plant even at q = " +
                              std::to_string(q0) + " Pa; choose other key states (--key-states)");
@@ -323,17 +327,18 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
           }
         };
         walk([&](double q) {
-               return ReducedOrderProblem(q == qd ? plant : transform(plant_at(model, q), basis), wc, Ru, keys);
+               return ReducedOrderProblem(q == qd ? plant : transform(plant_at(model, q), basis), wc, Ru0, keys);
              },
              q0, qd, false, "q");
         walk([&](double f) {
                SynthesisWeights wf = w;
                wf.Q2 = w.Q2 * f;
-               return ReducedOrderProblem(plant, wf, Ru, keys);
+               return ReducedOrderProblem(plant, wf, Ru0, keys);
              },
              cheap, 1.0, true, "Q2");
-        start = "continuation: q from " + std::to_string(q0) + " Pa (0.8 x open-loop flutter q) to the design q at "
-                "Q2 x 1e-4, then Q2 up to its design value (" + std::to_string(steps) + " re-optimized steps)";
+        start = "continuation at R_u = 0: q from " + std::to_string(q0) + " Pa (0.8 x open-loop flutter q) to the "
+                "design q at Q2 x 1e-4, then Q2 up to its design value (" + std::to_string(steps) +
+                " re-optimized steps)";
       }
       JobControl inner;
       if (ctl) {

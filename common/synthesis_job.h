@@ -27,7 +27,9 @@ struct SynthesizeJob {
   double Q1 = 1e-4;
   double Q2 = 5e4 * (180.0 / 3.14159265358979323846) * (180.0 / 3.14159265358979323846);
   double Rw = 1.0, Rv = 1.0;
-  std::vector<double> Ru{0.0, 1e-3, 1e-2};  ///< rad^2 s (see README for the scaling)
+  /// rad^2 s: no effect, little effect, margins of -5/+16 dB, -45/+47 deg on
+  /// the Goland plant (see README; [N]'s 0, 1e-5, 1e-4 are in its own units).
+  std::vector<double> Ru{0.0, 1e-5, 3e-4};
   std::vector<int> key_states;              ///< columns of the modal basis; empty = [N]'s choice
   std::vector<std::string> methods{"lqg", "reoptimized", "truncated", "residualized"};
   OptimizeOptions optimizer;

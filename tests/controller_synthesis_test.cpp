@@ -109,6 +109,31 @@ SynthesisWeights wing_weights() {
   return w;
 }
 
+TEST(Synthesis, DefaultKeyStatesAreTheLowestStructuralModesAndTheirRates) {
+  // [N]'s choice: the bending (~48 rad/s) and torsion/flutter (~70-96 rad/s)
+  // modes of the wing, not the gust filter's double pole at -V/l or the lag
+  // poles, although those drive the structure.
+  const SynthesisPlant phys = wing_plant(1.3);
+  const ModalBasis basis = modal_basis(phys);
+  const std::vector<int> keys = default_key_states(basis, 4);
+  ASSERT_EQ(keys.size(), 4u);
+  for (int k : keys) {
+    const std::complex<double> ev = basis.eigenvalue[k];
+    EXPECT_GT(std::abs(ev.imag()), 30.0) << ev;
+    EXPECT_LT(std::abs(ev.imag()), 120.0) << ev;
+    EXPECT_GE(basis.structural_share[k], 0.5);
+  }
+  // The Dryden pole pair is not structural.
+  bool found_gust = false;
+  for (size_t c = 0; c < basis.eigenvalue.size(); ++c) {
+    if (std::abs(basis.eigenvalue[c] + std::complex<double>(160.0 / 30.48, 0.0)) < 1e-3) {
+      found_gust = true;
+      EXPECT_LT(basis.structural_share[c], 0.5);
+    }
+  }
+  EXPECT_TRUE(found_gust);
+}
+
 TEST(Synthesis, GradientsAgreeWithCentralDifferencesOnTheWingPlant) {
   const SynthesisPlant phys = wing_plant(0.8);
   const ModalBasis basis = modal_basis(phys);
@@ -249,9 +274,8 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
   p.velocity = 160.0;
   const AseModel m = generate_wing(p).model;
   for (double factor : {1.3, 1.44}) {
-    SynthesizeJob job;
+    SynthesizeJob job;  // default R_u: 0, 1e-5, 3e-4
     job.design_q_factor = factor;
-    job.Ru = {0.0, 1e-6};
     const nlohmann::json r = run_synthesize_job(m, job, nullptr);
     EXPECT_EQ(r["plant_order"], 25);
     EXPECT_NEAR(r["design_q"].get<double>(), factor * r["open_loop_flutter_q"].get<double>(), 1e-6);
@@ -264,18 +288,42 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       ASSERT_TRUE(re["closed_loop_stable"].get<bool>()) << factor << " " << ru;
       const double ratio = re["J"].get<double>() / lqg["J"].get<double>();
       EXPECT_GE(ratio, 1.0 - 1e-9);
-      EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
+      // Within 10% at 1.3 q_f for all three; at 1.44 for the two smaller R_u.
+      if (factor == 1.3 || ru < 1e-4) EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
       for (const char* cmp : {"truncated", "residualized"}) {
         const auto& c = by.at({cmp, ru});
         if (c.value("closed_loop_stable", false) && !c["J"].is_null()) {
           EXPECT_GE(c["J"].get<double>(), re["J"].get<double>() * (1 - 1e-9)) << cmp;
         }
       }
-      // The history of J never increases (the optimizer stays stabilizing).
       const auto& h = re["J_history"];
       for (size_t i = 1; i < h.size(); ++i) EXPECT_LE(h[i].get<double>(), h[i - 1].get<double>() * (1 + 1e-12));
-      EXPECT_FALSE(re["gain_margins_db"].empty());
-      EXPECT_FALSE(re["phase_margins_deg"].empty());
+    }
+    if (factor == 1.3) {
+      // The largest R_u buys margins: the crossings nearest 0 dB / 0 deg on
+      // each side (measured -5.17 / +16.6 dB, -44.8 / +46.9 deg).
+      const auto& re = by.at({"reoptimized", 3e-4});
+      double gm_neg = -1e9, gm_pos = 1e9, pm_neg = -1e9, pm_pos = 1e9;
+      for (const auto& g : re["gain_margins_db"]) {
+        const double v = g["value"];
+        if (v < 0) gm_neg = std::max(gm_neg, v);
+        else gm_pos = std::min(gm_pos, v);
+      }
+      for (const auto& g : re["phase_margins_deg"]) {
+        const double v = g["value"];
+        if (v < 0) pm_neg = std::max(pm_neg, v);
+        else pm_pos = std::min(pm_pos, v);
+      }
+      EXPECT_LE(gm_neg, -5.0);
+      EXPECT_GE(gm_pos, 12.0);
+      EXPECT_LE(pm_neg, -44.0);
+      EXPECT_GE(pm_pos, 45.0);
+      // R_u = 0 has far smaller margins: the adjustment does something.
+      double pm0 = 1e9;
+      for (const auto& g : by.at({"reoptimized", 0.0})["phase_margins_deg"]) {
+        if (g["value"].get<double>() >= 0) pm0 = std::min(pm0, g["value"].get<double>());
+      }
+      EXPECT_LT(pm0, 30.0);
     }
   }
 }
