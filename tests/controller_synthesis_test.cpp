@@ -172,7 +172,9 @@ TEST(Synthesis, FullOrderWithLqgValuesHasZeroGradientAndTheLqgCost) {
     EXPECT_LT(v.dJdC.norm(), 1e-8 * gscale) << ru;
     // Far from the optimum the gradient is not small (the check can fail).
     const auto v2 = prob.evaluate(1.3 * B, C);
-    if (v2.stable) EXPECT_GT(v2.dJdB.norm(), 1e-4 * gscale);
+    if (v2.stable) {
+      EXPECT_GT(v2.dJdB.norm(), 1e-4 * gscale);
+    }
   }
 }
 
@@ -289,7 +291,9 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       const double ratio = re["J"].get<double>() / lqg["J"].get<double>();
       EXPECT_GE(ratio, 1.0 - 1e-9);
       // Within 10% at 1.3 q_f for all three; at 1.44 for the two smaller R_u.
-      if (factor == 1.3 || ru < 1e-4) EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
+      if (factor == 1.3 || ru < 1e-4) {
+        EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
+      }
       for (const char* cmp : {"truncated", "residualized"}) {
         const auto& c = by.at({cmp, ru});
         if (c.value("closed_loop_stable", false) && !c["J"].is_null()) {
