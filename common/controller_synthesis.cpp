@@ -461,7 +461,8 @@ LoopAnalysis loop_analysis(const SynthesisPlant& p, const Controller& k, double 
   return out;
 }
 
-RmsValues closed_loop_rms(const SynthesisPlant& p, const SynthesisWeights& w, const Controller& k, int di, int dri) {
+RmsValues closed_loop_rms(const SynthesisPlant& p, const SynthesisWeights& w, const Controller& k,
+                          const Eigen::RowVectorXd& delta_row, const Eigen::RowVectorXd& delta_rate_row) {
   const int n = p.n(), m = k.order();
   const Eigen::MatrixXd Fa = closed_loop(p, k);
   const lapack::RealSchur schur = lapack::real_schur(Fa);
@@ -486,8 +487,12 @@ RmsValues closed_loop_rms(const SynthesisPlant& p, const SynthesisWeights& w, co
   Eigen::MatrixXd Cy = Eigen::MatrixXd::Zero(1, n + m);
   Cy.leftCols(n) = p.H.row(0);
   r.sensor = std::sqrt(std::max(0.0, (Cy * X * Cy.transpose())(0, 0)));
-  if (di >= 0) r.delta = std::sqrt(std::max(0.0, X(di, di)));
-  if (dri >= 0) r.delta_rate = std::sqrt(std::max(0.0, X(dri, dri)));
+  auto rms_of = [&](const Eigen::RowVectorXd& row) {
+    if (row.size() == 0) return 0.0;
+    return std::sqrt(std::max(0.0, (row * X.topLeftCorner(n, n) * row.transpose())(0, 0)));
+  };
+  r.delta = rms_of(delta_row);
+  r.delta_rate = rms_of(delta_rate_row);
   return r;
 }
 

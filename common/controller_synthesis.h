@@ -179,8 +179,11 @@ LoopAnalysis loop_analysis(const SynthesisPlant& plant, const Controller& k, dou
 struct RmsValues {
   double u = 0.0, delta = 0.0, delta_rate = 0.0, sensor = 0.0;
 };
+/// delta_row and delta_rate_row express the surface deflection and rate as
+/// rows over the plant's states (empty: reported as 0), so a plant in a
+/// transformed basis (x = T z) passes the rows of T.
 RmsValues closed_loop_rms(const SynthesisPlant& plant, const SynthesisWeights& w, const Controller& k,
-                          int delta_state, int delta_rate_state);
+                          const Eigen::RowVectorXd& delta_row, const Eigen::RowVectorXd& delta_rate_row);
 
 /// The controller as a SISO transfer function gain * prod(s - z) / prod(s - p).
 struct TransferFunctionForm {

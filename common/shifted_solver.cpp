@@ -177,10 +177,8 @@ void check_rhs(const char* fn, Eigen::Index rows, int n, bool finite) {
 
 }  // namespace
 
-Eigen::MatrixXd ShiftedSparseSolver::solve(double p, const Eigen::Ref<const Eigen::MatrixXd>& R,
-                                           bool transpose) {
-  check_rhs("solve", R.rows(), n_, R.allFinite());
-  Factor& f = factor(1.0, p);
+Eigen::MatrixXd ShiftedSparseSolver::solve_real(Factor& f, const Eigen::Ref<const Eigen::MatrixXd>& R,
+                                                bool transpose, const std::string& what) {
   Eigen::MatrixXd X(n_, R.cols());
   Eigen::VectorXd b(n_);
   double control[UMFPACK_CONTROL], info[UMFPACK_INFO];
@@ -190,11 +188,17 @@ Eigen::MatrixXd ShiftedSparseSolver::solve(double p, const Eigen::Ref<const Eige
     const int status = umfpack_di_solve(transpose ? UMFPACK_At : UMFPACK_A, Ap_.data(), Ai_.data(),
                                         f.values.data(), X.col(j).data(), b.data(), f.numeric, control, info);
     if (status != UMFPACK_OK) {
-      throw NumericalError("ShiftedSparseSolver: UMFPACK solve with " + shift_text(1.0, p) +
-                           " failed: " + umfpack_status_text(status));
+      throw NumericalError("ShiftedSparseSolver: UMFPACK solve with " + what + " failed: " +
+                           umfpack_status_text(status));
     }
   }
   return X;
+}
+
+Eigen::MatrixXd ShiftedSparseSolver::solve(double p, const Eigen::Ref<const Eigen::MatrixXd>& R,
+                                           bool transpose) {
+  check_rhs("solve", R.rows(), n_, R.allFinite());
+  return solve_real(factor(1.0, p), R, transpose, shift_text(1.0, p));
 }
 
 Eigen::MatrixXcd ShiftedSparseSolver::solve(std::complex<double> p, const Eigen::Ref<const Eigen::MatrixXcd>& R,
@@ -234,20 +238,7 @@ Eigen::MatrixXcd ShiftedSparseSolver::solve(std::complex<double> p, const Eigen:
 Eigen::MatrixXd ShiftedSparseSolver::solve_E(const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose) {
   check_rhs("solve_E", R.rows(), n_, R.allFinite());
   if (identity_E_) return R;
-  Factor& f = factor(0.0, 1.0);
-  Eigen::MatrixXd X(n_, R.cols());
-  Eigen::VectorXd b(n_);
-  double control[UMFPACK_CONTROL], info[UMFPACK_INFO];
-  umfpack_di_defaults(control);
-  for (Eigen::Index j = 0; j < R.cols(); ++j) {
-    b = R.col(j);
-    const int status = umfpack_di_solve(transpose ? UMFPACK_At : UMFPACK_A, Ap_.data(), Ai_.data(),
-                                        f.values.data(), X.col(j).data(), b.data(), f.numeric, control, info);
-    if (status != UMFPACK_OK) {
-      throw NumericalError("ShiftedSparseSolver: UMFPACK solve with E failed: " + umfpack_status_text(status));
-    }
-  }
-  return X;
+  return solve_real(factor(0.0, 1.0), R, transpose, "E");
 }
 
 Eigen::MatrixXd ShiftedSparseSolver::solve_A(const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose) {

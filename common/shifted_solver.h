@@ -65,6 +65,10 @@ class ShiftedSparseSolver {
   struct Factor;
   /// The factorization of a A + b E, computed on first use.
   Factor& factor(double a, std::complex<double> b);
+  /// Column-by-column real UMFPACK solve with a cached factorization;
+  /// `what` names the matrix in the error message.
+  Eigen::MatrixXd solve_real(Factor& f, const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose,
+                             const std::string& what);
 
   int n_ = 0;
   bool identity_E_ = false;

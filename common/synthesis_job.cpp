@@ -7,7 +7,6 @@
 #include "errors.h"
 #include "flutter.h"
 #include "io/json.h"
-#include "lyapunov.h"
 
 namespace ase {
 namespace {
@@ -26,10 +25,9 @@ SynthesisPlant plant_at(const AseModel& m, double q) {
 // Lowest q above q_lo at which the closed loop with k fixed is unstable, by
 // a grid to q_hi and bisection; nullopt when stable up to q_hi.
 std::optional<double> closed_loop_flutter_q(const AseModel& m, const ModalBasis& basis, const Controller& k,
-                                            double q_from, double q_hi, bool modal) {
+                                            double q_from, double q_hi) {
   auto unstable = [&](double q) {
-    SynthesisPlant p = plant_at(m, q);
-    if (modal) p = transform(p, basis);
+    const SynthesisPlant p = transform(plant_at(m, q), basis);
     return spectral_abscissa(closed_loop(p, k)) >= 0.0;
   };
   if (unstable(q_from)) return std::nullopt;
@@ -64,7 +62,7 @@ nlohmann::json margins_json(const std::vector<Margin>& ms) {
 
 // Command pulse of 1 degree for 0.01 s at the actuator command, RK4 with
 // h = 1e-4 s over 1 s; returns peaks and a 10 ms time history.
-nlohmann::json pulse_response(const SynthesisPlant& p, const Controller& k, int di) {
+nlohmann::json pulse_response(const SynthesisPlant& p, const Controller& k, const Eigen::RowVectorXd& delta_row) {
   const int n = p.n(), m = k.order();
   const Eigen::MatrixXd Fa = closed_loop(p, k);
   Eigen::VectorXd b = Eigen::VectorXd::Zero(n + m);
@@ -79,7 +77,8 @@ nlohmann::json pulse_response(const SynthesisPlant& p, const Controller& k, int 
   const int steps = static_cast<int>(T / h + 0.5);
   for (int i = 0; i <= steps; ++i) {
     const double t = i * h;
-    const double d = di >= 0 ? x(di) : 0.0, yy = (p.H.row(0) * x.head(n))(0, 0);
+    const double d = delta_row.size() ? (delta_row * x.head(n))(0, 0) : 0.0;
+    const double yy = (p.H.row(0) * x.head(n))(0, 0);
     peak_delta = std::max(peak_delta, std::abs(d));
     peak_y = std::max(peak_y, std::abs(yy));
     if (i % 100 == 0) {
@@ -143,18 +142,18 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
   const SynthesisPlant phys = plant_at(model, qd);
   const int Ns = phys.n();
   if (job.order > Ns) throw InvalidInput(ctx + ": --order " + std::to_string(job.order) + " exceeds the plant order " + std::to_string(Ns));
-  // Actuator deflection and rate states (the first two actuator states: xi_C, xi_C').
-  int di = -1, dri = -1;
-  for (int i = 0; i < Ns; ++i) {
+  const ModalBasis basis = modal_basis(phys);
+  const SynthesisPlant plant = transform(phys, basis);
+  // Surface deflection and rate (the first two actuator states, xi_C and
+  // xi_C') over the modal states z: the rows of T (x = T z).
+  Eigen::RowVectorXd delta_row, delta_rate_row;
+  for (int i = 0; i + 1 < Ns; ++i) {
     if (!phys.kinds.empty() && phys.kinds[i] == StateKind::kActuator) {
-      di = i;
-      dri = i + 1;
+      delta_row = basis.T.row(i);
+      delta_rate_row = basis.T.row(i + 1);
       break;
     }
   }
-  const ModalBasis basis = modal_basis(phys);
-  const SynthesisPlant plant = transform(phys, basis);
-  // rms and pulse need the actuator states: keep their rows of T^-1 mapping.
   std::vector<int> keys = job.key_states.empty() ? default_key_states(basis, job.order) : job.key_states;
   if (static_cast<int>(keys.size()) != job.order) {
     throw InvalidInput(ctx + ": " + std::to_string(keys.size()) + " key states for order " + std::to_string(job.order));
@@ -184,38 +183,15 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
     for (int i = 0; i < la.omega.size(); i += 10) nyq.push_back({la.omega(i), la.loop(i).real(), la.loop(i).imag()});
     d["nyquist"] = nyq;  // [omega, Re L, Im L], every 10th grid point
     if (sa < 0.0) {
-      // rms in physical coordinates: map the modal states back (x = T z).
-      const RmsValues r = closed_loop_rms(plant, w, k, -1, -1);
-      // delta, delta rate: rows of T for the actuator states.
-      Eigen::MatrixXd Fa = closed_loop(plant, k);
-      const int m = k.order();
-      Eigen::MatrixXd GRG = Eigen::MatrixXd::Zero(Ns + m, Ns + m);
-      GRG.topLeftCorner(Ns, Ns) = plant.Gw * w.Rw * plant.Gw.transpose();
-      GRG.bottomRightCorner(m, m) = k.B * w.Rv * k.B.transpose();
-      if (k.D.norm() > 0) {
-        const Eigen::MatrixXd GD = plant.Gu * k.D;
-        GRG.topLeftCorner(Ns, Ns) += GD * w.Rv * GD.transpose();
-        GRG.topRightCorner(Ns, m) = GD * w.Rv * k.B.transpose();
-        GRG.bottomLeftCorner(m, Ns) = GRG.topRightCorner(Ns, m).transpose();
-      }
-      const Eigen::MatrixXd X = solve_lyapunov(Fa, GRG, LyapunovForm::kControllability);
-      auto rms_row = [&](int i) {
-        if (i < 0) return 0.0;
-        Eigen::MatrixXd c = Eigen::MatrixXd::Zero(1, Ns + m);
-        c.leftCols(Ns) = basis.T.row(i);
-        return std::sqrt(std::max(0.0, (c * X * c.transpose())(0, 0)));
-      };
+      const RmsValues r = closed_loop_rms(plant, w, k, delta_row, delta_rate_row);
       d["rms"] = {{"u", r.u * 180.0 / kPi},
-                  {"delta", rms_row(di) * 180.0 / kPi},
-                  {"delta_rate", rms_row(dri) * 180.0 / kPi},
+                  {"delta", r.delta * 180.0 / kPi},
+                  {"delta_rate", r.delta_rate * 180.0 / kPi},
                   {"sensor", r.sensor}};
       d["rms_units"] = "u, delta in deg, delta_rate in deg/s, sensor in m/s^2";
-      const std::optional<double> qf = closed_loop_flutter_q(model, basis, k, qd, 3.0 * qd, true);
+      const std::optional<double> qf = closed_loop_flutter_q(model, basis, k, qd, 3.0 * qd);
       d["closed_loop_flutter_q"] = qf ? nlohmann::json(*qf) : nlohmann::json(nullptr);
-      // The pulse response in physical outputs (delta via T).
-      SynthesisPlant pp = plant;
-      nlohmann::json pulse = pulse_response(pp, k, -1);
-      d["pulse_response"] = pulse;
+      d["pulse_response"] = pulse_response(plant, k, delta_row);
     } else {
       d["rms"] = nullptr;
       d["closed_loop_flutter_q"] = nullptr;
@@ -223,8 +199,6 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
   };
 
   nlohmann::json designs = nlohmann::json::array();
-  const bool want = [&] { return true; }();
-  (void)want;
   auto has = [&](const std::string& m) {
     return std::find(job.methods.begin(), job.methods.end(), m) != job.methods.end();
   };
