@@ -65,6 +65,7 @@ add_library(ase_core
   common/sparse_model.cpp
   common/lowrank_adi.cpp
   common/lowrank_balanced_truncation.cpp
+  common/sparse_wing.cpp
 )
 target_include_directories(ase_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_features(ase_core PUBLIC cxx_std_17)

@@ -64,7 +64,11 @@ struct LowRankAdiOptions {
   /// Maximum number of shifts used (a complex pair counts two). Must be >= 1.
   /// Reaching it without convergence throws NumericalError.
   int max_iterations = 500;
-  AdiShiftStrategy shift_strategy = AdiShiftStrategy::kPenzl;
+  /// Projection shifts by default: on the FE wing of sparse_wing.h Penzl's
+  /// cyclic set stalls above 1e-10 for the observability Gramian (4e-8 after
+  /// 2000 iterations at n = 10009) where projection shifts converge in 113;
+  /// on the rail models both converge (README).
+  AdiShiftStrategy shift_strategy = AdiShiftStrategy::kProjection;
   /// kGiven: Re p < 0, conjugate pairs adjacent.
   std::vector<std::complex<double>> shifts;
   /// [P] Algorithm 5.1: Arnoldi steps with E^{-1}A (k_+) and with A^{-1}E

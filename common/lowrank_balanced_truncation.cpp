@@ -65,10 +65,36 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
   };
   const JobControl ctl_c = stage(0.05, 0.5, "low-rank ADI (controllability)");
   const JobControl ctl_o = stage(0.5, 0.95, "low-rank ADI (observability)");
+  // A strategy that does not converge gets one retry with the other one
+  // (projection <-> Penzl): neither is best on every pencil (projection
+  // shifts stall on a 12-state oscillator chain, Penzl's cyclic set on the
+  // observability Gramian of the FE wing); the retry is reported in notes.
+  const AdiShiftStrategy requested = options.adi.shift_strategy;
+  auto gramian = [&](const Eigen::MatrixXd& G, AdiEquation eq, const JobControl* sub, const char* name) {
+    try {
+      return lowrank_adi(solver, G, eq, adi, sub);
+    } catch (const NumericalError& e) {
+      if (requested == AdiShiftStrategy::kGiven || std::string(e.what()).find("did not converge") == std::string::npos) {
+        throw;
+      }
+      LowRankAdiOptions other = options.adi;
+      if (requested == AdiShiftStrategy::kProjection) {
+        std::string notes;
+        other.shifts = penzl_shifts(solver, other.penzl_kp, other.penzl_km, other.penzl_l0, &notes);
+        other.shift_strategy = AdiShiftStrategy::kGiven;
+      } else {
+        other.shift_strategy = AdiShiftStrategy::kProjection;
+      }
+      out.notes += std::string(out.notes.empty() ? "" : "; ") + name + ": " +
+                   to_string(requested) + " shifts did not converge (" + e.what() + "), retried with " +
+                   (requested == AdiShiftStrategy::kProjection ? "Penzl" : "projection") + " shifts";
+      return lowrank_adi(solver, G, eq, other, sub);
+    }
+  };
   if (ctl != nullptr) ctl->report(0.05, "low-rank ADI (controllability)");
-  out.adi_c = lowrank_adi(solver, mt.B, AdiEquation::kControllability, adi, ctl != nullptr ? &ctl_c : nullptr);
+  out.adi_c = gramian(mt.B, AdiEquation::kControllability, ctl != nullptr ? &ctl_c : nullptr, "controllability");
   if (ctl != nullptr) ctl->report(0.5, "low-rank ADI (observability)");
-  out.adi_o = lowrank_adi(solver, mt.C, AdiEquation::kObservability, adi, ctl != nullptr ? &ctl_o : nullptr);
+  out.adi_o = gramian(mt.C, AdiEquation::kObservability, ctl != nullptr ? &ctl_o : nullptr, "observability");
   if (ctl != nullptr) ctl->check("low-rank balanced truncation");
   solver.clear();
 

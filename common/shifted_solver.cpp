@@ -37,6 +37,7 @@ std::string shift_text(double a, std::complex<double> b) {
 
 struct ShiftedSparseSolver::Factor {
   bool complex = false;
+  uint64_t last_use = 0;
   std::vector<double> values;  // real: nnz; complex: 2 nnz, packed (re, im)
   void* numeric = nullptr;
   ~Factor() {
@@ -100,22 +101,48 @@ ShiftedSparseSolver::ShiftedSparseSolver(const Eigen::SparseMatrix<double>& A,
   }
 }
 
-ShiftedSparseSolver::~ShiftedSparseSolver() = default;
+ShiftedSparseSolver::~ShiftedSparseSolver() {
+  cache_.clear();
+  if (symbolic_real_ != nullptr) umfpack_di_free_symbolic(&symbolic_real_);
+  if (symbolic_complex_ != nullptr) umfpack_zi_free_symbolic(&symbolic_complex_);
+}
 
 void ShiftedSparseSolver::clear() { cache_.clear(); }
+
+void ShiftedSparseSolver::set_max_cached_factorizations(int count) {
+  if (count < 1) {
+    throw InvalidInput("ShiftedSparseSolver: max cached factorizations = " + std::to_string(count) +
+                       " must be >= 1");
+  }
+  max_cached_ = count;
+}
 
 ShiftedSparseSolver::Factor& ShiftedSparseSolver::factor(double a, std::complex<double> b) {
   const auto key = std::make_pair(a, std::make_pair(b.real(), b.imag()));
   auto it = cache_.find(key);
-  if (it != cache_.end()) return *it->second;
+  if (it != cache_.end()) {
+    it->second->last_use = ++use_clock_;
+    return *it->second;
+  }
 
+  // Least recently used factorizations go first when the cache is full
+  // (projection shifts bring a new shift every iteration).
+  while (static_cast<int>(cache_.size()) >= max_cached_) {
+    auto lru = cache_.begin();
+    for (auto c = cache_.begin(); c != cache_.end(); ++c)
+      if (c->second->last_use < lru->second->last_use) lru = c;
+    cache_.erase(lru);
+  }
   auto f = std::make_unique<Factor>();
   f->complex = b.imag() != 0;
   const std::size_t nnz = Ai_.size();
   double control[UMFPACK_CONTROL], info[UMFPACK_INFO];
-  void* symbolic = nullptr;
-  int status;
+  int status = UMFPACK_OK;
   const std::string what = shift_text(a, b);
+  // Every shifted matrix has the same (union) pattern: the symbolic analysis
+  // (fill-reducing column ordering, the expensive part for models with a few
+  // dense columns such as gust or actuator inputs) is done once per
+  // arithmetic and reused for every shift, as UMFPACK allows.
   if (f->complex) {
     umfpack_zi_defaults(control);
     f->values.resize(2 * nnz);
@@ -123,24 +150,33 @@ ShiftedSparseSolver::Factor& ShiftedSparseSolver::factor(double a, std::complex<
       f->values[2 * k] = a * a_vals_[k] + b.real() * e_vals_[k];
       f->values[2 * k + 1] = b.imag() * e_vals_[k];
     }
-    status = umfpack_zi_symbolic(n_, n_, Ap_.data(), Ai_.data(), f->values.data(), nullptr, &symbolic,
-                                 control, info);
+    if (symbolic_complex_ == nullptr) {
+      status = umfpack_zi_symbolic(n_, n_, Ap_.data(), Ai_.data(), f->values.data(), nullptr,
+                                   &symbolic_complex_, control, info);
+    }
     if (status == UMFPACK_OK) {
-      status = umfpack_zi_numeric(Ap_.data(), Ai_.data(), f->values.data(), nullptr, symbolic,
+      status = umfpack_zi_numeric(Ap_.data(), Ai_.data(), f->values.data(), nullptr, symbolic_complex_,
                                   &f->numeric, control, info);
     }
-    if (symbolic != nullptr) umfpack_zi_free_symbolic(&symbolic);
   } else {
     umfpack_di_defaults(control);
     f->values.resize(nnz);
     for (std::size_t k = 0; k < nnz; ++k) f->values[k] = a * a_vals_[k] + b.real() * e_vals_[k];
-    status = umfpack_di_symbolic(n_, n_, Ap_.data(), Ai_.data(), f->values.data(), &symbolic, control,
-                                 info);
-    if (status == UMFPACK_OK) {
-      status = umfpack_di_numeric(Ap_.data(), Ai_.data(), f->values.data(), symbolic, &f->numeric,
-                                  control, info);
+    // A or E alone (Penzl's Arnoldi, the E check) get their own analysis:
+    // their structural zeros (q' = v rows of a first-order form have no
+    // diagonal in A) make the shifted matrices' ordering a poor one for them
+    // (measured: 19 s instead of 0.03 s for A of a 20000-state wing).
+    const bool own = a == 0 || b == 0.0;
+    void* symbolic = own ? nullptr : symbolic_real_;
+    if (symbolic == nullptr) {
+      status = umfpack_di_symbolic(n_, n_, Ap_.data(), Ai_.data(), f->values.data(), &symbolic, control, info);
+      if (!own) symbolic_real_ = symbolic;
     }
-    if (symbolic != nullptr) umfpack_di_free_symbolic(&symbolic);
+    if (status == UMFPACK_OK) {
+      status = umfpack_di_numeric(Ap_.data(), Ai_.data(), f->values.data(), symbolic, &f->numeric, control,
+                                  info);
+    }
+    if (own && symbolic != nullptr) umfpack_di_free_symbolic(&symbolic);
   }
   if (status == UMFPACK_WARNING_singular_matrix) {
     throw NumericalError("ShiftedSparseSolver: " + what + " is singular (UMFPACK: zero pivot in the LU "
@@ -151,21 +187,26 @@ ShiftedSparseSolver::Factor& ShiftedSparseSolver::factor(double a, std::complex<
     throw NumericalError("ShiftedSparseSolver: UMFPACK failed to factor " + what + ": " +
                          umfpack_status_text(status));
   }
+  // The pivot ratio is a condition indicator, not a singularity test: a
+  // stiff FE model (eigenvalues spread over 10^15 and more) has tiny ratios
+  // yet backward-stable solves, which is all ADI needs. Only an exact zero
+  // pivot (above) or a non-finite solution (solve_real / solve) is an error;
+  // the smallest ratio is kept for the diagnostics.
   const double rcond = info[UMFPACK_RCOND];
-  const double eps = std::numeric_limits<double>::epsilon();
-  if (!(rcond >= n_ * eps)) {
-    std::ostringstream os;
-    os << "ShiftedSparseSolver: " << what << " is singular to working precision (UMFPACK pivot ratio "
-       << "min|u_ii| / max|u_ii| = " << rcond << " < n * eps = " << n_ * eps << ")";
-    throw NumericalError(os.str());
-  }
+  if (std::isfinite(rcond)) min_pivot_ratio_ = std::min(min_pivot_ratio_, rcond);
   ++factorizations_;
+  f->last_use = ++use_clock_;
   Factor& ref = *f;
   cache_.emplace(key, std::move(f));
   return ref;
 }
 
 namespace {
+
+std::string singular_text(const std::string& what) {
+  return "ShiftedSparseSolver: " + what + " is singular to working precision (the solution "
+         "overflowed)";
+}
 
 void check_rhs(const char* fn, Eigen::Index rows, int n, bool finite) {
   if (rows != n) {
@@ -191,6 +232,7 @@ Eigen::MatrixXd ShiftedSparseSolver::solve_real(Factor& f, const Eigen::Ref<cons
       throw NumericalError("ShiftedSparseSolver: UMFPACK solve with " + what + " failed: " +
                            umfpack_status_text(status));
     }
+    if (!X.col(j).allFinite()) throw NumericalError(singular_text(what));
   }
   return X;
 }
@@ -231,6 +273,7 @@ Eigen::MatrixXcd ShiftedSparseSolver::solve(std::complex<double> p, const Eigen:
       throw NumericalError("ShiftedSparseSolver: UMFPACK solve with " + shift_text(1.0, p) +
                            " failed: " + umfpack_status_text(status));
     }
+    if (!X.col(j).allFinite()) throw NumericalError(singular_text(shift_text(1.0, p)));
   }
   return X;
 }

@@ -3,9 +3,11 @@
 // (A, E), for real or complex b, by UMFPACK (T. A. Davis, "Algorithm 832:
 // UMFPACK V4.3, an unsymmetric-pattern multifrontal method", ACM TOMS 30(2),
 // 2004): umfpack_di_* for real coefficients, umfpack_zi_* (packed complex) for
-// complex ones. Each factorization is kept, keyed by (a, b), so a shift that
+// complex ones. Factorizations are kept, keyed by (a, b), so a shift that
 // repeats (cyclic ADI shifts, the two Gramians of balanced truncation, the
-// Arnoldi runs of Penzl's heuristic) is factored once.
+// Arnoldi runs of Penzl's heuristic) is factored once; the least recently
+// used are freed beyond a bound. The symbolic analysis (ordering) is done once
+// per arithmetic: every a A + b E has the union pattern of A and E.
 //
 // Used by the low-rank ADI method (lowrank_adi.h), its shift heuristics and
 // the sparse frequency response (sparse_model.h).
@@ -14,6 +16,7 @@
 #include <Eigen/SparseCore>
 
 #include <complex>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
@@ -37,10 +40,10 @@ class ShiftedSparseSolver {
 
   /// X = (A + p E)^{-1} R, or (A + p E)^{-T} R when transpose (the plain
   /// transpose, not the conjugate one, also for complex p).
-  /// @throws NumericalError "A + p E is singular for p = ..." when UMFPACK
-  ///         reports a zero pivot or its reciprocal pivot ratio estimate
-  ///         (Info[UMFPACK_RCOND]) is below n * eps; InvalidInput when R does
-  ///         not have n rows or is not finite.
+  /// @throws NumericalError "A + p E ... is singular" when UMFPACK reports a
+  ///         zero pivot or the solution is not finite; InvalidInput when R
+  ///         does not have n rows or is not finite. A small pivot ratio alone
+  ///         is not an error (stiff models have them): see min_pivot_ratio().
   /// Cost: one sparse LU (cached) + O(nnz(L + U)) per column of R.
   Eigen::MatrixXd solve(double p, const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose = false);
   Eigen::MatrixXcd solve(std::complex<double> p, const Eigen::Ref<const Eigen::MatrixXcd>& R,
@@ -56,10 +59,17 @@ class ShiftedSparseSolver {
   /// A R (A^T R when transpose).
   Eigen::MatrixXd apply_A(const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose = false) const;
 
+  /// The smallest UMFPACK pivot ratio min|u_ii| / max|u_ii| (Info[UMFPACK_RCOND],
+  /// after UMFPACK's row scaling) over the factorizations so far: a rough
+  /// inverse condition number of the shifted matrices (1 before any).
+  double min_pivot_ratio() const { return min_pivot_ratio_; }
   /// Number of LU factorizations computed so far (cache misses).
   int factorizations() const { return factorizations_; }
   /// Drops every cached factorization (frees the LU factors).
   void clear();
+  /// At most this many factorizations are kept (least recently used ones
+  /// are freed first); default 32. @throws InvalidInput when < 1.
+  void set_max_cached_factorizations(int count);
 
  private:
   struct Factor;
@@ -72,11 +82,16 @@ class ShiftedSparseSolver {
 
   int n_ = 0;
   bool identity_E_ = false;
+  double min_pivot_ratio_ = 1.0;
   Eigen::SparseMatrix<double> A_, E_;   // as given (E_ empty for the identity)
   std::vector<int> Ap_, Ai_;            // union pattern of A and E (CSC)
   std::vector<double> a_vals_, e_vals_; // A and E on that pattern
   std::map<std::pair<double, std::pair<double, double>>, std::unique_ptr<Factor>> cache_;
   int factorizations_ = 0;
+  int max_cached_ = 32;
+  uint64_t use_clock_ = 0;
+  void* symbolic_real_ = nullptr;     // UMFPACK symbolic analyses of the union
+  void* symbolic_complex_ = nullptr;  // pattern, shared by every shift
 };
 
 }  // namespace ase

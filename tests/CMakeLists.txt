@@ -22,6 +22,7 @@ set(ASE_UNIT_TESTS
   reference_data_test
   ase_model_test
   sparse_test
+  sparse_wing_test
   controller_synthesis_test
 )
 foreach(t ${ASE_UNIT_TESTS})

@@ -595,6 +595,7 @@ class Rail1357 : public ::testing::Test {
     model_ = new SparseDescriptorModel(read_sparse_mat(path));
     LowRankBalancedTruncationOptions o;
     o.order = 20;
+    o.adi.shift_strategy = AdiShiftStrategy::kPenzl;  // the projection variant has its own test
     lowrank_ = new LowRankBalancedTruncationResult(lowrank_balanced_truncation(*model_, o));
     dense_model_ = new StateSpace(to_dense_state_space(*model_));
     BalancedTruncationOptions bo;
