@@ -41,6 +41,9 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
 
   // 2. Both Gramian factors, sharing the shifts and the LU factors.
   ShiftedSparseSolver solver(mt.A, mt.E);
+  // Projection shifts are new every iteration: keep few factors (each a
+  // complex LU of n-state size; 32 of them were 1.2 GB at n = 1e5).
+  if (options.adi.shift_strategy == AdiShiftStrategy::kProjection) solver.set_max_cached_factorizations(4);
   LowRankAdiOptions adi = options.adi;
   if (adi.shift_strategy == AdiShiftStrategy::kPenzl) {
     if (!model.identity_E()) {

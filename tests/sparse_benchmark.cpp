@@ -4,8 +4,10 @@
 // (VmHWM of /proc/self/status, taken before the dense comparison), and for
 // n <= 2000 the time of the dense path (balanced_truncation on E^{-1} A) to
 // the same order. Each model runs in its own child process, so VmHWM is that
-// model's peak. Usage: sparse_benchmark [model ...]
-// (default: rail_1357 rail_5177, read from <shared data>/niconet/<model>.mat).
+// model's peak. Usage: sparse_benchmark [model ...], where a model is a
+// NICONET file name (read from <shared data>/niconet/<model>.mat) or
+// wing:<n>, the generated FE wing of sparse_wing.h with about n states
+// (default: rail_1357 rail_5177 wing:1000 wing:2000 wing:10000 wing:100000).
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,6 +21,7 @@
 #include "balanced_truncation.h"
 #include "lowrank_balanced_truncation.h"
 #include "sparse_model.h"
+#include "sparse_wing.h"
 #include "test_data.h"
 
 namespace {
@@ -33,10 +36,17 @@ long vm_hwm_kib() {
 }
 
 int run(const std::string& name) {
-  const std::string path = ase::test::data_path("niconet/" + name + ".mat");
+  const std::string path = name.rfind("wing:", 0) == 0 ? std::string() : ase::test::data_path("niconet/" + name + ".mat");
   try {
     const auto t0 = std::chrono::steady_clock::now();
-    const ase::SparseDescriptorModel model = ase::read_sparse_mat(path);
+    ase::SparseDescriptorModel model;
+    if (name.rfind("wing:", 0) == 0) {
+      ase::SparseWingParameters p;
+      p.wing.elements = ase::sparse_wing_elements_for(std::stol(name.substr(5)), p.wing.lags, p.gust);
+      model = ase::generate_sparse_wing(p).model;
+    } else {
+      model = ase::read_sparse_mat(path);
+    }
     const auto t1 = std::chrono::steady_clock::now();
     ase::LowRankBalancedTruncationOptions o;
     o.order = 20;
@@ -51,6 +61,7 @@ int run(const std::string& name) {
       const auto t3 = std::chrono::steady_clock::now();
       ase::BalancedTruncationOptions bo;
       bo.order = 20;
+      bo.marginal_tol = 1e-18;  // stiff FE wing: ||E^-1 A||_F ~ 1e10 would widen the marginal band
       ase::balanced_truncation(ase::to_dense_state_space(model), bo);
       t_dense = std::chrono::duration<double>(std::chrono::steady_clock::now() - t3).count();
     }
@@ -72,9 +83,9 @@ int run(const std::string& name) {
 int main(int argc, char** argv) {
   std::vector<std::string> models;
   for (int i = 1; i < argc; ++i) models.emplace_back(argv[i]);
-  if (models.empty()) models = {"rail_1357", "rail_5177"};
+  if (models.empty()) models = {"rail_1357", "rail_5177", "wing:1000", "wing:2000", "wing:10000", "wing:100000"};
   std::printf("%-10s %6s %11s %11s %19s %6s %8s %8s %9s %10s %10s %8s\n", "model", "n", "ADI it c/o", "rank c/o",
-              "residual c/o", "LUs", "read s", "reduce s", "VmHWM MiB", "sigma_1", "bound r=20", "dense s");
+              "residual c/o", "LUs", "load s", "reduce s", "VmHWM MiB", "sigma_1", "bound r=20", "dense s");
   std::fflush(stdout);
   int failures = 0;
   for (const std::string& name : models) {
