@@ -123,6 +123,20 @@ std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
   return model_id;
 }
 
+std::string Client::publish_model(const SparseDescriptorModel& model, std::string model_id) {
+  model.validate("publish_model");
+  const std::string hash = wire::content_hash(model);
+  if (model_id.empty()) model_id = (model.name.empty() ? "sparse" : model.name) + "-" + hash;
+  ase_wire::ModelSample m;
+  m.model_id(model_id);
+  m.content_hash(hash);
+  m.client_id(options_.client_id);
+  m.model(wire::to_wire(model));
+  if (model_writer_->write(&m) != true) throw std::runtime_error("publish_model: the DDS write failed");
+  model_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(30, 0));
+  return model_id;
+}
+
 std::string Client::publish_model(const AseModel& model, std::string model_id) {
   model.validate("publish_model");
   const StateSpace sys = assemble(model);
@@ -183,14 +197,19 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
   r.target_server(target);
   r.kind(spec.kind);
   r.model_id(spec.model_id);
-  r.has_inline_model(spec.model.has_value());
+  if (spec.model && spec.sparse) throw std::invalid_argument("submit: give a dense or a sparse model, not both");
+  r.has_inline_model(spec.model.has_value() || spec.sparse.has_value());
   if (spec.model) r.inline_model(wire::to_wire(*spec.model));
+  if (spec.sparse) r.inline_model(wire::to_wire(*spec.sparse));
   r.has_inline_ase(spec.ase.has_value());
   if (spec.ase) r.inline_ase(wire::to_wire(*spec.ase));
   r.analyze(wire::to_wire(spec.analyze));
   r.synthesize(wire::to_wire(spec.synthesize));
   r.reduce(wire::to_wire(spec.reduce));
-  r.sweep(wire::to_wire(spec.sweep));
+  ase_wire::SweepParameters sweep = wire::to_wire(spec.sweep);
+  sweep.path(to_string(spec.reduce.path));
+  sweep.adi_tol(spec.reduce.adi.tol);
+  r.sweep(sweep);
   r.time_limit_s(spec.time_limit_s);
   if (request_writer_->write(&r) != true) throw std::runtime_error("submit: the DDS write failed");
   return job_id;

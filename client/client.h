@@ -53,6 +53,9 @@ struct JobSpec {
   std::string model_id;               ///< a published model, or
   std::optional<StateSpace> model;    ///< a model sent inline
   std::optional<AseModel> ase;        ///< an ASE model sent inline (analyze needs one)
+  /// A large sparse / descriptor model sent inline as triplets; sweep and
+  /// reduce take their sparse-path options (path, ADI) from `reduce`.
+  std::optional<SparseDescriptorModel> sparse;
   ReduceJob reduce;
   AlphaSweepOptions sweep;
   FlutterOptions analyze;
@@ -83,6 +86,8 @@ class Client {
   /// Publishes an ASE model (its ingredients and, for sweep and reduce jobs
   /// by id, the state space at its nominal flight condition).
   std::string publish_model(const AseModel& model, std::string model_id = "");
+  /// Publishes a sparse descriptor model (triplets; the server keeps it sparse).
+  std::string publish_model(const SparseDescriptorModel& model, std::string model_id = "");
   /// Submits a job to the named server or the least loaded live one.
   /// @throws std::runtime_error naming the timeout when no server answers.
   std::string submit(const JobSpec& spec, std::chrono::milliseconds server_timeout);

@@ -47,6 +47,7 @@
 #include "io/json.h"
 #include "io/model_file.h"
 #include "time_scaling.h"
+#include "sparse_wing.h"
 #include "wing_generator.h"
 #include "jobs.h"
 #include "reduction_server.h"
@@ -71,6 +72,9 @@ const char* kUsage =
     "  reduce MODEL (--order R | --hsv-tol T | --error-bound E) [--alpha A|auto]\n"
     "               [--method eig|sqrt|bfsqrt|spa] [--stability-boundary X]\n"
     "               [--lyapunov hammarling|bartels-stewart] [-o OUT]\n"
+    "  sweep/reduce of a sparse model (.mat with E or M, K; ase-sparse/1 .json):\n"
+    "               [--path auto|dense|lowrank] [--adi-tol T] [--adi-shifts projection|penzl]\n"
+    "               [--marginal-tol T]  (dense path: |Re lambda| < T ||A~||_F is marginal; 1e-10)\n"
     "  analyze MODEL --sweep V|q --from A --to B [--points K]\n"
     "  synthesize PLANT --order M [--design-q Q | --design-q-factor F] [--q1 X] [--q2 X]\n"
     "               [--rw X] [--rv X] [--ru LIST] [--key-states auto|LIST]\n"
@@ -82,10 +86,13 @@ const char* kUsage =
     "               [--velocity V | --q Q] [--output-kind K] [--form hammerand|nasa]\n"
     "               [--gust] [--gaf TABLE.json|.mat] -o MODEL     (local, no server)\n"
     "               KIND: hammerand3 goland wing40 s4t120; see generate --help\n"
+    "  generate fe-wing (--elements N | --states n) [--velocity V] [--lags L] -o MODEL.json\n"
+    "               the Goland wing in physical FE coordinates, sparse (n = 10 N + 9)\n"
     "  rfa TABLE [--lags L | --lag-values LIST] [--fixed-lags] [--free-steady] [-o RFA.json]\n"
     "               Roger fit of a GAF table (ase-gaf/1 .json or .mat)   (local)\n"
-    "MODEL files: ase-model/1 or ase-aeroelastic/1 (.json) or .mat; an ASE model\n"
-    "is assembled at its nominal flight condition for sweep and reduce.\n";
+    "MODEL files: ase-model/1, ase-aeroelastic/1 or ase-sparse/1 (.json) or .mat; an\n"
+    "ASE model is assembled at its nominal flight condition for sweep and reduce; a\n"
+    "descriptor or second-order .mat (E, or M and K) and ase-sparse/1 stay sparse.\n";
 
 const char* kSynthesizeHelp =
     "usage: ase-client synthesize PLANT --order M [options]\n"
@@ -200,9 +207,19 @@ void print_reduce_text(const nlohmann::json& r) {
   if (r.contains("hinf_error_omega")) std::cout << ", peak at omega = " << r["hinf_error_omega"].dump();
   std::cout << " rad/" << "time unit)\n";
   const auto& d = r["diagnostics"];
-  std::cout << "diagnostics  cond(A~) = " << fmt(d["cond_A_tilde"]) << ", eps_c = " << fmt(d["eps_c"])
-            << ", eps_o = " << fmt(d["eps_o"]) << ", rel. residuals " << fmt(d["rel_residual_c"])
-            << " / " << fmt(d["rel_residual_o"]) << "\n";
+  if (r.value("path", std::string()) == "lowrank") {
+    const auto& c = d["adi"]["controllability"];
+    const auto& o = d["adi"]["observability"];
+    std::cout << "path         low-rank ADI (" << d["shift_strategy"].get<std::string>() << " shifts, tol "
+              << fmt(d["adi_tol"]) << "): iterations " << c["iterations"] << " / " << o["iterations"]
+              << ", ranks " << c["rank"] << " / " << o["rank"] << ", residuals " << fmt(c["residual"]) << " / "
+              << fmt(o["residual"]) << ", LUs " << o["factorizations"] << "\n";
+  } else {
+    if (r.contains("path")) std::cout << "path         dense (E^-1 A formed)\n";
+    std::cout << "diagnostics  cond(A~) = " << fmt(d["cond_A_tilde"]) << ", eps_c = " << fmt(d["eps_c"])
+              << ", eps_o = " << fmt(d["eps_o"]) << ", rel. residuals " << fmt(d["rel_residual_c"])
+              << " / " << fmt(d["rel_residual_o"]) << "\n";
+  }
   std::cout << "             " << d["time_scaling"].get<std::string>() << "\n";
   if (r.contains("notes")) std::cout << "notes        " << r["notes"].get<std::string>() << "\n";
   if (!r["reduced"].is_null() && r["order"].get<int>() <= 8) {
@@ -223,6 +240,27 @@ void print_reduce_text(const nlohmann::json& r) {
 }
 
 void print_sweep_text(const nlohmann::json& r) {
+  if (r.value("path", std::string()) == "lowrank") {
+    std::printf("%12s %11s %11s %21s %9s  %s\n", "alpha", "ADI it c/o", "rank c/o", "residual c/o", "seconds",
+                "leading HSVs");
+    for (const auto& p : r["points"]) {
+      if (p.contains("error")) {
+        std::printf("%12.4g  [%s]\n", p["alpha"].get<double>(), p["error"].get<std::string>().c_str());
+        continue;
+      }
+      std::printf("%12.4g %5d/%-5d %5d/%-5d %10.2e/%-10.2e %9.3f ", p["alpha"].get<double>(),
+                  p["adi_iterations_c"].get<int>(), p["adi_iterations_o"].get<int>(), p["rank_c"].get<int>(),
+                  p["rank_o"].get<int>(), p["residual_c"].get<double>(), p["residual_o"].get<double>(),
+                  p["seconds"].get<double>());
+      int k = 0;
+      for (const auto& h : p["hsv"])
+        if (k++ < 3) std::printf(" %.6e", h.get<double>());
+      std::printf("\n");
+    }
+    std::cout << "recommended alpha: " << fmt(r["recommended_alpha"]) << "\n  (" << r["criterion"].get<std::string>()
+              << ")\n";
+    return;
+  }
   std::printf("%12s %12s %12s", "alpha", "cond(A~)", "eps_c");
   const auto& first = r["points"][0]["eps_o"];
   for (auto it = first.begin(); it != first.end(); ++it)
@@ -376,7 +414,8 @@ int run_generate(Args& args, bool json) {
   if (args.empty()) throw Usage("generate: no KIND given");
   const std::string kind = args.next();
   std::string out, params_path, gaf_path;
-  std::optional<int> modes, lags;
+  std::optional<int> modes, lags, elements;
+  std::optional<long> states;
   std::optional<double> velocity, q;
   std::optional<std::vector<double>> lag_values;
   std::optional<ase::OutputKind> output_kind;
@@ -395,12 +434,45 @@ int run_generate(Args& args, bool json) {
     else if (f == "--form") form = ase::parse_ase_form(args.value(f));
     else if (f == "--gust") gust = true;
     else if (f == "--gaf") gaf_path = args.value(f);
+    else if (f == "--elements") elements = to_int(f, args.value(f));
+    else if (f == "--states") states = to_int(f, args.value(f));
     else if (f == "--help" || f == "-h") {
       std::cout << kGenerateHelp << ase::wing_override_help();
       return 0;
     } else throw Usage("generate: unknown option " + f);
   }
   if (out.empty()) throw Usage("generate: give -o MODEL");
+  if (kind == "fe-wing") {
+    if (modes || form || gust || !gaf_path.empty() || !params_path.empty() || q)
+      throw Usage("generate fe-wing: takes --elements or --states, --velocity, --lags, --lag-values, "
+                  "--output-kind displacement|velocity");
+    ase::SparseWingParameters p;
+    if (lags) p.wing.lags = *lags;
+    if (lag_values) {
+      p.wing.lag_values = *lag_values;
+      p.wing.lags = static_cast<int>(lag_values->size());
+    }
+    if (velocity) p.wing.velocity = *velocity;
+    if (output_kind) p.output_kind = *output_kind;
+    if (elements && states) throw Usage("generate fe-wing: give --elements or --states, not both");
+    p.wing.elements = elements ? *elements
+                               : ase::sparse_wing_elements_for(states ? *states : 1000, p.wing.lags, p.gust);
+    const ase::SparseWing g = ase::generate_sparse_wing(p);
+    ase::write_sparse_model_file(out, g.model);
+    const nlohmann::json summary = {{"model", out}, {"name", g.model.name}, {"states", g.model.n()},
+                                    {"elements", g.elements}, {"inputs", g.model.m()}, {"outputs", g.model.p()},
+                                    {"nnz_A", g.model.A.nonZeros()}, {"nnz_E", g.model.E.nonZeros()},
+                                    {"velocity", p.wing.velocity}, {"dynamic_pressure", g.dynamic_pressure},
+                                    {"rfa", fit_summary(g.section_rfa.lags, g.fit)}};
+    if (json) std::cout << summary.dump(2) << "\n";
+    else
+      std::cout << "model        " << g.model.name << "  (sparse descriptor: " << g.model.n() << " states, "
+                << g.elements << " beam elements, nnz(A) = " << g.model.A.nonZeros() << ", nnz(E) = "
+                << g.model.E.nonZeros() << ")\nflight       V = " << fmt(p.wing.velocity) << " m/s, q = "
+                << fmt(g.dynamic_pressure) << " Pa\nwrote " << out << "\n";
+    return 0;
+  }
+  if (elements || states) throw Usage("generate: --elements and --states are for fe-wing");
   if (kind == "hammerand3") {
     if (modes || lags || lag_values || velocity || q || form || gust || !params_path.empty() || !gaf_path.empty())
       throw Usage("generate hammerand3: the three-state example of [H] eqs 79-84 takes no model options");
@@ -570,7 +642,19 @@ int run(int argc, char** argv) {
     } else if (command == "sweep" && f == "--output") {
       for (const auto& s : split(args.value(f), ',')) sweep.output_kinds.push_back(ase::parse_output_kind(s));
     } else if (command == "sweep" && f == "--no-sensitivity") sweep.sensitivity = false;
-    else if ((command == "sweep" || command == "reduce") && f == "--lyapunov") {
+    else if ((command == "sweep" || command == "reduce") && f == "--path") {
+      reduce.path = ase::parse_reduce_path(args.value(f));
+    } else if (command == "reduce" && f == "--marginal-tol") {
+      reduce.options.marginal_tol = to_double(f, args.value(f));
+    } else if ((command == "sweep" || command == "reduce") && f == "--adi-tol") {
+      reduce.adi.tol = to_double(f, args.value(f));
+      if (!(reduce.adi.tol > 0 && reduce.adi.tol < 1)) throw Usage("--adi-tol must be in (0, 1)");
+    } else if ((command == "sweep" || command == "reduce") && f == "--adi-shifts") {
+      const std::string v = args.value(f);
+      if (v == "projection") reduce.adi.shift_strategy = ase::AdiShiftStrategy::kProjection;
+      else if (v == "penzl") reduce.adi.shift_strategy = ase::AdiShiftStrategy::kPenzl;
+      else throw Usage("--adi-shifts: projection or penzl, not '" + v + "'");
+    } else if ((command == "sweep" || command == "reduce") && f == "--lyapunov") {
       const auto m = parse_lyapunov(args.value(f));
       sweep.lyapunov = m;
       reduce.options.lyapunov = m;
@@ -650,8 +734,15 @@ int run(int argc, char** argv) {
 
   // A model argument that is a file is read (and checked) here, before any DDS.
   std::optional<ase::ModelFile> model;
+  std::optional<ase::SparseDescriptorModel> sparse;
   const bool takes_model = command == "sweep" || command == "reduce" || command == "analyze" || command == "synthesize";
-  if ((takes_model || command == "publish") && std::filesystem::exists(target)) {
+  if ((takes_model || command == "publish") && std::filesystem::exists(target) &&
+      (sparse = ase::read_sparse_model_file(target))) {
+    if (command == "analyze" || command == "synthesize") {
+      throw ase::InvalidInput(command + ": " + target + " is a sparse descriptor model; " + command +
+                              " needs an ASE model (ase-aeroelastic/1)");
+    }
+  } else if ((takes_model || command == "publish") && std::filesystem::exists(target)) {
     model = ase::read_model_file(target);
     if ((command == "analyze" || command == "synthesize") && !model->ase) {
       throw ase::InvalidInput(command + ": " + target + " is a plain state space; " + command + " needs an ASE "
@@ -699,8 +790,9 @@ int run(int argc, char** argv) {
     return 0;
   }
   if (command == "publish") {
-    const std::string id =
-        model->ase ? client.publish_model(*model->ase, publish_id) : client.publish_model(model->sys, publish_id);
+    const std::string id = sparse       ? client.publish_model(*sparse, publish_id)
+                           : model->ase ? client.publish_model(*model->ase, publish_id)
+                                        : client.publish_model(model->sys, publish_id);
     // Transient-local: the sample stays available while this process lives.
     client.servers(std::chrono::milliseconds(1500));
     std::cout << id << "\n";
@@ -725,7 +817,8 @@ int run(int argc, char** argv) {
               << "% " << st->stage() << (st->message().empty() ? "" : " (" + st->message() + ")") << "\n";
     return 0;
   }
-  if (model && (command == "analyze" || command == "synthesize")) spec.ase = *model->ase;
+  if (sparse) spec.sparse = std::move(*sparse);
+  else if (model && (command == "analyze" || command == "synthesize")) spec.ase = *model->ase;
   else if (model && model->ase && command == "sweep") spec.model = ase::assemble_for_outputs(*model->ase, sweep.output_kinds);
   else if (model) spec.model = model->sys;
   else spec.model_id = target;

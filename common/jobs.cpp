@@ -1,11 +1,17 @@
 #include "jobs.h"
 
+#include <Eigen/Eigenvalues>
+
 #include <fstream>
 
 #include "errors.h"
 #include "frequency_response.h"
 #include "io/json.h"
 #include "io/mat.h"
+#include "lowrank_balanced_truncation.h"
+
+#include <chrono>
+#include <cmath>
 
 namespace ase {
 
@@ -157,6 +163,229 @@ nlohmann::json run_reduce_job(const StateSpace& sys, const ReduceJob& job, Threa
   doc["model"] = {{"name", sys.name}, {"n", sys.n()}, {"m", sys.m()}, {"p", sys.p()},
                   {"output_kind", to_string(sys.output_kind)},
                   {"state_kinds", sys.has_state_kinds()}};
+  if (ctl) ctl->report(1.0, "done");
+  return doc;
+}
+
+std::string to_string(ReducePath p) {
+  switch (p) {
+    case ReducePath::kAuto: return "auto";
+    case ReducePath::kDense: return "dense";
+    case ReducePath::kLowRank: return "lowrank";
+  }
+  return "auto";
+}
+
+ReducePath parse_reduce_path(const std::string& text) {
+  if (text == "auto" || text.empty()) return ReducePath::kAuto;
+  if (text == "dense") return ReducePath::kDense;
+  if (text == "lowrank" || text == "low-rank") return ReducePath::kLowRank;
+  throw InvalidInput("reduce path '" + text + "' is not one of auto, dense, lowrank");
+}
+
+namespace {
+
+bool take_lowrank(const SparseDescriptorModel& model, ReducePath path, int threshold, int max_dense_states) {
+  if (path == ReducePath::kLowRank) return true;
+  if (path == ReducePath::kDense) {
+    if (max_dense_states > 0 && model.n() > max_dense_states) {
+      throw InvalidInput("the dense path was requested for a " + std::to_string(model.n()) +
+                         "-state sparse model, above this server's dense limit of " +
+                         std::to_string(max_dense_states) + " states (use --path lowrank or auto)");
+    }
+    return false;
+  }
+  return model.n() > threshold || (max_dense_states > 0 && model.n() > max_dense_states);
+}
+
+// The dense equivalent (E^-1 A, E^-1 B) with the model's kinds and name.
+StateSpace densified(const SparseDescriptorModel& model) {
+  StateSpace s = to_dense_state_space(model);
+  s.name = model.name;
+  s.state_kinds = model.state_kinds;
+  s.output_kind = model.output_kind;
+  return s;
+}
+
+nlohmann::json adi_json(const LowRankAdiResult& r) {
+  return {{"iterations", r.iterations},
+          {"residual", r.residual},
+          {"rank", static_cast<int>(r.Z.cols())},
+          {"columns_before_compression", r.columns_before_compression},
+          {"factorizations", r.factorizations},
+          {"residual_history", r.residual_history},
+          {"notes", r.notes}};
+}
+
+nlohmann::json sparse_model_json(const SparseDescriptorModel& m) {
+  return {{"name", m.name}, {"n", m.n()}, {"m", m.m()}, {"p", m.p()},
+          {"output_kind", to_string(m.output_kind)}, {"state_kinds", !m.state_kinds.empty()},
+          {"sparse", true}, {"nnz_A", m.A.nonZeros()}, {"nnz_E", m.identity_E() ? 0 : m.E.nonZeros()}};
+}
+
+}  // namespace
+
+nlohmann::json run_reduce_job(const SparseDescriptorModel& model, const ReduceJob& job, const JobControl* ctl,
+                              int max_dense_states) {
+  model.validate("reduce");
+  if (!take_lowrank(model, job.path, job.lowrank_threshold, max_dense_states)) {
+    nlohmann::json doc = run_reduce_job(densified(model), job, nullptr, ctl);
+    doc["path"] = "dense";
+    doc["model"] = sparse_model_json(model);
+    return doc;
+  }
+  if (job.auto_alpha) {
+    throw InvalidInput("reduce: auto alpha (an alpha sweep of cond(A~)) needs the dense path; give --alpha "
+                       "for the low-rank path");
+  }
+  if (job.options.method != BalanceMethod::kSqrt) {
+    throw InvalidInput("reduce: the low-rank path implements the square-root method only (got " +
+                       to_string(job.options.method) + ")");
+  }
+  LowRankBalancedTruncationOptions o;
+  o.alpha = job.options.alpha;
+  o.order = job.options.order;
+  o.hsv_tol = job.options.hsv_tol;
+  o.error_bound = job.options.error_bound;
+  o.adi = job.adi;
+  JobControl sub;
+  if (ctl) {
+    sub.cancel = ctl->cancel;
+    sub.progress = [ctl](double f, const std::string& s) { ctl->report(0.9 * f, s); };
+  }
+  const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(model, o, ctl ? &sub : nullptr);
+  if (ctl) ctl->report(0.9, "frequency response (sparse solves)");
+  nlohmann::json doc;
+  doc["job"] = "reduce";
+  doc["path"] = "lowrank";
+  doc["method"] = "sqrt";
+  doc["alpha"] = r.alpha;
+  doc["beta"] = r.beta;
+  doc["hsv"] = vec(r.hsv);
+  doc["order"] = r.order;
+  doc["stable_kept"] = r.order;
+  doc["stable_states"] = model.n();
+  doc["unstable_states"] = 0;
+  doc["minimal_order"] = static_cast<int>(r.hsv.size());
+  doc["error_bound"] = r.error_bound;
+  doc["error_bound_note"] = "2 sum of the computed HSVs beyond the order (the factors' rank " +
+                            std::to_string(r.hsv.size()) + "); the neglected part is of the order of the ADI tolerance";
+  // ||G - G_r||_inf on a grid of sparse solves: one complex LU per frequency.
+  const int points = model.n() > 20000 ? std::min(job.frequency_points, 60) : std::min(job.frequency_points, 200);
+  double lo = 1e300, hi = 0;
+  for (const StateSpace* s : {&r.reduced}) {
+    const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(s->A, false).eigenvalues();
+    for (Eigen::Index i = 0; i < ev.size(); ++i) {
+      lo = std::min(lo, std::abs(ev(i)));
+      hi = std::max(hi, std::abs(ev(i)));
+    }
+  }
+  if (!(lo > 0) || !std::isfinite(hi)) lo = hi = 1.0;
+  const Eigen::VectorXd w =
+      Eigen::VectorXd::LinSpaced(points, std::log10(lo) - 2, std::log10(hi) + 2).unaryExpr([](double x) {
+        return std::pow(10.0, x);
+      });
+  const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(model, w);
+  double err = 0, w_peak = 0;
+  for (int k = 0; k < points; ++k) {
+    const Eigen::MatrixXcd Gr =
+        r.reduced.C.cast<std::complex<double>>() *
+            (std::complex<double>(0, w(k)) * Eigen::MatrixXcd::Identity(r.order, r.order) -
+             r.reduced.A.cast<std::complex<double>>())
+                .partialPivLu()
+                .solve(r.reduced.B.cast<std::complex<double>>()) +
+        r.reduced.D.cast<std::complex<double>>();
+    const double e = Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k] - Gr).singularValues()(0);
+    if (e > err) {
+      err = e;
+      w_peak = w(k);
+    }
+    if (ctl) ctl->check("frequency response");
+  }
+  doc["hinf_error_estimate"] = err;
+  doc["hinf_error_method"] = "difference of the two responses, " + std::to_string(points) +
+                             " log-spaced frequencies around the reduced model's poles";
+  doc["hinf_error_omega"] = w_peak;
+  doc["hinf_error_evaluations"] = points;
+  doc["reduced"] = r.order > 0 ? state_space_to_json(r.reduced) : nlohmann::json(nullptr);
+  doc["diagnostics"] = {{"adi", {{"controllability", adi_json(r.adi_c)}, {"observability", adi_json(r.adi_o)}}},
+                        {"shift_strategy", to_string(job.adi.shift_strategy)},
+                        {"adi_tol", job.adi.tol},
+                        {"projected_E_deviation", r.projected_E_deviation},
+                        {"time_scaling", model.state_kinds.empty()
+                                             ? "no state kinds: plain scaling A/alpha (R = I)"
+                                             : "R from the state kinds ([H] eq 35), kept sparse"}};
+  if (!r.notes.empty()) doc["notes"] = r.notes;
+  doc["model"] = sparse_model_json(model);
+  if (ctl) ctl->report(1.0, "done");
+  return doc;
+}
+
+nlohmann::json run_sweep_job(const SparseDescriptorModel& model, const AlphaSweepOptions& job, ReducePath path,
+                             const LowRankAdiOptions& adi, const JobControl* ctl, int max_dense_states) {
+  model.validate("sweep");
+  if (!take_lowrank(model, path, 500, max_dense_states)) {
+    nlohmann::json doc = run_sweep_job(densified(model), job, nullptr, ctl);
+    doc["path"] = "dense";
+    return doc;
+  }
+  std::vector<double> alphas = job.alphas;
+  if (alphas.empty()) {
+    if (!(job.alpha_min > 0) || !(job.alpha_max >= job.alpha_min) || job.points < 1) {
+      throw InvalidInput("sweep: the alpha grid needs 0 < alpha_min <= alpha_max and points >= 1");
+    }
+    for (int i = 0; i < job.points; ++i) {
+      const double t = job.points == 1 ? 0.0 : static_cast<double>(i) / (job.points - 1);
+      alphas.push_back(job.alpha_min * std::pow(job.alpha_max / job.alpha_min, t));
+    }
+  }
+  nlohmann::json points = nlohmann::json::array();
+  int best = -1, best_its = 0;
+  for (size_t i = 0; i < alphas.size(); ++i) {
+    nlohmann::json pt = {{"alpha", alphas[i]}};
+    JobControl sub;
+    if (ctl) {
+      sub.cancel = ctl->cancel;
+      const double lo = static_cast<double>(i) / alphas.size(), hi = static_cast<double>(i + 1) / alphas.size();
+      sub.progress = [ctl, lo, hi, a = alphas[i]](double f, const std::string& s) {
+        ctl->report(lo + (hi - lo) * f, "alpha " + format_number(a) + ": " + s);
+      };
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      LowRankBalancedTruncationOptions o;
+      o.alpha = alphas[i];
+      o.order = 1;
+      o.adi = adi;
+      const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(model, o, ctl ? &sub : nullptr);
+      pt["adi_iterations_c"] = r.adi_c.iterations;
+      pt["adi_iterations_o"] = r.adi_o.iterations;
+      pt["residual_c"] = r.adi_c.residual;
+      pt["residual_o"] = r.adi_o.residual;
+      pt["rank_c"] = static_cast<int>(r.adi_c.Z.cols());
+      pt["rank_o"] = static_cast<int>(r.adi_o.Z.cols());
+      pt["hsv"] = vec(r.hsv.head(std::min<Eigen::Index>(10, r.hsv.size())));
+      const int its = r.adi_c.iterations + r.adi_o.iterations;
+      if (best < 0 || its < best_its) {
+        best = static_cast<int>(i);
+        best_its = its;
+      }
+    } catch (const Cancelled&) {
+      throw;
+    } catch (const std::exception& e) {
+      pt["error"] = e.what();
+    }
+    pt["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    points.push_back(pt);
+  }
+  nlohmann::json doc;
+  doc["job"] = "sweep";
+  doc["path"] = "lowrank";
+  doc["points"] = points;
+  doc["recommended_alpha"] = best >= 0 ? nlohmann::json(alphas[best]) : nlohmann::json(nullptr);
+  doc["criterion"] = "fewest ADI iterations (controllability + observability) to the tolerance " +
+                     format_number(adi.tol) + "; cond(A~) and eps_c/eps_o need dense matrices and are not computed";
+  doc["model"] = sparse_model_json(model);
   if (ctl) ctl->report(1.0, "done");
   return doc;
 }

@@ -22,13 +22,31 @@
 #include "flutter.h"
 #include "balanced_truncation.h"
 #include "job_control.h"
+#include "lowrank_adi.h"
+#include "sparse_model.h"
 #include "state_space.h"
 #include "thread_pool.h"
 
 namespace ase {
 
+/// Which numerics a reduce or sweep job on a SPARSE model runs.
+enum class ReducePath {
+  kAuto,     ///< low-rank when n > ReduceJob::lowrank_threshold, else dense
+  kDense,    ///< E^-1 A formed densely, the core library (n <= the server's limit)
+  kLowRank,  ///< low-rank ADI + square root (lowrank_balanced_truncation.h)
+};
+std::string to_string(ReducePath p);
+/// "auto", "dense", "lowrank". @throws InvalidInput naming the text.
+ReducePath parse_reduce_path(const std::string& text);
+
 struct ReduceJob {
   BalancedTruncationOptions options;
+  /// Sparse models only (a dense model always takes the dense path).
+  ReducePath path = ReducePath::kAuto;
+  /// The auto rule's crossover: sparse_benchmark measured low-rank 0.27 s vs
+  /// dense 2.3 s for the 999-state FE wing and 0.49 vs 4.6 s for rail_1357.
+  int lowrank_threshold = 500;
+  LowRankAdiOptions adi;  ///< the low-rank path's ADI options
   /// Choose alpha by an alpha sweep first (its recommended alpha).
   bool auto_alpha = false;
   AlphaSweepOptions auto_sweep;  ///< the sweep used when auto_alpha
@@ -38,6 +56,28 @@ struct ReduceJob {
 /// Runs a balanced-truncation job. @throws what balanced_truncation throws.
 nlohmann::json run_reduce_job(const StateSpace& sys, const ReduceJob& job, ThreadPool* pool,
                               const JobControl* ctl);
+
+/// A reduce job on a sparse descriptor model: the path by job.path (the
+/// document's "path": "dense" or "lowrank"). The low-rank document has the
+/// dense one's fields (hsv are the computed ones, error_bound covers their
+/// tail) plus diagnostics.adi {controllability, observability: iterations,
+/// residual, rank, factorizations, residual_history}, the LU pivot ratio, and
+/// hinf_error_estimate on a grid of sparse solves (frequency_points, capped
+/// at 60 above 2e4 states). The dense path densifies E^-1 A (to_dense_state_space).
+/// @throws what the chosen path throws; InvalidInput for kDense above
+/// max_dense_states.
+nlohmann::json run_reduce_job(const SparseDescriptorModel& model, const ReduceJob& job,
+                              const JobControl* ctl, int max_dense_states = 5000);
+
+/// An alpha sweep on a sparse model. Dense path as run_sweep_job. Low-rank
+/// path ([H] sec. III carried over to the descriptor form, sparse_model.h):
+/// for each alpha both Gramian factors by ADI, reported per point as
+/// {alpha, adi_iterations_c/o, residual_c/o, rank_c/o, hsv (leading 10, in
+/// original units: they must not depend on alpha, [H] eq 62), seconds};
+/// recommended_alpha = the fewest ADI iterations in all.
+nlohmann::json run_sweep_job(const SparseDescriptorModel& model, const AlphaSweepOptions& job,
+                             ReducePath path, const LowRankAdiOptions& adi, const JobControl* ctl,
+                             int max_dense_states = 5000);
 
 /// Runs an alpha-sweep job. @throws what alpha_sweep throws.
 nlohmann::json run_sweep_job(const StateSpace& sys, const AlphaSweepOptions& job,

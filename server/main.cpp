@@ -1,6 +1,6 @@
 // asered: the long-running reduction server.
 //   asered [--domain N] [--workers N] [--profile FILE.xml] [--id NAME]
-//          [--queue N] [--max-states N] [--time-limit S] [--finish-on-stop]
+//          [--queue N] [--max-states N] [--max-sparse-states N] [--time-limit S] [--finish-on-stop]
 // SIGINT/SIGTERM: stop accepting, cancel (or, with --finish-on-stop, finish)
 // running jobs, publish their final status, tear DDS down, exit 0.
 
@@ -18,7 +18,7 @@ void on_signal(int) { g_stop = 1; }
 
 const char* kUsage =
     "usage: asered [--domain N] [--workers N] [--profile FILE.xml] [--id NAME]\n"
-    "              [--queue N] [--max-states N] [--time-limit S] [--finish-on-stop]\n";
+    "              [--queue N] [--max-states N] [--max-sparse-states N] [--time-limit S] [--finish-on-stop]\n";
 
 }  // namespace
 
@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
       else if (f == "--id") o.id = value();
       else if (f == "--queue") o.queue_capacity = std::stoul(value());
       else if (f == "--max-states") o.max_states = std::stoi(value());
+      else if (f == "--max-sparse-states") o.max_sparse_states = std::stoi(value());
       else if (f == "--time-limit") o.default_time_limit_s = std::stod(value());
       else if (f == "--finish-on-stop") o.finish_running_on_stop = true;
       else if (f == "--help" || f == "-h") {

@@ -172,8 +172,16 @@ void ReductionServer::on_model(ase_wire::ModelSample&& m) {
   try {
     std::shared_ptr<const AseModel> ase;
     std::shared_ptr<const StateSpace> sys;
+    std::shared_ptr<const SparseDescriptorModel> sparse;
     std::string hash;
-    if (m.is_ase()) {
+    size_t bytes = 0;
+    if (!m.is_ase() && wire::is_sparse(m.model())) {
+      sparse = std::make_shared<const SparseDescriptorModel>(
+          wire::sparse_from_wire(m.model(), "model '" + m.model_id() + "'", options_.max_sparse_states));
+      hash = wire::content_hash(*sparse);
+      bytes = 16 * static_cast<size_t>(sparse->A.nonZeros() + sparse->E.nonZeros()) +
+              sizeof(double) * (sparse->B.size() + sparse->C.size() + sparse->D.size());
+    } else if (m.is_ase()) {
       ase = std::make_shared<const AseModel>(
           wire::from_wire(m.ase(), "model '" + m.model_id() + "'", options_.max_states));
       sys = std::make_shared<const StateSpace>(assemble(*ase));
@@ -183,15 +191,14 @@ void ReductionServer::on_model(ase_wire::ModelSample&& m) {
           wire::from_wire(m.model(), "model '" + m.model_id() + "'", options_.max_states));
       hash = wire::content_hash(*sys);
     }
-    const size_t bytes =
-        sizeof(double) * (sys->A.size() + sys->B.size() + sys->C.size() + sys->D.size());
+    if (sys) bytes = sizeof(double) * (sys->A.size() + sys->B.size() + sys->C.size() + sys->D.size());
     std::lock_guard<std::mutex> lock(state_mu_);
     auto old = models_.find(m.model_id());
     if (old != models_.end()) {
       model_bytes_ -= old->second.bytes;
       models_.erase(old);
     }
-    models_[m.model_id()] = CachedModel{hash, sys, ase, bytes, ++lru_clock_};
+    models_[m.model_id()] = CachedModel{hash, sys, ase, sparse, bytes, ++lru_clock_};
     model_bytes_ += bytes;
     while (model_bytes_ > options_.model_cache_bytes && models_.size() > 1) {
       auto lru = models_.begin();
@@ -222,10 +229,16 @@ ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest&
     ref.sys = std::make_shared<const StateSpace>(assemble(*ref.ase));
     return ref;
   }
+  if (r.has_inline_model() && wire::is_sparse(r.inline_model())) {
+    ModelRef ref;
+    ref.sparse = std::make_shared<const SparseDescriptorModel>(wire::sparse_from_wire(
+        r.inline_model(), "job " + r.job_id() + ": inline model", options_.max_sparse_states));
+    return ref;
+  }
   if (r.has_inline_model()) {
     return ModelRef{std::make_shared<const StateSpace>(wire::from_wire(
                         r.inline_model(), "job " + r.job_id() + ": inline model", options_.max_states)),
-                    nullptr};
+                    nullptr, nullptr};
   }
   std::unique_lock<std::mutex> lock(state_mu_);
   // The model sample may still be in flight on its own topic: wait briefly.
@@ -234,7 +247,7 @@ ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest&
     auto it = models_.find(r.model_id());
     if (it != models_.end()) {
       it->second.last_used = ++lru_clock_;
-      return ModelRef{it->second.sys, it->second.ase};
+      return ModelRef{it->second.sys, it->second.ase, it->second.sparse};
     }
     if (watchdog_cv_.wait_until(lock, until) == std::cv_status::timeout) break;
   }
@@ -304,17 +317,35 @@ void ReductionServer::run_job(Job& job) {
     const std::shared_ptr<const StateSpace>& sys = model.sys;
     nlohmann::json doc;
     ase_wire::JobResult res;
-    if (r.kind() == ase_wire::JOB_SYNTHESIZE) {
+    const std::string model_name = r.model_id().empty() ? std::string("the inline model") : r.model_id();
+    if (model.sparse && (r.kind() == ase_wire::JOB_SYNTHESIZE || r.kind() == ase_wire::JOB_ANALYZE)) {
+      throw InvalidInput(wire::to_string(r.kind()) + " needs an ASE model; '" + model_name + "' is a sparse " +
+                         std::to_string(model.sparse->n()) + "-state descriptor model (sweep and reduce take it)");
+    }
+    if (r.kind() == ase_wire::JOB_REDUCE && model.sparse) {
+      doc = run_reduce_job(*model.sparse, wire::from_wire(r.reduce()), &ctl, options_.max_states);
+      if (!doc["reduced"].is_null()) {
+        res.has_reduced(true);
+        res.reduced(wire::to_wire(state_space_from_json(doc["reduced"], "result")));
+      }
+      res.hsv(doc["hsv"].get<std::vector<double>>());
+    } else if (r.kind() == ase_wire::JOB_SWEEP && model.sparse) {
+      ReduceJob sparse_opts;
+      sparse_opts.path = parse_reduce_path(r.sweep().path());
+      if (r.sweep().adi_tol() != 0) sparse_opts.adi.tol = r.sweep().adi_tol();
+      doc = run_sweep_job(*model.sparse, wire::from_wire(r.sweep()), sparse_opts.path, sparse_opts.adi, &ctl,
+                          options_.max_states);
+    } else if (r.kind() == ase_wire::JOB_SYNTHESIZE) {
       if (!model.ase) {
         throw InvalidInput("synthesize needs an ASE plant of the nasa form (ase-aeroelastic/1); '" +
-                           (r.model_id().empty() ? std::string("the inline model") : r.model_id()) +
+                           model_name +
                            "' is a plain state space");
       }
       doc = run_synthesize_job(*model.ase, wire::from_wire(r.synthesize()), &ctl);
     } else if (r.kind() == ase_wire::JOB_ANALYZE) {
       if (!model.ase) {
         throw InvalidInput("analyze needs an ASE model (ase-aeroelastic/1: structure, aerodynamics, "
-                           "flight condition); '" + (r.model_id().empty() ? std::string("the inline model") : r.model_id()) +
+                           "flight condition); '" + model_name +
                            "' is a plain state space");
       }
       doc = run_analyze_job(*model.ase, wire::from_wire(r.analyze()), nullptr, &ctl);
@@ -331,6 +362,7 @@ void ReductionServer::run_job(Job& job) {
                       : run_sweep_job(*sys, so, nullptr, &ctl);
       std::vector<ase_wire::SweepPointData> pts;
       for (const auto& p : doc["points"]) {
+        if (!p.contains("cond_A_tilde")) continue;  // a failed point
         ase_wire::SweepPointData d;
         d.alpha(p["alpha"]);
         d.cond_a_tilde(p["cond_A_tilde"]);
@@ -430,7 +462,7 @@ void ReductionServer::announce() {
   a.queue_capacity(static_cast<uint32_t>(queue_.capacity()));
   a.running(static_cast<uint32_t>(std::max(0, running_.load())));
   a.jobs_done(jobs_done_.load());
-  a.capabilities({"sweep", "reduce", "analyze", "synthesize"});
+  a.capabilities({"sweep", "reduce", "analyze", "synthesize", "sparse"});
   a.accepting(accepting_.load());
   std::lock_guard<std::mutex> lock(write_mu_);
   server_writer_->write(&a);

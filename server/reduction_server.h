@@ -30,6 +30,7 @@
 #include "ase_model.h"
 #include "dds_support.h"
 #include "fair_queue.h"
+#include "sparse_model.h"
 #include "state_space.h"
 
 namespace ase::server {
@@ -40,7 +41,10 @@ struct ServerOptions {
   std::string profile;          ///< Fast DDS XML profile (empty: see dds_support.h)
   std::string id;               ///< empty: asered-<host>-<pid>
   size_t queue_capacity = 256;  ///< queued jobs beyond this are REJECTED
-  int max_states = 5000;        ///< larger models are rejected (dense O(n^3) numerics)
+  int max_states = 5000;        ///< larger dense models are rejected (dense O(n^3) numerics)
+  /// Larger sparse (triplet or descriptor) models are rejected; they run on
+  /// the low-rank path (jobs.h ReducePath) above ReduceJob::lowrank_threshold.
+  int max_sparse_states = 2000000;
   double default_time_limit_s = 3600;
   size_t model_cache_bytes = size_t(2) << 30;  ///< LRU eviction above this
   size_t result_retention_count = 1000;        ///< finished results kept for late fetches
@@ -77,14 +81,17 @@ class ReductionServer {
   };
   /// A job's model: the state space, and for an ASE model also its
   /// ingredients (sys is then the ASE model at its nominal condition).
+  /// A sparse model has only `sparse` (no dense sys).
   struct ModelRef {
     std::shared_ptr<const StateSpace> sys;
     std::shared_ptr<const AseModel> ase;
+    std::shared_ptr<const SparseDescriptorModel> sparse;
   };
   struct CachedModel {
     std::string hash;
     std::shared_ptr<const StateSpace> sys;
     std::shared_ptr<const AseModel> ase;
+    std::shared_ptr<const SparseDescriptorModel> sparse;
     size_t bytes = 0;
     uint64_t last_used = 0;
   };

@@ -12,6 +12,7 @@
 #include "io/json.h"
 #include "jobs.h"
 #include "reduction_server.h"
+#include "sparse_wing.h"
 #include "test_models.h"
 
 namespace ase {
@@ -348,6 +349,89 @@ TEST(DdsService, PublishedAseModelServesAnalyzeSweepAndReduceByIdPlainModelsAreR
   EXPECT_THAT(f2->message, HasSubstr("from < to"));
   const auto again = c.wait(c.submit(a, 10s), 60s);
   ASSERT_TRUE(again && again->succeeded());
+}
+
+TEST(DdsService, SparseModelTravelsAsTripletsAndTakesTheLowRankPath) {
+  // A 609-state FE wing (sparse_wing.h) published as triplets: the server
+  // keeps it sparse and, above ReduceJob::lowrank_threshold, reduces it by
+  // low-rank ADI, with the job layer's document. A singular E fails that job
+  // with a message naming E; the server goes on.
+  ReductionServer srv(server_options(160, "srv160"));
+  Client c(client_options(160, "fe-analyst"));
+  SparseWingParameters p;
+  p.wing.elements = 60;
+  const SparseDescriptorModel model = generate_sparse_wing(p).model;
+  const std::string id = c.publish_model(model, "fe60");
+  JobSpec r;
+  r.kind = ase_wire::JOB_REDUCE;
+  r.model_id = id;
+  r.reduce.options.order = 8;
+  std::atomic<int> updates{0};
+  const auto out = c.wait(c.submit(r, 10s), 120s, [&](double, const std::string&) { ++updates; });
+  ASSERT_TRUE(out && out->succeeded()) << (out ? out->message : "no result");
+  const nlohmann::json got = nlohmann::json::parse(out->document);
+  EXPECT_EQ(got["path"], "lowrank");
+  const nlohmann::json direct = run_reduce_job(model, r.reduce, nullptr);
+  EXPECT_EQ(got["hsv"].dump(), direct["hsv"].dump());
+  EXPECT_EQ(got["reduced"].dump(), direct["reduced"].dump());
+  EXPECT_EQ(got["model"]["n"], 609);
+  EXPECT_LE(got["hinf_error_estimate"].get<double>(), got["error_bound"].get<double>() * (1 + 1e-6));
+  EXPECT_LT(got["diagnostics"]["adi"]["observability"]["residual"].get<double>(), 1e-10);
+
+  // The same model forced onto the dense path: same leading HSVs (ADI
+  // accuracy on this stiff pencil, see sparse_wing_test) and a "dense" path.
+  JobSpec d = r;
+  d.reduce.path = ReducePath::kDense;
+  d.reduce.options.marginal_tol = 1e-18;
+  const auto dn = c.wait(c.submit(d, 10s), 120s);
+  ASSERT_TRUE(dn && dn->succeeded()) << (dn ? dn->message : "no result");
+  const nlohmann::json dd = nlohmann::json::parse(dn->document);
+  EXPECT_EQ(dd["path"], "dense");
+  EXPECT_NEAR(dd["hsv"][0].get<double>(), got["hsv"][0].get<double>(), 1e-4 * dd["hsv"][0].get<double>());
+
+  // Singular E, sent inline: that job fails naming E.
+  SparseDescriptorModel bad = model;
+  bad.E = bad.E.pruned();
+  for (int j = 0; j < bad.E.outerSize(); ++j)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(bad.E, j); it; ++it)
+      if (it.row() == 5 || it.col() == 5) it.valueRef() = 0;
+  JobSpec b;
+  b.kind = ase_wire::JOB_REDUCE;
+  b.sparse = bad;
+  b.reduce.options.order = 4;
+  const auto fail = c.wait(c.submit(b, 10s), 60s);
+  ASSERT_TRUE(fail);
+  EXPECT_EQ(fail->state, ase_wire::JOB_FAILED);
+  EXPECT_THAT(fail->message, HasSubstr("E is singular"));
+  // A sparse model for analyze: refused with a message.
+  JobSpec an;
+  an.kind = ase_wire::JOB_ANALYZE;
+  an.model_id = id;
+  an.analyze.from = 60;
+  an.analyze.to = 100;
+  const auto f2 = c.wait(c.submit(an, 10s), 60s);
+  ASSERT_TRUE(f2);
+  EXPECT_EQ(f2->state, ase_wire::JOB_FAILED);
+  EXPECT_THAT(f2->message, HasSubstr("sparse"));
+  // The server still serves: a sparse sweep over two alphas.
+  JobSpec sw;
+  sw.kind = ase_wire::JOB_SWEEP;
+  sw.model_id = id;
+  sw.sweep.alphas = {1.0, 100.0};
+  sw.reduce.adi.tol = 1e-13;  // travels in the sweep parameters; 1e-10 leaves the HSVs ~1e-4 low here
+  const auto so = c.wait(c.submit(sw, 10s), 120s);
+  ASSERT_TRUE(so && so->succeeded()) << (so ? so->message : "no result");
+  const nlohmann::json sd = nlohmann::json::parse(so->document);
+  EXPECT_EQ(sd["path"], "lowrank");
+  ASSERT_EQ(sd["points"].size(), 2u);
+  for (const auto& pt : sd["points"]) {
+    EXPECT_LT(pt["residual_c"].get<double>(), 1e-13);
+    EXPECT_LT(pt["residual_o"].get<double>(), 1e-13);
+  }
+  // The HSVs do not depend on alpha ([H] eq 62), up to the ADI accuracy.
+  EXPECT_NEAR(sd["points"][0]["hsv"][0].get<double>(), sd["points"][1]["hsv"][0].get<double>(),
+              1e-5 * sd["points"][0]["hsv"][0].get<double>());
+  EXPECT_GT(updates.load(), 0);
 }
 
 }  // namespace

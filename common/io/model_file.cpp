@@ -234,4 +234,32 @@ void write_text_file(const std::string& path, const std::string& text, const std
   }
 }
 
+std::optional<SparseDescriptorModel> read_sparse_model_file(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".mat") {
+    const std::vector<std::string> names = list_mat_variables(path);
+    auto has = [&](const char* v) { return std::find(names.begin(), names.end(), v) != names.end(); };
+    if (!has("E") && !(has("M") && has("K"))) return std::nullopt;
+    return read_sparse_mat(path);
+  }
+  if (ext == ".json") {
+    const nlohmann::json j = read_json_document(path, "read_sparse_model_file: " + path);
+    if (!j.is_object() || j.value("format", std::string()) != "ase-sparse/1") return std::nullopt;
+    SparseDescriptorModel m = sparse_model_from_json(j);
+    if (m.name.empty()) m.name = fs::path(path).stem().string();
+    return m;
+  }
+  return std::nullopt;
+}
+
+void write_sparse_model_file(const std::string& path, const SparseDescriptorModel& model) {
+  if (fs::path(path).extension() != ".json") {
+    throw InvalidInput("write_sparse_model_file: " + path + ": sparse models are written as .json (ase-sparse/1)");
+  }
+  nlohmann::json j = to_json(model);
+  j["format"] = "ase-sparse/1";
+  write_text_file(path, j.dump() + "\n", "write_sparse_model_file");
+}
+
 }  // namespace ase

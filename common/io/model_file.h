@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ase_model.h"
+#include "sparse_model.h"
 #include "state_space.h"
 
 namespace ase {
@@ -61,6 +62,19 @@ ModelFile read_model_file(const std::string& path);
 /// @throws ase::InvalidInput "write_model_file: <path>: ..." when sys fails
 /// validate, the extension is unknown, or the file cannot be written.
 void write_model_file(const std::string& path, const StateSpace& sys);
+
+/// A model file that is a LARGE SPARSE model, read as such (nothing is
+/// densified): a .mat with E (descriptor, as NICONET's rail models) or with M
+/// and K (second order, as LF10) via read_sparse_mat, or a JSON document with
+/// "format": "ase-sparse/1" (sparse_model.h to_json). nullopt for any other
+/// file (read those with read_model_file).
+/// @throws ase::InvalidInput what read_sparse_mat / sparse_model_from_json throw.
+std::optional<SparseDescriptorModel> read_sparse_model_file(const std::string& path);
+
+/// Writes an "ase-sparse/1" JSON document (.json only).
+/// @throws ase::InvalidInput "write_sparse_model_file: <path>: ..." for another
+/// extension or a failed write.
+void write_sparse_model_file(const std::string& path, const SparseDescriptorModel& model);
 
 /// Parses a JSON file strictly (duplicate keys are errors).
 /// @throws ase::InvalidInput "<context>: cannot be opened ...",

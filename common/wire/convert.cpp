@@ -104,6 +104,7 @@ ase_wire::StateSpaceData to_wire(const StateSpace& sys) {
   w.state_kinds(kinds);
   w.output_kind(output_to_wire(sys.output_kind));
   w.sparse(false);
+  w.has_e(false);
   return w;
 }
 
@@ -114,6 +115,10 @@ StateSpace from_wire(const ase_wire::StateSpaceData& w, const std::string& ctx, 
     os << ctx << ": the model has " << n << " states, above this server's limit of " << max_states
        << " (asered --max-states)";
     throw InvalidInput(os.str());
+  }
+  if (w.has_e()) {
+    throw InvalidInput(ctx + ": a descriptor model (E x' = A x + B u) is not a plain state space "
+                             "(it is kept sparse: sparse_from_wire)");
   }
   StateSpace s;
   s.name = w.name();
@@ -167,7 +172,156 @@ ase_wire::ReduceParameters to_wire(const ReduceJob& job) {
   p.alpha(o.alpha);
   p.stability_boundary(o.stability_boundary);
   p.lyapunov(lyap_to_wire(o.lyapunov));
+  p.path(to_string(job.path));
+  p.adi_tol(job.adi.tol);
+  p.adi_max_iterations(job.adi.max_iterations);
+  p.adi_shifts(to_string(job.adi.shift_strategy));
+  p.marginal_tol(o.marginal_tol);
   return p;
+}
+
+namespace {
+
+void adi_from_wire(double tol, int64_t max_iterations, const std::string& shifts, LowRankAdiOptions& adi,
+                   const std::string& ctx) {
+  if (tol != 0) {
+    if (!(tol > 0 && tol < 1)) throw InvalidInput(ctx + ": adi_tol " + format_number(tol) + " is not in (0, 1)");
+    adi.tol = tol;
+  }
+  if (max_iterations < 0 || max_iterations > 100000) {
+    throw InvalidInput(ctx + ": adi_max_iterations " + std::to_string(max_iterations) + " is not in [1, 100000]");
+  }
+  if (max_iterations > 0) adi.max_iterations = static_cast<int>(max_iterations);
+  if (shifts == "projection") adi.shift_strategy = AdiShiftStrategy::kProjection;
+  else if (shifts == "penzl") adi.shift_strategy = AdiShiftStrategy::kPenzl;
+  else if (!shifts.empty()) throw InvalidInput(ctx + ": adi_shifts '" + shifts + "' is not projection or penzl");
+}
+
+ase_wire::SparseMatrix sparse_to_wire(const Eigen::SparseMatrix<double>& S) {
+  ase_wire::SparseMatrix w;
+  w.rows(static_cast<uint32_t>(S.rows()));
+  w.cols(static_cast<uint32_t>(S.cols()));
+  std::vector<uint32_t> ri, ci;
+  std::vector<double> v;
+  ri.reserve(S.nonZeros());
+  ci.reserve(S.nonZeros());
+  v.reserve(S.nonZeros());
+  for (int j = 0; j < S.outerSize(); ++j) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(S, j); it; ++it) {
+      ri.push_back(static_cast<uint32_t>(it.row()));
+      ci.push_back(static_cast<uint32_t>(it.col()));
+      v.push_back(it.value());
+    }
+  }
+  w.row_index(std::move(ri));
+  w.col_index(std::move(ci));
+  w.values(std::move(v));
+  return w;
+}
+
+Eigen::SparseMatrix<double> sparse_from_wire(const ase_wire::SparseMatrix& w, const std::string& what) {
+  const size_t nnz = w.values().size();
+  if (w.row_index().size() != nnz || w.col_index().size() != nnz) {
+    throw InvalidInput(what + " has index and value sequences of different lengths");
+  }
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(nnz);
+  for (size_t k = 0; k < nnz; ++k) {
+    if (w.row_index()[k] >= w.rows() || w.col_index()[k] >= w.cols()) {
+      throw InvalidInput(what + " has an entry (" + std::to_string(w.row_index()[k]) + ", " +
+                         std::to_string(w.col_index()[k]) + ") outside its shape " + std::to_string(w.rows()) +
+                         " x " + std::to_string(w.cols()));
+    }
+    if (!std::isfinite(w.values()[k])) {
+      throw InvalidInput(what + "(" + std::to_string(w.row_index()[k]) + "," + std::to_string(w.col_index()[k]) +
+                         ") is " + (std::isnan(w.values()[k]) ? "NaN" : "infinite"));
+    }
+    t.emplace_back(static_cast<int>(w.row_index()[k]), static_cast<int>(w.col_index()[k]), w.values()[k]);
+  }
+  Eigen::SparseMatrix<double> S(w.rows(), w.cols());
+  S.setFromTriplets(t.begin(), t.end());
+  S.makeCompressed();
+  return S;
+}
+
+}  // namespace
+
+bool is_sparse(const ase_wire::StateSpaceData& w) { return w.sparse() || w.has_e(); }
+
+ase_wire::StateSpaceData to_wire(const SparseDescriptorModel& m) {
+  m.validate("to_wire");
+  ase_wire::StateSpaceData w;
+  w.name(m.name);
+  w.time_unit("s");
+  w.sparse(true);
+  w.a_sparse(sparse_to_wire(m.A));
+  w.has_e(!m.identity_E());
+  if (!m.identity_E()) w.e_sparse(sparse_to_wire(m.E));
+  w.b(to_wire(m.B));
+  w.c(to_wire(m.C));
+  w.d(to_wire(m.feedthrough()));
+  std::vector<ase_wire::WireStateKind> kinds;
+  for (StateKind k : m.state_kinds) kinds.push_back(kind_to_wire(k));
+  w.state_kinds(kinds);
+  w.output_kind(output_to_wire(m.output_kind));
+  return w;
+}
+
+SparseDescriptorModel sparse_from_wire(const ase_wire::StateSpaceData& w, const std::string& ctx,
+                                       int max_states) {
+  const int64_t n = w.sparse() ? w.a_sparse().rows() : w.a().rows();
+  if (max_states > 0 && n > max_states) {
+    std::ostringstream os;
+    os << ctx << ": the sparse model has " << n << " states, above this server's limit of " << max_states
+       << " (asered --max-sparse-states)";
+    throw InvalidInput(os.str());
+  }
+  SparseDescriptorModel m;
+  m.name = w.name();
+  m.A = w.sparse() ? sparse_from_wire(w.a_sparse(), ctx + ": sparse A")
+                   : Eigen::SparseMatrix<double>(from_wire(w.a(), ctx + ": A").sparseView());
+  if (w.has_e()) m.E = sparse_from_wire(w.e_sparse(), ctx + ": sparse E");
+  m.B = from_wire(w.b(), ctx + ": B");
+  m.C = from_wire(w.c(), ctx + ": C");
+  m.D = from_wire(w.d(), ctx + ": D");
+  for (auto k : w.state_kinds()) m.state_kinds.push_back(kind_from_wire(k, ctx));
+  m.output_kind = output_from_wire(w.output_kind(), ctx);
+  m.validate(ctx);
+  return m;
+}
+
+std::string content_hash(const SparseDescriptorModel& m) {
+  uint64_t h = 1469598103934665603ULL;
+  auto mix = [&h](const void* data, size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < bytes; ++i) {
+      h ^= p[i];
+      h *= 1099511628211ULL;
+    }
+  };
+  for (const Eigen::SparseMatrix<double>* S : {&m.A, &m.E}) {
+    Eigen::SparseMatrix<double> c = *S;
+    c.makeCompressed();
+    const int64_t shape[3] = {c.rows(), c.cols(), c.nonZeros()};
+    mix(shape, sizeof shape);
+    mix(c.outerIndexPtr(), sizeof(int) * (c.outerSize() + (c.rows() ? 1 : 0)));
+    mix(c.innerIndexPtr(), sizeof(int) * c.nonZeros());
+    mix(c.valuePtr(), sizeof(double) * c.nonZeros());
+  }
+  for (const Eigen::MatrixXd* M : {&m.B, &m.C, &m.D}) {
+    const int64_t shape[2] = {M->rows(), M->cols()};
+    mix(shape, sizeof shape);
+    mix(M->data(), sizeof(double) * M->size());
+  }
+  for (StateKind k : m.state_kinds) {
+    const int v = static_cast<int>(k);
+    mix(&v, sizeof v);
+  }
+  const int ok = static_cast<int>(m.output_kind);
+  mix(&ok, sizeof ok);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
 }
 
 ReduceJob from_wire(const ase_wire::ReduceParameters& p) {
@@ -194,6 +348,14 @@ ReduceJob from_wire(const ase_wire::ReduceParameters& p) {
   o.alpha = p.alpha();
   o.stability_boundary = p.stability_boundary();
   o.lyapunov = lyap_from_wire(p.lyapunov());
+  job.path = parse_reduce_path(p.path());
+  if (p.marginal_tol() != 0) {
+    if (!(p.marginal_tol() > 0 && p.marginal_tol() < 1)) {
+      throw InvalidInput("reduce parameters: marginal_tol " + format_number(p.marginal_tol()) + " is not in (0, 1)");
+    }
+    o.marginal_tol = p.marginal_tol();
+  }
+  adi_from_wire(p.adi_tol(), p.adi_max_iterations(), p.adi_shifts(), job.adi, "reduce parameters");
   return job;
 }
 

@@ -11,6 +11,7 @@
 #include "ase.h"  // generated
 #include "jobs.h"
 #include "synthesis_job.h"
+#include "sparse_model.h"
 #include "state_space.h"
 
 namespace ase::wire {
@@ -24,6 +25,19 @@ ase_wire::StateSpaceData to_wire(const StateSpace& sys);
 /// @param max_states models with more states are rejected (0: no limit).
 StateSpace from_wire(const ase_wire::StateSpaceData& data, const std::string& context,
                      int max_states = 0);
+
+/// True when the data is a sparse (triplet A) or descriptor (E) model: the
+/// server keeps it as a SparseDescriptorModel instead of densifying it.
+bool is_sparse(const ase_wire::StateSpaceData& data);
+/// Triplets for A and E (has_e unless E is the identity), dense B, C, D.
+ase_wire::StateSpaceData to_wire(const SparseDescriptorModel& model);
+/// Validates the triplets (indices inside the shape, finite values) and the
+/// model (SparseDescriptorModel::validate).
+/// @param max_states larger models are rejected (0: no limit).
+SparseDescriptorModel sparse_from_wire(const ase_wire::StateSpaceData& data, const std::string& context,
+                                       int max_states = 0);
+/// FNV-1a 64 of the compressed matrices, kinds and output kind (16 hex digits).
+std::string content_hash(const SparseDescriptorModel& model);
 
 ase_wire::ReduceParameters to_wire(const ReduceJob& job);
 ReduceJob from_wire(const ase_wire::ReduceParameters& p);
