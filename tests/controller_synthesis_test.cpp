@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -276,7 +277,7 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
   p.velocity = 160.0;
   const AseModel m = generate_wing(p).model;
   for (double factor : {1.3, 1.44}) {
-    SynthesizeJob job;  // default R_u: 0, 1e-5, 3e-4
+    SynthesizeJob job;  // default R_u: 0, 1e-5, 4e-4 rad^2 s
     job.design_q_factor = factor;
     const nlohmann::json r = run_synthesize_job(m, job, nullptr);
     EXPECT_EQ(r["plant_order"], 25);
@@ -304,9 +305,14 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       for (size_t i = 1; i < h.size(); ++i) EXPECT_LE(h[i].get<double>(), h[i - 1].get<double>() * (1 + 1e-12));
     }
     if (factor == 1.3) {
-      // The largest R_u buys margins: the crossings nearest 0 dB / 0 deg on
-      // each side (measured -5.17 / +16.6 dB, -44.8 / +46.9 deg).
-      const auto& re = by.at({"reoptimized", 3e-4});
+      // The issue's robustness target for the largest R_u (the fictitious
+      // input noise G_u R_u G_u^T after [N] eq 26): margins of at least
+      // -5/+12 dB and +/-45 deg for the 4th-order reoptimized controller, the
+      // crossings nearest 0 dB / 0 deg on each side, with J within 10% of the
+      // full-order LQG J (asserted above). Measured at R_u = 4e-4: -5.22 /
+      // +16.5 dB, -45.6 / +47.4 deg, J +9.6% (3e-4 reached only -44.8 deg).
+      const double ru_max = *std::max_element(job.Ru.begin(), job.Ru.end());
+      const auto& re = by.at({"reoptimized", ru_max});
       double gm_neg = -1e9, gm_pos = 1e9, pm_neg = -1e9, pm_pos = 1e9;
       for (const auto& g : re["gain_margins_db"]) {
         const double v = g["value"];
@@ -318,10 +324,17 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
         if (v < 0) pm_neg = std::max(pm_neg, v);
         else pm_pos = std::min(pm_pos, v);
       }
+      // Both sides cross (the plant is open-loop unstable at the design q,
+      // [N] Tables I-II): a missing crossing must not pass as an infinite margin.
+      ASSERT_GT(gm_neg, -1e9);
+      ASSERT_LT(gm_pos, 1e9);
+      ASSERT_GT(pm_neg, -1e9);
+      ASSERT_LT(pm_pos, 1e9);
       EXPECT_LE(gm_neg, -5.0);
       EXPECT_GE(gm_pos, 12.0);
-      EXPECT_LE(pm_neg, -44.0);
+      EXPECT_LE(pm_neg, -45.0);
       EXPECT_GE(pm_pos, 45.0);
+      EXPECT_LT(re["J"].get<double>() / by.at({"lqg", ru_max})["J"].get<double>(), 1.10);
       // R_u = 0 has far smaller margins: the adjustment does something.
       double pm0 = 1e9;
       for (const auto& g : by.at({"reoptimized", 0.0})["phase_margins_deg"]) {
