@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numeric>
 
 #include "errors.h"
@@ -283,7 +284,9 @@ ModalBasis modal_basis(const SynthesisPlant& p) {
   if (es.info() != Eigen::Success) throw NumericalError("modal_basis: the eigenvalue iteration failed");
   const Eigen::VectorXcd ev = es.eigenvalues();
   const Eigen::MatrixXcd V = es.eigenvectors();
-  // Order: by |Im| then real part, one column per real eigenvalue, two per pair.
+  const Eigen::VectorXd vnorm = V.colwise().norm().transpose();
+  // One representative per real eigenvalue and per complex pair (Im > 0),
+  // ordered by |lambda|, then by index.
   std::vector<int> idx;
   for (int i = 0; i < n; ++i) {
     if (ev(i).imag() >= 0.0) idx.push_back(i);
@@ -292,46 +295,121 @@ ModalBasis modal_basis(const SynthesisPlant& p) {
     if (std::abs(ev(a)) != std::abs(ev(b))) return std::abs(ev(a)) < std::abs(ev(b));
     return a < b;
   });
+  const int nr = static_cast<int>(idx.size());
+  auto size_of = [&](int i) { return ev(i).imag() > 0.0 ? 2 : 1; };
+  // Clusters of (nearly) parallel eigenvectors, by union-find over the
+  // representatives: 1 - |cos angle| < kParallel.
+  constexpr double kParallel = 1e-6;
+  std::vector<int> root(nr);
+  std::iota(root.begin(), root.end(), 0);
+  std::function<int(int)> find = [&](int a) { return root[a] == a ? a : root[a] = find(root[a]); };
+  for (int a = 0; a < nr; ++a) {
+    for (int b = a + 1; b < nr; ++b) {
+      const double cosine = std::abs(V.col(idx[a]).dot(V.col(idx[b]))) / (vnorm(idx[a]) * vnorm(idx[b]));
+      if (1.0 - cosine < kParallel) root[find(b)] = find(a);
+    }
+  }
   ModalBasis mb;
   mb.T.resize(n, n);
   int c = 0;
-  // Structural share of each eigenvalue by its participation factors
-  // |w_ik v_ki| (left and right eigenvectors; scaling-invariant), summed over
-  // the displacement and velocity states: the gust and lag poles drive the
-  // structure (large right-eigenvector entries there) but do not belong to it.
-  const Eigen::MatrixXcd W = V.partialPivLu().inverse();
-  auto share_of = [&](int i) {
-    if (p.kinds.empty()) return 1.0;
-    double s = 0, t = 0;
-    for (int k = 0; k < n; ++k) {
-      const double pf = std::abs(W(i, k) * V(k, i));
-      t += pf;
-      if (p.kinds[k] == StateKind::kDisplacement || p.kinds[k] == StateKind::kVelocity) s += pf;
+  std::vector<bool> done(nr, false);
+  std::vector<int> block_kind;  // 1: real, 2: complex pair, 3: cluster
+  for (int a = 0; a < nr; ++a) {
+    if (done[a]) continue;
+    std::vector<int> members;
+    for (int b = a; b < nr; ++b) {
+      if (!done[b] && find(b) == find(a)) members.push_back(b);
     }
-    return t > 0 ? s / t : 0.0;
-  };
-  for (int i : idx) {
-    const Eigen::VectorXcd v = V.col(i);
-    const double sh = share_of(i);
-    if (ev(i).imag() > 0.0) {
-      if (c + 2 > n) break;
-      mb.T.col(c) = v.real().normalized();
-      mb.T.col(c + 1) = v.imag().normalized();
-      mb.eigenvalue.push_back(ev(i));
-      mb.eigenvalue.push_back(std::conj(ev(i)));
-      mb.structural_share.push_back(sh);
-      mb.structural_share.push_back(sh);
-      c += 2;
-    } else {
-      mb.T.col(c++) = v.real().normalized();
-      mb.eigenvalue.push_back(ev(i));
-      mb.structural_share.push_back(sh);
+    mb.block_start.push_back(c);
+    if (members.size() == 1) {
+      done[a] = true;
+      const int i = idx[a];
+      if (ev(i).imag() > 0.0) {
+        mb.T.col(c) = V.col(i).real().normalized();
+        mb.T.col(c + 1) = V.col(i).imag().normalized();
+        mb.eigenvalue.push_back(ev(i));
+        mb.eigenvalue.push_back(std::conj(ev(i)));
+        block_kind.push_back(2);
+        c += 2;
+      } else {
+        mb.T.col(c++) = V.col(i).real().normalized();
+        mb.eigenvalue.push_back(ev(i));
+        block_kind.push_back(1);
+      }
+      continue;
+    }
+    // The cluster's invariant subspace: the eigenvalues in the smallest disc
+    // around the members' mean that holds them (with a margin of 4x the
+    // spread, at least 1e-6 |center|), moved to the top of the Schur form.
+    int k = 0;
+    std::complex<double> center = 0.0;
+    for (int b : members) {
+      k += size_of(idx[b]);
+      center += ev(idx[b]).imag() > 0.0 ? 2.0 * ev(idx[b]).real() : ev(idx[b]);
+    }
+    center /= static_cast<double>(k);
+    double spread = 0.0;
+    for (int b : members) spread = std::max(spread, std::abs(ev(idx[b]) - center));
+    const double radius = std::max(4.0 * spread, 1e-6 * std::abs(center));
+    for (int i = 0; i < n; ++i) {
+      if (std::abs(ev(i) - center) <= radius &&
+          std::find_if(members.begin(), members.end(), [&](int b) {
+            return idx[b] == i || (ev(idx[b]).imag() > 0.0 && ev(i) == std::conj(ev(idx[b])));
+          }) == members.end()) {
+        throw NumericalError("modal_basis: eigenvalue " + std::to_string(ev(i).real()) + " + " +
+                             std::to_string(ev(i).imag()) + "i lies in the disc of a cluster of " +
+                             std::to_string(k) + " (nearly) defective eigenvalues without belonging to it");
+      }
+    }
+    const lapack::RealSchur sch =
+        lapack::real_schur(p.F, [&](std::complex<double> z) { return std::abs(z - center) <= radius; });
+    if (sch.n_selected != k) {
+      throw NumericalError("modal_basis: the ordered Schur form isolates " + std::to_string(sch.n_selected) +
+                           " eigenvalues near " + std::to_string(center.real()) + ", the cluster has " +
+                           std::to_string(k));
+    }
+    mb.T.middleCols(c, k) = sch.U.leftCols(k);
+    for (int b : members) {
+      done[b] = true;
+      mb.eigenvalue.push_back(ev(idx[b]));
+      if (ev(idx[b]).imag() > 0.0) mb.eigenvalue.push_back(std::conj(ev(idx[b])));
+    }
+    block_kind.push_back(3);
+    c += k;
+  }
+  if (c != n) throw NumericalError("modal_basis: eigenvalue bookkeeping failed");
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(mb.T);
+  if (!lu.isInvertible()) throw NumericalError("modal_basis: the basis is singular (F defective beyond the clusters?)");
+  mb.Tinv = lu.inverse();
+  // Structural share of each block by its participation factors |w_ik v_ki|
+  // (left and right eigenvectors; scaling-invariant), summed over the
+  // displacement and velocity states: the gust and lag poles drive the
+  // structure (large right-eigenvector entries there) but do not belong to
+  // it. For a 2x2 block, v = T_b z and w^H = y^H Tinv_b from the eigenvectors
+  // of the block Tinv_b F T_b (y^H z = 1); for a cluster, the diagonal of its
+  // spectral projector T_b Tinv_b.
+  mb.structural_share.assign(n, 1.0);
+  if (!p.kinds.empty()) {
+    for (size_t bi = 0; bi < mb.block_start.size(); ++bi) {
+      const int c0 = mb.block_start[bi];
+      const int k = (bi + 1 < mb.block_start.size() ? mb.block_start[bi + 1] : n) - c0;
+      Eigen::VectorXd pf(n);
+      if (block_kind[bi] == 2) {
+        const Eigen::MatrixXd Tb = mb.T.middleCols(c0, 2), Wb = mb.Tinv.middleRows(c0, 2);
+        Eigen::EigenSolver<Eigen::MatrixXd> e2(Wb * p.F * Tb);
+        const Eigen::MatrixXcd Z = e2.eigenvectors(), Zinv = Z.inverse();
+        const Eigen::MatrixXcd v = Tb.cast<std::complex<double>>() * Z, w = Zinv * Wb.cast<std::complex<double>>();
+        for (int r = 0; r < n; ++r) pf(r) = std::abs(v(r, 0) * w(0, r));
+      } else {
+        for (int r = 0; r < n; ++r) pf(r) = std::abs(mb.T.row(r).segment(c0, k).dot(mb.Tinv.col(r).segment(c0, k)));
+      }
+      double sh = 0, total = pf.sum();
+      for (int r = 0; r < n; ++r) {
+        if (p.kinds[r] == StateKind::kDisplacement || p.kinds[r] == StateKind::kVelocity) sh += pf(r);
+      }
+      for (int j = 0; j < k; ++j) mb.structural_share[c0 + j] = total > 0 ? sh / total : 0.0;
     }
   }
-  if (c != n) throw NumericalError("modal_basis: eigenvalue bookkeeping failed (defective F?)");
-  Eigen::FullPivLU<Eigen::MatrixXd> lu(mb.T);
-  if (!lu.isInvertible()) throw NumericalError("modal_basis: F has no basis of eigenvectors (defective)");
-  mb.Tinv = lu.inverse();
   return mb;
 }
 

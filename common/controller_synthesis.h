@@ -130,16 +130,28 @@ OptimizeResult optimize_controller(const ReducedOrderProblem& problem, const Eig
                                    const JobControl* ctl = nullptr);
 
 /// A real block-diagonal (modal) basis of F: x = T z, with each real
-/// eigenvalue a 1x1 block and each complex pair a 2x2 block [[s, w], [-w, s]]
-/// (columns Re v, Im v), columns of unit norm. `frequency[i]` is |Im lambda|
-/// of the block column i belongs to and `pair_start[i]` marks the first
-/// column of a 2x2 block. [N]'s algorithm, step 2.
+/// eigenvalue a 1x1 block and each complex pair a 2x2 block (columns Re v,
+/// Im v, each of unit norm). Eigenvalues whose eigenvectors are (nearly)
+/// parallel, 1 - |v_i^H v_j| / (|v_i| |v_j|) < 1e-6, form one cluster - a
+/// (nearly) defective eigenvalue such as the double pole at -V/L of [N]'s
+/// Dryden filter (eq 28), whose eigenvectors make no basis - and the cluster
+/// gets an orthonormal basis of its invariant subspace instead: the leading
+/// Schur vectors of a real Schur form ordered to put the cluster first
+/// (DGEES, SORT = 'S'), a dense k x k block. Columns are ordered by |lambda|
+/// (a cluster at its first member). [N]'s algorithm, step 2.
+/// @throws NumericalError when the eigenvalue iteration fails, a cluster
+///         cannot be isolated in the ordered Schur form, or T is singular.
+/// Cost: O(n^3) (one eigendecomposition, one more Schur form per cluster).
 struct ModalBasis {
   Eigen::MatrixXd T, Tinv;
-  std::vector<std::complex<double>> eigenvalue;  ///< per column
-  /// Share of the eigenvalue's participation factors |w_ik v_ki| in the
-  /// displacement and velocity states (1 when the plant has no state kinds).
+  std::vector<std::complex<double>> eigenvalue;  ///< per column (a cluster's eigenvalues in its columns)
+  /// Share of the participation factors |w_ik v_ki| of the column's
+  /// eigenvalue (for a cluster: |P_kk| of its spectral projector P = T_c
+  /// Tinv_c) in the displacement and velocity states (1 when the plant has no
+  /// state kinds). Computed from T and Tinv, so invariant to the scaling of
+  /// the eigenvectors.
   std::vector<double> structural_share;
+  std::vector<int> block_start;  ///< first column of each block (1x1, 2x2 or cluster)
 };
 ModalBasis modal_basis(const SynthesisPlant& plant);
 /// The plant in the basis: T^-1 F T, T^-1 G_u, T^-1 G_w, H T, H_D T.

@@ -135,6 +135,49 @@ TEST(Synthesis, DefaultKeyStatesAreTheLowestStructuralModesAndTheirRates) {
   EXPECT_TRUE(found_gust);
 }
 
+TEST(Synthesis, ModalBasisOfADefectiveEigenvalueIsAWellConditionedBlock) {
+  // A double eigenvalue with one eigenvector (a 2x2 Jordan block, as the
+  // Dryden filter of [N] eq 28 at -V/L) next to ordinary real and complex
+  // eigenvalues, in a random orthogonal basis. The eigenvectors make no
+  // basis; the cluster gets its invariant subspace, and T^-1 F T is block
+  // diagonal with a well-conditioned T.
+  std::mt19937 gen(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(6, 6);
+  D(0, 0) = D(1, 1) = -5.0;
+  D(0, 1) = 3.0;  // the Jordan coupling
+  D.block(2, 2, 2, 2) << -0.5, 4.0, -4.0, -0.5;
+  D(4, 4) = -2.0;
+  D(5, 5) = -9.0;
+  const Eigen::MatrixXd Q = Eigen::MatrixXd::NullaryExpr(6, 6, [&] { return g(gen); }).householderQr().householderQ();
+  SynthesisPlant p = random_plant(6, 4);
+  p.F = Q * D * Q.transpose();
+  const ModalBasis b = modal_basis(p);
+  const double condT = b.T.norm() * b.Tinv.norm();
+  EXPECT_LT(condT, 1e3);
+  EXPECT_LT((b.T * b.Tinv - Eigen::MatrixXd::Identity(6, 6)).norm(), 1e3 * 6 * 1e-16 * condT);
+  const Eigen::MatrixXd Fz = b.Tinv * p.F * b.T;
+  // Blocks by |lambda|: -2 (1x1), -0.5 +- 4i (2x2), the Jordan pair at -5 (2x2 cluster), -9 (1x1).
+  ASSERT_EQ(b.block_start, (std::vector<int>{0, 1, 3, 5}));
+  const std::vector<int> ends{1, 3, 5, 6};
+  for (int blk = 0; blk < 4; ++blk) {
+    for (int r = b.block_start[blk]; r < ends[blk]; ++r) {
+      for (int c = 0; c < 6; ++c) {
+        if (c < b.block_start[blk] || c >= ends[blk]) {
+          EXPECT_LT(std::abs(Fz(r, c)), 1e-12 * p.F.norm()) << r << "," << c;
+        }
+      }
+    }
+  }
+  EXPECT_NEAR(b.eigenvalue[3].real(), -5.0, 1e-6);
+  EXPECT_NEAR(b.eigenvalue[4].real(), -5.0, 1e-6);
+  EXPECT_NEAR(std::abs(b.eigenvalue[1].imag()), 4.0, 1e-12);
+  // The cluster's block has the double eigenvalue: trace -10, determinant 25.
+  const Eigen::Matrix2d J = Fz.block(3, 3, 2, 2);
+  EXPECT_NEAR(J.trace(), -10.0, 1e-10);
+  EXPECT_NEAR(J.determinant(), 25.0, 1e-8);
+}
+
 TEST(Synthesis, GradientsAgreeWithCentralDifferencesOnTheWingPlant) {
   const SynthesisPlant phys = wing_plant(0.8);
   const ModalBasis basis = modal_basis(phys);
