@@ -98,12 +98,14 @@ const char* kSynthesizeHelp =
     "  --q2 X  weight on u^2 per rad^2 (default 1.64e8 = [N]'s 5e4 per deg^2)\n"
     "  --rw X --rv X  gust and sensor noise intensities ([N]: 1, 1)\n"
     "  --ru LIST  fictitious input-noise intensities, rad^2 s (default 0,1e-5,4e-4:\n"
-    "             from no effect to -5.2/+16.5 dB, -45.6/+47.4 deg on the Goland\n"
+    "             from no effect to -5.1/+16.5 dB, -47.3/+48.3 deg on the Goland\n"
     "             plant at 1.3 q_f; [N]'s 0, 1e-5, 1e-4 are in its own units)\n"
     "  --key-states auto|LIST  columns of the plant's modal basis ([N]'s choice:\n"
     "             the lowest-frequency structural modes and their rates)\n"
     "  --methods LIST  any of lqg,reoptimized,truncated,residualized\n"
-    "  --optimizer bfgs|cg   (bfgs)    --max-iterations N (400)\n";
+    "  --optimizer bfgs|cg   (bfgs; either is followed by Newton steps on a\n"
+    "             difference Hessian to a certified local minimum)\n"
+    "  --max-iterations N    BFGS / CG iterations at the design point (400)\n";
 
 const char* kGenerateHelp =
     "usage: ase-client generate KIND [options] -o MODEL\n"

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <numeric>
 
@@ -178,6 +179,10 @@ ReducedOrderProblem::Value ReducedOrderProblem::evaluate(const Eigen::MatrixXd& 
 
 OptimizeResult optimize_controller(const ReducedOrderProblem& prob, const Eigen::MatrixXd& B0,
                                    const Eigen::MatrixXd& C0, const OptimizeOptions& o, const JobControl* ctl) {
+  if (o.max_iterations < 1) throw InvalidInput("optimize_controller: options.max_iterations = " + std::to_string(o.max_iterations) + " < 1");
+  if (!(o.tolerance >= 0.0)) throw InvalidInput("optimize_controller: options.tolerance must be >= 0");
+  if (o.newton_max_steps < 0) throw InvalidInput("optimize_controller: options.newton_max_steps must be >= 0");
+  if (!(o.newton_tolerance > 0.0)) throw InvalidInput("optimize_controller: options.newton_tolerance must be > 0");
   const int nb = static_cast<int>(B0.size()), nc = static_cast<int>(C0.size());
   const int nv = nb + nc;
   // Scaled variables theta_i = s_i u_i, s_i = max(|theta0_i|, 1e-3 max |block|).
@@ -223,21 +228,90 @@ OptimizeResult optimize_controller(const ReducedOrderProblem& prob, const Eigen:
       Hinv.setIdentity();
       d = -g;
     }
-    // Armijo backtracking; the first trial step is capped at a unit change
-    // of the scaled variables.
+    // Line search for the strong Wolfe conditions (Nocedal & Wright, Algs.
+    // 3.5 and 3.6): phi(a) <= phi(0) + c1 a phi'(0) and |phi'(a)| <= c2
+    // |phi'(0)|, c1 = 1e-4, c2 = 0.9 (BFGS) or 0.1 (CG). A trial step that
+    // makes F_a unstable has phi = +infinity: the bracket shrinks by
+    // bisection ([N]'s step 8: back off). The curvature condition keeps
+    // s^T y > 0, so every BFGS update is taken. The first trial step is
+    // capped at a unit change of the scaled variables.
     double alpha = std::min(1.0, 1.0 / std::max(1e-300, d.cwiseAbs().maxCoeff()));
     if (it > 0 && o.method == OptimizerMethod::kBfgs) alpha = 1.0;
     const double slope = g.dot(d);
+    const double c1 = 1e-4, c2 = o.method == OptimizerMethod::kBfgs ? 0.9 : 0.1;
     Eigen::VectorXd u_new, g_new;
     double J_new = std::numeric_limits<double>::infinity();
-    int backtracks = 0;
-    for (; backtracks < 60; ++backtracks) {
-      u_new = u + alpha * d;
-      J_new = f(u_new, &g_new);
-      if (std::isfinite(J_new) && J_new <= J + 1e-4 * alpha * slope) break;
-      alpha *= 0.5;  // unstable F_a or insufficient decrease: back off
+    bool found = false;
+    {
+      struct Trial {
+        double a, phi, dphi;
+        Eigen::VectorXd g;
+      };
+      auto trial = [&](double a) {
+        Trial t{a, 0.0, 0.0, {}};
+        t.phi = f(u + a * d, &t.g);
+        t.dphi = std::isfinite(t.phi) ? t.g.dot(d) : 0.0;
+        return t;
+      };
+      auto accept = [&](const Trial& t) {
+        u_new = u + t.a * d;
+        J_new = t.phi;
+        g_new = t.g;
+        found = true;
+      };
+      auto sufficient = [&](const Trial& t) { return std::isfinite(t.phi) && t.phi <= J + c1 * t.a * slope; };
+      // zoom(lo, hi): lo satisfies sufficient decrease (or is a = 0), hi does not
+      // or has phi' of the wrong sign; bisect / interpolate until Wolfe holds.
+      auto zoom = [&](Trial lo, Trial hi) {
+        Trial best = lo;
+        for (int z = 0; z < 60; ++z) {
+          double a = 0.5 * (lo.a + hi.a);
+          if (std::isfinite(hi.phi)) {
+            // Quadratic through phi(lo), phi'(lo), phi(hi), kept inside the bracket.
+            const double da = hi.a - lo.a, denom = 2.0 * (hi.phi - lo.phi - lo.dphi * da);
+            if (denom > 0.0) {
+              const double aq = lo.a - lo.dphi * da * da / denom;
+              const double lo_b = std::min(lo.a, hi.a) + 0.1 * std::abs(da), hi_b = std::max(lo.a, hi.a) - 0.1 * std::abs(da);
+              if (aq > lo_b && aq < hi_b) a = aq;
+            }
+          }
+          const Trial t = trial(a);
+          if (!sufficient(t) || t.phi >= lo.phi) {
+            hi = t;
+          } else {
+            if (std::abs(t.dphi) <= -c2 * slope) {
+              accept(t);
+              return;
+            }
+            if (t.dphi * (hi.a - lo.a) >= 0.0) hi = lo;
+            lo = t;
+            best = t;
+          }
+          if (std::abs(hi.a - lo.a) <= 1e-12 * std::max(std::abs(lo.a), std::abs(hi.a))) break;
+        }
+        if (best.a > 0.0) accept(best);  // sufficient decrease without the curvature condition
+      };
+      Trial prev{0.0, J, slope, g};
+      for (int k = 0; k < 30 && !found; ++k) {
+        const Trial t = trial(alpha);
+        if (!sufficient(t) || (k > 0 && t.phi >= prev.phi)) {
+          zoom(prev, t);
+          break;
+        }
+        if (std::abs(t.dphi) <= -c2 * slope) {
+          accept(t);
+          break;
+        }
+        if (t.dphi >= 0.0) {
+          zoom(t, prev);
+          break;
+        }
+        prev = t;
+        alpha *= 2.0;
+      }
+      if (!found && prev.a > 0.0) accept(prev);
     }
-    if (backtracks == 60) {
+    if (!found) {
       res.stop_reason = "line search found no decrease (at a minimum to working precision)";
       res.converged = std::abs(slope) <= 1e-10 * std::max(1.0, std::abs(J));
       break;
@@ -271,6 +345,76 @@ OptimizeResult optimize_controller(const ReducedOrderProblem& prob, const Eigen:
       // Polak-Ribiere+, restarted every nv iterations.
       const double beta = std::max(0.0, g.dot(g - g_prev) / std::max(1e-300, g_prev.squaredNorm()));
       d = ((it + 1) % nv == 0) ? Eigen::VectorXd(-g) : Eigen::VectorXd(-g + beta * d);
+    }
+  }
+  if (o.newton_refinement && o.newton_max_steps > 0) {
+    // Newton refinement in the scaled variables: H from central differences
+    // of the analytic gradient, h_i = 1e-5 max(1, |u_i|) (truncation error
+    // O(h^2), rounding eps |g| / h), symmetrized.
+    const int bfgs_iterations = res.iterations;
+    res.stop_reason += "; Newton refinement: step limit";
+    res.converged = false;
+    for (int k = 0; k < o.newton_max_steps; ++k) {
+      if (ctl != nullptr) ctl->check("the Newton refinement");
+      Eigen::MatrixXd H(nv, nv);
+      bool ok = true;
+      for (int i = 0; i < nv && ok; ++i) {
+        const double h = 1e-5 * std::max(1.0, std::abs(u(i)));
+        Eigen::VectorXd up = u, um = u, gp, gm;
+        up(i) += h;
+        um(i) -= h;
+        ok = std::isfinite(f(up, &gp)) && std::isfinite(f(um, &gm));
+        if (ok) H.col(i) = (gp - gm) / (2.0 * h);
+      }
+      if (!ok) {
+        res.stop_reason = res.stop_reason.substr(0, res.stop_reason.rfind("; Newton")) +
+                          "; Newton refinement stopped: a difference step left the stabilizing set";
+        break;
+      }
+      H = 0.5 * (H + H.transpose()).eval();
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
+      const Eigen::VectorXd lambda = es.eigenvalues();
+      res.min_hessian_eigenvalue = lambda.minCoeff();
+      const double lmax = lambda.cwiseAbs().maxCoeff();
+      const Eigen::VectorXd lam = lambda.cwiseAbs().cwiseMax(std::max(1e-300, 1e-10 * lmax));
+      const Eigen::VectorXd p = -(es.eigenvectors() * (es.eigenvectors().transpose() * g).cwiseQuotient(lam));
+      const double predicted = -0.5 * g.dot(p);  // g^T |H|^-1 g / 2
+      const bool positive = lambda.minCoeff() > 0.0;
+      auto stop = [&](const std::string& why, bool converged) {
+        res.stop_reason = res.stop_reason.substr(0, res.stop_reason.rfind("; Newton")) + "; Newton refinement: " + why;
+        res.converged = converged;
+      };
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "predicted decrease %.2e |J|, min Hessian eigenvalue %.3g (scaled)",
+                    predicted / std::max(1e-300, std::abs(J)), lambda.minCoeff());
+      if (positive && predicted < o.newton_tolerance * std::abs(J)) {
+        stop(std::string("local minimum, ") + buf, true);
+        break;
+      }
+      double alpha = 1.0, J_new = std::numeric_limits<double>::infinity();
+      Eigen::VectorXd u_new, g_new;
+      int bt = 0;
+      for (; bt < 40; ++bt) {
+        u_new = u + alpha * p;
+        J_new = f(u_new, &g_new);
+        if (std::isfinite(J_new) && J_new <= J - 1e-4 * alpha * 2.0 * predicted) break;
+        alpha *= 0.5;
+      }
+      if (bt == 40) {
+        // No decrease along the Newton direction: at a minimum to working
+        // precision when H is positive definite and the predicted decrease
+        // is at the rounding level of J.
+        stop(std::string("no decrease along the Newton step, ") + buf,
+             positive && predicted < 1e3 * std::numeric_limits<double>::epsilon() * std::abs(J));
+        break;
+      }
+      u = u_new;
+      g = g_new;
+      J = J_new;
+      res.J_history.push_back(J);
+      ++res.newton_steps;
+      res.iterations = bfgs_iterations + res.newton_steps;
+      if (ctl != nullptr) ctl->report(0.99, "Newton step " + std::to_string(res.newton_steps));
     }
   }
   unpack(u, &res.B, &res.C);

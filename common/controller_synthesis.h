@@ -102,20 +102,38 @@ enum class OptimizerMethod { kBfgs, kConjugateGradient };
 
 struct OptimizeOptions {
   OptimizerMethod method = OptimizerMethod::kBfgs;
-  int max_iterations = 400;
+  int max_iterations = 400;  ///< BFGS / CG iterations (Newton steps not counted); >= 1
   /// [N]'s rule: stop when |J_k - J_{k-1}| < tolerance * J_0 for three
-  /// successive iterations (the paper used 1e-3; default stricter).
+  /// successive iterations (the paper used 1e-3; default stricter). >= 0.
   double tolerance = 1e-5;
+  /// After BFGS / CG, Newton steps on a central-difference Hessian of the
+  /// analytic gradient (eq 26; 2 n_v gradient evaluations per step, n_v =
+  /// size of B and C), eigenvalues replaced by max(|lambda|, 1e-10 max
+  /// |lambda|) so a saddle is left downhill, with backtracking that never
+  /// leaves the stabilizing set. [N]'s rule stops BFGS and CG where J still
+  /// falls slowly along a flat valley (on the Goland plant up to 1.7% of J
+  /// above the minimum, at a point that depends on rounding); the Newton
+  /// steps end at a certified local minimum.
+  bool newton_refinement = true;
+  int newton_max_steps = 30;  ///< >= 0
+  /// Newton stops (converged) when the predicted decrease g^T H^-1 g / 2 <
+  /// newton_tolerance * |J| and H is positive definite. > 0.
+  double newton_tolerance = 1e-12;
 };
 
 struct OptimizeResult {
   Eigen::MatrixXd B, C;
   double J = 0.0;
-  std::vector<double> J_history;  ///< J_0, J_1, ...
-  int iterations = 0;
-  int evaluations = 0;
+  std::vector<double> J_history;  ///< J_0, J_1, ... (BFGS / CG iterations, then Newton steps)
+  int iterations = 0;             ///< BFGS / CG iterations plus Newton steps
+  int newton_steps = 0;
+  int evaluations = 0;            ///< J + gradient evaluations (eqs 11, 20, 26), line searches and Hessians included
   bool converged = false;
+  /// Without Newton refinement: [N]'s rule met, or no descent to working
+  /// precision with a gradient below 1e-10 |J|. With it: a local minimum
+  /// (predicted decrease below newton_tolerance |J|, Hessian positive definite).
   std::string stop_reason;
+  double min_hessian_eigenvalue = 0.0;  ///< of the last Newton step's Hessian (scaled variables); 0 without
 };
 
 /// Minimizes J over (B, C) from a stabilizing start, never leaving the set
@@ -123,8 +141,11 @@ struct OptimizeResult {
 /// +infinity and the line search backs off (as [N]'s algorithm, step 8).
 /// BFGS (Nocedal & Wright, Alg. 6.1, Armijo backtracking) or Polak-Ribiere
 /// conjugate gradients with restarts, on variables scaled by their initial
-/// magnitudes. Progress and cancellation per iteration through `ctl`.
-/// @throws ase::InvalidInput when the start does not stabilize the plant.
+/// magnitudes; the line search enforces the strong Wolfe conditions. Then,
+/// by default, Newton refinement (OptimizeOptions::newton_refinement).
+/// Progress and cancellation per iteration through `ctl`.
+/// @throws ase::InvalidInput when the start does not stabilize the plant or
+///         an option is out of range (naming the field).
 OptimizeResult optimize_controller(const ReducedOrderProblem& problem, const Eigen::MatrixXd& B0,
                                    const Eigen::MatrixXd& C0, const OptimizeOptions& options = {},
                                    const JobControl* ctl = nullptr);

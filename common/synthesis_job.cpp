@@ -246,8 +246,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
       prob.initial(lqg, &B, &C);
       std::string start = "eqs 21-23 at the design point";
       OptimizeResult opt;
-      std::vector<double> history;
-      int iterations = 0;
+      int iterations = 0, evaluations = 0, steps = 0;
       bool ok = prob.evaluate(B, C).stable;
       if (!ok) {
         // [N] step 5 says: another R_u or other key states. A start that does
@@ -274,9 +273,13 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
           throw InvalidInput(ctx + ": the truncated LQG controller does not stabilize the plant even at q = " +
                              std::to_string(q0) + " Pa; choose other key states (--key-states)");
         }
+        // Each step only has to track the path of stabilizing optima: at most
+        // 60 iterations, [N]'s rule with 1e-5 J_0 (the final optimization
+        // below uses job.optimizer).
         OptimizeOptions so = job.optimizer;
         so.max_iterations = std::min(so.max_iterations, 60);
-        int steps = 0;
+        so.tolerance = std::max(so.tolerance, 1e-5);
+        so.newton_refinement = false;
         auto walk = [&](auto make_problem, double from, double to, bool geometric, const char* what) {
           double x = from;
           double dx = geometric ? std::pow(to / from, 1.0 / job.continuation_steps) : (to - from) / job.continuation_steps;
@@ -296,6 +299,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
             B = r.B;
             C = r.C;
             iterations += r.iterations;
+            evaluations += r.evaluations;
             x = xn;
             ++steps;
           }
@@ -322,10 +326,14 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
         };
       }
       opt = optimize_controller(prob, B, C, job.optimizer, ctl ? &inner : nullptr);
+      if (ctl) ctl->report(0.05 + 0.9 * (ri + 0.99) / nru, "R_u " + std::to_string(ri + 1) + "/" + std::to_string(nru) + ": reoptimized controller found");
       d["J"] = opt.J;
       d["J_lqg"] = J_lqg_cov;
       d["iterations"] = opt.iterations + iterations;
       d["optimizer_iterations_at_design_q"] = opt.iterations;
+      d["newton_steps"] = opt.newton_steps;
+      d["evaluations"] = opt.evaluations + evaluations;  // J + gradient evaluations, continuation included
+      d["continuation_steps"] = steps;                   // 0: eqs 21-23 stabilized at the design point
       d["J_history"] = opt.J_history;
       d["converged"] = opt.converged;
       d["stop_reason"] = opt.stop_reason;

@@ -27,11 +27,12 @@ struct SynthesizeJob {
   double Q1 = 1e-4;
   double Q2 = 5e4 * (180.0 / 3.14159265358979323846) * (180.0 / 3.14159265358979323846);
   double Rw = 1.0, Rv = 1.0;
-  /// rad^2 s: no effect, little effect, and the smallest round value whose
-  /// 4th-order reoptimized controller meets the margins on the
-  /// 25-state Goland plant at 1.3 q_f (measured -5.2/+16.5 dB, -45.6/+47.4
-  /// deg, J 9.6% above LQG; 3e-4 reached -44.8 deg; see README). [N]'s 0,
-  /// 1e-5, 1e-4 are in its own units (deg, its sensor).
+  /// rad^2 s: no effect, little effect, and margins of at least -5/+12 dB
+  /// and +/-45 deg for the 4th-order reoptimized controller on the 25-state
+  /// Goland plant at 1.3 q_f (measured -5.11/+16.5 dB, -47.3/+48.3 deg, J
+  /// 9.44% above LQG; 3e-4 gives -5.07 dB, -46.7 deg, +9.0%: less slack on
+  /// the tightest figure, the -5 dB; see README). [N]'s 0, 1e-5, 1e-4 are in
+  /// its own units (deg, its sensor).
   std::vector<double> Ru{0.0, 1e-5, 4e-4};
   std::vector<int> key_states;              ///< columns of the modal basis; empty = [N]'s choice
   std::vector<std::string> methods{"lqg", "reoptimized", "truncated", "residualized"};

@@ -245,6 +245,58 @@ TEST(Synthesis, OptimizerDecreasesJMonotonicallyAndStaysStable) {
   }
 }
 
+TEST(Synthesis, BfgsAndConjugateGradientsEndAtTheSameLocalMinimumOnTheWingPlant) {
+  // The 25-state plant at 1.3 q_f with R_u = 1e-5, where eqs 21-23
+  // stabilize: from the same start both methods, each followed by the
+  // Newton refinement, end at one certified local minimum (gradient of
+  // eq 26 zero to the refinement's tolerance, Hessian positive definite),
+  // with the same J. Without the refinement [N]'s rule (1e-5 J_0) stops
+  // BFGS 0.14% above it.
+  double qf = 0.0;
+  const SynthesisPlant phys = wing_plant(1.3, &qf);
+  const ModalBasis basis = modal_basis(phys);
+  const SynthesisPlant p = transform(phys, basis);
+  const SynthesisWeights w = wing_weights();
+  const Eigen::MatrixXd Ru = Eigen::MatrixXd::Constant(1, 1, 1e-5);
+  const ReducedOrderProblem prob(p, w, Ru, default_key_states(basis, 4));
+  Eigen::MatrixXd B, C;
+  prob.initial(design_lqg(p, w, Ru), &B, &C);
+  ASSERT_TRUE(prob.evaluate(B, C).stable);
+  std::vector<OptimizeResult> r;
+  for (OptimizerMethod m : {OptimizerMethod::kBfgs, OptimizerMethod::kConjugateGradient}) {
+    OptimizeOptions o;
+    o.method = m;
+    r.push_back(optimize_controller(prob, B, C, o));
+    EXPECT_TRUE(r.back().converged) << r.back().stop_reason;
+    EXPECT_GT(r.back().min_hessian_eigenvalue, 0.0);
+    EXPECT_GT(r.back().newton_steps, 0);
+  }
+  EXPECT_NEAR(r[0].J, r[1].J, 1e-9 * r[0].J);
+  // The same controller, compared by its transfer function (B and C are
+  // unique here: A is tied to them by eq 24).
+  EXPECT_LT((r[0].B - r[1].B).norm(), 1e-4 * r[0].B.norm());
+  EXPECT_LT((r[0].C - r[1].C).norm(), 1e-4 * r[0].C.norm());
+  OptimizeOptions plain;
+  plain.newton_refinement = false;
+  const OptimizeResult r0 = optimize_controller(prob, B, C, plain);
+  EXPECT_GE(r0.J, r[0].J * (1 - 1e-12));
+}
+
+TEST(Synthesis, OptimizerRejectsBadOptions) {
+  const SynthesisPlant p = random_plant(5, 3);
+  const SynthesisWeights w = unit_weights();
+  const Eigen::MatrixXd Ru = Eigen::MatrixXd::Zero(1, 1);
+  const ReducedOrderProblem prob(p, w, Ru, {0, 1});
+  Eigen::MatrixXd B, C;
+  prob.initial(design_lqg(p, w, Ru), &B, &C);
+  OptimizeOptions o;
+  o.max_iterations = 0;
+  EXPECT_THAT(error_of([&] { optimize_controller(prob, B, C, o); }), HasSubstr("max_iterations"));
+  o = OptimizeOptions{};
+  o.newton_tolerance = 0.0;
+  EXPECT_THAT(error_of([&] { optimize_controller(prob, B, C, o); }), HasSubstr("newton_tolerance"));
+}
+
 TEST(Synthesis, LoopMarginsOfAKnownLoop) {
   // P = 1 / (s + 1)^3 with the static controller u = -2 y: L = 2 / (s + 1)^3.
   // Phase crossover at omega = sqrt(3), |L| = 1/4: gain margin 20 log10 4 =
@@ -334,10 +386,11 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       ASSERT_TRUE(re["closed_loop_stable"].get<bool>()) << factor << " " << ru;
       const double ratio = re["J"].get<double>() / lqg["J"].get<double>();
       EXPECT_GE(ratio, 1.0 - 1e-9);
-      // Within 10% at 1.3 q_f for all three; at 1.44 for the two smaller R_u.
-      if (factor == 1.3 || ru < 1e-4) {
-        EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
-      }
+      // Within 10% at every R_u, at 1.3 and at 1.44 q_f (measured at most
+      // +9.44% and +8.75%, at R_u = 4e-4).
+      EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
+      // The optimizer ends at a certified local minimum (Newton refinement).
+      EXPECT_TRUE(re["converged"].get<bool>()) << re["stop_reason"];
       for (const char* cmp : {"truncated", "residualized"}) {
         const auto& c = by.at({cmp, ru});
         if (c.value("closed_loop_stable", false) && !c["J"].is_null()) {
@@ -352,8 +405,8 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       // input noise G_u R_u G_u^T after [N] eq 26): margins of at least
       // -5/+12 dB and +/-45 deg for the 4th-order reoptimized controller, the
       // crossings nearest 0 dB / 0 deg on each side, with J within 10% of the
-      // full-order LQG J (asserted above). Measured at R_u = 4e-4: -5.22 /
-      // +16.5 dB, -45.6 / +47.4 deg, J +9.6% (3e-4 reached only -44.8 deg).
+      // full-order LQG J (asserted above). Measured at R_u = 4e-4: -5.11 /
+      // +16.5 dB, -47.3 / +48.3 deg, J +9.44%.
       const double ru_max = *std::max_element(job.Ru.begin(), job.Ru.end());
       const auto& re = by.at({"reoptimized", ru_max});
       double gm_neg = -1e9, gm_pos = 1e9, pm_neg = -1e9, pm_pos = 1e9;
