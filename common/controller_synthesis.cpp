@@ -351,7 +351,19 @@ OptimizeResult optimize_controller(const ReducedOrderProblem& prob, const Eigen:
     // Newton refinement in the scaled variables: H from central differences
     // of the analytic gradient, h_i = 1e-5 max(1, |u_i|) (truncation error
     // O(h^2), rounding eps |g| / h), symmetrized.
+    // The variables are rescaled by the magnitudes reached (the same rule as
+    // at the start): the minimum may lie far from the start, and a difference
+    // Hessian in badly scaled variables is inaccurate in its flat directions.
     const int bfgs_iterations = res.iterations;
+    {
+      const Eigen::VectorXd theta = s.cwiseProduct(u);
+      const double tb = std::max(1e-300, theta.head(nb).cwiseAbs().maxCoeff()),
+                   tc = std::max(1e-300, theta.tail(nc).cwiseAbs().maxCoeff());
+      const Eigen::VectorXd s_old = s;
+      for (int i = 0; i < nv; ++i) s(i) = std::max(std::abs(theta(i)), 1e-3 * (i < nb ? tb : tc));
+      u = theta.cwiseQuotient(s);
+      g = g.cwiseQuotient(s_old).cwiseProduct(s);
+    }
     res.stop_reason += "; Newton refinement: step limit";
     res.converged = false;
     for (int k = 0; k < o.newton_max_steps; ++k) {
@@ -387,6 +399,8 @@ OptimizeResult optimize_controller(const ReducedOrderProblem& prob, const Eigen:
       char buf[160];
       std::snprintf(buf, sizeof buf, "predicted decrease %.2e |J|, min Hessian eigenvalue %.3g (scaled)",
                     predicted / std::max(1e-300, std::abs(J)), lambda.minCoeff());
+      res.stop_reason = res.stop_reason.substr(0, res.stop_reason.rfind("; Newton")) +
+                        "; Newton refinement: step limit (last step: " + buf + ")";
       if (positive && predicted < o.newton_tolerance * std::abs(J)) {
         stop(std::string("local minimum, ") + buf, true);
         break;
@@ -525,6 +539,21 @@ ModalBasis modal_basis(const SynthesisPlant& p) {
   Eigen::FullPivLU<Eigen::MatrixXd> lu(mb.T);
   if (!lu.isInvertible()) throw NumericalError("modal_basis: the basis is singular (F defective beyond the clusters?)");
   mb.Tinv = lu.inverse();
+  // Input-output balancing of the modal coordinates: each block's columns
+  // times sigma_b = 2^round(log2(sqrt(||Tinv_b [G_u G_w]||_F / ||[H; H_D]
+  // T_b||_F))), its rows of Tinv divided by it (powers of 2: exact).
+  const int nb_blocks = static_cast<int>(mb.block_start.size());
+  Eigen::MatrixXd G(n, p.Gu.cols() + p.Gw.cols()), Y(p.H.rows() + p.HD.rows(), n);
+  G << p.Gu, p.Gw;
+  Y << p.H, p.HD;
+  for (int bi = 0; bi < nb_blocks; ++bi) {
+    const int c0 = mb.block_start[bi], k = (bi + 1 < nb_blocks ? mb.block_start[bi + 1] : n) - c0;
+    const double in = (mb.Tinv.middleRows(c0, k) * G).norm(), out = (Y * mb.T.middleCols(c0, k)).norm();
+    if (!(in > 0.0) || !(out > 0.0) || !std::isfinite(in / out)) continue;
+    const double sigma = std::exp2(std::round(0.5 * std::log2(in / out)));
+    mb.T.middleCols(c0, k) *= sigma;
+    mb.Tinv.middleRows(c0, k) /= sigma;
+  }
   // Structural share of each block by its participation factors |w_ik v_ki|
   // (left and right eigenvectors; scaling-invariant), summed over the
   // displacement and velocity states: the gust and lag poles drive the

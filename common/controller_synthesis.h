@@ -114,11 +114,14 @@ struct OptimizeOptions {
   /// falls slowly along a flat valley (on the Goland plant up to 1.7% of J
   /// above the minimum, at a point that depends on rounding); the Newton
   /// steps end at a certified local minimum.
+  /// The variables are rescaled by the magnitudes BFGS / CG reached first.
+  /// Near a minimum that is flat to fourth order along one direction (seen
+  /// on the Goland plant) Newton converges linearly, J by ~0.4 per step.
   bool newton_refinement = true;
-  int newton_max_steps = 30;  ///< >= 0
+  int newton_max_steps = 50;  ///< >= 0
   /// Newton stops (converged) when the predicted decrease g^T H^-1 g / 2 <
   /// newton_tolerance * |J| and H is positive definite. > 0.
-  double newton_tolerance = 1e-12;
+  double newton_tolerance = 1e-9;
 };
 
 struct OptimizeResult {
@@ -152,14 +155,20 @@ OptimizeResult optimize_controller(const ReducedOrderProblem& problem, const Eig
 
 /// A real block-diagonal (modal) basis of F: x = T z, with each real
 /// eigenvalue a 1x1 block and each complex pair a 2x2 block (columns Re v,
-/// Im v, each of unit norm). Eigenvalues whose eigenvectors are (nearly)
+/// Im v, each of unit norm before the balancing below). Eigenvalues whose eigenvectors are (nearly)
 /// parallel, 1 - |v_i^H v_j| / (|v_i| |v_j|) < 1e-6, form one cluster - a
 /// (nearly) defective eigenvalue such as the double pole at -V/L of [N]'s
 /// Dryden filter (eq 28), whose eigenvectors make no basis - and the cluster
 /// gets an orthonormal basis of its invariant subspace instead: the leading
 /// Schur vectors of a real Schur form ordered to put the cluster first
 /// (DGEES, SORT = 'S'), a dense k x k block. Columns are ordered by |lambda|
-/// (a cluster at its first member). [N]'s algorithm, step 2.
+/// (a cluster at its first member). Then each block's columns are scaled by
+/// a power of 2 (exact) so that its input rows T^-1 [G_u G_w] and output
+/// columns [H; H_D] T have about equal norms: the physical states of an ASE
+/// plant differ in scale by orders of magnitude (||F||_1 ~ 4e7 on the Goland
+/// plants), and unbalanced modal coordinates made the filter Riccati
+/// equation of the 200-state plant ill-conditioned (relative residual 2e-4;
+/// balanced 5e-12). [N]'s algorithm, step 2.
 /// @throws NumericalError when the eigenvalue iteration fails, a cluster
 ///         cannot be isolated in the ordered Schur form, or T is singular.
 /// Cost: O(n^3) (one eigendecomposition, one more Schur form per cluster).

@@ -143,10 +143,11 @@ void print_table(const Case& c, const AseModel& m, const SynthesizeJob& job, con
       }
       std::string iterations = "-", start = "-";
       if (std::string(method) == "reoptimized") {
-        iterations = std::to_string(d["iterations"].get<int>());
+        const int newton = d["newton_steps"];
+        iterations = std::to_string(d["iterations"].get<int>() - newton) + " + " + std::to_string(newton);
         const int steps = d["continuation_steps"];
         start = steps == 0 ? "eqs 21-23" : "continuation, " + std::to_string(steps) + " steps";
-        if (!d["converged"].get<bool>()) start += "; stop: " + d["stop_reason"].get<std::string>();
+        if (!d["converged"].get<bool>()) start += "; not converged: " + d["stop_reason"].get<std::string>();
       }
       std::printf(" %s | %s | %.3f | %.3f | %.1f | %.1f | %s | %s | %s | %s | %s |\n", sci(J).c_str(),
                   std::string(method) == "lqg" ? "-" : fmt("%+.2f%%", 100.0 * (J / J_lqg - 1.0)).c_str(),
@@ -168,12 +169,13 @@ int main() {
               defaults.order, defaults.Q1, defaults.Q2, defaults.Rw, defaults.Rv);
   for (size_t i = 0; i < defaults.Ru.size(); ++i) std::printf("%s%g", i ? ", " : "", defaults.Ru[i]);
   std::printf("} rad^2 s, BFGS. Margins: the crossings nearest 0 dB / 0 deg on each side of the loop broken at the "
-              "actuator command. Iterations: optimizer iterations in all, continuation included.\n");
+              "actuator command. Iterations: BFGS iterations in all (continuation included) + Newton steps at the "
+              "design point.\n");
   struct Comparison {
     int plant_order;
     double ru, J_lqg;
     double J[2];
-    int iterations[2], evaluations[2];
+    int iterations[2], newton[2], evaluations[2];
     bool converged[2];
   };
   std::vector<Comparison> comparisons;
@@ -190,12 +192,14 @@ int main() {
     cg.optimizer.method = OptimizerMethod::kConjugateGradient;
     const Run rc = run(m, cg);
     for (double ru : job.Ru) {
-      Comparison k{bfgs.result["plant_order"].get<int>(), ru, (*find_design(bfgs.result, "lqg", ru))["J"].get<double>(), {}, {}, {}, {}};
+      Comparison k{bfgs.result["plant_order"].get<int>(), ru, (*find_design(bfgs.result, "lqg", ru))["J"].get<double>(),
+                   {}, {}, {}, {}, {}};
       int i = 0;
       for (const Run* rr : {&bfgs, &rc}) {
         const nlohmann::json& d = *find_design(rr->result, "reoptimized", ru);
         k.J[i] = d["J"];
-        k.iterations[i] = d["iterations"];
+        k.newton[i] = d["newton_steps"];
+        k.iterations[i] = d["iterations"].get<int>() - k.newton[i];
         k.evaluations[i] = d["evaluations"];
         k.converged[i] = d["converged"];
         ++i;
@@ -204,16 +208,17 @@ int main() {
     }
   }
   std::printf("\nBFGS against Polak-Ribiere conjugate gradients (the reoptimized 4th-order controller at 1.3 q_f; "
-              "iterations and J + gradient evaluations in all, continuation included; stop by [N]'s rule, "
-              "|J_k - J_k-1| < %g J_0 three times):\n\n",
-              defaults.optimizer.tolerance);
-  std::printf("| plant | R_u (rad^2 s) | BFGS J / J_LQG - 1 | BFGS iterations / evaluations | CG J / J_LQG - 1 | "
-              "CG iterations / evaluations |\n|---|---|---:|---:|---:|---:|\n");
+              "iterations in all, continuation included, + Newton steps; J + gradient evaluations in all, Newton's "
+              "difference Hessians included; BFGS / CG stop by [N]'s rule, |J_k - J_k-1| < %g J_0 three times, "
+              "then Newton to a local minimum, at most %d steps):\n\n",
+              defaults.optimizer.tolerance, defaults.optimizer.newton_max_steps);
+  std::printf("| plant | R_u (rad^2 s) | BFGS J / J_LQG - 1 | BFGS iterations + Newton / evaluations | "
+              "CG J / J_LQG - 1 | CG iterations + Newton / evaluations |\n|---|---|---:|---:|---:|---:|\n");
   for (const Comparison& k : comparisons) {
     std::printf("| %d states | %g |", k.plant_order, k.ru);
     for (int i = 0; i < 2; ++i) {
-      std::printf(" %+.2f%%%s | %d / %d |", 100.0 * (k.J[i] / k.J_lqg - 1.0), k.converged[i] ? "" : " (not converged)",
-                  k.iterations[i], k.evaluations[i]);
+      std::printf(" %+.2f%%%s | %d + %d / %d |", 100.0 * (k.J[i] / k.J_lqg - 1.0),
+                  k.converged[i] ? "" : " (not converged)", k.iterations[i], k.newton[i], k.evaluations[i]);
     }
     std::printf("\n");
   }
