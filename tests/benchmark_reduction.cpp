@@ -1,7 +1,8 @@
 // Google Benchmark program for the dense Gramian / balanced-truncation path.
 //
-//   build/tests/ase_benchmark                        # everything (about 2 minutes on 2 cores)
+//   build/tests/ase_benchmark                        # everything (about 4 minutes on 2 cores)
 //   build/tests/ase_benchmark --benchmark_filter=BM_BalancedTruncation
+//   build/tests/ase_benchmark --benchmark_filter=Synthe   # controller synthesis, ~1.5 min
 //
 // What is measured (all times are wall-clock per call; the model is built
 // once per size, outside the timed loop):
@@ -57,7 +58,9 @@
 
 #include <Eigen/Dense>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <random>
@@ -414,26 +417,40 @@ int main(int argc, char** argv) {
         ->UseRealTime();
   }
 
-  // Controller synthesis ([N]): one cost + gradient evaluation (two Lyapunov
-  // solves of order N_s + M on one Schur form, eqs 11, 20, 26) - the cost of
-  // one optimizer iteration's function call - for plants of order 25
-  // (5 modes, 2 lags), 65 (10 modes, 4 lags) and 200 (39 modes, 3 lags);
-  // and a whole synthesize job (R_u = 0: LQG, continuation, BFGS to
-  // convergence, comparisons, analysis) for 25 and 65.
+  // Controller synthesis ([N]) for nasa-form Goland plants of order 25
+  // (5 modes, 2 lags), 65 (10 modes, 4 lags: [N]'s larger plant) and 200
+  // (39 modes, 3 lags, 39 beam elements), V = 160 m/s, order-4 controller:
+  //   BM_SynthesisCostAndGradient/N  one J + gradient evaluation (two
+  //       Lyapunov solves of order N + 4 on one Schur form, eqs 11, 20, 26),
+  //       the unit of an optimizer iteration's cost, at q = 8000 Pa;
+  //   BM_SynthesisReoptimize/N/ru:R  the reoptimized controller of
+  //       run_synthesize_job at 1.3 q_f for one R_u of the job's default list
+  //       (methods = reoptimized): the reported time is the time to
+  //       convergence, from the job's "open-loop flutter located" progress
+  //       report to its "reoptimized controller found" report (full-order
+  //       LQG, the continuation when eqs 21-23 do not stabilize, BFGS at the
+  //       design point, Newton refinement; the flutter analysis before and
+  //       the closed-loop analysis after are excluded). Counters: BFGS
+  //       iterations in all (continuation included), Newton steps, J +
+  //       gradient evaluations, ms per optimizer iteration (BFGS iterations
+  //       and Newton steps) and per evaluation, J / J_LQG, converged.
   struct PlantSize {
     int modes, lags;
+  };
+  auto synthesis_model = [](PlantSize ps) {
+    ase::WingParameters p = ase::wing_preset("goland");
+    p.form = ase::AseForm::kNasa;
+    p.modes = ps.modes;
+    p.lags = ps.lags;
+    p.velocity = 160;
+    p.elements = std::max(20, ps.modes);
+    return ase::generate_wing(p).model;
   };
   for (PlantSize ps : {PlantSize{5, 2}, PlantSize{10, 4}, PlantSize{39, 3}}) {
     const int ns = ps.modes * (2 + ps.lags) + 5;
     benchmark::RegisterBenchmark(("BM_SynthesisCostAndGradient/" + std::to_string(ns)).c_str(),
-                                 [ps](benchmark::State& st) {
-                                   ase::WingParameters p = ase::wing_preset("goland");
-                                   p.form = ase::AseForm::kNasa;
-                                   p.modes = ps.modes;
-                                   p.lags = ps.lags;
-                                   p.velocity = 160;
-                                   p.elements = std::max(20, ps.modes);
-                                   const ase::AseModel m = ase::generate_wing(p).model;
+                                 [ps, synthesis_model](benchmark::State& st) {
+                                   const ase::AseModel m = synthesis_model(ps);
                                    const ase::SynthesisPlant phys = ase::plant_from_state_space(
                                        ase::assemble(m, ase::FlightCondition{160, 8000}), 1);
                                    const ase::ModalBasis b = ase::modal_basis(phys);
@@ -451,28 +468,46 @@ int main(int argc, char** argv) {
                                  })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
-    if (ns > 100) continue;
-    benchmark::RegisterBenchmark(("BM_SynthesizeJob/" + std::to_string(ns)).c_str(),
-                                 [ps](benchmark::State& st) {
-                                   ase::WingParameters p = ase::wing_preset("goland");
-                                   p.form = ase::AseForm::kNasa;
-                                   p.modes = ps.modes;
-                                   p.lags = ps.lags;
-                                   p.velocity = 160;
-                                   const ase::AseModel m = ase::generate_wing(p).model;
-                                   ase::SynthesizeJob job;
-                                   job.Ru = {0.0};
-                                   job.methods = {"lqg", "reoptimized"};
-                                   int iters = 0;
-                                   for (auto _ : st) {
-                                     const nlohmann::json r = ase::run_synthesize_job(m, job, nullptr);
-                                     for (const auto& d : r["designs"]) iters = std::max(iters, d["iterations"].get<int>());
-                                   }
-                                   st.counters["optimizer_iterations"] = iters;
-                                 })
-        ->Unit(benchmark::kMillisecond)
-        ->UseRealTime()
-        ->Iterations(1);
+    for (double ru : ase::SynthesizeJob{}.Ru) {
+      char name[96];
+      std::snprintf(name, sizeof name, "BM_SynthesisReoptimize/%d/ru:%g", ns, ru);
+      benchmark::RegisterBenchmark(
+          name,
+          [ps, ru, synthesis_model](benchmark::State& st) {
+            const ase::AseModel m = synthesis_model(ps);
+            ase::SynthesizeJob job;
+            job.Ru = {ru};
+            job.methods = {"reoptimized"};
+            using Clock = std::chrono::steady_clock;
+            Clock::time_point t_start, t_found;
+            ase::JobControl ctl;
+            ctl.progress = [&](double, const std::string& stage) {
+              if (stage.find("open-loop flutter located") != std::string::npos) t_start = Clock::now();
+              if (stage.find("reoptimized controller found") != std::string::npos) t_found = Clock::now();
+            };
+            nlohmann::json d;
+            double seconds = 0.0;
+            for (auto _ : st) {
+              const nlohmann::json r = ase::run_synthesize_job(m, job, &ctl);
+              d = r["designs"][0];
+              seconds = std::chrono::duration<double>(t_found - t_start).count();
+              st.SetIterationTime(seconds);
+            }
+            const int newton = d["newton_steps"], iterations = d["iterations"].get<int>() - newton;
+            const int evaluations = d["evaluations"];
+            st.counters["bfgs_iterations"] = iterations;
+            st.counters["newton_steps"] = newton;
+            st.counters["evaluations"] = evaluations;
+            st.counters["ms_per_iteration"] = 1e3 * seconds / std::max(1, iterations + newton);
+            st.counters["ms_per_evaluation"] = 1e3 * seconds / std::max(1, evaluations);
+            st.counters["J_over_J_lqg"] = d["J"].get<double>() / d["J_lqg"].get<double>();
+            st.counters["converged"] = d["converged"].get<bool>() ? 1 : 0;
+            st.counters["continuation_steps"] = d["continuation_steps"];
+          })
+          ->Unit(benchmark::kMillisecond)
+          ->UseManualTime()
+          ->Iterations(1);
+    }
   }
 
   benchmark::Initialize(&argc, argv);
