@@ -3,6 +3,8 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <numeric>
 
 #include "errors.h"
@@ -177,6 +179,10 @@ ReducedOrderProblem::Value ReducedOrderProblem::evaluate(const Eigen::MatrixXd& 
 
 OptimizeResult optimize_controller(const ReducedOrderProblem& prob, const Eigen::MatrixXd& B0,
                                    const Eigen::MatrixXd& C0, const OptimizeOptions& o, const JobControl* ctl) {
+  if (o.max_iterations < 1) throw InvalidInput("optimize_controller: options.max_iterations = " + std::to_string(o.max_iterations) + " < 1");
+  if (!(o.tolerance >= 0.0)) throw InvalidInput("optimize_controller: options.tolerance must be >= 0");
+  if (o.newton_max_steps < 0) throw InvalidInput("optimize_controller: options.newton_max_steps must be >= 0");
+  if (!(o.newton_tolerance > 0.0)) throw InvalidInput("optimize_controller: options.newton_tolerance must be > 0");
   const int nb = static_cast<int>(B0.size()), nc = static_cast<int>(C0.size());
   const int nv = nb + nc;
   // Scaled variables theta_i = s_i u_i, s_i = max(|theta0_i|, 1e-3 max |block|).
@@ -222,21 +228,90 @@ OptimizeResult optimize_controller(const ReducedOrderProblem& prob, const Eigen:
       Hinv.setIdentity();
       d = -g;
     }
-    // Armijo backtracking; the first trial step is capped at a unit change
-    // of the scaled variables.
+    // Line search for the strong Wolfe conditions (Nocedal & Wright, Algs.
+    // 3.5 and 3.6): phi(a) <= phi(0) + c1 a phi'(0) and |phi'(a)| <= c2
+    // |phi'(0)|, c1 = 1e-4, c2 = 0.9 (BFGS) or 0.1 (CG). A trial step that
+    // makes F_a unstable has phi = +infinity: the bracket shrinks by
+    // bisection ([N]'s step 8: back off). The curvature condition keeps
+    // s^T y > 0, so every BFGS update is taken. The first trial step is
+    // capped at a unit change of the scaled variables.
     double alpha = std::min(1.0, 1.0 / std::max(1e-300, d.cwiseAbs().maxCoeff()));
     if (it > 0 && o.method == OptimizerMethod::kBfgs) alpha = 1.0;
     const double slope = g.dot(d);
+    const double c1 = 1e-4, c2 = o.method == OptimizerMethod::kBfgs ? 0.9 : 0.1;
     Eigen::VectorXd u_new, g_new;
     double J_new = std::numeric_limits<double>::infinity();
-    int backtracks = 0;
-    for (; backtracks < 60; ++backtracks) {
-      u_new = u + alpha * d;
-      J_new = f(u_new, &g_new);
-      if (std::isfinite(J_new) && J_new <= J + 1e-4 * alpha * slope) break;
-      alpha *= 0.5;  // unstable F_a or insufficient decrease: back off
+    bool found = false;
+    {
+      struct Trial {
+        double a, phi, dphi;
+        Eigen::VectorXd g;
+      };
+      auto trial = [&](double a) {
+        Trial t{a, 0.0, 0.0, {}};
+        t.phi = f(u + a * d, &t.g);
+        t.dphi = std::isfinite(t.phi) ? t.g.dot(d) : 0.0;
+        return t;
+      };
+      auto accept = [&](const Trial& t) {
+        u_new = u + t.a * d;
+        J_new = t.phi;
+        g_new = t.g;
+        found = true;
+      };
+      auto sufficient = [&](const Trial& t) { return std::isfinite(t.phi) && t.phi <= J + c1 * t.a * slope; };
+      // zoom(lo, hi): lo satisfies sufficient decrease (or is a = 0), hi does not
+      // or has phi' of the wrong sign; bisect / interpolate until Wolfe holds.
+      auto zoom = [&](Trial lo, Trial hi) {
+        Trial best = lo;
+        for (int z = 0; z < 60; ++z) {
+          double a = 0.5 * (lo.a + hi.a);
+          if (std::isfinite(hi.phi)) {
+            // Quadratic through phi(lo), phi'(lo), phi(hi), kept inside the bracket.
+            const double da = hi.a - lo.a, denom = 2.0 * (hi.phi - lo.phi - lo.dphi * da);
+            if (denom > 0.0) {
+              const double aq = lo.a - lo.dphi * da * da / denom;
+              const double lo_b = std::min(lo.a, hi.a) + 0.1 * std::abs(da), hi_b = std::max(lo.a, hi.a) - 0.1 * std::abs(da);
+              if (aq > lo_b && aq < hi_b) a = aq;
+            }
+          }
+          const Trial t = trial(a);
+          if (!sufficient(t) || t.phi >= lo.phi) {
+            hi = t;
+          } else {
+            if (std::abs(t.dphi) <= -c2 * slope) {
+              accept(t);
+              return;
+            }
+            if (t.dphi * (hi.a - lo.a) >= 0.0) hi = lo;
+            lo = t;
+            best = t;
+          }
+          if (std::abs(hi.a - lo.a) <= 1e-12 * std::max(std::abs(lo.a), std::abs(hi.a))) break;
+        }
+        if (best.a > 0.0) accept(best);  // sufficient decrease without the curvature condition
+      };
+      Trial prev{0.0, J, slope, g};
+      for (int k = 0; k < 30 && !found; ++k) {
+        const Trial t = trial(alpha);
+        if (!sufficient(t) || (k > 0 && t.phi >= prev.phi)) {
+          zoom(prev, t);
+          break;
+        }
+        if (std::abs(t.dphi) <= -c2 * slope) {
+          accept(t);
+          break;
+        }
+        if (t.dphi >= 0.0) {
+          zoom(t, prev);
+          break;
+        }
+        prev = t;
+        alpha *= 2.0;
+      }
+      if (!found && prev.a > 0.0) accept(prev);
     }
-    if (backtracks == 60) {
+    if (!found) {
       res.stop_reason = "line search found no decrease (at a minimum to working precision)";
       res.converged = std::abs(slope) <= 1e-10 * std::max(1.0, std::abs(J));
       break;
@@ -272,6 +347,90 @@ OptimizeResult optimize_controller(const ReducedOrderProblem& prob, const Eigen:
       d = ((it + 1) % nv == 0) ? Eigen::VectorXd(-g) : Eigen::VectorXd(-g + beta * d);
     }
   }
+  if (o.newton_refinement && o.newton_max_steps > 0) {
+    // Newton refinement in the scaled variables: H from central differences
+    // of the analytic gradient, h_i = 1e-5 max(1, |u_i|) (truncation error
+    // O(h^2), rounding eps |g| / h), symmetrized.
+    // The variables are rescaled by the magnitudes reached (the same rule as
+    // at the start): the minimum may lie far from the start, and a difference
+    // Hessian in badly scaled variables is inaccurate in its flat directions.
+    const int bfgs_iterations = res.iterations;
+    {
+      const Eigen::VectorXd theta = s.cwiseProduct(u);
+      const double tb = std::max(1e-300, theta.head(nb).cwiseAbs().maxCoeff()),
+                   tc = std::max(1e-300, theta.tail(nc).cwiseAbs().maxCoeff());
+      const Eigen::VectorXd s_old = s;
+      for (int i = 0; i < nv; ++i) s(i) = std::max(std::abs(theta(i)), 1e-3 * (i < nb ? tb : tc));
+      u = theta.cwiseQuotient(s);
+      g = g.cwiseQuotient(s_old).cwiseProduct(s);
+    }
+    res.stop_reason += "; Newton refinement: step limit";
+    res.converged = false;
+    for (int k = 0; k < o.newton_max_steps; ++k) {
+      if (ctl != nullptr) ctl->check("the Newton refinement");
+      Eigen::MatrixXd H(nv, nv);
+      bool ok = true;
+      for (int i = 0; i < nv && ok; ++i) {
+        const double h = 1e-5 * std::max(1.0, std::abs(u(i)));
+        Eigen::VectorXd up = u, um = u, gp, gm;
+        up(i) += h;
+        um(i) -= h;
+        ok = std::isfinite(f(up, &gp)) && std::isfinite(f(um, &gm));
+        if (ok) H.col(i) = (gp - gm) / (2.0 * h);
+      }
+      if (!ok) {
+        res.stop_reason = res.stop_reason.substr(0, res.stop_reason.rfind("; Newton")) +
+                          "; Newton refinement stopped: a difference step left the stabilizing set";
+        break;
+      }
+      H = 0.5 * (H + H.transpose()).eval();
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
+      const Eigen::VectorXd lambda = es.eigenvalues();
+      res.min_hessian_eigenvalue = lambda.minCoeff();
+      const double lmax = lambda.cwiseAbs().maxCoeff();
+      const Eigen::VectorXd lam = lambda.cwiseAbs().cwiseMax(std::max(1e-300, 1e-10 * lmax));
+      const Eigen::VectorXd p = -(es.eigenvectors() * (es.eigenvectors().transpose() * g).cwiseQuotient(lam));
+      const double predicted = -0.5 * g.dot(p);  // g^T |H|^-1 g / 2
+      const bool positive = lambda.minCoeff() > 0.0;
+      auto stop = [&](const std::string& why, bool converged) {
+        res.stop_reason = res.stop_reason.substr(0, res.stop_reason.rfind("; Newton")) + "; Newton refinement: " + why;
+        res.converged = converged;
+      };
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "predicted decrease %.2e |J|, min Hessian eigenvalue %.3g (scaled)",
+                    predicted / std::max(1e-300, std::abs(J)), lambda.minCoeff());
+      res.stop_reason = res.stop_reason.substr(0, res.stop_reason.rfind("; Newton")) +
+                        "; Newton refinement: step limit (last step: " + buf + ")";
+      if (positive && predicted < o.newton_tolerance * std::abs(J)) {
+        stop(std::string("local minimum, ") + buf, true);
+        break;
+      }
+      double alpha = 1.0, J_new = std::numeric_limits<double>::infinity();
+      Eigen::VectorXd u_new, g_new;
+      int bt = 0;
+      for (; bt < 40; ++bt) {
+        u_new = u + alpha * p;
+        J_new = f(u_new, &g_new);
+        if (std::isfinite(J_new) && J_new <= J - 1e-4 * alpha * 2.0 * predicted) break;
+        alpha *= 0.5;
+      }
+      if (bt == 40) {
+        // No decrease along the Newton direction: at a minimum to working
+        // precision when H is positive definite and the predicted decrease
+        // is at the rounding level of J.
+        stop(std::string("no decrease along the Newton step, ") + buf,
+             positive && predicted < 1e3 * std::numeric_limits<double>::epsilon() * std::abs(J));
+        break;
+      }
+      u = u_new;
+      g = g_new;
+      J = J_new;
+      res.J_history.push_back(J);
+      ++res.newton_steps;
+      res.iterations = bfgs_iterations + res.newton_steps;
+      if (ctl != nullptr) ctl->report(0.99, "Newton step " + std::to_string(res.newton_steps));
+    }
+  }
   unpack(u, &res.B, &res.C);
   res.J = J;
   return res;
@@ -283,7 +442,9 @@ ModalBasis modal_basis(const SynthesisPlant& p) {
   if (es.info() != Eigen::Success) throw NumericalError("modal_basis: the eigenvalue iteration failed");
   const Eigen::VectorXcd ev = es.eigenvalues();
   const Eigen::MatrixXcd V = es.eigenvectors();
-  // Order: by |Im| then real part, one column per real eigenvalue, two per pair.
+  const Eigen::VectorXd vnorm = V.colwise().norm().transpose();
+  // One representative per real eigenvalue and per complex pair (Im > 0),
+  // ordered by |lambda|, then by index.
   std::vector<int> idx;
   for (int i = 0; i < n; ++i) {
     if (ev(i).imag() >= 0.0) idx.push_back(i);
@@ -292,46 +453,136 @@ ModalBasis modal_basis(const SynthesisPlant& p) {
     if (std::abs(ev(a)) != std::abs(ev(b))) return std::abs(ev(a)) < std::abs(ev(b));
     return a < b;
   });
+  const int nr = static_cast<int>(idx.size());
+  auto size_of = [&](int i) { return ev(i).imag() > 0.0 ? 2 : 1; };
+  // Clusters of (nearly) parallel eigenvectors, by union-find over the
+  // representatives: 1 - |cos angle| < kParallel.
+  constexpr double kParallel = 1e-6;
+  std::vector<int> root(nr);
+  std::iota(root.begin(), root.end(), 0);
+  std::function<int(int)> find = [&](int a) { return root[a] == a ? a : root[a] = find(root[a]); };
+  for (int a = 0; a < nr; ++a) {
+    for (int b = a + 1; b < nr; ++b) {
+      const double cosine = std::abs(V.col(idx[a]).dot(V.col(idx[b]))) / (vnorm(idx[a]) * vnorm(idx[b]));
+      if (1.0 - cosine < kParallel) root[find(b)] = find(a);
+    }
+  }
   ModalBasis mb;
   mb.T.resize(n, n);
   int c = 0;
-  // Structural share of each eigenvalue by its participation factors
-  // |w_ik v_ki| (left and right eigenvectors; scaling-invariant), summed over
-  // the displacement and velocity states: the gust and lag poles drive the
-  // structure (large right-eigenvector entries there) but do not belong to it.
-  const Eigen::MatrixXcd W = V.partialPivLu().inverse();
-  auto share_of = [&](int i) {
-    if (p.kinds.empty()) return 1.0;
-    double s = 0, t = 0;
-    for (int k = 0; k < n; ++k) {
-      const double pf = std::abs(W(i, k) * V(k, i));
-      t += pf;
-      if (p.kinds[k] == StateKind::kDisplacement || p.kinds[k] == StateKind::kVelocity) s += pf;
+  std::vector<bool> done(nr, false);
+  std::vector<int> block_kind;  // 1: real, 2: complex pair, 3: cluster
+  for (int a = 0; a < nr; ++a) {
+    if (done[a]) continue;
+    std::vector<int> members;
+    for (int b = a; b < nr; ++b) {
+      if (!done[b] && find(b) == find(a)) members.push_back(b);
     }
-    return t > 0 ? s / t : 0.0;
-  };
-  for (int i : idx) {
-    const Eigen::VectorXcd v = V.col(i);
-    const double sh = share_of(i);
-    if (ev(i).imag() > 0.0) {
-      if (c + 2 > n) break;
-      mb.T.col(c) = v.real().normalized();
-      mb.T.col(c + 1) = v.imag().normalized();
-      mb.eigenvalue.push_back(ev(i));
-      mb.eigenvalue.push_back(std::conj(ev(i)));
-      mb.structural_share.push_back(sh);
-      mb.structural_share.push_back(sh);
-      c += 2;
-    } else {
-      mb.T.col(c++) = v.real().normalized();
-      mb.eigenvalue.push_back(ev(i));
-      mb.structural_share.push_back(sh);
+    mb.block_start.push_back(c);
+    if (members.size() == 1) {
+      done[a] = true;
+      const int i = idx[a];
+      if (ev(i).imag() > 0.0) {
+        mb.T.col(c) = V.col(i).real().normalized();
+        mb.T.col(c + 1) = V.col(i).imag().normalized();
+        mb.eigenvalue.push_back(ev(i));
+        mb.eigenvalue.push_back(std::conj(ev(i)));
+        block_kind.push_back(2);
+        c += 2;
+      } else {
+        mb.T.col(c++) = V.col(i).real().normalized();
+        mb.eigenvalue.push_back(ev(i));
+        block_kind.push_back(1);
+      }
+      continue;
+    }
+    // The cluster's invariant subspace: the eigenvalues in the smallest disc
+    // around the members' mean that holds them (with a margin of 4x the
+    // spread, at least 1e-6 |center|), moved to the top of the Schur form.
+    int k = 0;
+    std::complex<double> center = 0.0;
+    for (int b : members) {
+      k += size_of(idx[b]);
+      center += ev(idx[b]).imag() > 0.0 ? 2.0 * ev(idx[b]).real() : ev(idx[b]);
+    }
+    center /= static_cast<double>(k);
+    double spread = 0.0;
+    for (int b : members) spread = std::max(spread, std::abs(ev(idx[b]) - center));
+    const double radius = std::max(4.0 * spread, 1e-6 * std::abs(center));
+    for (int i = 0; i < n; ++i) {
+      if (std::abs(ev(i) - center) <= radius &&
+          std::find_if(members.begin(), members.end(), [&](int b) {
+            return idx[b] == i || (ev(idx[b]).imag() > 0.0 && ev(i) == std::conj(ev(idx[b])));
+          }) == members.end()) {
+        throw NumericalError("modal_basis: eigenvalue " + std::to_string(ev(i).real()) + " + " +
+                             std::to_string(ev(i).imag()) + "i lies in the disc of a cluster of " +
+                             std::to_string(k) + " (nearly) defective eigenvalues without belonging to it");
+      }
+    }
+    const lapack::RealSchur sch =
+        lapack::real_schur(p.F, [&](std::complex<double> z) { return std::abs(z - center) <= radius; });
+    if (sch.n_selected != k) {
+      throw NumericalError("modal_basis: the ordered Schur form isolates " + std::to_string(sch.n_selected) +
+                           " eigenvalues near " + std::to_string(center.real()) + ", the cluster has " +
+                           std::to_string(k));
+    }
+    mb.T.middleCols(c, k) = sch.U.leftCols(k);
+    for (int b : members) {
+      done[b] = true;
+      mb.eigenvalue.push_back(ev(idx[b]));
+      if (ev(idx[b]).imag() > 0.0) mb.eigenvalue.push_back(std::conj(ev(idx[b])));
+    }
+    block_kind.push_back(3);
+    c += k;
+  }
+  if (c != n) throw NumericalError("modal_basis: eigenvalue bookkeeping failed");
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(mb.T);
+  if (!lu.isInvertible()) throw NumericalError("modal_basis: the basis is singular (F defective beyond the clusters?)");
+  mb.Tinv = lu.inverse();
+  // Input-output balancing of the modal coordinates: each block's columns
+  // times sigma_b = 2^round(log2(sqrt(||Tinv_b [G_u G_w]||_F / ||[H; H_D]
+  // T_b||_F))), its rows of Tinv divided by it (powers of 2: exact).
+  const int nb_blocks = static_cast<int>(mb.block_start.size());
+  Eigen::MatrixXd G(n, p.Gu.cols() + p.Gw.cols()), Y(p.H.rows() + p.HD.rows(), n);
+  G << p.Gu, p.Gw;
+  Y << p.H, p.HD;
+  for (int bi = 0; bi < nb_blocks; ++bi) {
+    const int c0 = mb.block_start[bi], k = (bi + 1 < nb_blocks ? mb.block_start[bi + 1] : n) - c0;
+    const double in = (mb.Tinv.middleRows(c0, k) * G).norm(), out = (Y * mb.T.middleCols(c0, k)).norm();
+    if (!(in > 0.0) || !(out > 0.0) || !std::isfinite(in / out)) continue;
+    const double sigma = std::exp2(std::round(0.5 * std::log2(in / out)));
+    mb.T.middleCols(c0, k) *= sigma;
+    mb.Tinv.middleRows(c0, k) /= sigma;
+  }
+  // Structural share of each block by its participation factors |w_ik v_ki|
+  // (left and right eigenvectors; scaling-invariant), summed over the
+  // displacement and velocity states: the gust and lag poles drive the
+  // structure (large right-eigenvector entries there) but do not belong to
+  // it. For a 2x2 block, v = T_b z and w^H = y^H Tinv_b from the eigenvectors
+  // of the block Tinv_b F T_b (y^H z = 1); for a cluster, the diagonal of its
+  // spectral projector T_b Tinv_b.
+  mb.structural_share.assign(n, 1.0);
+  if (!p.kinds.empty()) {
+    for (size_t bi = 0; bi < mb.block_start.size(); ++bi) {
+      const int c0 = mb.block_start[bi];
+      const int k = (bi + 1 < mb.block_start.size() ? mb.block_start[bi + 1] : n) - c0;
+      Eigen::VectorXd pf(n);
+      if (block_kind[bi] == 2) {
+        const Eigen::MatrixXd Tb = mb.T.middleCols(c0, 2), Wb = mb.Tinv.middleRows(c0, 2);
+        Eigen::EigenSolver<Eigen::MatrixXd> e2(Wb * p.F * Tb);
+        const Eigen::MatrixXcd Z = e2.eigenvectors(), Zinv = Z.inverse();
+        const Eigen::MatrixXcd v = Tb.cast<std::complex<double>>() * Z, w = Zinv * Wb.cast<std::complex<double>>();
+        for (int r = 0; r < n; ++r) pf(r) = std::abs(v(r, 0) * w(0, r));
+      } else {
+        for (int r = 0; r < n; ++r) pf(r) = std::abs(mb.T.row(r).segment(c0, k).dot(mb.Tinv.col(r).segment(c0, k)));
+      }
+      double sh = 0, total = pf.sum();
+      for (int r = 0; r < n; ++r) {
+        if (p.kinds[r] == StateKind::kDisplacement || p.kinds[r] == StateKind::kVelocity) sh += pf(r);
+      }
+      for (int j = 0; j < k; ++j) mb.structural_share[c0 + j] = total > 0 ? sh / total : 0.0;
     }
   }
-  if (c != n) throw NumericalError("modal_basis: eigenvalue bookkeeping failed (defective F?)");
-  Eigen::FullPivLU<Eigen::MatrixXd> lu(mb.T);
-  if (!lu.isInvertible()) throw NumericalError("modal_basis: F has no basis of eigenvectors (defective)");
-  mb.Tinv = lu.inverse();
   return mb;
 }
 

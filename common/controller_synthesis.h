@@ -102,20 +102,41 @@ enum class OptimizerMethod { kBfgs, kConjugateGradient };
 
 struct OptimizeOptions {
   OptimizerMethod method = OptimizerMethod::kBfgs;
-  int max_iterations = 400;
+  int max_iterations = 400;  ///< BFGS / CG iterations (Newton steps not counted); >= 1
   /// [N]'s rule: stop when |J_k - J_{k-1}| < tolerance * J_0 for three
-  /// successive iterations (the paper used 1e-3; default stricter).
+  /// successive iterations (the paper used 1e-3; default stricter). >= 0.
   double tolerance = 1e-5;
+  /// After BFGS / CG, Newton steps on a central-difference Hessian of the
+  /// analytic gradient (eq 26; 2 n_v gradient evaluations per step, n_v =
+  /// size of B and C), eigenvalues replaced by max(|lambda|, 1e-10 max
+  /// |lambda|) so a saddle is left downhill, with backtracking that never
+  /// leaves the stabilizing set. [N]'s rule stops BFGS and CG where J still
+  /// falls slowly along a flat valley (on the Goland plant up to 1.7% of J
+  /// above the minimum, at a point that depends on rounding); the Newton
+  /// steps end at a certified local minimum.
+  /// The variables are rescaled by the magnitudes BFGS / CG reached first.
+  /// Near a minimum that is flat to fourth order along one direction (seen
+  /// on the Goland plant) Newton converges linearly, J by ~0.4 per step.
+  bool newton_refinement = true;
+  int newton_max_steps = 50;  ///< >= 0
+  /// Newton stops (converged) when the predicted decrease g^T H^-1 g / 2 <
+  /// newton_tolerance * |J| and H is positive definite. > 0.
+  double newton_tolerance = 1e-9;
 };
 
 struct OptimizeResult {
   Eigen::MatrixXd B, C;
   double J = 0.0;
-  std::vector<double> J_history;  ///< J_0, J_1, ...
-  int iterations = 0;
-  int evaluations = 0;
+  std::vector<double> J_history;  ///< J_0, J_1, ... (BFGS / CG iterations, then Newton steps)
+  int iterations = 0;             ///< BFGS / CG iterations plus Newton steps
+  int newton_steps = 0;
+  int evaluations = 0;            ///< J + gradient evaluations (eqs 11, 20, 26), line searches and Hessians included
   bool converged = false;
+  /// Without Newton refinement: [N]'s rule met, or no descent to working
+  /// precision with a gradient below 1e-10 |J|. With it: a local minimum
+  /// (predicted decrease below newton_tolerance |J|, Hessian positive definite).
   std::string stop_reason;
+  double min_hessian_eigenvalue = 0.0;  ///< of the last Newton step's Hessian (scaled variables); 0 without
 };
 
 /// Minimizes J over (B, C) from a stabilizing start, never leaving the set
@@ -123,23 +144,44 @@ struct OptimizeResult {
 /// +infinity and the line search backs off (as [N]'s algorithm, step 8).
 /// BFGS (Nocedal & Wright, Alg. 6.1, Armijo backtracking) or Polak-Ribiere
 /// conjugate gradients with restarts, on variables scaled by their initial
-/// magnitudes. Progress and cancellation per iteration through `ctl`.
-/// @throws ase::InvalidInput when the start does not stabilize the plant.
+/// magnitudes; the line search enforces the strong Wolfe conditions. Then,
+/// by default, Newton refinement (OptimizeOptions::newton_refinement).
+/// Progress and cancellation per iteration through `ctl`.
+/// @throws ase::InvalidInput when the start does not stabilize the plant or
+///         an option is out of range (naming the field).
 OptimizeResult optimize_controller(const ReducedOrderProblem& problem, const Eigen::MatrixXd& B0,
                                    const Eigen::MatrixXd& C0, const OptimizeOptions& options = {},
                                    const JobControl* ctl = nullptr);
 
 /// A real block-diagonal (modal) basis of F: x = T z, with each real
-/// eigenvalue a 1x1 block and each complex pair a 2x2 block [[s, w], [-w, s]]
-/// (columns Re v, Im v), columns of unit norm. `frequency[i]` is |Im lambda|
-/// of the block column i belongs to and `pair_start[i]` marks the first
-/// column of a 2x2 block. [N]'s algorithm, step 2.
+/// eigenvalue a 1x1 block and each complex pair a 2x2 block (columns Re v,
+/// Im v, each of unit norm before the balancing below). Eigenvalues whose eigenvectors are (nearly)
+/// parallel, 1 - |v_i^H v_j| / (|v_i| |v_j|) < 1e-6, form one cluster - a
+/// (nearly) defective eigenvalue such as the double pole at -V/L of [N]'s
+/// Dryden filter (eq 28), whose eigenvectors make no basis - and the cluster
+/// gets an orthonormal basis of its invariant subspace instead: the leading
+/// Schur vectors of a real Schur form ordered to put the cluster first
+/// (DGEES, SORT = 'S'), a dense k x k block. Columns are ordered by |lambda|
+/// (a cluster at its first member). Then each block's columns are scaled by
+/// a power of 2 (exact) so that its input rows T^-1 [G_u G_w] and output
+/// columns [H; H_D] T have about equal norms: the physical states of an ASE
+/// plant differ in scale by orders of magnitude (||F||_1 ~ 4e7 on the Goland
+/// plants), and unbalanced modal coordinates made the filter Riccati
+/// equation of the 200-state plant ill-conditioned (relative residual 2e-4;
+/// balanced 5e-12). [N]'s algorithm, step 2.
+/// @throws NumericalError when the eigenvalue iteration fails, a cluster
+///         cannot be isolated in the ordered Schur form, or T is singular.
+/// Cost: O(n^3) (one eigendecomposition, one more Schur form per cluster).
 struct ModalBasis {
   Eigen::MatrixXd T, Tinv;
-  std::vector<std::complex<double>> eigenvalue;  ///< per column
-  /// Share of the eigenvalue's participation factors |w_ik v_ki| in the
-  /// displacement and velocity states (1 when the plant has no state kinds).
+  std::vector<std::complex<double>> eigenvalue;  ///< per column (a cluster's eigenvalues in its columns)
+  /// Share of the participation factors |w_ik v_ki| of the column's
+  /// eigenvalue (for a cluster: |P_kk| of its spectral projector P = T_c
+  /// Tinv_c) in the displacement and velocity states (1 when the plant has no
+  /// state kinds). Computed from T and Tinv, so invariant to the scaling of
+  /// the eigenvectors.
   std::vector<double> structural_share;
+  std::vector<int> block_start;  ///< first column of each block (1x1, 2x2 or cluster)
 };
 ModalBasis modal_basis(const SynthesisPlant& plant);
 /// The plant in the basis: T^-1 F T, T^-1 G_u, T^-1 G_w, H T, H_D T.

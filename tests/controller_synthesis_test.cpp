@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -134,6 +135,49 @@ TEST(Synthesis, DefaultKeyStatesAreTheLowestStructuralModesAndTheirRates) {
   EXPECT_TRUE(found_gust);
 }
 
+TEST(Synthesis, ModalBasisOfADefectiveEigenvalueIsAWellConditionedBlock) {
+  // A double eigenvalue with one eigenvector (a 2x2 Jordan block, as the
+  // Dryden filter of [N] eq 28 at -V/L) next to ordinary real and complex
+  // eigenvalues, in a random orthogonal basis. The eigenvectors make no
+  // basis; the cluster gets its invariant subspace, and T^-1 F T is block
+  // diagonal with a well-conditioned T.
+  std::mt19937 gen(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(6, 6);
+  D(0, 0) = D(1, 1) = -5.0;
+  D(0, 1) = 3.0;  // the Jordan coupling
+  D.block(2, 2, 2, 2) << -0.5, 4.0, -4.0, -0.5;
+  D(4, 4) = -2.0;
+  D(5, 5) = -9.0;
+  const Eigen::MatrixXd Q = Eigen::MatrixXd::NullaryExpr(6, 6, [&] { return g(gen); }).householderQr().householderQ();
+  SynthesisPlant p = random_plant(6, 4);
+  p.F = Q * D * Q.transpose();
+  const ModalBasis b = modal_basis(p);
+  const double condT = b.T.norm() * b.Tinv.norm();
+  EXPECT_LT(condT, 1e3);
+  EXPECT_LT((b.T * b.Tinv - Eigen::MatrixXd::Identity(6, 6)).norm(), 1e3 * 6 * 1e-16 * condT);
+  const Eigen::MatrixXd Fz = b.Tinv * p.F * b.T;
+  // Blocks by |lambda|: -2 (1x1), -0.5 +- 4i (2x2), the Jordan pair at -5 (2x2 cluster), -9 (1x1).
+  ASSERT_EQ(b.block_start, (std::vector<int>{0, 1, 3, 5}));
+  const std::vector<int> ends{1, 3, 5, 6};
+  for (int blk = 0; blk < 4; ++blk) {
+    for (int r = b.block_start[blk]; r < ends[blk]; ++r) {
+      for (int c = 0; c < 6; ++c) {
+        if (c < b.block_start[blk] || c >= ends[blk]) {
+          EXPECT_LT(std::abs(Fz(r, c)), 1e-12 * p.F.norm()) << r << "," << c;
+        }
+      }
+    }
+  }
+  EXPECT_NEAR(b.eigenvalue[3].real(), -5.0, 1e-6);
+  EXPECT_NEAR(b.eigenvalue[4].real(), -5.0, 1e-6);
+  EXPECT_NEAR(std::abs(b.eigenvalue[1].imag()), 4.0, 1e-12);
+  // The cluster's block has the double eigenvalue: trace -10, determinant 25.
+  const Eigen::Matrix2d J = Fz.block(3, 3, 2, 2);
+  EXPECT_NEAR(J.trace(), -10.0, 1e-10);
+  EXPECT_NEAR(J.determinant(), 25.0, 1e-8);
+}
+
 TEST(Synthesis, GradientsAgreeWithCentralDifferencesOnTheWingPlant) {
   const SynthesisPlant phys = wing_plant(0.8);
   const ModalBasis basis = modal_basis(phys);
@@ -199,6 +243,56 @@ TEST(Synthesis, OptimizerDecreasesJMonotonicallyAndStaysStable) {
     EXPECT_GE(r.J, lqg.J * (1 - 1e-9));  // a reduced controller cannot beat LQG
     EXPECT_LT(abscissa(closed_loop(p, prob.controller(r.B, r.C))), 0.0);
   }
+}
+
+TEST(Synthesis, BfgsAndConjugateGradientsEndAtTheSameLocalMinimumOnTheWingPlant) {
+  // The 25-state plant at 1.3 q_f with R_u = 1e-5, where eqs 21-23
+  // stabilize: from the same start both methods, each followed by the
+  // Newton refinement, end at one certified local minimum (predicted
+  // decrease below 1e-9 J, Hessian positive definite), with the same J. Without the refinement [N]'s rule (1e-5 J_0) stops
+  // BFGS 0.14% above it.
+  double qf = 0.0;
+  const SynthesisPlant phys = wing_plant(1.3, &qf);
+  const ModalBasis basis = modal_basis(phys);
+  const SynthesisPlant p = transform(phys, basis);
+  const SynthesisWeights w = wing_weights();
+  const Eigen::MatrixXd Ru = Eigen::MatrixXd::Constant(1, 1, 1e-5);
+  const ReducedOrderProblem prob(p, w, Ru, default_key_states(basis, 4));
+  Eigen::MatrixXd B, C;
+  prob.initial(design_lqg(p, w, Ru), &B, &C);
+  ASSERT_TRUE(prob.evaluate(B, C).stable);
+  std::vector<OptimizeResult> r;
+  for (OptimizerMethod m : {OptimizerMethod::kBfgs, OptimizerMethod::kConjugateGradient}) {
+    OptimizeOptions o;
+    o.method = m;
+    r.push_back(optimize_controller(prob, B, C, o));
+    EXPECT_TRUE(r.back().converged) << r.back().stop_reason;
+    EXPECT_GT(r.back().min_hessian_eigenvalue, 0.0);
+    EXPECT_GT(r.back().newton_steps, 0);
+  }
+  // Each J is within about newton_tolerance = 1e-9 J of the minimum (the
+  // predicted decrease). B and C are not compared: the minimum is flat to
+  // fourth order along one direction, so they agree to ~1e-4 only.
+  EXPECT_NEAR(r[0].J, r[1].J, 1e-8 * r[0].J);
+  OptimizeOptions plain;
+  plain.newton_refinement = false;
+  const OptimizeResult r0 = optimize_controller(prob, B, C, plain);
+  EXPECT_GE(r0.J, r[0].J * (1 - 1e-12));
+}
+
+TEST(Synthesis, OptimizerRejectsBadOptions) {
+  const SynthesisPlant p = random_plant(5, 3);
+  const SynthesisWeights w = unit_weights();
+  const Eigen::MatrixXd Ru = Eigen::MatrixXd::Zero(1, 1);
+  const ReducedOrderProblem prob(p, w, Ru, {0, 1});
+  Eigen::MatrixXd B, C;
+  prob.initial(design_lqg(p, w, Ru), &B, &C);
+  OptimizeOptions o;
+  o.max_iterations = 0;
+  EXPECT_THAT(error_of([&] { optimize_controller(prob, B, C, o); }), HasSubstr("max_iterations"));
+  o = OptimizeOptions{};
+  o.newton_tolerance = 0.0;
+  EXPECT_THAT(error_of([&] { optimize_controller(prob, B, C, o); }), HasSubstr("newton_tolerance"));
 }
 
 TEST(Synthesis, LoopMarginsOfAKnownLoop) {
@@ -276,7 +370,7 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
   p.velocity = 160.0;
   const AseModel m = generate_wing(p).model;
   for (double factor : {1.3, 1.44}) {
-    SynthesizeJob job;  // default R_u: 0, 1e-5, 3e-4
+    SynthesizeJob job;  // default R_u: 0, 1e-5, 4e-4 rad^2 s
     job.design_q_factor = factor;
     const nlohmann::json r = run_synthesize_job(m, job, nullptr);
     EXPECT_EQ(r["plant_order"], 25);
@@ -290,10 +384,11 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       ASSERT_TRUE(re["closed_loop_stable"].get<bool>()) << factor << " " << ru;
       const double ratio = re["J"].get<double>() / lqg["J"].get<double>();
       EXPECT_GE(ratio, 1.0 - 1e-9);
-      // Within 10% at 1.3 q_f for all three; at 1.44 for the two smaller R_u.
-      if (factor == 1.3 || ru < 1e-4) {
-        EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
-      }
+      // Within 10% at every R_u, at 1.3 and at 1.44 q_f (measured at most
+      // +9.44% and +8.75%, at R_u = 4e-4).
+      EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
+      // The optimizer ends at a certified local minimum (Newton refinement).
+      EXPECT_TRUE(re["converged"].get<bool>()) << re["stop_reason"];
       for (const char* cmp : {"truncated", "residualized"}) {
         const auto& c = by.at({cmp, ru});
         if (c.value("closed_loop_stable", false) && !c["J"].is_null()) {
@@ -304,9 +399,14 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       for (size_t i = 1; i < h.size(); ++i) EXPECT_LE(h[i].get<double>(), h[i - 1].get<double>() * (1 + 1e-12));
     }
     if (factor == 1.3) {
-      // The largest R_u buys margins: the crossings nearest 0 dB / 0 deg on
-      // each side (measured -5.17 / +16.6 dB, -44.8 / +46.9 deg).
-      const auto& re = by.at({"reoptimized", 3e-4});
+      // The issue's robustness target for the largest R_u (the fictitious
+      // input noise G_u R_u G_u^T after [N] eq 26): margins of at least
+      // -5/+12 dB and +/-45 deg for the 4th-order reoptimized controller, the
+      // crossings nearest 0 dB / 0 deg on each side, with J within 10% of the
+      // full-order LQG J (asserted above). Measured at R_u = 4e-4: -5.11 /
+      // +16.5 dB, -47.3 / +48.3 deg, J +9.44%.
+      const double ru_max = *std::max_element(job.Ru.begin(), job.Ru.end());
+      const auto& re = by.at({"reoptimized", ru_max});
       double gm_neg = -1e9, gm_pos = 1e9, pm_neg = -1e9, pm_pos = 1e9;
       for (const auto& g : re["gain_margins_db"]) {
         const double v = g["value"];
@@ -318,10 +418,17 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
         if (v < 0) pm_neg = std::max(pm_neg, v);
         else pm_pos = std::min(pm_pos, v);
       }
+      // Both sides cross (the plant is open-loop unstable at the design q,
+      // [N] Tables I-II): a missing crossing must not pass as an infinite margin.
+      ASSERT_GT(gm_neg, -1e9);
+      ASSERT_LT(gm_pos, 1e9);
+      ASSERT_GT(pm_neg, -1e9);
+      ASSERT_LT(pm_pos, 1e9);
       EXPECT_LE(gm_neg, -5.0);
       EXPECT_GE(gm_pos, 12.0);
-      EXPECT_LE(pm_neg, -44.0);
+      EXPECT_LE(pm_neg, -45.0);
       EXPECT_GE(pm_pos, 45.0);
+      EXPECT_LT(re["J"].get<double>() / by.at({"lqg", ru_max})["J"].get<double>(), 1.10);
       // R_u = 0 has far smaller margins: the adjustment does something.
       double pm0 = 1e9;
       for (const auto& g : by.at({"reoptimized", 0.0})["phase_margins_deg"]) {
