@@ -108,50 +108,48 @@ std::vector<ServerInfo> Client::servers(std::chrono::milliseconds wait) {
   return out;
 }
 
-std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
-  sys.validate("publish_model");
-  if (model_id.empty()) model_id = (sys.name.empty() ? "model" : sys.name) + "-" + wire::content_hash(sys);
+namespace {
+
+// Writes a model sample and waits until every matched server acknowledged it
+// (reliable), so a job submitted next finds the model in the server's cache.
+std::string publish_sample(eprosima::fastdds::dds::DataWriter* writer, const std::string& model_id,
+                           const std::string& hash, const std::string& client_id,
+                           ase_wire::StateSpaceData&& data, const AseModel* ase) {
   ase_wire::ModelSample m;
   m.model_id(model_id);
-  m.content_hash(wire::content_hash(sys));
-  m.client_id(options_.client_id);
-  m.model(wire::to_wire(sys));
-  if (model_writer_->write(&m) != true) throw std::runtime_error("publish_model: the DDS write failed");
-  // Reliable: wait until every matched server has acknowledged the sample, so
-  // a job submitted next finds the model in the server's cache.
-  model_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(30, 0));
+  m.content_hash(hash);
+  m.client_id(client_id);
+  m.model(std::move(data));
+  if (ase != nullptr) {
+    m.is_ase(true);
+    m.ase(wire::to_wire(*ase));
+  }
+  if (writer->write(&m) != true) throw std::runtime_error("publish_model: the DDS write failed");
+  writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(30, 0));
   return model_id;
+}
+
+}  // namespace
+
+std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
+  sys.validate("publish_model");
+  const std::string hash = wire::content_hash(sys);
+  if (model_id.empty()) model_id = (sys.name.empty() ? "model" : sys.name) + "-" + hash;
+  return publish_sample(model_writer_, model_id, hash, options_.client_id, wire::to_wire(sys), nullptr);
 }
 
 std::string Client::publish_model(const SparseDescriptorModel& model, std::string model_id) {
   model.validate("publish_model");
   const std::string hash = wire::content_hash(model);
   if (model_id.empty()) model_id = (model.name.empty() ? "sparse" : model.name) + "-" + hash;
-  ase_wire::ModelSample m;
-  m.model_id(model_id);
-  m.content_hash(hash);
-  m.client_id(options_.client_id);
-  m.model(wire::to_wire(model));
-  if (model_writer_->write(&m) != true) throw std::runtime_error("publish_model: the DDS write failed");
-  model_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(30, 0));
-  return model_id;
+  return publish_sample(model_writer_, model_id, hash, options_.client_id, wire::to_wire(model), nullptr);
 }
 
 std::string Client::publish_model(const AseModel& model, std::string model_id) {
   model.validate("publish_model");
-  const StateSpace sys = assemble(model);
   const std::string hash = wire::content_hash(model);
   if (model_id.empty()) model_id = (model.name.empty() ? "ase" : model.name) + "-" + hash;
-  ase_wire::ModelSample m;
-  m.model_id(model_id);
-  m.content_hash(hash);
-  m.client_id(options_.client_id);
-  m.model(wire::to_wire(sys));
-  m.is_ase(true);
-  m.ase(wire::to_wire(model));
-  if (model_writer_->write(&m) != true) throw std::runtime_error("publish_model: the DDS write failed");
-  model_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(30, 0));
-  return model_id;
+  return publish_sample(model_writer_, model_id, hash, options_.client_id, wire::to_wire(assemble(model)), &model);
 }
 
 std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server_timeout) {

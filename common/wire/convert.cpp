@@ -32,6 +32,40 @@ Eigen::MatrixXd from_wire(const ase_wire::DenseMatrix& w, const std::string& fie
 
 namespace {
 
+// FNV-1a 64 over raw bytes: the model cache's content hashes.
+class Fnv1a {
+ public:
+  void mix(const void* data, size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < bytes; ++i) {
+      h_ ^= p[i];
+      h_ *= 1099511628211ULL;
+    }
+  }
+  void matrix(const Eigen::MatrixXd& M) {
+    const int64_t shape[2] = {M.rows(), M.cols()};
+    mix(shape, sizeof shape);
+    mix(M.data(), sizeof(double) * M.size());
+  }
+  void kinds(const std::vector<StateKind>& state_kinds, OutputKind output) {
+    for (StateKind k : state_kinds) {
+      const int v = static_cast<int>(k);
+      mix(&v, sizeof v);
+    }
+    const int ok = static_cast<int>(output);
+    mix(&ok, sizeof ok);
+  }
+  std::string hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
+    return buf;
+  }
+
+ private:
+  uint64_t h_ = 1469598103934665603ULL;
+};
+
+
 StateKind kind_from_wire(ase_wire::WireStateKind k, const std::string& ctx) {
   switch (k) {
     case ase_wire::SK_DISPLACEMENT: return StateKind::kDisplacement;
@@ -291,37 +325,19 @@ SparseDescriptorModel sparse_from_wire(const ase_wire::StateSpaceData& w, const 
 }
 
 std::string content_hash(const SparseDescriptorModel& m) {
-  uint64_t h = 1469598103934665603ULL;
-  auto mix = [&h](const void* data, size_t bytes) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < bytes; ++i) {
-      h ^= p[i];
-      h *= 1099511628211ULL;
-    }
-  };
+  Fnv1a h;
   for (const Eigen::SparseMatrix<double>* S : {&m.A, &m.E}) {
     Eigen::SparseMatrix<double> c = *S;
     c.makeCompressed();
     const int64_t shape[3] = {c.rows(), c.cols(), c.nonZeros()};
-    mix(shape, sizeof shape);
-    mix(c.outerIndexPtr(), sizeof(int) * (c.outerSize() + (c.rows() ? 1 : 0)));
-    mix(c.innerIndexPtr(), sizeof(int) * c.nonZeros());
-    mix(c.valuePtr(), sizeof(double) * c.nonZeros());
+    h.mix(shape, sizeof shape);
+    h.mix(c.outerIndexPtr(), sizeof(int) * (c.outerSize() + (c.rows() ? 1 : 0)));
+    h.mix(c.innerIndexPtr(), sizeof(int) * c.nonZeros());
+    h.mix(c.valuePtr(), sizeof(double) * c.nonZeros());
   }
-  for (const Eigen::MatrixXd* M : {&m.B, &m.C, &m.D}) {
-    const int64_t shape[2] = {M->rows(), M->cols()};
-    mix(shape, sizeof shape);
-    mix(M->data(), sizeof(double) * M->size());
-  }
-  for (StateKind k : m.state_kinds) {
-    const int v = static_cast<int>(k);
-    mix(&v, sizeof v);
-  }
-  const int ok = static_cast<int>(m.output_kind);
-  mix(&ok, sizeof ok);
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  for (const Eigen::MatrixXd* M : {&m.B, &m.C, &m.D}) h.matrix(*M);
+  h.kinds(m.state_kinds, m.output_kind);
+  return h.hex();
 }
 
 ReduceJob from_wire(const ase_wire::ReduceParameters& p) {
@@ -386,28 +402,10 @@ AlphaSweepOptions from_wire(const ase_wire::SweepParameters& p) {
 }
 
 std::string content_hash(const StateSpace& sys) {
-  uint64_t h = 1469598103934665603ULL;
-  auto mix = [&h](const void* data, size_t bytes) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < bytes; ++i) {
-      h ^= p[i];
-      h *= 1099511628211ULL;
-    }
-  };
-  for (const Eigen::MatrixXd* M : {&sys.A, &sys.B, &sys.C, &sys.D}) {
-    const int64_t shape[2] = {M->rows(), M->cols()};
-    mix(shape, sizeof shape);
-    mix(M->data(), sizeof(double) * M->size());
-  }
-  for (StateKind k : sys.state_kinds) {
-    const int v = static_cast<int>(k);
-    mix(&v, sizeof v);
-  }
-  const int ok = static_cast<int>(sys.output_kind);
-  mix(&ok, sizeof ok);
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  Fnv1a h;
+  for (const Eigen::MatrixXd* M : {&sys.A, &sys.B, &sys.C, &sys.D}) h.matrix(*M);
+  h.kinds(sys.state_kinds, sys.output_kind);
+  return h.hex();
 }
 
 ase_wire::AseModelData to_wire(const AseModel& m) {
@@ -562,14 +560,9 @@ SynthesizeJob from_wire(const ase_wire::SynthesizeParameters& p) {
 
 std::string content_hash(const AseModel& m) {
   const std::string text = ase_model_to_json(m).dump();
-  uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  Fnv1a h;
+  h.mix(text.data(), text.size());
+  return h.hex();
 }
 
 std::string to_string(ase_wire::JobState s) {
