@@ -7,7 +7,8 @@
 // model's peak. Usage: sparse_benchmark [model ...], where a model is a
 // NICONET file name (read from <shared data>/niconet/<model>.mat) or
 // wing:<n>, the generated FE wing of sparse_wing.h with about n states
-// (default: rail_1357 rail_5177 wing:1000 wing:2000 wing:10000 wing:100000).
+// (default: rail_1357 rail_5177 wing:100 wing:250 wing:1000 wing:2000 wing:10000
+// wing:100000).
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -83,7 +84,8 @@ int run(const std::string& name) {
 int main(int argc, char** argv) {
   std::vector<std::string> models;
   for (int i = 1; i < argc; ++i) models.emplace_back(argv[i]);
-  if (models.empty()) models = {"rail_1357", "rail_5177", "wing:1000", "wing:2000", "wing:10000", "wing:100000"};
+  if (models.empty()) models = {"rail_1357", "rail_5177", "wing:100",   "wing:250",    "wing:1000",
+              "wing:2000", "wing:10000", "wing:100000"};
   std::printf("%-10s %6s %11s %11s %19s %6s %8s %8s %9s %10s %10s %8s\n", "model", "n", "ADI it c/o", "rank c/o",
               "residual c/o", "LUs", "load s", "reduce s", "VmHWM MiB", "sigma_1", "bound r=20", "dense s");
   std::fflush(stdout);
