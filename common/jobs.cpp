@@ -273,12 +273,10 @@ nlohmann::json run_reduce_job(const SparseDescriptorModel& model, const ReduceJo
   // ||G - G_r||_inf on a grid of sparse solves: one complex LU per frequency.
   const int points = model.n() > 20000 ? std::min(job.frequency_points, 60) : std::min(job.frequency_points, 200);
   double lo = 1e300, hi = 0;
-  for (const StateSpace* s : {&r.reduced}) {
-    const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(s->A, false).eigenvalues();
-    for (Eigen::Index i = 0; i < ev.size(); ++i) {
-      lo = std::min(lo, std::abs(ev(i)));
-      hi = std::max(hi, std::abs(ev(i)));
-    }
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(r.reduced.A, false).eigenvalues();
+  for (Eigen::Index i = 0; i < ev.size(); ++i) {
+    lo = std::min(lo, std::abs(ev(i)));
+    hi = std::max(hi, std::abs(ev(i)));
   }
   if (!(lo > 0) || !std::isfinite(hi)) lo = hi = 1.0;
   const Eigen::VectorXd w =
@@ -324,7 +322,7 @@ nlohmann::json run_reduce_job(const SparseDescriptorModel& model, const ReduceJo
 nlohmann::json run_sweep_job(const SparseDescriptorModel& model, const AlphaSweepOptions& job, ReducePath path,
                              const LowRankAdiOptions& adi, const JobControl* ctl, int max_dense_states) {
   model.validate("sweep");
-  if (!take_lowrank(model, path, 500, max_dense_states)) {
+  if (!take_lowrank(model, path, kLowRankThreshold, max_dense_states)) {
     nlohmann::json doc = run_sweep_job(densified(model), job, nullptr, ctl);
     doc["path"] = "dense";
     return doc;

@@ -39,13 +39,17 @@ std::string to_string(ReducePath p);
 /// "auto", "dense", "lowrank". @throws InvalidInput naming the text.
 ReducePath parse_reduce_path(const std::string& text);
 
+/// The auto rule's crossover for sparse models: sparse_benchmark measured the
+/// dense path faster at 99 states (0.014 vs 0.024 s) and slower at 249 (0.097
+/// vs 0.072 s) on the FE wing; 500 keeps the dense path's extra diagnostics
+/// (cond(A~), eps_c, eps_o) where it costs little (0.45 s at 499).
+constexpr int kLowRankThreshold = 500;
+
 struct ReduceJob {
   BalancedTruncationOptions options;
   /// Sparse models only (a dense model always takes the dense path).
   ReducePath path = ReducePath::kAuto;
-  /// The auto rule's crossover: sparse_benchmark measured low-rank 0.27 s vs
-  /// dense 2.3 s for the 999-state FE wing and 0.49 vs 4.6 s for rail_1357.
-  int lowrank_threshold = 500;
+  int lowrank_threshold = kLowRankThreshold;
   LowRankAdiOptions adi;  ///< the low-rank path's ADI options
   /// Choose alpha by an alpha sweep first (its recommended alpha).
   bool auto_alpha = false;
