@@ -62,6 +62,7 @@ ReductionServer::ReductionServer(ServerOptions options)
   participant_->reader(dds::kTopicRequest, request_listener_.get());
   for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { worker_loop(); });
   watchdog_ = std::thread([this] { watchdog_loop(); });
+  model_thread_ = std::thread([this] { model_loop(); });
   announce();
 }
 
@@ -86,6 +87,12 @@ void ReductionServer::stop() {
   watchdog_stop_ = true;
   watchdog_cv_.notify_all();
   if (watchdog_.joinable()) watchdog_.join();
+  {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    model_stop_ = true;
+  }
+  model_cv_.notify_all();
+  if (model_thread_.joinable()) model_thread_.join();
   announce();  // accepting = false
   // Let the final statuses and results reach their readers before teardown.
   status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
@@ -169,6 +176,30 @@ void ReductionServer::on_cancel(const ase_wire::CancelRequest& c) {
 }
 
 void ReductionServer::on_model(ase_wire::ModelSample&& m) {
+  {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    incoming_models_.push_back(std::move(m));
+  }
+  model_cv_.notify_one();
+}
+
+void ReductionServer::model_loop() {
+  std::unique_lock<std::mutex> lock(state_mu_);
+  for (;;) {
+    model_cv_.wait(lock, [this] { return model_stop_ || !incoming_models_.empty(); });
+    if (model_stop_) return;
+    ase_wire::ModelSample m = std::move(incoming_models_.front());
+    incoming_models_.pop_front();
+    ++models_in_conversion_;
+    lock.unlock();
+    cache_model(std::move(m));
+    lock.lock();
+    --models_in_conversion_;
+    watchdog_cv_.notify_all();  // wakes workers waiting for this model
+  }
+}
+
+void ReductionServer::cache_model(ase_wire::ModelSample&& m) {
   try {
     std::shared_ptr<const AseModel> ase;
     std::shared_ptr<const StateSpace> sys;
@@ -210,7 +241,6 @@ void ReductionServer::on_model(ase_wire::ModelSample&& m) {
   } catch (const std::exception& e) {
     std::cerr << id_ << ": ignored model '" << m.model_id() << "': " << e.what() << "\n";
   }
-  watchdog_cv_.notify_all();  // wakes workers waiting for this model
 }
 
 void ReductionServer::on_announcement(const ase_wire::ServerAnnouncement& a, bool alive) {
@@ -241,13 +271,18 @@ ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest&
                     nullptr, nullptr};
   }
   std::unique_lock<std::mutex> lock(state_mu_);
-  // The model sample may still be in flight on its own topic: wait briefly.
-  const auto until = Clock::now() + std::chrono::seconds(5);
+  // The model sample may still be in flight on its own topic: wait briefly,
+  // and as long as models are being converted (a large one takes a while).
+  auto until = Clock::now() + std::chrono::seconds(5);
+  const auto hard_limit = Clock::now() + std::chrono::seconds(120);
   for (;;) {
     auto it = models_.find(r.model_id());
     if (it != models_.end()) {
       it->second.last_used = ++lru_clock_;
       return ModelRef{it->second.sys, it->second.ase, it->second.sparse};
+    }
+    if ((models_in_conversion_ > 0 || !incoming_models_.empty()) && until < hard_limit) {
+      until = std::min(hard_limit, Clock::now() + std::chrono::seconds(5));
     }
     if (watchdog_cv_.wait_until(lock, until) == std::cv_status::timeout) break;
   }

@@ -102,7 +102,11 @@ class ReductionServer {
 
   void on_request(ase_wire::JobRequest&& request);
   void on_cancel(const ase_wire::CancelRequest& cancel);
+  /// Queues an arriving model for model_loop (no conversion on the DDS thread).
   void on_model(ase_wire::ModelSample&& model);
+  /// Converts and hashes queued models and puts them in the cache.
+  void model_loop();
+  void cache_model(ase_wire::ModelSample&& model);
   void on_announcement(const ase_wire::ServerAnnouncement& a, bool alive);
   bool should_take(const ase_wire::JobRequest& r);
   void worker_loop();
@@ -129,6 +133,11 @@ class ReductionServer {
   FairQueue<Job> queue_;
   std::vector<std::thread> workers_;
   std::thread watchdog_;
+  std::thread model_thread_;
+  std::deque<ase_wire::ModelSample> incoming_models_;  // guarded by state_mu_
+  size_t models_in_conversion_ = 0;                    // guarded by state_mu_
+  bool model_stop_ = false;                            // guarded by state_mu_
+  std::condition_variable model_cv_;
   std::atomic<bool> accepting_{true};
   std::atomic<bool> stopped_{false};
   std::atomic<bool> watchdog_stop_{false};
