@@ -394,7 +394,7 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
     throw NumericalError(fn + ": did not converge in " + std::to_string(res.iterations) +
                          " iterations (max_iterations = " + std::to_string(options.max_iterations) +
                          "); relative residual ||W^T W||_2 / ||G^T G||_2 = " + num(rel) + " > tol = " +
-                         num(options.tol));
+                         num(options.tol) + (res.notes.empty() ? std::string() : " (" + res.notes + ")"));
   }
   compress();
   res.Z = std::move(blocks.back());
