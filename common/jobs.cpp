@@ -284,21 +284,14 @@ nlohmann::json run_reduce_job(const SparseDescriptorModel& model, const ReduceJo
         return std::pow(10.0, x);
       });
   const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(model, w);
+  const FrequencyResponse Gr = frequency_response(r.reduced, w);
   double err = 0, w_peak = 0;
   for (int k = 0; k < points; ++k) {
-    const Eigen::MatrixXcd Gr =
-        r.reduced.C.cast<std::complex<double>>() *
-            (std::complex<double>(0, w(k)) * Eigen::MatrixXcd::Identity(r.order, r.order) -
-             r.reduced.A.cast<std::complex<double>>())
-                .partialPivLu()
-                .solve(r.reduced.B.cast<std::complex<double>>()) +
-        r.reduced.D.cast<std::complex<double>>();
-    const double e = Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k] - Gr).singularValues()(0);
+    const double e = Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k] - Gr.G[k]).singularValues()(0);
     if (e > err) {
       err = e;
       w_peak = w(k);
     }
-    if (ctl) ctl->check("frequency response");
   }
   doc["hinf_error_estimate"] = err;
   doc["hinf_error_method"] = "difference of the two responses, " + std::to_string(points) +
@@ -327,16 +320,7 @@ nlohmann::json run_sweep_job(const SparseDescriptorModel& model, const AlphaSwee
     doc["path"] = "dense";
     return doc;
   }
-  std::vector<double> alphas = job.alphas;
-  if (alphas.empty()) {
-    if (!(job.alpha_min > 0) || !(job.alpha_max >= job.alpha_min) || job.points < 1) {
-      throw InvalidInput("sweep: the alpha grid needs 0 < alpha_min <= alpha_max and points >= 1");
-    }
-    for (int i = 0; i < job.points; ++i) {
-      const double t = job.points == 1 ? 0.0 : static_cast<double>(i) / (job.points - 1);
-      alphas.push_back(job.alpha_min * std::pow(job.alpha_max / job.alpha_min, t));
-    }
-  }
+  const std::vector<double> alphas = sweep_alphas(job);  // the dense sweep's grid and checks
   nlohmann::json points = nlohmann::json::array();
   int best = -1, best_its = 0;
   for (size_t i = 0; i < alphas.size(); ++i) {

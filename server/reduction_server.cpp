@@ -357,18 +357,10 @@ void ReductionServer::run_job(Job& job) {
       throw InvalidInput(wire::to_string(r.kind()) + " needs an ASE model; '" + model_name + "' is a sparse " +
                          std::to_string(model.sparse->n()) + "-state descriptor model (sweep and reduce take it)");
     }
-    if (r.kind() == ase_wire::JOB_REDUCE && model.sparse) {
-      doc = run_reduce_job(*model.sparse, wire::from_wire(r.reduce()), &ctl, options_.max_states);
-      if (!doc["reduced"].is_null()) {
-        res.has_reduced(true);
-        res.reduced(wire::to_wire(state_space_from_json(doc["reduced"], "result")));
-      }
-      res.hsv(doc["hsv"].get<std::vector<double>>());
-    } else if (r.kind() == ase_wire::JOB_SWEEP && model.sparse) {
-      ReduceJob sparse_opts;
-      sparse_opts.path = parse_reduce_path(r.sweep().path());
-      if (r.sweep().adi_tol() != 0) sparse_opts.adi.tol = r.sweep().adi_tol();
-      doc = run_sweep_job(*model.sparse, wire::from_wire(r.sweep()), sparse_opts.path, sparse_opts.adi, &ctl,
+    if (r.kind() == ase_wire::JOB_SWEEP && model.sparse) {
+      LowRankAdiOptions adi;
+      if (r.sweep().adi_tol() != 0) adi.tol = r.sweep().adi_tol();
+      doc = run_sweep_job(*model.sparse, wire::from_wire(r.sweep()), parse_reduce_path(r.sweep().path()), adi, &ctl,
                           options_.max_states);
     } else if (r.kind() == ase_wire::JOB_SYNTHESIZE) {
       if (!model.ase) {
@@ -385,7 +377,8 @@ void ReductionServer::run_job(Job& job) {
       }
       doc = run_analyze_job(*model.ase, wire::from_wire(r.analyze()), nullptr, &ctl);
     } else if (r.kind() == ase_wire::JOB_REDUCE) {
-      doc = run_reduce_job(*sys, wire::from_wire(r.reduce()), nullptr, &ctl);
+      doc = model.sparse ? run_reduce_job(*model.sparse, wire::from_wire(r.reduce()), &ctl, options_.max_states)
+                         : run_reduce_job(*sys, wire::from_wire(r.reduce()), nullptr, &ctl);
       if (!doc["reduced"].is_null()) {
         res.has_reduced(true);
         res.reduced(wire::to_wire(state_space_from_json(doc["reduced"], "result")));

@@ -92,6 +92,12 @@ ase_wire::WireStateKind kind_to_wire(StateKind k) {
   return ase_wire::SK_OTHER;
 }
 
+std::vector<ase_wire::WireStateKind> kinds_to_wire(const std::vector<StateKind>& kinds) {
+  std::vector<ase_wire::WireStateKind> w;
+  for (StateKind k : kinds) w.push_back(kind_to_wire(k));
+  return w;
+}
+
 OutputKind output_from_wire(ase_wire::WireOutputKind k, const std::string& ctx) {
   switch (k) {
     case ase_wire::OK_DISPLACEMENT: return OutputKind::kDisplacement;
@@ -133,9 +139,7 @@ ase_wire::StateSpaceData to_wire(const StateSpace& sys) {
   w.b(to_wire(sys.B));
   w.c(to_wire(sys.C));
   w.d(to_wire(sys.D));
-  std::vector<ase_wire::WireStateKind> kinds;
-  for (StateKind k : sys.state_kinds) kinds.push_back(kind_to_wire(k));
-  w.state_kinds(kinds);
+  w.state_kinds(kinds_to_wire(sys.state_kinds));
   w.output_kind(output_to_wire(sys.output_kind));
   w.sparse(false);
   w.has_e(false);
@@ -294,9 +298,7 @@ ase_wire::StateSpaceData to_wire(const SparseDescriptorModel& m) {
   w.b(to_wire(m.B));
   w.c(to_wire(m.C));
   w.d(to_wire(m.feedthrough()));
-  std::vector<ase_wire::WireStateKind> kinds;
-  for (StateKind k : m.state_kinds) kinds.push_back(kind_to_wire(k));
-  w.state_kinds(kinds);
+  w.state_kinds(kinds_to_wire(m.state_kinds));
   w.output_kind(output_to_wire(m.output_kind));
   return w;
 }
