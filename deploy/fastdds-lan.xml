@@ -15,7 +15,7 @@
         <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
       <transport_descriptor>
-        <transport_id>shm</transport_id>
+        <transport_id>shm_lan</transport_id>
         <type>SHM</type>
         <segment_size>67108864</segment_size>
       </transport_descriptor>
@@ -23,7 +23,7 @@
     <participant profile_name="ase_lan" is_default_profile="true">
       <rtps>
         <userTransports>
-          <transport_id>shm</transport_id>
+          <transport_id>shm_lan</transport_id>
           <transport_id>udp_lan</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

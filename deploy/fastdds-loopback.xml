@@ -18,7 +18,7 @@
         <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
       <transport_descriptor>
-        <transport_id>shm</transport_id>
+        <transport_id>shm_loopback</transport_id>
         <type>SHM</type>
         <segment_size>67108864</segment_size>
       </transport_descriptor>
@@ -26,7 +26,7 @@
     <participant profile_name="ase_loopback" is_default_profile="true">
       <rtps>
         <userTransports>
-          <transport_id>shm</transport_id>
+          <transport_id>shm_loopback</transport_id>
           <transport_id>udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

@@ -12,6 +12,10 @@ packages=(
   nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  libcli11-dev
+  # The isolation test (tests/service/isolation_test.sh): a network namespace
+  # with a veth pair and packet captures on it and on lo.
+  iproute2 tcpdump util-linux
 )
 
 missing=()

@@ -8,6 +8,7 @@
 
 #include <cstdlib>
 #include <mutex>
+#include <sstream>
 
 #include "asePubSubTypes.h"
 #include "aseTypeObject.h"
@@ -48,28 +49,6 @@ bool transient_local(const std::string& topic) {
   return keep_last_one(topic) || topic == kTopicModel;
 }
 
-fdds::DomainParticipantQos loopback_qos() {
-  using namespace eprosima::fastdds::rtps;
-  fdds::DomainParticipantQos qos = fdds::DomainParticipantFactory::get_instance()->get_default_participant_qos();
-  auto udp = std::make_shared<UDPv4TransportDescriptor>();
-  udp->interfaceWhiteList.emplace_back("127.0.0.1");
-  udp->maxInitialPeersRange = 32;
-  udp->sendBufferSize = 4 * 1024 * 1024;
-  udp->receiveBufferSize = 4 * 1024 * 1024;
-  auto shm = std::make_shared<SharedMemTransportDescriptor>();
-  shm->segment_size(64 * 1024 * 1024);
-  qos.transport().user_transports.clear();
-  qos.transport().user_transports.push_back(shm);
-  qos.transport().user_transports.push_back(udp);
-  qos.transport().use_builtin_transports = false;
-  eprosima::fastrtps::rtps::Locator_t peer;
-  peer.kind = LOCATOR_KIND_UDPv4;
-  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
-  qos.wire_protocol().builtin.initialPeersList.clear();
-  qos.wire_protocol().builtin.initialPeersList.push_back(peer);
-  return qos;
-}
-
 // Reliability, durability, history and resource limits, shared by the writer
 // and reader QoS of a topic.
 template <class Qos>
@@ -89,6 +68,104 @@ void set_common_qos(Qos& q, const std::string& topic, int depth) {
 }
 
 }  // namespace
+
+fdds::DomainParticipantQos loopback_qos() {
+  using namespace eprosima::fastdds::rtps;
+  // Start from the built-in defaults, never from the factory's current
+  // default QoS: that one reflects whatever XML the factory has loaded.
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
+  auto udp = std::make_shared<UDPv4TransportDescriptor>();
+  udp->interfaceWhiteList.emplace_back("127.0.0.1");
+  udp->maxInitialPeersRange = 32;
+  udp->sendBufferSize = 4 * 1024 * 1024;
+  udp->receiveBufferSize = 4 * 1024 * 1024;
+  auto shm = std::make_shared<SharedMemTransportDescriptor>();
+  shm->segment_size(64 * 1024 * 1024);
+  qos.transport().user_transports.clear();
+  qos.transport().user_transports.push_back(shm);
+  qos.transport().user_transports.push_back(udp);
+  qos.transport().use_builtin_transports = false;
+  eprosima::fastrtps::rtps::Locator_t peer;
+  peer.kind = LOCATOR_KIND_UDPv4;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
+  qos.wire_protocol().builtin.initialPeersList.clear();
+  qos.wire_protocol().builtin.initialPeersList.push_back(peer);
+  return qos;
+}
+
+ParticipantConfig participant_config(const std::string& profile_file) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  // The factory reads FASTRTPS_DEFAULT_PROFILES_FILE lazily, inside the first
+  // create_participant; until then get_default_participant_qos() returns the
+  // built-in defaults (multicast UDP on every interface + SHM), and a copy
+  // taken before that ignores the XML. Load it first.
+  check(factory->load_profiles(), "DomainParticipantFactory::load_profiles");
+  const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+  ParticipantConfig config;
+  if (!profile_file.empty()) {
+    if (factory->load_XML_profiles_file(profile_file) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("cannot load the Fast DDS profile file " + profile_file);
+    }
+    // load_XML_profiles_file records the file's default participant profile
+    // but does not refresh the factory's default QoS; resetting it does.
+    check(factory->set_default_participant_qos(fdds::PARTICIPANT_QOS_DEFAULT),
+          "set_default_participant_qos");
+    config.qos = factory->get_default_participant_qos();
+    config.source = "profile file " + profile_file;
+  } else if (env != nullptr && *env != '\0') {
+    config.qos = factory->get_default_participant_qos();
+    config.source = std::string("FASTRTPS_DEFAULT_PROFILES_FILE=") + env;
+  } else {
+    config.qos = loopback_qos();
+    config.source = "built-in loopback configuration";
+    return config;
+  }
+  // A profile that silently does not apply leaves the built-in transports
+  // running (discovery multicast on every interface): refuse it.
+  fdds::DomainParticipantQos unnamed = config.qos;
+  unnamed.name(fdds::PARTICIPANT_QOS_DEFAULT.name());
+  if (unnamed == fdds::PARTICIPANT_QOS_DEFAULT) {
+    throw DdsError(config.source +
+                   ": no default participant profile took effect (the file is missing or "
+                   "unreadable, or has no <participant is_default_profile=\"true\">); refusing to "
+                   "run Fast DDS's built-in transports, which announce on every interface");
+  }
+  return config;
+}
+
+std::string describe_transports(const fdds::DomainParticipantQos& qos) {
+  using namespace eprosima::fastdds::rtps;
+  std::ostringstream out;
+  const char* sep = "";
+  if (qos.transport().use_builtin_transports) {
+    out << "built-in (UDPv4 on every interface + SHM)";
+    sep = " + ";
+  }
+  for (const auto& t : qos.transport().user_transports) {
+    out << sep;
+    sep = " + ";
+    if (const auto* udp = dynamic_cast<const UDPv4TransportDescriptor*>(t.get())) {
+      out << "UDPv4[";
+      if (udp->interfaceWhiteList.empty()) out << "every interface";
+      for (size_t i = 0; i < udp->interfaceWhiteList.size(); ++i) {
+        out << (i ? "," : "") << udp->interfaceWhiteList[i];
+      }
+      out << "; buffers " << udp->sendBufferSize << "/" << udp->receiveBufferSize << " B]";
+    } else if (const auto* shm = dynamic_cast<const SharedMemTransportDescriptor*>(t.get())) {
+      out << "SHM[segment " << shm->segment_size() << " B]";
+    } else {
+      out << "other transport";
+    }
+  }
+  const auto& peers = qos.wire_protocol().builtin.initialPeersList;
+  out << "; initial peers ";
+  if (peers.empty()) out << "none (multicast discovery)";
+  size_t i = 0;
+  for (const auto& p : peers) {
+    out << (i++ ? "," : "") << eprosima::fastrtps::rtps::IPLocator::ip_to_string(p);
+  }
+  return out.str();
+}
 
 fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
@@ -115,17 +192,9 @@ fdds::DataReaderQos reader_qos(const std::string& topic) {
 Participant::Participant(int domain, const std::string& profile_file, const std::string& name) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   register_type_objects();
-  fdds::DomainParticipantQos qos;
-  if (!profile_file.empty()) {
-    if (factory->load_XML_profiles_file(profile_file) != ReturnCode_t::RETCODE_OK) {
-      throw DdsError("cannot load the Fast DDS profile file " + profile_file);
-    }
-    qos = factory->get_default_participant_qos();
-  } else if (std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE") != nullptr) {
-    qos = factory->get_default_participant_qos();
-  } else {
-    qos = loopback_qos();
-  }
+  ParticipantConfig config = participant_config(profile_file);
+  transports_ = describe_transports(config.qos) + " (" + config.source + ")";
+  fdds::DomainParticipantQos qos = std::move(config.qos);
   qos.name(name);
   participant_ = factory->create_participant(domain, qos, nullptr, fdds::StatusMask::none());
   if (participant_ == nullptr) {

@@ -48,6 +48,31 @@ inline constexpr const char* kTopicCancel = "ase/job/cancel";
 /// Throws DdsError("<what>: <return code>") unless rc is RETCODE_OK.
 void check(const ReturnCode_t& rc, const std::string& what);
 
+/// The loopback-only participant QoS built in code: UDPv4 restricted to
+/// 127.0.0.1 (4 MB socket buffers), SHM with a 64 MB segment, unicast
+/// initial peers on 127.0.0.1 (32 participants), no built-in transports.
+/// deploy/fastdds-loopback.xml says the same in XML (checked by a test).
+fdds::DomainParticipantQos loopback_qos();
+
+/// The QoS a participant runs with, and where it came from.
+struct ParticipantConfig {
+  fdds::DomainParticipantQos qos;
+  std::string source;  ///< "profile file F", "FASTRTPS_DEFAULT_PROFILES_FILE=F", or built-in
+};
+
+/// Resolves the transport policy above. Loads Fast DDS's XML profiles first,
+/// so a profile is really in effect (the factory's default QoS ignores the XML
+/// until then).
+/// @throws DdsError naming the file when it cannot be loaded, or when no
+///   default participant profile took effect (which would leave the built-in
+///   transports announcing on every interface).
+ParticipantConfig participant_config(const std::string& profile_file);
+
+/// One line naming the transports, interfaces, buffer and segment sizes and
+/// initial peers of a QoS, e.g. "SHM[segment 67108864 B] + UDPv4[127.0.0.1;
+/// buffers 4194304/4194304 B]; initial peers 127.0.0.1".
+std::string describe_transports(const fdds::DomainParticipantQos& qos);
+
 /// QoS per topic (DESIGN.md): reliable everywhere; transient-local and keep
 /// last 1 per instance for server, status and result (so late joiners see the
 /// last state of every job); keep all for requests, models and cancels;
@@ -83,6 +108,8 @@ class Participant {
   Participant& operator=(const Participant&) = delete;
 
   fdds::DomainParticipant* get() const { return participant_; }
+  /// describe_transports() of the QoS in effect, with its source.
+  const std::string& transports() const { return transports_; }
   fdds::Topic* topic(const std::string& name);
   /// A content-filtered view of `name` for one client: client_id = 'id'.
   fdds::ContentFilteredTopic* client_filter(const std::string& name, const std::string& client_id);
@@ -97,6 +124,7 @@ class Participant {
 
  private:
   fdds::DomainParticipant* participant_ = nullptr;
+  std::string transports_;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, fdds::Topic*> topics_;

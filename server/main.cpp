@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
   try {
     ase::server::ReductionServer server(o);
     std::cerr << "asered: " << server.id() << " serving on domain " << o.domain << " with "
-              << server.workers() << " workers\n";
+              << server.workers() << " workers\n"
+              << "asered: transports: " << server.transports() << "\n";
     while (!g_stop) {
       struct timespec ts = {0, 100 * 1000 * 1000};
       nanosleep(&ts, nullptr);

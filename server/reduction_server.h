@@ -69,6 +69,8 @@ class ReductionServer {
   void stop();
 
   const std::string& id() const { return id_; }
+  /// The participant's transports and where they came from (one line).
+  const std::string& transports() const { return participant_->transports(); }
   int workers() const { return static_cast<int>(workers_.size()); }
   size_t cached_models() const;
   uint64_t jobs_done() const { return jobs_done_.load(); }

@@ -40,6 +40,22 @@ gtest_discover_tests(dds_service_test DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# The loopback transport's two sources (XML and code) are equal, field by field.
+add_executable(dds_profile_test service/dds_profile_test.cpp)
+target_link_libraries(dds_profile_test PRIVATE ase_dds GTest::gtest_main)
+target_compile_definitions(dds_profile_test PRIVATE ASE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ase_warnings(dds_profile_test)
+gtest_discover_tests(dds_profile_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
+# Isolation proved with packets: in a private network namespace with a veth
+# pair, every shipped loopback configuration puts 0 packets on the veth and a
+# job still succeeds; UDP-only and LAN profiles are really in effect. Needs
+# root (CI runs as root); skipped (77) without it.
+add_test(NAME dds_isolation_packets
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/isolation_test.sh $<TARGET_FILE:asered>
+          $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
+set_tests_properties(dds_isolation_packets PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
 # Separate processes: asered + ase-client over DDS, equal to --embedded bit
 # for bit, SIGTERM shutdown.
 add_test(NAME service_processes
