@@ -12,12 +12,13 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 
 # SuiteSparse (Debian 12 libsuitesparse-dev): UMFPACK for the sparse shifted
-# solves of the low-rank ADI method (common/shifted_solver.cpp).
+# solves of the low-rank ADI method (common/sparse/shifted_solver.cpp).
 find_path(UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse)
 find_library(UMFPACK_LIBRARY umfpack)
 find_library(AMD_LIBRARY amd)
@@ -35,60 +36,77 @@ function(ase_warnings target)
   endif()
 endfunction()
 
-# The numerics library: no DDS.
-add_library(ase_core
-  common/state_space.cpp
-  common/lapack.cpp
-  common/lyapunov.cpp
-  common/riccati.cpp
-  common/time_scaling.cpp
-  common/gramians.cpp
-  common/conditioning.cpp
-  common/stable_split.cpp
-  common/balanced_truncation.cpp
-  common/frequency_response.cpp
-  common/alpha_sweep.cpp
-  common/thread_pool.cpp
-  common/jobs.cpp
-  common/aero_strip.cpp
-  common/rfa.cpp
-  common/ase_model.cpp
-  common/wing_generator.cpp
-  common/flutter.cpp
-  common/controller_synthesis.cpp
-  common/synthesis_job.cpp
-  common/io/json.cpp
-  common/io/mat.cpp
-  common/io/model_file.cpp
-  common/io/ase_json.cpp
-  common/shifted_solver.cpp
-  common/sparse_model.cpp
-  common/lowrank_adi.cpp
-  common/lowrank_balanced_truncation.cpp
-  common/sparse_wing.cpp
-)
+# The numerics, one static library per layer (common/<layer>/); a layer links
+# only the layers below it, so a lower layer cannot reach up:
+#   core <- linalg <- reduction <- sparse <- aeroelastic <- io <- jobs
+#                  <- control ------------------------------------^
+# No DDS in any of them.
+function(ase_layer name)
+  cmake_parse_arguments(L "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(${name} STATIC ${L_SOURCES})
+  target_link_libraries(${name} PUBLIC ${L_DEPS} PRIVATE ${L_PRIVATE_DEPS})
+  ase_warnings(${name})
+endfunction()
+
+ase_layer(ase_core
+  SOURCES common/core/state_space.cpp common/core/checks.cpp common/core/thread_pool.cpp
+          common/core/blas_threads.cpp
+  DEPS Eigen3::Eigen Threads::Threads PkgConfig::OPENBLAS)
 target_include_directories(ase_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_features(ase_core PUBLIC cxx_std_17)
 # Eigen hands its large matrix products to OpenBLAS's DGEMM (blocked,
 # multithreaded kernels) instead of its own single-threaded GEMM. PUBLIC so
 # every translation unit instantiates Eigen's products the same way.
 target_compile_definitions(ase_core PUBLIC EIGEN_USE_BLAS)
-target_link_libraries(ase_core
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads PkgConfig::OPENBLAS
-  PRIVATE PkgConfig::MATIO ${UMFPACK_LIBRARY} ${AMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
-target_include_directories(ase_core PRIVATE ${UMFPACK_INCLUDE_DIR})
-ase_warnings(ase_core)
+
+ase_layer(ase_linalg
+  SOURCES common/linalg/lapack.cpp common/linalg/lyapunov.cpp common/linalg/riccati.cpp
+          common/linalg/stable_split.cpp
+  DEPS ase_core)
+
+ase_layer(ase_reduction
+  SOURCES common/reduction/time_scaling.cpp common/reduction/gramians.cpp
+          common/reduction/conditioning.cpp common/reduction/balanced_truncation.cpp
+          common/reduction/frequency_response.cpp common/reduction/alpha_sweep.cpp
+  DEPS ase_linalg)
+
+ase_layer(ase_sparse
+  SOURCES common/sparse/shifted_solver.cpp common/sparse/sparse_model.cpp
+          common/sparse/lowrank_adi.cpp common/sparse/lowrank_balanced_truncation.cpp
+  DEPS ase_reduction
+  PRIVATE_DEPS ${UMFPACK_LIBRARY} ${AMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+target_include_directories(ase_sparse PRIVATE ${UMFPACK_INCLUDE_DIR})
+
+ase_layer(ase_aeroelastic
+  SOURCES common/aeroelastic/aero_strip.cpp common/aeroelastic/rfa.cpp
+          common/aeroelastic/ase_model.cpp common/aeroelastic/wing_generator.cpp
+          common/aeroelastic/flutter.cpp common/aeroelastic/sparse_wing.cpp
+  DEPS ase_sparse)
+
+ase_layer(ase_control
+  SOURCES common/control/controller_synthesis.cpp
+  DEPS ase_linalg)
+
+ase_layer(ase_io
+  SOURCES common/io/json.cpp common/io/mat.cpp common/io/model_file.cpp common/io/ase_json.cpp
+          common/io/sparse_file.cpp
+  DEPS ase_aeroelastic nlohmann_json::nlohmann_json
+  PRIVATE_DEPS PkgConfig::MATIO)
+
+ase_layer(ase_jobs
+  SOURCES common/jobs/job.cpp common/jobs/jobs.cpp common/jobs/synthesis_job.cpp
+  DEPS ase_io ase_control)
 
 # The wire: IDL types (generated into the build tree) and the one conversion
 # layer between them and the core types.
 add_subdirectory(idl)
 add_library(ase_wire common/wire/convert.cpp)
-target_link_libraries(ase_wire PUBLIC ase_core ase_idl)
+target_link_libraries(ase_wire PUBLIC ase_jobs ase_idl)
 ase_warnings(ase_wire)
 
 # DDS entities (RAII, QoS per topic), shared by server and client.
-add_library(ase_dds server/dds_support.cpp)
-target_include_directories(ase_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/server)
+add_library(ase_dds common/dds/dds_support.cpp)
+target_include_directories(ase_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(ase_dds PUBLIC ase_idl)
 ase_warnings(ase_dds)
 
@@ -97,8 +115,15 @@ target_include_directories(ase_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/server)
 target_link_libraries(ase_server PUBLIC ase_wire ase_dds)
 ase_warnings(ase_server)
 
+# Command-line support shared by both programs (CLI11).
+add_library(ase_cli client/cli_support.cpp)
+target_include_directories(ase_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client)
+target_link_libraries(ase_cli PUBLIC CLI11::CLI11)
+target_compile_features(ase_cli PUBLIC cxx_std_17)
+ase_warnings(ase_cli)
+
 add_executable(asered server/main.cpp)
-target_link_libraries(asered PRIVATE ase_server)
+target_link_libraries(asered PRIVATE ase_server ase_cli)
 ase_warnings(asered)
 
 add_library(ase_client client/client.cpp)
@@ -106,8 +131,9 @@ target_include_directories(ase_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client)
 target_link_libraries(ase_client PUBLIC ase_wire ase_dds)
 ase_warnings(ase_client)
 
-add_executable(ase-client client/main.cpp)
-target_link_libraries(ase-client PRIVATE ase_client ase_server)
+add_executable(ase-client client/main.cpp client/cli/job_commands.cpp client/cli/service_commands.cpp
+               client/cli/local_commands.cpp client/cli/session.cpp client/cli/print.cpp)
+target_link_libraries(ase-client PRIVATE ase_client ase_server ase_cli)
 ase_warnings(ase-client)
 
 if(ASE_BUILD_TESTS)

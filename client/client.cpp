@@ -8,7 +8,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "dds_support.h"
+#include "dds/dds_support.h"
 #include "wire/convert.h"
 
 namespace ase {
@@ -124,7 +124,9 @@ std::string publish_sample(eprosima::fastdds::dds::DataWriter* writer, const std
     m.is_ase(true);
     m.ase(wire::to_wire(*ase));
   }
-  if (writer->write(&m) != true) throw std::runtime_error("publish_model: the DDS write failed");
+  if (!dds::write_checked(writer, &m, "publish_model " + m.model_id(), dds::WriteImportance::kMustArrive)) {
+    throw std::runtime_error("publish_model: the DDS write of model " + m.model_id() + " failed");
+  }
   writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(30, 0));
   return model_id;
 }
@@ -204,12 +206,11 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
   r.analyze(wire::to_wire(spec.analyze));
   r.synthesize(wire::to_wire(spec.synthesize));
   r.reduce(wire::to_wire(spec.reduce));
-  ase_wire::SweepParameters sweep = wire::to_wire(spec.sweep);
-  sweep.path(to_string(spec.reduce.path));
-  sweep.adi_tol(spec.reduce.adi.tol);
-  r.sweep(sweep);
+  r.sweep(wire::to_wire(spec.sweep));
   r.time_limit_s(spec.time_limit_s);
-  if (request_writer_->write(&r) != true) throw std::runtime_error("submit: the DDS write failed");
+  if (!dds::write_checked(request_writer_, &r, "submit " + job_id, dds::WriteImportance::kMustArrive)) {
+    throw std::runtime_error("submit: the DDS write of job " + job_id + " failed");
+  }
   return job_id;
 }
 
@@ -265,7 +266,9 @@ void Client::cancel(const std::string& job_id) {
   ase_wire::CancelRequest c;
   c.job_id(job_id);
   c.client_id(options_.client_id);
-  cancel_writer_->write(&c);
+  if (!dds::write_checked(cancel_writer_, &c, "cancel " + job_id, dds::WriteImportance::kMustArrive)) {
+    throw std::runtime_error("cancel: the DDS write for job " + job_id + " failed");
+  }
 }
 
 std::optional<ase_wire::JobStatus> Client::status(const std::string& job_id,

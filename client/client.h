@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "alpha_sweep.h"
+#include "reduction/alpha_sweep.h"
 #include "ase.h"
-#include "jobs.h"
-#include "state_space.h"
-#include "synthesis_job.h"
+#include "jobs/jobs.h"
+#include "core/state_space.h"
+#include "jobs/synthesis_job.h"
 
 namespace eprosima::fastdds::dds {
 class DataWriter;
@@ -54,10 +54,10 @@ struct JobSpec {
   std::optional<StateSpace> model;    ///< a model sent inline
   std::optional<AseModel> ase;        ///< an ASE model sent inline (analyze needs one)
   /// A large sparse / descriptor model sent inline as triplets; sweep and
-  /// reduce take their sparse-path options (path, ADI) from `reduce`.
+  /// reduce take their sparse-path options (path, ADI) from their own job.
   std::optional<SparseDescriptorModel> sparse;
   ReduceJob reduce;
-  AlphaSweepOptions sweep;
+  SweepJob sweep;
   FlutterOptions analyze;
   SynthesizeJob synthesize;
   double time_limit_s = 0;

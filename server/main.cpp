@@ -9,6 +9,7 @@
 #include <iostream>
 #include <string>
 
+#include "cli_support.h"
 #include "reduction_server.h"
 
 namespace {
@@ -16,38 +17,38 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-const char* kUsage =
-    "usage: asered [--domain N] [--workers N] [--profile FILE.xml] [--id NAME]\n"
-    "              [--queue N] [--max-states N] [--max-sparse-states N] [--time-limit S] [--finish-on-stop]\n";
-
 }  // namespace
 
 int main(int argc, char** argv) {
   ase::server::ServerOptions o;
+  CLI::App app{"asered: the aeroservoelastic model-reduction server (DDS)", "asered"};
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--workers", o.workers, "worker threads (0: the number of cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  app.add_option("--profile", o.profile,
+                 "Fast DDS XML profile file (default: FASTRTPS_DEFAULT_PROFILES_FILE, else a "
+                 "loopback-only transport built in code)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--id", o.id, "server id (default asered-<host>-<pid>)");
+  app.add_option("--queue", o.queue_capacity, "queued jobs beyond this are REJECTED")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-states", o.max_states, "largest dense model accepted")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-sparse-states", o.max_sparse_states, "largest sparse model accepted")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--time-limit", o.default_time_limit_s, "default time limit per job, s")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_flag("--finish-on-stop", o.finish_running_on_stop,
+               "on SIGTERM finish running jobs (default: cancel them)");
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string f = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(f + " needs a value");
-        return argv[++i];
-      };
-      if (f == "--domain") o.domain = std::stoi(value());
-      else if (f == "--workers") o.workers = std::stoi(value());
-      else if (f == "--profile") o.profile = value();
-      else if (f == "--id") o.id = value();
-      else if (f == "--queue") o.queue_capacity = std::stoul(value());
-      else if (f == "--max-states") o.max_states = std::stoi(value());
-      else if (f == "--max-sparse-states") o.max_sparse_states = std::stoi(value());
-      else if (f == "--time-limit") o.default_time_limit_s = std::stod(value());
-      else if (f == "--finish-on-stop") o.finish_running_on_stop = true;
-      else if (f == "--help" || f == "-h") {
-        std::cout << kUsage;
-        return 0;
-      } else throw std::invalid_argument("unknown option " + f);
-    }
-  } catch (const std::exception& e) {
-    std::cerr << "asered: " << e.what() << "\n" << kUsage;
-    return 2;
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return ase::cli::report_parse_error(app, e);
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

@@ -6,12 +6,11 @@
 
 #include <iostream>
 
-#include "errors.h"
-#include "io/json.h"
-#include "jobs.h"
-#include "synthesis_job.h"
-#include "lapack.h"
-#include "thread_pool.h"
+#include "core/errors.h"
+#include "job_handle.h"
+#include "jobs/job.h"
+#include "linalg/lapack.h"
+#include "core/thread_pool.h"
 #include "wire/convert.h"
 
 namespace ase::server {
@@ -77,7 +76,7 @@ void ReductionServer::stop() {
   if (!options_.finish_running_on_stop) {
     std::lock_guard<std::mutex> lock(state_mu_);
     for (auto& [job, flag] : cancel_flags_) {
-      cancel_reason_[job] = "server " + id_ + " shutting down";
+      cancel_reason_[job] = {CancelReason::Kind::kShutdown, "server " + id_ + " shutting down"};
       flag->store(true);
     }
   }
@@ -133,11 +132,10 @@ void ReductionServer::on_request(ase_wire::JobRequest&& r) {
     publish_status(r, ase_wire::JOB_REJECTED, 0, "", "request without job_id or client_id");
     return;
   }
-  if (r.kind() != ase_wire::JOB_SWEEP && r.kind() != ase_wire::JOB_REDUCE &&
-      r.kind() != ase_wire::JOB_ANALYZE && r.kind() != ase_wire::JOB_SYNTHESIZE) {
-    publish_status(r, ase_wire::JOB_REJECTED, 0, "",
-                   "job kind '" + wire::to_string(r.kind()) + "' is not supported by " + id_ +
-                       " (supported: sweep, reduce)");
+  try {
+    wire::from_wire(r.kind());
+  } catch (const InvalidInput& e) {
+    publish_status(r, ase_wire::JOB_REJECTED, 0, "", std::string(e.what()) + " on " + id_);
     return;
   }
   if (!r.has_inline_model() && !r.has_inline_ase() && r.model_id().empty()) {
@@ -171,7 +169,7 @@ void ReductionServer::on_cancel(const ase_wire::CancelRequest& c) {
   std::lock_guard<std::mutex> lock(state_mu_);
   auto it = cancel_flags_.find(c.job_id());
   if (it == cancel_flags_.end()) return;  // not ours, or already finished
-  cancel_reason_[c.job_id()] = "cancelled by " + c.client_id();
+  cancel_reason_[c.job_id()] = {CancelReason::Kind::kClient, "cancelled by " + c.client_id()};
   it->second->store(true);
 }
 
@@ -296,7 +294,9 @@ void ReductionServer::worker_loop() {
 void ReductionServer::run_job(Job& job) {
   const ase_wire::JobRequest& r = job.request;
   const std::string jid = r.job_id();
-  auto finish = [&](ase_wire::JobState state, const std::string& message, ase_wire::JobResult* res) {
+  bool started = false;
+  JobHandle handle(jid, [&](ase_wire::JobState state, const std::string& message, ase_wire::JobResult* res) {
+    if (started) --running_;
     ase_wire::JobResult empty;
     ase_wire::JobResult& out = res ? *res : empty;
     out.job_id(jid);
@@ -318,14 +318,14 @@ void ReductionServer::run_job(Job& job) {
     publish_result(out);
     publish_status(r, state, state == ase_wire::JOB_SUCCEEDED ? 1.0 : 0.0,
                    state == ase_wire::JOB_SUCCEEDED ? "done" : "", message);
+  });
+  auto cancel_reason = [&] {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    return cancel_reason_[jid];
   };
   if (job.cancel->load()) {
-    std::string why;
-    {
-      std::lock_guard<std::mutex> lock(state_mu_);
-      why = cancel_reason_[jid];
-    }
-    finish(ase_wire::JOB_CANCELLED, why.empty() ? "cancelled before it started" : why + " before it started", nullptr);
+    const std::string why = cancel_reason().text;
+    handle.cancel(why.empty() ? "cancelled before it started" : why + " before it started");
     return;
   }
   const double limit = r.time_limit_s() > 0 ? r.time_limit_s() : options_.default_time_limit_s;
@@ -334,6 +334,7 @@ void ReductionServer::run_job(Job& job) {
     deadlines_[jid] = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(limit));
   }
   ++running_;
+  started = true;
   publish_status(r, ase_wire::JOB_RUNNING, 0.0, "starting", "");
   JobControl ctl;
   ctl.cancel = job.cancel.get();
@@ -349,81 +350,19 @@ void ReductionServer::run_job(Job& job) {
   };
   try {
     const ModelRef model = model_for(r);
-    const std::shared_ptr<const StateSpace>& sys = model.sys;
-    nlohmann::json doc;
-    ase_wire::JobResult res;
-    const std::string model_name = r.model_id().empty() ? std::string("the inline model") : r.model_id();
-    if (model.sparse && (r.kind() == ase_wire::JOB_SYNTHESIZE || r.kind() == ase_wire::JOB_ANALYZE)) {
-      throw InvalidInput(wire::to_string(r.kind()) + " needs an ASE model; '" + model_name + "' is a sparse " +
-                         std::to_string(model.sparse->n()) + "-state descriptor model (sweep and reduce take it)");
-    }
-    if (r.kind() == ase_wire::JOB_SWEEP && model.sparse) {
-      LowRankAdiOptions adi;
-      if (r.sweep().adi_tol() != 0) adi.tol = r.sweep().adi_tol();
-      doc = run_sweep_job(*model.sparse, wire::from_wire(r.sweep()), parse_reduce_path(r.sweep().path()), adi, &ctl,
-                          options_.max_states);
-    } else if (r.kind() == ase_wire::JOB_SYNTHESIZE) {
-      if (!model.ase) {
-        throw InvalidInput("synthesize needs an ASE plant of the nasa form (ase-aeroelastic/1); '" +
-                           model_name +
-                           "' is a plain state space");
-      }
-      doc = run_synthesize_job(*model.ase, wire::from_wire(r.synthesize()), &ctl);
-    } else if (r.kind() == ase_wire::JOB_ANALYZE) {
-      if (!model.ase) {
-        throw InvalidInput("analyze needs an ASE model (ase-aeroelastic/1: structure, aerodynamics, "
-                           "flight condition); '" + model_name +
-                           "' is a plain state space");
-      }
-      doc = run_analyze_job(*model.ase, wire::from_wire(r.analyze()), nullptr, &ctl);
-    } else if (r.kind() == ase_wire::JOB_REDUCE) {
-      doc = model.sparse ? run_reduce_job(*model.sparse, wire::from_wire(r.reduce()), &ctl, options_.max_states)
-                         : run_reduce_job(*sys, wire::from_wire(r.reduce()), nullptr, &ctl);
-      if (!doc["reduced"].is_null()) {
-        res.has_reduced(true);
-        res.reduced(wire::to_wire(state_space_from_json(doc["reduced"], "result")));
-      }
-      res.hsv(doc["hsv"].get<std::vector<double>>());
-    } else {
-      const AlphaSweepOptions so = wire::from_wire(r.sweep());
-      doc = model.ase ? run_sweep_job(assemble_for_outputs(*model.ase, so.output_kinds), so, nullptr, &ctl)
-                      : run_sweep_job(*sys, so, nullptr, &ctl);
-      std::vector<ase_wire::SweepPointData> pts;
-      for (const auto& p : doc["points"]) {
-        if (!p.contains("cond_A_tilde")) continue;  // a failed point
-        ase_wire::SweepPointData d;
-        d.alpha(p["alpha"]);
-        d.cond_a_tilde(p["cond_A_tilde"]);
-        d.eps_c(p["eps_c"]);
-        d.rel_residual_c(p["rel_residual_c"]);
-        std::vector<double> eo, ro;
-        for (auto it = p["eps_o"].begin(); it != p["eps_o"].end(); ++it) eo.push_back(*it);
-        for (auto it = p["rel_residual_o"].begin(); it != p["rel_residual_o"].end(); ++it) ro.push_back(*it);
-        d.eps_o(eo);
-        d.rel_residual_o(ro);
-        d.lhs(p.value("lhs", 0.0));
-        d.rhs(p.value("rhs", 0.0));
-        d.error(p.value("error", std::string()));
-        pts.push_back(d);
-      }
-      res.sweep_points(pts);
-    }
-    doc["server"] = id_;
-    res.document(doc.dump());
-    --running_;
-    finish(ase_wire::JOB_SUCCEEDED, "", &res);
+    const JobParameters parameters = wire::parameters_from_wire(r);
+    const JobModel job_model{model.sys, model.ase, model.sparse,
+                             r.model_id().empty() ? std::string("the inline model") : r.model_id()};
+    JobResult result = ase::run_job(parameters, job_model, &ctl, JobLimits{options_.max_states});
+    result.document["server"] = id_;
+    ase_wire::JobResult res = wire::to_wire(result);
+    handle.succeed(res);
   } catch (const Cancelled&) {
-    --running_;
-    std::string why;
-    {
-      std::lock_guard<std::mutex> lock(state_mu_);
-      why = cancel_reason_[jid];
-    }
-    if (why.rfind("time limit", 0) == 0) finish(ase_wire::JOB_FAILED, why, nullptr);
-    else finish(ase_wire::JOB_CANCELLED, why.empty() ? "cancelled" : why, nullptr);
+    const CancelReason why = cancel_reason();
+    if (why.kind == CancelReason::Kind::kTimeLimit) handle.fail(why.text);
+    else handle.cancel(why.text.empty() ? "cancelled" : why.text);
   } catch (const std::exception& e) {
-    --running_;
-    finish(ase_wire::JOB_FAILED, e.what(), nullptr);
+    if (!handle.done()) handle.fail(e.what());
   }
 }
 
@@ -436,7 +375,7 @@ void ReductionServer::watchdog_loop() {
     const auto now = Clock::now();
     for (const auto& [job, deadline] : deadlines_) {
       if (now > deadline && cancel_flags_.count(job) && !cancel_flags_[job]->load()) {
-        cancel_reason_[job] = "time limit exceeded";
+        cancel_reason_[job] = {CancelReason::Kind::kTimeLimit, "time limit exceeded"};
         cancel_flags_[job]->store(true);
       }
     }
@@ -493,7 +432,7 @@ void ReductionServer::announce() {
   a.capabilities({"sweep", "reduce", "analyze", "synthesize", "sparse"});
   a.accepting(accepting_.load());
   std::lock_guard<std::mutex> lock(write_mu_);
-  server_writer_->write(&a);
+  dds::write_checked(server_writer_, &a, "asered " + id_ + ": announcement", dds::WriteImportance::kBestEffort);
 }
 
 void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::JobState state,
@@ -521,12 +460,21 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
     last_running_.erase(r.job_id());
   }
   s.sequence_number(++sequence_);
-  status_writer_->write(&s);
+  const bool terminal = wire::is_terminal(state);
+  if (!dds::write_checked(status_writer_, &s, "asered " + id_ + ": status of job " + r.job_id(),
+                          terminal ? dds::WriteImportance::kMustArrive : dds::WriteImportance::kBestEffort) &&
+      terminal) {
+    std::cerr << "asered " << id_ << ": the terminal status of job " << r.job_id() << " ("
+              << wire::to_string(state) << ") never went out\n";
+  }
 }
 
 void ReductionServer::publish_result(ase_wire::JobResult& result) {
   std::lock_guard<std::mutex> lock(write_mu_);
-  result_writer_->write(&result);
+  if (!dds::write_checked(result_writer_, &result, "asered " + id_ + ": result of job " + result.job_id(),
+                          dds::WriteImportance::kMustArrive)) {
+    std::cerr << "asered " << id_ << ": the result of job " << result.job_id() << " never went out\n";
+  }
 }
 
 }  // namespace ase::server

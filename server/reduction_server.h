@@ -1,7 +1,7 @@
 #pragma once
 // asered's core: DDS endpoints, the fair job queue, the worker threads, the
 // model cache and result retention. Listeners only validate and enqueue;
-// workers run the job layer (common/jobs.h). No numerics here.
+// workers run the job layer (common/jobs/jobs.h). No numerics here.
 //
 // Lifecycle of a job (one terminal state each, as rclcpp_action goals):
 //   request -> QUEUED (or REJECTED: queue full, unknown kind, missing model)
@@ -27,11 +27,11 @@
 #include <vector>
 
 #include "ase.h"
-#include "ase_model.h"
-#include "dds_support.h"
+#include "aeroelastic/ase_model.h"
+#include "dds/dds_support.h"
 #include "fair_queue.h"
-#include "sparse_model.h"
-#include "state_space.h"
+#include "sparse/sparse_model.h"
+#include "core/state_space.h"
 
 namespace ase::server {
 
@@ -152,7 +152,13 @@ class ReductionServer {
   std::condition_variable watchdog_cv_;
   std::map<std::string, std::shared_ptr<std::atomic<bool>>> cancel_flags_;  // queued + running
   std::map<std::string, std::chrono::steady_clock::time_point> deadlines_;  // running
-  std::map<std::string, std::string> cancel_reason_;
+  /// Why a job's cancel flag was set: a client's cancel ends it CANCELLED,
+  /// the time limit FAILED, a shutdown CANCELLED.
+  struct CancelReason {
+    enum class Kind { kClient, kTimeLimit, kShutdown } kind = Kind::kClient;
+    std::string text;
+  };
+  std::map<std::string, CancelReason> cancel_reason_;
   struct LastStatus {
     ase_wire::JobRequest request;
     double progress = 0;

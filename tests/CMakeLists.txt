@@ -5,40 +5,61 @@ include(GoogleTest)
 # project root); tests read it from there and skip with a message when absent.
 set(ASE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "reference data folder")
 
-add_library(ase_test_support STATIC test_data.cpp)
-target_link_libraries(ase_test_support PUBLIC ase_core GTest::gtest)
+add_library(ase_test_support STATIC support/test_data.cpp)
+target_include_directories(ase_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ase_test_support PUBLIC ase_jobs GTest::gtest)
 target_compile_definitions(ase_test_support PUBLIC ASE_SHARED_DATA_DIR="${ASE_SHARED_DATA_DIR}")
 
+# Unit tests mirror the layout of common/ (tests/<layer>/<module>_test.cpp).
 set(ASE_UNIT_TESTS
-  state_space_test
-  lyapunov_test
-  riccati_test
-  time_scaling_test
-  conditioning_test
-  balanced_truncation_test
-  frequency_response_test
-  alpha_sweep_test
-  io_test
-  reference_data_test
-  ase_model_test
-  sparse_test
-  sparse_wing_test
-  controller_synthesis_test
+  core/state_space_test
+  linalg/lyapunov_test
+  linalg/riccati_test
+  reduction/time_scaling_test
+  reduction/conditioning_test
+  reduction/balanced_truncation_test
+  reduction/frequency_response_test
+  reduction/alpha_sweep_test
+  reduction/reference_data_test
+  io/io_test
+  aeroelastic/ase_model_test
+  aeroelastic/sparse_wing_test
+  sparse/sparse_test
+  control/controller_synthesis_test
 )
-foreach(t ${ASE_UNIT_TESTS})
-  add_executable(${t} ${t}.cpp)
+foreach(path ${ASE_UNIT_TESTS})
+  get_filename_component(t ${path} NAME)
+  add_executable(${t} ${path}.cpp)
   target_link_libraries(${t} PRIVATE ase_test_support GTest::gmock GTest::gtest_main)
   ase_warnings(${t})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
 # DDS loopback integration tests (in-process servers and clients, own domain ids).
-add_executable(dds_service_test dds_service_test.cpp)
+add_executable(dds_service_test service/dds_service_test.cpp)
 target_link_libraries(dds_service_test PRIVATE ase_test_support ase_server ase_client GTest::gmock GTest::gtest_main)
 ase_warnings(dds_service_test)
 gtest_discover_tests(dds_service_test DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
+# The wire conversion and the job dispatcher.
+add_executable(convert_test wire/convert_test.cpp)
+target_link_libraries(convert_test PRIVATE ase_wire GTest::gmock GTest::gtest_main)
+ase_warnings(convert_test)
+gtest_discover_tests(convert_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+add_executable(job_handle_test service/job_handle_test.cpp)
+target_include_directories(job_handle_test PRIVATE ${PROJECT_SOURCE_DIR}/server)
+target_link_libraries(job_handle_test PRIVATE ase_idl GTest::gtest_main)
+ase_warnings(job_handle_test)
+gtest_discover_tests(job_handle_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
+add_executable(fair_queue_test service/fair_queue_test.cpp)
+target_include_directories(fair_queue_test PRIVATE ${PROJECT_SOURCE_DIR}/server)
+target_link_libraries(fair_queue_test PRIVATE GTest::gtest_main Threads::Threads)
+ase_warnings(fair_queue_test)
+gtest_discover_tests(fair_queue_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
 # The loopback transport's two sources (XML and code) are equal, field by field.
 add_executable(dds_profile_test service/dds_profile_test.cpp)
@@ -59,38 +80,38 @@ set_tests_properties(dds_isolation_packets PROPERTIES TIMEOUT 300 SKIP_RETURN_CO
 # Separate processes: asered + ase-client over DDS, equal to --embedded bit
 # for bit, SIGTERM shutdown.
 add_test(NAME service_processes
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/service_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(service_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # The command line, end to end (exit codes, JSON document, error messages).
 add_test(NAME cli_reduce_json
-  COMMAND ${CMAKE_COMMAND} -DCLIENT=$<TARGET_FILE:ase-client> -DSRC=${PROJECT_SOURCE_DIR}
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
+  COMMAND ${CMAKE_COMMAND} -DCLIENT=$<TARGET_FILE:ase-client> -DASERED=$<TARGET_FILE:asered>
+          -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.cmake)
 set_tests_properties(cli_reduce_json PROPERTIES
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 add_test(NAME cli_ase_models
   COMMAND ${CMAKE_COMMAND} -DCLIENT=$<TARGET_FILE:ase-client> -DSRC=${PROJECT_SOURCE_DIR}
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_ase_test.cmake)
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_ase_test.cmake)
 set_tests_properties(cli_ase_models PROPERTIES
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 # Low-rank (sparse) reduction timings: a program, not a test.
-add_executable(sparse_benchmark sparse_benchmark.cpp)
+add_executable(sparse_benchmark bench/sparse_benchmark.cpp)
 target_link_libraries(sparse_benchmark PRIVATE ase_test_support)
 ase_warnings(sparse_benchmark)
 
 if(ASE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
-  add_executable(ase_benchmark benchmark_reduction.cpp)
+  add_executable(ase_benchmark bench/benchmark_reduction.cpp)
   target_link_libraries(ase_benchmark PRIVATE ase_test_support benchmark::benchmark)
-  add_executable(ase_tables ase_tables.cpp)
-  target_link_libraries(ase_tables PRIVATE ase_core)
-  add_executable(synthesis_tables synthesis_tables.cpp)
-  target_link_libraries(synthesis_tables PRIVATE ase_core)
+  add_executable(ase_tables bench/ase_tables.cpp)
+  target_link_libraries(ase_tables PRIVATE ase_jobs)
+  add_executable(synthesis_tables bench/synthesis_tables.cpp)
+  target_link_libraries(synthesis_tables PRIVATE ase_jobs)
   ase_warnings(synthesis_tables)
-  add_executable(service_benchmark service_benchmark.cpp)
+  add_executable(service_benchmark bench/service_benchmark.cpp)
   target_link_libraries(service_benchmark PRIVATE ase_client)
   target_include_directories(service_benchmark PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <set>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "io/json.h"
 #include "io/mat.h"
 #include "io/model_file.h"

@@ -32,8 +32,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "ase_model.h"
-#include "rfa.h"
+#include "aeroelastic/ase_model.h"
+#include "aeroelastic/rfa.h"
 
 namespace ase {
 

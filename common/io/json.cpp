@@ -6,7 +6,7 @@
 #include <sstream>
 #include <utility>
 
-#include "errors.h"
+#include "core/errors.h"
 
 namespace ase {
 

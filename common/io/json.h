@@ -38,7 +38,7 @@
 #include <string>
 
 #include "io/model_file.h"
-#include "state_space.h"
+#include "core/state_space.h"
 
 namespace ase {
 

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <system_error>
 
-#include "errors.h"
+#include "core/errors.h"
 
 namespace ase {
 

@@ -11,7 +11,7 @@
 #include <sstream>
 #include <vector>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "io/json.h"
 #include "io/mat.h"
 #include "io/ase_json.h"

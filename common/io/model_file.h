@@ -12,9 +12,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "ase_model.h"
-#include "sparse_model.h"
-#include "state_space.h"
+#include "aeroelastic/ase_model.h"
+#include "io/sparse_file.h"
+#include "sparse/sparse_model.h"
+#include "core/state_space.h"
 
 namespace ase {
 

@@ -1,10 +1,12 @@
-#include "convert.h"
+#include "wire/convert.h"
+
+#include <algorithm>
 
 #include <cmath>
 #include <cstring>
 #include <sstream>
 
-#include "errors.h"
+#include "core/errors.h"
 #include "io/ase_json.h"
 
 namespace ase::wire {
@@ -377,7 +379,8 @@ ReduceJob from_wire(const ase_wire::ReduceParameters& p) {
   return job;
 }
 
-ase_wire::SweepParameters to_wire(const AlphaSweepOptions& o) {
+ase_wire::SweepParameters to_wire(const SweepJob& job) {
+  const AlphaSweepOptions& o = job.options;
   ase_wire::SweepParameters p;
   p.alphas(o.alphas);
   p.alpha_min(o.alpha_min);
@@ -388,11 +391,16 @@ ase_wire::SweepParameters to_wire(const AlphaSweepOptions& o) {
   p.output_kinds(kinds);
   p.sensitivity(o.sensitivity);
   p.lyapunov(lyap_to_wire(o.lyapunov));
+  p.path(to_string(job.path));
+  p.adi_tol(job.adi.tol);
+  p.adi_max_iterations(job.adi.max_iterations);
+  p.adi_shifts(to_string(job.adi.shift_strategy));
   return p;
 }
 
-AlphaSweepOptions from_wire(const ase_wire::SweepParameters& p) {
-  AlphaSweepOptions o;
+SweepJob from_wire(const ase_wire::SweepParameters& p) {
+  SweepJob job;
+  AlphaSweepOptions& o = job.options;
   o.alphas = p.alphas();
   o.alpha_min = p.alpha_min();
   o.alpha_max = p.alpha_max();
@@ -400,7 +408,84 @@ AlphaSweepOptions from_wire(const ase_wire::SweepParameters& p) {
   for (auto k : p.output_kinds()) o.output_kinds.push_back(output_from_wire(k, "sweep parameters"));
   o.sensitivity = p.sensitivity();
   o.lyapunov = lyap_from_wire(p.lyapunov());
-  return o;
+  job.path = parse_reduce_path(p.path());
+  adi_from_wire(p.adi_tol(), p.adi_max_iterations(), p.adi_shifts(), job.adi, "sweep parameters");
+  return job;
+}
+
+JobKind from_wire(ase_wire::JobKind kind) {
+  switch (kind) {
+    case ase_wire::JOB_SWEEP: return JobKind::kSweep;
+    case ase_wire::JOB_REDUCE: return JobKind::kReduce;
+    case ase_wire::JOB_ANALYZE: return JobKind::kAnalyze;
+    case ase_wire::JOB_SYNTHESIZE: return JobKind::kSynthesize;
+  }
+  throw InvalidInput("job request: unknown job kind value " + std::to_string(static_cast<int>(kind)) +
+                     " (supported: sweep, reduce, analyze, synthesize)");
+}
+
+ase_wire::JobKind to_wire(JobKind kind) {
+  switch (kind) {
+    case JobKind::kSweep: return ase_wire::JOB_SWEEP;
+    case JobKind::kReduce: return ase_wire::JOB_REDUCE;
+    case JobKind::kAnalyze: return ase_wire::JOB_ANALYZE;
+    case JobKind::kSynthesize: return ase_wire::JOB_SYNTHESIZE;
+  }
+  return ase_wire::JOB_REDUCE;
+}
+
+JobParameters parameters_from_wire(const ase_wire::JobRequest& r) {
+  JobParameters p;
+  p.kind = from_wire(r.kind());
+  switch (p.kind) {
+    case JobKind::kSweep: p.sweep = from_wire(r.sweep()); break;
+    case JobKind::kReduce: p.reduce = from_wire(r.reduce()); break;
+    case JobKind::kAnalyze: p.analyze = from_wire(r.analyze()); break;
+    case JobKind::kSynthesize: p.synthesize = from_wire(r.synthesize()); break;
+  }
+  return p;
+}
+
+ase_wire::JobResult to_wire(const JobResult& result) {
+  ase_wire::JobResult w;
+  w.kind(to_wire(result.kind));
+  w.document(result.document.dump());
+  if (result.reduced) {
+    w.has_reduced(true);
+    w.reduced(to_wire(*result.reduced));
+  }
+  if (result.kind == JobKind::kReduce) {
+    w.hsv(std::vector<double>(result.hsv.data(), result.hsv.data() + result.hsv.size()));
+  }
+  if (result.sweep) {
+    std::vector<ase_wire::SweepPointData> points;
+    for (const AlphaPoint& p : result.sweep->points) {
+      ase_wire::SweepPointData d;
+      d.alpha(p.alpha);
+      d.cond_a_tilde(p.cond_A_tilde);
+      d.eps_c(p.eps_c);
+      d.rel_residual_c(p.rel_residual_c);
+      // In the order of the output kinds' names, as the document lists them.
+      std::vector<const OutputPoint*> outputs;
+      for (const OutputPoint& op : p.outputs) outputs.push_back(&op);
+      std::sort(outputs.begin(), outputs.end(), [](const OutputPoint* a, const OutputPoint* b) {
+        return to_string(a->kind) < to_string(b->kind);
+      });
+      std::vector<double> eps_o, residual_o;
+      for (const OutputPoint* op : outputs) {
+        eps_o.push_back(op->eps_o);
+        residual_o.push_back(op->rel_residual_o);
+      }
+      d.eps_o(eps_o);
+      d.rel_residual_o(residual_o);
+      d.lhs(p.sensitivity ? p.sensitivity->lhs : 0.0);
+      d.rhs(p.sensitivity ? p.sensitivity->rhs : 0.0);
+      d.error(p.error);
+      points.push_back(d);
+    }
+    w.sweep_points(points);
+  }
+  return w;
 }
 
 std::string content_hash(const StateSpace& sys) {

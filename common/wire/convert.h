@@ -9,10 +9,11 @@
 #include <string>
 
 #include "ase.h"  // generated
-#include "jobs.h"
-#include "synthesis_job.h"
-#include "sparse_model.h"
-#include "state_space.h"
+#include "jobs/job.h"
+#include "jobs/jobs.h"
+#include "jobs/synthesis_job.h"
+#include "sparse/sparse_model.h"
+#include "core/state_space.h"
 
 namespace ase::wire {
 
@@ -41,8 +42,8 @@ std::string content_hash(const SparseDescriptorModel& model);
 
 ase_wire::ReduceParameters to_wire(const ReduceJob& job);
 ReduceJob from_wire(const ase_wire::ReduceParameters& p);
-ase_wire::SweepParameters to_wire(const AlphaSweepOptions& o);
-AlphaSweepOptions from_wire(const ase_wire::SweepParameters& p);
+ase_wire::SweepParameters to_wire(const SweepJob& job);
+SweepJob from_wire(const ase_wire::SweepParameters& p);
 
 ase_wire::AseModelData to_wire(const AseModel& model);
 /// Validates the result (AseModel::validate) and the assembled size limit.
@@ -58,6 +59,16 @@ std::string content_hash(const AseModel& model);
 /// FNV-1a 64-bit hash of shapes, matrices and kinds, as 16 hex digits: the
 /// model cache key together with model_id.
 std::string content_hash(const StateSpace& sys);
+
+/// The job layer's kind. @throws InvalidInput naming an unknown value.
+JobKind from_wire(ase_wire::JobKind kind);
+ase_wire::JobKind to_wire(JobKind kind);
+/// The kind and the parameters of that kind (only those are read and
+/// validated). @throws InvalidInput naming the field.
+JobParameters parameters_from_wire(const ase_wire::JobRequest& request);
+/// The typed parts of a result (document, reduced model, HSVs, sweep
+/// points); the caller sets the job's id, client, server and state.
+ase_wire::JobResult to_wire(const JobResult& result);
 
 std::string to_string(ase_wire::JobState s);
 std::string to_string(ase_wire::JobKind k);

@@ -11,7 +11,7 @@
 #include <memory>
 #include <string>
 
-#include "dds_support.h"
+#include "dds/dds_support.h"
 
 namespace {
 

@@ -1,0 +1,63 @@
+#pragma once
+// The ase-client command groups. Each add_* registers its subcommands on the
+// app; the one the user chose stores what to run in `action`, which main runs
+// after parsing (so parse errors never leave a half-run command).
+//
+//   job_commands.cpp      sweep, reduce, analyze, synthesize (through a server)
+//   service_commands.cpp  servers, publish, status, cancel, result
+//   local_commands.cpp    generate, rfa (no server)
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "client.h"
+#include "io/model_file.h"
+#include "reduction_server.h"
+#include "sparse/sparse_model.h"
+
+namespace ase::cli {
+
+/// The options before (or, by fallthrough, after) the command.
+struct GlobalOptions {
+  Client::Options client;
+  bool embedded = false;
+  bool json = false;
+  double timeout_s = 10;
+};
+
+using Action = std::function<int()>;
+
+void add_job_commands(CLI::App& app, GlobalOptions& global, Action& action);
+void add_service_commands(CLI::App& app, GlobalOptions& global, Action& action);
+void add_local_commands(CLI::App& app, const GlobalOptions& global, Action& action);
+
+/// A client connected to the chosen server, or to one started in this
+/// process on a private loopback domain (200-229) with --embedded.
+struct Session {
+  std::unique_ptr<server::ReductionServer> local;
+  std::unique_ptr<Client> client;
+  std::chrono::milliseconds timeout{0};
+  Session() = default;
+  Session(Session&&) = default;
+  ~Session();
+};
+Session open_session(GlobalOptions& global);
+
+/// A MODEL argument: a file read (and checked) before any DDS, or the id of a
+/// published model.
+struct ModelArgument {
+  std::optional<ModelFile> model;
+  std::optional<SparseDescriptorModel> sparse;
+  std::string model_id;
+};
+/// @throws InvalidInput for an unreadable file, a path that does not exist,
+/// or a model of the wrong kind for `command` (analyze and synthesize need an
+/// ASE model).
+ModelArgument read_model_argument(const std::string& command, const std::string& target);
+
+}  // namespace ase::cli

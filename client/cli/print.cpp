@@ -1,0 +1,230 @@
+#include "cli/print.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include "jobs/jobs.h"
+#include "wire/convert.h"
+
+namespace ase::cli {
+
+std::string fmt(double x) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
+
+void print_reduce_text(const nlohmann::json& r) {
+  const auto& m = r["model"];
+  std::cout << "model        " << m["name"].get<std::string>() << "  (n = " << m["n"] << ", m = "
+            << m["m"] << ", p = " << m["p"] << ", output " << m["output_kind"].get<std::string>()
+            << ")\n";
+  std::cout << "alpha        " << fmt(r["alpha"]) << (r.contains("alpha_selection") ? "  (auto: alpha sweep)" : "")
+            << "\n";
+  std::cout << "method       " << r["method"].get<std::string>() << "\n";
+  std::cout << "order        " << r["order"] << "  (stable kept " << r["stable_kept"] << " of "
+            << r["stable_states"] << ", unstable kept exactly " << r["unstable_states"] << ")\n";
+  std::cout << "HSV          ";
+  int shown = 0;
+  for (const auto& s : r["hsv"]) {
+    if (shown++ == 12) {
+      std::cout << "... (" << r["hsv"].size() << " in all)";
+      break;
+    }
+    std::cout << fmt(s) << " ";
+  }
+  std::cout << "\n";
+  std::cout << "error bound  2*sum(tail HSV) = " << fmt(r["error_bound"]) << "\n";
+  std::cout << "||G-Gr||inf  " << fmt(r["hinf_error_estimate"]) << "  (grid estimate";
+  if (r.contains("hinf_error_omega")) std::cout << ", peak at omega = " << r["hinf_error_omega"].dump();
+  std::cout << " rad/" << "time unit)\n";
+  const auto& d = r["diagnostics"];
+  if (r.value("path", std::string()) == "lowrank") {
+    const auto& c = d["adi"]["controllability"];
+    const auto& o = d["adi"]["observability"];
+    std::cout << "path         low-rank ADI (" << d["shift_strategy"].get<std::string>() << " shifts, tol "
+              << fmt(d["adi_tol"]) << "): iterations " << c["iterations"] << " / " << o["iterations"]
+              << ", ranks " << c["rank"] << " / " << o["rank"] << ", residuals " << fmt(c["residual"]) << " / "
+              << fmt(o["residual"]) << ", LUs " << o["factorizations"] << "\n";
+  } else {
+    if (r.contains("path")) std::cout << "path         dense (E^-1 A formed)\n";
+    std::cout << "diagnostics  cond(A~) = " << fmt(d["cond_A_tilde"]) << ", eps_c = " << fmt(d["eps_c"])
+              << ", eps_o = " << fmt(d["eps_o"]) << ", rel. residuals " << fmt(d["rel_residual_c"])
+              << " / " << fmt(d["rel_residual_o"]) << "\n";
+  }
+  std::cout << "             " << d["time_scaling"].get<std::string>() << "\n";
+  if (r.contains("notes")) std::cout << "notes        " << r["notes"].get<std::string>() << "\n";
+  if (!r["reduced"].is_null() && r["order"].get<int>() <= 8) {
+    std::cout << "reduced model (original time units):\n";
+    for (const char* name : {"A", "B", "C", "D"}) {
+      std::cout << "  " << name << " =\n";
+      for (const auto& row : r["reduced"][name]) {
+        std::cout << "    ";
+        for (const auto& x : row) {
+          char b[32];
+          std::snprintf(b, sizeof b, "%13.5e ", x.get<double>());
+          std::cout << b;
+        }
+        std::cout << "\n";
+      }
+    }
+  }
+}
+
+void print_sweep_text(const nlohmann::json& r) {
+  if (r.value("path", std::string()) == "lowrank") {
+    std::printf("%12s %11s %11s %21s %9s  %s\n", "alpha", "ADI it c/o", "rank c/o", "residual c/o", "seconds",
+                "leading HSVs");
+    for (const auto& p : r["points"]) {
+      if (p.contains("error")) {
+        std::printf("%12.4g  [%s]\n", p["alpha"].get<double>(), p["error"].get<std::string>().c_str());
+        continue;
+      }
+      std::printf("%12.4g %5d/%-5d %5d/%-5d %10.2e/%-10.2e %9.3f ", p["alpha"].get<double>(),
+                  p["adi_iterations_c"].get<int>(), p["adi_iterations_o"].get<int>(), p["rank_c"].get<int>(),
+                  p["rank_o"].get<int>(), p["residual_c"].get<double>(), p["residual_o"].get<double>(),
+                  p["seconds"].get<double>());
+      int k = 0;
+      for (const auto& h : p["hsv"])
+        if (k++ < 3) std::printf(" %.6e", h.get<double>());
+      std::printf("\n");
+    }
+    std::cout << "recommended alpha: " << fmt(r["recommended_alpha"]) << "\n  (" << r["criterion"].get<std::string>()
+              << ")\n";
+    return;
+  }
+  std::printf("%12s %12s %12s", "alpha", "cond(A~)", "eps_c");
+  const auto& first = r["points"][0]["eps_o"];
+  for (auto it = first.begin(); it != first.end(); ++it)
+    std::printf(" %14s", ("eps_o(" + it.key().substr(0, 5) + ")").c_str());
+  std::printf(" %10s %10s %10s %10s\n", "relres_c", "relres_o", "LHS", "RHS");
+  for (const auto& p : r["points"]) {
+    std::printf("%12.4g %12.4e %12.4e", p["alpha"].get<double>(), p["cond_A_tilde"].get<double>(),
+                p["eps_c"].get<double>());
+    double ro = 0;
+    for (auto it = p["eps_o"].begin(); it != p["eps_o"].end(); ++it) std::printf(" %14.4e", it.value().get<double>());
+    for (auto it = p["rel_residual_o"].begin(); it != p["rel_residual_o"].end(); ++it)
+      ro = std::max(ro, it.value().get<double>());
+    std::printf(" %10.2e %10.2e", p["rel_residual_c"].get<double>(), ro);
+    if (p.contains("lhs")) std::printf(" %10.4g %10.4g", p["lhs"].get<double>(), p["rhs"].get<double>());
+    if (p.contains("error")) std::printf("  [%s]", p["error"].get<std::string>().c_str());
+    std::printf("\n");
+  }
+  std::cout << "recommended alpha: " << fmt(r["recommended_alpha"]) << "\n  ("
+            << r["criterion"].get<std::string>() << ")\n";
+}
+
+void progress_bar(double f, const std::string& stage) {
+  static bool tty = isatty(2);
+  if (!tty) return;
+  const int width = 30, filled = static_cast<int>(f * width + 0.5);
+  std::fprintf(stderr, "\r  [%s%s] %3d%%  %-28.28s", std::string(filled, '#').c_str(),
+               std::string(width - filled, '.').c_str(), static_cast<int>(100 * f + 0.5), stage.c_str());
+  std::fflush(stderr);
+}
+
+
+void print_analyze_text(const nlohmann::json& r) {
+  const auto& m = r["model"];
+  std::cout << "model        " << m["name"].get<std::string>() << "  (" << m["form"].get<std::string>()
+            << " form, " << m["modes"] << " modes, " << m["states"] << " states)\n";
+  const auto& sw = r["sweep"];
+  const bool by_v = sw["variable"] == "V";
+  std::cout << "sweep        " << (by_v ? "V" : "q") << " from " << fmt(sw["from"]) << " to " << fmt(sw["to"])
+            << (by_v ? " m/s" : " Pa") << ", " << sw["points"] << " points"
+            << (by_v ? ", rho = " + fmt(r["density"]) + " kg/m^3" : ", V = " + fmt(r["velocity"]) + " m/s") << "\n";
+  if (r["flutter"].is_null()) {
+    std::cout << "flutter      none in the range" << (r["unstable_at_start"].get<bool>() ? " (unstable at the start)" : "")
+              << "\n";
+  } else {
+    const auto& f = r["flutter"];
+    std::cout << "flutter      " << (f["divergence"].get<bool>() ? "divergence" : "flutter") << " at V = "
+              << fmt(f["speed"]) << " m/s, q = " << fmt(f["dynamic_pressure"]) << " Pa, omega = "
+              << fmt(f["frequency"]) << " rad/s\n";
+  }
+  // Root-locus table: frequency / damping of the first tracked branches.
+  const auto& pts = r["points"];
+  if (pts.empty()) return;
+  const size_t nb = std::min<size_t>(4, pts[0]["modes"].size());
+  std::printf("%12s %12s", by_v ? "V (m/s)" : "q (Pa)", "max Re");
+  for (size_t b = 0; b < nb; ++b) std::printf("   branch%zu w, zeta  ", b + 1);
+  std::printf("\n");
+  for (const auto& p : pts) {
+    std::printf("%12.6g %12.4g", p["value"].get<double>(), p["max_real"].get<double>());
+    for (size_t b = 0; b < nb; ++b)
+      std::printf("  %9.4g %9.4f", p["modes"][b]["frequency"].get<double>(), p["modes"][b]["damping"].get<double>());
+    std::printf("\n");
+  }
+}
+
+void print_synthesize_text(const nlohmann::json& r) {
+  auto num = [](const nlohmann::json& j, const char* f = "%.4g") {
+    if (j.is_null()) return std::string("-");
+    char b[64];
+    std::snprintf(b, sizeof b, f, j.get<double>());
+    return std::string(b);
+  };
+  std::cout << "plant        " << r["plant_order"] << " states, V = " << fmt(r["velocity"]) << " m/s\n";
+  std::cout << "flutter q    " << num(r["open_loop_flutter_q"]) << " Pa (open loop), design q " << num(r["design_q"])
+            << " Pa\n";
+  std::printf("%-13s %5s %9s %10s %8s %8s %9s %9s %7s %16s %16s %10s %5s\n", "method", "order", "R_u", "J",
+              "rms u", "delta", "rate", "sensor", "stable", "GM dB (-/+)", "PM deg (-/+)", "CL flut q", "iter");
+  for (const auto& d : r["designs"]) {
+    auto pick = [](const nlohmann::json& ms, bool neg) {
+      nlohmann::json best = nullptr;
+      for (const auto& m : ms) {
+        const double v = m["value"];
+        if ((neg && v < 0 && (best.is_null() || v > best.get<double>())) ||
+            (!neg && v >= 0 && (best.is_null() || v < best.get<double>())))
+          best = v;
+      }
+      return best;
+    };
+    const bool stable = d.value("closed_loop_stable", false);
+    const nlohmann::json& rms = d.contains("rms") ? d["rms"] : nlohmann::json(nullptr);
+    std::printf("%-13s %5d %9.3g %10s %8s %8s %9s %9s %7s %7s/%-8s %7s/%-8s %10s %5d\n",
+                d["method"].get<std::string>().c_str(), d["order"].get<int>(), d["R_u"].get<double>(),
+                num(d.contains("J") ? d["J"] : nlohmann::json(nullptr)).c_str(),
+                rms.is_null() ? "-" : num(rms["u"]).c_str(), rms.is_null() ? "-" : num(rms["delta"]).c_str(),
+                rms.is_null() ? "-" : num(rms["delta_rate"]).c_str(), rms.is_null() ? "-" : num(rms["sensor"]).c_str(),
+                stable ? "yes" : "NO", num(pick(d.value("gain_margins_db", nlohmann::json::array()), true), "%.1f").c_str(),
+                num(pick(d.value("gain_margins_db", nlohmann::json::array()), false), "%.1f").c_str(),
+                num(pick(d.value("phase_margins_deg", nlohmann::json::array()), true), "%.0f").c_str(),
+                num(pick(d.value("phase_margins_deg", nlohmann::json::array()), false), "%.0f").c_str(),
+                num(d.contains("closed_loop_flutter_q") ? d["closed_loop_flutter_q"] : nlohmann::json(nullptr)).c_str(),
+                d.value("iterations", 0));
+    if (d.contains("start")) std::cout << "              start: " << d["start"].get<std::string>() << "\n";
+    if (d.contains("error")) std::cout << "              error: " << d["error"].get<std::string>() << "\n";
+  }
+}
+
+int report(const JobOutcome& o, bool json, const std::string& command, const std::string& out_path) {
+  if (isatty(2)) std::fprintf(stderr, "\r%80s\r", "");
+  if (!o.succeeded()) {
+    std::cerr << "ase-client: job " << o.job_id << " " << ase::wire::to_string(o.state) << " on "
+              << o.server_id << ": " << o.message << "\n";
+    return 1;
+  }
+  const nlohmann::json result = nlohmann::json::parse(o.document);
+  const std::string kind = result.value("job", command);
+  if (kind == "reduce" && !out_path.empty()) ase::write_reduce_result(out_path, result);
+  if (json) {
+    std::cout << result.dump(2) << "\n";
+  } else if (kind == "sweep") {
+    print_sweep_text(result);
+  } else if (kind == "analyze") {
+    print_analyze_text(result);
+  } else if (kind == "synthesize") {
+    print_synthesize_text(result);
+  } else {
+    print_reduce_text(result);
+    if (!out_path.empty()) std::cout << "wrote " << out_path << "\n";
+  }
+  return 0;
+}
+
+}  // namespace ase::cli

@@ -1,0 +1,27 @@
+#pragma once
+// Text renderings of the result documents (the --json output is the document
+// itself), the progress bar, and the report of a finished job.
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+#include "client.h"
+
+namespace ase::cli {
+
+/// %.6g
+std::string fmt(double x);
+void print_reduce_text(const nlohmann::json& r);
+void print_sweep_text(const nlohmann::json& r);
+void print_analyze_text(const nlohmann::json& r);
+void print_synthesize_text(const nlohmann::json& r);
+/// A progress bar on stderr when it is a terminal.
+void progress_bar(double fraction, const std::string& stage);
+
+/// Prints a finished job (its document with --json, else text; a reduce
+/// result is also written to out_path when given). Returns the exit code:
+/// 0 when it succeeded, 1 otherwise (the reason on stderr).
+int report(const JobOutcome& outcome, bool json, const std::string& command, const std::string& out_path);
+
+}  // namespace ase::cli

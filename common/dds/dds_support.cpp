@@ -1,0 +1,294 @@
+#include "dds/dds_support.h"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+#include <thread>
+#include <mutex>
+#include <sstream>
+
+#include "asePubSubTypes.h"
+#include "aseTypeObject.h"
+
+namespace ase::dds {
+
+void check(const ReturnCode_t& rc, const std::string& what) {
+  if (rc != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(what + ": DDS return code " + std::to_string(rc()));
+  }
+}
+
+bool write_checked(fdds::DataWriter* writer, void* sample, const std::string& what,
+                   WriteImportance importance) {
+  const int attempts = importance == WriteImportance::kMustArrive ? 5 : 1;
+  for (int i = 0; i < attempts; ++i) {
+    if (writer->write(sample)) return true;
+    std::cerr << what << ": DDS write on " << writer->get_topic()->get_name() << " failed (attempt " << (i + 1)
+              << " of " << attempts << ")\n";
+    if (i + 1 < attempts) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+namespace {
+
+void register_type_objects() {
+  static std::once_flag once;
+  std::call_once(once, [] { registeraseTypes(); });
+}
+
+fdds::TypeSupport type_for(const std::string& topic) {
+  if (topic == kTopicServer) return fdds::TypeSupport(new ase_wire::ServerAnnouncementPubSubType());
+  if (topic == kTopicModel) return fdds::TypeSupport(new ase_wire::ModelSamplePubSubType());
+  if (topic == kTopicRequest) return fdds::TypeSupport(new ase_wire::JobRequestPubSubType());
+  if (topic == kTopicStatus) return fdds::TypeSupport(new ase_wire::JobStatusPubSubType());
+  if (topic == kTopicResult) return fdds::TypeSupport(new ase_wire::JobResultPubSubType());
+  if (topic == kTopicCancel) return fdds::TypeSupport(new ase_wire::CancelRequestPubSubType());
+  throw DdsError("unknown topic " + topic);
+}
+
+// Requests are transient-local too, keep last 1 per job: a request written
+// before the server's reader has matched (see DESIGN.md, Fast DDS notes) is
+// still delivered; the client unregisters it once the job has ended.
+bool keep_last_one(const std::string& topic) {
+  return topic == kTopicServer || topic == kTopicStatus || topic == kTopicResult ||
+         topic == kTopicRequest;
+}
+bool transient_local(const std::string& topic) {
+  return keep_last_one(topic) || topic == kTopicModel;
+}
+
+// Reliability, durability, history and resource limits, shared by the writer
+// and reader QoS of a topic.
+template <class Qos>
+void set_common_qos(Qos& q, const std::string& topic, int depth) {
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind =
+      transient_local(topic) ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  if (keep_last_one(topic)) {
+    q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    q.history().depth = depth;
+  } else {
+    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  }
+  q.resource_limits().max_samples = 0;  // <= 0: unlimited
+  q.resource_limits().max_instances = 0;
+  q.resource_limits().max_samples_per_instance = 0;
+}
+
+}  // namespace
+
+fdds::DomainParticipantQos loopback_qos() {
+  using namespace eprosima::fastdds::rtps;
+  // Start from the built-in defaults, never from the factory's current
+  // default QoS: that one reflects whatever XML the factory has loaded.
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
+  auto udp = std::make_shared<UDPv4TransportDescriptor>();
+  udp->interfaceWhiteList.emplace_back("127.0.0.1");
+  udp->maxInitialPeersRange = 32;
+  udp->sendBufferSize = 4 * 1024 * 1024;
+  udp->receiveBufferSize = 4 * 1024 * 1024;
+  auto shm = std::make_shared<SharedMemTransportDescriptor>();
+  shm->segment_size(64 * 1024 * 1024);
+  qos.transport().user_transports.clear();
+  qos.transport().user_transports.push_back(shm);
+  qos.transport().user_transports.push_back(udp);
+  qos.transport().use_builtin_transports = false;
+  eprosima::fastrtps::rtps::Locator_t peer;
+  peer.kind = LOCATOR_KIND_UDPv4;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
+  qos.wire_protocol().builtin.initialPeersList.clear();
+  qos.wire_protocol().builtin.initialPeersList.push_back(peer);
+  return qos;
+}
+
+ParticipantConfig participant_config(const std::string& profile_file) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  // The factory reads FASTRTPS_DEFAULT_PROFILES_FILE lazily, inside the first
+  // create_participant; until then get_default_participant_qos() returns the
+  // built-in defaults (multicast UDP on every interface + SHM), and a copy
+  // taken before that ignores the XML. Load it first.
+  check(factory->load_profiles(), "DomainParticipantFactory::load_profiles");
+  const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+  ParticipantConfig config;
+  if (!profile_file.empty()) {
+    if (factory->load_XML_profiles_file(profile_file) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("cannot load the Fast DDS profile file " + profile_file);
+    }
+    // load_XML_profiles_file records the file's default participant profile
+    // but does not refresh the factory's default QoS; resetting it does.
+    check(factory->set_default_participant_qos(fdds::PARTICIPANT_QOS_DEFAULT),
+          "set_default_participant_qos");
+    config.qos = factory->get_default_participant_qos();
+    config.source = "profile file " + profile_file;
+  } else if (env != nullptr && *env != '\0') {
+    config.qos = factory->get_default_participant_qos();
+    config.source = std::string("FASTRTPS_DEFAULT_PROFILES_FILE=") + env;
+  } else {
+    config.qos = loopback_qos();
+    config.source = "built-in loopback configuration";
+    return config;
+  }
+  // A profile that silently does not apply leaves the built-in transports
+  // running (discovery multicast on every interface): refuse it.
+  fdds::DomainParticipantQos unnamed = config.qos;
+  unnamed.name(fdds::PARTICIPANT_QOS_DEFAULT.name());
+  if (unnamed == fdds::PARTICIPANT_QOS_DEFAULT) {
+    throw DdsError(config.source +
+                   ": no default participant profile took effect (the file is missing or "
+                   "unreadable, or has no <participant is_default_profile=\"true\">); refusing to "
+                   "run Fast DDS's built-in transports, which announce on every interface");
+  }
+  return config;
+}
+
+std::string describe_transports(const fdds::DomainParticipantQos& qos) {
+  using namespace eprosima::fastdds::rtps;
+  std::ostringstream out;
+  const char* sep = "";
+  if (qos.transport().use_builtin_transports) {
+    out << "built-in (UDPv4 on every interface + SHM)";
+    sep = " + ";
+  }
+  for (const auto& t : qos.transport().user_transports) {
+    out << sep;
+    sep = " + ";
+    if (const auto* udp = dynamic_cast<const UDPv4TransportDescriptor*>(t.get())) {
+      out << "UDPv4[";
+      if (udp->interfaceWhiteList.empty()) out << "every interface";
+      for (size_t i = 0; i < udp->interfaceWhiteList.size(); ++i) {
+        out << (i ? "," : "") << udp->interfaceWhiteList[i];
+      }
+      out << "; buffers " << udp->sendBufferSize << "/" << udp->receiveBufferSize << " B]";
+    } else if (const auto* shm = dynamic_cast<const SharedMemTransportDescriptor*>(t.get())) {
+      out << "SHM[segment " << shm->segment_size() << " B]";
+    } else {
+      out << "other transport";
+    }
+  }
+  const auto& peers = qos.wire_protocol().builtin.initialPeersList;
+  out << "; initial peers ";
+  if (peers.empty()) out << "none (multicast discovery)";
+  size_t i = 0;
+  for (const auto& p : peers) {
+    out << (i++ ? "," : "") << eprosima::fastrtps::rtps::IPLocator::ip_to_string(p);
+  }
+  return out.str();
+}
+
+fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth) {
+  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+  set_common_qos(q, topic, topic == kTopicResult ? result_depth : 1);
+  q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000);
+  // Content filters (client_id) are evaluated on the reader side only. With
+  // writer-side filtering, Fast DDS 2.9 spins on "Cannot add RTPS submessage
+  // ... Buffer too small" when a filtered reader joins late while a large
+  // (fragmented) sample for another client is in the history (measured here).
+  q.writer_resource_limits().reader_filters_allocation =
+      eprosima::fastrtps::ResourceLimitedContainerConfig::fixed_size_configuration(0);
+  // Default (synchronous) publish mode: measured here to carry 32 MB samples;
+  // ASYNCHRONOUS mode made the server spin on "Buffer too small" errors when a
+  // reader of a large fragmented sample died (client killed mid-job).
+  return q;
+}
+
+fdds::DataReaderQos reader_qos(const std::string& topic) {
+  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+  set_common_qos(q, topic, 1);
+  return q;
+}
+
+Participant::Participant(int domain, const std::string& profile_file, const std::string& name) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  register_type_objects();
+  ParticipantConfig config = participant_config(profile_file);
+  transports_ = describe_transports(config.qos) + " (" + config.source + ")";
+  fdds::DomainParticipantQos qos = std::move(config.qos);
+  qos.name(name);
+  participant_ = factory->create_participant(domain, qos, nullptr, fdds::StatusMask::none());
+  if (participant_ == nullptr) {
+    throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain));
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    shutdown();
+    throw DdsError("cannot create the DDS publisher/subscriber");
+  }
+}
+
+Participant::~Participant() { shutdown(); }
+
+fdds::Topic* Participant::topic(const std::string& name) {
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  fdds::TypeSupport type = type_for(name);
+  check(type.register_type(participant_), "register_type " + name);
+  fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw DdsError("cannot create topic " + name);
+  topics_[name] = t;
+  return t;
+}
+
+fdds::ContentFilteredTopic* Participant::client_filter(const std::string& name,
+                                                       const std::string& client_id) {
+  if (client_id.find('\'') != std::string::npos) {
+    throw DdsError("client id must not contain a quote: " + client_id);
+  }
+  const std::string filter_name = name + "/client/" + client_id + "/" + std::to_string(filters_.size());
+  fdds::ContentFilteredTopic* f = participant_->create_contentfilteredtopic(
+      filter_name, topic(name), "client_id = %0", {"'" + client_id + "'"});
+  if (f == nullptr) throw DdsError("cannot create the content filter on " + name);
+  filters_.push_back(f);
+  return f;
+}
+
+fdds::DataWriter* Participant::writer(const std::string& topic_name,
+                                      fdds::DataWriterListener* listener, int result_depth) {
+  fdds::DataWriter* w = publisher_->create_datawriter(
+      topic(topic_name), writer_qos(topic_name, result_depth), listener,
+      listener ? fdds::StatusMask::all() : fdds::StatusMask::none());
+  if (w == nullptr) throw DdsError("cannot create a writer on " + topic_name);
+  writers_.push_back(w);
+  return w;
+}
+
+fdds::DataReader* Participant::reader(fdds::TopicDescription* topic,
+                                      fdds::DataReaderListener* listener) {
+  // A filtered topic takes the QoS of the topic it filters.
+  const auto* filtered = dynamic_cast<fdds::ContentFilteredTopic*>(topic);
+  const std::string base = filtered != nullptr ? filtered->get_related_topic()->get_name() : topic->get_name();
+  fdds::DataReader* r = subscriber_->create_datareader(
+      topic, reader_qos(base), listener,
+      listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
+  if (r == nullptr) throw DdsError("cannot create a reader on " + topic->get_name());
+  readers_.push_back(r);
+  return r;
+}
+
+void Participant::shutdown() {
+  if (participant_ == nullptr) return;
+  for (fdds::DataReader* r : readers_) {
+    r->set_listener(nullptr);
+    subscriber_->delete_datareader(r);
+  }
+  readers_.clear();
+  for (fdds::DataWriter* w : writers_) publisher_->delete_datawriter(w);
+  writers_.clear();
+  for (fdds::ContentFilteredTopic* f : filters_) participant_->delete_contentfilteredtopic(f);
+  filters_.clear();
+  if (publisher_) participant_->delete_publisher(publisher_);
+  if (subscriber_) participant_->delete_subscriber(subscriber_);
+  for (auto& [n, t] : topics_) participant_->delete_topic(t);
+  topics_.clear();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  participant_ = nullptr;
+}
+
+}  // namespace ase::dds

@@ -1,0 +1,149 @@
+#pragma once
+// RAII around the Fast DDS entities of one DomainParticipant, and the QoS of
+// each ase/* topic (DESIGN.md, "The wire"). ReturnCode_t and nullptr results
+// are turned into ase::DdsError here, once.
+//
+// Transport policy (never leave loopback unless asked to):
+//   --profile FILE.xml given      -> the file's default participant profile;
+//   FASTRTPS_DEFAULT_PROFILES_FILE -> Fast DDS's default profile from it;
+//   neither                       -> a loopback-only configuration built in code:
+//                                    UDPv4 restricted to 127.0.0.1, shared memory,
+//                                    initial peers 127.0.0.1 (32 participants).
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace ase::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+
+class DdsError : public std::runtime_error {
+ public:
+  explicit DdsError(const std::string& what) : std::runtime_error(what) {}
+};
+
+inline constexpr const char* kTopicServer = "ase/server";
+inline constexpr const char* kTopicModel = "ase/model";
+inline constexpr const char* kTopicRequest = "ase/job/request";
+inline constexpr const char* kTopicStatus = "ase/job/status";
+inline constexpr const char* kTopicResult = "ase/job/result";
+inline constexpr const char* kTopicCancel = "ase/job/cancel";
+
+/// Throws DdsError("<what>: <return code>") unless rc is RETCODE_OK.
+void check(const ReturnCode_t& rc, const std::string& what);
+
+/// How hard write_checked tries.
+enum class WriteImportance {
+  kBestEffort,  ///< one try (announcements, progress, heartbeats: the next one follows)
+  kMustArrive,  ///< up to 5 tries 50 ms apart (results, terminal statuses, requests)
+};
+
+/// Writes one sample; every DDS write of the programs goes through here.
+/// A refused write is logged on stderr ("<what>: DDS write failed ...") and
+/// retried per `importance`. Returns false when it never went out; callers of
+/// kMustArrive writes turn that into an error the user sees.
+bool write_checked(fdds::DataWriter* writer, void* sample, const std::string& what,
+                   WriteImportance importance);
+
+/// The loopback-only participant QoS built in code: UDPv4 restricted to
+/// 127.0.0.1 (4 MB socket buffers), SHM with a 64 MB segment, unicast
+/// initial peers on 127.0.0.1 (32 participants), no built-in transports.
+/// deploy/fastdds-loopback.xml says the same in XML (checked by a test).
+fdds::DomainParticipantQos loopback_qos();
+
+/// The QoS a participant runs with, and where it came from.
+struct ParticipantConfig {
+  fdds::DomainParticipantQos qos;
+  std::string source;  ///< "profile file F", "FASTRTPS_DEFAULT_PROFILES_FILE=F", or built-in
+};
+
+/// Resolves the transport policy above. Loads Fast DDS's XML profiles first,
+/// so a profile is really in effect (the factory's default QoS ignores the XML
+/// until then).
+/// @throws DdsError naming the file when it cannot be loaded, or when no
+///   default participant profile took effect (which would leave the built-in
+///   transports announcing on every interface).
+ParticipantConfig participant_config(const std::string& profile_file);
+
+/// One line naming the transports, interfaces, buffer and segment sizes and
+/// initial peers of a QoS, e.g. "SHM[segment 67108864 B] + UDPv4[127.0.0.1;
+/// buffers 4194304/4194304 B]; initial peers 127.0.0.1".
+std::string describe_transports(const fdds::DomainParticipantQos& qos);
+
+/// QoS per topic (DESIGN.md): reliable everywhere; transient-local and keep
+/// last 1 per instance for server, status and result (so late joiners see the
+/// last state of every job); keep all for requests, models and cancels;
+/// 100 ms heartbeats; no instance limits.
+fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth = 1);
+fdds::DataReaderQos reader_qos(const std::string& topic);
+
+/// A listener that takes every available sample of type Sample and hands it
+/// to `on_sample(sample, info)`; no work of its own on the DDS thread.
+template <class Sample>
+class TakeAllListener : public fdds::DataReaderListener {
+ public:
+  using Handler = std::function<void(Sample&&, const fdds::SampleInfo&)>;
+  explicit TakeAllListener(Handler on_sample) : on_sample_(std::move(on_sample)) {}
+  void on_data_available(fdds::DataReader* reader) override {
+    Sample sample;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) on_sample_(std::move(sample), info);
+    }
+  }
+
+ private:
+  Handler on_sample_;
+};
+
+class Participant {
+ public:
+  /// @throws DdsError when the participant cannot be created (bad profile...).
+  Participant(int domain, const std::string& profile_file, const std::string& name);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  fdds::DomainParticipant* get() const { return participant_; }
+  /// describe_transports() of the QoS in effect, with its source.
+  const std::string& transports() const { return transports_; }
+  fdds::Topic* topic(const std::string& name);
+  /// A content-filtered view of `name` for one client: client_id = 'id'.
+  fdds::ContentFilteredTopic* client_filter(const std::string& name, const std::string& client_id);
+  fdds::DataWriter* writer(const std::string& topic, fdds::DataWriterListener* listener = nullptr,
+                           int result_depth = 1);
+  fdds::DataReader* reader(fdds::TopicDescription* topic, fdds::DataReaderListener* listener);
+  fdds::DataReader* reader(const std::string& topic, fdds::DataReaderListener* listener) {
+    return reader(this->topic(topic), listener);
+  }
+  /// Deletes every entity (readers first so no listener runs afterwards).
+  void shutdown();
+
+ private:
+  fdds::DomainParticipant* participant_ = nullptr;
+  std::string transports_;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, fdds::Topic*> topics_;
+  std::vector<fdds::DataReader*> readers_;
+  std::vector<fdds::DataWriter*> writers_;
+  std::vector<fdds::ContentFilteredTopic*> filters_;
+};
+
+}  // namespace ase::dds

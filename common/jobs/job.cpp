@@ -1,0 +1,79 @@
+#include "jobs/job.h"
+
+#include "core/errors.h"
+
+namespace ase {
+
+std::string to_string(JobKind kind) {
+  switch (kind) {
+    case JobKind::kSweep: return "sweep";
+    case JobKind::kReduce: return "reduce";
+    case JobKind::kAnalyze: return "analyze";
+    case JobKind::kSynthesize: return "synthesize";
+  }
+  return "unknown";
+}
+
+namespace {
+
+const AseModel& require_ase(JobKind kind, const JobModel& model) {
+  if (model.sparse) {
+    throw InvalidInput(to_string(kind) + " needs an ASE model; '" + model.name + "' is a sparse " +
+                       std::to_string(model.sparse->n()) +
+                       "-state descriptor model (sweep and reduce take it)");
+  }
+  if (!model.ase) {
+    throw InvalidInput(kind == JobKind::kSynthesize
+                           ? "synthesize needs an ASE plant of the nasa form (ase-aeroelastic/1); '" +
+                                 model.name + "' is a plain state space"
+                           : "analyze needs an ASE model (ase-aeroelastic/1: structure, aerodynamics, "
+                             "flight condition); '" +
+                                 model.name + "' is a plain state space");
+  }
+  return *model.ase;
+}
+
+const StateSpace& require_state_space(const JobModel& model) {
+  if (!model.state_space) throw InvalidInput("'" + model.name + "' has no state-space form");
+  return *model.state_space;
+}
+
+}  // namespace
+
+JobResult run_job(const JobParameters& p, const JobModel& model, const JobControl* ctl,
+                  const JobLimits& limits) {
+  JobResult out;
+  out.kind = p.kind;
+  switch (p.kind) {
+    case JobKind::kSweep:
+      if (model.sparse) {
+        out.document = run_sweep_job(*model.sparse, p.sweep, ctl, limits.max_dense_states);
+      } else {
+        AlphaSweepResult s =
+            model.ase ? alpha_sweep(assemble_for_outputs(*model.ase, p.sweep.options.output_kinds),
+                                    p.sweep.options, nullptr, ctl)
+                      : alpha_sweep(require_state_space(model), p.sweep.options, nullptr, ctl);
+        out.document = to_json(s);
+        out.sweep = std::move(s);
+      }
+      break;
+    case JobKind::kReduce: {
+      ReduceJobResult r = model.sparse
+                              ? run_reduce_job(*model.sparse, p.reduce, ctl, limits.max_dense_states)
+                              : run_reduce_job(require_state_space(model), p.reduce, nullptr, ctl);
+      out.document = std::move(r.document);
+      out.reduced = std::move(r.reduced);
+      out.hsv = std::move(r.hsv);
+      break;
+    }
+    case JobKind::kAnalyze:
+      out.document = run_analyze_job(require_ase(p.kind, model), p.analyze, nullptr, ctl);
+      break;
+    case JobKind::kSynthesize:
+      out.document = run_synthesize_job(require_ase(p.kind, model), p.synthesize, ctl);
+      break;
+  }
+  return out;
+}
+
+}  // namespace ase

@@ -1,0 +1,458 @@
+#include "jobs/jobs.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <fstream>
+
+#include "core/errors.h"
+#include "reduction/frequency_response.h"
+#include "io/json.h"
+#include "io/mat.h"
+#include "sparse/lowrank_balanced_truncation.h"
+
+#include <chrono>
+#include <cmath>
+
+namespace ase {
+
+namespace {
+
+nlohmann::json vec(const Eigen::VectorXd& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
+  return a;
+}
+
+Eigen::VectorXd vec_from(const nlohmann::json& a) {
+  Eigen::VectorXd v(a.size());
+  for (size_t i = 0; i < a.size(); ++i) v(i) = a[i].get<double>();
+  return v;
+}
+
+}  // namespace
+
+nlohmann::json to_json(const AlphaSweepResult& r) {
+  nlohmann::json doc;
+  doc["job"] = "sweep";
+  nlohmann::json pts = nlohmann::json::array();
+  for (const AlphaPoint& p : r.points) {
+    nlohmann::json j;
+    j["alpha"] = p.alpha;
+    j["cond_A_tilde"] = p.cond_A_tilde;
+    j["eps_c"] = p.eps_c;
+    j["rel_residual_c"] = p.rel_residual_c;
+    nlohmann::json eo = nlohmann::json::object(), ro = nlohmann::json::object(),
+                   hs = nlohmann::json::object();
+    for (const OutputPoint& op : p.outputs) {
+      eo[to_string(op.kind)] = op.eps_o;
+      ro[to_string(op.kind)] = op.rel_residual_o;
+      hs[to_string(op.kind)] = vec(op.hsv);
+    }
+    j["eps_o"] = eo;
+    j["rel_residual_o"] = ro;
+    j["hsv"] = hs;
+    if (p.sensitivity) {
+      j["lhs"] = p.sensitivity->lhs;
+      j["rhs"] = p.sensitivity->rhs;
+      j["rhs_as_printed"] = p.sensitivity->rhs_as_printed;
+      j["norm_H"] = p.sensitivity->norm_H;
+    }
+    if (!p.error.empty()) j["error"] = p.error;
+    pts.push_back(j);
+  }
+  doc["points"] = pts;
+  doc["recommended_alpha"] = r.recommended_alpha;
+  doc["criterion"] = r.criterion;
+  doc["stable_states"] = r.stable_states;
+  doc["unstable_states"] = r.unstable_states;
+  doc["note"] = r.note;
+  return doc;
+}
+
+nlohmann::json run_sweep_job(const StateSpace& sys, const AlphaSweepOptions& job,
+                             ThreadPool* pool, const JobControl* ctl) {
+  return to_json(alpha_sweep(sys, job, pool, ctl));
+}
+
+ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, ThreadPool* pool,
+                               const JobControl* ctl) {
+  sys.validate("reduce");
+  BalancedTruncationOptions options = job.options;
+  nlohmann::json doc;
+  doc["job"] = "reduce";
+  if (job.auto_alpha) {
+    AlphaSweepOptions so = job.auto_sweep;
+    so.stability_boundary = options.stability_boundary;
+    so.marginal_tol = options.marginal_tol;
+    so.lyapunov = options.lyapunov;
+    so.sensitivity = false;
+    JobControl sub;
+    if (ctl) {
+      sub.cancel = ctl->cancel;
+      sub.progress = [ctl](double f, const std::string& s) { ctl->report(0.5 * f, s); };
+    }
+    const AlphaSweepResult sr = alpha_sweep(sys, so, pool, ctl ? &sub : nullptr);
+    options.alpha = sr.recommended_alpha;
+    doc["alpha_selection"] = {{"mode", "auto"},
+                              {"criterion", sr.criterion},
+                              {"points", static_cast<int>(sr.points.size())}};
+  }
+  JobControl bt_ctl;
+  if (ctl) {
+    bt_ctl.cancel = ctl->cancel;
+    const double base = job.auto_alpha ? 0.5 : 0.0;
+    bt_ctl.progress = [ctl, base](double f, const std::string& s) {
+      ctl->report(base + (1 - base) * 0.9 * f, s);
+    };
+  }
+  const BalancedTruncationResult r = balanced_truncation(sys, options, ctl ? &bt_ctl : nullptr);
+  if (ctl) ctl->report(job.auto_alpha ? 0.95 : 0.9, "frequency response");
+
+  doc["method"] = to_string(r.method);
+  doc["alpha"] = r.alpha;
+  doc["beta"] = r.beta;
+  doc["hsv"] = vec(r.hsv);
+  doc["order"] = r.order;
+  doc["stable_kept"] = r.stable_kept;
+  doc["stable_states"] = r.stable_states;
+  doc["unstable_states"] = r.unstable_states;
+  doc["minimal_order"] = r.minimal_order;
+  doc["error_bound"] = r.error_bound;
+  // ||G - G_r||_inf = ||G_s - G_r,s||_inf, estimated on a grid (lower bound).
+  nlohmann::json hinf;
+  if (r.stable_states > 0) {
+    const Eigen::VectorXd grid = default_frequency_grid(r.stable_part, job.frequency_points);
+    StateSpace rs = r.reduced_stable_part;
+    if (rs.A.rows() == 0) {  // static gain: no states left
+      rs.A = Eigen::MatrixXd::Zero(1, 1);
+      rs.A(0, 0) = -1;
+      rs.B = Eigen::MatrixXd::Zero(1, sys.m());
+      rs.C = Eigen::MatrixXd::Zero(sys.p(), 1);
+    }
+    // Truncation methods share G_r with the square-root truncation of the
+    // balanced realization: use the cancellation-free error formula there.
+    const bool truncation = r.method != BalanceMethod::kSpa && r.minimal_order > 0;
+    const HinfEstimate e =
+        truncation ? estimate_truncation_error(r.balanced_stable, r.stable_kept, grid)
+                   : estimate_hinf_error(r.stable_part, rs, grid);
+    doc["hinf_error_estimate"] = e.value;
+    doc["hinf_error_method"] = truncation ? "balanced error system (no cancellation)"
+                                          : "difference of the two responses";
+    doc["hinf_error_omega"] = std::isfinite(e.omega_peak) ? nlohmann::json(e.omega_peak)
+                                                          : nlohmann::json("inf");
+    doc["hinf_error_evaluations"] = e.evaluations;
+  } else {
+    doc["hinf_error_estimate"] = 0.0;
+  }
+  if (r.order > 0) {
+    doc["reduced"] = state_space_to_json(r.reduced);
+  } else {
+    doc["reduced"] = nullptr;
+  }
+  doc["diagnostics"] = {{"cond_A_tilde", r.diagnostics.cond_A_tilde},
+                        {"eps_c", r.diagnostics.eps_c},
+                        {"eps_o", r.diagnostics.eps_o},
+                        {"rel_residual_c", r.diagnostics.rel_residual_c},
+                        {"rel_residual_o", r.diagnostics.rel_residual_o},
+                        {"sylvester_residual", r.diagnostics.sylvester_residual},
+                        {"time_scaling", r.diagnostics.time_scaling_note},
+                        {"lyapunov", options.lyapunov == LyapunovMethod::kHammarling
+                                         ? "hammarling"
+                                         : "bartels-stewart"}};
+  if (!r.notes.empty()) doc["notes"] = r.notes;
+  doc["model"] = {{"name", sys.name}, {"n", sys.n()}, {"m", sys.m()}, {"p", sys.p()},
+                  {"output_kind", to_string(sys.output_kind)},
+                  {"state_kinds", sys.has_state_kinds()}};
+  if (ctl) ctl->report(1.0, "done");
+  ReduceJobResult out;
+  out.document = std::move(doc);
+  if (r.order > 0) out.reduced = r.reduced;
+  out.hsv = r.hsv;
+  return out;
+}
+
+std::string to_string(ReducePath p) {
+  switch (p) {
+    case ReducePath::kAuto: return "auto";
+    case ReducePath::kDense: return "dense";
+    case ReducePath::kLowRank: return "lowrank";
+  }
+  return "auto";
+}
+
+ReducePath parse_reduce_path(const std::string& text) {
+  if (text == "auto" || text.empty()) return ReducePath::kAuto;
+  if (text == "dense") return ReducePath::kDense;
+  if (text == "lowrank" || text == "low-rank") return ReducePath::kLowRank;
+  throw InvalidInput("reduce path '" + text + "' is not one of auto, dense, lowrank");
+}
+
+namespace {
+
+bool take_lowrank(const SparseDescriptorModel& model, ReducePath path, int threshold, int max_dense_states) {
+  if (path == ReducePath::kLowRank) return true;
+  if (path == ReducePath::kDense) {
+    if (max_dense_states > 0 && model.n() > max_dense_states) {
+      throw InvalidInput("the dense path was requested for a " + std::to_string(model.n()) +
+                         "-state sparse model, above this server's dense limit of " +
+                         std::to_string(max_dense_states) + " states (use --path lowrank or auto)");
+    }
+    return false;
+  }
+  return model.n() > threshold || (max_dense_states > 0 && model.n() > max_dense_states);
+}
+
+// The dense equivalent (E^-1 A, E^-1 B) with the model's kinds and name.
+StateSpace densified(const SparseDescriptorModel& model) {
+  StateSpace s = to_dense_state_space(model);
+  s.name = model.name;
+  s.state_kinds = model.state_kinds;
+  s.output_kind = model.output_kind;
+  return s;
+}
+
+nlohmann::json adi_json(const LowRankAdiResult& r) {
+  return {{"iterations", r.iterations},
+          {"residual", r.residual},
+          {"rank", static_cast<int>(r.Z.cols())},
+          {"columns_before_compression", r.columns_before_compression},
+          {"factorizations", r.factorizations},
+          {"residual_history", r.residual_history},
+          {"notes", r.notes}};
+}
+
+nlohmann::json sparse_model_json(const SparseDescriptorModel& m) {
+  return {{"name", m.name}, {"n", m.n()}, {"m", m.m()}, {"p", m.p()},
+          {"output_kind", to_string(m.output_kind)}, {"state_kinds", !m.state_kinds.empty()},
+          {"sparse", true}, {"nnz_A", m.A.nonZeros()}, {"nnz_E", m.identity_E() ? 0 : m.E.nonZeros()}};
+}
+
+}  // namespace
+
+ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJob& job, const JobControl* ctl,
+                               int max_dense_states) {
+  model.validate("reduce");
+  if (!take_lowrank(model, job.path, job.lowrank_threshold, max_dense_states)) {
+    ReduceJobResult out = run_reduce_job(densified(model), job, nullptr, ctl);
+    out.document["path"] = "dense";
+    out.document["model"] = sparse_model_json(model);
+    return out;
+  }
+  if (job.auto_alpha) {
+    throw InvalidInput("reduce: auto alpha (an alpha sweep of cond(A~)) needs the dense path; give --alpha "
+                       "for the low-rank path");
+  }
+  if (job.options.method != BalanceMethod::kSqrt) {
+    throw InvalidInput("reduce: the low-rank path implements the square-root method only (got " +
+                       to_string(job.options.method) + ")");
+  }
+  LowRankBalancedTruncationOptions o;
+  o.alpha = job.options.alpha;
+  o.order = job.options.order;
+  o.hsv_tol = job.options.hsv_tol;
+  o.error_bound = job.options.error_bound;
+  o.adi = job.adi;
+  JobControl sub;
+  if (ctl) {
+    sub.cancel = ctl->cancel;
+    sub.progress = [ctl](double f, const std::string& s) { ctl->report(0.9 * f, s); };
+  }
+  const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(model, o, ctl ? &sub : nullptr);
+  if (ctl) ctl->report(0.9, "frequency response (sparse solves)");
+  nlohmann::json doc;
+  doc["job"] = "reduce";
+  doc["path"] = "lowrank";
+  doc["method"] = "sqrt";
+  doc["alpha"] = r.alpha;
+  doc["beta"] = r.beta;
+  doc["hsv"] = vec(r.hsv);
+  doc["order"] = r.order;
+  doc["stable_kept"] = r.order;
+  doc["stable_states"] = model.n();
+  doc["unstable_states"] = 0;
+  doc["minimal_order"] = static_cast<int>(r.hsv.size());
+  doc["error_bound"] = r.error_bound;
+  doc["error_bound_note"] = "2 sum of the computed HSVs beyond the order (the factors' rank " +
+                            std::to_string(r.hsv.size()) + "); the neglected part is of the order of the ADI tolerance";
+  // ||G - G_r||_inf on a grid of sparse solves: one complex LU per frequency.
+  const int points = model.n() > 20000 ? std::min(job.frequency_points, 60) : std::min(job.frequency_points, 200);
+  double lo = 1e300, hi = 0;
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(r.reduced.A, false).eigenvalues();
+  for (Eigen::Index i = 0; i < ev.size(); ++i) {
+    lo = std::min(lo, std::abs(ev(i)));
+    hi = std::max(hi, std::abs(ev(i)));
+  }
+  if (!(lo > 0) || !std::isfinite(hi)) lo = hi = 1.0;
+  const Eigen::VectorXd w =
+      Eigen::VectorXd::LinSpaced(points, std::log10(lo) - 2, std::log10(hi) + 2).unaryExpr([](double x) {
+        return std::pow(10.0, x);
+      });
+  const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(model, w);
+  const FrequencyResponse Gr = frequency_response(r.reduced, w);
+  double err = 0, w_peak = 0;
+  for (int k = 0; k < points; ++k) {
+    const double e = Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k] - Gr.G[k]).singularValues()(0);
+    if (e > err) {
+      err = e;
+      w_peak = w(k);
+    }
+  }
+  doc["hinf_error_estimate"] = err;
+  doc["hinf_error_method"] = "difference of the two responses, " + std::to_string(points) +
+                             " log-spaced frequencies around the reduced model's poles";
+  doc["hinf_error_omega"] = w_peak;
+  doc["hinf_error_evaluations"] = points;
+  doc["reduced"] = r.order > 0 ? state_space_to_json(r.reduced) : nlohmann::json(nullptr);
+  doc["diagnostics"] = {{"adi", {{"controllability", adi_json(r.adi_c)}, {"observability", adi_json(r.adi_o)}}},
+                        {"shift_strategy", to_string(job.adi.shift_strategy)},
+                        {"adi_tol", job.adi.tol},
+                        {"projected_E_deviation", r.projected_E_deviation},
+                        {"time_scaling", model.state_kinds.empty()
+                                             ? "no state kinds: plain scaling A/alpha (R = I)"
+                                             : "R from the state kinds ([H] eq 35), kept sparse"}};
+  if (!r.notes.empty()) doc["notes"] = r.notes;
+  doc["model"] = sparse_model_json(model);
+  if (ctl) ctl->report(1.0, "done");
+  ReduceJobResult out;
+  out.document = std::move(doc);
+  if (r.order > 0) out.reduced = r.reduced;
+  out.hsv = r.hsv;
+  return out;
+}
+
+nlohmann::json run_sweep_job(const SparseDescriptorModel& model, const SweepJob& sweep, const JobControl* ctl,
+                             int max_dense_states) {
+  model.validate("sweep");
+  const AlphaSweepOptions& job = sweep.options;
+  const LowRankAdiOptions& adi = sweep.adi;
+  if (!take_lowrank(model, sweep.path, kLowRankThreshold, max_dense_states)) {
+    nlohmann::json doc = run_sweep_job(densified(model), job, nullptr, ctl);
+    doc["path"] = "dense";
+    return doc;
+  }
+  const std::vector<double> alphas = sweep_alphas(job);  // the dense sweep's grid and checks
+  nlohmann::json points = nlohmann::json::array();
+  int best = -1, best_its = 0;
+  for (size_t i = 0; i < alphas.size(); ++i) {
+    nlohmann::json pt = {{"alpha", alphas[i]}};
+    JobControl sub;
+    if (ctl) {
+      sub.cancel = ctl->cancel;
+      const double lo = static_cast<double>(i) / alphas.size(), hi = static_cast<double>(i + 1) / alphas.size();
+      sub.progress = [ctl, lo, hi, a = alphas[i]](double f, const std::string& s) {
+        ctl->report(lo + (hi - lo) * f, "alpha " + format_number(a) + ": " + s);
+      };
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      LowRankBalancedTruncationOptions o;
+      o.alpha = alphas[i];
+      o.order = 1;
+      o.adi = adi;
+      const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(model, o, ctl ? &sub : nullptr);
+      pt["adi_iterations_c"] = r.adi_c.iterations;
+      pt["adi_iterations_o"] = r.adi_o.iterations;
+      pt["residual_c"] = r.adi_c.residual;
+      pt["residual_o"] = r.adi_o.residual;
+      pt["rank_c"] = static_cast<int>(r.adi_c.Z.cols());
+      pt["rank_o"] = static_cast<int>(r.adi_o.Z.cols());
+      pt["hsv"] = vec(r.hsv.head(std::min<Eigen::Index>(10, r.hsv.size())));
+      const int its = r.adi_c.iterations + r.adi_o.iterations;
+      if (best < 0 || its < best_its) {
+        best = static_cast<int>(i);
+        best_its = its;
+      }
+    } catch (const Cancelled&) {
+      throw;
+    } catch (const std::exception& e) {
+      pt["error"] = e.what();
+    }
+    pt["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    points.push_back(pt);
+  }
+  nlohmann::json doc;
+  doc["job"] = "sweep";
+  doc["path"] = "lowrank";
+  doc["points"] = points;
+  doc["recommended_alpha"] = best >= 0 ? nlohmann::json(alphas[best]) : nlohmann::json(nullptr);
+  doc["criterion"] = "fewest ADI iterations (controllability + observability) to the tolerance " +
+                     format_number(adi.tol) + "; cond(A~) and eps_c/eps_o need dense matrices and are not computed";
+  doc["shift_strategy"] = to_string(adi.shift_strategy);
+  doc["adi_tol"] = adi.tol;
+  doc["model"] = sparse_model_json(model);
+  if (ctl) ctl->report(1.0, "done");
+  return doc;
+}
+
+void write_reduce_result(const std::string& path, const nlohmann::json& result) {
+  const auto ends_with = [&](const char* ext) {
+    const std::string e(ext);
+    return path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0;
+  };
+  if (result.value("reduced", nlohmann::json()).is_null()) {
+    throw InvalidInput("write_reduce_result: the reduced model has no states; nothing to write");
+  }
+  const StateSpace red = state_space_from_json(result["reduced"], "write_reduce_result");
+  if (ends_with(".json")) {
+    nlohmann::json doc = model_to_json(red);
+    nlohmann::json info = result;
+    info.erase("reduced");
+    doc["metadata"]["reduction"] = info;
+    std::ofstream f(path);
+    if (!f) throw InvalidInput("write_reduce_result: cannot write " + path);
+    f << doc.dump(2) << "\n";
+  } else if (ends_with(".mat")) {
+    Eigen::MatrixXd order(1, 1), bound(1, 1), alpha(1, 1);
+    order(0, 0) = result["order"].get<double>();
+    bound(0, 0) = result["error_bound"].get<double>();
+    alpha(0, 0) = result["alpha"].get<double>();
+    const Eigen::VectorXd hsv = vec_from(result["hsv"]);
+    write_mat_variables(path, {{"A", red.A}, {"B", red.B}, {"C", red.C}, {"D", red.D},
+                               {"hsv", hsv}, {"order", order}, {"error_bound", bound},
+                               {"alpha", alpha}});
+  } else {
+    throw InvalidInput("write_reduce_result: " + path + ": unknown extension (use .json or .mat)");
+  }
+}
+
+nlohmann::json run_analyze_job(const AseModel& model, const FlutterOptions& job, ThreadPool* pool,
+                               const JobControl* ctl) {
+  const FlutterResult r = analyze_flutter(model, job, pool, ctl);
+  const StateSpace nominal = assemble(model);
+  nlohmann::json points = nlohmann::json::array();
+  for (const RootLocusPoint& p : r.points) {
+    nlohmann::json modes = nlohmann::json::array(), ev = nlohmann::json::array();
+    for (const TrackedMode& m : p.modes) {
+      modes.push_back({{"frequency", m.frequency}, {"damping", m.damping},
+                       {"re", m.eigenvalue.real()}, {"im", m.eigenvalue.imag()}});
+    }
+    for (int i = 0; i < p.eigenvalues.size(); ++i) {
+      ev.push_back({p.eigenvalues(i).real(), p.eigenvalues(i).imag()});
+    }
+    points.push_back({{"value", p.value}, {"velocity", p.velocity},
+                      {"dynamic_pressure", p.dynamic_pressure}, {"max_real", p.max_real},
+                      {"modes", modes}, {"eigenvalues", ev}});
+  }
+  nlohmann::json flutter = nullptr;
+  if (r.flutter) {
+    flutter = {{"speed", r.flutter->velocity},
+               {"dynamic_pressure", r.flutter->dynamic_pressure},
+               {"frequency", r.flutter->frequency},
+               {"divergence", r.flutter->divergence},
+               {"branch", r.flutter->branch}};
+  }
+  return {{"job", "analyze"},
+          {"model", {{"name", model.name}, {"form", to_string(model.form)},
+                     {"modes", model.n_modes()}, {"states", nominal.n()},
+                     {"lags", model.aero.lags}}},
+          {"sweep", {{"variable", to_string(job.variable)}, {"from", job.from}, {"to", job.to},
+                     {"points", job.points}}},
+          {"density", model.density},
+          {"velocity", model.flight.velocity},
+          {"points", points},
+          {"flutter", flutter},
+          {"unstable_at_start", r.unstable_at_start},
+          {"bisection_steps", r.bisection_steps}};
+}
+
+}  // namespace ase

@@ -1,0 +1,256 @@
+#include "linalg/lapack.h"
+
+#include <string>
+#include <vector>
+
+#include "core/errors.h"
+
+extern "C" {
+typedef int (*dgees_select_t)(const double*, const double*);
+void dgees_(const char* jobvs, const char* sort, dgees_select_t select, const int* n, double* a,
+            const int* lda, int* sdim, double* wr, double* wi, double* vs, const int* ldvs,
+            double* work, const int* lwork, int* bwork, int* info);
+void dtrsyl3_(const char* trana, const char* tranb, const int* isgn, const int* m, const int* n,
+              const double* a, const int* lda, const double* b, const int* ldb, double* c,
+              const int* ldc, double* scale, int* iwork, const int* liwork, double* swork,
+              const int* ldswork, int* info);
+}
+
+namespace ase::lapack {
+namespace {
+
+// DGEES takes a plain function pointer; the selector for the current call is
+// kept per thread so concurrent jobs on a pool do not interfere.
+thread_local const std::function<bool(std::complex<double>)>* t_select = nullptr;
+
+int select_trampoline(const double* wr, const double* wi) {
+  return (*t_select)(std::complex<double>(*wr, *wi)) ? 1 : 0;
+}
+
+void check_info(const char* routine, int info) {
+  if (info < 0) {
+    throw NumericalError(std::string(routine) + ": argument " + std::to_string(-info) +
+                         " had an illegal value");
+  }
+}
+
+}  // namespace
+
+RealSchur real_schur(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                     const std::function<bool(std::complex<double>)>& select) {
+  const int n = static_cast<int>(A.rows());
+  if (A.cols() != n) throw InvalidInput("real_schur: A must be square");
+  RealSchur s;
+  s.T = A;
+  s.U.resize(n, n);
+  if (n == 0) return s;
+  std::vector<double> wr(n), wi(n);
+  std::vector<int> bwork(n);
+  int sdim = 0, info = 0, lwork = -1;
+  double work_query = 0;
+  const char jobvs = 'V', sort = select ? 'S' : 'N';
+  t_select = select ? &select : nullptr;
+  dgees_(&jobvs, &sort, select ? select_trampoline : nullptr, &n, s.T.data(), &n, &sdim, wr.data(),
+         wi.data(), s.U.data(), &n, &work_query, &lwork, bwork.data(), &info);
+  check_info("DGEES", info);
+  lwork = static_cast<int>(work_query);
+  std::vector<double> work(std::max(1, lwork));
+  dgees_(&jobvs, &sort, select ? select_trampoline : nullptr, &n, s.T.data(), &n, &sdim, wr.data(),
+         wi.data(), s.U.data(), &n, work.data(), &lwork, bwork.data(), &info);
+  t_select = nullptr;
+  check_info("DGEES", info);
+  if (info > 0 && info <= n) {
+    throw NumericalError("real_schur: DGEES failed to converge (INFO = " + std::to_string(info) +
+                         ")");
+  }
+  if (info == n + 1) {
+    throw NumericalError(
+        "real_schur: DGEES could not reorder the Schur form (eigenvalues too close; INFO = n+1)");
+  }
+  // INFO = n+2 (rounding changed which eigenvalues satisfy select) is benign:
+  // sdim counts the ones that satisfy it after reordering.
+  s.eigenvalues.resize(n);
+  for (int i = 0; i < n; ++i) s.eigenvalues(i) = {wr[i], wi[i]};
+  s.n_selected = sdim;
+  return s;
+}
+
+double trsyl(char trans_a, char trans_b, int isgn, const Eigen::Ref<const Eigen::MatrixXd>& A,
+             const Eigen::Ref<const Eigen::MatrixXd>& B, Eigen::Ref<Eigen::MatrixXd> C) {
+  const int m = static_cast<int>(C.rows()), n = static_cast<int>(C.cols());
+  if (m == 0 || n == 0) return 1.0;
+  const int lda = static_cast<int>(A.outerStride()), ldb = static_cast<int>(B.outerStride());
+  const int ldc = static_cast<int>(C.outerStride());
+  double scale = 1.0;
+  int info = 0;
+  // Workspace query, as LAPACKE_dtrsyl3 does: IWORK(1) and SWORK(1:2).
+  int iwork_query = 0, liwork = -1, ldswork = -1;
+  double swork_query[2] = {0, 0};
+  dtrsyl3_(&trans_a, &trans_b, &isgn, &m, &n, A.data(), &lda, B.data(), &ldb, C.data(), &ldc,
+           &scale, &iwork_query, &liwork, swork_query, &ldswork, &info);
+  check_info("DTRSYL3", info);
+  liwork = std::max(1, iwork_query);
+  ldswork = std::max(1, static_cast<int>(swork_query[0]));
+  const int swork_cols = std::max(1, static_cast<int>(swork_query[1]));
+  std::vector<int> iwork(liwork);
+  std::vector<double> swork(static_cast<size_t>(ldswork) * swork_cols);
+  dtrsyl3_(&trans_a, &trans_b, &isgn, &m, &n, A.data(), &lda, B.data(), &ldb, C.data(), &ldc,
+           &scale, iwork.data(), &liwork, swork.data(), &ldswork, &info);
+  check_info("DTRSYL3", info);
+  if (info == 1) {
+    throw NumericalError(
+        "trsyl: DTRSYL3 reports (nearly) common eigenvalues of op(A) and -isgn*op(B): the "
+        "Sylvester/Lyapunov equation is singular or nearly so (is A stable?)");
+  }
+  return scale;
+}
+
+}  // namespace ase::lapack
+
+extern "C" void dgesdd_(const char* jobz, const int* m, const int* n, double* a, const int* lda,
+                        double* s, double* u, const int* ldu, double* vt, const int* ldvt,
+                        double* work, const int* lwork, int* iwork, int* info);
+
+namespace ase::lapack {
+namespace {
+Svd gesdd(const Eigen::Ref<const Eigen::MatrixXd>& M, char jobz) {
+  const int m = static_cast<int>(M.rows()), n = static_cast<int>(M.cols());
+  const int k = std::min(m, n);
+  Svd out;
+  out.s.resize(k);
+  if (k == 0) return out;
+  Eigen::MatrixXd a = M;
+  Eigen::MatrixXd u, vt;
+  int ldu = 1, ldvt = 1;
+  if (jobz == 'S') {
+    u.resize(m, k);
+    vt.resize(k, n);
+    ldu = m;
+    ldvt = k;
+  }
+  std::vector<int> iwork(8 * static_cast<size_t>(k));
+  int info = 0, lwork = -1;
+  double wq = 0, dummy = 0;
+  dgesdd_(&jobz, &m, &n, a.data(), &m, out.s.data(), jobz == 'S' ? u.data() : &dummy, &ldu,
+          jobz == 'S' ? vt.data() : &dummy, &ldvt, &wq, &lwork, iwork.data(), &info);
+  check_info("DGESDD", info);
+  lwork = static_cast<int>(wq) + 1;
+  std::vector<double> work(lwork);
+  dgesdd_(&jobz, &m, &n, a.data(), &m, out.s.data(), jobz == 'S' ? u.data() : &dummy, &ldu,
+          jobz == 'S' ? vt.data() : &dummy, &ldvt, work.data(), &lwork, iwork.data(), &info);
+  check_info("DGESDD", info);
+  if (info > 0) throw NumericalError("svd: DGESDD did not converge (INFO = " + std::to_string(info) + ")");
+  if (jobz == 'S') {
+    out.U = std::move(u);
+    out.V = vt.transpose();
+  }
+  return out;
+}
+}  // namespace
+
+Eigen::VectorXd singular_values(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  return gesdd(M, 'N').s;
+}
+Svd svd(const Eigen::Ref<const Eigen::MatrixXd>& M) { return gesdd(M, 'S'); }
+
+}  // namespace ase::lapack
+
+extern "C" void dgeqrf_(const int* m, const int* n, double* a, const int* lda, double* tau,
+                        double* work, const int* lwork, int* info);
+
+namespace ase::lapack {
+
+Eigen::MatrixXd qr_r(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const int m = static_cast<int>(M.rows()), n = static_cast<int>(M.cols());
+  const int k = std::min(m, n);
+  if (k == 0) return Eigen::MatrixXd::Zero(k, n);
+  Eigen::MatrixXd a = M;
+  std::vector<double> tau(k);
+  int info = 0, lwork = -1;
+  double wq = 0;
+  dgeqrf_(&m, &n, a.data(), &m, tau.data(), &wq, &lwork, &info);
+  check_info("DGEQRF", info);
+  lwork = std::max(1, static_cast<int>(wq));
+  std::vector<double> work(lwork);
+  dgeqrf_(&m, &n, a.data(), &m, tau.data(), work.data(), &lwork, &info);
+  check_info("DGEQRF", info);
+  return a.topRows(k).triangularView<Eigen::Upper>();
+}
+
+}  // namespace ase::lapack
+
+extern "C" void dtpqrt_(const int* m, const int* n, const int* l, const int* nb, double* a,
+                        const int* lda, double* b, const int* ldb, double* t, const int* ldt,
+                        double* work, int* info);
+
+namespace ase::lapack {
+
+void triangular_pair_qr(Eigen::MatrixXd& A, Eigen::MatrixXd& B) {
+  const int n = static_cast<int>(A.rows());
+  if (A.cols() != n || B.rows() != n || B.cols() != n) {
+    throw InvalidInput("triangular_pair_qr: A and B must be n x n");
+  }
+  if (n == 0) return;
+  const int nb = std::min(n, 64);
+  std::vector<double> t(static_cast<size_t>(nb) * n), work(static_cast<size_t>(nb) * n);
+  int info = 0;
+  dtpqrt_(&n, &n, &n, &nb, A.data(), &n, B.data(), &n, t.data(), &nb, work.data(), &info);
+  check_info("DTPQRT", info);
+  A = A.triangularView<Eigen::Upper>();
+}
+
+}  // namespace ase::lapack
+
+extern "C" {
+void dgetrf_(const int* m, const int* n, double* a, const int* lda, int* ipiv, int* info);
+double dlange_(const char* norm, const int* m, const int* n, const double* a, const int* lda,
+               double* work);
+void dgecon_(const char* norm, const int* n, const double* a, const int* lda, const double* anorm,
+             double* rcond, double* work, int* iwork, int* info);
+void dgetrs_(const char* trans, const int* n, const int* nrhs, const double* a, const int* lda,
+             const int* ipiv, double* b, const int* ldb, int* info);
+}
+
+namespace ase::lapack {
+
+Lu lu_factor(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const int n = static_cast<int>(M.rows());
+  if (M.cols() != n) throw InvalidInput("lu_factor: M must be square");
+  Lu out;
+  out.LU = M;
+  out.ipiv.assign(static_cast<size_t>(std::max(1, n)), 0);
+  if (n == 0) {
+    out.rcond = 1;
+    return out;
+  }
+  const char norm = '1';
+  std::vector<double> work(4 * static_cast<size_t>(n));
+  std::vector<int> iwork(n);
+  const double anorm = dlange_(&norm, &n, &n, out.LU.data(), &n, work.data());
+  int info = 0;
+  dgetrf_(&n, &n, out.LU.data(), &n, out.ipiv.data(), &info);
+  check_info("DGETRF", info);
+  if (info > 0) {
+    out.singular = true;
+    out.rcond = 0;
+    return out;
+  }
+  dgecon_(&norm, &n, out.LU.data(), &n, &anorm, &out.rcond, work.data(), iwork.data(), &info);
+  check_info("DGECON", info);
+  return out;
+}
+
+Eigen::MatrixXd lu_solve(const Lu& lu, char trans, const Eigen::Ref<const Eigen::MatrixXd>& B) {
+  const int n = static_cast<int>(lu.LU.rows());
+  if (B.rows() != n) throw InvalidInput("lu_solve: B must have as many rows as the factored matrix");
+  if (lu.singular) throw NumericalError("lu_solve: the factored matrix is exactly singular");
+  Eigen::MatrixXd X = B;
+  const int nrhs = static_cast<int>(X.cols());
+  if (n == 0 || nrhs == 0) return X;
+  int info = 0;
+  dgetrs_(&trans, &n, &nrhs, lu.LU.data(), &n, lu.ipiv.data(), X.data(), &n, &info);
+  check_info("DGETRS", info);
+  return X;
+}
+
+}  // namespace ase::lapack

@@ -1,0 +1,91 @@
+#pragma once
+// Thin, checked wrappers over the LAPACK kernels the numerics rely on
+// (OpenBLAS's LAPACK, column-major). Every wrapper turns INFO != 0 into an
+// ase::NumericalError naming the routine and INFO, once, here.
+
+#include <Eigen/Dense>
+
+#include <complex>
+#include <functional>
+#include <vector>
+
+#include "core/blas_threads.h"
+
+namespace ase::lapack {
+
+/// Real Schur form A = U T U^T (DGEES, Francis double-shift QR, O(n^3)).
+/// T is upper quasi-triangular in Schur canonical form (2x2 blocks have equal
+/// diagonals and off-diagonals of opposite sign).
+/// When `select` is given, the eigenvalues for which it returns true are moved
+/// to the leading block (DGEES with SORT = 'S'), and `n_selected` says how many.
+struct RealSchur {
+  Eigen::MatrixXd T, U;
+  Eigen::VectorXcd eigenvalues;  ///< in the order of the diagonal of T
+  int n_selected = 0;
+};
+RealSchur real_schur(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                     const std::function<bool(std::complex<double>)>& select = nullptr);
+
+/// Solves op(A) X + isgn X op(B) = scale C for X, A and B upper
+/// quasi-triangular in Schur canonical form (DTRSYL3, the blocked level-3
+/// variant of DTRSYL, LAPACK >= 3.10). Overwrites C with X and returns scale
+/// (<= 1, chosen by LAPACK to avoid overflow).
+/// @throws NumericalError when A and -isgn B have (nearly) common eigenvalues
+///         (INFO = 1: LAPACK perturbed them) or on illegal arguments.
+double trsyl(char trans_a, char trans_b, int isgn, const Eigen::Ref<const Eigen::MatrixXd>& A,
+             const Eigen::Ref<const Eigen::MatrixXd>& B, Eigen::Ref<Eigen::MatrixXd> C);
+
+
+}  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// Singular values, descending (DGESDD, JOBZ = 'N'). O(n^3).
+Eigen::VectorXd singular_values(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+/// Thin SVD M = U diag(s) V^T (DGESDD, JOBZ = 'S'), s descending. O(n^3).
+struct Svd {
+  Eigen::MatrixXd U, V;
+  Eigen::VectorXd s;
+};
+Svd svd(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+}  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// The upper triangular (or trapezoidal) R of a QR factorization M = Q R,
+/// min(m, n) x n (DGEQRF, blocked Householder). O(m n^2).
+Eigen::MatrixXd qr_r(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+}  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// R of the QR factorization of [A; B] for A and B both n x n upper
+/// triangular (DTPQRT with L = M = N): R^T R = A^T A + B^T B. Overwrites A with
+/// R. About (2/3) n^3 flops instead of (10/3) n^3 for a dense QR of [A; B].
+void triangular_pair_qr(Eigen::MatrixXd& A, Eigen::MatrixXd& B);
+
+}  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// LU factorization with partial pivoting P M = L U (DGETRF, O(n^3)) and the
+/// reciprocal condition number of M in the 1-norm (DGECON, O(n^2)), as SLICOT
+/// SB02MD estimates the conditioning of U11. An exactly singular M (DGETRF
+/// INFO > 0) is not an error here: `singular` is set and rcond = 0, so the
+/// caller can say what the singularity means.
+struct Lu {
+  Eigen::MatrixXd LU;     ///< L (unit lower) and U packed as DGETRF returns them
+  std::vector<int> ipiv;  ///< 1-based pivot indices (DGETRF)
+  double rcond = 0;       ///< 1 / (||M||_1 ||M^-1||_1), estimated
+  bool singular = false;  ///< DGETRF found an exactly zero pivot
+};
+Lu lu_factor(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+/// Solves op(M) X = B with the factors of lu_factor (DGETRS); trans = 'N' or
+/// 'T'. @throws NumericalError when the factorization is singular.
+Eigen::MatrixXd lu_solve(const Lu& lu, char trans, const Eigen::Ref<const Eigen::MatrixXd>& B);
+
+}  // namespace ase::lapack

@@ -1,0 +1,305 @@
+#include "reduction/balanced_truncation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "reduction/conditioning.h"
+#include "core/errors.h"
+#include "linalg/stable_split.h"
+#include "reduction/time_scaling.h"
+
+namespace ase {
+
+std::string to_string(BalanceMethod m) {
+  switch (m) {
+    case BalanceMethod::kEig: return "eig";
+    case BalanceMethod::kSqrt: return "sqrt";
+    case BalanceMethod::kBfSqrt: return "bfsqrt";
+    case BalanceMethod::kSpa: return "spa";
+  }
+  return "sqrt";
+}
+
+BalanceMethod parse_balance_method(const std::string& t) {
+  if (t == "eig") return BalanceMethod::kEig;
+  if (t == "sqrt") return BalanceMethod::kSqrt;
+  if (t == "bfsqrt") return BalanceMethod::kBfSqrt;
+  if (t == "spa") return BalanceMethod::kSpa;
+  throw InvalidInput("parse_balance_method: unknown method '" + t +
+                     "' (expected eig, sqrt, bfsqrt or spa)");
+}
+
+namespace {
+
+void validate_options(const BalancedTruncationOptions& o) {
+  const char* fn = "balanced_truncation: ";
+  if (!(o.alpha > 0) || !std::isfinite(o.alpha)) {
+    std::ostringstream os;
+    os << fn << "options.alpha must be a positive finite number, got " << o.alpha;
+    throw InvalidInput(os.str());
+  }
+  if (!o.order && !o.hsv_tol && !o.error_bound) {
+    throw InvalidInput(std::string(fn) +
+                       "no order rule: give options.order, options.hsv_tol or options.error_bound");
+  }
+  if (o.order && *o.order < 0) {
+    throw InvalidInput(std::string(fn) + "options.order must be >= 0, got " +
+                       std::to_string(*o.order));
+  }
+  if (o.hsv_tol && (!(*o.hsv_tol >= 0) || !std::isfinite(*o.hsv_tol))) {
+    throw InvalidInput(std::string(fn) + "options.hsv_tol must be a finite number >= 0");
+  }
+  if (o.error_bound && (!(*o.error_bound >= 0) || !std::isfinite(*o.error_bound))) {
+    throw InvalidInput(std::string(fn) + "options.error_bound must be a finite number >= 0");
+  }
+  if (!std::isfinite(o.stability_boundary)) {
+    throw InvalidInput(std::string(fn) + "options.stability_boundary must be finite");
+  }
+  if (!(o.marginal_tol >= 0) || !std::isfinite(o.marginal_tol)) {
+    throw InvalidInput(std::string(fn) + "options.marginal_tol must be a finite number >= 0");
+  }
+}
+
+Eigen::MatrixXd thin_q(const Eigen::MatrixXd& M) {
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(M);
+  return qr.householderQ() * Eigen::MatrixXd::Identity(M.rows(), M.cols());
+}
+
+}  // namespace
+
+int select_stable_order(const Eigen::VectorXd& hsv, int unstable_states, int minimal_order,
+                        const BalancedTruncationOptions& o, std::string* notes) {
+  const int ns = static_cast<int>(hsv.size());
+  int r = 0;
+  std::ostringstream os;
+  if (o.order) {
+    r = *o.order - unstable_states;
+    if (r < 0) {
+      std::ostringstream e;
+      e << "balanced_truncation: order " << *o.order << " is below the number of unstable states ("
+        << unstable_states << "), which are kept exactly";
+      throw InvalidInput(e.str());
+    }
+    if (r > ns) {
+      os << "order " << *o.order << " exceeds the model order; keeping all " << ns
+         << " stable states. ";
+      r = ns;
+    }
+  } else if (o.hsv_tol) {
+    r = static_cast<int>((hsv.array() > *o.hsv_tol).count());
+  } else {
+    // Smallest r with 2 * sum_{i>r} sigma_i <= error_bound.
+    double tail = 2 * hsv.sum();
+    r = 0;
+    while (r < ns && tail > *o.error_bound) {
+      tail -= 2 * hsv(r);
+      ++r;
+    }
+  }
+  if (r > minimal_order) {
+    os << "kept " << minimal_order << " instead of " << r
+       << " stable states: the others have Hankel singular values below n*eps*sigma_1 "
+          "(uncontrollable or unobservable). ";
+    r = minimal_order;
+  }
+  if (notes) *notes += os.str();
+  return r;
+}
+
+BalancedTruncationResult balanced_truncation(const StateSpace& sys,
+                                             const BalancedTruncationOptions& o,
+                                             const JobControl* ctl) {
+  sys.validate("balanced_truncation");
+  validate_options(o);
+  BalancedTruncationResult res;
+  res.method = o.method;
+  const double alpha = o.alpha;
+  if (ctl) ctl->report(0.0, "time scaling");
+  const TimeScaledSystem ts = time_scale(sys, alpha);  // [H] eqs 36-41
+  const double beta = ts.beta;
+  res.alpha = alpha;
+  res.beta = beta;
+  res.diagnostics.time_scaling_note = ts.note;
+  res.diagnostics.cond_A_tilde = cond2(ts.sys.A);
+
+  if (ctl) {
+    ctl->check("stable/unstable split");
+    ctl->report(0.1, "stable/unstable split");
+  }
+  const StableSplit sp = stable_split(ts.sys.A, ts.sys.B, ts.sys.C, o.stability_boundary / alpha,
+                                      o.marginal_tol);
+  const int ns = sp.n_stable, nu = sp.n_unstable;
+  res.stable_states = ns;
+  res.unstable_states = nu;
+  res.diagnostics.sylvester_residual = sp.sylvester_residual;
+
+  // Gramians of the stable part ([H] eqs 53-54) on its Schur form.
+  GramianResult g;
+  if (ns > 0) {
+    if (ctl) ctl->report(0.3, "Gramians");
+    g = compute_gramians(sp.schur_s, sp.T_s, sp.B_s, sp.C_s, o.lyapunov, ctl,
+                         /*residuals=*/nu > 0);
+    // [H] eqs 76-77 in the recast coordinates when the model is stable.
+    LyapunovResidual rc = g.residual_c, ro = g.residual_o;
+    if (nu == 0) {
+      rc = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.L_c, ts.sys.B,
+                                            LyapunovForm::kControllability);
+      ro = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.L_o, ts.sys.C,
+                                            LyapunovForm::kObservability);
+    }
+    res.diagnostics.eps_c = rc.eps;
+    res.diagnostics.eps_o = ro.eps;
+    res.diagnostics.rel_residual_c = rc.relative;
+    res.diagnostics.rel_residual_o = ro.relative;
+  }
+  const Eigen::VectorXd hsv_tilde = ns > 0 ? g.hsv : Eigen::VectorXd();
+  res.hsv = beta * hsv_tilde;  // [H] eq 62: sigma = beta sigma~
+  const double eps = std::numeric_limits<double>::epsilon();
+  res.minimal_order =
+      ns > 0 ? static_cast<int>((res.hsv.array() > ns * eps * res.hsv(0)).count()) : 0;
+  const int r = select_stable_order(res.hsv, nu, res.minimal_order, o, &res.notes);
+  res.stable_kept = r;
+  res.error_bound = 2 * res.hsv.tail(ns - r).sum();
+
+  if (ctl) {
+    ctl->check("balancing transformation");
+    ctl->report(0.7, "balancing transformation");
+  }
+  // Projection of the stable part in its Schur coordinates (recast time).
+  const int k = (o.method == BalanceMethod::kSpa) ? res.minimal_order : r;
+  Eigen::MatrixXd Vs(ns, k), Ws(ns, k);
+  double c = std::sqrt(alpha / beta);  // balances in the original time units
+  if (k > 0) {
+    const Eigen::VectorXd isq = hsv_tilde.head(k).cwiseSqrt().cwiseInverse();
+    switch (o.method) {
+      case BalanceMethod::kSqrt:
+      case BalanceMethod::kSpa:
+        // T_r = L_c V_1 S_1^{-1/2}, W_r = L_o U_1 S_1^{-1/2}  (W_r^T T_r = I).
+        Vs = g.L_c * g.V_h.leftCols(k) * isq.asDiagonal();
+        Ws = g.L_o * g.U_h.leftCols(k) * isq.asDiagonal();
+        break;
+      case BalanceMethod::kBfSqrt: {
+        const Eigen::MatrixXd X = thin_q(g.L_c * g.V_h.leftCols(k));
+        const Eigen::MatrixXd Y = thin_q(g.L_o * g.U_h.leftCols(k));
+        Vs = X;
+        Ws = Y * (X.transpose() * Y).inverse();  // so that Ws^T Vs = I
+        c = 1.0;
+        break;
+      }
+      case BalanceMethod::kEig: {
+        // [H] eq 60: W~c W~o T~ = T~ sigma~^2, columns scaled so that
+        // T~^T W~o T~ = sigma~ (then T~^{-1} W~c T~^{-T} = sigma~ too).
+        Eigen::EigenSolver<Eigen::MatrixXd> es(g.W_c * g.W_o);
+        std::vector<int> idx(ns);
+        std::iota(idx.begin(), idx.end(), 0);
+        const Eigen::VectorXcd lam = es.eigenvalues();
+        std::sort(idx.begin(), idx.end(),
+                  [&](int a, int b) { return lam(a).real() > lam(b).real(); });
+        Eigen::MatrixXd T_tilde(ns, ns);
+        double worst = 0;
+        for (int i = 0; i < ns; ++i) {
+          Eigen::VectorXd t = es.eigenvectors().col(idx[i]).real();
+          const double s2 = std::max(lam(idx[i]).real(), 0.0);
+          const double q = t.dot(g.W_o * t);
+          // Scale so that t^T W~o t = sigma~_i (the square-root value).
+          if (q > 0 && i < k) t *= std::sqrt(hsv_tilde(i) / q);
+          T_tilde.col(i) = t;
+          if (i < k && hsv_tilde(i) > 0)
+            worst = std::max(worst, std::abs(std::sqrt(s2) - hsv_tilde(i)) / hsv_tilde(i));
+        }
+        // Rows 1..k of T~^{-1} from T~^T W~o T~ = sigma~ (no inverse of the
+        // full, possibly ill-conditioned T~): T~^{-1} = sigma~^{-1} T~^T W~o.
+        Vs = T_tilde.leftCols(k);
+        Ws = g.W_o * Vs * hsv_tilde.head(k).cwiseInverse().asDiagonal();
+        for (int i = 0; i < k; ++i)
+          if (std::abs(lam(idx[i]).imag()) > 1e-8 * std::abs(lam(idx[i])))
+            res.notes += "eig method: a kept eigenvalue of W~c W~o is complex (numerically); ";
+        std::ostringstream os;
+        os << "eig method: sqrt(eig(W~c W~o)) deviates from the square-root HSVs by up to "
+           << worst << " (relative) over the kept states. ";
+        res.notes += os.str();
+        break;
+      }
+    }
+  }
+  const Eigen::VectorXd& rdiag = ts.r;
+  const Eigen::VectorXd rinv = rdiag.cwiseInverse();
+  if (res.minimal_order > 0) {
+    const int km = res.minimal_order;
+    const Eigen::VectorXd isq = hsv_tilde.head(km).cwiseSqrt().cwiseInverse();
+    const double cb = std::sqrt(alpha / beta);
+    const Eigen::MatrixXd Vb =
+        rdiag.asDiagonal() * (sp.V_s * (g.L_c * g.V_h.leftCols(km) * isq.asDiagonal())) * cb;
+    const Eigen::MatrixXd Wb =
+        rinv.asDiagonal() * (sp.W_s * (g.L_o * g.U_h.leftCols(km) * isq.asDiagonal())) / cb;
+    res.balanced_stable.A = Wb.transpose() * sys.A * Vb;
+    res.balanced_stable.B = Wb.transpose() * sys.B;
+    res.balanced_stable.C = sys.C * Vb;
+    res.balanced_stable.D = sys.D;
+    res.balanced_stable.output_kind = sys.output_kind;
+  }
+  // To original coordinates: x = R x~ ([H] eq 63: T = R T~), x~ = V_s x_s.
+  Eigen::MatrixXd V = rdiag.asDiagonal() * (sp.V_s * Vs) * c;
+  Eigen::MatrixXd W = rinv.asDiagonal() * (sp.W_s * Ws) / c;
+  const Eigen::MatrixXd Vu = rdiag.asDiagonal() * sp.V_u;
+  const Eigen::MatrixXd Wu = rinv.asDiagonal() * sp.W_u;
+
+  // [H] eqs 65-68 on the ORIGINAL matrices, truncated.
+  Eigen::MatrixXd Ar = W.transpose() * sys.A * V;
+  Eigen::MatrixXd Br = W.transpose() * sys.B;
+  Eigen::MatrixXd Cr = sys.C * V;
+  Eigen::MatrixXd Dr = sys.D;
+  if (o.method == BalanceMethod::kSpa && k > r) {
+    // Residualize the balanced states r+1..k (x2_dot = 0): keeps G(0).
+    const Eigen::PartialPivLU<Eigen::MatrixXd> A22(Ar.bottomRightCorner(k - r, k - r));
+    const Eigen::MatrixXd A22i_A21 = A22.solve(Ar.bottomLeftCorner(k - r, r));
+    const Eigen::MatrixXd A22i_B2 = A22.solve(Br.bottomRows(k - r));
+    const Eigen::MatrixXd A11 = Ar.topLeftCorner(r, r) - Ar.topRightCorner(r, k - r) * A22i_A21;
+    const Eigen::MatrixXd B1 = Br.topRows(r) - Ar.topRightCorner(r, k - r) * A22i_B2;
+    const Eigen::MatrixXd C1 = Cr.leftCols(r) - Cr.rightCols(k - r) * A22i_A21;
+    Dr = Dr - Cr.rightCols(k - r) * A22i_B2;
+    Ar = A11;
+    Br = B1;
+    Cr = C1;
+  }
+  // Unstable part kept exactly, first (as SLICOT AB09MD orders it).
+  const int nr = nu + r;
+  StateSpace red;
+  red.A = Eigen::MatrixXd::Zero(nr, nr);
+  red.B.resize(nr, sys.m());
+  red.C.resize(sys.p(), nr);
+  red.A.topLeftCorner(nu, nu) = Wu.transpose() * sys.A * Vu;
+  red.A.bottomRightCorner(r, r) = Ar;
+  red.B.topRows(nu) = Wu.transpose() * sys.B;
+  red.B.bottomRows(r) = Br;
+  red.C.leftCols(nu) = sys.C * Vu;
+  red.C.rightCols(r) = Cr;
+  red.D = Dr;
+  red.output_kind = sys.output_kind;
+  red.time_unit = sys.time_unit;
+  red.name = sys.name.empty() ? std::string("reduced") : sys.name + " (reduced)";
+  if (nr > 0) red.validate("balanced_truncation (reduced model)");
+  // Stable parts in original units (unscale of the recast Schur-coordinate part).
+  res.stable_part.A = alpha * sp.T_s;
+  res.stable_part.B = alpha * sp.B_s;
+  res.stable_part.C = beta * sp.C_s;
+  res.stable_part.D = sys.D;
+  res.stable_part.output_kind = sys.output_kind;
+  res.reduced_stable_part.A = Ar;
+  res.reduced_stable_part.B = Br;
+  res.reduced_stable_part.C = Cr;
+  res.reduced_stable_part.D = Dr;
+  res.reduced_stable_part.output_kind = sys.output_kind;
+  res.reduced = std::move(red);
+  res.order = nr;
+  res.V.resize(sys.n(), nu + k);
+  res.V << Vu, V;
+  res.W.resize(sys.n(), nu + k);
+  res.W << Wu, W;
+  if (ctl) ctl->report(1.0, "done");
+  return res;
+}
+
+}  // namespace ase

@@ -1,0 +1,534 @@
+#include "reduction/frequency_response.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <memory>
+#include <cmath>
+#include <functional>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "core/errors.h"
+
+namespace ase {
+
+namespace {
+
+using cd = std::complex<double>;
+using Eigen::Index;
+using RowMajorMatrixXcd = Eigen::Matrix<cd, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string num(double x) {
+  std::ostringstream os;
+  os << std::setprecision(17) << x;
+  return os.str();
+}
+
+std::string num(cd z) {
+  std::ostringstream os;
+  os << std::setprecision(17) << z.real() << (z.imag() < 0 ? " - " : " + ")
+     << std::abs(z.imag()) << "j";
+  return os.str();
+}
+
+/// Eigenvalues of an upper Hessenberg matrix by Francis QR (Eigen::RealSchur
+/// from the Hessenberg form, no Schur vectors), scaled by the largest entry
+/// to avoid overflow as RealSchur::compute does. The 2x2 blocks are resolved
+/// as in Eigen::EigenSolver.
+std::vector<cd> hessenberg_eigenvalues(const Eigen::MatrixXd& H, const char* function) {
+  const Index n = H.rows();
+  std::vector<cd> lambda;
+  lambda.reserve(static_cast<size_t>(n));
+  const double scale = n > 0 ? H.cwiseAbs().maxCoeff() : 0.0;
+  if (scale == 0.0) {
+    lambda.assign(static_cast<size_t>(n), cd(0.0, 0.0));
+    return lambda;
+  }
+  Eigen::RealSchur<Eigen::MatrixXd> schur(n);
+  const Eigen::MatrixXd Hs = H / scale;
+  const Eigen::MatrixXd unused_q;
+  schur.computeFromHessenberg(Hs, unused_q, false);
+  if (schur.info() != Eigen::Success) {
+    throw NumericalError(std::string(function) +
+                         ": the QR iteration for the eigenvalues of A did not converge");
+  }
+  const Eigen::MatrixXd& T = schur.matrixT();
+  Index i = 0;
+  while (i < n) {
+    if (i == n - 1 || T(i + 1, i) == 0.0) {
+      lambda.emplace_back(T(i, i) * scale, 0.0);
+      ++i;
+    } else {
+      const double p = 0.5 * (T(i, i) - T(i + 1, i + 1));
+      double t0 = T(i + 1, i), t1 = T(i, i + 1);
+      const double maxval = std::max(std::abs(p), std::max(std::abs(t0), std::abs(t1)));
+      t0 /= maxval;
+      t1 /= maxval;
+      const double p0 = p / maxval;
+      const double z = maxval * std::sqrt(std::abs(p0 * p0 + t0 * t1));
+      lambda.emplace_back((T(i + 1, i + 1) + p) * scale, z * scale);
+      lambda.emplace_back((T(i + 1, i + 1) + p) * scale, -z * scale);
+      i += 2;
+    }
+  }
+  return lambda;
+}
+
+double sigma_max(const Eigen::MatrixXcd& M) {
+  if (M.size() == 1) return std::abs(M(0, 0));
+  Eigen::JacobiSVD<Eigen::MatrixXcd> svd(M);
+  return svd.singularValues()(0);
+}
+
+double sigma_max(const Eigen::MatrixXd& M) {
+  if (M.size() == 1) return std::abs(M(0, 0));
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(M);
+  return svd.singularValues()(0);
+}
+
+/// Damped natural frequencies Im(lambda) > tol of the eigenvalues of H.
+void add_pole_frequencies(const Eigen::MatrixXd& H, const char* function,
+                          std::vector<double>* out) {
+  const Index n = H.rows();
+  const double tol = static_cast<double>(n) * kEps * H.cwiseAbs().colwise().sum().maxCoeff();
+  for (const cd& l : hessenberg_eigenvalues(H, function)) {
+    if (l.imag() > tol && std::isfinite(l.imag())) out->push_back(l.imag());
+  }
+}
+
+void check_grid(const Eigen::VectorXd& omega_grid, const char* function) {
+  if (omega_grid.size() == 0) {
+    throw InvalidInput(std::string(function) + ": omega_grid is empty");
+  }
+  for (Index k = 0; k < omega_grid.size(); ++k) {
+    const double w = omega_grid(k);
+    if (!std::isfinite(w) || w < 0.0) {
+      throw InvalidInput(std::string(function) + ": omega_grid(" + std::to_string(k) + ") = " +
+                         num(w) + " is " + (std::isfinite(w) ? "negative" : "not finite") +
+                         " (frequencies must be finite and >= 0)");
+    }
+  }
+}
+
+enum class Status { kFinite, kInfinite, kSkip };
+struct Sample {
+  Status status;
+  double value;
+};
+
+/// Grid search over {0} U candidates, golden-section refinement in log(omega)
+/// around the best point, and the omega = infinity limit d_value. `f` counts
+/// nothing; evaluations are counted here.
+HinfEstimate grid_and_refine(const std::function<Sample(double)>& f,
+                             std::vector<double> candidates, double d_value,
+                             int refine_iterations) {
+  std::sort(candidates.begin(), candidates.end());
+  candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+  candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
+                                  [](double w) { return !(w > 0.0); }),
+                   candidates.end());
+
+  HinfEstimate result;
+  auto value_of = [](const Sample& s) { return s.status == Status::kFinite ? s.value : -kInf; };
+  auto infinite_at = [&result](double w) {
+    result.value = kInf;
+    result.omega_peak = w;
+    return result;
+  };
+
+  double best = -kInf;
+  double best_omega = 0.0;
+  Index best_index = -1;  // -1: DC (or nothing evaluated yet)
+
+  ++result.evaluations;
+  const Sample dc = f(0.0);
+  if (dc.status == Status::kInfinite) return infinite_at(0.0);
+  best = value_of(dc);
+
+  const Index N = static_cast<Index>(candidates.size());
+  for (Index k = 0; k < N; ++k) {
+    ++result.evaluations;
+    const Sample s = f(candidates[static_cast<size_t>(k)]);
+    if (s.status == Status::kInfinite) return infinite_at(candidates[static_cast<size_t>(k)]);
+    if (value_of(s) > best) {
+      best = value_of(s);
+      best_index = k;
+    }
+  }
+  if (best_index >= 0) best_omega = candidates[static_cast<size_t>(best_index)];
+
+  // Golden-section bracket search for a maximum of f(exp(x)) (Press et al.,
+  // Numerical Recipes 3rd ed., sec. 10.2): the triple (a, x, b) always holds
+  // the best point x; each step probes the larger side at the golden ratio.
+  if (best_index >= 0 && refine_iterations > 0 && best > -kInf) {
+    const auto at = [&](Index k) { return candidates[static_cast<size_t>(k)]; };
+    const double wk = at(best_index);
+    double wl, wr;
+    if (N == 1) {
+      wl = wk / 10.0;
+      wr = wk * 10.0;
+    } else {
+      wl = best_index > 0 ? at(best_index - 1) : wk * (wk / at(best_index + 1));
+      wr = best_index + 1 < N ? at(best_index + 1) : wk * (wk / at(best_index - 1));
+    }
+    double a = std::log(wl), b = std::log(wr), x = std::log(wk), fx = best;
+    const double r = 0.5 * (3.0 - std::sqrt(5.0));  // 0.381966...
+    for (int it = 0; it < refine_iterations; ++it) {
+      const double width_floor =
+          4.0 * kEps * std::max({1.0, std::abs(a), std::abs(b)});
+      if (b - a <= width_floor) break;
+      const double u = (b - x > x - a) ? x + r * (b - x) : x - r * (x - a);
+      const double wu = std::exp(u);
+      ++result.evaluations;
+      const Sample s = f(wu);
+      if (s.status == Status::kInfinite) return infinite_at(wu);
+      const double fu = value_of(s);
+      if (fu > fx) {
+        if (u > x) a = x; else b = x;
+        x = u;
+        fx = fu;
+      } else {
+        if (u > x) b = u; else a = u;
+      }
+    }
+    if (fx > best) {
+      best = fx;
+      best_omega = std::exp(x);
+    }
+  }
+
+  if (d_value > best) {
+    best = d_value;
+    best_omega = kInf;
+  }
+  result.value = best;
+  result.omega_peak = best_omega;
+  return result;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// FrequencyResponseEvaluator
+
+FrequencyResponseEvaluator::FrequencyResponseEvaluator(const StateSpace& sys) {
+  sys.validate("FrequencyResponseEvaluator");
+  const Index n = sys.A.rows();
+  if (n == 1) {
+    H_ = sys.A;
+    B_ = sys.B;
+    C_ = sys.C;
+  } else {
+    Eigen::HessenbergDecomposition<Eigen::MatrixXd> hess(sys.A);
+    H_ = hess.matrixH();
+    // B^ = Q^T B and C^ = C Q, applying the Householder sequence directly.
+    B_ = hess.matrixQ().adjoint() * sys.B;
+    C_ = sys.C * hess.matrixQ();
+  }
+  D_ = sys.D;
+  H_row_ = H_;
+  norm1_H_ = H_.cwiseAbs().colwise().sum().maxCoeff();
+}
+
+Eigen::MatrixXcd FrequencyResponseEvaluator::evaluate(double omega) const {
+  if (!std::isfinite(omega)) {
+    throw InvalidInput("FrequencyResponseEvaluator::evaluate: omega = " + num(omega) +
+                       " is not finite");
+  }
+  return evaluate_impl(cd(0.0, omega), "FrequencyResponseEvaluator::evaluate", true);
+}
+
+Eigen::MatrixXcd FrequencyResponseEvaluator::evaluate_s(std::complex<double> s) const {
+  if (!std::isfinite(s.real()) || !std::isfinite(s.imag())) {
+    throw InvalidInput("FrequencyResponseEvaluator::evaluate_s: s = " + num(s) +
+                       " is not finite");
+  }
+  return evaluate_impl(s, "FrequencyResponseEvaluator::evaluate_s", false);
+}
+
+Eigen::MatrixXcd FrequencyResponseEvaluator::evaluate_impl(cd s, const char* function,
+                                                           bool on_axis) const {
+  const Index n = H_.rows();
+  const Index m = B_.cols();
+  const Index p = C_.rows();
+
+  // M = sI - H, upper Hessenberg, row-major so that row operations are
+  // contiguous. Only entries (i, j >= i-1) are ever read: the rest stay unset.
+  RowMajorMatrixXcd U(n, n);
+  for (Index i = 0; i < n; ++i) {
+    const Index j0 = i > 0 ? i - 1 : 0;
+    U.row(i).segment(j0, n - j0) = -H_row_.row(i).segment(j0, n - j0).cast<cd>();
+    U(i, i) += s;
+  }
+
+  // Gaussian elimination with partial pivoting between rows k and k+1 (the
+  // only rows with a nonzero in column k): E_{n-2} ... E_0 M = U with
+  // E_k = L_k P_k, L_k = I - l_k e_{k+1} e_k^T. O(n^2).
+  std::vector<cd> mult(static_cast<size_t>(std::max<Index>(n - 1, 0)));
+  std::vector<char> swapped(mult.size(), 0);
+  for (Index k = 0; k + 1 < n; ++k) {
+    if (std::abs(U(k + 1, k)) > std::abs(U(k, k))) {
+      U.row(k).segment(k, n - k).swap(U.row(k + 1).segment(k, n - k));
+      swapped[static_cast<size_t>(k)] = 1;
+    }
+    const cd pivot = U(k, k);
+    const cd l = pivot == cd(0.0, 0.0) ? cd(0.0, 0.0) : U(k + 1, k) / pivot;
+    mult[static_cast<size_t>(k)] = l;
+    if (l != cd(0.0, 0.0)) {
+      U.row(k + 1).segment(k + 1, n - k - 1).noalias() -= l * U.row(k).segment(k + 1, n - k - 1);
+    }
+    U(k + 1, k) = 0.0;
+  }
+
+  // Singular to working precision: a pivot <= n eps ||sI - H||_1 (bounded above
+  // by ||H||_1 + |s|). With adjacent-row pivoting the growth factor is <= n.
+  const double tol = static_cast<double>(n) * kEps * (norm1_H_ + std::abs(s));
+  for (Index k = 0; k < n; ++k) {
+    const double piv = std::abs(U(k, k));
+    if (!(piv > tol)) {
+      std::ostringstream os;
+      os << function << ": ";
+      if (on_axis) {
+        os << "(j*omega*I - A) is singular to working precision at omega = " << num(s.imag());
+      } else {
+        os << "(s*I - A) is singular to working precision at s = " << num(s);
+      }
+      os << " (LU pivot " << k << " of " << n << " has modulus " << num(piv)
+         << " <= n*eps*(||H||_1 + |s|) = " << num(tol) << "); ";
+      if (on_axis) {
+        os << "A has an eigenvalue on the imaginary axis at +-j*" << num(std::abs(s.imag()))
+           << " to working precision, so the response is infinite there";
+      } else {
+        os << "s is an eigenvalue of A to working precision, so G(s) is infinite";
+      }
+      throw NumericalError(os.str());
+    }
+  }
+
+  Eigen::MatrixXcd G;
+  if (m <= p) {
+    // X = M^{-1} B^: apply E_0, ..., E_{n-2}, then back-substitute with U.
+    Eigen::MatrixXcd X = B_.cast<cd>();
+    for (Index k = 0; k + 1 < n; ++k) {
+      if (swapped[static_cast<size_t>(k)]) X.row(k).swap(X.row(k + 1));
+      const cd l = mult[static_cast<size_t>(k)];
+      if (l != cd(0.0, 0.0)) X.row(k + 1) -= l * X.row(k);
+    }
+    for (Index k = n - 1; k >= 0; --k) {
+      if (k + 1 < n) {
+        X.row(k) -= U.row(k).segment(k + 1, n - k - 1) * X.bottomRows(n - k - 1);
+      }
+      X.row(k) /= U(k, k);
+    }
+    G = C_.cast<cd>() * X;
+  } else {
+    // Z = C^ M^{-1} = (C^ U^{-1}) E_{n-2} ... E_0: forward solve Z U = C^ by
+    // rows of U, then apply the E_k from the right in reverse order.
+    Eigen::MatrixXcd Z = C_.cast<cd>();
+    for (Index k = 0; k < n; ++k) {
+      Z.col(k) /= U(k, k);
+      if (k + 1 < n) {
+        Z.rightCols(n - k - 1).noalias() -= Z.col(k) * U.row(k).segment(k + 1, n - k - 1);
+      }
+    }
+    for (Index k = n - 2; k >= 0; --k) {
+      const cd l = mult[static_cast<size_t>(k)];
+      if (l != cd(0.0, 0.0)) Z.col(k) -= l * Z.col(k + 1);
+      if (swapped[static_cast<size_t>(k)]) Z.col(k).swap(Z.col(k + 1));
+    }
+    G = Z * B_.cast<cd>();
+  }
+  G += D_.cast<cd>();
+
+  if (!G.allFinite()) {
+    std::ostringstream os;
+    os << function << ": the response overflowed at "
+       << (on_axis ? "omega = " + num(s.imag()) : "s = " + num(s))
+       << " (a pole is within rounding of this point)";
+    throw NumericalError(os.str());
+  }
+  return G;
+}
+
+// ---------------------------------------------------------------------------
+
+FrequencyResponse frequency_response(const StateSpace& sys, const Eigen::VectorXd& omega) {
+  sys.validate("frequency_response");
+  for (Index k = 0; k < omega.size(); ++k) {
+    if (!std::isfinite(omega(k))) {
+      throw InvalidInput("frequency_response: omega(" + std::to_string(k) + ") = " +
+                         num(omega(k)) + " is not finite");
+    }
+  }
+  FrequencyResponse r;
+  r.omega = omega;
+  r.G.reserve(static_cast<size_t>(omega.size()));
+  if (omega.size() == 0) return r;
+  const FrequencyResponseEvaluator ev(sys);
+  for (Index k = 0; k < omega.size(); ++k) r.G.push_back(ev.evaluate(omega(k)));
+  return r;
+}
+
+Eigen::VectorXd default_frequency_grid(const StateSpace& sys, int points) {
+  if (points < 2) {
+    throw InvalidInput("default_frequency_grid: points = " + std::to_string(points) +
+                       " must be >= 2");
+  }
+  sys.validate("default_frequency_grid");
+  const Index n = sys.A.rows();
+  const double norm1_A = sys.A.cwiseAbs().colwise().sum().maxCoeff();
+  const double zero_tol = static_cast<double>(n) * kEps * norm1_A;
+
+  std::vector<cd> lambda;
+  if (n == 1) {
+    lambda.emplace_back(sys.A(0, 0), 0.0);
+  } else {
+    Eigen::HessenbergDecomposition<Eigen::MatrixXd> hess(sys.A);
+    lambda = hessenberg_eigenvalues(hess.matrixH(), "default_frequency_grid");
+  }
+  double lo = kInf, hi = 0.0;
+  for (const cd& l : lambda) {
+    const double r = std::abs(l);
+    if (r > zero_tol) {
+      lo = std::min(lo, r);
+      hi = std::max(hi, r);
+    }
+  }
+  if (!(hi > 0.0)) {  // every eigenvalue is zero: integrators only
+    const double scale = norm1_A > 0.0 ? norm1_A : 1.0;
+    lo = scale;
+    hi = scale;
+  }
+  const double l0 = std::log10(lo / 100.0);
+  const double l1 = std::log10(hi * 100.0);
+  Eigen::VectorXd w(points);
+  for (int i = 0; i < points; ++i) {
+    w(i) = std::pow(10.0, l0 + (l1 - l0) * static_cast<double>(i) / (points - 1));
+  }
+  w(0) = lo / 100.0;
+  w(points - 1) = hi * 100.0;
+  return w;
+}
+
+HinfEstimate estimate_hinf_norm(const StateSpace& sys, const Eigen::VectorXd& omega_grid,
+                                int refine_iterations) {
+  const char* fn = "estimate_hinf_norm";
+  sys.validate(fn);
+  check_grid(omega_grid, fn);
+  if (refine_iterations < 0) {
+    throw InvalidInput(std::string(fn) + ": refine_iterations = " +
+                       std::to_string(refine_iterations) + " must be >= 0");
+  }
+  const FrequencyResponseEvaluator ev(sys);
+  std::vector<double> candidates(omega_grid.data(), omega_grid.data() + omega_grid.size());
+  add_pole_frequencies(ev.hessenberg(), fn, &candidates);
+
+  const auto f = [&ev](double w) -> Sample {
+    try {
+      return {Status::kFinite, sigma_max(ev.evaluate(w))};
+    } catch (const NumericalError&) {
+      return {Status::kInfinite, kInf};
+    }
+  };
+  return grid_and_refine(f, std::move(candidates), sigma_max(sys.D), refine_iterations);
+}
+
+HinfEstimate estimate_hinf_error(const StateSpace& G, const StateSpace& Gr,
+                                 const Eigen::VectorXd& omega_grid, int refine_iterations) {
+  const char* fn = "estimate_hinf_error";
+  G.validate("estimate_hinf_error: G");
+  Gr.validate("estimate_hinf_error: Gr");
+  if (G.m() != Gr.m() || G.p() != Gr.p()) {
+    throw InvalidInput(std::string(fn) + ": G has " + std::to_string(G.m()) + " inputs and " +
+                       std::to_string(G.p()) + " outputs but Gr has " + std::to_string(Gr.m()) +
+                       " inputs and " + std::to_string(Gr.p()) +
+                       " outputs (they must be equal)");
+  }
+  check_grid(omega_grid, fn);
+  if (refine_iterations < 0) {
+    throw InvalidInput(std::string(fn) + ": refine_iterations = " +
+                       std::to_string(refine_iterations) + " must be >= 0");
+  }
+  const FrequencyResponseEvaluator ev(G);
+  const FrequencyResponseEvaluator evr(Gr);
+  std::vector<double> candidates(omega_grid.data(), omega_grid.data() + omega_grid.size());
+  add_pole_frequencies(ev.hessenberg(), fn, &candidates);
+  add_pole_frequencies(evr.hessenberg(), fn, &candidates);
+
+  const auto f = [&ev, &evr](double w) -> Sample {
+    Eigen::MatrixXcd g, gr;
+    bool singular = false, singular_r = false;
+    try {
+      g = ev.evaluate(w);
+    } catch (const NumericalError&) {
+      singular = true;
+    }
+    try {
+      gr = evr.evaluate(w);
+    } catch (const NumericalError&) {
+      singular_r = true;
+    }
+    if (singular && singular_r) return {Status::kSkip, 0.0};
+    if (singular || singular_r) return {Status::kInfinite, kInf};
+    return {Status::kFinite, sigma_max(Eigen::MatrixXcd(g - gr))};
+  };
+  const Eigen::MatrixXd dD = G.D - Gr.D;
+  return grid_and_refine(f, std::move(candidates), sigma_max(dD), refine_iterations);
+}
+
+}  // namespace ase
+
+namespace ase {
+
+HinfEstimate estimate_truncation_error(const StateSpace& balanced, int r,
+                                       const Eigen::VectorXd& omega_grid, int refine_iterations) {
+  const char* fn = "estimate_truncation_error";
+  balanced.validate(fn);
+  check_grid(omega_grid, fn);
+  const int k = balanced.n();
+  if (r < 0 || r > k) {
+    throw InvalidInput(std::string(fn) + ": r = " + std::to_string(r) + " is not in [0, " +
+                       std::to_string(k) + "]");
+  }
+  if (r == k) return HinfEstimate{0.0, 0.0, 0};
+  const int m = balanced.m(), p = balanced.p(), q = k - r;
+  // H2 = (A, [0; I], C, 0): p x q.   F = (A11, B1, A21, B2): q x m (static when r = 0).
+  StateSpace h2;
+  h2.A = balanced.A;
+  h2.B = Eigen::MatrixXd::Zero(k, q);
+  h2.B.bottomRows(q).setIdentity();
+  h2.C = balanced.C;
+  h2.D = Eigen::MatrixXd::Zero(p, q);
+  const FrequencyResponseEvaluator ev_h2(h2);
+  std::unique_ptr<FrequencyResponseEvaluator> ev_f;
+  if (r > 0) {
+    StateSpace f;
+    f.A = balanced.A.topLeftCorner(r, r);
+    f.B = balanced.B.topRows(r);
+    f.C = balanced.A.bottomLeftCorner(q, r);
+    f.D = balanced.B.bottomRows(q);
+    ev_f = std::make_unique<FrequencyResponseEvaluator>(f);
+  }
+  const Eigen::MatrixXcd B2 = balanced.B.bottomRows(q).cast<cd>();
+  std::vector<double> candidates(omega_grid.data(), omega_grid.data() + omega_grid.size());
+  add_pole_frequencies(ev_h2.hessenberg(), fn, &candidates);
+  if (ev_f) add_pole_frequencies(ev_f->hessenberg(), fn, &candidates);
+  (void)m;
+  const auto fval = [&](double w) -> Sample {
+    try {
+      const Eigen::MatrixXcd F = ev_f ? ev_f->evaluate(w) : B2;
+      return {Status::kFinite, sigma_max(Eigen::MatrixXcd(ev_h2.evaluate(w) * F))};
+    } catch (const NumericalError&) {
+      return {Status::kInfinite, kInf};
+    }
+  };
+  return grid_and_refine(fval, std::move(candidates), 0.0, refine_iterations);
+}
+
+}  // namespace ase

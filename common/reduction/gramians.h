@@ -1,0 +1,77 @@
+#pragma once
+// Controllability and observability Gramians of a stable system
+//   A W_c + W_c A^T + B B^T = 0,   A^T W_o + W_o A + C^T C = 0   ([H] eqs 51-54)
+// from ONE real Schur form of A, with residual diagnostics ([H] eqs 76-77) and
+// the Hankel singular values sigma_i = sqrt(lambda_i(W_c W_o)).
+
+#include <Eigen/Dense>
+
+#include "core/job_control.h"
+#include "linalg/lapack.h"
+#include "linalg/lyapunov.h"
+
+namespace ase {
+
+enum class LyapunovMethod {
+  kHammarling,      ///< Cholesky factors directly (SLICOT SB03OD); default
+  kBartelsStewart,  ///< full Gramians (DGEES + DTRSYL3), factors by eigendecomposition
+};
+
+struct GramianResult {
+  Eigen::MatrixXd L_c, L_o;  ///< W_c = L_c L_c^T, W_o = L_o L_o^T
+  Eigen::MatrixXd W_c, W_o;
+  LyapunovResidual residual_c, residual_o;
+  /// Hankel singular values, descending: the singular values of L_o^T L_c
+  /// (square-root approach: relative accuracy is kept far below sigma_1,
+  /// unlike forming eig(W_c W_o)).
+  Eigen::VectorXd hsv;
+  /// Thin SVD of L_o^T L_c = U_h diag(hsv) V_h^T (for square-root balancing).
+  Eigen::MatrixXd U_h, V_h;
+};
+
+/// @pre schur is the real Schur form of A (A = U T U^T) and A is Hurwitz.
+/// @throws InvalidInput on shape mismatch or unstable A; Cancelled via ctl.
+/// Cost: O(n^3): two Lyapunov solves on the shared Schur form, two residual
+/// evaluations (4 GEMMs) and one n x n SVD.
+GramianResult compute_gramians(const lapack::RealSchur& schur,
+                               const Eigen::Ref<const Eigen::MatrixXd>& A,
+                               const Eigen::Ref<const Eigen::MatrixXd>& B,
+                               const Eigen::Ref<const Eigen::MatrixXd>& C,
+                               LyapunovMethod method = LyapunovMethod::kHammarling,
+                               const JobControl* ctl = nullptr, bool residuals = true);
+
+/// One Gramian: W = L L^T with its residual (left zero when `residual` is
+/// false, e.g. when the caller evaluates it in other coordinates).
+struct GramianFactor {
+  Eigen::MatrixXd L, W;
+  LyapunovResidual residual;
+};
+/// Controllability Gramian of (A, B): A W + W A^T + B B^T = 0. Same
+/// preconditions and errors as compute_gramians. O(n^3) given the Schur form.
+GramianFactor controllability_gramian(const lapack::RealSchur& schur,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& B,
+                                      LyapunovMethod method = LyapunovMethod::kHammarling,
+                                      bool residual = true, const JobControl* ctl = nullptr);
+/// Observability Gramian of (A, C): A^T W + W A + C^T C = 0.
+GramianFactor observability_gramian(const lapack::RealSchur& schur,
+                                    const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                    const Eigen::Ref<const Eigen::MatrixXd>& C,
+                                    LyapunovMethod method = LyapunovMethod::kHammarling,
+                                    bool residual = true, const JobControl* ctl = nullptr);
+
+/// Residual of a Gramian W_s = L_s L_s^T computed in Schur coordinates
+/// (A = U T U^T), evaluated in the ORIGINAL coordinates of A, as the paper's
+/// eps of eqs 76-77 is: W = (U L_s)(U L_s)^T and Q = G G^T (controllability,
+/// G n x m) or G^T G (observability, G p x n). Costs 3 GEMMs.
+LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& U,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& L_s,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& G,
+                                                  LyapunovForm form);
+
+/// Factor L with X = L L^T of a symmetric positive semidefinite X, by the
+/// symmetric eigendecomposition with negative (rounding) eigenvalues set to 0.
+Eigen::MatrixXd psd_factor(const Eigen::Ref<const Eigen::MatrixXd>& X);
+
+}  // namespace ase

@@ -1,0 +1,150 @@
+// Service benchmark (a program that prints a table; not a timed test):
+//   service_benchmark ASERED_PATH [domain]
+// Starts asered as a separate process on a loopback-only domain and measures
+//  1. round trip submit -> result for the 3-state example through ase::Client
+//     (median and 99th percentile over 200 jobs, sequential);
+//  2. jobs per second with 4 concurrent clients on small models, for asered
+//     --workers 1 and --workers 2 (scaling up to the 2 cores);
+//  3. time to publish a 2000-state dense model until the server acknowledged it;
+//  4. asered's resident memory with 50 cached 200-state models.
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "client.h"
+#include "support/test_models.h"
+
+extern char** environ;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+pid_t start_server(const std::string& path, int domain, int workers, const std::string& id) {
+  std::vector<std::string> args = {path, "--domain", std::to_string(domain), "--workers",
+                                   std::to_string(workers), "--id", id, "--queue", "10000"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, path.c_str(), nullptr, nullptr, argv.data(), environ) != 0) {
+    std::perror("posix_spawn");
+    std::exit(1);
+  }
+  return pid;
+}
+
+void stop_server(pid_t pid) {
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+}
+
+long rss_kib(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  return -1;
+}
+
+ase::JobSpec small_job() {
+  ase::JobSpec s;
+  s.kind = ase_wire::JOB_REDUCE;
+  s.model = ase::test::hammerand3();
+  s.reduce.options.order = 2;
+  s.reduce.options.alpha = 1000;
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: service_benchmark ASERED_PATH [domain]\n");
+    return 2;
+  }
+  const std::string asered = argv[1];
+  const int domain = argc > 2 ? std::atoi(argv[2]) : 178;
+  std::printf("| measurement | value |\n|---|---|\n");
+
+  // 1. Round trip.
+  {
+    const pid_t srv = start_server(asered, domain, 2, "bench-rt");
+    ase::Client c({domain, "", "bench-rt-client", ""});
+    c.servers(10s);
+    const ase::JobSpec spec = small_job();
+    for (int i = 0; i < 10; ++i) c.wait(c.submit(spec, 10s), 30s);  // warm up
+    std::vector<double> ms;
+    for (int i = 0; i < 200; ++i) {
+      const auto t0 = Clock::now();
+      const auto out = c.wait(c.submit(spec, 10s), 30s);
+      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      if (!out || !out->succeeded()) std::fprintf(stderr, "job failed\n");
+    }
+    std::sort(ms.begin(), ms.end());
+    std::printf("| round trip, 3-state reduce, median of 200 | %.2f ms |\n", ms[ms.size() / 2]);
+    std::printf("| round trip, 3-state reduce, 99th percentile | %.2f ms |\n",
+                ms[static_cast<size_t>(0.99 * ms.size()) - 1]);
+
+    // 3. A 2000-state model.
+    const ase::StateSpace big = ase::test::random_stable_system(2000, 2, 2, 1);
+    const auto t0 = Clock::now();
+    c.publish_model(big, "bench-big");
+    std::printf("| publish a 2000-state dense model (32 MB) until acknowledged | %.0f ms |\n",
+                std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    stop_server(srv);
+  }
+  // 2. Throughput with 4 clients.
+  for (int workers : {1, 2}) {
+    const pid_t srv = start_server(asered, domain, workers, "bench-tp");
+    const ase::StateSpace model = ase::test::random_stable_system(60, 2, 2, 3);
+    const int per_client = 40;
+    std::vector<std::thread> threads;
+    const auto t0 = Clock::now();
+    for (int k = 0; k < 4; ++k) {
+      threads.emplace_back([&, k] {
+        ase::Client c({domain, "", "bench-tp-" + std::to_string(k), ""});
+        c.servers(10s);
+        ase::JobSpec spec;
+        spec.kind = ase_wire::JOB_REDUCE;
+        spec.model = model;
+        spec.reduce.options.order = 10;
+        std::vector<std::string> jobs;
+        for (int i = 0; i < per_client; ++i) jobs.push_back(c.submit(spec, 10s));
+        for (const auto& j : jobs) c.wait(j, 120s);
+      });
+    }
+    for (auto& t : threads) t.join();
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::printf("| jobs/s, 4 clients x %d jobs, 60-state reduce, --workers %d | %.1f |\n", per_client,
+                workers, 4 * per_client / s);
+    stop_server(srv);
+  }
+  // 4. Memory with 50 cached models.
+  {
+    const pid_t srv = start_server(asered, domain, 2, "bench-mem");
+    ase::Client c({domain, "", "bench-mem-client", ""});
+    c.servers(10s);
+    std::this_thread::sleep_for(500ms);
+    const long before = rss_kib(srv);
+    for (int i = 0; i < 50; ++i)
+      c.publish_model(ase::test::random_stable_system(200, 2, 2, 100 + i), "m" + std::to_string(i));
+    std::this_thread::sleep_for(500ms);
+    std::printf("| asered RSS idle / with 50 cached 200-state models (16 MB of matrices) | %ld / %ld MiB |\n",
+                before / 1024, rss_kib(srv) / 1024);
+    stop_server(srv);
+  }
+  return 0;
+}

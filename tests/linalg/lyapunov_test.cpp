@@ -1,0 +1,199 @@
+#include "linalg/lyapunov.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/errors.h"
+#include "reduction/gramians.h"
+#include "support/test_data.h"
+#include "support/test_models.h"
+
+namespace ase {
+namespace {
+
+using test::eps;
+
+double rel(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y) { return (X - Y).norm() / Y.norm(); }
+
+TEST(Lyapunov, BartelsStewartResidualIsAtRoundoffLevel) {
+  for (int n : {5, 40, 120}) {
+    const StateSpace s = test::random_stable_system(n, 2, 3, 100 + n);
+    const auto schur = lapack::real_schur(s.A);
+    const Eigen::MatrixXd Q = s.B * s.B.transpose();
+    const Eigen::MatrixXd X = solve_lyapunov(schur, Q, LyapunovForm::kControllability);
+    const LyapunovResidual r = lyapunov_residual(s.A, X, Q, LyapunovForm::kControllability);
+    EXPECT_LT(r.relative, 10 * n * eps()) << "n = " << n;
+    EXPECT_LT((X - X.transpose()).norm(), n * eps() * X.norm());
+    const Eigen::MatrixXd Qo = s.C.transpose() * s.C;
+    const Eigen::MatrixXd Y = solve_lyapunov(schur, Qo, LyapunovForm::kObservability);
+    EXPECT_LT(lyapunov_residual(s.A, Y, Qo, LyapunovForm::kObservability).relative, 10 * n * eps());
+    // Gramians of a stable system are positive semidefinite.
+    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(X).eigenvalues().minCoeff(),
+              -n * eps() * X.norm());
+  }
+}
+
+TEST(Lyapunov, HammarlingFactorReproducesBartelsStewart) {
+  for (int n : {1, 2, 7, 60}) {
+    for (int m : {1, 3}) {
+      const StateSpace s = test::random_stable_system(n, m, m, 7 * n + m);
+      const auto schur = lapack::real_schur(s.A);
+      const Eigen::MatrixXd Lc = lyapunov_factor(schur, s.B, LyapunovForm::kControllability);
+      const Eigen::MatrixXd Xc =
+          solve_lyapunov(schur, s.B * s.B.transpose(), LyapunovForm::kControllability);
+      EXPECT_LT(rel(Lc * Lc.transpose(), Xc), 1e3 * n * eps()) << "n=" << n << " m=" << m;
+      const Eigen::MatrixXd Lo = lyapunov_factor(schur, s.C, LyapunovForm::kObservability);
+      const Eigen::MatrixXd Xo =
+          solve_lyapunov(schur, s.C.transpose() * s.C, LyapunovForm::kObservability);
+      EXPECT_LT(rel(Lo * Lo.transpose(), Xo), 1e3 * n * eps()) << "n=" << n << " m=" << m;
+      const LyapunovResidual r = lyapunov_residual(s.A, Lc * Lc.transpose(), s.B * s.B.transpose(),
+                                                   LyapunovForm::kControllability);
+      EXPECT_LT(r.relative, 10 * std::max(n, 2) * eps());
+    }
+  }
+}
+
+TEST(Lyapunov, HammarlingKernelHandlesOneAndTwoByTwoBlocksAndRankDeficiency) {
+  // T upper quasi-triangular with a 2x2 block first, then a 1x1, then a 2x2.
+  Eigen::MatrixXd T(5, 5);
+  T << -1, 2, 0.3, 0.1, -0.2,  //
+      -3, -1, 0.5, 0.2, 0.4,   //
+      0, 0, -0.5, 0.7, 0.1,    //
+      0, 0, 0, -2, 4,          //
+      0, 0, 0, -1, -2;
+  // Standardize the last block to Schur canonical form by running DGEES.
+  const auto schur = lapack::real_schur(T);
+  for (int k : {1, 2, 5, 8}) {
+    std::mt19937 rng(k);
+    const Eigen::MatrixXd R0 = test::gaussian(k, 5, rng);
+    const Eigen::MatrixXd U = hammarling_upper(schur.T, R0);
+    EXPECT_TRUE(U.isUpperTriangular());
+    const Eigen::MatrixXd Y = U.transpose() * U;
+    const Eigen::MatrixXd res =
+        schur.T.transpose() * Y + Y * schur.T + R0.transpose() * R0;
+    EXPECT_LT(res.norm(), 100 * eps() * (2 * schur.T.norm() * Y.norm() + R0.squaredNorm()))
+        << "k = " << k;
+  }
+}
+
+TEST(Lyapunov, HammarlingKeepsTinyGramianEigenvaluesThatBartelsStewartLoses) {
+  // A diagonal with a wide spread: W_c has eigenvalues from ~1 down to ~1e-30.
+  const int n = 12;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  Eigen::MatrixXd B(n, 1);
+  for (int i = 0; i < n; ++i) {
+    A(i, i) = -std::pow(10.0, i * 0.5);
+    B(i, 0) = std::pow(10.0, -2.0 * i);
+  }
+  const auto schur = lapack::real_schur(A);
+  const Eigen::MatrixXd L = lyapunov_factor(schur, B, LyapunovForm::kControllability);
+  // Exact: W_ij = b_i b_j / (-(a_i + a_j)).
+  Eigen::MatrixXd W(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) W(i, j) = B(i, 0) * B(j, 0) / (-(A(i, i) + A(j, j)));
+  const Eigen::MatrixXd Wh = L * L.transpose();
+  for (int i = 0; i < n; ++i) {
+    EXPECT_NEAR(Wh(i, i) / W(i, i), 1.0, 1e3 * eps()) << "diagonal entry " << i;
+  }
+}
+
+TEST(Lyapunov, HammarlingStaysAccurateForNearlyRealNonNormalComplexPairs) {
+  // 2x2 Schur blocks [a b; c a] with |b| >> |c| and a tiny imaginary part
+  // sqrt(-bc): the real 2x2 step (Y11 and its Cholesky factor) loses many
+  // digits here; the complex formulation keeps the residual at round-off.
+  const int blocks = 30;
+  const int n = 2 * blocks + 1;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> U01(0.0, 1.0);
+  for (int k = 0; k < blocks; ++k) {
+    const double a = -std::pow(10.0, 2 * U01(rng)), b = std::pow(10.0, 3 * U01(rng)),
+                 c = -std::pow(10.0, -6 * U01(rng));
+    A(2 * k, 2 * k) = a;
+    A(2 * k + 1, 2 * k + 1) = a;
+    A(2 * k, 2 * k + 1) = b;
+    A(2 * k + 1, 2 * k) = c;
+  }
+  A(n - 1, n - 1) = -3;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 2; j < n; ++j) A(i, j) = 0.3 * (U01(rng) - 0.5);
+  const Eigen::MatrixXd B = test::gaussian(n, 1, rng);
+  const auto schur = lapack::real_schur(A);
+  const Eigen::MatrixXd L = lyapunov_factor(schur, B, LyapunovForm::kControllability);
+  const Eigen::MatrixXd X = L * L.transpose();
+  const LyapunovResidual r =
+      lyapunov_residual(A, X, B * B.transpose(), LyapunovForm::kControllability);
+  EXPECT_LT(r.relative, 100 * n * eps());
+  const Eigen::MatrixXd Xbs = solve_lyapunov(schur, B * B.transpose(), LyapunovForm::kControllability);
+  EXPECT_LT(rel(X, Xbs), 1e-10);
+  const Eigen::MatrixXd Lo = lyapunov_factor(schur, B.transpose(), LyapunovForm::kObservability);
+  EXPECT_LT(lyapunov_residual(A, Lo * Lo.transpose(), B * B.transpose(), LyapunovForm::kObservability).relative,
+            100 * n * eps());
+}
+
+TEST(Lyapunov, MatchesSlicotSB03ODExample) {
+  ASE_REQUIRE_DATA("slicot/SB03OD.dat");
+  // SB03OD with DICO = 'C', TRANS = 'N' solves A^T X + X A = -B^T B, X = U^T U.
+  const auto ex = test::read_slicot_sb03od_example(test::data_path("slicot/SB03OD.dat"));
+  const auto ref = test::read_slicot_lyapunov_result(test::data_path("slicot/SB03OD.res"));
+  ASSERT_TRUE(ref.X.has_value());
+  const auto schur = lapack::real_schur(ex.A);
+  const Eigen::MatrixXd L = lyapunov_factor(schur, ex.B, LyapunovForm::kObservability);
+  const Eigen::MatrixXd X = L * L.transpose();
+  // SB03OD.res prints X to 4 decimals.
+  EXPECT_LT((X - *ref.X).cwiseAbs().maxCoeff(), 5e-5);
+  const Eigen::MatrixXd Xbs =
+      solve_lyapunov(ex.A, ex.B.transpose() * ex.B, LyapunovForm::kObservability);
+  EXPECT_LT((Xbs - *ref.X).cwiseAbs().maxCoeff(), 5e-5);
+  // The factor itself (up to the signs of its rows, which are not unique).
+  ASSERT_TRUE(ref.U.has_value());
+  const Eigen::MatrixXd Uh = hammarling_upper(schur.T, ex.B * schur.U);
+  const Eigen::MatrixXd Uref_in_schur = *ref.U * schur.U;  // X = U^T U => U Q is a factor of Q^T X Q
+  EXPECT_LT(((Uh.transpose() * Uh) - Uref_in_schur.transpose() * Uref_in_schur).norm(),
+            1e-3 * X.norm());
+}
+
+TEST(Lyapunov, RejectsUnstableMatrixForFactor) {
+  Eigen::MatrixXd A(2, 2);
+  A << 0.5, 1, 0, -1;
+  const auto schur = lapack::real_schur(A);
+  EXPECT_THAT([&] { lyapunov_factor(schur, Eigen::MatrixXd::Ones(2, 1), LyapunovForm::kControllability); },
+              ::testing::ThrowsMessage<InvalidInput>(::testing::ContainsRegex("not Hurwitz.*0\\.5")));
+}
+
+TEST(Lyapunov, RejectsWrongShapes) {
+  const StateSpace s = test::random_stable_system(4, 1, 1, 3);
+  const auto schur = lapack::real_schur(s.A);
+  EXPECT_THAT([&] { solve_lyapunov(schur, Eigen::MatrixXd::Identity(3, 3), LyapunovForm::kControllability); },
+              ::testing::ThrowsMessage<InvalidInput>(::testing::HasSubstr("Q is 3 x 3, A is 4 x 4")));
+  EXPECT_THAT([&] { lyapunov_factor(schur, Eigen::MatrixXd::Ones(3, 1), LyapunovForm::kControllability); },
+              ::testing::ThrowsMessage<InvalidInput>(::testing::HasSubstr("B has 3 rows, A has 4")));
+}
+
+TEST(Lyapunov, SingularEquationIsReported) {
+  // Eigenvalues 1 and -1: lambda_i + lambda_j = 0, the equation is singular.
+  Eigen::MatrixXd A(2, 2);
+  A << 1, 0, 0, -1;
+  EXPECT_THROW(solve_lyapunov(A, Eigen::MatrixXd::Identity(2, 2), LyapunovForm::kControllability),
+               NumericalError);
+}
+
+TEST(Gramians, SharedSchurGivesHankelSingularValuesInvariantUnderStateTransformation) {
+  const StateSpace s = test::random_stable_system(30, 2, 2, 11);
+  std::mt19937 rng(5);
+  const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(30, 30) + 0.3 * test::gaussian(30, 30, rng);
+  const Eigen::MatrixXd Si = S.inverse();
+  const Eigen::MatrixXd A2 = Si * s.A * S, B2 = Si * s.B, C2 = s.C * S;
+  const GramianResult g1 = compute_gramians(lapack::real_schur(s.A), s.A, s.B, s.C);
+  const GramianResult g2 = compute_gramians(lapack::real_schur(A2), A2, B2, C2);
+  for (int i = 0; i < 10; ++i) EXPECT_NEAR(g2.hsv(i) / g1.hsv(i), 1.0, 1e-9) << i;
+  // hsv^2 are the eigenvalues of W_c W_o.
+  Eigen::VectorXcd ev = (g1.W_c * g1.W_o).eigenvalues();
+  std::vector<double> evr;
+  for (int i = 0; i < ev.size(); ++i) evr.push_back(ev(i).real());
+  std::sort(evr.rbegin(), evr.rend());
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(std::sqrt(evr[i]) / g1.hsv(i), 1.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace ase

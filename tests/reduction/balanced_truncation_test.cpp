@@ -1,0 +1,219 @@
+#include "reduction/balanced_truncation.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/errors.h"
+#include "reduction/frequency_response.h"
+#include "reduction/gramians.h"
+#include "support/test_data.h"
+#include "support/test_models.h"
+
+namespace ase {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
+
+constexpr BalanceMethod kAllMethods[] = {BalanceMethod::kEig, BalanceMethod::kSqrt,
+                                         BalanceMethod::kBfSqrt, BalanceMethod::kSpa};
+
+double hinf_error(const StateSpace& G, const StateSpace& Gr) {
+  return estimate_hinf_error(G, Gr, default_frequency_grid(G, 300)).value;
+}
+
+TEST(BalancedTruncation, ErrorStaysBelowTwiceTheTailForEveryMethod) {
+  const StateSpace s = test::random_stable_system(40, 2, 3, 2024);
+  for (BalanceMethod m : kAllMethods) {
+    for (int r : {4, 10, 20}) {
+      BalancedTruncationOptions o;
+      o.method = m;
+      o.order = r;
+      const BalancedTruncationResult res = balanced_truncation(s, o);
+      ASSERT_EQ(res.order, r);
+      EXPECT_DOUBLE_EQ(res.error_bound, 2 * res.hsv.tail(40 - r).sum());
+      const double err = hinf_error(s, res.reduced);
+      EXPECT_LE(err, res.error_bound * (1 + 1e-8)) << to_string(m) << " r=" << r;
+      // and the bound is not vacuous: the error is at least the first truncated HSV.
+      EXPECT_GE(err, res.hsv(r) * (1 - 1e-6)) << to_string(m) << " r=" << r;
+    }
+  }
+}
+
+TEST(BalancedTruncation, SqrtReducedModelIsBalancedWithLeadingHankelValues) {
+  const StateSpace s = test::random_stable_system(30, 1, 2, 99);
+  BalancedTruncationOptions o;
+  o.order = 8;
+  const BalancedTruncationResult r = balanced_truncation(s, o);
+  const GramianResult g =
+      compute_gramians(lapack::real_schur(r.reduced.A), r.reduced.A, r.reduced.B, r.reduced.C);
+  const Eigen::MatrixXd S = r.hsv.head(8).asDiagonal();
+  EXPECT_LT((g.W_c - S).norm(), 1e-8 * S.norm());
+  EXPECT_LT((g.W_o - S).norm(), 1e-8 * S.norm());
+}
+
+TEST(BalancedTruncation, SpaKeepsTheDcGain) {
+  const StateSpace s = test::random_stable_system(25, 2, 2, 5);
+  BalancedTruncationOptions o;
+  o.method = BalanceMethod::kSpa;
+  o.order = 6;
+  const BalancedTruncationResult r = balanced_truncation(s, o);
+  const Eigen::MatrixXd G0 = s.D - s.C * s.A.partialPivLu().solve(s.B);
+  const Eigen::MatrixXd Gr0 = r.reduced.D - r.reduced.C * r.reduced.A.partialPivLu().solve(r.reduced.B);
+  EXPECT_LT((G0 - Gr0).norm(), 1e-9 * G0.norm());
+}
+
+TEST(BalancedTruncation, UnstablePartIsKeptExactly) {
+  // A stable 20-state system plus two unstable modes (a flutter pair) and one
+  // pole at the origin (marginal).
+  StateSpace s = test::random_stable_system(20, 1, 2, 77);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(23, 23);
+  A.topLeftCorner(20, 20) = s.A;
+  A(20, 20) = 0.3;
+  A(20, 21) = 5;
+  A(21, 20) = -5;
+  A(21, 21) = 0.3;
+  A(22, 22) = 0.0;
+  std::mt19937 rng(1);
+  A.topRightCorner(20, 3) = 0.1 * test::gaussian(20, 3, rng);  // couple them
+  const StateSpace u = make_state_space(A, test::gaussian(23, 1, rng), test::gaussian(2, 23, rng));
+  BalancedTruncationOptions o;
+  o.order = 9;
+  const BalancedTruncationResult r = balanced_truncation(u, o);
+  EXPECT_EQ(r.unstable_states, 3);
+  EXPECT_EQ(r.stable_states, 20);
+  EXPECT_EQ(r.stable_kept, 6);
+  EXPECT_EQ(r.order, 9);
+  // The three unstable/marginal eigenvalues appear unchanged in the reduced model.
+  const Eigen::VectorXcd ev = r.reduced.A.eigenvalues();
+  for (std::complex<double> target : {std::complex<double>(0.3, 5), std::complex<double>(0.3, -5),
+                                      std::complex<double>(0, 0)}) {
+    double best = 1e300;
+    for (int i = 0; i < ev.size(); ++i) best = std::min(best, std::abs(ev(i) - target));
+    EXPECT_LT(best, 1e-10 * A.norm()) << target;
+  }
+  // G - G_r equals the error of the stable part, bounded by 2 * tail.
+  const double err = hinf_error(r.stable_part, r.reduced_stable_part);
+  EXPECT_LE(err, r.error_bound * (1 + 1e-8));
+  EXPECT_LT(r.diagnostics.sylvester_residual, 1e-12);
+  // Transfer function check at a point away from the poles: G - G_r small.
+  const FrequencyResponseEvaluator eg(u), er(r.reduced);
+  const std::complex<double> s0(1.0, 2.0);
+  EXPECT_LE((eg.evaluate_s(s0) - er.evaluate_s(s0)).norm(), 2 * r.error_bound);
+}
+
+TEST(BalancedTruncation, OrderRules) {
+  const StateSpace s = test::random_stable_system(20, 1, 1, 8);
+  BalancedTruncationOptions o;
+  o.hsv_tol = 1e-3;
+  const BalancedTruncationResult a = balanced_truncation(s, o);
+  EXPECT_EQ(a.order, (a.hsv.array() > 1e-3).count());
+  BalancedTruncationOptions e;
+  e.error_bound = 1e-2;
+  const BalancedTruncationResult b = balanced_truncation(s, e);
+  EXPECT_LE(b.error_bound, 1e-2);
+  ASSERT_GT(b.order, 0);
+  EXPECT_GT(2 * b.hsv.tail(20 - b.order + 1).sum(), 1e-2);  // one fewer would break it
+}
+
+TEST(BalancedTruncation, NonMinimalModelIsCutAtItsMinimalOrder) {
+  // Duplicate the states of a 6-state system: the 12-state model has 6 zero HSVs.
+  const StateSpace s = test::random_stable_system(6, 1, 1, 4);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(12, 12);
+  A.topLeftCorner(6, 6) = s.A;
+  A.bottomRightCorner(6, 6) = s.A;
+  Eigen::MatrixXd B(12, 1), C(1, 12);
+  B << s.B, s.B;
+  C << 0.5 * s.C, 0.5 * s.C;
+  BalancedTruncationOptions o;
+  o.order = 10;
+  const BalancedTruncationResult r = balanced_truncation(make_state_space(A, B, C), o);
+  EXPECT_EQ(r.minimal_order, 6);
+  EXPECT_EQ(r.order, 6);
+  EXPECT_THAT(r.notes, HasSubstr("below n*eps*sigma_1"));
+}
+
+TEST(BalancedTruncation, RejectsBadOptionsNamingTheField) {
+  const StateSpace s = test::random_stable_system(5, 1, 1, 1);
+  BalancedTruncationOptions o;
+  EXPECT_THAT([&] { balanced_truncation(s, o); },
+              ThrowsMessage<InvalidInput>(HasSubstr("no order rule")));
+  o.order = 2;
+  o.alpha = -1;
+  EXPECT_THAT([&] { balanced_truncation(s, o); },
+              ThrowsMessage<InvalidInput>(HasSubstr("options.alpha")));
+  StateSpace bad = s;
+  bad.A(1, 1) = std::nan("");
+  o.alpha = 1;
+  EXPECT_THAT([&] { balanced_truncation(bad, o); },
+              ThrowsMessage<InvalidInput>(HasSubstr("A(1,1) is NaN")));
+}
+
+TEST(BalancedTruncation, OrderBelowUnstableCountIsRejected) {
+  Eigen::MatrixXd A(2, 2);
+  A << 1, 0, 0, -1;
+  BalancedTruncationOptions o;
+  o.order = 0;
+  EXPECT_THAT([&] { balanced_truncation(make_state_space(A, Eigen::MatrixXd::Ones(2, 1), Eigen::MatrixXd::Ones(1, 2)), o); },
+              ThrowsMessage<InvalidInput>(HasSubstr("below the number of unstable states (1)")));
+}
+
+// --- SLICOT reference examples ------------------------------------------------
+
+struct SlicotCase {
+  const char* name;
+  BalanceMethod method;
+};
+
+class SlicotReduction : public ::testing::TestWithParam<SlicotCase> {};
+
+TEST_P(SlicotReduction, OrderHankelValuesAndTransferFunctionMatchResFile) {
+  const std::string name = GetParam().name;
+  ASE_REQUIRE_DATA("slicot/" + name + ".dat");
+  const auto ex = test::read_slicot_reduction_example(test::data_path("slicot/" + name + ".dat"));
+  const auto ref = test::read_slicot_reduction_result(test::data_path("slicot/" + name + ".res"));
+  BalancedTruncationOptions o;
+  o.method = GetParam().method;
+  if (ex.ordsel == 'A') o.hsv_tol = ex.tol1;
+  else o.order = ex.nr;
+  if (ex.alpha) o.stability_boundary = *ex.alpha;
+  const BalancedTruncationResult r = balanced_truncation(ex.sys, o);
+  EXPECT_EQ(r.order, ref.order);
+  ASSERT_EQ(r.hsv.size(), ref.hsv.size());
+  for (int i = 0; i < r.hsv.size(); ++i) EXPECT_NEAR(r.hsv(i), ref.hsv(i), 5e-5) << i;  // 4 decimals
+  // Transfer functions agree (the realizations need not): the .res matrices
+  // are printed to 4 decimals, so compare to a relative 1e-3.
+  StateSpace g_ref = make_state_space(ref.Ar, ref.Br, ref.Cr, ref.Dr.value_or(Eigen::MatrixXd()));
+  const FrequencyResponseEvaluator e(r.reduced), eref(g_ref);
+  for (double w : {0.0, 0.3, 1.0, 2.0, 3.0, 10.0, 100.0}) {
+    const Eigen::MatrixXcd G = e.evaluate(w), Gref = eref.evaluate(w);
+    EXPECT_LT((G - Gref).norm(), 1e-3 * std::max(1.0, Gref.norm())) << name << " at w=" << w;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Slicot, SlicotReduction,
+                         ::testing::Values(SlicotCase{"AB09AD", BalanceMethod::kBfSqrt},
+                                           SlicotCase{"AB09BD", BalanceMethod::kSpa},
+                                           SlicotCase{"AB09MD", BalanceMethod::kBfSqrt},
+                                           SlicotCase{"AB09ND", BalanceMethod::kSpa}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+TEST(BalancedTruncation, SlicotExampleGivesTheSameTransferFunctionWithEveryMethod) {
+  ASE_REQUIRE_DATA("slicot/AB09AD.dat");
+  const auto ex = test::read_slicot_reduction_example(test::data_path("slicot/AB09AD.dat"));
+  BalancedTruncationOptions o;
+  o.hsv_tol = ex.tol1;
+  o.method = BalanceMethod::kSqrt;
+  const BalancedTruncationResult base = balanced_truncation(ex.sys, o);
+  const FrequencyResponseEvaluator eb(base.reduced);
+  for (BalanceMethod m : {BalanceMethod::kEig, BalanceMethod::kBfSqrt}) {
+    o.method = m;
+    const BalancedTruncationResult r = balanced_truncation(ex.sys, o);
+    const FrequencyResponseEvaluator e(r.reduced);
+    for (double w : {0.0, 1.0, 5.0})
+      EXPECT_LT((e.evaluate(w) - eb.evaluate(w)).norm(), 1e-9 * eb.evaluate(w).norm()) << to_string(m);
+  }
+}
+
+}  // namespace
+}  // namespace ase

@@ -1,0 +1,177 @@
+// The wire conversion (common/wire/convert.h): every sweep and reduce option
+// survives to_wire / from_wire, unknown values are refused naming the field,
+// and a job's typed result reaches the wire unchanged.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "aeroelastic/wing_generator.h"
+#include "core/errors.h"
+#include "jobs/job.h"
+#include "wire/convert.h"
+
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ase::InvalidInput& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(WireConvert, EverySweepOptionSurvivesTheRoundTrip) {
+  ase::SweepJob job;  // every field away from its default
+  job.options.alphas = {0.5, 7.0, 300.0};
+  job.options.alpha_min = 2.0;
+  job.options.alpha_max = 4e4;
+  job.options.points = 17;
+  job.options.output_kinds = {ase::OutputKind::kVelocity, ase::OutputKind::kDisplacement};
+  job.options.sensitivity = false;
+  job.options.lyapunov = ase::LyapunovMethod::kBartelsStewart;
+  job.path = ase::ReducePath::kLowRank;
+  job.adi.tol = 3e-9;
+  job.adi.max_iterations = 77;
+  job.adi.shift_strategy = ase::AdiShiftStrategy::kPenzl;
+  const ase::SweepJob back = ase::wire::from_wire(ase::wire::to_wire(job));
+  EXPECT_EQ(back.options.alphas, job.options.alphas);
+  EXPECT_EQ(back.options.alpha_min, job.options.alpha_min);
+  EXPECT_EQ(back.options.alpha_max, job.options.alpha_max);
+  EXPECT_EQ(back.options.points, job.options.points);
+  EXPECT_EQ(back.options.output_kinds, job.options.output_kinds);
+  EXPECT_EQ(back.options.sensitivity, job.options.sensitivity);
+  EXPECT_EQ(back.options.lyapunov, job.options.lyapunov);
+  EXPECT_EQ(back.path, job.path);
+  EXPECT_EQ(back.adi.tol, job.adi.tol);
+  EXPECT_EQ(back.adi.max_iterations, job.adi.max_iterations);
+  EXPECT_EQ(back.adi.shift_strategy, ase::AdiShiftStrategy::kPenzl);
+}
+
+TEST(WireConvert, EveryReduceOptionSurvivesTheRoundTrip) {
+  for (int rule = 0; rule < 3; ++rule) {
+    ase::ReduceJob job;
+    job.options.method = ase::BalanceMethod::kSpa;
+    if (rule == 0) job.options.order = 7;
+    if (rule == 1) job.options.hsv_tol = 1e-6;
+    if (rule == 2) job.options.error_bound = 2.5e-3;
+    job.options.alpha = 1234.5;
+    job.options.stability_boundary = -0.25;
+    job.options.marginal_tol = 1e-8;
+    job.options.lyapunov = ase::LyapunovMethod::kBartelsStewart;
+    job.auto_alpha = true;
+    job.path = ase::ReducePath::kDense;
+    job.adi.tol = 1e-7;
+    job.adi.max_iterations = 31;
+    job.adi.shift_strategy = ase::AdiShiftStrategy::kPenzl;
+    const ase::ReduceJob back = ase::wire::from_wire(ase::wire::to_wire(job));
+    EXPECT_EQ(back.options.method, job.options.method);
+    EXPECT_EQ(back.options.order, job.options.order);
+    EXPECT_EQ(back.options.hsv_tol, job.options.hsv_tol);
+    EXPECT_EQ(back.options.error_bound, job.options.error_bound);
+    EXPECT_EQ(back.options.alpha, job.options.alpha);
+    EXPECT_EQ(back.options.stability_boundary, job.options.stability_boundary);
+    EXPECT_EQ(back.options.marginal_tol, job.options.marginal_tol);
+    EXPECT_EQ(back.options.lyapunov, job.options.lyapunov);
+    EXPECT_EQ(back.auto_alpha, job.auto_alpha);
+    EXPECT_EQ(back.path, job.path);
+    EXPECT_EQ(back.adi.tol, job.adi.tol);
+    EXPECT_EQ(back.adi.max_iterations, job.adi.max_iterations);
+    EXPECT_EQ(back.adi.shift_strategy, job.adi.shift_strategy);
+  }
+}
+
+TEST(WireConvert, UnknownValuesAreRefusedNamingTheField) {
+  ase_wire::SweepParameters sweep = ase::wire::to_wire(ase::SweepJob{});
+  sweep.adi_shifts("bogus");
+  EXPECT_THAT(error_of([&] { ase::wire::from_wire(sweep); }), HasSubstr("sweep parameters: adi_shifts 'bogus'"));
+  sweep.adi_shifts("");
+  sweep.adi_tol(2.0);
+  EXPECT_THAT(error_of([&] { ase::wire::from_wire(sweep); }), HasSubstr("sweep parameters: adi_tol 2"));
+  ase_wire::JobRequest r;
+  r.kind(static_cast<ase_wire::JobKind>(42));
+  EXPECT_THAT(error_of([&] { ase::wire::parameters_from_wire(r); }),
+              HasSubstr("unknown job kind value 42 (supported: sweep, reduce, analyze, synthesize)"));
+}
+
+TEST(WireConvert, OnlyTheRequestedKindsParametersAreRead) {
+  ase_wire::JobRequest r;
+  r.kind(ase_wire::JOB_REDUCE);
+  r.reduce(ase::wire::to_wire(ase::ReduceJob{}));
+  r.sweep().adi_shifts("bogus");  // not a sweep: never read
+  EXPECT_EQ(ase::wire::parameters_from_wire(r).kind, ase::JobKind::kReduce);
+  for (ase::JobKind k : {ase::JobKind::kSweep, ase::JobKind::kReduce, ase::JobKind::kAnalyze,
+                         ase::JobKind::kSynthesize}) {
+    EXPECT_EQ(ase::wire::from_wire(ase::wire::to_wire(k)), k);
+  }
+}
+
+TEST(WireConvert, ReduceResultReachesTheWireTyped) {
+  ase::JobParameters p;
+  p.kind = ase::JobKind::kReduce;
+  p.reduce.options.order = 2;
+  p.reduce.options.alpha = 1000;
+  ase::JobModel model;
+  model.state_space = std::make_shared<ase::StateSpace>(ase::hammerand_three_state());
+  model.name = "hammerand3";
+  const ase::JobResult result = ase::run_job(p, model, nullptr, ase::JobLimits{});
+  ASSERT_TRUE(result.reduced.has_value());
+  const ase_wire::JobResult w = ase::wire::to_wire(result);
+  EXPECT_EQ(w.kind(), ase_wire::JOB_REDUCE);
+  ASSERT_TRUE(w.has_reduced());
+  const ase::StateSpace back = ase::wire::from_wire(w.reduced(), "test");
+  EXPECT_EQ(back.A, result.reduced->A);  // bit for bit
+  EXPECT_EQ(back.B, result.reduced->B);
+  EXPECT_EQ(back.C, result.reduced->C);
+  EXPECT_EQ(back.D, result.reduced->D);
+  ASSERT_EQ(w.hsv().size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(w.hsv()[i], result.hsv(i));
+  EXPECT_EQ(nlohmann::json::parse(w.document()), result.document);
+  EXPECT_EQ(result.document["order"], 2);
+}
+
+TEST(WireConvert, SweepPointsFollowTheDocumentsOrderOfOutputKinds) {
+  ase::JobParameters p;
+  p.kind = ase::JobKind::kSweep;
+  p.sweep.options.alphas = {1.0, 1000.0};
+  p.sweep.options.output_kinds = {ase::OutputKind::kVelocity, ase::OutputKind::kDisplacement};
+  p.sweep.options.sensitivity = false;
+  ase::JobModel model;
+  model.state_space = std::make_shared<ase::StateSpace>(ase::hammerand_three_state());
+  const ase::JobResult result = ase::run_job(p, model, nullptr, ase::JobLimits{});
+  const ase_wire::JobResult w = ase::wire::to_wire(result);
+  ASSERT_EQ(w.sweep_points().size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    const nlohmann::json& doc_point = result.document["points"][i];
+    const ase_wire::SweepPointData& wp = w.sweep_points()[i];
+    EXPECT_EQ(wp.alpha(), doc_point["alpha"].get<double>());
+    EXPECT_EQ(wp.cond_a_tilde(), doc_point["cond_A_tilde"].get<double>());
+    ASSERT_EQ(wp.eps_o().size(), 2u);
+    size_t k = 0;
+    for (auto it = doc_point["eps_o"].begin(); it != doc_point["eps_o"].end(); ++it, ++k) {
+      EXPECT_EQ(wp.eps_o()[k], it.value().get<double>()) << it.key();
+    }
+  }
+}
+
+TEST(JobDispatch, AnalyzeAndSynthesizeRefuseModelsThatAreNotAse) {
+  ase::JobModel plain;
+  plain.state_space = std::make_shared<ase::StateSpace>(ase::hammerand_three_state());
+  plain.name = "h3";
+  ase::JobParameters p;
+  p.kind = ase::JobKind::kAnalyze;
+  EXPECT_THAT(error_of([&] { ase::run_job(p, plain, nullptr, {}); }),
+              HasSubstr("analyze needs an ASE model (ase-aeroelastic/1"));
+  p.kind = ase::JobKind::kSynthesize;
+  EXPECT_THAT(error_of([&] { ase::run_job(p, plain, nullptr, {}); }),
+              HasSubstr("synthesize needs an ASE plant of the nasa form"));
+  ase::JobModel none;
+  none.name = "nothing";
+  p.kind = ase::JobKind::kReduce;
+  EXPECT_THAT(error_of([&] { ase::run_job(p, none, nullptr, {}); }), HasSubstr("'nothing' has no state-space form"));
+}
+
+}  // namespace
