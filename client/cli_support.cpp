@@ -1,6 +1,7 @@
 #include "cli_support.h"
 
 #include <algorithm>
+#include <cctype>
 #include <iostream>
 #include <vector>
 
@@ -50,6 +51,33 @@ std::string program_and_command(const CLI::App& app) {
 }
 
 }  // namespace
+
+std::string with_flags(const std::string& message) {
+  static const std::pair<const char*, const char*> kFlags[] = {
+      {"SynthesizeJob::order", "--order"},
+      {"SynthesizeJob::design_q", "--design-q"},
+      {"SynthesizeJob::key_states", "--key-states"},
+      {"ReduceJob::path", "--path"},
+      {"BalancedTruncationOptions::alpha", "--alpha"},
+      {"options.order", "--order"},
+      {"options.hsv_tol", "--hsv-tol"},
+      {"options.error_bound", "--error-bound"},
+      {"options.marginal_tol", "--marginal-tol"},
+  };
+  std::string out = message;
+  for (const auto& [field, flag] : kFlags) {
+    const std::string f = field;
+    for (size_t at = out.find(f); at != std::string::npos; at = out.find(f, at + 1)) {
+      const size_t end = at + f.size();
+      // Whole field names only ("options.order" inside "options.order_x" is not it).
+      if (end < out.size() && (std::isalnum(static_cast<unsigned char>(out[end])) || out[end] == '_')) continue;
+      const std::string note = std::string(" (") + flag + ")";
+      if (out.compare(end, note.size(), note) == 0) continue;
+      out.insert(end, note);
+    }
+  }
+  return out;
+}
 
 std::string closest(const std::string& word, const std::vector<std::string>& candidates) {
   std::string best;

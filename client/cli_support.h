@@ -22,6 +22,11 @@ struct Usage : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The core's messages name option fields (SynthesizeJob::order); this adds
+/// the command-line flag after each one it knows: "SynthesizeJob::order
+/// (--order) must be >= 1".
+std::string with_flags(const std::string& message);
+
 /// The closest of `candidates` to `word` by edit distance, or "" when none is
 /// within max(2, |word| / 3) edits.
 std::string closest(const std::string& word, const std::vector<std::string>& candidates);

@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
     std::cerr << "ase-client: " << e.what() << "\n";
     return kExitUsage;
   } catch (const std::exception& e) {
-    std::cerr << "ase-client: error: " << e.what() << "\n";
+    std::cerr << "ase-client: error: " << with_flags(e.what()) << "\n";
     return kExitFailed;
   }
 }

@@ -56,24 +56,6 @@ CLI::Validator parsed_by(Parse parse, const std::string& what) {
       what);
 }
 
-LyapunovMethod parse_lyapunov(const std::string& v) {
-  if (v == "hammarling") return LyapunovMethod::kHammarling;
-  if (v == "bartels-stewart" || v == "bs") return LyapunovMethod::kBartelsStewart;
-  throw InvalidInput("expected hammarling or bartels-stewart, got '" + v + "'");
-}
-
-AdiShiftStrategy parse_adi_shifts(const std::string& v) {
-  if (v == "projection") return AdiShiftStrategy::kProjection;
-  if (v == "penzl") return AdiShiftStrategy::kPenzl;
-  throw InvalidInput("projection or penzl, not '" + v + "'");
-}
-
-OptimizerMethod parse_optimizer(const std::string& v) {
-  if (v == "bfgs") return OptimizerMethod::kBfgs;
-  if (v == "cg") return OptimizerMethod::kConjugateGradient;
-  throw InvalidInput("expected bfgs or cg, got '" + v + "'");
-}
-
 // What one job command collects: the job, its MODEL and output file.
 struct JobArgs {
   std::string command;
@@ -94,9 +76,9 @@ void add_sparse_options(CLI::App* c, JobArgs& a, LowRankAdiOptions& adi) {
   c->add_option("--adi-tol", adi.tol, "low-rank ADI relative residual tolerance, in (0, 1)")
       ->check(CLI::Range(0.0, 1.0));
   c->add_option("--adi-shifts", a.adi_shifts, "low-rank ADI shifts: projection|penzl")
-      ->check(parsed_by(parse_adi_shifts, "projection|penzl"));
+      ->check(parsed_by(parse_adi_shift_strategy, "projection|penzl"));
   c->add_option("--lyapunov", a.lyapunov, "hammarling|bartels-stewart")
-      ->check(parsed_by(parse_lyapunov, "hammarling|bartels-stewart"));
+      ->check(parsed_by(parse_lyapunov_method, "hammarling|bartels-stewart"));
 }
 
 void add_time_limit(CLI::App* c, JobArgs& a) {
@@ -106,10 +88,10 @@ void add_time_limit(CLI::App* c, JobArgs& a) {
 // Text flags -> the job's fields; the checks CLI11 cannot express.
 void finish(JobArgs& a) {
   JobSpec& s = a.spec;
-  if (!a.lyapunov.empty()) s.sweep.options.lyapunov = s.reduce.options.lyapunov = parse_lyapunov(a.lyapunov);
+  if (!a.lyapunov.empty()) s.sweep.options.lyapunov = s.reduce.options.lyapunov = parse_lyapunov_method(a.lyapunov);
   if (!a.path.empty()) s.sweep.path = s.reduce.path = parse_reduce_path(a.path);
   if (!a.adi_shifts.empty()) {
-    s.sweep.adi.shift_strategy = s.reduce.adi.shift_strategy = parse_adi_shifts(a.adi_shifts);
+    s.sweep.adi.shift_strategy = s.reduce.adi.shift_strategy = parse_adi_shift_strategy(a.adi_shifts);
   }
   for (const std::string& k : a.output_kinds) s.sweep.options.output_kinds.push_back(parse_output_kind(k));
   if (a.command == "reduce") {
@@ -122,7 +104,7 @@ void finish(JobArgs& a) {
   }
   if (a.command == "analyze") s.analyze.variable = parse_sweep_variable(a.sweep_variable);
   if (a.command == "synthesize") {
-    if (!a.optimizer.empty()) s.synthesize.optimizer.method = parse_optimizer(a.optimizer);
+    if (!a.optimizer.empty()) s.synthesize.optimizer.method = parse_optimizer_method(a.optimizer);
     if (!a.methods.empty()) s.synthesize.methods = a.methods;
     if (!a.key_states.empty()) {
       s.synthesize.key_states.clear();
@@ -237,7 +219,7 @@ void add_job_commands(CLI::App& app, GlobalOptions& global, Action& action) {
   syn->add_option("--methods", a->methods, "lqg,reoptimized,truncated,residualized")
       ->delimiter(',')
       ->check(CLI::IsMember({"lqg", "reoptimized", "truncated", "residualized"}));
-  syn->add_option("--optimizer", a->optimizer, "bfgs|cg")->check(parsed_by(parse_optimizer, "bfgs|cg"));
+  syn->add_option("--optimizer", a->optimizer, "bfgs|cg")->check(parsed_by(parse_optimizer_method, "bfgs|cg"));
   syn->add_option("--max-iterations", sj.optimizer.max_iterations, "BFGS / CG iterations at the design point")
       ->check(CLI::PositiveNumber);
   syn->footer(kSynthesizeHelp);

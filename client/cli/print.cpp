@@ -7,6 +7,7 @@
 #include <iostream>
 #include <string>
 
+#include "cli_support.h"
 #include "jobs/jobs.h"
 #include "wire/convert.h"
 
@@ -206,7 +207,7 @@ int report(const JobOutcome& o, bool json, const std::string& command, const std
   if (isatty(2)) std::fprintf(stderr, "\r%80s\r", "");
   if (!o.succeeded()) {
     std::cerr << "ase-client: job " << o.job_id << " " << ase::wire::to_string(o.state) << " on "
-              << o.server_id << ": " << o.message << "\n";
+              << o.server_id << ": " << with_flags(o.message) << "\n";
     return 1;
   }
   const nlohmann::json result = nlohmann::json::parse(o.document);

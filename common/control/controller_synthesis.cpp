@@ -14,6 +14,14 @@
 #include "linalg/riccati.h"
 
 namespace ase {
+
+std::string to_string(OptimizerMethod m) { return m == OptimizerMethod::kBfgs ? "bfgs" : "cg"; }
+
+OptimizerMethod parse_optimizer_method(const std::string& text) {
+  if (text == "bfgs") return OptimizerMethod::kBfgs;
+  if (text == "cg") return OptimizerMethod::kConjugateGradient;
+  throw InvalidInput("optimizer '" + text + "' is not bfgs or cg");
+}
 namespace {
 
 Eigen::MatrixXd select_rows(const Eigen::MatrixXd& M, const std::vector<int>& idx) {

@@ -28,4 +28,27 @@ struct JobControl {
   }
 };
 
+/// How a sub-computation's stage names reach the parent's progress.
+enum class SubStage {
+  kPass,     ///< as they are
+  kPrefix,   ///< label + stage
+  kReplace,  ///< label only
+};
+
+/// A control for a part of a computation that covers [lo, hi] of `parent`'s
+/// progress (f -> lo + (hi - lo) f) and shares its cancel flag. With a null
+/// parent the result reports nothing and never cancels.
+inline JobControl sub_range(const JobControl* parent, double lo, double hi, std::string label = {},
+                            SubStage mode = SubStage::kPass) {
+  JobControl sub;
+  if (parent == nullptr) return sub;
+  sub.cancel = parent->cancel;
+  sub.progress = [parent, lo, hi, label = std::move(label), mode](double f, const std::string& stage) {
+    parent->report(lo + (hi - lo) * f, mode == SubStage::kPass      ? stage
+                                       : mode == SubStage::kPrefix ? label + stage
+                                                                   : label);
+  };
+  return sub;
+}
+
 }  // namespace ase

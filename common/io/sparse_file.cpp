@@ -113,25 +113,17 @@ Eigen::SparseMatrix<double> sparse_from_json(const nlohmann::json& j, const std:
     throw InvalidInput(fn + ": 'row', 'col' and 'value' have " + std::to_string(r.size()) + ", " +
                        std::to_string(c.size()) + " and " + std::to_string(v.size()) + " entries");
   }
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(r.size());
+  std::vector<long long> rr(r.size()), cc(r.size());
+  std::vector<double> vv(r.size());
   for (std::size_t k = 0; k < r.size(); ++k) {
     if (!r[k].is_number_integer() || !c[k].is_number_integer() || !v[k].is_number()) {
       throw InvalidInput(fn + ": entry " + std::to_string(k) + " is not (integer, integer, number)");
     }
-    const long long i = r[k].get<long long>(), jj = c[k].get<long long>();
-    const double x = v[k].get<double>();
-    if (i < 0 || i >= rows || jj < 0 || jj >= cols) {
-      throw InvalidInput(fn + ": entry " + std::to_string(k) + " at (" + std::to_string(i) + "," + std::to_string(jj) +
-                         ") is outside " + shape_string(rows, cols));
-    }
-    if (!std::isfinite(x)) throw InvalidInput(fn + ": entry " + std::to_string(k) + " is not finite");
-    t.emplace_back(static_cast<int>(i), static_cast<int>(jj), x);
+    rr[k] = r[k].get<long long>();
+    cc[k] = c[k].get<long long>();
+    vv[k] = v[k].get<double>();
   }
-  Eigen::SparseMatrix<double> S(rows, cols);
-  S.setFromTriplets(t.begin(), t.end());
-  S.makeCompressed();
-  return S;
+  return sparse_from_triplets(rows, cols, rr, cc, vv, fn);
 }
 
 nlohmann::json to_json(const SparseDescriptorModel& model) {

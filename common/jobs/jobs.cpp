@@ -86,25 +86,15 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
     so.marginal_tol = options.marginal_tol;
     so.lyapunov = options.lyapunov;
     so.sensitivity = false;
-    JobControl sub;
-    if (ctl) {
-      sub.cancel = ctl->cancel;
-      sub.progress = [ctl](double f, const std::string& s) { ctl->report(0.5 * f, s); };
-    }
+    const JobControl sub = sub_range(ctl, 0.0, 0.5);
     const AlphaSweepResult sr = alpha_sweep(sys, so, pool, ctl ? &sub : nullptr);
     options.alpha = sr.recommended_alpha;
     doc["alpha_selection"] = {{"mode", "auto"},
                               {"criterion", sr.criterion},
                               {"points", static_cast<int>(sr.points.size())}};
   }
-  JobControl bt_ctl;
-  if (ctl) {
-    bt_ctl.cancel = ctl->cancel;
-    const double base = job.auto_alpha ? 0.5 : 0.0;
-    bt_ctl.progress = [ctl, base](double f, const std::string& s) {
-      ctl->report(base + (1 - base) * 0.9 * f, s);
-    };
-  }
+  const double base = job.auto_alpha ? 0.5 : 0.0;
+  const JobControl bt_ctl = sub_range(ctl, base, base + (1 - base) * 0.9);
   const BalancedTruncationResult r = balanced_truncation(sys, options, ctl ? &bt_ctl : nullptr);
   if (ctl) ctl->report(job.auto_alpha ? 0.95 : 0.9, "frequency response");
 
@@ -156,9 +146,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
                         {"rel_residual_o", r.diagnostics.rel_residual_o},
                         {"sylvester_residual", r.diagnostics.sylvester_residual},
                         {"time_scaling", r.diagnostics.time_scaling_note},
-                        {"lyapunov", options.lyapunov == LyapunovMethod::kHammarling
-                                         ? "hammarling"
-                                         : "bartels-stewart"}};
+                        {"lyapunov", to_string(options.lyapunov)}};
   if (!r.notes.empty()) doc["notes"] = r.notes;
   doc["model"] = {{"name", sys.name}, {"n", sys.n()}, {"m", sys.m()}, {"p", sys.p()},
                   {"output_kind", to_string(sys.output_kind)},
@@ -195,7 +183,7 @@ bool take_lowrank(const SparseDescriptorModel& model, ReducePath path, int thres
     if (max_dense_states > 0 && model.n() > max_dense_states) {
       throw InvalidInput("the dense path was requested for a " + std::to_string(model.n()) +
                          "-state sparse model, above this server's dense limit of " +
-                         std::to_string(max_dense_states) + " states (use --path lowrank or auto)");
+                         std::to_string(max_dense_states) + " states (ReduceJob::path lowrank or auto)");
     }
     return false;
   }
@@ -239,7 +227,7 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
     return out;
   }
   if (job.auto_alpha) {
-    throw InvalidInput("reduce: auto alpha (an alpha sweep of cond(A~)) needs the dense path; give --alpha "
+    throw InvalidInput("reduce: auto alpha (an alpha sweep of cond(A~)) needs the dense path; give BalancedTruncationOptions::alpha "
                        "for the low-rank path");
   }
   if (job.options.method != BalanceMethod::kSqrt) {
@@ -252,11 +240,7 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
   o.hsv_tol = job.options.hsv_tol;
   o.error_bound = job.options.error_bound;
   o.adi = job.adi;
-  JobControl sub;
-  if (ctl) {
-    sub.cancel = ctl->cancel;
-    sub.progress = [ctl](double f, const std::string& s) { ctl->report(0.9 * f, s); };
-  }
+  const JobControl sub = sub_range(ctl, 0.0, 0.9);
   const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(model, o, ctl ? &sub : nullptr);
   if (ctl) ctl->report(0.9, "frequency response (sparse solves)");
   nlohmann::json doc;
@@ -335,14 +319,9 @@ nlohmann::json run_sweep_job(const SparseDescriptorModel& model, const SweepJob&
   int best = -1, best_its = 0;
   for (size_t i = 0; i < alphas.size(); ++i) {
     nlohmann::json pt = {{"alpha", alphas[i]}};
-    JobControl sub;
-    if (ctl) {
-      sub.cancel = ctl->cancel;
-      const double lo = static_cast<double>(i) / alphas.size(), hi = static_cast<double>(i + 1) / alphas.size();
-      sub.progress = [ctl, lo, hi, a = alphas[i]](double f, const std::string& s) {
-        ctl->report(lo + (hi - lo) * f, "alpha " + format_number(a) + ": " + s);
-      };
-    }
+    const JobControl sub = sub_range(ctl, static_cast<double>(i) / alphas.size(),
+                                     static_cast<double>(i + 1) / alphas.size(),
+                                     "alpha " + format_number(alphas[i]) + ": ", SubStage::kPrefix);
     const auto t0 = std::chrono::steady_clock::now();
     try {
       LowRankBalancedTruncationOptions o;

@@ -4,7 +4,7 @@
 // --embedded` and by the asered workers alike, so both print the same thing.
 // No DDS here.
 //
-// Result documents (the `--json` output; fields named in issue #2):
+// Result documents (the `--json` output):
 //   reduce: hsv, order, error_bound, hinf_error_estimate, method, alpha,
 //           stable_states, unstable_states, reduced (a state-space object as in
 //           the model format), diagnostics {cond_A_tilde, eps_c, eps_o,

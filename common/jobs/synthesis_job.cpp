@@ -108,7 +108,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
     throw InvalidInput(ctx + ": one control surface is supported (margins of the SISO loop); the model has " +
                        std::to_string(model.controls.size()));
   }
-  if (job.order < 1) throw InvalidInput(ctx + ": --order must be >= 1");
+  if (job.order < 1) throw InvalidInput(ctx + ": SynthesizeJob::order must be >= 1");
   for (double r : job.Ru) {
     if (!(r >= 0.0) || !std::isfinite(r)) throw InvalidInput(ctx + ": every R_u must be >= 0");
   }
@@ -131,7 +131,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
   } else {
     if (!q_flutter) {
       throw InvalidInput(ctx + ": no open-loop flutter crossing below q = " + std::to_string(fo.to) +
-                         " Pa at V = " + std::to_string(V) + " m/s; give --design-q");
+                         " Pa at V = " + std::to_string(V) + " m/s; give SynthesizeJob::design_q");
     }
     qd = job.design_q_factor * *q_flutter;
   }
@@ -140,7 +140,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
 
   const SynthesisPlant phys = plant_at(model, qd);
   const int Ns = phys.n();
-  if (job.order > Ns) throw InvalidInput(ctx + ": --order " + std::to_string(job.order) + " exceeds the plant order " + std::to_string(Ns));
+  if (job.order > Ns) throw InvalidInput(ctx + ": SynthesizeJob::order " + std::to_string(job.order) + " exceeds the plant order " + std::to_string(Ns));
   const ModalBasis basis = modal_basis(phys);
   const SynthesisPlant plant = transform(phys, basis);
   // Surface deflection and rate (the first two actuator states, xi_C and
@@ -270,7 +270,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
         pr0.initial(design_lqg(p0, wc, Ru0), &B, &C);
         if (!pr0.evaluate(B, C).stable) {
           throw InvalidInput(ctx + ": the truncated LQG controller does not stabilize the plant even at q = " +
-                             std::to_string(q0) + " Pa; choose other key states (--key-states)");
+                             std::to_string(q0) + " Pa; choose other key states (SynthesizeJob::key_states)");
         }
         // Each step only has to track the path of stabilizing optima: at most
         // 60 iterations, [N]'s rule with 1e-5 J_0 (the final optimization
@@ -317,13 +317,9 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
                 "design q at Q2 x 1e-4, then Q2 up to its design value (" + std::to_string(steps) +
                 " re-optimized steps)";
       }
-      JobControl inner;
-      if (ctl) {
-        inner.cancel = ctl->cancel;
-        inner.progress = [&](double f, const std::string& stage) {
-          ctl->report(0.05 + 0.9 * (ri + f) / nru, "R_u " + std::to_string(ri + 1) + "/" + std::to_string(nru) + ": " + stage);
-        };
-      }
+      const JobControl inner =
+          sub_range(ctl, 0.05 + 0.9 * ri / nru, 0.05 + 0.9 * (ri + 1) / nru,
+                    "R_u " + std::to_string(ri + 1) + "/" + std::to_string(nru) + ": ", SubStage::kPrefix);
       opt = optimize_controller(prob, B, C, job.optimizer, ctl ? &inner : nullptr);
       if (ctl) ctl->report(0.05 + 0.9 * (ri + 0.99) / nru, "R_u " + std::to_string(ri + 1) + "/" + std::to_string(nru) + ": reoptimized controller found");
       d["J"] = opt.J;
@@ -336,6 +332,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
       d["J_history"] = opt.J_history;
       d["converged"] = opt.converged;
       d["stop_reason"] = opt.stop_reason;
+      d["termination"] = to_string(opt.termination);
       d["start"] = start;
       d["key_states"] = keys;
       analyze(prob.controller(opt.B, opt.C), d);

@@ -6,6 +6,16 @@
 
 namespace ase {
 
+std::string to_string(LyapunovMethod m) {
+  return m == LyapunovMethod::kHammarling ? "hammarling" : "bartels-stewart";
+}
+
+LyapunovMethod parse_lyapunov_method(const std::string& text) {
+  if (text == "hammarling") return LyapunovMethod::kHammarling;
+  if (text == "bartels-stewart" || text == "bs") return LyapunovMethod::kBartelsStewart;
+  throw InvalidInput("Lyapunov method '" + text + "' is not hammarling or bartels-stewart");
+}
+
 Eigen::MatrixXd psd_factor(const Eigen::Ref<const Eigen::MatrixXd>& X) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (X + X.transpose()));
   const Eigen::VectorXd d = es.eigenvalues().cwiseMax(0.0).cwiseSqrt();

@@ -7,6 +7,8 @@
 #include <Eigen/Dense>
 
 #include "core/job_control.h"
+#include <string>
+
 #include "linalg/lapack.h"
 #include "linalg/lyapunov.h"
 
@@ -16,6 +18,10 @@ enum class LyapunovMethod {
   kHammarling,      ///< Cholesky factors directly (SLICOT SB03OD); default
   kBartelsStewart,  ///< full Gramians (DGEES + DTRSYL3), factors by eigendecomposition
 };
+/// "hammarling", "bartels-stewart".
+std::string to_string(LyapunovMethod m);
+/// "hammarling", "bartels-stewart" (or "bs"). @throws InvalidInput naming the text.
+LyapunovMethod parse_lyapunov_method(const std::string& text);
 
 struct GramianResult {
   Eigen::MatrixXd L_c, L_o;  ///< W_c = L_c L_c^T, W_o = L_o L_o^T

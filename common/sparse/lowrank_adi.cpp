@@ -21,6 +21,12 @@ std::string to_string(AdiShiftStrategy s) {
   return "unknown";
 }
 
+AdiShiftStrategy parse_adi_shift_strategy(const std::string& text) {
+  if (text == "projection") return AdiShiftStrategy::kProjection;
+  if (text == "penzl") return AdiShiftStrategy::kPenzl;
+  throw InvalidInput("ADI shift strategy '" + text + "' is not projection or penzl");
+}
+
 namespace {
 
 using cplx = std::complex<double>;

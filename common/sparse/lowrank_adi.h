@@ -57,6 +57,9 @@ enum class AdiShiftStrategy {
   kGiven,       ///< LowRankAdiOptions::shifts, used cyclically
 };
 std::string to_string(AdiShiftStrategy s);
+/// "projection" or "penzl" ("given" shifts come with their values, not by name).
+/// @throws InvalidInput naming the text.
+AdiShiftStrategy parse_adi_shift_strategy(const std::string& text);
 
 struct LowRankAdiOptions {
   /// Stop when ||W_i^T W_i||_2 <= tol * ||G^T G||_2 (relative residual 2-norm,

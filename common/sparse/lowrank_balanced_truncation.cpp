@@ -59,15 +59,8 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
     out.notes = notes;
   }
   // Each ADI run reports its own progress in [0, 1]; map it to its share.
-  auto stage = [ctl](double lo, double hi, const std::string& name) {
-    JobControl sub;
-    if (ctl == nullptr) return sub;
-    sub.cancel = ctl->cancel;
-    sub.progress = [ctl, lo, hi, name](double f, const std::string&) { ctl->report(lo + (hi - lo) * f, name); };
-    return sub;
-  };
-  const JobControl ctl_c = stage(0.05, 0.5, "low-rank ADI (controllability)");
-  const JobControl ctl_o = stage(0.5, 0.95, "low-rank ADI (observability)");
+  const JobControl ctl_c = sub_range(ctl, 0.05, 0.5, "low-rank ADI (controllability)", SubStage::kReplace);
+  const JobControl ctl_o = sub_range(ctl, 0.5, 0.95, "low-rank ADI (observability)", SubStage::kReplace);
   // A strategy that does not converge gets one retry with the other one
   // (projection <-> Penzl): neither is best on every pencil (projection
   // shifts stall on a 12-state oscillator chain, Penzl's cyclic set on the

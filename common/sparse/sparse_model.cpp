@@ -107,6 +107,36 @@ SparseDescriptorModel from_second_order(const Eigen::SparseMatrix<double>& M,
   return out;
 }
 
+Eigen::SparseMatrix<double> sparse_from_triplets(long long rows, long long cols, const std::vector<long long>& row,
+                                                 const std::vector<long long>& col, const std::vector<double>& value,
+                                                 const std::string& context) {
+  if (rows < 0 || cols < 0) {
+    throw InvalidInput(context + ": the shape " + shape_string(rows, cols) + " is negative");
+  }
+  if (row.size() != value.size() || col.size() != value.size()) {
+    throw InvalidInput(context + ": row, col and value have " + std::to_string(row.size()) + ", " +
+                       std::to_string(col.size()) + " and " + std::to_string(value.size()) + " entries");
+  }
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(value.size());
+  for (size_t k = 0; k < value.size(); ++k) {
+    const long long i = row[k], j = col[k];
+    if (i < 0 || i >= rows || j < 0 || j >= cols) {
+      throw InvalidInput(context + ": entry " + std::to_string(k) + " at (" + std::to_string(i) + "," +
+                         std::to_string(j) + ") is outside " + shape_string(rows, cols));
+    }
+    if (!std::isfinite(value[k])) {
+      throw InvalidInput(context + "(" + std::to_string(i) + "," + std::to_string(j) + ") is " +
+                         (std::isnan(value[k]) ? "NaN" : "infinite"));
+    }
+    t.emplace_back(static_cast<int>(i), static_cast<int>(j), value[k]);
+  }
+  Eigen::SparseMatrix<double> S(rows, cols);
+  S.setFromTriplets(t.begin(), t.end());
+  S.makeCompressed();
+  return S;
+}
+
 StateSpace to_dense_state_space(const SparseDescriptorModel& model) {
   model.validate("to_dense_state_space");
   StateSpace s;

@@ -67,6 +67,17 @@ SparseDescriptorModel from_second_order(const Eigen::SparseMatrix<double>& M,
                                         const Eigen::Ref<const Eigen::MatrixXd>& C_pos,
                                         const Eigen::Ref<const Eigen::MatrixXd>& C_vel);
 
+/// A rows x cols sparse matrix from 0-based triplets (duplicates summed, as
+/// MATLAB's sparse(i, j, s)), the one triplet check of every reader (JSON,
+/// the wire): sequences of one length, every index inside the shape, every
+/// value finite.
+/// @throws InvalidInput "<context>: row, col and value have a, b and c
+///   entries", "<context>: entry k at (i,j) is outside r x c", or
+///   "<context>(i,j) is NaN|infinite". Cost O(nnz log nnz).
+Eigen::SparseMatrix<double> sparse_from_triplets(long long rows, long long cols, const std::vector<long long>& row,
+                                                 const std::vector<long long>& col, const std::vector<double>& value,
+                                                 const std::string& context);
+
 /// The dense state-space model (E^{-1} A, E^{-1} B, C, D) with the same
 /// transfer function, for small n (tests, comparisons with the dense path).
 /// @throws InvalidInput when invalid, NumericalError when E is singular.

@@ -165,17 +165,9 @@ StateSpace from_wire(const ase_wire::StateSpaceData& w, const std::string& ctx, 
   s.time_unit = w.time_unit().empty() ? "s" : w.time_unit();
   if (w.sparse()) {
     const auto& sp = w.a_sparse();
-    const size_t nnz = sp.values().size();
-    if (sp.row_index().size() != nnz || sp.col_index().size() != nnz) {
-      throw InvalidInput(ctx + ": sparse A has index and value sequences of different lengths");
-    }
-    s.A = Eigen::MatrixXd::Zero(sp.rows(), sp.cols());
-    for (size_t k = 0; k < nnz; ++k) {
-      if (sp.row_index()[k] >= sp.rows() || sp.col_index()[k] >= sp.cols()) {
-        throw InvalidInput(ctx + ": sparse A has an entry outside its shape");
-      }
-      s.A(sp.row_index()[k], sp.col_index()[k]) += sp.values()[k];
-    }
+    s.A = Eigen::MatrixXd(sparse_from_triplets(
+        sp.rows(), sp.cols(), std::vector<long long>(sp.row_index().begin(), sp.row_index().end()),
+        std::vector<long long>(sp.col_index().begin(), sp.col_index().end()), sp.values(), ctx + ": sparse A"));
   } else {
     s.A = from_wire(w.a(), ctx + ": A");
   }
@@ -232,9 +224,12 @@ void adi_from_wire(double tol, int64_t max_iterations, const std::string& shifts
     throw InvalidInput(ctx + ": adi_max_iterations " + std::to_string(max_iterations) + " is not in [1, 100000]");
   }
   if (max_iterations > 0) adi.max_iterations = static_cast<int>(max_iterations);
-  if (shifts == "projection") adi.shift_strategy = AdiShiftStrategy::kProjection;
-  else if (shifts == "penzl") adi.shift_strategy = AdiShiftStrategy::kPenzl;
-  else if (!shifts.empty()) throw InvalidInput(ctx + ": adi_shifts '" + shifts + "' is not projection or penzl");
+  if (shifts.empty()) return;
+  try {
+    adi.shift_strategy = parse_adi_shift_strategy(shifts);
+  } catch (const InvalidInput&) {
+    throw InvalidInput(ctx + ": adi_shifts '" + shifts + "' is not projection or penzl");
+  }
 }
 
 ase_wire::SparseMatrix sparse_to_wire(const Eigen::SparseMatrix<double>& S) {
@@ -260,28 +255,8 @@ ase_wire::SparseMatrix sparse_to_wire(const Eigen::SparseMatrix<double>& S) {
 }
 
 Eigen::SparseMatrix<double> sparse_from_wire(const ase_wire::SparseMatrix& w, const std::string& what) {
-  const size_t nnz = w.values().size();
-  if (w.row_index().size() != nnz || w.col_index().size() != nnz) {
-    throw InvalidInput(what + " has index and value sequences of different lengths");
-  }
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(nnz);
-  for (size_t k = 0; k < nnz; ++k) {
-    if (w.row_index()[k] >= w.rows() || w.col_index()[k] >= w.cols()) {
-      throw InvalidInput(what + " has an entry (" + std::to_string(w.row_index()[k]) + ", " +
-                         std::to_string(w.col_index()[k]) + ") outside its shape " + std::to_string(w.rows()) +
-                         " x " + std::to_string(w.cols()));
-    }
-    if (!std::isfinite(w.values()[k])) {
-      throw InvalidInput(what + "(" + std::to_string(w.row_index()[k]) + "," + std::to_string(w.col_index()[k]) +
-                         ") is " + (std::isnan(w.values()[k]) ? "NaN" : "infinite"));
-    }
-    t.emplace_back(static_cast<int>(w.row_index()[k]), static_cast<int>(w.col_index()[k]), w.values()[k]);
-  }
-  Eigen::SparseMatrix<double> S(w.rows(), w.cols());
-  S.setFromTriplets(t.begin(), t.end());
-  S.makeCompressed();
-  return S;
+  return sparse_from_triplets(w.rows(), w.cols(), std::vector<long long>(w.row_index().begin(), w.row_index().end()),
+                              std::vector<long long>(w.col_index().begin(), w.col_index().end()), w.values(), what);
 }
 
 }  // namespace

@@ -55,10 +55,16 @@ wait "$doomed" 2>/dev/null || true
 "$CLIENT" --domain $DOMAIN --json reduce "$MODEL" --order 1 > "$tmp/after_kill.json"
 grep -q '"order": 1' "$tmp/after_kill.json" || { echo "FAIL: server stopped serving after a client was killed"; exit 1; }
 
+# SIGTERM once this job runs, not after a fixed sleep: the killed client's
+# job may still be running, and a loaded machine may take seconds to start a
+# client, so wait for an idle server first, then for the new job.
+running() { "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -o '"running": [0-9]*' | grep -o '[0-9]*$'; }
+for _ in $(seq 240); do [ "$(running)" = 0 ] && break; sleep 0.25; done
 set +e
 "$CLIENT" --domain $DOMAIN sweep "$tmp/big.json" --points 400 2>"$tmp/long.err" >/dev/null &
 client_pid=$!
-sleep 3
+for _ in $(seq 240); do r=$(running); [ -n "$r" ] && [ "$r" -ge 1 ] && break; sleep 0.25; done
+sleep 0.5
 kill -TERM "$server_pid"
 wait "$server_pid"; server_rc=$?
 server_pid=""
