@@ -94,7 +94,8 @@ ase_layer(ase_io
   PRIVATE_DEPS PkgConfig::MATIO)
 
 ase_layer(ase_jobs
-  SOURCES common/jobs/job.cpp common/jobs/jobs.cpp common/jobs/synthesis_job.cpp
+  SOURCES common/jobs/job.cpp common/jobs/job_support.cpp common/jobs/sweep_job.cpp common/jobs/reduce_job.cpp
+          common/jobs/analyze_job.cpp common/jobs/synthesis_job.cpp
   DEPS ase_io ase_control)
 
 # The wire: IDL types (generated into the build tree) and the one conversion

@@ -1,6 +1,7 @@
 // The job commands: sweep, reduce, analyze and synthesize through a server
 // (or --embedded). Flags bind to the job layer's option structs; the
 // conversion to the wire is wire/convert's.
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -74,7 +75,12 @@ void add_sparse_options(CLI::App* c, JobArgs& a, LowRankAdiOptions& adi) {
   c->add_option("--path", a.path, "sparse models: auto|dense|lowrank (auto: low-rank above 500 states)")
       ->check(parsed_by(parse_reduce_path, "auto|dense|lowrank"));
   c->add_option("--adi-tol", adi.tol, "low-rank ADI relative residual tolerance, in (0, 1)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            const double t = std::strtod(text.c_str(), nullptr);
+            return t > 0 && t < 1 ? std::string() : "--adi-tol must be in (0, 1), got " + text;
+          },
+          "in (0, 1)"));
   c->add_option("--adi-shifts", a.adi_shifts, "low-rank ADI shifts: projection|penzl")
       ->check(parsed_by(parse_adi_shift_strategy, "projection|penzl"));
   c->add_option("--lyapunov", a.lyapunov, "hammarling|bartels-stewart")

@@ -1,3 +1,4 @@
+// The reduce job, dense and sparse, and its result files (jobs.h).
 #include "jobs/jobs.h"
 
 #include <Eigen/Eigenvalues>
@@ -12,67 +13,11 @@
 
 #include <chrono>
 #include <cmath>
+#include "jobs/job_support.h"
 
 namespace ase {
 
-namespace {
-
-nlohmann::json vec(const Eigen::VectorXd& v) {
-  nlohmann::json a = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
-  return a;
-}
-
-Eigen::VectorXd vec_from(const nlohmann::json& a) {
-  Eigen::VectorXd v(a.size());
-  for (size_t i = 0; i < a.size(); ++i) v(i) = a[i].get<double>();
-  return v;
-}
-
-}  // namespace
-
-nlohmann::json to_json(const AlphaSweepResult& r) {
-  nlohmann::json doc;
-  doc["job"] = "sweep";
-  nlohmann::json pts = nlohmann::json::array();
-  for (const AlphaPoint& p : r.points) {
-    nlohmann::json j;
-    j["alpha"] = p.alpha;
-    j["cond_A_tilde"] = p.cond_A_tilde;
-    j["eps_c"] = p.eps_c;
-    j["rel_residual_c"] = p.rel_residual_c;
-    nlohmann::json eo = nlohmann::json::object(), ro = nlohmann::json::object(),
-                   hs = nlohmann::json::object();
-    for (const OutputPoint& op : p.outputs) {
-      eo[to_string(op.kind)] = op.eps_o;
-      ro[to_string(op.kind)] = op.rel_residual_o;
-      hs[to_string(op.kind)] = vec(op.hsv);
-    }
-    j["eps_o"] = eo;
-    j["rel_residual_o"] = ro;
-    j["hsv"] = hs;
-    if (p.sensitivity) {
-      j["lhs"] = p.sensitivity->lhs;
-      j["rhs"] = p.sensitivity->rhs;
-      j["rhs_as_printed"] = p.sensitivity->rhs_as_printed;
-      j["norm_H"] = p.sensitivity->norm_H;
-    }
-    if (!p.error.empty()) j["error"] = p.error;
-    pts.push_back(j);
-  }
-  doc["points"] = pts;
-  doc["recommended_alpha"] = r.recommended_alpha;
-  doc["criterion"] = r.criterion;
-  doc["stable_states"] = r.stable_states;
-  doc["unstable_states"] = r.unstable_states;
-  doc["note"] = r.note;
-  return doc;
-}
-
-nlohmann::json run_sweep_job(const StateSpace& sys, const AlphaSweepOptions& job,
-                             ThreadPool* pool, const JobControl* ctl) {
-  return to_json(alpha_sweep(sys, job, pool, ctl));
-}
+using namespace jobs_detail;
 
 ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, ThreadPool* pool,
                                const JobControl* ctl) {
@@ -175,47 +120,6 @@ ReducePath parse_reduce_path(const std::string& text) {
   throw InvalidInput("reduce path '" + text + "' is not one of auto, dense, lowrank");
 }
 
-namespace {
-
-bool take_lowrank(const SparseDescriptorModel& model, ReducePath path, int threshold, int max_dense_states) {
-  if (path == ReducePath::kLowRank) return true;
-  if (path == ReducePath::kDense) {
-    if (max_dense_states > 0 && model.n() > max_dense_states) {
-      throw InvalidInput("the dense path was requested for a " + std::to_string(model.n()) +
-                         "-state sparse model, above this server's dense limit of " +
-                         std::to_string(max_dense_states) + " states (ReduceJob::path lowrank or auto)");
-    }
-    return false;
-  }
-  return model.n() > threshold || (max_dense_states > 0 && model.n() > max_dense_states);
-}
-
-// The dense equivalent (E^-1 A, E^-1 B) with the model's kinds and name.
-StateSpace densified(const SparseDescriptorModel& model) {
-  StateSpace s = to_dense_state_space(model);
-  s.name = model.name;
-  s.state_kinds = model.state_kinds;
-  s.output_kind = model.output_kind;
-  return s;
-}
-
-nlohmann::json adi_json(const LowRankAdiResult& r) {
-  return {{"iterations", r.iterations},
-          {"residual", r.residual},
-          {"rank", static_cast<int>(r.Z.cols())},
-          {"columns_before_compression", r.columns_before_compression},
-          {"factorizations", r.factorizations},
-          {"residual_history", r.residual_history},
-          {"notes", r.notes}};
-}
-
-nlohmann::json sparse_model_json(const SparseDescriptorModel& m) {
-  return {{"name", m.name}, {"n", m.n()}, {"m", m.m()}, {"p", m.p()},
-          {"output_kind", to_string(m.output_kind)}, {"state_kinds", !m.state_kinds.empty()},
-          {"sparse", true}, {"nnz_A", m.A.nonZeros()}, {"nnz_E", m.identity_E() ? 0 : m.E.nonZeros()}};
-}
-
-}  // namespace
 
 ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJob& job, const JobControl* ctl,
                                int max_dense_states) {
@@ -304,64 +208,6 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
   return out;
 }
 
-nlohmann::json run_sweep_job(const SparseDescriptorModel& model, const SweepJob& sweep, const JobControl* ctl,
-                             int max_dense_states) {
-  model.validate("sweep");
-  const AlphaSweepOptions& job = sweep.options;
-  const LowRankAdiOptions& adi = sweep.adi;
-  if (!take_lowrank(model, sweep.path, kLowRankThreshold, max_dense_states)) {
-    nlohmann::json doc = run_sweep_job(densified(model), job, nullptr, ctl);
-    doc["path"] = "dense";
-    return doc;
-  }
-  const std::vector<double> alphas = sweep_alphas(job);  // the dense sweep's grid and checks
-  nlohmann::json points = nlohmann::json::array();
-  int best = -1, best_its = 0;
-  for (size_t i = 0; i < alphas.size(); ++i) {
-    nlohmann::json pt = {{"alpha", alphas[i]}};
-    const JobControl sub = sub_range(ctl, static_cast<double>(i) / alphas.size(),
-                                     static_cast<double>(i + 1) / alphas.size(),
-                                     "alpha " + format_number(alphas[i]) + ": ", SubStage::kPrefix);
-    const auto t0 = std::chrono::steady_clock::now();
-    try {
-      LowRankBalancedTruncationOptions o;
-      o.alpha = alphas[i];
-      o.order = 1;
-      o.adi = adi;
-      const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(model, o, ctl ? &sub : nullptr);
-      pt["adi_iterations_c"] = r.adi_c.iterations;
-      pt["adi_iterations_o"] = r.adi_o.iterations;
-      pt["residual_c"] = r.adi_c.residual;
-      pt["residual_o"] = r.adi_o.residual;
-      pt["rank_c"] = static_cast<int>(r.adi_c.Z.cols());
-      pt["rank_o"] = static_cast<int>(r.adi_o.Z.cols());
-      pt["hsv"] = vec(r.hsv.head(std::min<Eigen::Index>(10, r.hsv.size())));
-      const int its = r.adi_c.iterations + r.adi_o.iterations;
-      if (best < 0 || its < best_its) {
-        best = static_cast<int>(i);
-        best_its = its;
-      }
-    } catch (const Cancelled&) {
-      throw;
-    } catch (const std::exception& e) {
-      pt["error"] = e.what();
-    }
-    pt["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    points.push_back(pt);
-  }
-  nlohmann::json doc;
-  doc["job"] = "sweep";
-  doc["path"] = "lowrank";
-  doc["points"] = points;
-  doc["recommended_alpha"] = best >= 0 ? nlohmann::json(alphas[best]) : nlohmann::json(nullptr);
-  doc["criterion"] = "fewest ADI iterations (controllability + observability) to the tolerance " +
-                     format_number(adi.tol) + "; cond(A~) and eps_c/eps_o need dense matrices and are not computed";
-  doc["shift_strategy"] = to_string(adi.shift_strategy);
-  doc["adi_tol"] = adi.tol;
-  doc["model"] = sparse_model_json(model);
-  if (ctl) ctl->report(1.0, "done");
-  return doc;
-}
 
 void write_reduce_result(const std::string& path, const nlohmann::json& result) {
   const auto ends_with = [&](const char* ext) {
@@ -394,44 +240,5 @@ void write_reduce_result(const std::string& path, const nlohmann::json& result) 
   }
 }
 
-nlohmann::json run_analyze_job(const AseModel& model, const FlutterOptions& job, ThreadPool* pool,
-                               const JobControl* ctl) {
-  const FlutterResult r = analyze_flutter(model, job, pool, ctl);
-  const StateSpace nominal = assemble(model);
-  nlohmann::json points = nlohmann::json::array();
-  for (const RootLocusPoint& p : r.points) {
-    nlohmann::json modes = nlohmann::json::array(), ev = nlohmann::json::array();
-    for (const TrackedMode& m : p.modes) {
-      modes.push_back({{"frequency", m.frequency}, {"damping", m.damping},
-                       {"re", m.eigenvalue.real()}, {"im", m.eigenvalue.imag()}});
-    }
-    for (int i = 0; i < p.eigenvalues.size(); ++i) {
-      ev.push_back({p.eigenvalues(i).real(), p.eigenvalues(i).imag()});
-    }
-    points.push_back({{"value", p.value}, {"velocity", p.velocity},
-                      {"dynamic_pressure", p.dynamic_pressure}, {"max_real", p.max_real},
-                      {"modes", modes}, {"eigenvalues", ev}});
-  }
-  nlohmann::json flutter = nullptr;
-  if (r.flutter) {
-    flutter = {{"speed", r.flutter->velocity},
-               {"dynamic_pressure", r.flutter->dynamic_pressure},
-               {"frequency", r.flutter->frequency},
-               {"divergence", r.flutter->divergence},
-               {"branch", r.flutter->branch}};
-  }
-  return {{"job", "analyze"},
-          {"model", {{"name", model.name}, {"form", to_string(model.form)},
-                     {"modes", model.n_modes()}, {"states", nominal.n()},
-                     {"lags", model.aero.lags}}},
-          {"sweep", {{"variable", to_string(job.variable)}, {"from", job.from}, {"to", job.to},
-                     {"points", job.points}}},
-          {"density", model.density},
-          {"velocity", model.flight.velocity},
-          {"points", points},
-          {"flutter", flutter},
-          {"unstable_at_start", r.unstable_at_start},
-          {"bisection_steps", r.bisection_steps}};
-}
 
 }  // namespace ase
