@@ -182,6 +182,13 @@ FlutterResult analyze_flutter(const AseModel& model, const FlutterOptions& o, Th
     ++res.bisection_steps;
     if (res.bisection_steps > 200) break;
   }
+  res.bisection.iterations = res.bisection_steps;
+  const bool bracketed = hi - lo <= o.tolerance * std::max(1.0, std::abs(hi));
+  res.bisection.termination = bracketed ? Termination::kConverged : Termination::kMaxIterations;
+  res.bisection.message = std::string("flutter bisection: bracket ") + format_number(hi - lo) +
+                          (bracketed ? " <= " : " > ") + "tolerance * max(1, |hi|) = " +
+                          format_number(o.tolerance * std::max(1.0, std::abs(hi))) + " after " +
+                          std::to_string(res.bisection_steps) + " halvings";
   int arg = -1;
   max_growth(ev_hi, o.threshold, &arg);
   FlutterPoint fp;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "aeroelastic/ase_model.h"
+#include "core/termination.h"
 #include "core/job_control.h"
 
 namespace ase {
@@ -61,6 +62,10 @@ struct FlutterResult {
   /// crossing can be located then).
   bool unstable_at_start = false;
   int bisection_steps = 0;
+  /// How the bisection on the crossing ended: kConverged when the bracket
+  /// met tolerance * max(1, |hi|), kMaxIterations after 200 halvings (the
+  /// point is then the bracket's midpoint). Default when there is no crossing.
+  SolverSummary bisection;
 };
 
 /// Runs the sweep (points evaluated in parallel on `pool` when non-null).

@@ -56,7 +56,8 @@ nlohmann::json run_analyze_job(const AseModel& model, const FlutterOptions& job,
           {"points", points},
           {"flutter", flutter},
           {"unstable_at_start", r.unstable_at_start},
-          {"bisection_steps", r.bisection_steps}};
+          {"bisection_steps", r.bisection_steps},
+          {"bisection_termination", r.flutter ? to_string(r.bisection.termination) : "none"}};
 }
 
 

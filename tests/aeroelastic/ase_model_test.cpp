@@ -419,6 +419,10 @@ TEST(GolandFlutter, WithinThreePercentOfPublished) {
     o.points = 29;
     const FlutterResult r = analyze_flutter(m, o);
     ASSERT_TRUE(r.flutter.has_value()) << to_string(form);
+    // The bisection reports how it ended, on the enum (core/termination.h).
+    EXPECT_EQ(r.bisection.termination, Termination::kConverged) << r.bisection.message;
+    EXPECT_EQ(r.bisection.iterations, r.bisection_steps);
+    EXPECT_GT(r.bisection.iterations, 0);
     EXPECT_NEAR(r.flutter->velocity, 137.2, 0.03 * 137.2) << to_string(form);
     EXPECT_NEAR(r.flutter->frequency, 70.7, 0.03 * 70.7) << to_string(form);
     EXPECT_FALSE(r.flutter->divergence);
