@@ -15,7 +15,7 @@ packages=(
   libcli11-dev
   # The isolation test (tests/service/isolation_test.sh): a network namespace
   # with a veth pair and packet captures on it and on lo.
-  iproute2 tcpdump util-linux
+  iproute2 tcpdump util-linux procps
 )
 
 missing=()
