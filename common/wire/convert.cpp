@@ -640,13 +640,11 @@ std::string to_string(ase_wire::JobState s) {
 }
 
 std::string to_string(ase_wire::JobKind k) {
-  switch (k) {
-    case ase_wire::JOB_SWEEP: return "sweep";
-    case ase_wire::JOB_REDUCE: return "reduce";
-    case ase_wire::JOB_SYNTHESIZE: return "synthesize";
-    case ase_wire::JOB_ANALYZE: return "analyze";
+  try {
+    return ase::to_string(from_wire(k));  // the job layer's one kind <-> name map
+  } catch (const InvalidInput&) {
+    return "unknown";
   }
-  return "unknown";
 }
 
 bool is_terminal(ase_wire::JobState s) {
