@@ -21,6 +21,7 @@ set(ASE_UNIT_TESTS
   reduction/frequency_response_test
   reduction/alpha_sweep_test
   reduction/reference_data_test
+  reduction/square_root_test
   io/io_test
   aeroelastic/ase_model_test
   aeroelastic/sparse_wing_test

@@ -3,21 +3,39 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <chrono>
+#include <cmath>
 #include <fstream>
 
 #include "core/errors.h"
-#include "reduction/frequency_response.h"
 #include "io/json.h"
 #include "io/mat.h"
-#include "sparse/lowrank_balanced_truncation.h"
-
-#include <chrono>
-#include <cmath>
 #include "jobs/job_support.h"
+#include "reduction/frequency_response.h"
+#include "sparse/lowrank_balanced_truncation.h"
 
 namespace ase {
 
 using namespace jobs_detail;
+
+namespace {
+
+// The tail both reduce paths share: notes and model summary into the
+// document, the reduced model (none at order 0) and the HSVs alongside.
+ReduceJobResult finish_reduce(nlohmann::json doc, const std::string& notes, nlohmann::json model_summary,
+                              int order, const StateSpace& reduced, const Eigen::VectorXd& hsv,
+                              const JobControl* ctl) {
+  if (!notes.empty()) doc["notes"] = notes;
+  doc["model"] = std::move(model_summary);
+  if (ctl) ctl->report(1.0, "done");
+  ReduceJobResult out;
+  out.document = std::move(doc);
+  if (order > 0) out.reduced = reduced;
+  out.hsv = hsv;
+  return out;
+}
+
+}  // namespace
 
 ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, ThreadPool* pool,
                                const JobControl* ctl) {
@@ -92,16 +110,11 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
                         {"sylvester_residual", r.diagnostics.sylvester_residual},
                         {"time_scaling", r.diagnostics.time_scaling_note},
                         {"lyapunov", to_string(options.lyapunov)}};
-  if (!r.notes.empty()) doc["notes"] = r.notes;
-  doc["model"] = {{"name", sys.name}, {"n", sys.n()}, {"m", sys.m()}, {"p", sys.p()},
-                  {"output_kind", to_string(sys.output_kind)},
-                  {"state_kinds", sys.has_state_kinds()}};
-  if (ctl) ctl->report(1.0, "done");
-  ReduceJobResult out;
-  out.document = std::move(doc);
-  if (r.order > 0) out.reduced = r.reduced;
-  out.hsv = r.hsv;
-  return out;
+  return finish_reduce(std::move(doc), r.notes,
+                       {{"name", sys.name}, {"n", sys.n()}, {"m", sys.m()}, {"p", sys.p()},
+                        {"output_kind", to_string(sys.output_kind)},
+                        {"state_kinds", sys.has_state_kinds()}},
+                       r.order, r.reduced, r.hsv, ctl);
 }
 
 std::string to_string(ReducePath p) {
@@ -198,14 +211,7 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
                         {"time_scaling", model.state_kinds.empty()
                                              ? "no state kinds: plain scaling A/alpha (R = I)"
                                              : "R from the state kinds ([H] eq 35), kept sparse"}};
-  if (!r.notes.empty()) doc["notes"] = r.notes;
-  doc["model"] = sparse_model_json(model);
-  if (ctl) ctl->report(1.0, "done");
-  ReduceJobResult out;
-  out.document = std::move(doc);
-  if (r.order > 0) out.reduced = r.reduced;
-  out.hsv = r.hsv;
-  return out;
+  return finish_reduce(std::move(doc), r.notes, sparse_model_json(model), r.order, r.reduced, r.hsv, ctl);
 }
 
 

@@ -69,45 +69,6 @@ Eigen::MatrixXd thin_q(const Eigen::MatrixXd& M) {
 
 }  // namespace
 
-int select_stable_order(const Eigen::VectorXd& hsv, int unstable_states, int minimal_order,
-                        const BalancedTruncationOptions& o, std::string* notes) {
-  const int ns = static_cast<int>(hsv.size());
-  int r = 0;
-  std::ostringstream os;
-  if (o.order) {
-    r = *o.order - unstable_states;
-    if (r < 0) {
-      std::ostringstream e;
-      e << "balanced_truncation: order " << *o.order << " is below the number of unstable states ("
-        << unstable_states << "), which are kept exactly";
-      throw InvalidInput(e.str());
-    }
-    if (r > ns) {
-      os << "order " << *o.order << " exceeds the model order; keeping all " << ns
-         << " stable states. ";
-      r = ns;
-    }
-  } else if (o.hsv_tol) {
-    r = static_cast<int>((hsv.array() > *o.hsv_tol).count());
-  } else {
-    // Smallest r with 2 * sum_{i>r} sigma_i <= error_bound.
-    double tail = 2 * hsv.sum();
-    r = 0;
-    while (r < ns && tail > *o.error_bound) {
-      tail -= 2 * hsv(r);
-      ++r;
-    }
-  }
-  if (r > minimal_order) {
-    os << "kept " << minimal_order << " instead of " << r
-       << " stable states: the others have Hankel singular values below n*eps*sigma_1 "
-          "(uncontrollable or unobservable). ";
-    r = minimal_order;
-  }
-  if (notes) *notes += os.str();
-  return r;
-}
-
 BalancedTruncationResult balanced_truncation(const StateSpace& sys,
                                              const BalancedTruncationOptions& o,
                                              const JobControl* ctl) {
@@ -156,12 +117,15 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   }
   const Eigen::VectorXd hsv_tilde = ns > 0 ? g.hsv : Eigen::VectorXd();
   res.hsv = beta * hsv_tilde;  // [H] eq 62: sigma = beta sigma~
-  const double eps = std::numeric_limits<double>::epsilon();
-  res.minimal_order =
-      ns > 0 ? static_cast<int>((res.hsv.array() > ns * eps * res.hsv(0)).count()) : 0;
-  const int r = select_stable_order(res.hsv, nu, res.minimal_order, o, &res.notes);
+  res.minimal_order = numerical_rank(res.hsv);
+  int r = 0;
+  try {
+    r = select_order(res.hsv, o.order_rule(), nu, res.minimal_order, &res.notes);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(std::string("balanced_truncation: ") + e.what());
+  }
   res.stable_kept = r;
-  res.error_bound = 2 * res.hsv.tail(ns - r).sum();
+  res.error_bound = truncation_bound(res.hsv, r);
 
   if (ctl) {
     ctl->check("balancing transformation");
@@ -172,14 +136,14 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   Eigen::MatrixXd Vs(ns, k), Ws(ns, k);
   double c = std::sqrt(alpha / beta);  // balances in the original time units
   if (k > 0) {
-    const Eigen::VectorXd isq = hsv_tilde.head(k).cwiseSqrt().cwiseInverse();
     switch (o.method) {
       case BalanceMethod::kSqrt:
-      case BalanceMethod::kSpa:
-        // T_r = L_c V_1 S_1^{-1/2}, W_r = L_o U_1 S_1^{-1/2}  (W_r^T T_r = I).
-        Vs = g.L_c * g.V_h.leftCols(k) * isq.asDiagonal();
-        Ws = g.L_o * g.U_h.leftCols(k) * isq.asDiagonal();
+      case BalanceMethod::kSpa: {
+        SquareRootBases sr = square_root_bases(g.L_c, g.L_o, g.U_h, g.V_h, hsv_tilde, k);
+        Vs = std::move(sr.T_r);
+        Ws = std::move(sr.T_l);
         break;
+      }
       case BalanceMethod::kBfSqrt: {
         const Eigen::MatrixXd X = thin_q(g.L_c * g.V_h.leftCols(k));
         const Eigen::MatrixXd Y = thin_q(g.L_o * g.U_h.leftCols(k));
@@ -227,13 +191,10 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   const Eigen::VectorXd& rdiag = ts.r;
   const Eigen::VectorXd rinv = rdiag.cwiseInverse();
   if (res.minimal_order > 0) {
-    const int km = res.minimal_order;
-    const Eigen::VectorXd isq = hsv_tilde.head(km).cwiseSqrt().cwiseInverse();
+    const SquareRootBases sb = square_root_bases(g.L_c, g.L_o, g.U_h, g.V_h, hsv_tilde, res.minimal_order);
     const double cb = std::sqrt(alpha / beta);
-    const Eigen::MatrixXd Vb =
-        rdiag.asDiagonal() * (sp.V_s * (g.L_c * g.V_h.leftCols(km) * isq.asDiagonal())) * cb;
-    const Eigen::MatrixXd Wb =
-        rinv.asDiagonal() * (sp.W_s * (g.L_o * g.U_h.leftCols(km) * isq.asDiagonal())) / cb;
+    const Eigen::MatrixXd Vb = rdiag.asDiagonal() * (sp.V_s * sb.T_r) * cb;
+    const Eigen::MatrixXd Wb = rinv.asDiagonal() * (sp.W_s * sb.T_l) / cb;
     res.balanced_stable.A = Wb.transpose() * sys.A * Vb;
     res.balanced_stable.B = Wb.transpose() * sys.B;
     res.balanced_stable.C = sys.C * Vb;

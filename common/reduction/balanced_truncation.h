@@ -28,6 +28,7 @@
 #include <string>
 
 #include "reduction/gramians.h"
+#include "reduction/square_root.h"
 #include "core/job_control.h"
 #include "core/state_space.h"
 
@@ -47,9 +48,11 @@ struct BalancedTruncationOptions {
   ///        as SLICOT AB09MD's NR), must be >= the number of unstable states;
   /// hsv_tol: keep the stable states with sigma_i > hsv_tol;
   /// error_bound: the smallest order with 2 * sum_{i > r} sigma_i <= error_bound.
+  /// (The rule itself is square_root.h's select_order, shared with the sparse path.)
   std::optional<int> order;
   std::optional<double> hsv_tol;
   std::optional<double> error_bound;
+  OrderRule order_rule() const { return {order, hsv_tol, error_bound}; }
   /// Eigenvalues with Re(lambda) < stability_boundary (original time units)
   /// are "stable"; the rest are kept exactly (SLICOT AB09MD's ALPHA).
   double stability_boundary = 0.0;
@@ -103,10 +106,5 @@ struct BalancedTruncationResult {
 BalancedTruncationResult balanced_truncation(const StateSpace& sys,
                                              const BalancedTruncationOptions& options,
                                              const JobControl* ctl = nullptr);
-
-/// Order selection on HSVs (shared by the rules above): returns the number of
-/// stable states to keep, capped at `minimal_order`.
-int select_stable_order(const Eigen::VectorXd& hsv, int unstable_states, int minimal_order,
-                        const BalancedTruncationOptions& options, std::string* notes);
 
 }  // namespace ase

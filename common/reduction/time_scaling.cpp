@@ -15,28 +15,29 @@ double output_beta(OutputKind kind, double alpha) {
   }
 }
 
-Eigen::VectorXd time_scale_vector(const std::vector<StateKind>& kinds, int n, double alpha,
-                                  const std::string& fn) {
+TimeScale time_scale_factors(const std::vector<StateKind>& kinds, int n, OutputKind output_kind,
+                             double alpha, const std::string& fn) {
   if (!(alpha > 0) || !std::isfinite(alpha)) {
     std::ostringstream os;
     os << fn << ": alpha must be a positive finite number, got " << alpha;
     throw InvalidInput(os.str());
   }
-  Eigen::VectorXd r = Eigen::VectorXd::Ones(n);
+  TimeScale ts;
+  ts.alpha = alpha;
+  ts.beta = output_beta(output_kind, alpha);
+  ts.r = Eigen::VectorXd::Ones(n);
   for (int i = 0; i < static_cast<int>(kinds.size()) && i < n; ++i) {
-    r(i) = std::pow(alpha, time_derivative_order(kinds[i]));
+    ts.r(i) = std::pow(alpha, time_derivative_order(kinds[i]));
   }
-  return r;
+  ts.used_state_kinds = !kinds.empty();
+  return ts;
 }
 
 TimeScaledSystem time_scale(const StateSpace& sys, double alpha) {
   sys.validate("time_scale");
   TimeScaledSystem out;
-  out.r = time_scale_vector(sys.state_kinds, sys.n(), alpha, "time_scale");
-  out.alpha = alpha;
-  out.beta = output_beta(sys.output_kind, alpha);
+  static_cast<TimeScale&>(out) = time_scale_factors(sys.state_kinds, sys.n(), sys.output_kind, alpha, "time_scale");
   const int n = sys.n();
-  out.used_state_kinds = sys.has_state_kinds();
   if (out.used_state_kinds) {
     out.note = "time scaling with R from the state kinds ([H] eqs 35-38)";
   } else {

@@ -38,18 +38,22 @@ namespace ase {
 /// beta of [H] eq 41 for an output kind (1 for kUnspecified).
 double output_beta(OutputKind kind, double alpha);
 
-/// The diagonal of R ([H] eq 35): alpha^order for each state kind, ones when
-/// kinds is empty. @throws ase::InvalidInput "<fn>: alpha must be a positive
-/// finite number, got ..." for a bad alpha.
-Eigen::VectorXd time_scale_vector(const std::vector<StateKind>& kinds, int n, double alpha,
-                                  const std::string& fn);
-
-struct TimeScaledSystem {
-  StateSpace sys;            ///< A~, B~, C~, D~ (time unit tau = alpha t)
+/// The factors of the recast tau = alpha t that a dense and a sparse model
+/// share: R = diag(r) with r_i = alpha^order for each state kind ([H] eq 35;
+/// ones when there are no kinds) and beta for the output kind ([H] eq 41).
+struct TimeScale {
   double alpha = 1;
   double beta = 1;
-  Eigen::VectorXd r;         ///< diagonal of R (eq 35)
+  Eigen::VectorXd r;  ///< diagonal of R (eq 35)
   bool used_state_kinds = false;
+};
+/// @throws ase::InvalidInput "<fn>: alpha must be a positive finite number,
+/// got ..." for a bad alpha.
+TimeScale time_scale_factors(const std::vector<StateKind>& kinds, int n, OutputKind output_kind,
+                             double alpha, const std::string& fn);
+
+struct TimeScaledSystem : TimeScale {
+  StateSpace sys;            ///< A~, B~, C~, D~ (time unit tau = alpha t)
   std::string note;          ///< what was done, for diagnostics
 };
 

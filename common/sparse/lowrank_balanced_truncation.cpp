@@ -6,6 +6,7 @@
 
 #include "core/errors.h"
 #include "linalg/lapack.h"
+#include "reduction/square_root.h"
 
 namespace ase {
 
@@ -102,32 +103,16 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
   }
   const Eigen::VectorXd& s = svd.s;
   out.hsv = ts.beta * s;
-  const int k = static_cast<int>(s.size());
-  int minimal = 0;
-  while (minimal < k && s(minimal) > k * std::numeric_limits<double>::epsilon() * s(0)) ++minimal;
-
-  int r = 0;
-  if (options.order) {
-    r = *options.order;
-  } else if (options.hsv_tol) {
-    while (r < k && out.hsv(r) > *options.hsv_tol) ++r;
-  } else {
-    r = k;
-    double tail = 0;
-    while (r > 0 && 2 * (tail + out.hsv(r - 1)) <= *options.error_bound) tail += out.hsv(--r);
-    r = std::max(r, 1);
-  }
-  if (r > minimal) {
-    out.notes += std::string(out.notes.empty() ? "" : "; ") + "order " + std::to_string(r) +
-                 " capped at the numerical rank " + std::to_string(minimal) + " of Z_o^T E Z_c";
-    r = minimal;
-  }
+  const int minimal = numerical_rank(s);
+  std::string cap_note;
+  // A reduced model needs at least one state to project onto.
+  const int r = std::max(1, select_order(out.hsv, options.order_rule(), 0, minimal, &cap_note));
+  if (!cap_note.empty()) out.notes += std::string(out.notes.empty() ? "" : "; ") + cap_note;
   out.order = r;
-  out.error_bound = 2 * out.hsv.tail(k - r).sum();
-
-  const Eigen::VectorXd isq = s.head(r).cwiseSqrt().cwiseInverse();
-  const Eigen::MatrixXd T_l = Zo * (svd.U.leftCols(r) * isq.asDiagonal());
-  const Eigen::MatrixXd T_r = Zc * (svd.V.leftCols(r) * isq.asDiagonal());
+  out.error_bound = truncation_bound(out.hsv, r);
+  const SquareRootBases sr = square_root_bases(Zc, Zo, svd.U, svd.V, s, r);
+  const Eigen::MatrixXd& T_l = sr.T_l;
+  const Eigen::MatrixXd& T_r = sr.T_r;
 
   // 4. Back to the original coordinates and time units ([H] eq 63).
   const double c = std::sqrt(ts.alpha / ts.beta);

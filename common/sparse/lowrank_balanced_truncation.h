@@ -31,6 +31,7 @@
 #include <string>
 
 #include "core/job_control.h"
+#include "reduction/square_root.h"
 #include "sparse/lowrank_adi.h"
 #include "sparse/sparse_model.h"
 #include "core/state_space.h"
@@ -47,6 +48,7 @@ struct LowRankBalancedTruncationOptions {
   std::optional<int> order;
   std::optional<double> hsv_tol;
   std::optional<double> error_bound;
+  OrderRule order_rule() const { return {order, hsv_tol, error_bound}; }
   /// ADI options for both Gramians. With kPenzl the shifts are computed once
   /// (for the pencil, which the two equations share) and used for both.
   LowRankAdiOptions adi;

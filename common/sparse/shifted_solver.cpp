@@ -216,18 +216,17 @@ void check_rhs(const char* fn, Eigen::Index rows, int n, bool finite) {
   if (!finite) throw InvalidInput(std::string("ShiftedSparseSolver::") + fn + ": right-hand side is not finite");
 }
 
-}  // namespace
-
-Eigen::MatrixXd ShiftedSparseSolver::solve_real(Factor& f, const Eigen::Ref<const Eigen::MatrixXd>& R,
-                                                bool transpose, const std::string& what) {
-  Eigen::MatrixXd X(n_, R.cols());
-  Eigen::VectorXd b(n_);
-  double control[UMFPACK_CONTROL], info[UMFPACK_INFO];
-  umfpack_di_defaults(control);
+// Solves column by column with one UMFPACK call `solve_column(x, b)` each
+// (umfpack_di_solve / umfpack_zi_solve), checking the status and that the
+// solution is finite (a singular factor gives Inf/NaN, not an error).
+template <typename Matrix, typename SolveColumn>
+Matrix solve_columns(const Eigen::Ref<const Matrix>& R, int n, const std::string& what,
+                     SolveColumn solve_column) {
+  Matrix X(n, R.cols());
+  Eigen::Matrix<typename Matrix::Scalar, Eigen::Dynamic, 1> b(n);
   for (Eigen::Index j = 0; j < R.cols(); ++j) {
     b = R.col(j);
-    const int status = umfpack_di_solve(transpose ? UMFPACK_At : UMFPACK_A, Ap_.data(), Ai_.data(),
-                                        f.values.data(), X.col(j).data(), b.data(), f.numeric, control, info);
+    const int status = solve_column(X.col(j).data(), b.data());
     if (status != UMFPACK_OK) {
       throw NumericalError("ShiftedSparseSolver: UMFPACK solve with " + what + " failed: " +
                            umfpack_status_text(status));
@@ -235,6 +234,18 @@ Eigen::MatrixXd ShiftedSparseSolver::solve_real(Factor& f, const Eigen::Ref<cons
     if (!X.col(j).allFinite()) throw NumericalError(singular_text(what));
   }
   return X;
+}
+
+}  // namespace
+
+Eigen::MatrixXd ShiftedSparseSolver::solve_real(Factor& f, const Eigen::Ref<const Eigen::MatrixXd>& R,
+                                                bool transpose, const std::string& what) {
+  double control[UMFPACK_CONTROL], info[UMFPACK_INFO];
+  umfpack_di_defaults(control);
+  return solve_columns<Eigen::MatrixXd>(R, n_, what, [&](double* x, const double* b) {
+    return umfpack_di_solve(transpose ? UMFPACK_At : UMFPACK_A, Ap_.data(), Ai_.data(), f.values.data(), x,
+                            b, f.numeric, control, info);
+  });
 }
 
 Eigen::MatrixXd ShiftedSparseSolver::solve(double p, const Eigen::Ref<const Eigen::MatrixXd>& R,
@@ -258,24 +269,15 @@ Eigen::MatrixXcd ShiftedSparseSolver::solve(std::complex<double> p, const Eigen:
     return X;
   }
   Factor& f = factor(1.0, p);
-  Eigen::MatrixXcd X(n_, R.cols());
-  Eigen::VectorXcd b(n_);
   double control[UMFPACK_CONTROL], info[UMFPACK_INFO];
   umfpack_zi_defaults(control);
-  for (Eigen::Index j = 0; j < R.cols(); ++j) {
-    b = R.col(j);
-    // std::complex<double> is layout compatible with double[2]: packed complex.
-    const int status = umfpack_zi_solve(transpose ? UMFPACK_Aat : UMFPACK_A, Ap_.data(), Ai_.data(),
-                                        f.values.data(), nullptr, reinterpret_cast<double*>(X.col(j).data()),
-                                        nullptr, reinterpret_cast<const double*>(b.data()), nullptr, f.numeric,
-                                        control, info);
-    if (status != UMFPACK_OK) {
-      throw NumericalError("ShiftedSparseSolver: UMFPACK solve with " + shift_text(1.0, p) +
-                           " failed: " + umfpack_status_text(status));
-    }
-    if (!X.col(j).allFinite()) throw NumericalError(singular_text(shift_text(1.0, p)));
-  }
-  return X;
+  // std::complex<double> is layout compatible with double[2]: packed complex.
+  return solve_columns<Eigen::MatrixXcd>(R, n_, shift_text(1.0, p), [&](std::complex<double>* x,
+                                                                       const std::complex<double>* b) {
+    return umfpack_zi_solve(transpose ? UMFPACK_Aat : UMFPACK_A, Ap_.data(), Ai_.data(), f.values.data(),
+                            nullptr, reinterpret_cast<double*>(x), nullptr, reinterpret_cast<const double*>(b),
+                            nullptr, f.numeric, control, info);
+  });
 }
 
 Eigen::MatrixXd ShiftedSparseSolver::solve_E(const Eigen::Ref<const Eigen::MatrixXd>& R, bool transpose) {

@@ -198,11 +198,9 @@ std::vector<Eigen::MatrixXcd> sparse_frequency_response(const SparseDescriptorMo
 SparseTimeScaledModel time_scale(const SparseDescriptorModel& model, double alpha) {
   model.validate("time_scale");
   SparseTimeScaledModel out;
-  out.r = time_scale_vector(model.state_kinds, model.n(), alpha, "time_scale");
-  out.alpha = alpha;
-  out.beta = output_beta(model.output_kind, alpha);
+  static_cast<TimeScale&>(out) =
+      time_scale_factors(model.state_kinds, model.n(), model.output_kind, alpha, "time_scale");
   const int n = model.n();
-  out.used_state_kinds = !model.state_kinds.empty();
   const Eigen::VectorXd& r = out.r;
   SparseDescriptorModel& t = out.model;
   t = model;

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "core/state_space.h"
+#include "reduction/time_scaling.h"
 
 namespace ase {
 
@@ -92,11 +93,8 @@ std::vector<Eigen::MatrixXcd> sparse_frequency_response(const SparseDescriptorMo
                                                         const Eigen::VectorXd& omega);
 
 /// The model recast in tau = alpha t (see the header comment).
-struct SparseTimeScaledModel {
+struct SparseTimeScaledModel : TimeScale {
   SparseDescriptorModel model;  ///< E~, A~, B~, C~, D~
-  double alpha = 1, beta = 1;
-  Eigen::VectorXd r;            ///< diagonal of R ([H] eq 35)
-  bool used_state_kinds = false;
 };
 /// @throws InvalidInput when alpha is not positive and finite or the model is invalid.
 /// Cost: O(nnz).
