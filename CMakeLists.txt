@@ -102,7 +102,7 @@ ase_layer(ase_jobs
 # The wire: IDL types (generated into the build tree) and the one conversion
 # layer between them and the core types.
 add_subdirectory(idl)
-add_library(ase_wire common/wire/convert.cpp)
+add_library(ase_wire common/wire/convert.cpp common/wire/request_limits.cpp)
 target_link_libraries(ase_wire PUBLIC ase_jobs ase_idl)
 ase_warnings(ase_wire)
 

@@ -1,3 +1,4 @@
+#include "wire/text.h"
 #include "client.h"
 
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
@@ -5,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <array>
 #include <random>
 #include <stdexcept>
 
@@ -27,6 +29,10 @@ std::string default_client_id() {
 
 Client::Client(Options options) : options_(std::move(options)) {
   if (options_.client_id.empty()) options_.client_id = default_client_id();
+  if (options_.client_id.size() > MAX_ID_LENGTH) {
+    throw std::invalid_argument("client id of " + std::to_string(options_.client_id.size()) +
+                                " characters: at most " + std::to_string(MAX_ID_LENGTH) + " (idl/ase.idl)");
+  }
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile,
                                                     "ase-client " + options_.client_id);
   request_writer_ = participant_->writer(dds::kTopicRequest);
@@ -52,10 +58,10 @@ Client::~Client() { participant_->shutdown(); }
 void Client::on_status(const ase_wire::JobStatus& s) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    auto it = status_.find(s.job_id());
+    auto it = status_.find(wire::text(s.job_id()));
     // Keep the newest; a terminal state is never overwritten by an older sample.
     if (it != status_.end() && wire::is_terminal(it->second.state()) && !wire::is_terminal(s.state())) return;
-    status_[s.job_id()] = s;
+    status_[wire::text(s.job_id())] = s;
   }
   cv_.notify_all();
 }
@@ -64,10 +70,10 @@ void Client::on_result(ase_wire::JobResult&& r) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     JobOutcome o;
-    o.job_id = r.job_id();
-    o.server_id = r.server_id();
+    o.job_id = wire::text(r.job_id());
+    o.server_id = wire::text(r.server_id());
     o.state = r.state();
-    o.message = r.message();
+    o.message = wire::text(r.message());
     o.document = std::move(r.document());
     results_[o.job_id] = std::move(o);
   }
@@ -77,19 +83,19 @@ void Client::on_result(ase_wire::JobResult&& r) {
 void Client::on_server(const ase_wire::ServerAnnouncement& a, bool alive) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!alive || !a.accepting()) {
-    servers_.erase(a.server_id());
+    servers_.erase(wire::text(a.server_id()));
     return;
   }
   ServerInfo s;
-  s.id = a.server_id();
-  s.version = a.version();
+  s.id = wire::text(a.server_id());
+  s.version = wire::text(a.version());
   s.workers = static_cast<int>(a.workers());
   s.queue_depth = static_cast<int>(a.queue_depth());
   s.queue_capacity = static_cast<int>(a.queue_capacity());
   s.running = static_cast<int>(a.running());
   s.jobs_done = a.jobs_done();
   s.accepting = a.accepting();
-  s.capabilities = a.capabilities();
+  s.capabilities.assign(a.capabilities().begin(), a.capabilities().end());
   servers_[s.id] = {s, Clock::now()};
   cv_.notify_all();
 }
@@ -110,11 +116,20 @@ std::vector<ServerInfo> Client::servers(std::chrono::milliseconds wait) {
 
 namespace {
 
+// Identifiers longer than the IDL's bound would be cut by the generated types.
+void check_id_length(const char* what, const std::string& id) {
+  if (id.size() > MAX_ID_LENGTH) {
+    throw std::invalid_argument(std::string(what) + " of " + std::to_string(id.size()) + " characters: at most " +
+                                std::to_string(MAX_ID_LENGTH) + " (idl/ase.idl MAX_ID_LENGTH)");
+  }
+}
+
 // Writes a model sample and waits until every matched server acknowledged it
 // (reliable), so a job submitted next finds the model in the server's cache.
 std::string publish_sample(eprosima::fastdds::dds::DataWriter* writer, const std::string& model_id,
                            const std::string& hash, const std::string& client_id,
                            ase_wire::StateSpaceData&& data, const AseModel* ase) {
+  check_id_length("model id", model_id);
   ase_wire::ModelSample m;
   m.model_id(model_id);
   m.content_hash(hash);
@@ -124,8 +139,8 @@ std::string publish_sample(eprosima::fastdds::dds::DataWriter* writer, const std
     m.is_ase(true);
     m.ase(wire::to_wire(*ase));
   }
-  if (!dds::write_checked(writer, &m, "publish_model " + m.model_id(), dds::WriteImportance::kMustArrive)) {
-    throw std::runtime_error("publish_model: the DDS write of model " + m.model_id() + " failed");
+  if (!dds::write_checked(writer, &m, "publish_model " + wire::text(m.model_id()), dds::WriteImportance::kMustArrive)) {
+    throw std::runtime_error("publish_model: the DDS write of model " + wire::text(m.model_id()) + " failed");
   }
   writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(30, 0));
   return model_id;
@@ -156,7 +171,23 @@ std::string Client::publish_model(const AseModel& model, std::string model_id) {
 
 std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server_timeout) {
   std::string target = options_.server;
-  if (target.empty()) {
+  if (!target.empty()) {
+    // A named server must be live: a request addressed to a dead one would
+    // wait unanswered (no other server takes it).
+    std::unique_lock<std::mutex> lock(mu_);
+    auto live = [&] {
+      const auto it = servers_.find(target);
+      return it != servers_.end() && Clock::now() - it->second.second < std::chrono::seconds(5);
+    };
+    if (!cv_.wait_for(lock, server_timeout, live)) {
+      std::string names;
+      for (const auto& [id, entry] : servers_)
+        if (Clock::now() - entry.second < std::chrono::seconds(5)) names += (names.empty() ? "" : ", ") + id;
+      throw std::runtime_error("target server '" + target + "' is not live on domain " +
+                               std::to_string(options_.domain) + " (live servers: " +
+                               (names.empty() ? "none" : names) + ")");
+    }
+  } else {
     // The least loaded live server that runs this kind of job.
     std::unique_lock<std::mutex> lock(mu_);
     const std::string kind = wire::to_string(spec.kind);
@@ -185,17 +216,13 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
     }
   }
   ase_wire::JobRequest r;
-  std::random_device rd;
-  std::string job_id;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    job_id = options_.client_id + "/" + std::to_string(getpid()) + "-" + std::to_string(++counter_) +
-             "-" + std::to_string(rd() % 100000);
-  }
+  const std::string job_id = new_job_id();
   r.job_id(job_id);
   r.client_id(options_.client_id);
   r.target_server(target);
   r.kind(spec.kind);
+  check_id_length("model id", spec.model_id);
+  check_id_length("target server", target);
   r.model_id(spec.model_id);
   if (spec.model && spec.sparse) throw std::invalid_argument("submit: give a dense or a sparse model, not both");
   r.has_inline_model(spec.model.has_value() || spec.sparse.has_value());
@@ -231,16 +258,16 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
       if (st.state() == ase_wire::JOB_REJECTED) {
         JobOutcome o;
         o.job_id = job_id;
-        o.server_id = st.server_id();
+        o.server_id = wire::text(st.server_id());
         o.state = st.state();
-        o.message = st.message();
+        o.message = wire::text(st.message());
         forget_request(job_id);
         return o;
       }
       if (progress && st.sequence_number() != seen_seq && st.state() == ase_wire::JOB_RUNNING) {
         seen_seq = st.sequence_number();
         lock.unlock();
-        progress(st.progress(), st.stage());
+        progress(st.progress(), wire::text(st.stage()));
         lock.lock();
         continue;
       }
@@ -253,9 +280,32 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
   }
 }
 
+std::string new_job_id() {
+  // A random (version 4) UUID: 122 random bits from the kernel's generator
+  // (std::random_device reads /dev/urandom here), independent of the PID, so
+  // ids never collide in practice (birthday bound ~ 2^61 ids).
+  std::random_device rd;
+  std::array<unsigned char, 16> b;
+  for (size_t i = 0; i < b.size(); i += 4) {
+    const uint32_t v = rd();
+    for (size_t k = 0; k < 4; ++k) b[i + k] = static_cast<unsigned char>(v >> (8 * k));
+  }
+  b[6] = static_cast<unsigned char>((b[6] & 0x0f) | 0x40);  // version 4
+  b[8] = static_cast<unsigned char>((b[8] & 0x3f) | 0x80);  // RFC 4122 variant
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  for (size_t i = 0; i < b.size(); ++i) {
+    if (i == 4 || i == 6 || i == 8 || i == 10) out += '-';
+    out += hex[b[i] >> 4];
+    out += hex[b[i] & 15];
+  }
+  return out;
+}
+
 void Client::forget_request(const std::string& job_id) {
   ase_wire::JobRequest key;
   key.job_id(job_id);
+  key.client_id(options_.client_id);
   const auto handle = request_writer_->lookup_instance(&key);
   if (handle != eprosima::fastrtps::rtps::c_InstanceHandle_Unknown) {
     request_writer_->unregister_instance(&key, handle);

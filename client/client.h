@@ -63,6 +63,9 @@ struct JobSpec {
   double time_limit_s = 0;
 };
 
+/// A fresh job id: a random (version 4) UUID, 36 characters.
+std::string new_job_id();
+
 class Client {
  public:
   struct Options {

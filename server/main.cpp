@@ -1,6 +1,7 @@
 // asered: the long-running reduction server.
 //   asered [--domain N] [--workers N] [--profile FILE.xml] [--id NAME]
-//          [--queue N] [--max-states N] [--max-sparse-states N] [--time-limit S] [--finish-on-stop]
+//          [--queue N] [--max-states N] [--max-sparse-states N] [--max-job-memory MIB]
+//          [--time-limit S] [--retain-results N] [--retain-mib MIB] [--finish-on-stop]
 // SIGINT/SIGTERM: stop accepting, cancel (or, with --finish-on-stop, finish)
 // running jobs, publish their final status, tear DDS down, exit 0.
 
@@ -34,13 +35,27 @@ int main(int argc, char** argv) {
   app.add_option("--queue", o.queue_capacity, "queued jobs beyond this are REJECTED")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--max-states", o.max_states, "largest dense model accepted")
+  app.add_option("--max-states", o.limits.max_states, "largest dense model accepted")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--max-sparse-states", o.max_sparse_states, "largest sparse model accepted")
+  app.add_option("--max-sparse-states", o.limits.max_sparse_states, "largest sparse model accepted")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--time-limit", o.default_time_limit_s, "default time limit per job, s")
+  double job_mib = o.limits.max_job_memory_bytes / (1 << 20);
+  app.add_option("--max-job-memory", job_mib,
+                 "per-job memory budget, MiB: a job whose estimate (idl/README.md) exceeds it is REJECTED")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--time-limit", o.time_limit_s,
+                 "time limit per job, s: a request may ask for less, never for more")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--retain-results", o.result_retention_count,
+                 "terminal jobs (any state) whose status and result stay available, at most")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  size_t retain_mib = o.result_retention_bytes >> 20;
+  app.add_option("--retain-mib", retain_mib, "bytes of retained statuses and results, at most (MiB)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_flag("--finish-on-stop", o.finish_running_on_stop,
@@ -50,6 +65,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return ase::cli::report_parse_error(app, e);
   }
+  o.limits.max_job_memory_bytes = job_mib * (1 << 20);
+  o.result_retention_bytes = retain_mib << 20;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {

@@ -1,10 +1,13 @@
+#include "wire/text.h"
 #include "reduction_server.h"
 
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <unistd.h>
 
+#include <cmath>
 #include <iostream>
+#include <sstream>
 
 #include "core/errors.h"
 #include "job_handle.h"
@@ -108,7 +111,11 @@ size_t ReductionServer::cached_models() const {
 // --- incoming samples -----------------------------------------------------------
 
 bool ReductionServer::should_take(const ase_wire::JobRequest& r) {
-  if (!r.target_server().empty()) return r.target_server() == id_;
+  const std::string target = wire::text(r.target_server());
+  // A named target alone takes a request: servers may see each other's
+  // announcements late, and two answers to one job would collide. The
+  // client checks that its target is live before it submits.
+  if (!target.empty()) return target == id_;
   std::lock_guard<std::mutex> lock(state_mu_);
   const auto now = Clock::now();
   const auto fresh = std::chrono::duration<double>(3 * options_.announce_period_s + 1.0);
@@ -118,28 +125,58 @@ bool ReductionServer::should_take(const ase_wire::JobRequest& r) {
   return true;
 }
 
+void ReductionServer::reject(const ase_wire::JobRequest& r, const std::string& message) {
+  publish_status(r, ase_wire::JOB_REJECTED, 0, "", message);
+  retain(wire::text(r.job_id()), wire::text(r.client_id()), sizeof(ase_wire::JobStatus));
+}
+
 void ReductionServer::on_request(ase_wire::JobRequest&& r) {
+  // Every check before the request is keyed, queued or echoed. The ids are
+  // within MAX_ID_LENGTH here: longer ones never deserialize (guarded_type.h).
   if (!should_take(r)) return;
-  {
-    std::lock_guard<std::mutex> lock(state_mu_);
-    if (!seen_jobs_.emplace(r.job_id(), true).second) return;  // duplicate sample
+  const std::string jid = wire::text(r.job_id()), cid = wire::text(r.client_id());
+  if (cid.empty()) {
+    std::cerr << "asered " << id_ << ": ignored a request without client_id (job id '" << jid << "')\n";
+    return;  // nobody to answer: a status keyed by an empty client id would reach no filtered reader
   }
-  if (!accepting_) {
-    publish_status(r, ase_wire::JOB_REJECTED, 0, "", "server " + id_ + " shutting down");
+  if (jid.empty()) {
+    reject(r, "request without job_id");
     return;
   }
-  if (r.job_id().empty() || r.client_id().empty()) {
-    publish_status(r, ase_wire::JOB_REJECTED, 0, "", "request without job_id or client_id");
+  bool taken_by_another = false;
+  {
+    std::lock_guard<std::mutex> lock(state_mu_);
+    const auto owner = job_owner_.find(jid);
+    if (owner != job_owner_.end()) {
+      if (owner->second == cid) return;  // the same request again (transient-local replay)
+      taken_by_another = true;
+    } else {
+      job_owner_.emplace(jid, cid);
+      owner_order_.push_back(jid);
+      while (owner_order_.size() > 10 * std::max<size_t>(1, options_.result_retention_count)) {
+        job_owner_.erase(owner_order_.front());
+        owner_order_.pop_front();
+      }
+    }
+  }
+  if (taken_by_another) {
+    // Answered on this client's own status instance (job_id, client_id): the
+    // owner's job, statuses and result are untouched.
+    reject(r, "job id '" + jid + "' is in use by another client on server " + id_ + "; choose another id");
+    return;
+  }
+  if (!accepting_) {
+    reject(r, "server " + id_ + " shutting down");
     return;
   }
   try {
     wire::from_wire(r.kind());
+    if (!r.has_inline_model() && !r.has_inline_ase() && wire::text(r.model_id()).empty()) {
+      throw InvalidInput("request names no model (model_id empty, no inline model)");
+    }
+    wire::check_request(r, options_.limits);
   } catch (const InvalidInput& e) {
-    publish_status(r, ase_wire::JOB_REJECTED, 0, "", std::string(e.what()) + " on " + id_);
-    return;
-  }
-  if (!r.has_inline_model() && !r.has_inline_ase() && r.model_id().empty()) {
-    publish_status(r, ase_wire::JOB_REJECTED, 0, "", "request names no model (model_id empty, no inline model)");
+    reject(r, std::string(e.what()) + " (server " + id_ + ")");
     return;
   }
   Job job;
@@ -147,29 +184,30 @@ void ReductionServer::on_request(ase_wire::JobRequest&& r) {
   job.received = Clock::now();
   {
     std::lock_guard<std::mutex> lock(state_mu_);
-    cancel_flags_[r.job_id()] = job.cancel;
+    cancel_flags_[jid] = job.cancel;
   }
   job.request = std::move(r);
   const ase_wire::JobRequest& req = job.request;
   // Publish QUEUED before the job can start so the states stay in order.
   publish_status(req, ase_wire::JOB_QUEUED, 0, "queued", "");
   ase_wire::JobRequest copy_for_reject = req;
-  const std::string client = req.client_id();
-  if (!queue_.push(client, std::move(job))) {
+  if (!queue_.push(cid, std::move(job))) {
     {
       std::lock_guard<std::mutex> lock(state_mu_);
-      cancel_flags_.erase(copy_for_reject.job_id());
+      cancel_flags_.erase(jid);
     }
-    publish_status(copy_for_reject, ase_wire::JOB_REJECTED, 0, "",
-                   "queue full (" + std::to_string(queue_.capacity()) + " jobs waiting on " + id_ + ")");
+    reject(copy_for_reject, "queue full (" + std::to_string(queue_.capacity()) + " jobs waiting on " + id_ + ")");
   }
 }
 
 void ReductionServer::on_cancel(const ase_wire::CancelRequest& c) {
+  const std::string jid = wire::text(c.job_id()), cid = wire::text(c.client_id());
   std::lock_guard<std::mutex> lock(state_mu_);
-  auto it = cancel_flags_.find(c.job_id());
+  auto it = cancel_flags_.find(jid);
   if (it == cancel_flags_.end()) return;  // not ours, or already finished
-  cancel_reason_[c.job_id()] = {CancelReason::Kind::kClient, "cancelled by " + c.client_id()};
+  const auto owner = job_owner_.find(jid);
+  if (owner == job_owner_.end() || owner->second != cid) return;  // only the job's client cancels it
+  cancel_reason_[jid] = {CancelReason::Kind::kClient, "cancelled by " + cid};
   it->second->store(true);
 }
 
@@ -198,7 +236,11 @@ void ReductionServer::model_loop() {
 }
 
 void ReductionServer::cache_model(ase_wire::ModelSample&& m) {
+  const std::string model_id = wire::text(m.model_id());
   try {
+    // Shapes and sizes first, before anything is allocated.
+    if (m.is_ase()) wire::check_model(m.ase(), options_.limits, "model '" + model_id + "'");
+    else wire::check_model(m.model(), options_.limits, "model '" + model_id + "'");
     std::shared_ptr<const AseModel> ase;
     std::shared_ptr<const StateSpace> sys;
     std::shared_ptr<const SparseDescriptorModel> sparse;
@@ -206,28 +248,29 @@ void ReductionServer::cache_model(ase_wire::ModelSample&& m) {
     size_t bytes = 0;
     if (!m.is_ase() && wire::is_sparse(m.model())) {
       sparse = std::make_shared<const SparseDescriptorModel>(
-          wire::sparse_from_wire(m.model(), "model '" + m.model_id() + "'", options_.max_sparse_states));
+          wire::sparse_from_wire(m.model(), "model '" + wire::text(m.model_id()) + "'", options_.limits.max_sparse_states));
       hash = wire::content_hash(*sparse);
       bytes = 16 * static_cast<size_t>(sparse->A.nonZeros() + sparse->E.nonZeros()) +
               sizeof(double) * (sparse->B.size() + sparse->C.size() + sparse->D.size());
     } else if (m.is_ase()) {
       ase = std::make_shared<const AseModel>(
-          wire::from_wire(m.ase(), "model '" + m.model_id() + "'", options_.max_states));
+          wire::from_wire(m.ase(), "model '" + wire::text(m.model_id()) + "'", options_.limits.max_states));
       sys = std::make_shared<const StateSpace>(assemble(*ase));
       hash = wire::content_hash(*ase);
     } else {
       sys = std::make_shared<const StateSpace>(
-          wire::from_wire(m.model(), "model '" + m.model_id() + "'", options_.max_states));
+          wire::from_wire(m.model(), "model '" + wire::text(m.model_id()) + "'", options_.limits.max_states));
       hash = wire::content_hash(*sys);
     }
     if (sys) bytes = sizeof(double) * (sys->A.size() + sys->B.size() + sys->C.size() + sys->D.size());
     std::lock_guard<std::mutex> lock(state_mu_);
-    auto old = models_.find(m.model_id());
+    auto old = models_.find(wire::text(m.model_id()));
     if (old != models_.end()) {
       model_bytes_ -= old->second.bytes;
       models_.erase(old);
     }
-    models_[m.model_id()] = CachedModel{hash, sys, ase, sparse, bytes, ++lru_clock_};
+    models_[model_id] = CachedModel{hash, sys, ase, sparse, bytes, ++lru_clock_};
+    model_errors_.erase(model_id);
     model_bytes_ += bytes;
     while (model_bytes_ > options_.model_cache_bytes && models_.size() > 1) {
       auto lru = models_.begin();
@@ -237,14 +280,18 @@ void ReductionServer::cache_model(ase_wire::ModelSample&& m) {
       models_.erase(lru);
     }
   } catch (const std::exception& e) {
-    std::cerr << id_ << ": ignored model '" << m.model_id() << "': " << e.what() << "\n";
+    std::cerr << id_ << ": ignored model '" << model_id << "': " << e.what() << "\n";
+    // A job that names this model fails with the reason, not "unknown model_id".
+    std::lock_guard<std::mutex> lock(state_mu_);
+    if (model_errors_.size() >= 1000) model_errors_.erase(model_errors_.begin());
+    model_errors_[model_id] = e.what();
   }
 }
 
 void ReductionServer::on_announcement(const ase_wire::ServerAnnouncement& a, bool alive) {
   std::lock_guard<std::mutex> lock(state_mu_);
-  if (alive) peers_[a.server_id()] = Clock::now();
-  else if (a.server_id() != id_) peers_.erase(a.server_id());
+  if (alive) peers_[wire::text(a.server_id())] = Clock::now();
+  else if (wire::text(a.server_id()) != id_) peers_.erase(wire::text(a.server_id()));
 }
 
 // --- workers --------------------------------------------------------------------
@@ -253,19 +300,19 @@ ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest&
   if (r.has_inline_ase()) {
     ModelRef ref;
     ref.ase = std::make_shared<const AseModel>(
-        wire::from_wire(r.inline_ase(), "job " + r.job_id() + ": inline ASE model", options_.max_states));
+        wire::from_wire(r.inline_ase(), "job " + wire::text(r.job_id()) + ": inline ASE model", options_.limits.max_states));
     ref.sys = std::make_shared<const StateSpace>(assemble(*ref.ase));
     return ref;
   }
   if (r.has_inline_model() && wire::is_sparse(r.inline_model())) {
     ModelRef ref;
     ref.sparse = std::make_shared<const SparseDescriptorModel>(wire::sparse_from_wire(
-        r.inline_model(), "job " + r.job_id() + ": inline model", options_.max_sparse_states));
+        r.inline_model(), "job " + wire::text(r.job_id()) + ": inline model", options_.limits.max_sparse_states));
     return ref;
   }
   if (r.has_inline_model()) {
     return ModelRef{std::make_shared<const StateSpace>(wire::from_wire(
-                        r.inline_model(), "job " + r.job_id() + ": inline model", options_.max_states)),
+                        r.inline_model(), "job " + wire::text(r.job_id()) + ": inline model", options_.limits.max_states)),
                     nullptr, nullptr};
   }
   std::unique_lock<std::mutex> lock(state_mu_);
@@ -274,7 +321,7 @@ ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest&
   auto until = Clock::now() + std::chrono::seconds(5);
   const auto hard_limit = Clock::now() + std::chrono::seconds(120);
   for (;;) {
-    auto it = models_.find(r.model_id());
+    auto it = models_.find(wire::text(r.model_id()));
     if (it != models_.end()) {
       it->second.last_used = ++lru_clock_;
       return ModelRef{it->second.sys, it->second.ase, it->second.sparse};
@@ -284,7 +331,9 @@ ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest&
     }
     if (watchdog_cv_.wait_until(lock, until) == std::cv_status::timeout) break;
   }
-  throw InvalidInput("unknown model_id '" + r.model_id() + "' (publish it on ase/model first: ase-client publish MODEL)");
+  const auto refused = model_errors_.find(wire::text(r.model_id()));
+  if (refused != model_errors_.end()) throw InvalidInput("the published " + refused->second);
+  throw InvalidInput("unknown model_id '" + wire::text(r.model_id()) + "' (publish it on ase/model first: ase-client publish MODEL)");
 }
 
 void ReductionServer::worker_loop() {
@@ -293,14 +342,14 @@ void ReductionServer::worker_loop() {
 
 void ReductionServer::run_job(Job& job) {
   const ase_wire::JobRequest& r = job.request;
-  const std::string jid = r.job_id();
+  const std::string jid = wire::text(r.job_id());
   bool started = false;
   JobHandle handle(jid, [&](ase_wire::JobState state, const std::string& message, ase_wire::JobResult* res) {
     if (started) --running_;
     ase_wire::JobResult empty;
     ase_wire::JobResult& out = res ? *res : empty;
     out.job_id(jid);
-    out.client_id(r.client_id());
+    out.client_id(wire::text(r.client_id()));
     out.server_id(id_);
     out.kind(r.kind());
     out.state(state);
@@ -311,11 +360,18 @@ void ReductionServer::run_job(Job& job) {
       std::lock_guard<std::mutex> lock(state_mu_);
       cancel_flags_.erase(jid);
       deadlines_.erase(jid);
+      time_limit_text_.erase(jid);
       cancel_reason_.erase(jid);
-      finished_.emplace_back(jid, Clock::now());
       ++jobs_done_;
     }
     publish_result(out);
+    retain(jid, wire::text(r.client_id()), sizeof(ase_wire::JobStatus) + sizeof(ase_wire::JobResult) +
+                                               out.document().size() +
+                                               sizeof(double) * (out.reduced().a().values().size() +
+                                                                 out.reduced().b().values().size() +
+                                                                 out.reduced().c().values().size() +
+                                                                 out.reduced().d().values().size() + out.hsv().size() +
+                                                                 8 * out.sweep_points().size()));
     publish_status(r, state, state == ase_wire::JOB_SUCCEEDED ? 1.0 : 0.0,
                    state == ase_wire::JOB_SUCCEEDED ? "done" : "", message);
   });
@@ -328,10 +384,21 @@ void ReductionServer::run_job(Job& job) {
     handle.cancel(why.empty() ? "cancelled before it started" : why + " before it started");
     return;
   }
-  const double limit = r.time_limit_s() > 0 ? r.time_limit_s() : options_.default_time_limit_s;
+  // The server's limit is a cap: a request may ask for less, never for more;
+  // 0, negative and non-finite values mean the server's limit.
+  const double requested = r.time_limit_s();
+  const bool lowered = std::isfinite(requested) && requested > 0 && requested < options_.time_limit_s;
+  const double limit = lowered ? requested : options_.time_limit_s;
   {
     std::lock_guard<std::mutex> lock(state_mu_);
-    deadlines_[jid] = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(limit));
+    // Clamped to 100 years before the cast (a larger double overflows the
+    // clock's 64-bit nanoseconds and would land in the past).
+    const double seconds = std::min(limit, 100.0 * 365 * 24 * 3600);
+    deadlines_[jid] = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+    std::ostringstream why;
+    why << "time limit of " << limit << " s exceeded ("
+        << (lowered ? "the request's time_limit_s" : "the server's --time-limit") << ")";
+    time_limit_text_[jid] = why.str();
   }
   ++running_;
   started = true;
@@ -350,10 +417,21 @@ void ReductionServer::run_job(Job& job) {
   };
   try {
     const ModelRef model = model_for(r);
+    if (!r.has_inline_model() && !r.has_inline_ase()) {
+      // A published model's size is known only now: the same budget as an inline one.
+      wire::ModelSize size;
+      if (model.sparse) {
+        size = {model.sparse->n(), model.sparse->m(), model.sparse->p(),
+                model.sparse->A.nonZeros() + model.sparse->E.nonZeros(), true};
+      } else if (model.sys) {
+        size = {model.sys->n(), model.sys->m(), model.sys->p(), 0, false};
+      }
+      wire::check_job_memory(r.kind(), size, wire::adi_iterations_of(r), options_.limits);
+    }
     const JobParameters parameters = wire::parameters_from_wire(r);
     const JobModel job_model{model.sys, model.ase, model.sparse,
-                             r.model_id().empty() ? std::string("the inline model") : r.model_id()};
-    JobResult result = ase::run_job(parameters, job_model, &ctl, JobLimits{options_.max_states});
+                             wire::text(r.model_id()).empty() ? std::string("the inline model") : wire::text(r.model_id())};
+    JobResult result = ase::run_job(parameters, job_model, &ctl, JobLimits{options_.limits.max_states});
     result.document["server"] = id_;
     ase_wire::JobResult res = wire::to_wire(result);
     handle.succeed(res);
@@ -375,7 +453,7 @@ void ReductionServer::watchdog_loop() {
     const auto now = Clock::now();
     for (const auto& [job, deadline] : deadlines_) {
       if (now > deadline && cancel_flags_.count(job) && !cancel_flags_[job]->load()) {
-        cancel_reason_[job] = {CancelReason::Kind::kTimeLimit, "time limit exceeded"};
+        cancel_reason_[job] = {CancelReason::Kind::kTimeLimit, time_limit_text_[job]};
         cancel_flags_[job]->store(true);
       }
     }
@@ -391,24 +469,31 @@ void ReductionServer::watchdog_loop() {
     for (const LastStatus& b : beats)
       publish_status(b.request, ase_wire::JOB_RUNNING, b.progress, b.stage, "", /*heartbeat=*/true);
     lock.lock();
-    // Result retention: forget the oldest finished results.
-    std::vector<std::string> expire;
+    // Retention: forget the oldest terminal jobs beyond the count, the bytes
+    // or the age (their status and result instances are unregistered).
+    std::vector<Retained> expire;
     while (!finished_.empty() &&
            (finished_.size() > options_.result_retention_count ||
-            std::chrono::duration<double>(now - finished_.front().second).count() > options_.result_retention_s)) {
-      expire.push_back(finished_.front().first);
+            finished_bytes_ > options_.result_retention_bytes ||
+            std::chrono::duration<double>(now - finished_.front().at).count() > options_.result_retention_s)) {
+      finished_bytes_ -= finished_.front().bytes;
+      expire.push_back(std::move(finished_.front()));
       finished_.pop_front();
     }
     if (now >= next_announce || !expire.empty()) {
       lock.unlock();
-      for (const std::string& job : expire) {
-        ase_wire::JobResult key;
-        key.job_id(job);
+      for (const Retained& job : expire) {
         std::lock_guard<std::mutex> w(write_mu_);
-        result_writer_->unregister_instance(&key, result_writer_->lookup_instance(&key));
+        ase_wire::JobResult key;
+        key.job_id(job.job_id);
+        key.client_id(job.client_id);
+        const auto rh = result_writer_->lookup_instance(&key);
+        if (rh != eprosima::fastrtps::rtps::c_InstanceHandle_Unknown) result_writer_->unregister_instance(&key, rh);
         ase_wire::JobStatus skey;
-        skey.job_id(job);
-        status_writer_->unregister_instance(&skey, status_writer_->lookup_instance(&skey));
+        skey.job_id(job.job_id);
+        skey.client_id(job.client_id);
+        const auto sh = status_writer_->lookup_instance(&skey);
+        if (sh != eprosima::fastrtps::rtps::c_InstanceHandle_Unknown) status_writer_->unregister_instance(&skey, sh);
       }
       if (now >= next_announce) {
         announce();
@@ -418,6 +503,12 @@ void ReductionServer::watchdog_loop() {
       lock.lock();
     }
   }
+}
+
+void ReductionServer::retain(const std::string& job_id, const std::string& client_id, size_t bytes) {
+  std::lock_guard<std::mutex> lock(state_mu_);
+  finished_.push_back(Retained{job_id, client_id, Clock::now(), bytes});
+  finished_bytes_ += bytes;
 }
 
 void ReductionServer::announce() {
@@ -439,8 +530,8 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
                                      double progress, const std::string& stage,
                                      const std::string& message, bool heartbeat) {
   ase_wire::JobStatus s;
-  s.job_id(r.job_id());
-  s.client_id(r.client_id());
+  s.job_id(wire::text(r.job_id()));
+  s.client_id(wire::text(r.client_id()));
   s.server_id(id_);
   s.state(state);
   s.progress(progress);
@@ -450,30 +541,30 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   // after the job's terminal status.
   std::lock_guard<std::mutex> lock(write_mu_);
   if (state == ase_wire::JOB_RUNNING) {
-    auto it = last_running_.find(r.job_id());
+    auto it = last_running_.find(wire::text(r.job_id()));
     if (heartbeat && it == last_running_.end()) return;  // finished meanwhile
-    if (it == last_running_.end()) it = last_running_.emplace(r.job_id(), LastStatus{r, 0, "", {}}).first;
+    if (it == last_running_.end()) it = last_running_.emplace(wire::text(r.job_id()), LastStatus{r, 0, "", {}}).first;
     it->second.progress = progress;
     it->second.stage = stage;
     it->second.at = Clock::now();
   } else {
-    last_running_.erase(r.job_id());
+    last_running_.erase(wire::text(r.job_id()));
   }
   s.sequence_number(++sequence_);
   const bool terminal = wire::is_terminal(state);
-  if (!dds::write_checked(status_writer_, &s, "asered " + id_ + ": status of job " + r.job_id(),
+  if (!dds::write_checked(status_writer_, &s, "asered " + id_ + ": status of job " + wire::text(r.job_id()),
                           terminal ? dds::WriteImportance::kMustArrive : dds::WriteImportance::kBestEffort) &&
       terminal) {
-    std::cerr << "asered " << id_ << ": the terminal status of job " << r.job_id() << " ("
+    std::cerr << "asered " << id_ << ": the terminal status of job " << wire::text(r.job_id()) << " ("
               << wire::to_string(state) << ") never went out\n";
   }
 }
 
 void ReductionServer::publish_result(ase_wire::JobResult& result) {
   std::lock_guard<std::mutex> lock(write_mu_);
-  if (!dds::write_checked(result_writer_, &result, "asered " + id_ + ": result of job " + result.job_id(),
+  if (!dds::write_checked(result_writer_, &result, "asered " + id_ + ": result of job " + wire::text(result.job_id()),
                           dds::WriteImportance::kMustArrive)) {
-    std::cerr << "asered " << id_ << ": the result of job " << result.job_id() << " never went out\n";
+    std::cerr << "asered " << id_ << ": the result of job " << wire::text(result.job_id()) << " never went out\n";
   }
 }
 

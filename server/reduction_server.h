@@ -30,6 +30,7 @@
 #include "aeroelastic/ase_model.h"
 #include "dds/dds_support.h"
 #include "fair_queue.h"
+#include "wire/request_limits.h"
 #include "sparse/sparse_model.h"
 #include "core/state_space.h"
 
@@ -41,13 +42,21 @@ struct ServerOptions {
   std::string profile;          ///< Fast DDS XML profile (empty: see dds_support.h)
   std::string id;               ///< empty: asered-<host>-<pid>
   size_t queue_capacity = 256;  ///< queued jobs beyond this are REJECTED
-  int max_states = 5000;        ///< larger dense models are rejected (dense O(n^3) numerics)
-  /// Larger sparse (triplet or descriptor) models are rejected; they run on
-  /// the low-rank path (jobs.h ReducePath) above ReduceJob::lowrank_threshold.
-  int max_sparse_states = 2000000;
-  double default_time_limit_s = 3600;
+  /// Every request and model sample is checked against these before anything
+  /// is allocated (wire/request_limits.h): model sizes (--max-states,
+  /// --max-sparse-states), counts, iteration caps and the per-job memory
+  /// budget (--max-job-memory).
+  wire::RequestLimits limits;
+  /// The time limit of every job, s: a request may ask for less
+  /// (time_limit_s > 0), never for more; 0, negative or non-finite values
+  /// mean this limit.
+  double time_limit_s = 3600;
   size_t model_cache_bytes = size_t(2) << 30;  ///< LRU eviction above this
-  size_t result_retention_count = 1000;        ///< finished results kept for late fetches
+  /// Terminal jobs (every state, REJECTED included) are remembered for late
+  /// fetches until either limit is reached, oldest first; then their status
+  /// and result instances are unregistered.
+  size_t result_retention_count = 1000;
+  size_t result_retention_bytes = size_t(512) << 20;
   double result_retention_s = 24 * 3600;
   bool finish_running_on_stop = false;  ///< else running jobs are cancelled on SIGTERM
   double announce_period_s = 1.0;
@@ -118,6 +127,9 @@ class ReductionServer {
   void publish_status(const ase_wire::JobRequest& r, ase_wire::JobState state, double progress,
                       const std::string& stage, const std::string& message,
                       bool heartbeat = false);
+  /// REJECTED to the request's sender alone (its status instance is keyed by
+  /// job_id and client_id), retained like any terminal state.
+  void reject(const ase_wire::JobRequest& r, const std::string& message);
   void publish_result(ase_wire::JobResult& result);
   ModelRef model_for(const ase_wire::JobRequest& r);
 
@@ -152,6 +164,7 @@ class ReductionServer {
   std::condition_variable watchdog_cv_;
   std::map<std::string, std::shared_ptr<std::atomic<bool>>> cancel_flags_;  // queued + running
   std::map<std::string, std::chrono::steady_clock::time_point> deadlines_;  // running
+  std::map<std::string, std::string> time_limit_text_;  // running: "time limit of 5 s exceeded (...)"
   /// Why a job's cancel flag was set: a client's cancel ends it CANCELLED,
   /// the time limit FAILED, a shutdown CANCELLED.
   struct CancelReason {
@@ -167,11 +180,25 @@ class ReductionServer {
   };
   std::map<std::string, LastStatus> last_running_;  // guarded by write_mu_ (0.5 s heartbeat)
   std::map<std::string, CachedModel> models_;
+  std::map<std::string, std::string> model_errors_;  // model_id -> why it was refused
   size_t model_bytes_ = 0;
   uint64_t lru_clock_ = 0;
   std::map<std::string, std::chrono::steady_clock::time_point> peers_;  // live servers
-  std::map<std::string, bool> seen_jobs_;                                  // job ids taken
-  std::deque<std::pair<std::string, std::chrono::steady_clock::time_point>> finished_;
+  /// Job ids this server has taken, with their owner (client_id). Forgotten
+  /// oldest first beyond 10 x result_retention_count.
+  std::map<std::string, std::string> job_owner_;
+  std::deque<std::string> owner_order_;
+  /// Terminal jobs still announced on the status (and result) topic, oldest
+  /// first, with the bytes their samples hold.
+  struct Retained {
+    std::string job_id, client_id;
+    Clock::time_point at;
+    size_t bytes = 0;
+  };
+  std::deque<Retained> finished_;
+  size_t finished_bytes_ = 0;
+  void retain(const std::string& job_id, const std::string& client_id, size_t bytes);
+
 };
 
 }  // namespace ase::server

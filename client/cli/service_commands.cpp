@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "wire/text.h"
 #include "cli/commands.h"
 #include "cli/print.h"
 #include "cli_support.h"
@@ -67,7 +68,7 @@ int run_status(GlobalOptions& global, const std::string& command, const std::str
     return kExitFailed;
   }
   std::cout << job << " " << wire::to_string(st->state()) << " " << static_cast<int>(100 * st->progress()) << "% "
-            << st->stage() << (st->message().empty() ? "" : " (" + st->message() + ")") << "\n";
+            << wire::text(st->stage()) << (wire::text(st->message()).empty() ? "" : " (" + wire::text(st->message()) + ")") << "\n";
   return kExitOk;
 }
 

@@ -6,6 +6,7 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
@@ -15,8 +16,40 @@
 
 #include "asePubSubTypes.h"
 #include "aseTypeObject.h"
+#include "dds/guarded_type.h"
 
 namespace ase::dds {
+
+namespace {
+std::atomic<uint64_t> g_refused{0};
+}  // namespace
+
+uint64_t refused_samples() { return g_refused.load(); }
+void count_refused_sample() { ++g_refused; }
+
+bool leading_strings_within(const eprosima::fastrtps::rtps::SerializedPayload_t& payload, int count,
+                            uint32_t bound) {
+  // CDR: a 4-byte encapsulation header (byte 1: 0 big endian, 1 little
+  // endian), then the members, each aligned to its size from offset 4. A
+  // string is a uint32 length that counts its NUL, then the characters.
+  const uint32_t n = payload.length;
+  const unsigned char* d = payload.data;
+  if (d == nullptr || n < 4) return false;
+  const bool little = (d[1] & 1) != 0;
+  uint32_t at = 4;
+  for (int i = 0; i < count; ++i) {
+    at = 4 + ((at - 4 + 3) / 4) * 4;
+    if (n < 4 || at > n - 4) return false;
+    const uint32_t len = little ? (uint32_t(d[at]) | uint32_t(d[at + 1]) << 8 | uint32_t(d[at + 2]) << 16 |
+                                   uint32_t(d[at + 3]) << 24)
+                                : (uint32_t(d[at]) << 24 | uint32_t(d[at + 1]) << 16 | uint32_t(d[at + 2]) << 8 |
+                                   uint32_t(d[at + 3]));
+    at += 4;
+    if (len > bound + 1 || len > n - at) return false;
+    at += len;
+  }
+  return true;
+}
 
 void check(const ReturnCode_t& rc, const std::string& what) {
   if (rc != ReturnCode_t::RETCODE_OK) {
@@ -43,13 +76,20 @@ void register_type_objects() {
   std::call_once(once, [] { registeraseTypes(); });
 }
 
+template <class PubSub, class T>
+fdds::TypeSupport guarded(int leading_ids) {
+  return fdds::TypeSupport(new GuardedType<PubSub, T>(leading_ids, MAX_ID_LENGTH));
+}
+
+// The second argument: how many identifier strings lead the type (ase.idl).
 fdds::TypeSupport type_for(const std::string& topic) {
-  if (topic == kTopicServer) return fdds::TypeSupport(new ase_wire::ServerAnnouncementPubSubType());
-  if (topic == kTopicModel) return fdds::TypeSupport(new ase_wire::ModelSamplePubSubType());
-  if (topic == kTopicRequest) return fdds::TypeSupport(new ase_wire::JobRequestPubSubType());
-  if (topic == kTopicStatus) return fdds::TypeSupport(new ase_wire::JobStatusPubSubType());
-  if (topic == kTopicResult) return fdds::TypeSupport(new ase_wire::JobResultPubSubType());
-  if (topic == kTopicCancel) return fdds::TypeSupport(new ase_wire::CancelRequestPubSubType());
+  using namespace ase_wire;
+  if (topic == kTopicServer) return guarded<ServerAnnouncementPubSubType, ServerAnnouncement>(1);
+  if (topic == kTopicModel) return guarded<ModelSamplePubSubType, ModelSample>(2);
+  if (topic == kTopicRequest) return guarded<JobRequestPubSubType, JobRequest>(4);
+  if (topic == kTopicStatus) return guarded<JobStatusPubSubType, JobStatus>(3);
+  if (topic == kTopicResult) return guarded<JobResultPubSubType, JobResult>(3);
+  if (topic == kTopicCancel) return guarded<CancelRequestPubSubType, CancelRequest>(2);
   throw DdsError("unknown topic " + topic);
 }
 
@@ -76,6 +116,14 @@ void set_common_qos(Qos& q, const std::string& topic, int depth) {
     q.history().depth = depth;
   } else {
     q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  }
+  if (topic == kTopicServer) {
+    // A dead server's announcement turns NOT_ALIVE within the lease, even if
+    // it could not unregister (kill -9): clients tell a dead server from a
+    // quiet one. Writer and reader use the same lease (offered <= requested).
+    q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    q.liveliness().lease_duration = eprosima::fastrtps::Duration_t(kServerLeaseSeconds, 0);
+    q.liveliness().announcement_period = eprosima::fastrtps::Duration_t(1, 0);
   }
   q.resource_limits().max_samples = 0;  // <= 0: unlimited
   q.resource_limits().max_instances = 0;

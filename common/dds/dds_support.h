@@ -44,6 +44,8 @@ inline constexpr const char* kTopicRequest = "ase/job/request";
 inline constexpr const char* kTopicStatus = "ase/job/status";
 inline constexpr const char* kTopicResult = "ase/job/result";
 inline constexpr const char* kTopicCancel = "ase/job/cancel";
+/// Liveliness lease of ase/server (automatic), s.
+inline constexpr int kServerLeaseSeconds = 4;
 
 /// Throws DdsError("<what>: <return code>") unless rc is RETCODE_OK.
 void check(const ReturnCode_t& rc, const std::string& what);

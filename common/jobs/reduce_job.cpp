@@ -40,6 +40,10 @@ ReduceJobResult finish_reduce(nlohmann::json doc, const std::string& notes, nloh
 ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, ThreadPool* pool,
                                const JobControl* ctl) {
   sys.validate("reduce");
+  if (job.options.order && *job.options.order < 1) {
+    throw InvalidInput("reduce: ReduceJob::order must be >= 1, got " + std::to_string(*job.options.order) +
+                       " (a reduced model has at least one state)");
+  }
   BalancedTruncationOptions options = job.options;
   nlohmann::json doc;
   doc["job"] = "reduce";

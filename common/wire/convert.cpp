@@ -1,3 +1,4 @@
+#include "wire/text.h"
 #include "wire/convert.h"
 
 #include <algorithm>
@@ -161,8 +162,8 @@ StateSpace from_wire(const ase_wire::StateSpaceData& w, const std::string& ctx, 
                              "(it is kept sparse: sparse_from_wire)");
   }
   StateSpace s;
-  s.name = w.name();
-  s.time_unit = w.time_unit().empty() ? "s" : w.time_unit();
+  s.name = wire::text(w.name());
+  s.time_unit = wire::text(w.time_unit()).size() == 0 ? std::string("s") : wire::text(w.time_unit());
   if (w.sparse()) {
     const auto& sp = w.a_sparse();
     s.A = Eigen::MatrixXd(sparse_from_triplets(
@@ -290,7 +291,7 @@ SparseDescriptorModel sparse_from_wire(const ase_wire::StateSpaceData& w, const 
     throw InvalidInput(os.str());
   }
   SparseDescriptorModel m;
-  m.name = w.name();
+  m.name = wire::text(w.name());
   m.A = w.sparse() ? sparse_from_wire(w.a_sparse(), ctx + ": sparse A")
                    : Eigen::SparseMatrix<double>(from_wire(w.a(), ctx + ": A").sparseView());
   if (w.has_e()) m.E = sparse_from_wire(w.e_sparse(), ctx + ": sparse E");
@@ -343,14 +344,14 @@ ReduceJob from_wire(const ase_wire::ReduceParameters& p) {
   o.alpha = p.alpha();
   o.stability_boundary = p.stability_boundary();
   o.lyapunov = lyap_from_wire(p.lyapunov());
-  job.path = parse_reduce_path(p.path());
+  job.path = parse_reduce_path(wire::text(p.path()));
   if (p.marginal_tol() != 0) {
     if (!(p.marginal_tol() > 0 && p.marginal_tol() < 1)) {
       throw InvalidInput("reduce parameters: marginal_tol " + format_number(p.marginal_tol()) + " is not in (0, 1)");
     }
     o.marginal_tol = p.marginal_tol();
   }
-  adi_from_wire(p.adi_tol(), p.adi_max_iterations(), p.adi_shifts(), job.adi, "reduce parameters");
+  adi_from_wire(p.adi_tol(), p.adi_max_iterations(), wire::text(p.adi_shifts()), job.adi, "reduce parameters");
   return job;
 }
 
@@ -383,8 +384,8 @@ SweepJob from_wire(const ase_wire::SweepParameters& p) {
   for (auto k : p.output_kinds()) o.output_kinds.push_back(output_from_wire(k, "sweep parameters"));
   o.sensitivity = p.sensitivity();
   o.lyapunov = lyap_from_wire(p.lyapunov());
-  job.path = parse_reduce_path(p.path());
-  adi_from_wire(p.adi_tol(), p.adi_max_iterations(), p.adi_shifts(), job.adi, "sweep parameters");
+  job.path = parse_reduce_path(wire::text(p.path()));
+  adi_from_wire(p.adi_tol(), p.adi_max_iterations(), wire::text(p.adi_shifts()), job.adi, "sweep parameters");
   return job;
 }
 
@@ -513,8 +514,8 @@ ase_wire::AseModelData to_wire(const AseModel& m) {
 
 AseModel from_wire(const ase_wire::AseModelData& w, const std::string& ctx, int max_states) {
   AseModel m;
-  m.name = w.name();
-  m.form = parse_ase_form(w.form());
+  m.name = wire::text(w.name());
+  m.form = parse_ase_form(wire::text(w.form()));
   m.mass = from_wire(w.mass(), ctx + ": mass");
   m.damping = from_wire(w.damping(), ctx + ": damping");
   m.stiffness = from_wire(w.stiffness(), ctx + ": stiffness");
@@ -533,7 +534,7 @@ AseModel from_wire(const ase_wire::AseModelData& w, const std::string& ctx, int 
   m.reference_chord = w.reference_chord();
   for (const auto& d : w.controls()) {
     ControlSurface c;
-    c.name = d.name();
+    c.name = wire::text(d.name());
     c.r = Eigen::Map<const Eigen::RowVectorXd>(d.r().data(), static_cast<int>(d.r().size()));
     c.stiffness = d.stiffness();
     c.rate_feedback = d.rate_feedback();
@@ -569,7 +570,7 @@ ase_wire::AnalyzeParameters to_wire(const FlutterOptions& o) {
 
 FlutterOptions from_wire(const ase_wire::AnalyzeParameters& p) {
   FlutterOptions o;
-  o.variable = parse_sweep_variable(p.variable());
+  o.variable = parse_sweep_variable(wire::text(p.variable()));
   o.from = p.from();
   o.to = p.to();
   o.points = p.points();
@@ -588,7 +589,7 @@ ase_wire::SynthesizeParameters to_wire(const SynthesizeJob& j) {
   p.rv(j.Rv);
   p.ru(j.Ru);
   p.key_states(std::vector<int32_t>(j.key_states.begin(), j.key_states.end()));
-  p.methods(j.methods);
+  p.methods(std::vector<eprosima::fastrtps::fixed_string<MAX_WORD_LENGTH>>(j.methods.begin(), j.methods.end()));
   p.optimizer(j.optimizer.method == OptimizerMethod::kBfgs ? "bfgs" : "cg");
   p.max_iterations(j.optimizer.max_iterations);
   p.tolerance(j.optimizer.tolerance);
@@ -606,10 +607,10 @@ SynthesizeJob from_wire(const ase_wire::SynthesizeParameters& p) {
   j.Rv = p.rv();
   j.Ru = p.ru();
   j.key_states.assign(p.key_states().begin(), p.key_states().end());
-  j.methods = p.methods();
-  if (p.optimizer() == "bfgs") j.optimizer.method = OptimizerMethod::kBfgs;
-  else if (p.optimizer() == "cg") j.optimizer.method = OptimizerMethod::kConjugateGradient;
-  else throw InvalidInput("synthesize: unknown optimizer '" + p.optimizer() + "' (expected bfgs or cg)");
+  j.methods.assign(p.methods().begin(), p.methods().end());
+  if (wire::text(p.optimizer()) == "bfgs") j.optimizer.method = OptimizerMethod::kBfgs;
+  else if (wire::text(p.optimizer()) == "cg") j.optimizer.method = OptimizerMethod::kConjugateGradient;
+  else throw InvalidInput("synthesize: unknown optimizer '" + wire::text(p.optimizer()) + "' (expected bfgs or cg)");
   j.optimizer.max_iterations = p.max_iterations();
   j.optimizer.tolerance = p.tolerance();
   for (const auto& m : j.methods) {

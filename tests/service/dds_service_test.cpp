@@ -177,7 +177,7 @@ TEST(DdsService, LateJoiningClientFetchesAFinishedResultByJobId) {
 
 TEST(DdsService, BadInputEndsThatJobOnlyWithAMessageNamingTheProblem) {
   ServerOptions so = server_options(154, "srv154");
-  so.max_states = 40;
+  so.limits.max_states = 40;
   ReductionServer srv(so);
   Client c(client_options(154, "frank", "srv154"));  // named: the server itself must reject
   StateSpace nan = test::random_stable_system(5, 1, 1, 1);
@@ -194,9 +194,10 @@ TEST(DdsService, BadInputEndsThatJobOnlyWithAMessageNamingTheProblem) {
   };
   std::vector<Case> cases;
   cases.push_back({reduce_spec(nan, 2), ase_wire::JOB_FAILED, "A(2,3) is NaN"});
-  cases.push_back({reduce_spec(shape, 2), ase_wire::JOB_FAILED, "B has 4 rows, A has 5"});
+  // Shapes and sizes are checked before the request is queued: REJECTED.
+  cases.push_back({reduce_spec(shape, 2), ase_wire::JOB_REJECTED, "inline model: B is 4 x 1, expected 5 x 1"});
   cases.push_back({reduce_spec(unstable, 2), ase_wire::JOB_FAILED, "below the number of unstable states (5)"});
-  cases.push_back({reduce_spec(oversized, 2), ase_wire::JOB_FAILED, "above this server's limit of 40"});
+  cases.push_back({reduce_spec(oversized, 2), ase_wire::JOB_REJECTED, "above this server's limit of 40"});
   JobSpec unknown_model;
   unknown_model.kind = ase_wire::JOB_REDUCE;
   unknown_model.model_id = "no-such-model";
@@ -206,8 +207,8 @@ TEST(DdsService, BadInputEndsThatJobOnlyWithAMessageNamingTheProblem) {
   synth.kind = ase_wire::JOB_SYNTHESIZE;
   cases.push_back({synth, ase_wire::JOB_FAILED, "synthesize needs an ASE plant of the nasa form"});
   JobSpec no_rule = reduce_spec(test::random_stable_system(5, 1, 1, 1), 2);
-  no_rule.reduce.options.order = -3;
-  cases.push_back({no_rule, ase_wire::JOB_FAILED, "options.order must be >= 0"});
+  no_rule.reduce.options.order = 0;
+  cases.push_back({no_rule, ase_wire::JOB_FAILED, "ReduceJob::order must be >= 1, got 0"});
   for (const Case& k : cases) {
     const auto out = c.wait(c.submit(k.spec, 10s), 30s);
     ASSERT_TRUE(out.has_value()) << k.message;
@@ -272,7 +273,7 @@ TEST(DdsService, TwoServersShareTwentyJobsAndNoneRunsTwice) {
 
 TEST(DdsService, A2000StateDenseModelTravelsAndIsReduced) {
   ServerOptions so = server_options(157, "srv157");
-  so.max_states = 2000;
+  so.limits.max_states = 2000;
   ReductionServer srv(so);
   Client c(client_options(157, "ivan"));
   const StateSpace sys = test::random_stable_system(2000, 2, 2, 21);

@@ -1,0 +1,76 @@
+#pragma once
+// Type support that no sample can crash: the generated PubSubTypes
+// (fastddsgen 2.3) wrapped so that
+//  - deserialization refuses a sample whose leading identifier strings are
+//    longer than MAX_ID_LENGTH (idl/ase.idl), reading the lengths straight
+//    from the CDR payload: the generated code would cut them silently into
+//    fixed_string<MAX_ID_LENGTH>, so two distinct oversize ids could meet
+//    as one. A refused sample leaves the object empty, so Fast DDS keys it
+//    (DataReaderHistory computes a key from whatever deserialize left) under
+//    the empty id, never under another client's job, and drops it at take;
+//  - every exception (std::bad_alloc from a forged sequence length, fastcdr's
+//    NotEnoughMemoryException from a truncated payload) becomes "refused",
+//    never an exception on a Fast DDS thread (that would terminate the
+//    process).
+// Each type's identifiers come first in its IDL struct (see ase.idl).
+
+#include <fastdds/dds/topic/TopicDataType.hpp>
+
+#include <atomic>
+#include <cstdint>
+
+namespace ase::dds {
+
+/// True when the CDR payload's first `count` members are strings of at most
+/// `bound` characters each (plus the terminating NUL CDR carries), and the
+/// payload holds them. Handles both CDR byte orders.
+bool leading_strings_within(const eprosima::fastrtps::rtps::SerializedPayload_t& payload, int count,
+                            uint32_t bound);
+
+/// Samples refused by a GuardedType in this process (all topics).
+uint64_t refused_samples();
+void count_refused_sample();
+
+template <class PubSub, class T>
+class GuardedType : public PubSub {
+ public:
+  GuardedType(int leading_ids, uint32_t bound) : leading_ids_(leading_ids), bound_(bound) {}
+
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    try {
+      return PubSub::serialize(data, payload);
+    } catch (const std::exception&) {
+      return false;
+    }
+  }
+
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    bool ok = false;
+    if (payload != nullptr && leading_strings_within(*payload, leading_ids_, bound_)) {
+      try {
+        ok = PubSub::deserialize(payload, data);
+      } catch (const std::exception&) {
+        ok = false;
+      }
+    }
+    if (!ok) {
+      *static_cast<T*>(data) = T();
+      count_refused_sample();
+    }
+    return ok;
+  }
+
+  bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5) override {
+    try {
+      return PubSub::getKey(data, handle, force_md5);
+    } catch (const std::exception&) {
+      return false;
+    }
+  }
+
+ private:
+  int leading_ids_;
+  uint32_t bound_;
+};
+
+}  // namespace ase::dds
