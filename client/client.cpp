@@ -95,7 +95,7 @@ void Client::on_server(const ase_wire::ServerAnnouncement& a, bool alive) {
   s.running = static_cast<int>(a.running());
   s.jobs_done = a.jobs_done();
   s.accepting = a.accepting();
-  s.capabilities.assign(a.capabilities().begin(), a.capabilities().end());
+  s.capabilities = a.capabilities();
   servers_[s.id] = {s, Clock::now()};
   cv_.notify_all();
 }
@@ -306,10 +306,9 @@ void Client::forget_request(const std::string& job_id) {
   ase_wire::JobRequest key;
   key.job_id(job_id);
   key.client_id(options_.client_id);
-  const auto handle = request_writer_->lookup_instance(&key);
-  if (handle != eprosima::fastrtps::rtps::c_InstanceHandle_Unknown) {
-    request_writer_->unregister_instance(&key, handle);
-  }
+  // Unregistered by key: DataWriter::lookup_instance is a stub in Fast DDS
+  // 2.9 (always HANDLE_NIL). PRECONDITION_NOT_MET: already unregistered.
+  request_writer_->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
 }
 
 void Client::cancel(const std::string& job_id) {

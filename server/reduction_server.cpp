@@ -487,13 +487,14 @@ void ReductionServer::watchdog_loop() {
         ase_wire::JobResult key;
         key.job_id(job.job_id);
         key.client_id(job.client_id);
-        const auto rh = result_writer_->lookup_instance(&key);
-        if (rh != eprosima::fastrtps::rtps::c_InstanceHandle_Unknown) result_writer_->unregister_instance(&key, rh);
+        // DataWriter::lookup_instance is a stub in Fast DDS 2.9 (always
+        // HANDLE_NIL): unregister by key, the handle computed from it.
+        // PRECONDITION_NOT_MET: no such instance (a REJECTED job has no result).
+        result_writer_->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
         ase_wire::JobStatus skey;
         skey.job_id(job.job_id);
         skey.client_id(job.client_id);
-        const auto sh = status_writer_->lookup_instance(&skey);
-        if (sh != eprosima::fastrtps::rtps::c_InstanceHandle_Unknown) status_writer_->unregister_instance(&skey, sh);
+        status_writer_->unregister_instance(&skey, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
       }
       if (now >= next_announce) {
         announce();

@@ -116,3 +116,27 @@ if(ASE_BUILD_BENCHMARKS)
   target_link_libraries(service_benchmark PRIVATE ase_client)
   target_include_directories(service_benchmark PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
+
+# A hostile client: its own participant and raw wire types generated from an
+# unbounded copy of the IDL (not ase::Client), against a real asered process.
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+set(HOSTILE_OUT ${CMAKE_CURRENT_BINARY_DIR}/hostile)
+add_custom_command(
+  OUTPUT ${HOSTILE_OUT}/ase.cxx ${HOSTILE_OUT}/asePubSubTypes.cxx ${HOSTILE_OUT}/ase.h ${HOSTILE_OUT}/asePubSubTypes.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${HOSTILE_OUT}
+  COMMAND ${CMAKE_COMMAND} -DIN=${PROJECT_SOURCE_DIR}/idl/ase.idl -DOUT=${HOSTILE_OUT}/ase.idl
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/service/unbounded_idl.cmake
+  # No TypeObjects: a peer announcing a TypeObject that differs from the
+  # server's crashes Fast DDS 2.9 (idl/README.md, "Known limits").
+  COMMAND ${FASTDDSGEN} -replace -d ${HOSTILE_OUT} ${HOSTILE_OUT}/ase.idl
+  DEPENDS ${PROJECT_SOURCE_DIR}/idl/ase.idl ${CMAKE_CURRENT_SOURCE_DIR}/service/unbounded_idl.cmake
+  COMMENT "fastddsgen (unbounded copy of ase.idl, for the hostile client)"
+  VERBATIM)
+add_executable(hostile_client service/hostile_client.cpp ${HOSTILE_OUT}/ase.cxx ${HOSTILE_OUT}/asePubSubTypes.cxx)
+target_include_directories(hostile_client PRIVATE ${HOSTILE_OUT})
+# fastddsgen preprocesses through a shared temporary file: never two at once.
+add_dependencies(hostile_client ase_idl)
+target_link_libraries(hostile_client PRIVATE fastrtps fastcdr GTest::gtest Threads::Threads)
+add_test(NAME dds_hostile_client COMMAND hostile_client $<TARGET_FILE:asered> 160)
+set_tests_properties(dds_hostile_client PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")

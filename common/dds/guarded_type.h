@@ -13,6 +13,7 @@
 //    never an exception on a Fast DDS thread (that would terminate the
 //    process).
 // Each type's identifiers come first in its IDL struct (see ase.idl).
+// The wrapped types announce no TypeObject (see the constructor).
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
@@ -34,7 +35,16 @@ void count_refused_sample();
 template <class PubSub, class T>
 class GuardedType : public PubSub {
  public:
-  GuardedType(int leading_ids, uint32_t bound) : leading_ids_(leading_ids), bound_(bound) {}
+  GuardedType(int leading_ids, uint32_t bound) : leading_ids_(leading_ids), bound_(bound) {
+    // No TypeObject in discovery: Fast DDS 2.9 builds a dynamic type from
+    // every COMPLETE TypeObject a peer announces, and crashes
+    // (TypeObjectFactory::get_sequence_identifier, SIGSEGV) when the peer's
+    // IDL differs in a struct used as a sequence element (seen with a client
+    // built from an unbounded copy of ase.idl). Matching is by type name;
+    // content filters use the locally registered TypeObject.
+    this->auto_fill_type_object(false);
+    this->auto_fill_type_information(false);
+  }
 
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
     try {

@@ -341,7 +341,7 @@ ReduceJob from_wire(const ase_wire::ReduceParameters& p) {
                          std::to_string(static_cast<int>(p.order_rule())));
   }
   job.auto_alpha = p.auto_alpha();
-  o.alpha = p.alpha();
+  if (p.alpha() != 0) o.alpha = p.alpha();  // 0: the default (1, no time-scale change)
   o.stability_boundary = p.stability_boundary();
   o.lyapunov = lyap_from_wire(p.lyapunov());
   job.path = parse_reduce_path(wire::text(p.path()));
@@ -378,9 +378,10 @@ SweepJob from_wire(const ase_wire::SweepParameters& p) {
   SweepJob job;
   AlphaSweepOptions& o = job.options;
   o.alphas = p.alphas();
-  o.alpha_min = p.alpha_min();
-  o.alpha_max = p.alpha_max();
-  o.points = p.points();
+  // 0 means the default for each (AlphaSweepOptions: 1, 1e5, 11 points).
+  if (p.alpha_min() != 0) o.alpha_min = p.alpha_min();
+  if (p.alpha_max() != 0) o.alpha_max = p.alpha_max();
+  if (p.points() != 0) o.points = p.points();
   for (auto k : p.output_kinds()) o.output_kinds.push_back(output_from_wire(k, "sweep parameters"));
   o.sensitivity = p.sensitivity();
   o.lyapunov = lyap_from_wire(p.lyapunov());
@@ -589,7 +590,7 @@ ase_wire::SynthesizeParameters to_wire(const SynthesizeJob& j) {
   p.rv(j.Rv);
   p.ru(j.Ru);
   p.key_states(std::vector<int32_t>(j.key_states.begin(), j.key_states.end()));
-  p.methods(std::vector<eprosima::fastrtps::fixed_string<MAX_WORD_LENGTH>>(j.methods.begin(), j.methods.end()));
+  p.methods(j.methods);
   p.optimizer(j.optimizer.method == OptimizerMethod::kBfgs ? "bfgs" : "cg");
   p.max_iterations(j.optimizer.max_iterations);
   p.tolerance(j.optimizer.tolerance);
@@ -607,7 +608,7 @@ SynthesizeJob from_wire(const ase_wire::SynthesizeParameters& p) {
   j.Rv = p.rv();
   j.Ru = p.ru();
   j.key_states.assign(p.key_states().begin(), p.key_states().end());
-  j.methods.assign(p.methods().begin(), p.methods().end());
+  j.methods = p.methods();
   if (wire::text(p.optimizer()) == "bfgs") j.optimizer.method = OptimizerMethod::kBfgs;
   else if (wire::text(p.optimizer()) == "cg") j.optimizer.method = OptimizerMethod::kConjugateGradient;
   else throw InvalidInput("synthesize: unknown optimizer '" + wire::text(p.optimizer()) + "' (expected bfgs or cg)");

@@ -149,6 +149,9 @@ ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limi
       check_count("synthesize", "max_iterations", p.max_iterations(), limits.max_iterations);
       check_count("synthesize", "ru", static_cast<int64_t>(p.ru().size()), limits.max_synthesis_weights);
       check_count("synthesize", "methods", static_cast<int64_t>(p.methods().size()), MAX_METHODS);
+      for (const std::string& m : p.methods()) {
+        if (m.size() > MAX_WORD_LENGTH) refuse("synthesize", "a method name of " + std::to_string(m.size()) + " characters");
+      }
       check_count("synthesize", "key_states", static_cast<int64_t>(p.key_states().size()), limits.max_states);
       break;
     }
