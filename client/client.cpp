@@ -247,10 +247,16 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
   std::unique_lock<std::mutex> lock(mu_);
   uint64_t seen_seq = 0;
   for (;;) {
+    // forget_request writes (an unregister): never under mu_, since a
+    // same-process server's listener may run on this thread and a status
+    // for this client would then wait for mu_ (a deadlock, seen with four
+    // clients and a server in one process).
     auto r = results_.find(job_id);
     if (r != results_.end()) {
+      JobOutcome out = r->second;
+      lock.unlock();
       forget_request(job_id);
-      return r->second;
+      return out;
     }
     auto s = status_.find(job_id);
     if (s != status_.end()) {
@@ -261,6 +267,7 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
         o.server_id = wire::text(st.server_id());
         o.state = st.state();
         o.message = wire::text(st.message());
+        lock.unlock();
         forget_request(job_id);
         return o;
       }

@@ -16,6 +16,8 @@ packages=(
   # The isolation test (tests/service/isolation_test.sh): a network namespace
   # with a veth pair and packet captures on it and on lo.
   iproute2 tcpdump util-linux procps
+  # The result documents' JSON Schema test (tests/service/result_schema_test.py).
+  python3 python3-jsonschema
 )
 
 missing=()

@@ -140,3 +140,9 @@ target_link_libraries(hostile_client PRIVATE fastrtps fastcdr GTest::gtest Threa
 add_test(NAME dds_hostile_client COMMAND hostile_client $<TARGET_FILE:asered> 160)
 set_tests_properties(dds_hostile_client PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
+# The result documents of every job kind against idl/result-schema.json.
+add_test(NAME result_schema
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/result_schema_test.py $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
+set_tests_properties(result_schema PROPERTIES TIMEOUT 300
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
