@@ -302,18 +302,22 @@ ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest&
     ref.ase = std::make_shared<const AseModel>(
         wire::from_wire(r.inline_ase(), "job " + wire::text(r.job_id()) + ": inline ASE model", options_.limits.max_states));
     ref.sys = std::make_shared<const StateSpace>(assemble(*ref.ase));
+    ref.hash = wire::content_hash(*ref.ase);
     return ref;
   }
   if (r.has_inline_model() && wire::is_sparse(r.inline_model())) {
     ModelRef ref;
     ref.sparse = std::make_shared<const SparseDescriptorModel>(wire::sparse_from_wire(
         r.inline_model(), "job " + wire::text(r.job_id()) + ": inline model", options_.limits.max_sparse_states));
+    ref.hash = wire::content_hash(*ref.sparse);
     return ref;
   }
   if (r.has_inline_model()) {
-    return ModelRef{std::make_shared<const StateSpace>(wire::from_wire(
-                        r.inline_model(), "job " + wire::text(r.job_id()) + ": inline model", options_.limits.max_states)),
-                    nullptr, nullptr};
+    ModelRef ref;
+    ref.sys = std::make_shared<const StateSpace>(
+        wire::from_wire(r.inline_model(), "job " + wire::text(r.job_id()) + ": inline model", options_.limits.max_states));
+    ref.hash = wire::content_hash(*ref.sys);
+    return ref;
   }
   std::unique_lock<std::mutex> lock(state_mu_);
   // The model sample may still be in flight on its own topic: wait briefly,
@@ -324,7 +328,7 @@ ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest&
     auto it = models_.find(wire::text(r.model_id()));
     if (it != models_.end()) {
       it->second.last_used = ++lru_clock_;
-      return ModelRef{it->second.sys, it->second.ase, it->second.sparse};
+      return ModelRef{it->second.sys, it->second.ase, it->second.sparse, it->second.hash};
     }
     if ((models_in_conversion_ > 0 || !incoming_models_.empty()) && until < hard_limit) {
       until = std::min(hard_limit, Clock::now() + std::chrono::seconds(5));
@@ -433,6 +437,9 @@ void ReductionServer::run_job(Job& job) {
                              wire::text(r.model_id()).empty() ? std::string("the inline model") : wire::text(r.model_id())};
     JobResult result = ase::run_job(parameters, job_model, &ctl, JobLimits{options_.limits.max_states});
     result.document["server"] = id_;
+    // Which job and which model exactly: a result is traceable on its own.
+    result.document["job_id"] = jid;
+    result.document["model_hash"] = model.hash;
     ase_wire::JobResult res = wire::to_wire(result);
     handle.succeed(res);
   } catch (const Cancelled&) {

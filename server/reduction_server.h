@@ -97,6 +97,7 @@ class ReductionServer {
     std::shared_ptr<const StateSpace> sys;
     std::shared_ptr<const AseModel> ase;
     std::shared_ptr<const SparseDescriptorModel> sparse;
+    std::string hash;  ///< content hash (wire::content_hash), named in the result
   };
   struct CachedModel {
     std::string hash;

@@ -38,10 +38,13 @@ docs = {
 }
 failures = 0
 for name, doc in docs.items():
-    errors = sorted(validator.iter_errors(doc), key=str)
+    # The kind's own layout first (readable errors), then the whole schema.
+    kind = {"synthesize": "synthesize"}.get(doc.get("job"), doc.get("job"))
+    sub = jsonschema.Draft202012Validator(schema["$defs"].get(kind, {"not": {}}))
+    errors = list(sub.iter_errors(doc)) or list(validator.iter_errors(doc))
     if errors:
         failures += 1
-        print(f"FAIL {name}: {errors[0].message} at {list(errors[0].absolute_path)}")
+        print(f"FAIL {name}: {errors[0].message[:300]} at {list(errors[0].absolute_path)}")
     else:
         print(f"ok   {name}: {doc['job']} document with {len(doc)} fields")
 
