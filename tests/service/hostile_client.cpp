@@ -100,15 +100,27 @@ class Collect : public fdds::DataReaderListener {
  public:
   std::mutex mu;
   std::condition_variable cv;
-  std::map<std::string, T> latest;  // by (job_id, client_id)
+  std::map<std::string, T> latest;  // by (job_id, client_id), alive instances only
   std::vector<T> all;
+  std::map<fdds::InstanceHandle_t, std::string> keys;  // instance -> (job_id, client_id)
+  size_t unregistered = 0;
   void on_data_available(fdds::DataReader* reader) override {
     T sample;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
       std::lock_guard<std::mutex> lock(mu);
-      latest[key(str(sample.job_id()), str(sample.client_id()))] = sample;
+      if (!info.valid_data) {
+        // The writer unregistered (retention) or left: the instance is gone.
+        const auto k = keys.find(info.instance_handle);
+        if (k != keys.end() && info.instance_state != fdds::ALIVE_INSTANCE_STATE) {
+          latest.erase(k->second);
+          ++unregistered;
+        }
+        continue;
+      }
+      const std::string id = key(str(sample.job_id()), str(sample.client_id()));
+      keys[info.instance_handle] = id;
+      latest[id] = sample;
       all.push_back(sample);
       cv.notify_all();
     }
@@ -513,10 +525,13 @@ TEST(Hostile, RejectionsAreRetainedByCountAndMemoryStaysBounded) {
   std::map<std::string, int> by;
   for (const auto& [k, st] : late.status.latest) ++by[str(st.client_id()) + "/" + std::to_string(st.state())];
   for (const auto& [k, n] : by) std::cerr << "late reader: " << k << " x " << n << "\n";
+  std::cerr << "late reader: " << late.status.unregistered << " instances arrived and were unregistered\n";
   // Expired REJECTED statuses are unregistered: far fewer than the 1000
   // reach a new reader. Measured 200 with this case alone, 285-365 after the
-  // whole suite (some instances report "already unregistered" when they
-  // expire and keep their data: see the closing note of the wire issue).
+  // whole suite: some expired instances are refused by unregister_instance
+  // (PRECONDITION_NOT_MET, no such registered key) while their data stays in
+  // the writer's history; no unregister sample reaches the new reader. Cause
+  // not found yet (idl/README.md, "Known limits").
   EXPECT_LT(late.status.latest.size(), 500u);
   EXPECT_GE(late.status.latest.size(), 1u);
 }
