@@ -25,14 +25,19 @@ std::string default_client_id() {
   gethostname(host, sizeof host - 1);
   return std::string(user ? user : "analyst") + "@" + host;
 }
+
+// Identifiers longer than the IDL's bound would be cut by the generated types.
+void check_id_length(const char* what, const std::string& id) {
+  if (id.size() > MAX_ID_LENGTH) {
+    throw std::invalid_argument(std::string(what) + " of " + std::to_string(id.size()) + " characters: at most " +
+                                std::to_string(MAX_ID_LENGTH) + " (idl/ase.idl MAX_ID_LENGTH)");
+  }
+}
 }  // namespace
 
 Client::Client(Options options) : options_(std::move(options)) {
   if (options_.client_id.empty()) options_.client_id = default_client_id();
-  if (options_.client_id.size() > MAX_ID_LENGTH) {
-    throw std::invalid_argument("client id of " + std::to_string(options_.client_id.size()) +
-                                " characters: at most " + std::to_string(MAX_ID_LENGTH) + " (idl/ase.idl)");
-  }
+  check_id_length("client id", options_.client_id);
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile,
                                                     "ase-client " + options_.client_id);
   request_writer_ = participant_->writer(dds::kTopicRequest);
@@ -115,14 +120,6 @@ std::vector<ServerInfo> Client::servers(std::chrono::milliseconds wait) {
 }
 
 namespace {
-
-// Identifiers longer than the IDL's bound would be cut by the generated types.
-void check_id_length(const char* what, const std::string& id) {
-  if (id.size() > MAX_ID_LENGTH) {
-    throw std::invalid_argument(std::string(what) + " of " + std::to_string(id.size()) + " characters: at most " +
-                                std::to_string(MAX_ID_LENGTH) + " (idl/ase.idl MAX_ID_LENGTH)");
-  }
-}
 
 // Writes a model sample and waits until every matched server acknowledged it
 // (reliable), so a job submitted next finds the model in the server's cache.

@@ -364,7 +364,6 @@ void ReductionServer::run_job(Job& job) {
       std::lock_guard<std::mutex> lock(state_mu_);
       cancel_flags_.erase(jid);
       deadlines_.erase(jid);
-      time_limit_text_.erase(jid);
       cancel_reason_.erase(jid);
       ++jobs_done_;
     }
@@ -398,11 +397,11 @@ void ReductionServer::run_job(Job& job) {
     // Clamped to 100 years before the cast (a larger double overflows the
     // clock's 64-bit nanoseconds and would land in the past).
     const double seconds = std::min(limit, 100.0 * 365 * 24 * 3600);
-    deadlines_[jid] = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
     std::ostringstream why;
     why << "time limit of " << limit << " s exceeded ("
         << (lowered ? "the request's time_limit_s" : "the server's --time-limit") << ")";
-    time_limit_text_[jid] = why.str();
+    deadlines_[jid] = {Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds)),
+                       why.str()};
   }
   ++running_;
   started = true;
@@ -459,8 +458,8 @@ void ReductionServer::watchdog_loop() {
     if (watchdog_stop_) break;
     const auto now = Clock::now();
     for (const auto& [job, deadline] : deadlines_) {
-      if (now > deadline && cancel_flags_.count(job) && !cancel_flags_[job]->load()) {
-        cancel_reason_[job] = {CancelReason::Kind::kTimeLimit, time_limit_text_[job]};
+      if (now > deadline.at && cancel_flags_.count(job) && !cancel_flags_[job]->load()) {
+        cancel_reason_[job] = {CancelReason::Kind::kTimeLimit, deadline.why};
         cancel_flags_[job]->store(true);
       }
     }

@@ -164,8 +164,11 @@ class ReductionServer {
   mutable std::mutex state_mu_;
   std::condition_variable watchdog_cv_;
   std::map<std::string, std::shared_ptr<std::atomic<bool>>> cancel_flags_;  // queued + running
-  std::map<std::string, std::chrono::steady_clock::time_point> deadlines_;  // running
-  std::map<std::string, std::string> time_limit_text_;  // running: "time limit of 5 s exceeded (...)"
+  struct Deadline {
+    std::chrono::steady_clock::time_point at;
+    std::string why;  ///< "time limit of 5 s exceeded (the server's --time-limit)"
+  };
+  std::map<std::string, Deadline> deadlines_;  // running
   /// Why a job's cancel flag was set: a client's cancel ends it CANCELLED,
   /// the time limit FAILED, a shutdown CANCELLED.
   struct CancelReason {

@@ -133,7 +133,7 @@ add_custom_command(
   COMMENT "fastddsgen (unbounded copy of ase.idl, for the hostile client)"
   VERBATIM)
 add_executable(hostile_client service/hostile_client.cpp ${HOSTILE_OUT}/ase.cxx ${HOSTILE_OUT}/asePubSubTypes.cxx)
-target_include_directories(hostile_client PRIVATE ${HOSTILE_OUT})
+target_include_directories(hostile_client PRIVATE ${HOSTILE_OUT} ${CMAKE_CURRENT_SOURCE_DIR})
 # fastddsgen preprocesses through a shared temporary file: never two at once.
 add_dependencies(hostile_client ase_idl)
 target_link_libraries(hostile_client PRIVATE fastrtps fastcdr GTest::gtest Threads::Threads)

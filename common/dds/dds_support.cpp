@@ -39,7 +39,7 @@ bool leading_strings_within(const eprosima::fastrtps::rtps::SerializedPayload_t&
   uint32_t at = 4;
   for (int i = 0; i < count; ++i) {
     at = 4 + ((at - 4 + 3) / 4) * 4;
-    if (n < 4 || at > n - 4) return false;
+    if (at > n - 4) return false;
     const uint32_t len = little ? (uint32_t(d[at]) | uint32_t(d[at + 1]) << 8 | uint32_t(d[at + 2]) << 16 |
                                    uint32_t(d[at + 3]) << 24)
                                 : (uint32_t(d[at]) << 24 | uint32_t(d[at + 1]) << 16 | uint32_t(d[at + 2]) << 8 |

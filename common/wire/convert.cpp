@@ -163,7 +163,8 @@ StateSpace from_wire(const ase_wire::StateSpaceData& w, const std::string& ctx, 
   }
   StateSpace s;
   s.name = wire::text(w.name());
-  s.time_unit = wire::text(w.time_unit()).size() == 0 ? std::string("s") : wire::text(w.time_unit());
+  s.time_unit = wire::text(w.time_unit());
+  if (s.time_unit.empty()) s.time_unit = "s";
   if (w.sparse()) {
     const auto& sp = w.a_sparse();
     s.A = Eigen::MatrixXd(sparse_from_triplets(

@@ -19,6 +19,8 @@
 #include <fstream>
 #include <string>
 #include <thread>
+
+#include "support/proc.h"
 #include <vector>
 
 #include "client.h"
@@ -51,13 +53,7 @@ void stop_server(pid_t pid) {
   waitpid(pid, &status, 0);
 }
 
-long rss_kib(pid_t pid) {
-  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  return -1;
-}
+using ase::test::rss_kib;
 
 ase::JobSpec small_job() {
   ase::JobSpec s;

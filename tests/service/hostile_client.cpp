@@ -38,6 +38,7 @@
 
 #include "ase.h"  // the unbounded copy
 #include "asePubSubTypes.h"
+#include "support/proc.h"
 
 namespace {
 
@@ -52,13 +53,7 @@ const char* kServerId = "hostile-srv";
 
 // --- the server process ---------------------------------------------------------
 
-long rss_kib(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  return -1;
-}
+using ase::test::rss_kib;
 
 bool server_alive() { return g_server > 0 && kill(g_server, 0) == 0 && waitpid(g_server, nullptr, WNOHANG) == 0; }
 
