@@ -63,6 +63,11 @@ ase_warnings(fair_queue_test)
 gtest_discover_tests(fair_queue_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
 # The loopback transport's two sources (XML and code) are equal, field by field.
+add_executable(guarded_type_test service/guarded_type_test.cpp)
+target_link_libraries(guarded_type_test PRIVATE ase_dds ase_wire GTest::gtest_main)
+ase_warnings(guarded_type_test)
+gtest_discover_tests(guarded_type_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
 add_executable(dds_profile_test service/dds_profile_test.cpp)
 target_link_libraries(dds_profile_test PRIVATE ase_dds GTest::gtest_main)
 target_compile_definitions(dds_profile_test PRIVATE ASE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -17,8 +17,11 @@
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <cstring>
+#include <mutex>
 
 namespace ase::dds {
 
@@ -70,7 +73,19 @@ class GuardedType : public PubSub {
     return ok;
   }
 
+  // The generated getKey serializes the key into one buffer per type and
+  // hashes it (MD5 when the key may exceed 16 bytes), but fastcdr skips the
+  // alignment padding between key members without writing it: the padding
+  // keeps the bytes of whatever key was hashed before, so one key can hash
+  // to two instance handles. Measured here: 9-12 of 990 expired statuses
+  // were refused by unregister_instance (PRECONDITION_NOT_MET) and stayed in
+  // the writer's history for every late reader. The buffer is zeroed before
+  // each use, under a lock (Fast DDS calls getKey from the writing thread
+  // and from the reception threads, on one type object per participant).
   bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5) override {
+    std::lock_guard<std::mutex> lock(key_mu_);
+    const size_t key_bytes = std::max<size_t>(T::getKeyMaxCdrSerializedSize(), 16);
+    std::memset(this->m_keyBuffer, 0, key_bytes);
     try {
       return PubSub::getKey(data, handle, force_md5);
     } catch (const std::exception&) {
@@ -79,6 +94,7 @@ class GuardedType : public PubSub {
   }
 
  private:
+  std::mutex key_mu_;
   int leading_ids_;
   uint32_t bound_;
 };

@@ -521,13 +521,11 @@ TEST(Hostile, RejectionsAreRetainedByCountAndMemoryStaysBounded) {
   for (const auto& [k, st] : late.status.latest) ++by[str(st.client_id()) + "/" + std::to_string(st.state())];
   for (const auto& [k, n] : by) std::cerr << "late reader: " << k << " x " << n << "\n";
   std::cerr << "late reader: " << late.status.unregistered << " instances arrived and were unregistered\n";
-  // Expired REJECTED statuses are unregistered: far fewer than the 1000
-  // reach a new reader. Measured 200 with this case alone, 285-365 after the
-  // whole suite: some expired instances are refused by unregister_instance
-  // (PRECONDITION_NOT_MET, no such registered key) while their data stays in
-  // the writer's history; no unregister sample reaches the new reader. Cause
-  // not found yet (idl/README.md, "Known limits").
-  EXPECT_LT(late.status.latest.size(), 500u);
+  // Expired statuses (REJECTED included) are unregistered: a new reader sees
+  // the retained 200 and no more. Before the key buffer was zeroed
+  // (guarded_type.h, getKey) it saw 208-365: keys with alignment padding
+  // hashed differently at write and at unregister.
+  EXPECT_LE(late.status.latest.size(), 200u);
   EXPECT_GE(late.status.latest.size(), 1u);
 }
 
