@@ -133,9 +133,16 @@ target_include_directories(ase_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client)
 target_link_libraries(ase_client PUBLIC ase_wire ase_dds)
 ase_warnings(ase_client)
 
+# Figures of result documents (gnuplot at run time; see client/plot/plot.h).
+add_library(ase_plot client/plot/plot.cpp)
+target_include_directories(ase_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(ase_plot PUBLIC nlohmann_json::nlohmann_json)
+target_compile_features(ase_plot PUBLIC cxx_std_17)
+ase_warnings(ase_plot)
+
 add_executable(ase-client client/main.cpp client/cli/job_commands.cpp client/cli/service_commands.cpp
                client/cli/local_commands.cpp client/cli/session.cpp client/cli/print.cpp)
-target_link_libraries(ase-client PRIVATE ase_client ase_server ase_cli)
+target_link_libraries(ase-client PRIVATE ase_client ase_server ase_cli ase_plot)
 ase_warnings(ase-client)
 
 if(ASE_BUILD_TESTS)

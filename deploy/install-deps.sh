@@ -18,6 +18,9 @@ packages=(
   iproute2 tcpdump util-linux procps
   # The result documents' JSON Schema test (tests/service/result_schema_test.py).
   python3 python3-jsonschema
+  # Figures (ase-client plot, client/plot/plot.h): gnuplot's cairo PNG/PDF and
+  # SVG terminals, and the font the figures name.
+  gnuplot-nox fonts-dejavu-core
 )
 
 missing=()

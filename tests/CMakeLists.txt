@@ -146,6 +146,13 @@ add_test(NAME dds_hostile_client COMMAND hostile_client $<TARGET_FILE:asered> 16
 set_tests_properties(dds_hostile_client PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# Figures of every job kind (ase-client plot, gnuplot): PNG, SVG, PDF files
+# and the failure paths.
+add_test(NAME plot_figures
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_test.py $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
+set_tests_properties(plot_figures PROPERTIES TIMEOUT 300
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 # The result documents of every job kind against idl/result-schema.json.
 add_test(NAME result_schema
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/result_schema_test.py $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})

@@ -62,6 +62,7 @@ struct JobArgs {
   std::string command;
   std::string target;
   std::string out_path;
+  std::string plot_path;  // --plot FIGURE
   JobSpec spec;
   // Flags whose text is turned into the job's fields after parsing.
   std::vector<std::string> output_kinds, methods;
@@ -142,7 +143,7 @@ int run_job(JobArgs& a, GlobalOptions& global) {
     std::cerr << "ase-client: job " << job << " did not finish\n";
     return kExitFailed;
   }
-  return report(*outcome, global.json, a.command, a.out_path);
+  return report(*outcome, global.json, a.command, a.out_path, a.plot_path);
 }
 
 CLI::App* add_job(CLI::App& app, GlobalOptions& global, Action& action, const std::string& name,
@@ -155,6 +156,8 @@ CLI::App* add_job(CLI::App& app, GlobalOptions& global, Action& action, const st
                 "a model file (.json, .mat) or a published model_id")
       ->required();
   add_time_limit(c, *a);
+  c->add_option("--plot", a->plot_path, "draw the result's figure when the job succeeds (.svg, .png or .pdf)")
+      ->check(CLI::Validator(check_figure_path, "FIGURE"));
   c->callback([a, &global, &action] { action = [a, &global] { return run_job(*a, global); }; });
   return c;
 }

@@ -1,5 +1,6 @@
 // Local commands (no server): generate an example model, fit an RFA.
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -8,6 +9,7 @@
 
 #include "cli/commands.h"
 #include "cli/print.h"
+#include "plot/plot.h"
 #include "cli_support.h"
 #include "aeroelastic/rfa.h"
 #include "reduction/time_scaling.h"
@@ -211,6 +213,34 @@ int run_rfa(RfaArgs& a, bool json) {
   return 0;
 }
 
+struct PlotArgs {
+  std::string result, out, panel, script;
+  int width = 0, height = 0;
+  bool list = false;
+};
+
+int run_plot(const PlotArgs& a) {
+  const nlohmann::json doc = plot::read_result_document(a.result);
+  if (a.list) {
+    for (const std::string& p : plot::panel_names(doc)) std::cout << p << "\n";
+    return 0;
+  }
+  if (a.out.empty()) throw InvalidInput("plot: -o FIGURE is required (.svg, .png or .pdf), or --list-panels");
+  plot::PlotOptions o;
+  o.panel = a.panel;
+  o.width = a.width;
+  o.height = a.height;
+  const std::string script = plot::gnuplot_script(doc, a.out, o);
+  if (!a.script.empty()) {
+    std::ofstream f(a.script);
+    if (!(f << script)) throw InvalidInput("plot: cannot write the script to '" + a.script + "'");
+    std::cout << "wrote " << a.script << " (gnuplot " << a.script << " redraws " << a.out << ")\n";
+  }
+  plot::render(script, a.out);
+  std::cout << "wrote " << a.out << "\n";
+  return 0;
+}
+
 }  // namespace
 
 void add_local_commands(CLI::App& app, const GlobalOptions& global, Action& action) {
@@ -244,6 +274,24 @@ void add_local_commands(CLI::App& app, const GlobalOptions& global, Action& acti
   rfa->add_flag("--free-steady", [r](int64_t) { r->o.match_steady = false; }, "do not match Q(0) exactly");
   rfa->add_option("-o,--out", r->out, "write the fitted RFA (JSON)");
   rfa->callback([r, &global, &action] { action = [r, &global] { return run_rfa(*r, global.json); }; });
+
+  auto pa = std::make_shared<PlotArgs>();
+  CLI::App* plot = app.add_subcommand("plot", "draw a saved result's figure (gnuplot), local");
+  plot->add_option("RESULT", pa->result, "a result document (--json output) or a reduce -o .json model")
+      ->required()
+      ->check(CLI::ExistingFile);
+  plot->add_option("-o,--out", pa->out, "the figure: .svg, .png or .pdf")
+      ->check(CLI::Validator(check_figure_path, "FIGURE"));
+  plot->add_option("--panel", pa->panel, "draw this panel alone (--list-panels names them)");
+  plot->add_flag("--list-panels", pa->list, "print the result's panel names");
+  plot->add_option("--script", pa->script, "also write the gnuplot script (data inline) to this file");
+  plot->add_option("--width", pa->width, "figure width, pixels (PDF: 100 per inch; default by the layout)")
+      ->check(CLI::PositiveNumber);
+  plot->add_option("--height", pa->height, "figure height, pixels")->check(CLI::PositiveNumber);
+  plot->footer(
+      "panels: reduce hsv, magnitude, phase; sweep conditioning, errors; analyze damping, frequency,\n"
+      "root-locus; synthesize nyquist, cost, gain-margins, phase-margins, control, surface, rate, sensor");
+  plot->callback([pa, &action] { action = [pa] { return run_plot(*pa); }; });
 }
 
 }  // namespace ase::cli

@@ -9,6 +9,7 @@
 
 #include "cli_support.h"
 #include "jobs/jobs.h"
+#include "plot/plot.h"
 #include "wire/convert.h"
 
 namespace ase::cli {
@@ -203,7 +204,17 @@ void print_synthesize_text(const nlohmann::json& r) {
   }
 }
 
-int report(const JobOutcome& o, bool json, const std::string& command, const std::string& out_path) {
+std::string check_figure_path(const std::string& path) {
+  try {
+    plot::format_of(path);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+int report(const JobOutcome& o, bool json, const std::string& command, const std::string& out_path,
+           const std::string& plot_path) {
   if (isatty(2)) std::fprintf(stderr, "\r%80s\r", "");
   if (!o.succeeded()) {
     std::cerr << "ase-client: job " << o.job_id << " " << ase::wire::to_string(o.state) << " on "
@@ -224,6 +235,17 @@ int report(const JobOutcome& o, bool json, const std::string& command, const std
   } else {
     print_reduce_text(result);
     if (!out_path.empty()) std::cout << "wrote " << out_path << "\n";
+  }
+  if (!plot_path.empty()) {
+    try {
+      const std::vector<std::string> panels = plot::plot_result(result, plot_path);
+      std::string names;
+      for (const auto& p : panels) names += (names.empty() ? "" : ", ") + p;
+      (json ? std::cerr : std::cout) << "wrote " << plot_path << " (" << names << ")\n";
+    } catch (const std::exception& e) {
+      std::cerr << "ase-client: job " << o.job_id << " succeeded, but its figure was not drawn: " << e.what() << "\n";
+      return 1;
+    }
   }
   return 0;
 }

@@ -20,8 +20,13 @@ void print_synthesize_text(const nlohmann::json& r);
 void progress_bar(double fraction, const std::string& stage);
 
 /// Prints a finished job (its document with --json, else text; a reduce
-/// result is also written to out_path when given). Returns the exit code:
-/// 0 when it succeeded, 1 otherwise (the reason on stderr).
-int report(const JobOutcome& outcome, bool json, const std::string& command, const std::string& out_path);
+/// result is also written to out_path, and its figure to plot_path, when
+/// given). Returns the exit code: 0 when it succeeded, 1 otherwise (the
+/// reason on stderr; also when the figure could not be drawn).
+int report(const JobOutcome& outcome, bool json, const std::string& command, const std::string& out_path,
+           const std::string& plot_path = "");
+
+/// A CLI11 check that a figure path has a known extension (.svg, .png, .pdf).
+std::string check_figure_path(const std::string& path);
 
 }  // namespace ase::cli

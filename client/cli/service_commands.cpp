@@ -50,7 +50,7 @@ int run_publish(GlobalOptions& global, const std::string& target, const std::str
 }
 
 int run_status(GlobalOptions& global, const std::string& command, const std::string& job,
-               const std::string& out_path) {
+               const std::string& out_path, const std::string& plot_path) {
   Session session = open_session(global);
   Client& client = *session.client;
   if (command == "cancel") client.cancel(job);
@@ -60,7 +60,7 @@ int run_status(GlobalOptions& global, const std::string& command, const std::str
       std::cerr << "ase-client: no result for job " << job << " within " << global.timeout_s << " s\n";
       return kExitFailed;
     }
-    return report(*o, global.json, "result", out_path);
+    return report(*o, global.json, "result", out_path, plot_path);
   }
   const auto st = client.status(job, session.timeout);
   if (!st) {
@@ -90,7 +90,7 @@ void add_service_commands(CLI::App& app, GlobalOptions& global, Action& action) 
   });
 
   struct JobArgs {
-    std::string job, out;
+    std::string job, out, plot;
   };
   for (const char* name : {"status", "cancel", "result"}) {
     auto j = std::make_shared<JobArgs>();
@@ -99,9 +99,13 @@ void add_service_commands(CLI::App& app, GlobalOptions& global, Action& action) 
                                               : command == "cancel" ? "cancel a job"
                                                                     : "fetch a finished job's result");
     c->add_option("JOB", j->job, "the job id")->required();
-    if (command == "result") c->add_option("-o,--out", j->out, "write a reduced model (.json or .mat)");
+    if (command == "result") {
+      c->add_option("-o,--out", j->out, "write a reduced model (.json or .mat)");
+      c->add_option("--plot", j->plot, "draw the result's figure (.svg, .png or .pdf)")
+          ->check(CLI::Validator(check_figure_path, "FIGURE"));
+    }
     c->callback([j, command, &global, &action] {
-      action = [j, command, &global] { return run_status(global, command, j->job, j->out); };
+      action = [j, command, &global] { return run_status(global, command, j->job, j->out, j->plot); };
     });
   }
 }

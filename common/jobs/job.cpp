@@ -1,5 +1,7 @@
 #include "jobs/job.h"
 
+#include <optional>
+
 #include "core/errors.h"
 
 namespace ase {
@@ -49,11 +51,13 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
       if (model.sparse) {
         out.document = run_sweep_job(*model.sparse, p.sweep, ctl, limits.max_dense_states);
       } else {
-        AlphaSweepResult s =
-            model.ase ? alpha_sweep(assemble_for_outputs(*model.ase, p.sweep.options.output_kinds),
-                                    p.sweep.options, nullptr, ctl)
-                      : alpha_sweep(require_state_space(model), p.sweep.options, nullptr, ctl);
+        std::optional<StateSpace> assembled;
+        if (model.ase) assembled = assemble_for_outputs(*model.ase, p.sweep.options.output_kinds);
+        const StateSpace& sys = assembled ? *assembled : require_state_space(model);
+        AlphaSweepResult s = alpha_sweep(sys, p.sweep.options, nullptr, ctl);
         out.document = to_json(s);
+        out.document["model"] = {{"name", sys.name}, {"n", sys.n()}, {"m", sys.m()}, {"p", sys.p()},
+                                 {"output_kind", to_string(sys.output_kind)}, {"state_kinds", sys.has_state_kinds()}};
         out.sweep = std::move(s);
       }
       break;

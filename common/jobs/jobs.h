@@ -56,6 +56,9 @@ struct ReduceJob {
   bool auto_alpha = false;
   AlphaSweepOptions auto_sweep;  ///< the sweep used when auto_alpha
   int frequency_points = 400;    ///< grid for the ||G - G_r||_inf estimate
+  /// Frequencies of the document's "frequency_response" samples (dense
+  /// path; the low-rank path stores its ||G - G_r|| grid instead).
+  int plot_frequency_points = 120;
 };
 
 /// An alpha-sweep job: the sweep, and for sparse models the path and the

@@ -22,6 +22,42 @@ namespace {
 
 // The tail both reduce paths share: notes and model summary into the
 // document, the reduced model (none at order 0) and the HSVs alongside.
+// What a Bode plot of the reduction needs, on `omega`: sigma_max of G, G_r
+// and G - G_r, and the phase (deg, unwrapped along omega) of the (1,1)
+// entries of G and G_r. sigma_max by Eigen::JacobiSVD.
+nlohmann::json frequency_samples(const Eigen::VectorXd& omega, const std::vector<Eigen::MatrixXcd>& G,
+                                 const std::vector<Eigen::MatrixXcd>& Gr) {
+  nlohmann::json w = nlohmann::json::array(), full = w, reduced = w, error = w, ph = w, ph_r = w;
+  double unwrap = 0, unwrap_r = 0, last = 0, last_r = 0;
+  const auto sigma_max = [](const Eigen::MatrixXcd& M) {
+    return M.size() ? Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues()(0) : 0.0;
+  };
+  const auto phase = [](const std::complex<double>& z, double& prev, double& offset, bool first) {
+    double a = std::arg(z) * 180.0 / M_PI;
+    if (!first) {
+      while (a + offset - prev > 180) offset -= 360;
+      while (a + offset - prev < -180) offset += 360;
+    }
+    prev = a + offset;
+    return prev;
+  };
+  for (size_t k = 0; k < G.size(); ++k) {
+    w.push_back(omega(static_cast<Eigen::Index>(k)));
+    full.push_back(sigma_max(G[k]));
+    reduced.push_back(sigma_max(Gr[k]));
+    error.push_back(sigma_max(G[k] - Gr[k]));
+    ph.push_back(G[k].size() ? phase(G[k](0, 0), last, unwrap, k == 0) : 0.0);
+    ph_r.push_back(Gr[k].size() ? phase(Gr[k](0, 0), last_r, unwrap_r, k == 0) : 0.0);
+  }
+  return {{"omega", w},
+          {"sigma_max_full", full},
+          {"sigma_max_reduced", reduced},
+          {"sigma_max_error", error},
+          {"phase_11_full_deg", ph},
+          {"phase_11_reduced_deg", ph_r},
+          {"units", "omega in rad per model time unit; sigma_max of G(j omega), G_r and G - G_r"}};
+}
+
 ReduceJobResult finish_reduce(nlohmann::json doc, const std::string& notes, nlohmann::json model_summary,
                               int order, const StateSpace& reduced, const Eigen::VectorXd& hsv,
                               const JobControl* ctl) {
@@ -103,6 +139,16 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
   }
   if (r.order > 0) {
     doc["reduced"] = state_space_to_json(r.reduced);
+    // Samples for a Bode plot of G, G_r and G - G_r (ase-client plot), on
+    // the grid of the stable part (poles two decades inside it).
+    try {
+      const Eigen::VectorXd w =
+          default_frequency_grid(r.stable_states > 0 ? r.stable_part : sys, job.plot_frequency_points);
+      doc["frequency_response"] =
+          frequency_samples(w, frequency_response(sys, w).G, frequency_response(r.reduced, w).G);
+    } catch (const NumericalError& e) {
+      doc["frequency_response_note"] = std::string("no frequency samples: ") + e.what();
+    }
   } else {
     doc["reduced"] = nullptr;
   }
@@ -202,6 +248,7 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
       w_peak = w(k);
     }
   }
+  if (r.order > 0) doc["frequency_response"] = frequency_samples(w, G, Gr.G);
   doc["hinf_error_estimate"] = err;
   doc["hinf_error_method"] = "difference of the two responses, " + std::to_string(points) +
                              " log-spaced frequencies around the reduced model's poles";

@@ -60,8 +60,11 @@ nlohmann::json margins_json(const std::vector<Margin>& ms) {
 }
 
 // Command pulse of 1 degree for 0.01 s at the actuator command, RK4 with
-// h = 1e-4 s over 1 s; returns peaks and a 10 ms time history.
-nlohmann::json pulse_response(const SynthesisPlant& p, const Controller& k, const Eigen::RowVectorXd& delta_row) {
+// h = 1e-4 s over 1 s; returns peaks and a 2 ms time history of the
+// surface (delta, its rate), the control u (controller output + pulse) and
+// the sensor.
+nlohmann::json pulse_response(const SynthesisPlant& p, const Controller& k, const Eigen::RowVectorXd& delta_row,
+                              const Eigen::RowVectorXd& delta_rate_row) {
   const int n = p.n(), m = k.order();
   const Eigen::MatrixXd Fa = closed_loop(p, k);
   Eigen::VectorXd b = Eigen::VectorXd::Zero(n + m);
@@ -71,7 +74,7 @@ nlohmann::json pulse_response(const SynthesisPlant& p, const Controller& k, cons
     return (Fa * x + b * ((t < width) ? amp : 0.0)).eval();
   };
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n + m);
-  nlohmann::json t_s = nlohmann::json::array(), delta = nlohmann::json::array(), y = nlohmann::json::array();
+  nlohmann::json t_s = nlohmann::json::array(), delta = t_s, rate = t_s, y = t_s, u = t_s;
   double peak_delta = 0, peak_y = 0;
   const int steps = static_cast<int>(T / h + 0.5);
   for (int i = 0; i <= steps; ++i) {
@@ -80,17 +83,24 @@ nlohmann::json pulse_response(const SynthesisPlant& p, const Controller& k, cons
     const double yy = (p.H.row(0) * x.head(n))(0, 0);
     peak_delta = std::max(peak_delta, std::abs(d));
     peak_y = std::max(peak_y, std::abs(yy));
-    if (i % 100 == 0) {
+    if (i % 20 == 0) {
       t_s.push_back(t);
       delta.push_back(d * 180.0 / kPi);
+      rate.push_back(delta_rate_row.size() ? (delta_rate_row * x.head(n))(0, 0) * 180.0 / kPi : 0.0);
       y.push_back(yy);
+      // The controller's output u = C x_c + D y, plus the command pulse.
+      double uu = (t < width) ? amp : 0.0;
+      if (m > 0) uu += (k.C.row(0) * x.tail(m))(0, 0);
+      if (k.D.size()) uu += k.D(0, 0) * yy;
+      u.push_back(uu * 180.0 / kPi);
     }
     if (i == steps) break;
     const Eigen::VectorXd k1 = f(t, x), k2 = f(t + h / 2, x + h / 2 * k1), k3 = f(t + h / 2, x + h / 2 * k2),
                           k4 = f(t + h, x + h * k3);
     x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
   }
-  return {{"t", t_s}, {"delta_deg", delta}, {"sensor", y}, {"peak_delta_deg", peak_delta * 180.0 / kPi},
+  return {{"t", t_s}, {"delta_deg", delta}, {"delta_rate_deg_s", rate}, {"u_deg", u}, {"sensor", y},
+          {"peak_delta_deg", peak_delta * 180.0 / kPi},
           {"peak_sensor", peak_y}, {"final_sensor", std::abs(y.back().get<double>())}};
 }
 
@@ -179,8 +189,8 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
     d["gain_margins_db"] = margins_json(la.gain_margins_db);
     d["phase_margins_deg"] = margins_json(la.phase_margins_deg);
     nlohmann::json nyq = nlohmann::json::array();
-    for (int i = 0; i < la.omega.size(); i += 10) nyq.push_back({la.omega(i), la.loop(i).real(), la.loop(i).imag()});
-    d["nyquist"] = nyq;  // [omega, Re L, Im L], every 10th grid point
+    for (int i = 0; i < la.omega.size(); i += 4) nyq.push_back({la.omega(i), la.loop(i).real(), la.loop(i).imag()});
+    d["nyquist"] = nyq;  // [omega, Re L, Im L], every 4th grid point (100 per decade)
     if (sa < 0.0) {
       const RmsValues r = closed_loop_rms(plant, w, k, delta_row, delta_rate_row);
       d["rms"] = {{"u", r.u * 180.0 / kPi},
@@ -190,7 +200,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
       d["rms_units"] = "u, delta in deg, delta_rate in deg/s, sensor in m/s^2";
       const std::optional<double> qf = closed_loop_flutter_q(model, basis, k, qd, 3.0 * qd);
       d["closed_loop_flutter_q"] = qf ? nlohmann::json(*qf) : nlohmann::json(nullptr);
-      d["pulse_response"] = pulse_response(plant, k, delta_row);
+      d["pulse_response"] = pulse_response(plant, k, delta_row, delta_rate_row);
     } else {
       d["rms"] = nullptr;
       d["closed_loop_flutter_q"] = nullptr;
@@ -345,6 +355,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
     keys_desc.push_back({{"column", k}, {"eigenvalue", {basis.eigenvalue[k].real(), basis.eigenvalue[k].imag()}}});
   }
   return {{"job", "synthesize"},
+          {"model", {{"name", model.name}, {"modes", model.n_modes()}}},
           {"plant_order", Ns},
           {"velocity", V},
           {"open_loop_flutter_q", q_flutter ? nlohmann::json(*q_flutter) : nlohmann::json(nullptr)},
