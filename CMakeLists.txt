@@ -115,6 +115,7 @@ ase_warnings(ase_dds)
 add_library(ase_server server/reduction_server.cpp)
 target_include_directories(ase_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/server)
 target_link_libraries(ase_server PUBLIC ase_wire ase_dds)
+target_compile_definitions(ase_server PRIVATE ASE_VERSION="${PROJECT_VERSION}")
 ase_warnings(ase_server)
 
 # Command-line support shared by both programs (CLI11).

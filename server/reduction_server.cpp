@@ -405,6 +405,7 @@ void ReductionServer::run_job(Job& job) {
   }
   ++running_;
   started = true;
+  const auto start = Clock::now();
   publish_status(r, ase_wire::JOB_RUNNING, 0.0, "starting", "");
   JobControl ctl;
   ctl.cancel = job.cancel.get();
@@ -420,6 +421,7 @@ void ReductionServer::run_job(Job& job) {
   };
   try {
     const ModelRef model = model_for(r);
+    const double conversion_s = std::chrono::duration<double>(Clock::now() - start).count();
     if (!r.has_inline_model() && !r.has_inline_ase()) {
       // A published model's size is known only now: the same budget as an inline one.
       wire::ModelSize size;
@@ -436,6 +438,14 @@ void ReductionServer::run_job(Job& job) {
                              wire::text(r.model_id()).empty() ? std::string("the inline model") : wire::text(r.model_id())};
     JobResult result = ase::run_job(parameters, job_model, &ctl, JobLimits{options_.limits.max_states});
     result.document["server"] = id_;
+    result.document["server_info"] = {
+        {"id", id_},
+        {"version", ASE_VERSION},
+        {"workers", options_.workers > 0 ? options_.workers : ThreadPool::hardware_cores()}};
+    nlohmann::json& t = result.document["timings"];
+    t["queue_wait_s"] = std::chrono::duration<double>(start - job.received).count();
+    t["model_conversion_s"] = conversion_s;
+    t["total_s"] = std::chrono::duration<double>(Clock::now() - job.received).count();
     // Which job and which model exactly: a result is traceable on its own.
     result.document["job_id"] = jid;
     result.document["model_hash"] = model.hash;

@@ -204,6 +204,30 @@ void print_synthesize_text(const nlohmann::json& r) {
   }
 }
 
+// Where the job's time went: the total and the three largest stages.
+void print_timings(const nlohmann::json& r) {
+  if (!r.contains("timings") || !r["timings"].is_object()) return;
+  const nlohmann::json& t = r["timings"];
+  const auto ms = [](double s) {
+    char b[32];
+    std::snprintf(b, sizeof b, s < 1 ? "%.3g ms" : "%.3g s", s < 1 ? 1e3 * s : s);
+    return std::string(b);
+  };
+  std::vector<std::pair<double, std::string>> stages;
+  for (const auto& e : t.value("stages", nlohmann::json::array())) {
+    stages.emplace_back(e.value("seconds", 0.0), e.value("stage", std::string("?")));
+  }
+  std::sort(stages.begin(), stages.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::string line = "time         " + ms(t.value("total_s", t.value("job_s", 0.0))) + " total";
+  if (t.contains("queue_wait_s")) line += " (" + ms(t["queue_wait_s"].get<double>()) + " queued)";
+  for (size_t i = 0; i < stages.size() && i < 3; ++i) {
+    const std::string more = (i ? ", " : "; ") + stages[i].second + " " + ms(stages[i].first);
+    if (line.size() + more.size() > 100) break;  // the output fits in 100 columns
+    line += more;
+  }
+  std::cout << line << "\n";
+}
+
 std::string check_figure_path(const std::string& path) {
   try {
     plot::format_of(path);
@@ -236,6 +260,7 @@ int report(const JobOutcome& o, bool json, const std::string& command, const std
     print_reduce_text(result);
     if (!out_path.empty()) std::cout << "wrote " << out_path << "\n";
   }
+  if (!json) print_timings(result);
   if (!plot_path.empty()) {
     try {
       const std::vector<std::string> panels = plot::plot_result(result, plot_path);

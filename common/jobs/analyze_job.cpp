@@ -21,7 +21,10 @@ using namespace jobs_detail;
 
 nlohmann::json run_analyze_job(const AseModel& model, const FlutterOptions& job, ThreadPool* pool,
                                const JobControl* ctl) {
-  const FlutterResult r = analyze_flutter(model, job, pool, ctl);
+  const FlutterResult r = [&] {
+    TimedStage t(ctl, "root locus and flutter bisection");
+    return analyze_flutter(model, job, pool, ctl);
+  }();
   const StateSpace nominal = assemble(model);
   nlohmann::json points = nlohmann::json::array();
   for (const RootLocusPoint& p : r.points) {

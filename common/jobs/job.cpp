@@ -1,5 +1,6 @@
 #include "jobs/job.h"
 
+#include <chrono>
 #include <optional>
 
 #include "core/errors.h"
@@ -42,8 +43,14 @@ const StateSpace& require_state_space(const JobModel& model) {
 
 }  // namespace
 
-JobResult run_job(const JobParameters& p, const JobModel& model, const JobControl* ctl,
+JobResult run_job(const JobParameters& p, const JobModel& model, const JobControl* caller_ctl,
                   const JobLimits& limits) {
+  // Every stage's wall time goes to the document's "timings".
+  StageTimings timings;
+  JobControl timed = caller_ctl ? *caller_ctl : JobControl{};
+  timed.timings = &timings;
+  const JobControl* ctl = &timed;
+  const auto start = std::chrono::steady_clock::now();
   JobResult out;
   out.kind = p.kind;
   switch (p.kind) {
@@ -52,7 +59,10 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
         out.document = run_sweep_job(*model.sparse, p.sweep, ctl, limits.max_dense_states);
       } else {
         std::optional<StateSpace> assembled;
-        if (model.ase) assembled = assemble_for_outputs(*model.ase, p.sweep.options.output_kinds);
+        if (model.ase) {
+          TimedStage t(ctl, "ASE model assembly");
+          assembled = assemble_for_outputs(*model.ase, p.sweep.options.output_kinds);
+        }
         const StateSpace& sys = assembled ? *assembled : require_state_space(model);
         AlphaSweepResult s = alpha_sweep(sys, p.sweep.options, nullptr, ctl);
         out.document = to_json(s);
@@ -77,6 +87,14 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
       out.document = run_synthesize_job(require_ase(p.kind, model), p.synthesize, ctl);
       break;
   }
+  nlohmann::json stages = nlohmann::json::array();
+  for (const StageTimings::Entry& e : timings.entries()) {
+    stages.push_back({{"stage", e.stage}, {"seconds", e.seconds}, {"count", e.count}});
+  }
+  out.document["timings"] = {
+      {"job_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()},
+      {"stages", stages},
+      {"note", "wall time per stage, summed over repeats; stages nest and may run in parallel"}};
   return out;
 }
 

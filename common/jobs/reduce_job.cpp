@@ -90,6 +90,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
     so.lyapunov = options.lyapunov;
     so.sensitivity = false;
     const JobControl sub = sub_range(ctl, 0.0, 0.5);
+    TimedStage t(ctl, "alpha sweep (auto alpha)");
     const AlphaSweepResult sr = alpha_sweep(sys, so, pool, ctl ? &sub : nullptr);
     options.alpha = sr.recommended_alpha;
     doc["alpha_selection"] = {{"mode", "auto"},
@@ -125,6 +126,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
     // Truncation methods share G_r with the square-root truncation of the
     // balanced realization: use the cancellation-free error formula there.
     const bool truncation = r.method != BalanceMethod::kSpa && r.minimal_order > 0;
+    TimedStage t(ctl, "H-infinity error estimate");
     const HinfEstimate e =
         truncation ? estimate_truncation_error(r.balanced_stable, r.stable_kept, grid)
                    : estimate_hinf_error(r.stable_part, rs, grid);
@@ -142,6 +144,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
     // Samples for a Bode plot of G, G_r and G - G_r (ase-client plot), on
     // the grid of the stable part (poles two decades inside it).
     try {
+      TimedStage t(ctl, "frequency samples (plot)");
       const Eigen::VectorXd w =
           default_frequency_grid(r.stable_states > 0 ? r.stable_part : sys, job.plot_frequency_points);
       doc["frequency_response"] =
@@ -238,6 +241,7 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
       Eigen::VectorXd::LinSpaced(points, std::log10(lo) - 2, std::log10(hi) + 2).unaryExpr([](double x) {
         return std::pow(10.0, x);
       });
+  TimedStage hinf_stage(ctl, "H-infinity error estimate (sparse solves)");
   const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(model, w);
   const FrequencyResponse Gr = frequency_response(r.reduced, w);
   double err = 0, w_peak = 0;

@@ -132,7 +132,10 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
   fo.from = 0.0;
   fo.to = 10.0 * std::max(model.flight.dynamic_pressure, 1000.0);
   fo.points = 200;
-  const FlutterResult fr = analyze_flutter(model, fo, nullptr, nullptr);
+  const FlutterResult fr = [&] {
+    TimedStage t(ctl, "open-loop flutter (root locus over q)");
+    return analyze_flutter(model, fo, nullptr, nullptr);
+  }();
   std::optional<double> q_flutter;
   if (fr.flutter) q_flutter = fr.flutter->dynamic_pressure;
   double qd;
@@ -185,6 +188,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
     d["controller"]["zeros"] = complex_list(tf.zeros);
     d["controller"]["poles"] = complex_list(tf.poles);
     d["controller"]["gain"] = tf.gain;
+    TimedStage analysis_stage(ctl, "margins, rms, closed-loop flutter, pulse response");
     const LoopAnalysis la = loop_analysis(plant, k);
     d["gain_margins_db"] = margins_json(la.gain_margins_db);
     d["phase_margins_deg"] = margins_json(la.phase_margins_deg);
@@ -216,7 +220,10 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
     const double ru = job.Ru[ri];
     const Eigen::MatrixXd Ru = Eigen::MatrixXd::Constant(1, 1, ru);
     if (ctl) ctl->check("the controller synthesis");
-    const LqgDesign lqg = design_lqg(plant, w, Ru);
+    const LqgDesign lqg = [&] {
+      TimedStage t(ctl, "LQG design (two Riccati equations)");
+      return design_lqg(plant, w, Ru);
+    }();
     const double J_lqg_cov = evaluate_cost(plant, w, Ru, lqg.controller).J;
     auto base = [&](const std::string& method, int order) {
       return nlohmann::json{{"method", method}, {"order", order}, {"R_u", ru}};
@@ -304,6 +311,7 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
               }
               continue;
             }
+            TimedStage t(ctl, "continuation (optimizer)");
             const OptimizeResult r = optimize_controller(prn, B, C, so, nullptr);
             B = r.B;
             C = r.C;
@@ -330,7 +338,10 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
       const JobControl inner =
           sub_range(ctl, 0.05 + 0.9 * ri / nru, 0.05 + 0.9 * (ri + 1) / nru,
                     "R_u " + std::to_string(ri + 1) + "/" + std::to_string(nru) + ": ", SubStage::kPrefix);
-      opt = optimize_controller(prob, B, C, job.optimizer, ctl ? &inner : nullptr);
+      {
+        TimedStage t(ctl, "optimizer at the design q");
+        opt = optimize_controller(prob, B, C, job.optimizer, ctl ? &inner : nullptr);
+      }
       if (ctl) ctl->report(0.05 + 0.9 * (ri + 0.99) / nru, "R_u " + std::to_string(ri + 1) + "/" + std::to_string(nru) + ": reoptimized controller found");
       d["J"] = opt.J;
       d["J_lqg"] = J_lqg_cov;

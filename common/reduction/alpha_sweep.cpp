@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/job_control.h"
 #include "core/errors.h"
 #include "linalg/stable_split.h"
 #include "reduction/time_scaling.h"
@@ -134,6 +135,7 @@ AlphaSweepResult alpha_sweep(const StateSpace& sys, const AlphaSweepOptions& o, 
   auto body = [&](int i) {
     if (ctl) ctl->check("alpha sweep");
     try {
+      TimedStage t(ctl, "sweep point (Schur form, Gramians, bounds)");
       res.points[i] = sweep_point(sys, outputs, alphas[i], o, &ns[i], &nu[i]);
     } catch (const Cancelled&) {
       throw;

@@ -5,6 +5,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "core/job_control.h"
 #include "reduction/conditioning.h"
 #include "core/errors.h"
 #include "linalg/stable_split.h"
@@ -78,19 +79,27 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   res.method = o.method;
   const double alpha = o.alpha;
   if (ctl) ctl->report(0.0, "time scaling");
-  const TimeScaledSystem ts = time_scale(sys, alpha);  // [H] eqs 36-41
+  const TimeScaledSystem ts = [&] {
+    TimedStage t(ctl, "time scaling");
+    return time_scale(sys, alpha);  // [H] eqs 36-41
+  }();
   const double beta = ts.beta;
   res.alpha = alpha;
   res.beta = beta;
   res.diagnostics.time_scaling_note = ts.note;
-  res.diagnostics.cond_A_tilde = cond2(ts.sys.A);
+  {
+    TimedStage t(ctl, "cond(A~) (SVD)");
+    res.diagnostics.cond_A_tilde = cond2(ts.sys.A);
+  }
 
   if (ctl) {
     ctl->check("stable/unstable split");
     ctl->report(0.1, "stable/unstable split");
   }
-  const StableSplit sp = stable_split(ts.sys.A, ts.sys.B, ts.sys.C, o.stability_boundary / alpha,
-                                      o.marginal_tol);
+  const StableSplit sp = [&] {
+    TimedStage t(ctl, "Schur form and stable split");
+    return stable_split(ts.sys.A, ts.sys.B, ts.sys.C, o.stability_boundary / alpha, o.marginal_tol);
+  }();
   const int ns = sp.n_stable, nu = sp.n_unstable;
   res.stable_states = ns;
   res.unstable_states = nu;
@@ -105,6 +114,7 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
     // [H] eqs 76-77 in the recast coordinates when the model is stable.
     LyapunovResidual rc = g.residual_c, ro = g.residual_o;
     if (nu == 0) {
+      TimedStage t(ctl, "Lyapunov residuals ([H] eqs 76-77)");
       rc = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.L_c, ts.sys.B,
                                             LyapunovForm::kControllability);
       ro = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.L_o, ts.sys.C,
@@ -131,6 +141,7 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
     ctl->check("balancing transformation");
     ctl->report(0.7, "balancing transformation");
   }
+  TimedStage projection_stage(ctl, "projection");
   // Projection of the stable part in its Schur coordinates (recast time).
   const int k = (o.method == BalanceMethod::kSpa) ? res.minimal_order : r;
   Eigen::MatrixXd Vs(ns, k), Ws(ns, k);

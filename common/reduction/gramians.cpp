@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "core/job_control.h"
 #include "core/errors.h"
 
 namespace ase {
@@ -103,10 +104,17 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
                                const Eigen::Ref<const Eigen::MatrixXd>& C, LyapunovMethod method,
                                const JobControl* ctl, bool residuals) {
   if (ctl) ctl->check("controllability Gramian");
-  GramianFactor c = controllability_gramian(schur, A, B, method, residuals, ctl);
+  GramianFactor c = [&] {
+    TimedStage t(ctl, "controllability Gramian");
+    return controllability_gramian(schur, A, B, method, residuals, ctl);
+  }();
   if (ctl) ctl->check("observability Gramian");
-  GramianFactor o = observability_gramian(schur, A, C, method, residuals, ctl);
+  GramianFactor o = [&] {
+    TimedStage t(ctl, "observability Gramian");
+    return observability_gramian(schur, A, C, method, residuals, ctl);
+  }();
   if (ctl) ctl->check("Hankel singular values");
+  TimedStage svd_stage(ctl, "Hankel singular values (SVD)");
   GramianResult g;
   g.L_c = std::move(c.L);
   g.W_c = std::move(c.W);

@@ -4,6 +4,7 @@
 #include <limits>
 #include <sstream>
 
+#include "core/job_control.h"
 #include "core/errors.h"
 #include "linalg/lapack.h"
 #include "reduction/square_root.h"
@@ -87,12 +88,19 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
     return retry;
   };
   if (ctl != nullptr) ctl->report(0.05, "low-rank ADI (controllability)");
-  out.adi_c = gramian(mt.B, AdiEquation::kControllability, ctl != nullptr ? &ctl_c : nullptr, "controllability");
+  {
+    TimedStage t(ctl, "low-rank ADI (controllability)");
+    out.adi_c = gramian(mt.B, AdiEquation::kControllability, ctl != nullptr ? &ctl_c : nullptr, "controllability");
+  }
   if (ctl != nullptr) ctl->report(0.5, "low-rank ADI (observability)");
-  out.adi_o = gramian(mt.C, AdiEquation::kObservability, ctl != nullptr ? &ctl_o : nullptr, "observability");
+  {
+    TimedStage t(ctl, "low-rank ADI (observability)");
+    out.adi_o = gramian(mt.C, AdiEquation::kObservability, ctl != nullptr ? &ctl_o : nullptr, "observability");
+  }
   if (ctl != nullptr) ctl->check("low-rank balanced truncation");
   solver.clear();
 
+  TimedStage projection_stage(ctl, "SVD and projection");
   // 3. Square root: Z_o^T E~ Z_c = U S V^T.
   const Eigen::MatrixXd& Zc = out.adi_c.Z;
   const Eigen::MatrixXd& Zo = out.adi_o.Z;

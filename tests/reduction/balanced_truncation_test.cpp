@@ -3,7 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <string>
+#include <vector>
+
 #include "core/errors.h"
+#include "core/job_control.h"
 #include "reduction/frequency_response.h"
 #include "reduction/gramians.h"
 #include "support/test_data.h"
@@ -100,6 +105,36 @@ TEST(BalancedTruncation, UnstablePartIsKeptExactly) {
   const FrequencyResponseEvaluator eg(u), er(r.reduced);
   const std::complex<double> s0(1.0, 2.0);
   EXPECT_LE((eg.evaluate_s(s0) - er.evaluate_s(s0)).norm(), 2 * r.error_bound);
+}
+
+TEST(BalancedTruncation, TimesEveryStageOnceWithinTheWallTime) {
+  const StateSpace s = test::random_stable_system(120, 2, 2, 31);
+  BalancedTruncationOptions o;
+  o.order = 10;
+  StageTimings timings;
+  JobControl ctl;
+  ctl.timings = &timings;
+  const auto start = std::chrono::steady_clock::now();
+  balanced_truncation(s, o, &ctl);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::vector<std::string> names;
+  double sum = 0;
+  for (const StageTimings::Entry& e : timings.entries()) {
+    names.push_back(e.stage);
+    EXPECT_EQ(e.count, 1) << e.stage;
+    EXPECT_GE(e.seconds, 0.0) << e.stage;
+    sum += e.seconds;
+  }
+  EXPECT_THAT(names, ::testing::ElementsAre("time scaling", "cond(A~) (SVD)", "Schur form and stable split",
+                                            "controllability Gramian", "observability Gramian",
+                                            "Hankel singular values (SVD)", "Lyapunov residuals ([H] eqs 76-77)",
+                                            "projection"));
+  // The stages of one call do not overlap: their sum is at most the call's.
+  EXPECT_LE(sum, wall);
+  // Without a timings sink nothing is recorded and nothing fails.
+  JobControl quiet;
+  EXPECT_NO_THROW(balanced_truncation(s, o, &quiet));
+  EXPECT_EQ(timings.entries().size(), names.size());
 }
 
 TEST(BalancedTruncation, OrderRules) {

@@ -25,10 +25,12 @@ server_pid=$!
 
 "$CLIENT" --domain $DOMAIN --json reduce "$MODEL" --order 2 --alpha 1000 > "$tmp/remote.json"
 "$CLIENT" --embedded --json reduce "$MODEL" --order 2 --alpha 1000 > "$tmp/embedded.json"
-# Identical documents except the server's name and the job id; both name the
-# same model content hash.
-grep -v '"server"\|"job_id"' "$tmp/remote.json" > "$tmp/a"
-grep -v '"server"\|"job_id"' "$tmp/embedded.json" > "$tmp/b"
+# Identical documents except the server's name, the job id and the timings;
+# both name the same model content hash.
+strip='import json,sys; d=json.load(open(sys.argv[1])); [d.pop(k,None) for k in ("server","server_info","job_id","timings")]; print(json.dumps(d,indent=1,sort_keys=True))'
+python3 -c "$strip" "$tmp/remote.json" > "$tmp/a"
+python3 -c "$strip" "$tmp/embedded.json" > "$tmp/b"
+grep -q '"timings"' "$tmp/remote.json" || { echo "FAIL: the result has no timings"; exit 1; }
 grep -q '"model_hash": "[0-9a-f]\{16\}"' "$tmp/remote.json" || { echo "FAIL: no model_hash in the result"; exit 1; }
 grep -q '"job_id": "[0-9a-f-]\{36\}"' "$tmp/remote.json" || { echo "FAIL: the result does not name its (UUID) job id"; exit 1; }
 cmp -s "$tmp/a" "$tmp/b" || { echo "FAIL: remote and embedded results differ"; diff "$tmp/a" "$tmp/b" | head; exit 1; }
