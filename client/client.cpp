@@ -5,10 +5,12 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <unistd.h>
 
-#include <cmath>
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <random>
 #include <stdexcept>
+#include <thread>
 
 #include "dds/dds_support.h"
 #include "wire/convert.h"
@@ -322,6 +324,39 @@ void Client::cancel(const std::string& job_id) {
   if (!dds::write_checked(cancel_writer_, &c, "cancel " + job_id, dds::WriteImportance::kMustArrive)) {
     throw std::runtime_error("cancel: the DDS write for job " + job_id + " failed");
   }
+}
+
+std::vector<ase_wire::JobStatus> Client::jobs(bool all, std::chrono::milliseconds wait) {
+  if (all && !all_status_listener_) {
+    all_status_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::JobStatus>>(
+        [this](ase_wire::JobStatus&& s, const fdds::SampleInfo&) {
+          std::lock_guard<std::mutex> lock(mu_);
+          const std::string key = wire::text(s.job_id()) + '\x1f' + wire::text(s.client_id());
+          auto it = all_status_.find(key);
+          if (it != all_status_.end() && wire::is_terminal(it->second.state()) && !wire::is_terminal(s.state())) return;
+          all_status_[key] = std::move(s);
+        });
+    participant_->reader(dds::kTopicStatus, all_status_listener_.get());
+    std::this_thread::sleep_for(wait);
+  }
+  const std::vector<ServerInfo> live = servers(wait);
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<ase_wire::JobStatus> out;
+  const auto on_live = [&](const ase_wire::JobStatus& s) {
+    return std::any_of(live.begin(), live.end(),
+                       [&](const ServerInfo& i) { return i.id == wire::text(s.server_id()); });
+  };
+  if (all) {
+    for (const auto& [key, s] : all_status_)
+      if (on_live(s)) out.push_back(s);
+  } else {
+    for (const auto& [job, s] : status_)
+      if (on_live(s)) out.push_back(s);
+  }
+  std::sort(out.begin(), out.end(), [](const ase_wire::JobStatus& a, const ase_wire::JobStatus& b) {
+    return a.received_unix_s() < b.received_unix_s();
+  });
+  return out;
 }
 
 std::optional<ase_wire::JobStatus> Client::status(const std::string& job_id,

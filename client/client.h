@@ -101,6 +101,11 @@ class Client {
   void cancel(const std::string& job_id);
   /// The last known status of a job (state, progress, stage, message).
   std::optional<ase_wire::JobStatus> status(const std::string& job_id, std::chrono::milliseconds wait);
+  /// The last status of every job this client knows of on a live server:
+  /// its own (the statuses the servers retain), or with all = true every
+  /// client's (the first call with all = true starts an unfiltered reader and
+  /// waits `wait` for the retained statuses). Sorted by arrival at the server.
+  std::vector<ase_wire::JobStatus> jobs(bool all, std::chrono::milliseconds wait);
 
  private:
   void on_status(const ase_wire::JobStatus& s);
@@ -114,7 +119,8 @@ class Client {
   eprosima::fastdds::dds::DataWriter* cancel_writer_ = nullptr;
   eprosima::fastdds::dds::DataWriter* model_writer_ = nullptr;
   std::unique_ptr<eprosima::fastdds::dds::DataReaderListener> status_listener_, result_listener_,
-      server_listener_;
+      server_listener_, all_status_listener_;
+  std::map<std::string, ase_wire::JobStatus> all_status_;  // key: job_id + '\x1f' + client_id
   std::mutex mu_;
   std::condition_variable cv_;
   std::map<std::string, ase_wire::JobStatus> status_;

@@ -40,6 +40,9 @@ int main(int argc, char** argv) {
   app.add_option("--server", global.client.server, "run on this server (default: the least loaded)");
   app.add_flag("--embedded", global.embedded, "run a server in this process on a private loopback domain");
   app.add_flag("--json", global.json, "print the job's result document");
+  app.add_flag("--detach", global.detach,
+               "sweep/reduce/analyze/synthesize: submit, print the job id once a server holds it, return "
+               "('result JOB' fetches the result)");
   app.add_option("--timeout", global.timeout_s, "seconds to wait for a server / status / result")
       ->check(CLI::PositiveNumber);
   app.add_option("--profile", global.client.profile, "Fast DDS XML profile file")->check(CLI::ExistingFile);

@@ -139,6 +139,11 @@ void ReductionServer::on_request(ase_wire::JobRequest&& r) {
     std::cerr << "asered " << id_ << ": ignored a request without client_id (job id '" << jid << "')\n";
     return;  // nobody to answer: a status keyed by an empty client id would reach no filtered reader
   }
+  {
+    std::lock_guard<std::mutex> lock(received_mu_);
+    received_unix_.emplace(status_key(jid, cid),
+                           std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
+  }
   if (jid.empty()) {
     reject(r, "request without job_id");
     return;
@@ -511,6 +516,8 @@ void ReductionServer::watchdog_loop() {
         skey.job_id(job.job_id);
         skey.client_id(job.client_id);
         status_writer_->unregister_instance(&skey, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+        std::lock_guard<std::mutex> r(received_mu_);
+        received_unix_.erase(status_key(job.job_id, job.client_id));
       }
       if (now >= next_announce) {
         announce();
@@ -554,6 +561,16 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   s.progress(progress);
   s.stage(stage);
   s.message(message);
+  s.kind(r.kind());
+  s.model(!wire::text(r.model_id()).empty() ? wire::text(r.model_id())
+          : r.has_inline_ase()              ? wire::text(r.inline_ase().name())
+          : r.has_inline_model()            ? wire::text(r.inline_model().name())
+                                            : std::string());
+  {
+    std::lock_guard<std::mutex> lock(received_mu_);
+    const auto it = received_unix_.find(status_key(wire::text(r.job_id()), wire::text(r.client_id())));
+    s.received_unix_s(it != received_unix_.end() ? it->second : 0.0);
+  }
   // write_mu_ also guards last_running_, so a heartbeat can never be written
   // after the job's terminal status.
   std::lock_guard<std::mutex> lock(write_mu_);

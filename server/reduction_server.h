@@ -201,6 +201,13 @@ class ReductionServer {
   };
   std::deque<Retained> finished_;
   size_t finished_bytes_ = 0;
+  /// When each request (job_id, client_id) arrived, system clock (s since
+  /// 1970), for the statuses' received_unix_s; dropped at retention expiry.
+  std::mutex received_mu_;
+  std::map<std::string, double> received_unix_;
+  static std::string status_key(const std::string& job_id, const std::string& client_id) {
+    return job_id + '\x1f' + client_id;
+  }
   void retain(const std::string& job_id, const std::string& client_id, size_t bytes);
 
 };

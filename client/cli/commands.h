@@ -27,6 +27,7 @@ struct GlobalOptions {
   Client::Options client;
   bool embedded = false;
   bool json = false;
+  bool detach = false;  // submit, print the job id, return
   double timeout_s = 10;
 };
 

@@ -1,6 +1,8 @@
 // The job commands: sweep, reduce, analyze and synthesize through a server
 // (or --embedded). Flags bind to the job layer's option structs; the
 // conversion to the wire is wire/convert's.
+#include <unistd.h>
+
 #include <cstdlib>
 #include <iostream>
 #include <memory>
@@ -14,6 +16,8 @@
 #include "aeroelastic/flutter.h"
 #include "core/errors.h"
 #include "jobs/jobs.h"
+#include "wire/convert.h"
+#include "wire/text.h"
 #include "jobs/synthesis_job.h"
 #include "reduction/balanced_truncation.h"
 
@@ -137,6 +141,30 @@ int run_job(JobArgs& a, GlobalOptions& global) {
   else spec.model_id = model.model_id;
   Session session = open_session(global);
   const std::string job = session.client->submit(spec, session.timeout);
+  if (global.detach) {
+    // Return once a server holds the job (its first status): the request
+    // leaves with this process, the queued job stays.
+    const auto st = session.client->status(job, session.timeout);
+    if (!st) {
+      std::cerr << "ase-client: job " << job << ": no server confirmed it within " << global.timeout_s << " s\n";
+      return kExitFailed;
+    }
+    if (global.json) {
+      std::cout << nlohmann::json{{"job_id", job}, {"server", wire::text(st->server_id())},
+                                  {"state", wire::to_string(st->state())}}
+                       .dump(2)
+                << "\n";
+    } else {
+      std::cout << job << "\n";
+    }
+    if (st->state() == ase_wire::JOB_REJECTED) {
+      std::cerr << "ase-client: job " << job << " rejected by " << wire::text(st->server_id()) << ": "
+                << wire::text(st->message()) << "\n";
+      return kExitFailed;
+    }
+    return kExitOk;
+  }
+  if (!global.json && isatty(2)) std::cerr << "job " << job << "\n";
   const auto outcome =
       session.client->wait(job, std::chrono::hours(24), global.json ? nullptr : progress_bar);
   if (!outcome) {

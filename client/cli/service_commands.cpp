@@ -1,5 +1,12 @@
-// The service commands: servers, publish, status, cancel, result.
+// The service commands: servers, jobs, publish, status, cancel, result.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <ctime>
+#include <thread>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -32,6 +39,97 @@ int run_servers(GlobalOptions& global) {
   if (list.empty()) {
     std::cerr << "ase-client: no server answered on domain " << global.client.domain << "\n";
     return kExitFailed;
+  }
+  return kExitOk;
+}
+
+struct JobsArgs {
+  bool all = false, watch = false;
+  double interval_s = 1.0;
+  int count = 0;  // refreshes with --watch (0: until interrupted)
+};
+
+std::string kind_name(ase_wire::JobKind k) {
+  switch (k) {
+    case ase_wire::JOB_SWEEP: return "sweep";
+    case ase_wire::JOB_REDUCE: return "reduce";
+    case ase_wire::JOB_ANALYZE: return "analyze";
+    case ase_wire::JOB_SYNTHESIZE: return "synthesize";
+  }
+  return "kind " + std::to_string(static_cast<int>(k));
+}
+
+std::string age_text(double received_unix_s) {
+  if (!(received_unix_s > 0)) return "-";
+  const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const double a = std::max(0.0, now - received_unix_s);
+  char b[32];
+  if (a < 60) std::snprintf(b, sizeof b, "%.0fs", a);
+  else if (a < 3600) std::snprintf(b, sizeof b, "%.0fm%02.0fs", std::floor(a / 60), std::fmod(a, 60));
+  else std::snprintf(b, sizeof b, "%.0fh%02.0fm", std::floor(a / 3600), std::floor(std::fmod(a, 3600) / 60));
+  return b;
+}
+
+std::string cut(const std::string& s, size_t n) { return s.size() <= n ? s : s.substr(0, n - 1) + "~"; }
+
+void print_jobs(const std::vector<ase_wire::JobStatus>& jobs, bool all, bool json) {
+  if (json) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& s : jobs) {
+      a.push_back({{"job_id", wire::text(s.job_id())},
+                   {"client_id", wire::text(s.client_id())},
+                   {"server", wire::text(s.server_id())},
+                   {"kind", kind_name(s.kind())},
+                   {"model", wire::text(s.model())},
+                   {"state", wire::to_string(s.state())},
+                   {"progress", s.progress()},
+                   {"stage", wire::text(s.stage())},
+                   {"message", wire::text(s.message())},
+                   {"received_unix_s", s.received_unix_s()}});
+    }
+    std::cout << nlohmann::json{{"jobs", a}}.dump(2) << "\n";
+    return;
+  }
+  const auto row = [&](const std::string& job, const std::string& kind, const std::string& state,
+                       const std::string& done, const std::string& age, const std::string& server,
+                       const std::string& model, const std::string& client, const std::string& note) {
+    std::printf("%-36s %-10s %-9s %4s %6s %-16s %-16s ", job.c_str(), kind.c_str(), state.c_str(), done.c_str(),
+                age.c_str(), cut(server, 16).c_str(), cut(model, 16).c_str());
+    if (all) std::printf("%-16s ", cut(client, 16).c_str());
+    std::printf("%s\n", cut(note, 40).c_str());
+  };
+  row("job", "kind", "state", "done", "age", "server", "model", "client", "stage / message");
+  for (const auto& s : jobs) {
+    const std::string note = wire::text(s.message()).empty() ? wire::text(s.stage()) : wire::text(s.message());
+    row(wire::text(s.job_id()), kind_name(s.kind()), wire::to_string(s.state()),
+        std::to_string(static_cast<int>(100 * s.progress() + 0.5)) + "%", age_text(s.received_unix_s()),
+        wire::text(s.server_id()), wire::text(s.model()), wire::text(s.client_id()), note);
+  }
+  if (jobs.empty()) std::printf("(no jobs%s on a live server)\n", all ? "" : " of this client");
+}
+
+int run_jobs(GlobalOptions& global, const JobsArgs& a) {
+  Session session = open_session(global);
+  Client& client = *session.client;
+  const auto wait = std::min(session.timeout, std::chrono::milliseconds(1500));
+  if (client.servers(session.timeout).empty()) {
+    std::cerr << "ase-client: no server answered on domain " << global.client.domain << "\n";
+    return kExitFailed;
+  }
+  const bool tty = isatty(1);
+  for (int i = 0;; ++i) {
+    const std::vector<ase_wire::JobStatus> jobs = client.jobs(a.all, i == 0 ? wait : std::chrono::milliseconds(0));
+    if (a.watch && tty) std::printf("\033[H\033[2J");  // refresh in place
+    if (a.watch && !tty && !global.json) {
+      const std::time_t t = std::time(nullptr);
+      char b[32];
+      std::strftime(b, sizeof b, "%H:%M:%S", std::localtime(&t));
+      std::printf("# %s\n", b);
+    }
+    print_jobs(jobs, a.all, global.json);
+    std::fflush(stdout);
+    if (!a.watch || (a.count > 0 && i + 1 >= a.count)) break;
+    std::this_thread::sleep_for(std::chrono::duration<double>(a.interval_s));
   }
   return kExitOk;
 }
@@ -77,6 +175,16 @@ int run_status(GlobalOptions& global, const std::string& command, const std::str
 void add_service_commands(CLI::App& app, GlobalOptions& global, Action& action) {
   CLI::App* servers = app.add_subcommand("servers", "live servers and their load");
   servers->callback([&global, &action] { action = [&global] { return run_servers(global); }; });
+
+  auto ja = std::make_shared<JobsArgs>();
+  CLI::App* jobs = app.add_subcommand("jobs", "this client's jobs on every live server (--all: every client's)");
+  jobs->add_flag("--all", ja->all, "every client's jobs that this client may see");
+  jobs->add_flag("--watch", ja->watch, "refresh (in place on a terminal, a table per refresh otherwise)");
+  jobs->add_option("--interval", ja->interval_s, "seconds between refreshes with --watch (default 1)")
+      ->check(CLI::PositiveNumber);
+  jobs->add_option("--count", ja->count, "stop after this many refreshes (default: until interrupted)")
+      ->check(CLI::PositiveNumber);
+  jobs->callback([ja, &global, &action] { action = [ja, &global] { return run_jobs(global, *ja); }; });
 
   struct PublishArgs {
     std::string target, id;

@@ -40,6 +40,24 @@ grep -q '"server": "proc-server"' "$tmp/remote.json" || { echo "FAIL: not run on
 "$CLIENT" --domain $DOMAIN servers > "$tmp/servers.txt" || true
 grep -q proc-server "$tmp/servers.txt" || { echo "FAIL: server not listed: $(cat "$tmp/servers.txt")"; cat "$tmp/server.log"; exit 1; }
 
+# --detach returns the job id once the server holds the job; `result` fetches
+# it; `jobs` lists this client's jobs (kind, model, state), `jobs --all`
+# every client's, and another client's plain `jobs` does not show them.
+job=$("$CLIENT" --domain $DOMAIN --client-id carol --detach reduce "$MODEL" --order 2)
+[[ "$job" =~ ^[0-9a-f-]{36}$ ]] || { echo "FAIL: --detach printed '$job', not a job id"; exit 1; }
+"$CLIENT" --domain $DOMAIN --client-id carol --json result "$job" > "$tmp/detached.json"
+grep -q '"order": 2' "$tmp/detached.json" || { echo "FAIL: the detached job's result: $(head -c 300 "$tmp/detached.json")"; exit 1; }
+"$CLIENT" --domain $DOMAIN --client-id dave reduce "$MODEL" --order 1 > /dev/null
+"$CLIENT" --domain $DOMAIN --client-id carol jobs > "$tmp/jobs.txt"
+grep -q "^$job reduce .*succeeded 100%.* proc-server .*hammerand3" "$tmp/jobs.txt" ||
+  { echo "FAIL: jobs does not list $job:"; cat "$tmp/jobs.txt"; exit 1; }
+[ "$(grep -c ' reduce ' "$tmp/jobs.txt")" = 1 ] || { echo "FAIL: carol's jobs list others':"; cat "$tmp/jobs.txt"; exit 1; }
+"$CLIENT" --domain $DOMAIN --client-id carol jobs --all > "$tmp/all.txt"
+grep -q " dave " "$tmp/all.txt" && grep -q " carol " "$tmp/all.txt" ||
+  { echo "FAIL: jobs --all lacks a client:"; cat "$tmp/all.txt"; exit 1; }
+"$CLIENT" --domain $DOMAIN --client-id carol jobs --watch --count 2 --interval 0.2 > "$tmp/watch.txt"
+[ "$(grep -c '^# [0-9][0-9]:' "$tmp/watch.txt")" = 2 ] || { echo "FAIL: jobs --watch (not a terminal):"; cat "$tmp/watch.txt"; exit 1; }
+
 # A long job is running when SIGTERM arrives: the client sees a terminal state.
 # (The model is also used first for a client killed mid-job.)
 python3 - "$tmp/big.json" <<'PY'
