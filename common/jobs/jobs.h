@@ -57,7 +57,8 @@ struct ReduceJob {
   AlphaSweepOptions auto_sweep;  ///< the sweep used when auto_alpha
   int frequency_points = 400;    ///< grid for the ||G - G_r||_inf estimate
   /// Frequencies of the document's "frequency_response" samples (dense
-  /// path; the low-rank path stores its ||G - G_r|| grid instead).
+  /// path, at most; fewer above 300 states, at least 24; the low-rank path
+  /// stores its ||G - G_r|| grid instead).
   int plot_frequency_points = 120;
 };
 

@@ -114,8 +114,11 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
   doc["error_bound"] = r.error_bound;
   // ||G - G_r||_inf = ||G_s - G_r,s||_inf, estimated on a grid (lower bound).
   nlohmann::json hinf;
+  // One frequency grid (its eigenvalues cost O(n^3)) for the H-infinity
+  // estimate and the plot samples.
+  Eigen::VectorXd grid;
   if (r.stable_states > 0) {
-    const Eigen::VectorXd grid = default_frequency_grid(r.stable_part, job.frequency_points);
+    grid = default_frequency_grid(r.stable_part, job.frequency_points);
     StateSpace rs = r.reduced_stable_part;
     if (rs.A.rows() == 0) {  // static gain: no states left
       rs.A = Eigen::MatrixXd::Zero(1, 1);
@@ -145,8 +148,15 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
     // the grid of the stable part (poles two decades inside it).
     try {
       TimedStage t(ctl, "frequency samples (plot)");
-      const Eigen::VectorXd w =
-          default_frequency_grid(r.stable_states > 0 ? r.stable_part : sys, job.plot_frequency_points);
+      if (grid.size() == 0) grid = default_frequency_grid(sys, job.frequency_points);
+      // Every k-th frequency of the estimate's grid, about plot_frequency_points
+      // (fewer above 300 states: each costs an O(n^2) complex Hessenberg solve
+      // of the full model, measured 16 ms at n = 1000).
+      const int points = sys.n() <= 300 ? job.plot_frequency_points
+                                        : std::max(24, static_cast<int>(job.plot_frequency_points * 300.0 / sys.n()));
+      const Eigen::Index step = std::max<Eigen::Index>(1, grid.size() / std::max(1, points));
+      Eigen::VectorXd w((grid.size() + step - 1) / step);
+      for (Eigen::Index i = 0; i < w.size(); ++i) w(i) = grid(i * step);
       doc["frequency_response"] =
           frequency_samples(w, frequency_response(sys, w).G, frequency_response(r.reduced, w).G);
     } catch (const NumericalError& e) {
