@@ -41,7 +41,7 @@ Client::Client(Options options) : options_(std::move(options)) {
   if (options_.client_id.empty()) options_.client_id = default_client_id();
   check_id_length("client id", options_.client_id);
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile,
-                                                    "ase-client " + options_.client_id, kClientShmSegment);
+                                                    "ase-client " + options_.client_id);
   request_writer_ = participant_->writer(dds::kTopicRequest);
   cancel_writer_ = participant_->writer(dds::kTopicCancel);
   model_writer_ = participant_->writer(dds::kTopicModel);

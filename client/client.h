@@ -63,10 +63,6 @@ struct JobSpec {
   double time_limit_s = 0;
 };
 
-/// The shared-memory segment of a client's participant (bytes): see
-/// dds::Participant. The server keeps its profile's (64 MB).
-constexpr uint32_t kClientShmSegment = 4u << 20;
-
 /// A fresh job id: a random (version 4) UUID, 36 characters.
 std::string new_job_id();
 

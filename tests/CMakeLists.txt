@@ -120,6 +120,7 @@ if(ASE_BUILD_BENCHMARKS)
   add_executable(service_benchmark bench/service_benchmark.cpp)
   target_link_libraries(service_benchmark PRIVATE ase_client)
   target_include_directories(service_benchmark PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(service_benchmark PRIVATE ASE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 # A hostile client: its own participant and raw wire types generated from an

@@ -252,25 +252,13 @@ fdds::DataReaderQos reader_qos(const std::string& topic) {
   return q;
 }
 
-Participant::Participant(int domain, const std::string& profile_file, const std::string& name,
-                         uint32_t shm_segment_cap) {
+Participant::Participant(int domain, const std::string& profile_file, const std::string& name) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   register_type_objects();
   ParticipantConfig config = participant_config(profile_file);
   transports_ = describe_transports(config.qos) + " (" + config.source + ")";
   fdds::DomainParticipantQos qos = std::move(config.qos);
   qos.name(name);
-  if (shm_segment_cap > 0) {
-    for (auto& t : qos.transport().user_transports) {
-      const auto shm = std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t);
-      if (shm && shm->segment_size() > shm_segment_cap) {
-        auto capped = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(*shm);
-        capped->segment_size(shm_segment_cap);
-        t = capped;
-      }
-    }
-    transports_ = describe_transports(qos) + " (" + config.source + ", segment capped for a client)";
-  }
   participant_ = factory->create_participant(domain, qos, nullptr, fdds::StatusMask::none());
   if (participant_ == nullptr) {
     throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain));

@@ -117,12 +117,7 @@ class TakeAllListener : public fdds::DataReaderListener {
 class Participant {
  public:
   /// @throws DdsError when the participant cannot be created (bad profile...).
-  /// shm_segment_cap > 0 caps a shared-memory transport's segment (bytes):
-  /// creating the 64 MB segment the server's results want costs about 200 ms
-  /// here, most of a short command's time, while a client writes only
-  /// requests and models (samples larger than the segment still arrive, in
-  /// more round trips).
-  Participant(int domain, const std::string& profile_file, const std::string& name, uint32_t shm_segment_cap = 0);
+  Participant(int domain, const std::string& profile_file, const std::string& name);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

@@ -6,8 +6,13 @@
 //  2. jobs per second with 4 concurrent clients on small models, for asered
 //     --workers 1 and --workers 2 (scaling up to the 2 cores);
 //  3. time to publish a 2000-state dense model until the server acknowledged it;
-//  4. asered's resident memory with 50 cached 200-state models.
+//  4. asered's resident memory with 50 cached 200-state models;
+//  5. a one-job command as a new user runs it: the whole `ase-client reduce`
+//     process (examples/hammerand3.json, order 2) against a running server
+//     and with --embedded, median and worst of 30 / 15 runs (ase-client from
+//     the directory of ASERED_PATH, the example from ASE_SOURCE_DIR).
 
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -140,6 +145,47 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(500ms);
     std::printf("| asered RSS idle / with 50 cached 200-state models (16 MB of matrices) | %ld / %ld MiB |\n",
                 before / 1024, rss_kib(srv) / 1024);
+    stop_server(srv);
+  }
+  // 5. The whole command line.
+  {
+    const std::string dir = asered.substr(0, asered.find_last_of('/') + 1);
+    const std::string client = dir + "ase-client";
+    const std::string model = std::string(ASE_SOURCE_DIR) + "/examples/hammerand3.json";
+    const pid_t srv = start_server(asered, domain, 2, "bench-cli");
+    std::this_thread::sleep_for(1s);
+    const auto run = [&](const std::vector<std::string>& extra, int count) {
+      std::vector<double> s;
+      for (int i = 0; i < count; ++i) {
+        std::vector<std::string> args = {client, "--domain", std::to_string(domain)};
+        args.insert(args.end(), extra.begin(), extra.end());
+        for (const char* a : {"reduce", "--order", "2"}) args.push_back(a);
+        args.insert(args.end() - 2, model);
+        std::vector<char*> argv;
+        for (auto& a : args) argv.push_back(a.data());
+        argv.push_back(nullptr);
+        posix_spawn_file_actions_t fa;
+        posix_spawn_file_actions_init(&fa);
+        posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+        const auto t0 = Clock::now();
+        pid_t pid = 0;
+        if (posix_spawn(&pid, client.c_str(), &fa, nullptr, argv.data(), environ) == 0) {
+          int status = 0;
+          waitpid(pid, &status, 0);
+          if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) std::fprintf(stderr, "ase-client failed\n");
+        }
+        posix_spawn_file_actions_destroy(&fa);
+        s.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      }
+      std::sort(s.begin(), s.end());
+      return std::make_pair(s[s.size() / 2], s.back());
+    };
+    const auto remote = run({}, 30);
+    std::printf("| `ase-client reduce` process vs a running server, median / worst of 30 | %.0f / %.0f ms |\n",
+                remote.first, remote.second);
+    const auto embedded = run({"--embedded"}, 15);
+    std::printf("| `ase-client --embedded reduce` process, median / worst of 15 | %.0f / %.0f ms |\n",
+                embedded.first, embedded.second);
     stop_server(srv);
   }
   return 0;
