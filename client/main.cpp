@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
   CLI::App app{"ase-client: aeroservoelastic model reduction and control-law synthesis over DDS",
                "ase-client"};
   GlobalOptions global;
+  // Every option's help shows its default (subcommands inherit this).
+  app.option_defaults()->always_capture_default();
   app.add_option("--domain", global.client.domain, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("--server", global.client.server, "run on this server (default: the least loaded)");
   app.add_flag("--embedded", global.embedded, "run a server in this process on a private loopback domain");

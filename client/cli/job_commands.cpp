@@ -77,7 +77,7 @@ struct JobArgs {
 // Sparse-model and Lyapunov options shared by sweep and reduce; the ADI
 // options land in `adi` (the sweep's or the reduce job's).
 void add_sparse_options(CLI::App* c, JobArgs& a, LowRankAdiOptions& adi) {
-  c->add_option("--path", a.path, "sparse models: auto|dense|lowrank (auto: low-rank above 500 states)")
+  c->add_option("--path", a.path, "sparse models: auto|dense|lowrank (default auto: low-rank above 500 states)")
       ->check(parsed_by(parse_reduce_path, "auto|dense|lowrank"));
   c->add_option("--adi-tol", adi.tol, "low-rank ADI relative residual tolerance, in (0, 1)")
       ->check(CLI::Validator(
@@ -86,14 +86,16 @@ void add_sparse_options(CLI::App* c, JobArgs& a, LowRankAdiOptions& adi) {
             return t > 0 && t < 1 ? std::string() : "--adi-tol must be in (0, 1), got " + text;
           },
           "in (0, 1)"));
-  c->add_option("--adi-shifts", a.adi_shifts, "low-rank ADI shifts: projection|penzl")
+  c->add_option("--adi-shifts", a.adi_shifts,
+                "low-rank ADI shifts: projection|penzl (default " + to_string(LowRankAdiOptions{}.shift_strategy) + ")")
       ->check(parsed_by(parse_adi_shift_strategy, "projection|penzl"));
-  c->add_option("--lyapunov", a.lyapunov, "hammarling|bartels-stewart")
+  c->add_option("--lyapunov", a.lyapunov,
+                "hammarling|bartels-stewart (default " + to_string(BalancedTruncationOptions{}.lyapunov) + ")")
       ->check(parsed_by(parse_lyapunov_method, "hammarling|bartels-stewart"));
 }
 
 void add_time_limit(CLI::App* c, JobArgs& a) {
-  c->add_option("--time-limit", a.spec.time_limit_s, "this job's time limit, s")->check(CLI::PositiveNumber);
+  c->add_option("--time-limit", a.spec.time_limit_s, "this job's time limit, s (0: the server's --time-limit)")->check(CLI::PositiveNumber);
 }
 
 // Text flags -> the job's fields; the checks CLI11 cannot express.
@@ -217,9 +219,12 @@ void add_job_commands(CLI::App& app, GlobalOptions& global, Action& action) {
       "--hsv-tol", [&bo](const double& t) { bo.hsv_tol = t; }, "keep HSVs above this");
   a->error_bound = reduce->add_option_function<double>(
       "--error-bound", [&bo](const double& e) { bo.error_bound = e; }, "largest 2*sum(tail HSV)");
-  reduce->add_option("--alpha", a->alpha, "time scale alpha, or auto (by an alpha sweep)")
+  reduce->add_option("--alpha", a->alpha,
+                     "time scale alpha, or auto (by an alpha sweep; default " +
+                         format_number(BalancedTruncationOptions{}.alpha) + ")")
       ->check(CLI::PositiveNumber | CLI::IsMember({"auto"}));
-  reduce->add_option("--method", a->method, "eig|sqrt|bfsqrt|spa")
+  reduce->add_option("--method", a->method,
+                     "eig|sqrt|bfsqrt|spa (default " + to_string(a->spec.reduce.options.method) + ")")
       ->check(parsed_by(parse_balance_method, "eig|sqrt|bfsqrt|spa"));
   reduce->add_option("--stability-boundary", bo.stability_boundary,
                      "poles with Re >= this are kept exactly");
@@ -256,7 +261,7 @@ void add_job_commands(CLI::App& app, GlobalOptions& global, Action& action) {
   syn->add_option("--methods", a->methods, "lqg,reoptimized,truncated,residualized")
       ->delimiter(',')
       ->check(CLI::IsMember({"lqg", "reoptimized", "truncated", "residualized"}));
-  syn->add_option("--optimizer", a->optimizer, "bfgs|cg")->check(parsed_by(parse_optimizer_method, "bfgs|cg"));
+  syn->add_option("--optimizer", a->optimizer, "bfgs|cg (default " + to_string(sj.optimizer.method) + ")")->check(parsed_by(parse_optimizer_method, "bfgs|cg"));
   syn->add_option("--max-iterations", sj.optimizer.max_iterations, "BFGS / CG iterations at the design point")
       ->check(CLI::PositiveNumber);
   syn->footer(kSynthesizeHelp);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <string>
 
 #include "cli_support.h"
@@ -20,8 +21,29 @@ std::string fmt(double x) {
   return b;
 }
 
+// Prints `text` from column 15 on, wrapped at 100 columns (label first).
+void print_wrapped(const std::string& label, const std::string& text) {
+  std::string line = label;
+  line.resize(13, ' ');
+  size_t at = 0;
+  while (at < text.size()) {
+    size_t take = std::min<size_t>(87, text.size() - at);
+    if (at + take < text.size()) {
+      const size_t space = text.rfind(' ', at + take);
+      if (space != std::string::npos && space > at) take = space - at;
+    }
+    std::cout << line << text.substr(at, take) << "\n";
+    at += take;
+    while (at < text.size() && text[at] == ' ') ++at;
+    line = std::string(13, ' ');
+  }
+}
+
 void print_reduce_text(const nlohmann::json& r) {
   const auto& m = r["model"];
+  // The answer first: the order reached and its error.
+  std::cout << "reduced      " << m["n"] << " -> " << r["order"] << " states, ||G-Gr||inf ~ "
+            << fmt(r["hinf_error_estimate"]) << " (bound 2*sum(tail HSV) = " << fmt(r["error_bound"]) << ")\n";
   std::cout << "model        " << m["name"].get<std::string>() << "  (n = " << m["n"] << ", m = "
             << m["m"] << ", p = " << m["p"] << ", output " << m["output_kind"].get<std::string>()
             << ")\n";
@@ -30,16 +52,18 @@ void print_reduce_text(const nlohmann::json& r) {
   std::cout << "method       " << r["method"].get<std::string>() << "\n";
   std::cout << "order        " << r["order"] << "  (stable kept " << r["stable_kept"] << " of "
             << r["stable_states"] << ", unstable kept exactly " << r["unstable_states"] << ")\n";
-  std::cout << "HSV          ";
-  int shown = 0;
-  for (const auto& s : r["hsv"]) {
-    if (shown++ == 12) {
-      std::cout << "... (" << r["hsv"].size() << " in all)";
+  // As many HSVs as fit in 100 columns.
+  std::string hsv = "HSV         ";
+  const std::string all = " ... (" + std::to_string(r["hsv"].size()) + " in all)";
+  for (size_t i = 0; i < r["hsv"].size(); ++i) {
+    const std::string next = " " + fmt(r["hsv"][i]);
+    if (hsv.size() + next.size() + (i + 1 < r["hsv"].size() ? all.size() : 0) > 100) {
+      hsv += all;
       break;
     }
-    std::cout << fmt(s) << " ";
+    hsv += next;
   }
-  std::cout << "\n";
+  std::cout << hsv << "\n";
   std::cout << "error bound  2*sum(tail HSV) = " << fmt(r["error_bound"]) << "\n";
   std::cout << "||G-Gr||inf  " << fmt(r["hinf_error_estimate"]) << "  (grid estimate";
   if (r.contains("hinf_error_omega")) std::cout << ", peak at omega = " << r["hinf_error_omega"].dump();
@@ -49,17 +73,19 @@ void print_reduce_text(const nlohmann::json& r) {
     const auto& c = d["adi"]["controllability"];
     const auto& o = d["adi"]["observability"];
     std::cout << "path         low-rank ADI (" << d["shift_strategy"].get<std::string>() << " shifts, tol "
-              << fmt(d["adi_tol"]) << "): iterations " << c["iterations"] << " / " << o["iterations"]
-              << ", ranks " << c["rank"] << " / " << o["rank"] << ", residuals " << fmt(c["residual"]) << " / "
-              << fmt(o["residual"]) << ", LUs " << o["factorizations"] << "\n";
+              << fmt(d["adi_tol"]) << "), controllability / observability:\n"
+              << "             iterations " << c["iterations"] << " / " << o["iterations"] << ", ranks " << c["rank"]
+              << " / " << o["rank"] << ", residuals " << fmt(c["residual"]) << " / " << fmt(o["residual"])
+              << ", LUs " << o["factorizations"] << "\n";
   } else {
     if (r.contains("path")) std::cout << "path         dense (E^-1 A formed)\n";
     std::cout << "diagnostics  cond(A~) = " << fmt(d["cond_A_tilde"]) << ", eps_c = " << fmt(d["eps_c"])
-              << ", eps_o = " << fmt(d["eps_o"]) << ", rel. residuals " << fmt(d["rel_residual_c"])
-              << " / " << fmt(d["rel_residual_o"]) << "\n";
+              << ", eps_o = " << fmt(d["eps_o"]) << "\n"
+              << "             relative Lyapunov residuals " << fmt(d["rel_residual_c"]) << " / "
+              << fmt(d["rel_residual_o"]) << "\n";
   }
-  std::cout << "             " << d["time_scaling"].get<std::string>() << "\n";
-  if (r.contains("notes")) std::cout << "notes        " << r["notes"].get<std::string>() << "\n";
+  print_wrapped("", d["time_scaling"].get<std::string>());
+  if (r.contains("notes")) print_wrapped("notes", r["notes"].get<std::string>());
   if (!r["reduced"].is_null() && r["order"].get<int>() <= 8) {
     std::cout << "reduced model (original time units):\n";
     for (const char* name : {"A", "B", "C", "D"}) {
@@ -78,6 +104,7 @@ void print_reduce_text(const nlohmann::json& r) {
 }
 
 void print_sweep_text(const nlohmann::json& r) {
+  std::cout << "recommended alpha: " << fmt(r["recommended_alpha"]) << "\n";
   if (r.value("path", std::string()) == "lowrank") {
     std::printf("%12s %11s %11s %21s %9s  %s\n", "alpha", "ADI it c/o", "rank c/o", "residual c/o", "seconds",
                 "leading HSVs");
@@ -92,11 +119,10 @@ void print_sweep_text(const nlohmann::json& r) {
                   p["seconds"].get<double>());
       int k = 0;
       for (const auto& h : p["hsv"])
-        if (k++ < 3) std::printf(" %.6e", h.get<double>());
+        if (k++ < 2) std::printf(" %.4e", h.get<double>());
       std::printf("\n");
     }
-    std::cout << "recommended alpha: " << fmt(r["recommended_alpha"]) << "\n  (" << r["criterion"].get<std::string>()
-              << ")\n";
+    print_wrapped("criterion", r["criterion"].get<std::string>());
     return;
   }
   std::printf("%12s %12s %12s", "alpha", "cond(A~)", "eps_c");
@@ -116,8 +142,7 @@ void print_sweep_text(const nlohmann::json& r) {
     if (p.contains("error")) std::printf("  [%s]", p["error"].get<std::string>().c_str());
     std::printf("\n");
   }
-  std::cout << "recommended alpha: " << fmt(r["recommended_alpha"]) << "\n  ("
-            << r["criterion"].get<std::string>() << ")\n";
+  print_wrapped("criterion", r["criterion"].get<std::string>());
 }
 
 void progress_bar(double f, const std::string& stage) {
@@ -132,13 +157,9 @@ void progress_bar(double f, const std::string& stage) {
 
 void print_analyze_text(const nlohmann::json& r) {
   const auto& m = r["model"];
-  std::cout << "model        " << m["name"].get<std::string>() << "  (" << m["form"].get<std::string>()
-            << " form, " << m["modes"] << " modes, " << m["states"] << " states)\n";
   const auto& sw = r["sweep"];
   const bool by_v = sw["variable"] == "V";
-  std::cout << "sweep        " << (by_v ? "V" : "q") << " from " << fmt(sw["from"]) << " to " << fmt(sw["to"])
-            << (by_v ? " m/s" : " Pa") << ", " << sw["points"] << " points"
-            << (by_v ? ", rho = " + fmt(r["density"]) + " kg/m^3" : ", V = " + fmt(r["velocity"]) + " m/s") << "\n";
+  // The answer first: the flutter point.
   if (r["flutter"].is_null()) {
     std::cout << "flutter      none in the range" << (r["unstable_at_start"].get<bool>() ? " (unstable at the start)" : "")
               << "\n";
@@ -148,17 +169,22 @@ void print_analyze_text(const nlohmann::json& r) {
               << fmt(f["speed"]) << " m/s, q = " << fmt(f["dynamic_pressure"]) << " Pa, omega = "
               << fmt(f["frequency"]) << " rad/s\n";
   }
+  std::cout << "model        " << m["name"].get<std::string>() << "  (" << m["form"].get<std::string>()
+            << " form, " << m["modes"] << " modes, " << m["states"] << " states)\n";
+  std::cout << "sweep        " << (by_v ? "V" : "q") << " from " << fmt(sw["from"]) << " to " << fmt(sw["to"])
+            << (by_v ? " m/s" : " Pa") << ", " << sw["points"] << " points"
+            << (by_v ? ", rho = " + fmt(r["density"]) + " kg/m^3" : ", V = " + fmt(r["velocity"]) + " m/s") << "\n";
   // Root-locus table: frequency / damping of the first tracked branches.
   const auto& pts = r["points"];
   if (pts.empty()) return;
   const size_t nb = std::min<size_t>(4, pts[0]["modes"].size());
-  std::printf("%12s %12s", by_v ? "V (m/s)" : "q (Pa)", "max Re");
-  for (size_t b = 0; b < nb; ++b) std::printf("   branch%zu w, zeta  ", b + 1);
+  std::printf("%10s %9s", by_v ? "V (m/s)" : "q (Pa)", "max Re");
+  for (size_t b = 0; b < nb; ++b) std::printf("  %9s %6s", ("w" + std::to_string(b + 1) + " rad/s").c_str(), "zeta");
   std::printf("\n");
   for (const auto& p : pts) {
-    std::printf("%12.6g %12.4g", p["value"].get<double>(), p["max_real"].get<double>());
+    std::printf("%10.6g %9.4g", p["value"].get<double>(), p["max_real"].get<double>());
     for (size_t b = 0; b < nb; ++b)
-      std::printf("  %9.4g %9.4f", p["modes"][b]["frequency"].get<double>(), p["modes"][b]["damping"].get<double>());
+      std::printf("  %9.5g %6.3f", p["modes"][b]["frequency"].get<double>(), p["modes"][b]["damping"].get<double>());
     std::printf("\n");
   }
 }
@@ -170,11 +196,38 @@ void print_synthesize_text(const nlohmann::json& r) {
     std::snprintf(b, sizeof b, f, j.get<double>());
     return std::string(b);
   };
+  // The answer first: the reduced-order design closest to LQG (J / J_LQG at
+  // the same R_u) among the stabilizing ones.
+  {
+    std::map<double, double> j_lqg;
+    for (const auto& d : r["designs"])
+      if (d["method"] == "lqg" && d.contains("J") && d["J"].is_number()) j_lqg[d["R_u"].get<double>()] = d["J"];
+    const nlohmann::json* best = nullptr;
+    double best_ratio = 0;
+    for (const auto& d : r["designs"]) {
+      if (d["method"] == "lqg" || !d.value("closed_loop_stable", false) || !d.contains("J") || !d["J"].is_number())
+        continue;
+      const auto l = j_lqg.find(d["R_u"].get<double>());
+      if (l == j_lqg.end()) continue;
+      const double ratio = d["J"].get<double>() / l->second;
+      if (best == nullptr || ratio < best_ratio) {
+        best = &d;
+        best_ratio = ratio;
+      }
+    }
+    if (best) {
+      std::cout << "best         " << (*best)["method"].get<std::string>() << " order " << (*best)["order"]
+                << ": J / J_LQG = " << num(best_ratio) << " at R_u = " << num((*best)["R_u"]) << "\n";
+    } else {
+      std::cout << "best         no stabilizing reduced-order design\n";
+    }
+  }
   std::cout << "plant        " << r["plant_order"] << " states, V = " << fmt(r["velocity"]) << " m/s\n";
   std::cout << "flutter q    " << num(r["open_loop_flutter_q"]) << " Pa (open loop), design q " << num(r["design_q"])
             << " Pa\n";
-  std::printf("%-13s %5s %9s %10s %8s %8s %9s %9s %7s %16s %16s %10s %5s\n", "method", "order", "R_u", "J",
-              "rms u", "delta", "rate", "sensor", "stable", "GM dB (-/+)", "PM deg (-/+)", "CL flut q", "iter");
+  std::printf("rms of delta (deg), rate (deg/s), sensor (m/s^2); margins: governing negative / positive\n");
+  std::printf("%-12s %3s %7s %9s %6s %6s %6s %3s %11s %9s %9s %4s\n", "method", "ord", "R_u", "J", "delta", "rate",
+              "sensor", "st", "GM dB", "PM deg", "CL flut q", "iter");
   for (const auto& d : r["designs"]) {
     auto pick = [](const nlohmann::json& ms, bool neg) {
       nlohmann::json best = nullptr;
@@ -188,19 +241,21 @@ void print_synthesize_text(const nlohmann::json& r) {
     };
     const bool stable = d.value("closed_loop_stable", false);
     const nlohmann::json& rms = d.contains("rms") ? d["rms"] : nlohmann::json(nullptr);
-    std::printf("%-13s %5d %9.3g %10s %8s %8s %9s %9s %7s %7s/%-8s %7s/%-8s %10s %5d\n",
-                d["method"].get<std::string>().c_str(), d["order"].get<int>(), d["R_u"].get<double>(),
+    const auto pair = [&](const char* key, const char* f) {
+      const nlohmann::json ms = d.value(key, nlohmann::json::array());
+      return num(pick(ms, true), f) + "/" + num(pick(ms, false), f);
+    };
+    std::printf("%-12s %3d %7.2g %9s %6s %6s %6s %3s %11s %9s %9s %4d\n", d["method"].get<std::string>().c_str(),
+                d["order"].get<int>(), d["R_u"].get<double>(),
                 num(d.contains("J") ? d["J"] : nlohmann::json(nullptr)).c_str(),
-                rms.is_null() ? "-" : num(rms["u"]).c_str(), rms.is_null() ? "-" : num(rms["delta"]).c_str(),
-                rms.is_null() ? "-" : num(rms["delta_rate"]).c_str(), rms.is_null() ? "-" : num(rms["sensor"]).c_str(),
-                stable ? "yes" : "NO", num(pick(d.value("gain_margins_db", nlohmann::json::array()), true), "%.1f").c_str(),
-                num(pick(d.value("gain_margins_db", nlohmann::json::array()), false), "%.1f").c_str(),
-                num(pick(d.value("phase_margins_deg", nlohmann::json::array()), true), "%.0f").c_str(),
-                num(pick(d.value("phase_margins_deg", nlohmann::json::array()), false), "%.0f").c_str(),
+                rms.is_null() ? "-" : num(rms["delta"], "%.3g").c_str(),
+                rms.is_null() ? "-" : num(rms["delta_rate"], "%.4g").c_str(),
+                rms.is_null() ? "-" : num(rms["sensor"], "%.4g").c_str(), stable ? "yes" : "NO",
+                pair("gain_margins_db", "%.1f").c_str(), pair("phase_margins_deg", "%.0f").c_str(),
                 num(d.contains("closed_loop_flutter_q") ? d["closed_loop_flutter_q"] : nlohmann::json(nullptr)).c_str(),
                 d.value("iterations", 0));
-    if (d.contains("start")) std::cout << "              start: " << d["start"].get<std::string>() << "\n";
-    if (d.contains("error")) std::cout << "              error: " << d["error"].get<std::string>() << "\n";
+    if (d.contains("start")) print_wrapped("  start", d["start"].get<std::string>());
+    if (d.contains("error")) print_wrapped("  error", d["error"].get<std::string>());
   }
 }
 

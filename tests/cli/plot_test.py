@@ -2,7 +2,8 @@
 """Figures of every job kind's result, drawn by `ase-client plot` and by
 `--plot`, checked as files: PNGs with their signature and size, PDFs, and
 SVGs that parse and name their curves; the failure paths with their
-messages. Usage: plot_test.py ASE_CLIENT SOURCE_DIR"""
+messages; and the human output of every kind (the answer first, at most 100
+columns). Usage: plot_test.py ASE_CLIENT SOURCE_DIR"""
 import copy
 import json
 import os
@@ -161,6 +162,30 @@ p = run("plot", os.path.join(tmp, "reduce.json"), "-o", "y.png", env=env, expect
 check("gnuplot-nox" in p.stderr and not os.path.exists(os.path.join(tmp, "y.png")), "missing gnuplot names the package")
 p = run("--embedded", "reduce", h3, "--order", "2", "--plot", "fig.bmp", expect=2)
 check("fig.bmp" in p.stderr, "--plot checks the extension before the job runs")
+
+# The human output of every kind: the answer on the first line, 100 columns.
+human = {
+    "reduced ": ["reduce", "goland.json", "--order", "10"],
+    "reduced  ": ["reduce", "fw.json", "--order", "6", "--path", "lowrank"],
+    "recommended alpha": ["sweep", h3, "--points", "5"],
+    "recommended alpha ": ["sweep", "fw.json", "--points", "3", "--path", "lowrank"],
+    "flutter ": ["analyze", "goland.json", "--sweep", "V", "--from", "60", "--to", "200", "--points", "9"],
+    "best ": ["synthesize", "plant.json", "--order", "4", "--ru", "0,1e-5"],
+}
+for first, args in human.items():
+    lines = run("--embedded", *args).stdout.splitlines()
+    wide = [l for l in lines if len(l) > 100]
+    check(lines and lines[0].startswith(first.strip()) and not wide,
+          f"{args[0]} {args[1]}: answer first ({lines[0][:60] if lines else ''!r}), "
+          f"{len(wide)} lines over 100 columns" + (f": {wide[0][:80]!r}" if wide else ""))
+
+# --help shows defaults: captured for numbers, named for parsed choices.
+helps = {"reduce": ["(default sqrt)", "(default hammarling)", "=1e-10", "auto (by an alpha sweep; default 1)"],
+         "synthesize": ["(default bfgs)"], "sweep": ["(default projection)"], "jobs": ["--watch", "--all"]}
+for cmd, needles in helps.items():
+    text = run(cmd, "--help").stdout
+    missing = [n for n in needles if n not in text]
+    check(not missing, f"{cmd} --help shows {needles}" + (f"; missing {missing}" if missing else ""))
 
 if failures:
     print(f"{len(failures)} failure(s)")
