@@ -62,13 +62,21 @@ Client::Client(Options options) : options_(std::move(options)) {
 
 Client::~Client() { participant_->shutdown(); }
 
+namespace {
+// Keeps the newest status under `key`; a terminal state is never overwritten
+// by an older (non-terminal) sample.
+void keep_newest(std::map<std::string, ase_wire::JobStatus>& statuses, const std::string& key,
+                 const ase_wire::JobStatus& s) {
+  auto it = statuses.find(key);
+  if (it != statuses.end() && wire::is_terminal(it->second.state()) && !wire::is_terminal(s.state())) return;
+  statuses[key] = s;
+}
+}  // namespace
+
 void Client::on_status(const ase_wire::JobStatus& s) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    auto it = status_.find(wire::text(s.job_id()));
-    // Keep the newest; a terminal state is never overwritten by an older sample.
-    if (it != status_.end() && wire::is_terminal(it->second.state()) && !wire::is_terminal(s.state())) return;
-    status_[wire::text(s.job_id())] = s;
+    keep_newest(status_, wire::text(s.job_id()), s);
   }
   cv_.notify_all();
 }
@@ -114,6 +122,10 @@ std::vector<ServerInfo> Client::servers(std::chrono::milliseconds wait) {
   if (cv_.wait_for(lock, wait, [&] { return !servers_.empty(); })) {
     cv_.wait_for(lock, std::chrono::milliseconds(400), [] { return false; });
   }
+  return live_servers_locked();
+}
+
+std::vector<ServerInfo> Client::live_servers_locked() const {
   std::vector<ServerInfo> out;
   const auto now = Clock::now();
   for (const auto& [id, entry] : servers_)
@@ -331,16 +343,13 @@ std::vector<ase_wire::JobStatus> Client::jobs(bool all, std::chrono::millisecond
     all_status_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::JobStatus>>(
         [this](ase_wire::JobStatus&& s, const fdds::SampleInfo&) {
           std::lock_guard<std::mutex> lock(mu_);
-          const std::string key = wire::text(s.job_id()) + '\x1f' + wire::text(s.client_id());
-          auto it = all_status_.find(key);
-          if (it != all_status_.end() && wire::is_terminal(it->second.state()) && !wire::is_terminal(s.state())) return;
-          all_status_[key] = std::move(s);
+          keep_newest(all_status_, wire::text(s.job_id()) + '\x1f' + wire::text(s.client_id()), s);
         });
     participant_->reader(dds::kTopicStatus, all_status_listener_.get());
-    std::this_thread::sleep_for(wait);
+    std::this_thread::sleep_for(wait);  // the retained statuses arrive
   }
-  const std::vector<ServerInfo> live = servers(wait);
   std::lock_guard<std::mutex> lock(mu_);
+  const std::vector<ServerInfo> live = live_servers_locked();
   std::vector<ase_wire::JobStatus> out;
   const auto on_live = [&](const ase_wire::JobStatus& s) {
     return std::any_of(live.begin(), live.end(),

@@ -112,6 +112,8 @@ class Client {
   void on_result(ase_wire::JobResult&& r);
   void on_server(const ase_wire::ServerAnnouncement& a, bool alive);
   void forget_request(const std::string& job_id);
+  /// Servers announced within the last 5 s. Caller holds mu_.
+  std::vector<ServerInfo> live_servers_locked() const;
 
   Options options_;
   std::unique_ptr<dds::Participant> participant_;

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -229,21 +230,12 @@ void print_synthesize_text(const nlohmann::json& r) {
   std::printf("%-12s %3s %7s %9s %6s %6s %6s %3s %11s %9s %9s %4s\n", "method", "ord", "R_u", "J", "delta", "rate",
               "sensor", "st", "GM dB", "PM deg", "CL flut q", "iter");
   for (const auto& d : r["designs"]) {
-    auto pick = [](const nlohmann::json& ms, bool neg) {
-      nlohmann::json best = nullptr;
-      for (const auto& m : ms) {
-        const double v = m["value"];
-        if ((neg && v < 0 && (best.is_null() || v > best.get<double>())) ||
-            (!neg && v >= 0 && (best.is_null() || v < best.get<double>())))
-          best = v;
-      }
-      return best;
-    };
     const bool stable = d.value("closed_loop_stable", false);
     const nlohmann::json& rms = d.contains("rms") ? d["rms"] : nlohmann::json(nullptr);
     const auto pair = [&](const char* key, const char* f) {
-      const nlohmann::json ms = d.value(key, nlohmann::json::array());
-      return num(pick(ms, true), f) + "/" + num(pick(ms, false), f);
+      const plot::GoverningMargins g = plot::governing_margins(d.value(key, nlohmann::json::array()));
+      const auto text = [&](double v) { return std::isfinite(v) ? num(v, f) : std::string("-"); };
+      return text(g.negative) + "/" + text(g.positive);
     };
     std::printf("%-12s %3d %7.2g %9s %6s %6s %6s %3s %11s %9s %9s %4d\n", d["method"].get<std::string>().c_str(),
                 d["order"].get<int>(), d["R_u"].get<double>(),

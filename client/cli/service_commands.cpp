@@ -49,16 +49,6 @@ struct JobsArgs {
   int count = 0;  // refreshes with --watch (0: until interrupted)
 };
 
-std::string kind_name(ase_wire::JobKind k) {
-  switch (k) {
-    case ase_wire::JOB_SWEEP: return "sweep";
-    case ase_wire::JOB_REDUCE: return "reduce";
-    case ase_wire::JOB_ANALYZE: return "analyze";
-    case ase_wire::JOB_SYNTHESIZE: return "synthesize";
-  }
-  return "kind " + std::to_string(static_cast<int>(k));
-}
-
 std::string age_text(double received_unix_s) {
   if (!(received_unix_s > 0)) return "-";
   const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -79,7 +69,7 @@ void print_jobs(const std::vector<ase_wire::JobStatus>& jobs, bool all, bool jso
       a.push_back({{"job_id", wire::text(s.job_id())},
                    {"client_id", wire::text(s.client_id())},
                    {"server", wire::text(s.server_id())},
-                   {"kind", kind_name(s.kind())},
+                   {"kind", wire::to_string(s.kind())},
                    {"model", wire::text(s.model())},
                    {"state", wire::to_string(s.state())},
                    {"progress", s.progress()},
@@ -101,7 +91,7 @@ void print_jobs(const std::vector<ase_wire::JobStatus>& jobs, bool all, bool jso
   row("job", "kind", "state", "done", "age", "server", "model", "client", "stage / message");
   for (const auto& s : jobs) {
     const std::string note = wire::text(s.message()).empty() ? wire::text(s.stage()) : wire::text(s.message());
-    row(wire::text(s.job_id()), kind_name(s.kind()), wire::to_string(s.state()),
+    row(wire::text(s.job_id()), wire::to_string(s.kind()), wire::to_string(s.state()),
         std::to_string(static_cast<int>(100 * s.progress() + 0.5)) + "%", age_text(s.received_unix_s()),
         wire::text(s.server_id()), wire::text(s.model()), wire::text(s.client_id()), note);
   }

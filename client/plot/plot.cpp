@@ -413,19 +413,11 @@ void analyze_figure(const nlohmann::json& r, Figure& f) {
 
 // ---------------------------------------------------------------- synthesize
 
-// The governing margins of a list ([N] Tables I-II give both signs): the
-// smallest non-negative value and the negative value closest to zero.
+// The finite governing margins (positive first), for markers.
 std::vector<double> governing(const nlohmann::json& margins) {
-  double pos = kNaN, neg = kNaN;
-  if (margins.is_array()) {
-    for (const auto& m : margins) {
-      const double v = num(m.value("value", nlohmann::json()));
-      if (v >= 0 && !(v >= pos)) pos = v;
-      if (v < 0 && !(v <= neg)) neg = v;
-    }
-  }
+  const GoverningMargins g = governing_margins(margins);
   std::vector<double> out;
-  for (double v : {pos, neg}) {
+  for (double v : {g.positive, g.negative}) {
     if (std::isfinite(v)) out.push_back(v);
   }
   return out;
@@ -759,6 +751,18 @@ std::vector<std::string> plot_result(const nlohmann::json& result, const std::st
   render(gnuplot_script(result, out_path, options), out_path);
   if (!options.panel.empty()) return {options.panel};
   return panel_names(result);
+}
+
+GoverningMargins governing_margins(const nlohmann::json& margins) {
+  GoverningMargins g{kNaN, kNaN};
+  if (margins.is_array()) {
+    for (const auto& m : margins) {
+      const double v = num(m.value("value", nlohmann::json()));
+      if (v >= 0 && !(v >= g.positive)) g.positive = v;
+      if (v < 0 && !(v <= g.negative)) g.negative = v;
+    }
+  }
+  return g;
 }
 
 nlohmann::json read_result_document(const std::string& path) {

@@ -62,6 +62,14 @@ void render(const std::string& script, const std::string& out_path);
 std::vector<std::string> plot_result(const nlohmann::json& result, const std::string& out_path,
                                      const PlotOptions& options = {});
 
+/// The governing margins of a list of {value, frequency} ([N] Tables I-II
+/// give both signs): the negative value closest to zero and the smallest
+/// non-negative one; NaN where the list has none.
+struct GoverningMargins {
+  double negative, positive;
+};
+GoverningMargins governing_margins(const nlohmann::json& margins);
+
 /// A result document from a file: a result document (--json output) or a
 /// reduced model file with metadata.reduction (reduce -o FILE.json).
 /// @throws ase::InvalidInput for an unreadable file or one that is neither.

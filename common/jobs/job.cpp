@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "core/errors.h"
+#include "jobs/job_support.h"
 
 namespace ase {
 
@@ -66,8 +67,7 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
         const StateSpace& sys = assembled ? *assembled : require_state_space(model);
         AlphaSweepResult s = alpha_sweep(sys, p.sweep.options, nullptr, ctl);
         out.document = to_json(s);
-        out.document["model"] = {{"name", sys.name}, {"n", sys.n()}, {"m", sys.m()}, {"p", sys.p()},
-                                 {"output_kind", to_string(sys.output_kind)}, {"state_kinds", sys.has_state_kinds()}};
+        out.document["model"] = jobs_detail::state_space_json_summary(sys);
         out.sweep = std::move(s);
       }
       break;

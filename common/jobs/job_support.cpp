@@ -60,6 +60,11 @@ nlohmann::json adi_json(const LowRankAdiResult& r) {
           {"notes", r.notes}};
 }
 
+nlohmann::json state_space_json_summary(const StateSpace& sys) {
+  return {{"name", sys.name}, {"n", sys.n()}, {"m", sys.m()}, {"p", sys.p()},
+          {"output_kind", to_string(sys.output_kind)}, {"state_kinds", sys.has_state_kinds()}};
+}
+
 nlohmann::json sparse_model_json(const SparseDescriptorModel& m) {
   return {{"name", m.name}, {"n", m.n()}, {"m", m.m()}, {"p", m.p()},
           {"output_kind", to_string(m.output_kind)}, {"state_kinds", !m.state_kinds.empty()},

@@ -20,5 +20,8 @@ bool take_lowrank(const SparseDescriptorModel& model, ReducePath path, int thres
 StateSpace densified(const SparseDescriptorModel& model);
 nlohmann::json adi_json(const LowRankAdiResult& r);
 nlohmann::json sparse_model_json(const SparseDescriptorModel& m);
+/// The documents' "model" summary of a dense model: name, n, m, p, output
+/// kind, whether it has state kinds.
+nlohmann::json state_space_json_summary(const StateSpace& sys);
 
 }  // namespace ase::jobs_detail

@@ -173,11 +173,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
                         {"sylvester_residual", r.diagnostics.sylvester_residual},
                         {"time_scaling", r.diagnostics.time_scaling_note},
                         {"lyapunov", to_string(options.lyapunov)}};
-  return finish_reduce(std::move(doc), r.notes,
-                       {{"name", sys.name}, {"n", sys.n()}, {"m", sys.m()}, {"p", sys.p()},
-                        {"output_kind", to_string(sys.output_kind)},
-                        {"state_kinds", sys.has_state_kinds()}},
-                       r.order, r.reduced, r.hsv, ctl);
+  return finish_reduce(std::move(doc), r.notes, state_space_json_summary(sys), r.order, r.reduced, r.hsv, ctl);
 }
 
 std::string to_string(ReducePath p) {
@@ -252,17 +248,17 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
         return std::pow(10.0, x);
       });
   TimedStage hinf_stage(ctl, "H-infinity error estimate (sparse solves)");
-  const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(model, w);
-  const FrequencyResponse Gr = frequency_response(r.reduced, w);
+  // The samples' sigma_max(G - G_r) is the estimate: one SVD per frequency.
+  doc["frequency_response"] =
+      frequency_samples(w, sparse_frequency_response(model, w), frequency_response(r.reduced, w).G);
   double err = 0, w_peak = 0;
+  const nlohmann::json& errors = doc["frequency_response"]["sigma_max_error"];
   for (int k = 0; k < points; ++k) {
-    const double e = Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k] - Gr.G[k]).singularValues()(0);
-    if (e > err) {
-      err = e;
+    if (errors[k].get<double>() > err) {
+      err = errors[k].get<double>();
       w_peak = w(k);
     }
   }
-  if (r.order > 0) doc["frequency_response"] = frequency_samples(w, G, Gr.G);
   doc["hinf_error_estimate"] = err;
   doc["hinf_error_method"] = "difference of the two responses, " + std::to_string(points) +
                              " log-spaced frequencies around the reduced model's poles";
