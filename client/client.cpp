@@ -6,9 +6,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <array>
 #include <cmath>
 #include <random>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -20,7 +22,25 @@ namespace ase {
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
+void trace_point(const char* what) {
+  static const bool on = [] {
+    const char* v = std::getenv("ASE_TRACE");
+    return v != nullptr && *v != '\0' && std::string(v) != "0";
+  }();
+  if (!on) return;
+  static const auto t0 = Clock::now();
+  static std::mutex mu;
+  static std::set<std::string> once;
+  std::lock_guard<std::mutex> lock(mu);
+  // Repeated events (statuses, announcements) are traced the first time.
+  if (what[0] == '*' && !once.insert(what).second) return;
+  std::fprintf(stderr, "ase-client trace %8.1f ms  %s\n",
+               std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), what[0] == '*' ? what + 1 : what);
+}
+
 namespace {
+void trace(const char* what) { trace_point(what); }
+
 std::string default_client_id() {
   const char* user = std::getenv("USER");
   char host[256] = {0};
@@ -40,8 +60,18 @@ void check_id_length(const char* what, const std::string& id) {
 Client::Client(Options options) : options_(std::move(options)) {
   if (options_.client_id.empty()) options_.client_id = default_client_id();
   check_id_length("client id", options_.client_id);
+  trace("client: creating the DDS participant");
+  dds::ParticipantOptions po;
+  constexpr uint64_t kMiB = 1u << 20;
+  if (options_.send_bytes > 0 && options_.send_bytes < kMiB) {
+    po.shm_segment_bytes = 0;
+  } else if (options_.send_bytes > 0) {
+    const uint64_t want = (2 * options_.send_bytes + kMiB + kMiB - 1) / kMiB * kMiB;
+    po.shm_segment_bytes = static_cast<uint32_t>(std::min<uint64_t>(want, 256 * kMiB));
+  }
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile,
-                                                    "ase-client " + options_.client_id);
+                                                    "ase-client " + options_.client_id, po);
+  trace("participant created");
   request_writer_ = participant_->writer(dds::kTopicRequest);
   cancel_writer_ = participant_->writer(dds::kTopicCancel);
   model_writer_ = participant_->writer(dds::kTopicModel);
@@ -58,9 +88,14 @@ Client::Client(Options options) : options_(std::move(options)) {
   participant_->reader(participant_->client_filter(dds::kTopicResult, options_.client_id),
                        result_listener_.get());
   participant_->reader(dds::kTopicServer, server_listener_.get());
+  trace("readers and writers created");
 }
 
-Client::~Client() { participant_->shutdown(); }
+Client::~Client() {
+  trace("deleting the participant");
+  participant_->shutdown();
+  trace("participant deleted");
+}
 
 namespace {
 // Keeps the newest status under `key`; a terminal state is never overwritten
@@ -78,6 +113,7 @@ void Client::on_status(const ase_wire::JobStatus& s) {
     std::lock_guard<std::mutex> lock(mu_);
     keep_newest(status_, wire::text(s.job_id()), s);
   }
+  trace("*first job status received");
   cv_.notify_all();
 }
 
@@ -92,6 +128,7 @@ void Client::on_result(ase_wire::JobResult&& r) {
     o.document = std::move(r.document());
     results_[o.job_id] = std::move(o);
   }
+  trace("*first job result received");
   cv_.notify_all();
 }
 
@@ -112,6 +149,7 @@ void Client::on_server(const ase_wire::ServerAnnouncement& a, bool alive) {
   s.accepting = a.accepting();
   s.capabilities = a.capabilities();
   servers_[s.id] = {s, Clock::now()};
+  trace("*first server announcement received");
   cv_.notify_all();
 }
 
@@ -178,6 +216,28 @@ std::string Client::publish_model(const AseModel& model, std::string model_id) {
   const std::string hash = wire::content_hash(model);
   if (model_id.empty()) model_id = (model.name.empty() ? "ase" : model.name) + "-" + hash;
   return publish_sample(model_writer_, model_id, hash, options_.client_id, wire::to_wire(assemble(model)), &model);
+}
+
+uint64_t wire_bytes(const StateSpace& sys) {
+  return 1024 + 8 * uint64_t(sys.A.size() + sys.B.size() + sys.C.size() + sys.D.size()) + 4 * uint64_t(sys.n());
+}
+
+uint64_t wire_bytes(const SparseDescriptorModel& model) {
+  // Triplets: two 4-byte indices and a double per nonzero.
+  return 1024 + 16 * uint64_t(model.A.nonZeros() + model.E.nonZeros()) +
+         8 * uint64_t(model.B.size() + model.C.size() + model.D.size()) + 4 * uint64_t(model.n());
+}
+
+uint64_t wire_bytes(const AseModel& model) {
+  return ase_wire::AseModelData::getCdrSerializedSize(wire::to_wire(model));
+}
+
+uint64_t wire_bytes(const JobSpec& spec) {
+  uint64_t bytes = 64 * 1024;  // ids, parameters, alphas
+  if (spec.model) bytes += wire_bytes(*spec.model);
+  if (spec.sparse) bytes += wire_bytes(*spec.sparse);
+  if (spec.ase) bytes += wire_bytes(*spec.ase);
+  return bytes;
 }
 
 std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server_timeout) {
@@ -249,6 +309,7 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
   if (!dds::write_checked(request_writer_, &r, "submit " + job_id, dds::WriteImportance::kMustArrive)) {
     throw std::runtime_error("submit: the DDS write of job " + job_id + " failed");
   }
+  trace("job request written");
   return job_id;
 }
 

@@ -63,8 +63,20 @@ struct JobSpec {
   double time_limit_s = 0;
 };
 
+/// With ASE_TRACE set (not "0"), prints "ase-client trace <ms> <what>" on
+/// stderr: where a command's time goes (participant, discovery, first status
+/// and result). `what` starting with '*' is printed the first time only.
+void trace_point(const char* what);
+
 /// A fresh job id: a random (version 4) UUID, 36 characters.
 std::string new_job_id();
+
+/// What a model or a job's request takes on the wire, bytes (an upper
+/// estimate), to size a client's shared-memory segment (Options::send_bytes).
+uint64_t wire_bytes(const StateSpace& sys);
+uint64_t wire_bytes(const SparseDescriptorModel& model);
+uint64_t wire_bytes(const AseModel& model);
+uint64_t wire_bytes(const JobSpec& spec);
 
 class Client {
  public:
@@ -73,6 +85,15 @@ class Client {
     std::string profile;    ///< Fast DDS XML profile (empty: loopback or the env default)
     std::string client_id;  ///< empty: $USER@host
     std::string server;     ///< empty: pick the least loaded live server
+    /// The largest sample this client will write, bytes (wire_bytes of its
+    /// job or model); with the built-in loopback configuration it chooses the
+    /// client's transports. Under 1 MiB: UDPv4 on 127.0.0.1 only (measured
+    /// for a one-job command: median 124 ms against 206 ms with a 2 MiB
+    /// shared-memory segment, whose discovery took 80 ms longer in half the
+    /// runs). Else shared memory too, its segment twice this plus 1 MiB (at
+    /// most 256 MiB): Fast DDS touches the whole segment at start, 64 MiB
+    /// taking 0.28 s here. 0: unknown, the 64 MiB default.
+    uint64_t send_bytes = 0;
   };
   /// @throws dds::DdsError when DDS cannot start.
   explicit Client(Options options);

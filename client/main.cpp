@@ -25,6 +25,8 @@
 // succeeded, 1 when it failed (reason on stderr) or no server answered within
 // --timeout, 2 for a usage error.
 
+#include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 
@@ -32,10 +34,13 @@
 #include "cli_support.h"
 
 int main(int argc, char** argv) {
+  ase::trace_point("main");
   using namespace ase::cli;
   CLI::App app{"ase-client: aeroservoelastic model reduction and control-law synthesis over DDS",
                "ase-client"};
   GlobalOptions global;
+  // Commands other than a job or publish write only small samples (cancel).
+  global.client.send_bytes = 64 * 1024;
   // Every option's help shows its default (subcommands inherit this).
   app.option_defaults()->always_capture_default();
   app.add_option("--domain", global.client.domain, "DDS domain id")->check(CLI::Range(0, 232));
@@ -65,13 +70,24 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return report_parse_error(app, e);
   }
+  int rc = kExitFailed;
   try {
-    return action();
+    rc = action();
+    ase::trace_point("command done");
   } catch (const Usage& e) {
     std::cerr << "ase-client: " << e.what() << "\n";
-    return kExitUsage;
+    rc = kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "ase-client: error: " << with_flags(e.what()) << "\n";
-    return kExitFailed;
+    rc = kExitFailed;
   }
+  // The command's participant is gone (its end announced, its shared memory
+  // released) and its files are closed. What is left are static destructors,
+  // among them Fast DDS 2.9's DomainParticipantFactory destructor, which
+  // sleeps 100 ms (src/cpp/fastdds/domain/DomainParticipantFactory.cpp) -
+  // most of a one-job command's exit. Flush and leave without them.
+  std::cout.flush();
+  std::cerr.flush();
+  std::fflush(nullptr);
+  std::_Exit(rc);
 }

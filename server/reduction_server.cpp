@@ -39,7 +39,11 @@ ReductionServer::ReductionServer(ServerOptions options)
   const int workers = options_.workers > 0 ? options_.workers : ThreadPool::hardware_cores();
   // Workers x BLAS threads <= cores (see thread_pool.h): each job runs serially.
   lapack::set_blas_threads(std::max(1, ThreadPool::hardware_cores() / workers));
-  participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile, id_);
+  // A new client hears of this server at once, not at the next periodic
+  // announcement (the Fast DDS 2.9 enable race, dds_support.cpp).
+  dds::ParticipantOptions po;
+  po.answer_newcomers = true;
+  participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile, id_, po);
   status_writer_ = participant_->writer(dds::kTopicStatus);
   result_writer_ = participant_->writer(dds::kTopicResult);
   server_writer_ = participant_->writer(dds::kTopicServer);

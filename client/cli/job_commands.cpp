@@ -141,6 +141,7 @@ int run_job(JobArgs& a, GlobalOptions& global) {
     spec.model = assemble_for_outputs(*model.model->ase, spec.sweep.options.output_kinds);
   else if (model.model) spec.model = model.model->sys;
   else spec.model_id = model.model_id;
+  global.client.send_bytes = wire_bytes(spec);
   Session session = open_session(global);
   const std::string job = session.client->submit(spec, session.timeout);
   if (global.detach) {

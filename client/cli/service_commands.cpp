@@ -126,6 +126,9 @@ int run_jobs(GlobalOptions& global, const JobsArgs& a) {
 
 int run_publish(GlobalOptions& global, const std::string& target, const std::string& id) {
   ModelArgument m = read_model_argument("publish", target);
+  global.client.send_bytes = 64 * 1024 + (m.sparse ? wire_bytes(*m.sparse)
+                                          : m.model->ase ? wire_bytes(*m.model->ase) + wire_bytes(m.model->sys)
+                                                         : wire_bytes(m.model->sys));
   Session session = open_session(global);
   Client& client = *session.client;
   const std::string published = m.sparse       ? client.publish_model(*m.sparse, id)

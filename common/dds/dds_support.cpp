@@ -6,8 +6,12 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdlib>
 #include <iostream>
 #include <thread>
@@ -22,6 +26,7 @@ namespace ase::dds {
 
 namespace {
 std::atomic<uint64_t> g_refused{0};
+constexpr const char* kBuiltinSource = "built-in loopback configuration";
 }  // namespace
 
 uint64_t refused_samples() { return g_refused.load(); }
@@ -128,11 +133,17 @@ void set_common_qos(Qos& q, const std::string& topic, int depth) {
   q.resource_limits().max_samples = 0;  // <= 0: unlimited
   q.resource_limits().max_instances = 0;
   q.resource_limits().max_samples_per_instance = 0;
+  // Fast DDS's default allocates 100 samples up front, each payload at the
+  // type's bound (PREALLOCATED_WITH_REALLOC): 20 MB for a JobResult reader
+  // (204 KB bound), measured 25-45 ms to create one. One is enough: payloads
+  // grow on demand. (DYNAMIC_REUSABLE_MEMORY_MODE instead made asered stop
+  // answering after a refused oversize sample in the hostile suite.)
+  q.resource_limits().allocated_samples = 1;
 }
 
 }  // namespace
 
-fdds::DomainParticipantQos loopback_qos() {
+fdds::DomainParticipantQos loopback_qos(uint32_t shm_segment_bytes) {
   using namespace eprosima::fastdds::rtps;
   // Start from the built-in defaults, never from the factory's current
   // default QoS: that one reflects whatever XML the factory has loaded.
@@ -143,9 +154,9 @@ fdds::DomainParticipantQos loopback_qos() {
   udp->sendBufferSize = 4 * 1024 * 1024;
   udp->receiveBufferSize = 4 * 1024 * 1024;
   auto shm = std::make_shared<SharedMemTransportDescriptor>();
-  shm->segment_size(64 * 1024 * 1024);
+  shm->segment_size(shm_segment_bytes);
   qos.transport().user_transports.clear();
-  qos.transport().user_transports.push_back(shm);
+  if (shm_segment_bytes > 0) qos.transport().user_transports.push_back(shm);
   qos.transport().user_transports.push_back(udp);
   qos.transport().use_builtin_transports = false;
   eprosima::fastrtps::rtps::Locator_t peer;
@@ -180,7 +191,7 @@ ParticipantConfig participant_config(const std::string& profile_file) {
     config.source = std::string("FASTRTPS_DEFAULT_PROFILES_FILE=") + env;
   } else {
     config.qos = loopback_qos();
-    config.source = "built-in loopback configuration";
+    config.source = kBuiltinSource;
     return config;
   }
   // A profile that silently does not apply leaves the built-in transports
@@ -249,20 +260,136 @@ fdds::DataWriterQos writer_qos(const std::string& topic, int result_depth) {
 fdds::DataReaderQos reader_qos(const std::string& topic) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   set_common_qos(q, topic, 1);
+  // A writer's first heartbeat often arrives just before its DATA(w), while
+  // the reader does not know the writer yet, and is dropped; the reader then
+  // asks for the data only after initialAcknackDelay (Fast DDS default 70 ms,
+  // seen in a packet capture as 70 ms of a one-job command's 130). Ask at once.
+  q.reliable_reader_qos().times.initialAcknackDelay = eprosima::fastrtps::Duration_t(0, 2000000);
   return q;
 }
 
-Participant::Participant(int domain, const std::string& profile_file, const std::string& name) {
+// Fast DDS 2.9.1 enables a participant in an order that loses replies:
+// RTPSParticipantImpl::enable() first calls BuiltinProtocols::enable(), which
+// sends the first DATA(p) to every initial peer, and only then registers the
+// receivers (ReceiverResource::RegisterReceiver); ReceiverResource::
+// OnDataReceived drops what arrives before that. A peer that discovers the
+// newcomer answers at once (PDPListener::onNewCacheChangeAdded ->
+// assignRemoteEndpoints sends its DATA(p)) - on loopback within 0.3 ms, often
+// before the newcomer listens. Later DATA(p) of the newcomer are updates, which
+// the peer does not answer, so the newcomer hears of it only at its next
+// periodic announcement (every 3 s): measured on loopback, 11 of 20 one-job
+// commands waited 1.9-3.0 s for the server this way (packet capture: the
+// server's reply and its EDP ACKNACKs unanswered until its periodic DATA(p)).
+// The answer here: 20 ms and 200 ms after a new participant is discovered,
+// change this participant's user_data, which makes RTPSParticipantImpl::
+// update_attributes announce a new DATA(p) to every initial peer and matched
+// participant. Bursts of newcomers coalesce into one announcement.
+class Reannouncer : public fdds::DomainParticipantListener {
+ public:
+  explicit Reannouncer(std::string name) : name_(std::move(name)) {}
+  ~Reannouncer() override { stop(); }
+
+  void start(fdds::DomainParticipant* participant) {
+    participant_ = participant;
+    thread_ = std::thread([this] { loop(); });
+  }
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stopping_ = true;
+    }
+    cv_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+  uint64_t announcements() const { return sent_.load(); }
+
+  void on_participant_discovery(fdds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    if (info.status != Info::DISCOVERED_PARTICIPANT) return;
+    const auto now = std::chrono::steady_clock::now();
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      // At most a few pending: later newcomers share the announcements due.
+      if (due_.size() < 8) {
+        due_.push_back(now + std::chrono::milliseconds(20));
+        due_.push_back(now + std::chrono::milliseconds(200));
+        std::sort(due_.begin(), due_.end());
+      }
+    }
+    cv_.notify_all();
+    // Hold the reply back briefly: Fast DDS calls this before it answers the
+    // newcomer (PDPListener: the listener, then assignRemoteEndpoints), and a
+    // reply that arrives after the newcomer's receivers are registered is one
+    // round of discovery instead of two (the re-announcement above still has
+    // to be followed by the EDP exchange: the newcomer's initial ACKNACK after
+    // 70 ms, this side's NACK response after 100 ms, both Fast DDS 2.9
+    // built-in constants). At most 40 holds per second, so a flood of
+    // newcomers cannot stall this participant's discovery.
+    if (now - window_start_ > std::chrono::seconds(1)) {
+      window_start_ = now;
+      holds_ = 0;
+    }
+    if (++holds_ <= 40) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+
+ private:
+  void loop() {
+    std::unique_lock<std::mutex> lock(mu_);
+    while (!stopping_) {
+      if (due_.empty()) {
+        cv_.wait(lock);
+        continue;
+      }
+      if (cv_.wait_until(lock, due_.front()) != std::cv_status::timeout) continue;
+      const auto now = std::chrono::steady_clock::now();
+      while (!due_.empty() && due_.front() <= now + std::chrono::milliseconds(5)) due_.erase(due_.begin());
+      lock.unlock();
+      announce();
+      lock.lock();
+    }
+  }
+  void announce() {
+    fdds::DomainParticipantQos qos;
+    if (participant_->get_qos(qos) != ReturnCode_t::RETCODE_OK) return;
+    const std::string text = "ase " + name_ + " announcement " + std::to_string(++count_);
+    qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(text.begin(), text.end()));
+    if (participant_->set_qos(qos) == ReturnCode_t::RETCODE_OK) ++sent_;
+  }
+
+  std::string name_;
+  fdds::DomainParticipant* participant_ = nullptr;
+  std::thread thread_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<std::chrono::steady_clock::time_point> due_;
+  bool stopping_ = false;
+  uint64_t count_ = 0;
+  std::atomic<uint64_t> sent_{0};
+  // Discovery callbacks of one participant are serialized (PDPListener holds
+  // PDP::callback_mtx_ around them), so these need no lock.
+  std::chrono::steady_clock::time_point window_start_{};
+  int holds_ = 0;
+};
+
+Participant::Participant(int domain, const std::string& profile_file, const std::string& name,
+                         const ParticipantOptions& options) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   register_type_objects();
   ParticipantConfig config = participant_config(profile_file);
+  if (options.shm_segment_bytes && config.source == kBuiltinSource) {
+    config.qos = loopback_qos(*options.shm_segment_bytes);
+  }
   transports_ = describe_transports(config.qos) + " (" + config.source + ")";
   fdds::DomainParticipantQos qos = std::move(config.qos);
   qos.name(name);
-  participant_ = factory->create_participant(domain, qos, nullptr, fdds::StatusMask::none());
+  if (options.answer_newcomers) reannouncer_ = std::make_unique<Reannouncer>(name);
+  participant_ = factory->create_participant(domain, qos, reannouncer_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr) {
+    reannouncer_.reset();
     throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain));
   }
+  if (reannouncer_) reannouncer_->start(participant_);
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
@@ -320,8 +447,14 @@ fdds::DataReader* Participant::reader(fdds::TopicDescription* topic,
   return r;
 }
 
+uint64_t Participant::reannouncements() const { return reannouncer_ ? reannouncer_->announcements() : 0; }
+
 void Participant::shutdown() {
   if (participant_ == nullptr) return;
+  if (reannouncer_) {
+    participant_->set_listener(nullptr);
+    reannouncer_->stop();
+  }
   for (fdds::DataReader* r : readers_) {
     r->set_listener(nullptr);
     subscriber_->delete_datareader(r);

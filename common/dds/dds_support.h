@@ -24,6 +24,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -64,10 +65,10 @@ bool write_checked(fdds::DataWriter* writer, void* sample, const std::string& wh
                    WriteImportance importance);
 
 /// The loopback-only participant QoS built in code: UDPv4 restricted to
-/// 127.0.0.1 (4 MB socket buffers), SHM with a 64 MB segment, unicast
+/// 127.0.0.1 (4 MB socket buffers), SHM with a 64 MB segment (0: no SHM), unicast
 /// initial peers on 127.0.0.1 (32 participants), no built-in transports.
 /// deploy/fastdds-loopback.xml says the same in XML (checked by a test).
-fdds::DomainParticipantQos loopback_qos();
+fdds::DomainParticipantQos loopback_qos(uint32_t shm_segment_bytes = 64u << 20);
 
 /// The QoS a participant runs with, and where it came from.
 struct ParticipantConfig {
@@ -114,10 +115,28 @@ class TakeAllListener : public fdds::DataReaderListener {
   Handler on_sample_;
 };
 
+/// How a participant departs from the transport policy's QoS.
+struct ParticipantOptions {
+  /// Announce this participant again 20 ms and 200 ms after discovering a new
+  /// one (servers): see Reannouncer in dds_support.cpp for the Fast DDS 2.9
+  /// race this closes. Off, a newcomer that lost the race hears of this
+  /// participant only at its next periodic announcement, up to 3 s later.
+  bool answer_newcomers = false;
+  /// The built-in loopback configuration's shared memory: nullopt, a 64 MiB
+  /// segment; 0, none (UDPv4 on 127.0.0.1 only); else a segment of this many
+  /// bytes. A participant writes only its own samples into its segment, and
+  /// Fast DDS touches all of it at creation (64 MiB: 0.28 s here), so a
+  /// client that sends little asks for little. Profiles keep their own.
+  std::optional<uint32_t> shm_segment_bytes;
+};
+
+class Reannouncer;
+
 class Participant {
  public:
   /// @throws DdsError when the participant cannot be created (bad profile...).
-  Participant(int domain, const std::string& profile_file, const std::string& name);
+  Participant(int domain, const std::string& profile_file, const std::string& name,
+              const ParticipantOptions& options = {});
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -134,11 +153,14 @@ class Participant {
   fdds::DataReader* reader(const std::string& topic, fdds::DataReaderListener* listener) {
     return reader(this->topic(topic), listener);
   }
+  /// DATA(p) sent by ParticipantOptions::answer_newcomers so far.
+  uint64_t reannouncements() const;
   /// Deletes every entity (readers first so no listener runs afterwards).
   void shutdown();
 
  private:
   fdds::DomainParticipant* participant_ = nullptr;
+  std::unique_ptr<Reannouncer> reannouncer_;
   std::string transports_;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
