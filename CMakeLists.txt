@@ -112,7 +112,7 @@ target_include_directories(ase_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(ase_dds PUBLIC ase_idl)
 ase_warnings(ase_dds)
 
-add_library(ase_server server/reduction_server.cpp)
+add_library(ase_server server/reduction_server.cpp server/job_execution.cpp)
 target_include_directories(ase_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/server)
 target_link_libraries(ase_server PUBLIC ase_wire ase_dds)
 target_compile_definitions(ase_server PRIVATE ASE_VERSION="${PROJECT_VERSION}")
@@ -142,7 +142,8 @@ target_compile_features(ase_plot PUBLIC cxx_std_17)
 ase_warnings(ase_plot)
 
 add_executable(ase-client client/main.cpp client/cli/job_commands.cpp client/cli/service_commands.cpp
-               client/cli/local_commands.cpp client/cli/session.cpp client/cli/print.cpp)
+               client/cli/local_commands.cpp client/cli/session.cpp client/cli/print.cpp
+               client/cli/embedded.cpp)
 target_link_libraries(ase-client PRIVATE ase_client ase_server ase_cli ase_plot)
 ase_warnings(ase-client)
 

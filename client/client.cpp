@@ -240,6 +240,30 @@ uint64_t wire_bytes(const JobSpec& spec) {
   return bytes;
 }
 
+ase_wire::JobRequest job_request(const JobSpec& spec, const std::string& job_id, const std::string& client_id,
+                                 const std::string& target) {
+  ase_wire::JobRequest r;
+  r.job_id(job_id);
+  r.client_id(client_id);
+  r.target_server(target);
+  r.kind(spec.kind);
+  check_id_length("model id", spec.model_id);
+  check_id_length("target server", target);
+  r.model_id(spec.model_id);
+  if (spec.model && spec.sparse) throw std::invalid_argument("submit: give a dense or a sparse model, not both");
+  r.has_inline_model(spec.model.has_value() || spec.sparse.has_value());
+  if (spec.model) r.inline_model(wire::to_wire(*spec.model));
+  if (spec.sparse) r.inline_model(wire::to_wire(*spec.sparse));
+  r.has_inline_ase(spec.ase.has_value());
+  if (spec.ase) r.inline_ase(wire::to_wire(*spec.ase));
+  r.analyze(wire::to_wire(spec.analyze));
+  r.synthesize(wire::to_wire(spec.synthesize));
+  r.reduce(wire::to_wire(spec.reduce));
+  r.sweep(wire::to_wire(spec.sweep));
+  r.time_limit_s(spec.time_limit_s);
+  return r;
+}
+
 std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server_timeout) {
   std::string target = options_.server;
   if (!target.empty()) {
@@ -286,26 +310,8 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
                                " (is one running? see `asered --help`)");
     }
   }
-  ase_wire::JobRequest r;
   const std::string job_id = new_job_id();
-  r.job_id(job_id);
-  r.client_id(options_.client_id);
-  r.target_server(target);
-  r.kind(spec.kind);
-  check_id_length("model id", spec.model_id);
-  check_id_length("target server", target);
-  r.model_id(spec.model_id);
-  if (spec.model && spec.sparse) throw std::invalid_argument("submit: give a dense or a sparse model, not both");
-  r.has_inline_model(spec.model.has_value() || spec.sparse.has_value());
-  if (spec.model) r.inline_model(wire::to_wire(*spec.model));
-  if (spec.sparse) r.inline_model(wire::to_wire(*spec.sparse));
-  r.has_inline_ase(spec.ase.has_value());
-  if (spec.ase) r.inline_ase(wire::to_wire(*spec.ase));
-  r.analyze(wire::to_wire(spec.analyze));
-  r.synthesize(wire::to_wire(spec.synthesize));
-  r.reduce(wire::to_wire(spec.reduce));
-  r.sweep(wire::to_wire(spec.sweep));
-  r.time_limit_s(spec.time_limit_s);
+  ase_wire::JobRequest r = job_request(spec, job_id, options_.client_id, target);
   if (!dds::write_checked(request_writer_, &r, "submit " + job_id, dds::WriteImportance::kMustArrive)) {
     throw std::runtime_error("submit: the DDS write of job " + job_id + " failed");
   }

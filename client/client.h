@@ -71,6 +71,12 @@ void trace_point(const char* what);
 /// A fresh job id: a random (version 4) UUID, 36 characters.
 std::string new_job_id();
 
+/// The wire request of a job (what Client::submit writes).
+/// @throws std::invalid_argument for an id over MAX_ID_LENGTH or a job with
+///   both a dense and a sparse model.
+ase_wire::JobRequest job_request(const JobSpec& spec, const std::string& job_id, const std::string& client_id,
+                                 const std::string& target);
+
 /// What a model or a job's request takes on the wire, bytes (an upper
 /// estimate), to size a client's shared-memory segment (Options::send_bytes).
 uint64_t wire_bytes(const StateSpace& sys);

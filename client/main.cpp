@@ -20,8 +20,9 @@
 //     rfa TABLE [--lags L | --lag-values LIST] [--fixed-lags] [--free-steady] [-o RFA.json]
 //       (Q(0) is matched exactly unless --free-steady)
 //
-// --embedded starts an in-process asered on a private domain (loopback only)
-// and talks to it over DDS like any other client. Exit status: 0 when the job
+// --embedded runs a job command's job in this process, with asered's checks,
+// limits and result document but no server and no DDS (the other commands
+// start an in-process asered on a private loopback domain and talk to it). Exit status: 0 when the job
 // succeeded, 1 when it failed (reason on stderr) or no server answered within
 // --timeout, 2 for a usage error.
 
@@ -45,7 +46,8 @@ int main(int argc, char** argv) {
   app.option_defaults()->always_capture_default();
   app.add_option("--domain", global.client.domain, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("--server", global.client.server, "run on this server (default: the least loaded)");
-  app.add_flag("--embedded", global.embedded, "run a server in this process on a private loopback domain");
+  app.add_flag("--embedded", global.embedded,
+               "run the job in this process (no server, no DDS; the other commands: an in-process server)");
   app.add_flag("--json", global.json, "print the job's result document");
   app.add_flag("--detach", global.detach,
                "sweep/reduce/analyze/synthesize: submit, print the job id once a server holds it, return "

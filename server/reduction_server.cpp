@@ -179,11 +179,7 @@ void ReductionServer::on_request(ase_wire::JobRequest&& r) {
     return;
   }
   try {
-    wire::from_wire(r.kind());
-    if (!r.has_inline_model() && !r.has_inline_ase() && wire::text(r.model_id()).empty()) {
-      throw InvalidInput("request names no model (model_id empty, no inline model)");
-    }
-    wire::check_request(r, options_.limits);
+    check_admissible(r, options_.limits);
   } catch (const InvalidInput& e) {
     reject(r, std::string(e.what()) + " (server " + id_ + ")");
     return;
@@ -305,29 +301,8 @@ void ReductionServer::on_announcement(const ase_wire::ServerAnnouncement& a, boo
 
 // --- workers --------------------------------------------------------------------
 
-ReductionServer::ModelRef ReductionServer::model_for(const ase_wire::JobRequest& r) {
-  if (r.has_inline_ase()) {
-    ModelRef ref;
-    ref.ase = std::make_shared<const AseModel>(
-        wire::from_wire(r.inline_ase(), "job " + wire::text(r.job_id()) + ": inline ASE model", options_.limits.max_states));
-    ref.sys = std::make_shared<const StateSpace>(assemble(*ref.ase));
-    ref.hash = wire::content_hash(*ref.ase);
-    return ref;
-  }
-  if (r.has_inline_model() && wire::is_sparse(r.inline_model())) {
-    ModelRef ref;
-    ref.sparse = std::make_shared<const SparseDescriptorModel>(wire::sparse_from_wire(
-        r.inline_model(), "job " + wire::text(r.job_id()) + ": inline model", options_.limits.max_sparse_states));
-    ref.hash = wire::content_hash(*ref.sparse);
-    return ref;
-  }
-  if (r.has_inline_model()) {
-    ModelRef ref;
-    ref.sys = std::make_shared<const StateSpace>(
-        wire::from_wire(r.inline_model(), "job " + wire::text(r.job_id()) + ": inline model", options_.limits.max_states));
-    ref.hash = wire::content_hash(*ref.sys);
-    return ref;
-  }
+ModelRef ReductionServer::model_for(const ase_wire::JobRequest& r) {
+  if (auto inline_ref = inline_model(r, options_.limits)) return *inline_ref;
   std::unique_lock<std::mutex> lock(state_mu_);
   // The model sample may still be in flight on its own topic: wait briefly,
   // and as long as models are being converted (a large one takes a while).
@@ -430,34 +405,13 @@ void ReductionServer::run_job(Job& job) {
   };
   try {
     const ModelRef model = model_for(r);
-    const double conversion_s = std::chrono::duration<double>(Clock::now() - start).count();
-    if (!r.has_inline_model() && !r.has_inline_ase()) {
-      // A published model's size is known only now: the same budget as an inline one.
-      wire::ModelSize size;
-      if (model.sparse) {
-        size = {model.sparse->n(), model.sparse->m(), model.sparse->p(),
-                model.sparse->A.nonZeros() + model.sparse->E.nonZeros(), true};
-      } else if (model.sys) {
-        size = {model.sys->n(), model.sys->m(), model.sys->p(), 0, false};
-      }
-      wire::check_job_memory(r.kind(), size, wire::adi_iterations_of(r), options_.limits);
-    }
-    const JobParameters parameters = wire::parameters_from_wire(r);
-    const JobModel job_model{model.sys, model.ase, model.sparse,
-                             wire::text(r.model_id()).empty() ? std::string("the inline model") : wire::text(r.model_id())};
-    JobResult result = ase::run_job(parameters, job_model, &ctl, JobLimits{options_.limits.max_states});
-    result.document["server"] = id_;
-    result.document["server_info"] = {
-        {"id", id_},
-        {"version", ASE_VERSION},
-        {"workers", options_.workers > 0 ? options_.workers : ThreadPool::hardware_cores()}};
-    nlohmann::json& t = result.document["timings"];
-    t["queue_wait_s"] = std::chrono::duration<double>(start - job.received).count();
-    t["model_conversion_s"] = conversion_s;
-    t["total_s"] = std::chrono::duration<double>(Clock::now() - job.received).count();
-    // Which job and which model exactly: a result is traceable on its own.
-    result.document["job_id"] = jid;
-    result.document["model_hash"] = model.hash;
+    RunContext context;
+    context.server_id = id_;
+    context.workers = options_.workers > 0 ? options_.workers : ThreadPool::hardware_cores();
+    context.received = job.received;
+    context.start = start;
+    context.model_conversion_s = std::chrono::duration<double>(Clock::now() - start).count();
+    JobResult result = execute(r, model, &ctl, options_.limits, context);
     ase_wire::JobResult res = wire::to_wire(result);
     handle.succeed(res);
   } catch (const Cancelled&) {

@@ -30,6 +30,7 @@
 #include "aeroelastic/ase_model.h"
 #include "dds/dds_support.h"
 #include "fair_queue.h"
+#include "job_execution.h"
 #include "wire/request_limits.h"
 #include "sparse/sparse_model.h"
 #include "core/state_space.h"
@@ -89,15 +90,6 @@ class ReductionServer {
     ase_wire::JobRequest request;
     std::shared_ptr<std::atomic<bool>> cancel;
     std::chrono::steady_clock::time_point received;
-  };
-  /// A job's model: the state space, and for an ASE model also its
-  /// ingredients (sys is then the ASE model at its nominal condition).
-  /// A sparse model has only `sparse` (no dense sys).
-  struct ModelRef {
-    std::shared_ptr<const StateSpace> sys;
-    std::shared_ptr<const AseModel> ase;
-    std::shared_ptr<const SparseDescriptorModel> sparse;
-    std::string hash;  ///< content hash (wire::content_hash), named in the result
   };
   struct CachedModel {
     std::string hash;

@@ -49,6 +49,11 @@ struct Session {
 };
 Session open_session(GlobalOptions& global);
 
+/// Runs a job in this process (--embedded) with asered's checks, limits and
+/// document, without DDS; progress(fraction, stage) on this thread.
+JobOutcome run_embedded(const JobSpec& spec, const std::string& client_id,
+                        const std::function<void(double, const std::string&)>& progress);
+
 /// A MODEL argument: a file read (and checked) before any DDS, or the id of a
 /// published model.
 struct ModelArgument {

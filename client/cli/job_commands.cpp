@@ -141,6 +141,13 @@ int run_job(JobArgs& a, GlobalOptions& global) {
     spec.model = assemble_for_outputs(*model.model->ase, spec.sweep.options.output_kinds);
   else if (model.model) spec.model = model.model->sys;
   else spec.model_id = model.model_id;
+  if (global.embedded) {
+    if (global.detach) throw Usage("--detach needs a server: --embedded runs the job in this process");
+    std::string client_id = global.client.client_id;
+    const JobOutcome outcome = run_embedded(spec, client_id.empty() ? "embedded" : client_id,
+                                            global.json ? nullptr : progress_bar);
+    return report(outcome, global.json, a.command, a.out_path, a.plot_path);
+  }
   global.client.send_bytes = wire_bytes(spec);
   Session session = open_session(global);
   const std::string job = session.client->submit(spec, session.timeout);
