@@ -85,8 +85,9 @@ Client::Client(Options options) : options_(std::move(options)) {
       });
   participant_->reader(participant_->client_filter(dds::kTopicStatus, options_.client_id),
                        status_listener_.get());
-  participant_->reader(participant_->client_filter(dds::kTopicResult, options_.client_id),
-                       result_listener_.get());
+  // Results come in this client's own partition only (dds::client_partition):
+  // a newcomer receives its own retained results, not every client's.
+  participant_->reader(dds::kTopicResult, result_listener_.get(), dds::client_partition(options_.client_id));
   participant_->reader(dds::kTopicServer, server_listener_.get());
   trace("readers and writers created");
 }

@@ -45,7 +45,6 @@ ReductionServer::ReductionServer(ServerOptions options)
   po.answer_newcomers = true;
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile, id_, po);
   status_writer_ = participant_->writer(dds::kTopicStatus);
-  result_writer_ = participant_->writer(dds::kTopicResult);
   server_writer_ = participant_->writer(dds::kTopicServer);
   // Listeners only hand samples over (no numerics on DDS threads).
   request_listener_ = std::make_unique<RequestListener>(
@@ -102,9 +101,18 @@ void ReductionServer::stop() {
   announce();  // accepting = false
   // Let the final statuses and results reach their readers before teardown.
   status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
-  result_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    for (auto& [client, results] : result_writers_)
+      results.writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  }
   server_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
   participant_->shutdown();
+}
+
+size_t ReductionServer::result_writers() const {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  return result_writers_.size();
 }
 
 size_t ReductionServer::cached_models() const {
@@ -131,7 +139,7 @@ bool ReductionServer::should_take(const ase_wire::JobRequest& r) {
 
 void ReductionServer::reject(const ase_wire::JobRequest& r, const std::string& message) {
   publish_status(r, ase_wire::JOB_REJECTED, 0, "", message);
-  retain(wire::text(r.job_id()), wire::text(r.client_id()), sizeof(ase_wire::JobStatus));
+  retain(wire::text(r.job_id()), wire::text(r.client_id()), sizeof(ase_wire::JobStatus), false);
 }
 
 void ReductionServer::on_request(ase_wire::JobRequest&& r) {
@@ -331,6 +339,9 @@ void ReductionServer::worker_loop() {
 void ReductionServer::run_job(Job& job) {
   const ase_wire::JobRequest& r = job.request;
   const std::string jid = wire::text(r.job_id());
+  // Its result writer exists before the job can end, and its client has
+  // usually matched it by then (on a worker, not a DDS listener thread).
+  open_results(wire::text(r.client_id()));
   bool started = false;
   JobHandle handle(jid, [&](ase_wire::JobState state, const std::string& message, ase_wire::JobResult* res) {
     if (started) --running_;
@@ -358,7 +369,8 @@ void ReductionServer::run_job(Job& job) {
                                                                  out.reduced().b().values().size() +
                                                                  out.reduced().c().values().size() +
                                                                  out.reduced().d().values().size() + out.hsv().size() +
-                                                                 8 * out.sweep_points().size()));
+                                                                 8 * out.sweep_points().size()),
+           true);
     publish_status(r, state, state == ase_wire::JOB_SUCCEEDED ? 1.0 : 0.0,
                    state == ase_wire::JOB_SUCCEEDED ? "done" : "", message);
   });
@@ -461,15 +473,23 @@ void ReductionServer::watchdog_loop() {
     }
     if (now >= next_announce || !expire.empty()) {
       lock.unlock();
+      std::vector<dds::fdds::DataWriter*> idle_writers;
       for (const Retained& job : expire) {
         std::lock_guard<std::mutex> w(write_mu_);
-        ase_wire::JobResult key;
-        key.job_id(job.job_id);
-        key.client_id(job.client_id);
-        // DataWriter::lookup_instance is a stub in Fast DDS 2.9 (always
-        // HANDLE_NIL): unregister by key, the handle computed from it.
-        // PRECONDITION_NOT_MET: no such instance (a REJECTED job has no result).
-        result_writer_->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+        const auto results = result_writers_.find(job.client_id);
+        if (job.has_result && results != result_writers_.end()) {
+          ase_wire::JobResult key;
+          key.job_id(job.job_id);
+          key.client_id(job.client_id);
+          // DataWriter::lookup_instance is a stub in Fast DDS 2.9 (always
+          // HANDLE_NIL): unregister by key, the handle computed from it.
+          results->second.writer->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+          if (--results->second.retained == 0 && results->second.in_flight == 0 &&
+              results->second.writer != nullptr) {
+            idle_writers.push_back(results->second.writer);  // deleted below, with no lock held
+            result_writers_.erase(results);
+          }
+        }
         ase_wire::JobStatus skey;
         skey.job_id(job.job_id);
         skey.client_id(job.client_id);
@@ -477,6 +497,7 @@ void ReductionServer::watchdog_loop() {
         std::lock_guard<std::mutex> r(received_mu_);
         received_unix_.erase(status_key(job.job_id, job.client_id));
       }
+      for (dds::fdds::DataWriter* w : idle_writers) participant_->delete_writer(w);
       if (now >= next_announce) {
         announce();
         next_announce = now + std::chrono::duration_cast<Clock::duration>(
@@ -487,9 +508,10 @@ void ReductionServer::watchdog_loop() {
   }
 }
 
-void ReductionServer::retain(const std::string& job_id, const std::string& client_id, size_t bytes) {
+void ReductionServer::retain(const std::string& job_id, const std::string& client_id, size_t bytes,
+                             bool has_result) {
   std::lock_guard<std::mutex> lock(state_mu_);
-  finished_.push_back(Retained{job_id, client_id, Clock::now(), bytes});
+  finished_.push_back(Retained{job_id, client_id, Clock::now(), bytes, has_result});
   finished_bytes_ += bytes;
 }
 
@@ -552,9 +574,41 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   }
 }
 
+void ReductionServer::open_results(const std::string& client_id) {
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    ClientResults& results = result_writers_[client_id];
+    ++results.in_flight;
+    if (results.writer != nullptr) return;
+  }
+  // Made with no lock of ours held: creating (or deleting) a DataWriter
+  // takes Fast DDS's locks, and DDS threads that hold those call our
+  // listeners, which take write_mu_ (publish_status).
+  dds::fdds::DataWriter* made = participant_->writer(dds::kTopicResult, nullptr, 1, dds::client_partition(client_id));
+  dds::fdds::DataWriter* spare = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    ClientResults& results = result_writers_[client_id];
+    if (results.writer == nullptr) results.writer = made;
+    else spare = made;  // another worker made one meanwhile
+  }
+  if (spare != nullptr) participant_->delete_writer(spare);
+}
+
 void ReductionServer::publish_result(ase_wire::JobResult& result) {
   std::lock_guard<std::mutex> lock(write_mu_);
-  if (!dds::write_checked(result_writer_, &result, "asered " + id_ + ": result of job " + wire::text(result.job_id()),
+  const std::string client_id = wire::text(result.client_id());
+  const auto it = result_writers_.find(client_id);
+  if (it == result_writers_.end()) {
+    std::cerr << "asered " << id_ << ": no result writer for client " << client_id << "\n";
+    return;
+  }
+  ClientResults& results = it->second;
+  --results.in_flight;
+  // Counted as retained either way: its Retained record (has_result) will
+  // unregister it, and only then may the writer go.
+  ++results.retained;
+  if (!dds::write_checked(results.writer, &result, "asered " + id_ + ": result of job " + wire::text(result.job_id()),
                           dds::WriteImportance::kMustArrive)) {
     std::cerr << "asered " << id_ << ": the result of job " << wire::text(result.job_id()) << " never went out\n";
   }

@@ -83,6 +83,8 @@ class ReductionServer {
   const std::string& transports() const { return participant_->transports(); }
   int workers() const { return static_cast<int>(workers_.size()); }
   size_t cached_models() const;
+  /// Clients with a result writer (a job in flight or a result retained).
+  size_t result_writers() const;
   uint64_t jobs_done() const { return jobs_done_.load(); }
 
  private:
@@ -130,7 +132,18 @@ class ReductionServer {
   std::string id_;
   std::unique_ptr<dds::Participant> participant_;
   dds::fdds::DataWriter* status_writer_ = nullptr;
-  dds::fdds::DataWriter* result_writer_ = nullptr;
+  /// One result writer per client id, in that client's partition
+  /// (dds::client_partition), so that a client receives only its own
+  /// retained results. Made when a worker takes the client's job; deleted
+  /// when no job of the client is in flight and none of its results is
+  /// retained. Guarded by write_mu_.
+  struct ClientResults {
+    dds::fdds::DataWriter* writer = nullptr;
+    size_t in_flight = 0, retained = 0;
+  };
+  std::map<std::string, ClientResults> result_writers_;
+  /// The client's result writer, made if needed; one more job in flight.
+  void open_results(const std::string& client_id);
   dds::fdds::DataWriter* server_writer_ = nullptr;
   std::unique_ptr<RequestListener> request_listener_;
   std::unique_ptr<CancelListener> cancel_listener_;
@@ -152,7 +165,7 @@ class ReductionServer {
   std::atomic<uint64_t> jobs_done_{0};
   std::atomic<uint64_t> sequence_{0};
 
-  std::mutex write_mu_;  // serializes DDS writes from workers and listeners
+  mutable std::mutex write_mu_;  // serializes DDS writes from workers and listeners
   mutable std::mutex state_mu_;
   std::condition_variable watchdog_cv_;
   std::map<std::string, std::shared_ptr<std::atomic<bool>>> cancel_flags_;  // queued + running
@@ -190,6 +203,7 @@ class ReductionServer {
     std::string job_id, client_id;
     Clock::time_point at;
     size_t bytes = 0;
+    bool has_result = false;  ///< a result was written (REJECTED jobs have none)
   };
   std::deque<Retained> finished_;
   size_t finished_bytes_ = 0;
@@ -200,7 +214,7 @@ class ReductionServer {
   static std::string status_key(const std::string& job_id, const std::string& client_id) {
     return job_id + '\x1f' + client_id;
   }
-  void retain(const std::string& job_id, const std::string& client_id, size_t bytes);
+  void retain(const std::string& job_id, const std::string& client_id, size_t bytes, bool has_result);
 
 };
 

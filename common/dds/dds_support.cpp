@@ -277,99 +277,43 @@ fdds::DataReaderQos reader_qos(const std::string& topic) {
 // assignRemoteEndpoints sends its DATA(p)) - on loopback within 0.3 ms, often
 // before the newcomer listens. Later DATA(p) of the newcomer are updates, which
 // the peer does not answer, so the newcomer hears of it only at its next
-// periodic announcement (every 3 s): measured on loopback, 11 of 20 one-job
-// commands waited 1.9-3.0 s for the server this way (packet capture: the
-// server's reply and its EDP ACKNACKs unanswered until its periodic DATA(p)).
-// The answer here: 20 ms and 200 ms after a new participant is discovered,
-// change this participant's user_data, which makes RTPSParticipantImpl::
-// update_attributes announce a new DATA(p) to every initial peer and matched
-// participant. Bursts of newcomers coalesce into one announcement.
-class Reannouncer : public fdds::DomainParticipantListener {
+// periodic announcement: measured on loopback, 11 of 20 one-job commands
+// waited 1.9-3.0 s for the server this way (packet capture: the server's reply
+// and its EDP ACKNACKs unanswered until its periodic DATA(p)).
+// The answer here: PDPListener calls the participant listener before it
+// answers, so holding that call 10 ms lets the newcomer register its
+// receivers first (its announcement to 32 ports takes about 1.5 ms here).
+// At most 20 holds a second, so a flood of newcomers cannot stall this
+// participant's discovery. (Re-announcing by changing user_data instead,
+// through set_qos -> RTPSParticipantImpl::update_attributes, recomputes the
+// listening locators while the receive threads read them and hit Fast DDS's
+// assertion "Unexpected locator kind" in ExternalLocatorsProcessor once in
+// about 40 test runs here.)
+class NewcomerHold : public fdds::DomainParticipantListener {
  public:
-  explicit Reannouncer(std::string name) : name_(std::move(name)) {}
-  ~Reannouncer() override { stop(); }
-
-  void start(fdds::DomainParticipant* participant) {
-    participant_ = participant;
-    thread_ = std::thread([this] { loop(); });
-  }
-  void stop() {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      stopping_ = true;
-    }
-    cv_.notify_all();
-    if (thread_.joinable()) thread_.join();
-  }
-  uint64_t announcements() const { return sent_.load(); }
+  uint64_t holds() const { return total_.load(); }
 
   void on_participant_discovery(fdds::DomainParticipant*,
                                 eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
     if (info.status != Info::DISCOVERED_PARTICIPANT) return;
+    // Discovery callbacks of one participant are serialized (PDPListener
+    // holds PDP::callback_mtx_ around them): no lock needed here.
     const auto now = std::chrono::steady_clock::now();
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      // At most a few pending: later newcomers share the announcements due.
-      if (due_.size() < 8) {
-        due_.push_back(now + std::chrono::milliseconds(20));
-        due_.push_back(now + std::chrono::milliseconds(200));
-        std::sort(due_.begin(), due_.end());
-      }
-    }
-    cv_.notify_all();
-    // Hold the reply back briefly: Fast DDS calls this before it answers the
-    // newcomer (PDPListener: the listener, then assignRemoteEndpoints), and a
-    // reply that arrives after the newcomer's receivers are registered is one
-    // round of discovery instead of two (the re-announcement above still has
-    // to be followed by the EDP exchange: the newcomer's initial ACKNACK after
-    // 70 ms, this side's NACK response after 100 ms, both Fast DDS 2.9
-    // built-in constants). At most 40 holds per second, so a flood of
-    // newcomers cannot stall this participant's discovery.
     if (now - window_start_ > std::chrono::seconds(1)) {
       window_start_ = now;
       holds_ = 0;
     }
-    if (++holds_ <= 40) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (++holds_ <= 20) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      ++total_;
+    }
   }
 
  private:
-  void loop() {
-    std::unique_lock<std::mutex> lock(mu_);
-    while (!stopping_) {
-      if (due_.empty()) {
-        cv_.wait(lock);
-        continue;
-      }
-      if (cv_.wait_until(lock, due_.front()) != std::cv_status::timeout) continue;
-      const auto now = std::chrono::steady_clock::now();
-      while (!due_.empty() && due_.front() <= now + std::chrono::milliseconds(5)) due_.erase(due_.begin());
-      lock.unlock();
-      announce();
-      lock.lock();
-    }
-  }
-  void announce() {
-    fdds::DomainParticipantQos qos;
-    if (participant_->get_qos(qos) != ReturnCode_t::RETCODE_OK) return;
-    const std::string text = "ase " + name_ + " announcement " + std::to_string(++count_);
-    qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(text.begin(), text.end()));
-    if (participant_->set_qos(qos) == ReturnCode_t::RETCODE_OK) ++sent_;
-  }
-
-  std::string name_;
-  fdds::DomainParticipant* participant_ = nullptr;
-  std::thread thread_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::vector<std::chrono::steady_clock::time_point> due_;
-  bool stopping_ = false;
-  uint64_t count_ = 0;
-  std::atomic<uint64_t> sent_{0};
-  // Discovery callbacks of one participant are serialized (PDPListener holds
-  // PDP::callback_mtx_ around them), so these need no lock.
   std::chrono::steady_clock::time_point window_start_{};
   int holds_ = 0;
+  std::atomic<uint64_t> total_{0};
 };
 
 Participant::Participant(int domain, const std::string& profile_file, const std::string& name,
@@ -383,13 +327,18 @@ Participant::Participant(int domain, const std::string& profile_file, const std:
   transports_ = describe_transports(config.qos) + " (" + config.source + ")";
   fdds::DomainParticipantQos qos = std::move(config.qos);
   qos.name(name);
-  if (options.answer_newcomers) reannouncer_ = std::make_unique<Reannouncer>(name);
-  participant_ = factory->create_participant(domain, qos, reannouncer_.get(), fdds::StatusMask::none());
+  if (options.answer_newcomers) {
+    hold_ = std::make_unique<NewcomerHold>();
+    // The newcomer that still loses the race hears of this participant at
+    // its next periodic announcement: every second, not Fast DDS's 3 s.
+    qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
+        eprosima::fastrtps::Duration_t(1, 0);
+  }
+  participant_ = factory->create_participant(domain, qos, hold_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr) {
-    reannouncer_.reset();
+    hold_.reset();
     throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain));
   }
-  if (reannouncer_) reannouncer_->start(participant_);
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
@@ -401,6 +350,7 @@ Participant::Participant(int domain, const std::string& profile_file, const std:
 Participant::~Participant() { shutdown(); }
 
 fdds::Topic* Participant::topic(const std::string& name) {
+  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
   auto it = topics_.find(name);
   if (it != topics_.end()) return it->second;
   fdds::TypeSupport type = type_for(name);
@@ -413,6 +363,7 @@ fdds::Topic* Participant::topic(const std::string& name) {
 
 fdds::ContentFilteredTopic* Participant::client_filter(const std::string& name,
                                                        const std::string& client_id) {
+  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
   if (client_id.find('\'') != std::string::npos) {
     throw DdsError("client id must not contain a quote: " + client_id);
   }
@@ -424,9 +375,46 @@ fdds::ContentFilteredTopic* Participant::client_filter(const std::string& name,
   return f;
 }
 
-fdds::DataWriter* Participant::writer(const std::string& topic_name,
-                                      fdds::DataWriterListener* listener, int result_depth) {
-  fdds::DataWriter* w = publisher_->create_datawriter(
+std::string client_partition(const std::string& client_id) {
+  static const char* hex = "0123456789abcdef";
+  std::string out = "ase/client/";
+  for (unsigned char c : client_id) {
+    out += hex[c >> 4];
+    out += hex[c & 15];
+  }
+  return out;
+}
+
+fdds::Publisher* Participant::publisher(const std::string& partition) {
+  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
+  if (partition.empty()) return publisher_;
+  auto it = partition_publishers_.find(partition);
+  if (it != partition_publishers_.end()) return it->second;
+  fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+  qos.partition().push_back(partition.c_str());
+  fdds::Publisher* p = participant_->create_publisher(qos);
+  if (p == nullptr) throw DdsError("cannot create a publisher in partition " + partition);
+  partition_publishers_[partition] = p;
+  return p;
+}
+
+fdds::Subscriber* Participant::subscriber(const std::string& partition) {
+  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
+  if (partition.empty()) return subscriber_;
+  auto it = partition_subscribers_.find(partition);
+  if (it != partition_subscribers_.end()) return it->second;
+  fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  qos.partition().push_back(partition.c_str());
+  fdds::Subscriber* s = participant_->create_subscriber(qos);
+  if (s == nullptr) throw DdsError("cannot create a subscriber in partition " + partition);
+  partition_subscribers_[partition] = s;
+  return s;
+}
+
+fdds::DataWriter* Participant::writer(const std::string& topic_name, fdds::DataWriterListener* listener,
+                                      int result_depth, const std::string& partition) {
+  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
+  fdds::DataWriter* w = publisher(partition)->create_datawriter(
       topic(topic_name), writer_qos(topic_name, result_depth), listener,
       listener ? fdds::StatusMask::all() : fdds::StatusMask::none());
   if (w == nullptr) throw DdsError("cannot create a writer on " + topic_name);
@@ -434,12 +422,30 @@ fdds::DataWriter* Participant::writer(const std::string& topic_name,
   return w;
 }
 
-fdds::DataReader* Participant::reader(fdds::TopicDescription* topic,
-                                      fdds::DataReaderListener* listener) {
+void Participant::delete_writer(fdds::DataWriter* w) {
+  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
+  const auto it = std::find(writers_.begin(), writers_.end(), w);
+  if (it == writers_.end()) return;
+  writers_.erase(it);
+  fdds::Publisher* p = const_cast<fdds::Publisher*>(w->get_publisher());
+  p->delete_datawriter(w);
+  // An empty partition publisher goes too: partitions come and go with clients.
+  for (auto pit = partition_publishers_.begin(); pit != partition_publishers_.end(); ++pit) {
+    if (pit->second == p && !p->has_datawriters()) {
+      participant_->delete_publisher(p);
+      partition_publishers_.erase(pit);
+      break;
+    }
+  }
+}
+
+fdds::DataReader* Participant::reader(fdds::TopicDescription* topic, fdds::DataReaderListener* listener,
+                                      const std::string& partition) {
+  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
   // A filtered topic takes the QoS of the topic it filters.
   const auto* filtered = dynamic_cast<fdds::ContentFilteredTopic*>(topic);
   const std::string base = filtered != nullptr ? filtered->get_related_topic()->get_name() : topic->get_name();
-  fdds::DataReader* r = subscriber_->create_datareader(
+  fdds::DataReader* r = subscriber(partition)->create_datareader(
       topic, reader_qos(base), listener,
       listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
   if (r == nullptr) throw DdsError("cannot create a reader on " + topic->get_name());
@@ -447,21 +453,22 @@ fdds::DataReader* Participant::reader(fdds::TopicDescription* topic,
   return r;
 }
 
-uint64_t Participant::reannouncements() const { return reannouncer_ ? reannouncer_->announcements() : 0; }
+uint64_t Participant::newcomer_holds() const { return hold_ ? hold_->holds() : 0; }
 
 void Participant::shutdown() {
   if (participant_ == nullptr) return;
-  if (reannouncer_) {
-    participant_->set_listener(nullptr);
-    reannouncer_->stop();
-  }
+  if (hold_) participant_->set_listener(nullptr);
   for (fdds::DataReader* r : readers_) {
     r->set_listener(nullptr);
-    subscriber_->delete_datareader(r);
+    const_cast<fdds::Subscriber*>(r->get_subscriber())->delete_datareader(r);
   }
   readers_.clear();
-  for (fdds::DataWriter* w : writers_) publisher_->delete_datawriter(w);
+  for (fdds::DataWriter* w : writers_) const_cast<fdds::Publisher*>(w->get_publisher())->delete_datawriter(w);
   writers_.clear();
+  for (auto& [name, p] : partition_publishers_) participant_->delete_publisher(p);
+  partition_publishers_.clear();
+  for (auto& [name, sub] : partition_subscribers_) participant_->delete_subscriber(sub);
+  partition_subscribers_.clear();
   for (fdds::ContentFilteredTopic* f : filters_) participant_->delete_contentfilteredtopic(f);
   filters_.clear();
   if (publisher_) participant_->delete_publisher(publisher_);

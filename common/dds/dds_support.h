@@ -24,6 +24,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -117,10 +118,11 @@ class TakeAllListener : public fdds::DataReaderListener {
 
 /// How a participant departs from the transport policy's QoS.
 struct ParticipantOptions {
-  /// Announce this participant again 20 ms and 200 ms after discovering a new
-  /// one (servers): see Reannouncer in dds_support.cpp for the Fast DDS 2.9
-  /// race this closes. Off, a newcomer that lost the race hears of this
-  /// participant only at its next periodic announcement, up to 3 s later.
+  /// Servers: hold the answer to a newly discovered participant 10 ms, so
+  /// that it arrives after the newcomer listens, and announce every 1 s (see
+  /// NewcomerHold in dds_support.cpp for the Fast DDS 2.9 race this closes).
+  /// Off, a newcomer that lost the race hears of this participant only at its
+  /// next periodic announcement, up to 3 s later.
   bool answer_newcomers = false;
   /// The built-in loopback configuration's shared memory: nullopt, a 64 MiB
   /// segment; 0, none (UDPv4 on 127.0.0.1 only); else a segment of this many
@@ -130,7 +132,14 @@ struct ParticipantOptions {
   std::optional<uint32_t> shm_segment_bytes;
 };
 
-class Reannouncer;
+/// The partition of one client's results on ase/job/result:
+/// "ase/client/" + the client id in hex (a partition name is matched as an
+/// fnmatch pattern, so an id with '*' or '?' must not be used as it is).
+/// A reader sees only the results of the partitions it joins, and a newcomer
+/// receives the retained results of its own client id alone.
+std::string client_partition(const std::string& client_id);
+
+class NewcomerHold;
 
 class Participant {
  public:
@@ -147,23 +156,37 @@ class Participant {
   fdds::Topic* topic(const std::string& name);
   /// A content-filtered view of `name` for one client: client_id = 'id'.
   fdds::ContentFilteredTopic* client_filter(const std::string& name, const std::string& client_id);
+  /// A writer on `topic`; with a partition, in a publisher of that partition
+  /// (one per partition, created on first use).
   fdds::DataWriter* writer(const std::string& topic, fdds::DataWriterListener* listener = nullptr,
-                           int result_depth = 1);
-  fdds::DataReader* reader(fdds::TopicDescription* topic, fdds::DataReaderListener* listener);
-  fdds::DataReader* reader(const std::string& topic, fdds::DataReaderListener* listener) {
-    return reader(this->topic(topic), listener);
+                           int result_depth = 1, const std::string& partition = "");
+  /// Deletes a writer made by writer() (its instances go with it).
+  void delete_writer(fdds::DataWriter* writer);
+  fdds::DataReader* reader(fdds::TopicDescription* topic, fdds::DataReaderListener* listener,
+                           const std::string& partition = "");
+  fdds::DataReader* reader(const std::string& topic, fdds::DataReaderListener* listener,
+                           const std::string& partition = "") {
+    return reader(this->topic(topic), listener, partition);
   }
-  /// DATA(p) sent by ParticipantOptions::answer_newcomers so far.
-  uint64_t reannouncements() const;
+  /// Newcomers whose answer ParticipantOptions::answer_newcomers held.
+  uint64_t newcomer_holds() const;
   /// Deletes every entity (readers first so no listener runs afterwards).
   void shutdown();
 
  private:
   fdds::DomainParticipant* participant_ = nullptr;
-  std::unique_ptr<Reannouncer> reannouncer_;
+  std::unique_ptr<NewcomerHold> hold_;
   std::string transports_;
+  fdds::Publisher* publisher(const std::string& partition);
+  fdds::Subscriber* subscriber(const std::string& partition);
+
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
+  // Guards the entity lists below: a server makes and deletes result
+  // writers from its worker and watchdog threads. Never taken by a listener.
+  std::recursive_mutex entities_mu_;
+  std::map<std::string, fdds::Publisher*> partition_publishers_;
+  std::map<std::string, fdds::Subscriber*> partition_subscribers_;
   std::map<std::string, fdds::Topic*> topics_;
   std::vector<fdds::DataReader*> readers_;
   std::vector<fdds::DataWriter*> writers_;

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "client.h"
+#include "dds/dds_support.h"
 #include "io/json.h"
 #include "jobs/jobs.h"
 #include "reduction_server.h"
@@ -173,6 +174,45 @@ TEST(DdsService, LateJoiningClientFetchesAFinishedResultByJobId) {
   // Another analyst does not see dave's jobs (content filter on client_id).
   Client other(client_options(153, "erin"));
   EXPECT_FALSE(other.wait(job, 1500ms).has_value());
+}
+
+// Results travel in one partition per client (idl/README.md): a newcomer
+// receives its own retained results and none of anyone else's, and the
+// server keeps a result writer only while a client has something retained.
+TEST(DdsService, ANewcomerReceivesOnlyItsOwnRetainedResultsAndIdleResultWritersGo) {
+  ServerOptions so = server_options(161, "srv161");
+  so.result_retention_count = 4;
+  ReductionServer srv(so);
+  const StateSpace sys = test::random_stable_system(8, 1, 1, 5);
+  {
+    Client carol(client_options(161, "carol"));
+    ASSERT_TRUE(carol.wait(carol.submit(reduce_spec(sys, 2), 10s), 30s)->succeeded());
+    Client alice(client_options(161, "alice"));
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(alice.wait(alice.submit(reduce_spec(sys, 2), 10s), 30s)->succeeded());
+  }
+  EXPECT_EQ(srv.result_writers(), 2u);  // carol, alice: 4 results retained
+  // A raw reader in each partition counts every sample delivered to it.
+  std::atomic<int> to_alice{0}, to_bob{0};
+  dds::TakeAllListener<ase_wire::JobResult> alice_listener(
+      [&](ase_wire::JobResult&& r, const dds::fdds::SampleInfo&) { to_alice += r.client_id() == "alice"; });
+  dds::TakeAllListener<ase_wire::JobResult> bob_listener(
+      [&](ase_wire::JobResult&&, const dds::fdds::SampleInfo&) { ++to_bob; });
+  dds::Participant observer(161, "", "partition-observer");
+  observer.reader(dds::kTopicResult, &alice_listener, dds::client_partition("alice"));
+  observer.reader(dds::kTopicResult, &bob_listener, dds::client_partition("bob"));
+  for (int i = 0; i < 100 && to_alice < 3; ++i) std::this_thread::sleep_for(50ms);
+  std::this_thread::sleep_for(500ms);
+  EXPECT_EQ(to_alice.load(), 3);
+  EXPECT_EQ(to_bob.load(), 0);
+  // bob's job is the fifth retained: carol's, the oldest, expires, and with
+  // it carol's writer; bob's writer stays (his result is retained).
+  Client bob(client_options(161, "bob"));
+  ASSERT_TRUE(bob.wait(bob.submit(reduce_spec(sys, 2), 10s), 30s)->succeeded());
+  for (int i = 0; i < 100 && srv.result_writers() != 2u; ++i) std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(srv.result_writers(), 2u);  // alice, bob
+  EXPECT_EQ(to_bob.load(), 1);
+  // The partition name is the id in hex: a pattern in an id matches nothing.
+  EXPECT_EQ(dds::client_partition("a*"), "ase/client/612a");
 }
 
 TEST(DdsService, BadInputEndsThatJobOnlyWithAMessageNamingTheProblem) {

@@ -145,7 +145,12 @@ class RawPeer {
     cancel_ = writer<ase_wire::CancelRequestPubSubType>("ase/job/cancel", false, false);
     model_ = writer<ase_wire::ModelSamplePubSubType>("ase/model", true, false);
     reader<ase_wire::JobStatusPubSubType>("ase/job/status", &status);
-    reader<ase_wire::JobResultPubSubType>("ase/job/result", &result);
+    // Results travel in one partition per client id (idl/README.md); this
+    // peer reads those of every id it plays, so it joins them all by pattern.
+    fdds::SubscriberQos all_clients = fdds::SUBSCRIBER_QOS_DEFAULT;
+    all_clients.partition().push_back("ase/client/*");
+    result_sub_ = participant_->create_subscriber(all_clients);
+    reader<ase_wire::JobResultPubSubType>("ase/job/result", &result, false, result_sub_);
     reader<ase_wire::ServerAnnouncementPubSubType>("ase/server", &servers, /*server_topic=*/true);
   }
   ~RawPeer() {
@@ -225,7 +230,8 @@ class RawPeer {
     return pub_->create_datawriter(topic<PubSub>(name), q);
   }
   template <class PubSub>
-  void reader(const std::string& name, fdds::DataReaderListener* listener, bool server_topic = false) {
+  void reader(const std::string& name, fdds::DataReaderListener* listener, bool server_topic = false,
+              fdds::Subscriber* sub = nullptr) {
     fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
     q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
@@ -239,10 +245,11 @@ class RawPeer {
       q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
       q.liveliness().lease_duration = eprosima::fastrtps::Duration_t(4, 0);
     }
-    ASSERT_NE(sub_->create_datareader(topic<PubSub>(name), q, listener), nullptr) << name;
+    ASSERT_NE((sub ? sub : sub_)->create_datareader(topic<PubSub>(name), q, listener), nullptr) << name;
   }
 
   fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Subscriber* result_sub_ = nullptr;
   fdds::Publisher* pub_ = nullptr;
   fdds::Subscriber* sub_ = nullptr;
   fdds::DataWriter* request_ = nullptr;
