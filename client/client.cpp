@@ -69,6 +69,17 @@ Client::Client(Options options) : options_(std::move(options)) {
     const uint64_t want = (2 * options_.send_bytes + kMiB + kMiB - 1) / kMiB * kMiB;
     po.shm_segment_bytes = static_cast<uint32_t>(std::min<uint64_t>(want, 256 * kMiB));
   }
+  // Servers are counted when discovered (SPDP), before their announcements
+  // arrive, so that submit knows how many to wait for.
+  po.on_peer = [this](const std::string& guid, const std::string& user_data, bool alive) {
+    if (user_data != dds::kServerUserData) return;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (alive) server_participants_.insert(guid);
+      else server_participants_.erase(guid);
+    }
+    cv_.notify_all();
+  };
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile,
                                                     "ase-client " + options_.client_id, po);
   trace("participant created");
@@ -159,7 +170,9 @@ std::vector<ServerInfo> Client::servers(std::chrono::milliseconds wait) {
   // Until the first server is heard from (or `wait` passes), then a little
   // longer to hear from the others.
   if (cv_.wait_for(lock, wait, [&] { return !servers_.empty(); })) {
-    cv_.wait_for(lock, std::chrono::milliseconds(400), [] { return false; });
+    // Until every server discovered has announced, at most 400 ms more.
+    cv_.wait_for(lock, std::chrono::milliseconds(400),
+                 [&] { return live_servers_locked().size() >= server_participants_.size(); });
   }
   return live_servers_locked();
 }
@@ -303,7 +316,23 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
       return best.empty() ? std::string() : best[counter_ % best.size()]->id;
     };
     cv_.wait_for(lock, server_timeout, [&] { return !pick().empty(); });
+    if (!pick().empty()) {
+      // Several servers answer a newcomer within a few ms of each other
+      // (tens of ms when one of them saturates this 2-core machine): choose
+      // once every server discovered has announced its load, waiting at most
+      // 100 ms for the others after the first. One server: no wait.
+      cv_.wait_for(lock, std::chrono::milliseconds(100),
+                   [&] { return live_servers_locked().size() >= server_participants_.size(); });
+    }
     target = pick();
+    ++counter_;
+    if (!target.empty()) {
+      const std::string what = "chose server " + target + " (load " +
+                               std::to_string(servers_[target].first.load()) + "; " +
+                               std::to_string(live_servers_locked().size()) + " of " +
+                               std::to_string(server_participants_.size()) + " discovered servers announced)";
+      trace(what.c_str());
+    }
     if (target.empty()) {
       throw std::runtime_error("no asered server for '" + kind + "' jobs answered within " +
                                std::to_string(server_timeout.count() / 1000.0) +

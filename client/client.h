@@ -11,6 +11,8 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -107,8 +109,8 @@ class Client {
 
   const std::string& client_id() const { return options_.client_id; }
 
-  /// Live servers: waits up to `wait` for the first announcement, then 0.4 s
-  /// more for the others.
+  /// Live servers: waits up to `wait` for the first announcement, then until
+  /// every asered participant discovered has announced (at most 0.4 s more).
   std::vector<ServerInfo> servers(std::chrono::milliseconds wait);
   /// Publishes a model (transient-local) and returns its model_id (given or
   /// derived from the content hash).
@@ -155,7 +157,11 @@ class Client {
   std::map<std::string, ase_wire::JobStatus> status_;
   std::map<std::string, JobOutcome> results_;
   std::map<std::string, std::pair<ServerInfo, std::chrono::steady_clock::time_point>> servers_;
-  uint64_t counter_ = 0;
+  std::set<std::string> server_participants_;  // GUID prefixes of asered participants discovered
+  /// Breaks ties between equally loaded servers: random at start (so that
+  /// one-job commands spread, rather than all taking the first server by
+  /// name), then one more per submission.
+  uint64_t counter_ = std::random_device{}();
 };
 
 }  // namespace ase

@@ -43,6 +43,7 @@ ReductionServer::ReductionServer(ServerOptions options)
   // announcement (the Fast DDS 2.9 enable race, dds_support.cpp).
   dds::ParticipantOptions po;
   po.answer_newcomers = true;
+  po.user_data = dds::kServerUserData;
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile, id_, po);
   status_writer_ = participant_->writer(dds::kTopicStatus);
   server_writer_ = participant_->writer(dds::kTopicServer);

@@ -291,12 +291,22 @@ fdds::DataReaderQos reader_qos(const std::string& topic) {
 // about 40 test runs here.)
 class NewcomerHold : public fdds::DomainParticipantListener {
  public:
+  NewcomerHold(bool hold, std::function<void(const std::string&, const std::string&, bool)> on_peer)
+      : hold_(hold), on_peer_(std::move(on_peer)) {}
   uint64_t holds() const { return total_.load(); }
 
   void on_participant_discovery(fdds::DomainParticipant*,
                                 eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
-    if (info.status != Info::DISCOVERED_PARTICIPANT) return;
+    const bool discovered = info.status == Info::DISCOVERED_PARTICIPANT;
+    const bool gone = info.status == Info::REMOVED_PARTICIPANT || info.status == Info::DROPPED_PARTICIPANT;
+    if (on_peer_ && (discovered || gone)) {
+      std::ostringstream guid;
+      guid << info.info.m_guid.guidPrefix;
+      const auto& data = info.info.m_userData;
+      on_peer_(guid.str(), std::string(data.begin(), data.end()), discovered);
+    }
+    if (!hold_ || !discovered) return;
     // Discovery callbacks of one participant are serialized (PDPListener
     // holds PDP::callback_mtx_ around them): no lock needed here.
     const auto now = std::chrono::steady_clock::now();
@@ -311,6 +321,8 @@ class NewcomerHold : public fdds::DomainParticipantListener {
   }
 
  private:
+  const bool hold_;
+  const std::function<void(const std::string&, const std::string&, bool)> on_peer_;
   std::chrono::steady_clock::time_point window_start_{};
   int holds_ = 0;
   std::atomic<uint64_t> total_{0};
@@ -327,8 +339,14 @@ Participant::Participant(int domain, const std::string& profile_file, const std:
   transports_ = describe_transports(config.qos) + " (" + config.source + ")";
   fdds::DomainParticipantQos qos = std::move(config.qos);
   qos.name(name);
+  if (!options.user_data.empty()) {
+    qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(options.user_data.begin(),
+                                                                          options.user_data.end()));
+  }
+  if (options.answer_newcomers || options.on_peer) {
+    hold_ = std::make_unique<NewcomerHold>(options.answer_newcomers, options.on_peer);
+  }
   if (options.answer_newcomers) {
-    hold_ = std::make_unique<NewcomerHold>();
     // The newcomer that still loses the race hears of this participant at
     // its next periodic announcement: every second, not Fast DDS's 3 s.
     qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =

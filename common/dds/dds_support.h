@@ -46,6 +46,8 @@ inline constexpr const char* kTopicRequest = "ase/job/request";
 inline constexpr const char* kTopicStatus = "ase/job/status";
 inline constexpr const char* kTopicResult = "ase/job/result";
 inline constexpr const char* kTopicCancel = "ase/job/cancel";
+/// The SPDP user_data of an asered participant.
+inline constexpr const char* kServerUserData = "ase-server";
 /// Liveliness lease of ase/server (automatic), s.
 inline constexpr int kServerLeaseSeconds = 4;
 
@@ -130,6 +132,12 @@ struct ParticipantOptions {
   /// Fast DDS touches all of it at creation (64 MiB: 0.28 s here), so a
   /// client that sends little asks for little. Profiles keep their own.
   std::optional<uint32_t> shm_segment_bytes;
+  /// This participant's user_data (SPDP), fixed at creation; servers say
+  /// kServerUserData so that clients count them before their announcements.
+  std::string user_data;
+  /// Called for every other participant discovered (alive = true) or gone,
+  /// with its GUID prefix and user_data, on a DDS thread: no blocking.
+  std::function<void(const std::string& guid_prefix, const std::string& user_data, bool alive)> on_peer;
 };
 
 /// The partition of one client's results on ase/job/result:
