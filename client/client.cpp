@@ -98,7 +98,9 @@ Client::Client(Options options) : options_(std::move(options)) {
                        status_listener_.get());
   // Results come in this client's own partition only (dds::client_partition):
   // a newcomer receives its own retained results, not every client's.
-  participant_->reader(dds::kTopicResult, result_listener_.get(), dds::client_partition(options_.client_id));
+  participant_->reader(dds::kTopicResult, result_listener_.get(), dds::client_partition(options_.client_id),
+                       /*history=*/!options_.new_results_only);
+  history_reader_ = !options_.new_results_only;
   participant_->reader(dds::kTopicServer, server_listener_.get());
   trace("readers and writers created");
 }
@@ -354,6 +356,7 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
   const auto until = Clock::now() + timeout;
   std::unique_lock<std::mutex> lock(mu_);
   uint64_t seen_seq = 0;
+  std::optional<Clock::time_point> terminal_since;  // a terminal status, no result yet
   for (;;) {
     // forget_request writes (an unregister): never under mu_, since a
     // same-process server's listener may run on this thread and a status
@@ -379,6 +382,19 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
         forget_request(job_id);
         return o;
       }
+      if (wire::is_terminal(st.state()) && !history_reader_) {
+        if (!terminal_since) terminal_since = Clock::now();
+        if (Clock::now() - *terminal_since >= std::chrono::milliseconds(300)) {
+          // The result was written before the volatile reader matched: read
+          // the retained history once (made with mu_ released, as above).
+          history_reader_ = true;
+          lock.unlock();
+          participant_->reader(dds::kTopicResult, result_listener_.get(), dds::client_partition(options_.client_id));
+          trace("result fetched from the retained history");
+          lock.lock();
+          continue;
+        }
+      }
       if (progress && st.sequence_number() != seen_seq && st.state() == ase_wire::JOB_RUNNING) {
         seen_seq = st.sequence_number();
         lock.unlock();
@@ -387,7 +403,10 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
         continue;
       }
     }
-    if (cv_.wait_until(lock, until) == std::cv_status::timeout) {
+    const auto wake = terminal_since && !history_reader_
+                          ? std::min(until, *terminal_since + std::chrono::milliseconds(300))
+                          : until;
+    if (cv_.wait_until(lock, wake) == std::cv_status::timeout && Clock::now() >= until) {
       auto r2 = results_.find(job_id);
       if (r2 != results_.end()) return r2->second;
       return std::nullopt;

@@ -102,6 +102,13 @@ class Client {
     /// most 256 MiB): Fast DDS touches the whole segment at start, 64 MiB
     /// taking 0.28 s here. 0: unknown, the 64 MiB default.
     uint64_t send_bytes = 0;
+    /// For a client that only waits for the jobs it submits (the CLI's job
+    /// commands): its result reader is volatile, so it is not sent the
+    /// results this client id has retained on the servers (100 of them cost
+    /// a one-job command about 20 ms). A result written before that reader
+    /// matched is fetched after all: when a job's terminal status has come
+    /// without its result for 0.3 s, wait() opens a reader of the history.
+    bool new_results_only = false;
   };
   /// @throws dds::DdsError when DDS cannot start.
   explicit Client(Options options);
@@ -157,7 +164,8 @@ class Client {
   std::map<std::string, ase_wire::JobStatus> status_;
   std::map<std::string, JobOutcome> results_;
   std::map<std::string, std::pair<ServerInfo, std::chrono::steady_clock::time_point>> servers_;
-  std::set<std::string> server_participants_;  // GUID prefixes of asered participants discovered
+  std::set<std::string> server_participants_;
+  bool history_reader_ = false;  // new_results_only: the fallback reader exists  // GUID prefixes of asered participants discovered
   /// Breaks ties between equally loaded servers: random at start (so that
   /// one-job commands spread, rather than all taking the first server by
   /// name), then one more per submission.

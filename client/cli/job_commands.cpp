@@ -149,6 +149,7 @@ int run_job(JobArgs& a, GlobalOptions& global) {
     return report(outcome, global.json, a.command, a.out_path, a.plot_path);
   }
   global.client.send_bytes = wire_bytes(spec);
+  global.client.new_results_only = true;  // this job's result only, not the id's history
   Session session = open_session(global);
   const std::string job = session.client->submit(spec, session.timeout);
   if (global.detach) {

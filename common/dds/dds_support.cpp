@@ -458,13 +458,15 @@ void Participant::delete_writer(fdds::DataWriter* w) {
 }
 
 fdds::DataReader* Participant::reader(fdds::TopicDescription* topic, fdds::DataReaderListener* listener,
-                                      const std::string& partition) {
+                                      const std::string& partition, bool history) {
   std::lock_guard<std::recursive_mutex> lock(entities_mu_);
   // A filtered topic takes the QoS of the topic it filters.
   const auto* filtered = dynamic_cast<fdds::ContentFilteredTopic*>(topic);
   const std::string base = filtered != nullptr ? filtered->get_related_topic()->get_name() : topic->get_name();
+  fdds::DataReaderQos qos = reader_qos(base);
+  if (!history) qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   fdds::DataReader* r = subscriber(partition)->create_datareader(
-      topic, reader_qos(base), listener,
+      topic, qos, listener,
       listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
   if (r == nullptr) throw DdsError("cannot create a reader on " + topic->get_name());
   readers_.push_back(r);

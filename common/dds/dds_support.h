@@ -170,11 +170,14 @@ class Participant {
                            int result_depth = 1, const std::string& partition = "");
   /// Deletes a writer made by writer() (its instances go with it).
   void delete_writer(fdds::DataWriter* writer);
+  /// A reader on `topic` (in a subscriber of `partition`, if given). With
+  /// history = false it is volatile: it receives only samples written after
+  /// it matched, none of the writer's retained history.
   fdds::DataReader* reader(fdds::TopicDescription* topic, fdds::DataReaderListener* listener,
-                           const std::string& partition = "");
+                           const std::string& partition = "", bool history = true);
   fdds::DataReader* reader(const std::string& topic, fdds::DataReaderListener* listener,
-                           const std::string& partition = "") {
-    return reader(this->topic(topic), listener, partition);
+                           const std::string& partition = "", bool history = true) {
+    return reader(this->topic(topic), listener, partition, history);
   }
   /// Newcomers whose answer ParticipantOptions::answer_newcomers held.
   uint64_t newcomer_holds() const;

@@ -7,10 +7,11 @@
 //     --workers 1 and --workers 2 (scaling up to the 2 cores);
 //  3. time to publish a 2000-state dense model until the server acknowledged it;
 //  4. asered's resident memory with 50 cached 200-state models;
-//  5. a one-job command as a new user runs it: the whole `ase-client reduce`
+//  5. a one-job command as a user runs it: the whole `ase-client reduce`
 //     process (examples/hammerand3.json, order 2) against a running server
-//     and with --embedded, median and worst of 30 / 15 runs (ase-client from
-//     the directory of ASERED_PATH, the example from ASE_SOURCE_DIR).
+//     (p50 / p99 / worst of 100), again once the server retains 300 results
+//     of 10 other analysts (of 30), and with --embedded (of 30); ase-client
+//     from the directory of ASERED_PATH, the example from ASE_SOURCE_DIR.
 
 #include <fcntl.h>
 #include <signal.h>
@@ -20,8 +21,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <thread>
 
@@ -147,20 +150,26 @@ int main(int argc, char** argv) {
                 before / 1024, rss_kib(srv) / 1024);
     stop_server(srv);
   }
-  // 5. The whole command line.
+  // 5. The whole command line, as a user runs it: a fresh process per
+  //    command, the built-in loopback configuration (no profile file), the
+  //    same client id every time (history accumulates as for a real user).
   {
     const std::string dir = asered.substr(0, asered.find_last_of('/') + 1);
     const std::string client = dir + "ase-client";
     const std::string model = std::string(ASE_SOURCE_DIR) + "/examples/hammerand3.json";
+    unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
     const pid_t srv = start_server(asered, domain, 2, "bench-cli");
     std::this_thread::sleep_for(1s);
+    struct Stats {
+      double p50, p99, worst;
+    };
     const auto run = [&](const std::vector<std::string>& extra, int count) {
       std::vector<double> s;
       for (int i = 0; i < count; ++i) {
-        std::vector<std::string> args = {client, "--domain", std::to_string(domain)};
+        std::vector<std::string> args = {client, "--domain", std::to_string(domain), "--client-id", "bench-user"};
         args.insert(args.end(), extra.begin(), extra.end());
-        for (const char* a : {"reduce", "--order", "2"}) args.push_back(a);
-        args.insert(args.end() - 2, model);
+        for (const std::string& a : {std::string("reduce"), model, std::string("--order"), std::string("2")})
+          args.push_back(a);
         std::vector<char*> argv;
         for (auto& a : args) argv.push_back(a.data());
         argv.push_back(nullptr);
@@ -178,14 +187,34 @@ int main(int argc, char** argv) {
         s.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       }
       std::sort(s.begin(), s.end());
-      return std::make_pair(s[s.size() / 2], s.back());
+      const size_t p99 = std::min(s.size() - 1, static_cast<size_t>(std::ceil(0.99 * s.size())) - 1);
+      return Stats{s[s.size() / 2], s[p99], s.back()};
     };
-    const auto remote = run({}, 30);
-    std::printf("| `ase-client reduce` process vs a running server, median / worst of 30 | %.0f / %.0f ms |\n",
-                remote.first, remote.second);
-    const auto embedded = run({"--embedded"}, 15);
-    std::printf("| `ase-client --embedded reduce` process, median / worst of 15 | %.0f / %.0f ms |\n",
-                embedded.first, embedded.second);
+    const auto print = [](const char* what, const Stats& st) {
+      std::printf("| %s | %.0f / %.0f / %.0f ms |\n", what, st.p50, st.p99, st.worst);
+    };
+    print("`ase-client reduce` process vs a running server, p50 / p99 / worst of 100", run({}, 100));
+    // The server as a team leaves it: 300 results of 10 other analysts retained.
+    {
+      std::vector<std::unique_ptr<ase::Client>> others;
+      for (int c = 0; c < 10; ++c) {
+        ase::Client::Options o;
+        o.domain = domain;
+        o.client_id = "analyst" + std::to_string(c);
+        others.push_back(std::make_unique<ase::Client>(o));
+      }
+      ase::JobSpec spec;
+      spec.kind = ase_wire::JOB_REDUCE;
+      spec.model = ase::test::random_stable_system(3, 1, 1, 3);
+      spec.reduce.options.order = 2;
+      for (int k = 0; k < 30; ++k)
+        for (auto& c : others) {
+          const std::string job = c->submit(spec, 10s);
+          c->wait(job, 60s);
+        }
+    }
+    print("the same with 300 results of 10 other analysts retained, of 30", run({}, 30));
+    print("`ase-client --embedded reduce` process, p50 / p99 / worst of 30", run({"--embedded"}, 30));
     stop_server(srv);
   }
   return 0;

@@ -171,6 +171,18 @@ TEST(DdsService, LateJoiningClientFetchesAFinishedResultByJobId) {
   ASSERT_TRUE(out.has_value());
   EXPECT_TRUE(out->succeeded());
   EXPECT_EQ(nlohmann::json::parse(out->document)["order"], 3);
+  // A client that reads new results only (the CLI's job commands) is not sent
+  // the retained ones, yet still gets a result written before it matched:
+  // from the terminal status it falls back to a reader of the history.
+  Client::Options fresh = client_options(153, "dave");
+  fresh.new_results_only = true;
+  Client fresh_client(fresh);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto late = fresh_client.wait(job, 10s);
+  ASSERT_TRUE(late.has_value());
+  EXPECT_TRUE(late->succeeded());
+  EXPECT_EQ(nlohmann::json::parse(late->document)["order"], 3);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);
   // Another analyst does not see dave's jobs (content filter on client_id).
   Client other(client_options(153, "erin"));
   EXPECT_FALSE(other.wait(job, 1500ms).has_value());
