@@ -1,8 +1,8 @@
 #pragma once
 // ase::Client: the thin client of the reduction service (submit, wait with a
 // progress callback, cancel, fetch a result, list servers, publish models).
-// It reads only its own jobs: the status and result readers use a content
-// filter on client_id.
+// It reads only its own jobs: the status reader filters on client_id, and
+// results come in the client id's own partition (dds::client_partition).
 
 #include <chrono>
 #include <condition_variable>
