@@ -446,12 +446,45 @@ void Client::forget_request(const std::string& job_id) {
 }
 
 void Client::cancel(const std::string& job_id) {
+  const auto until = Clock::now() + std::chrono::seconds(2);
+  for (;;) {
+    size_t servers = 0;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      servers = std::max<size_t>(1, server_participants_.size());
+    }
+    fdds::PublicationMatchedStatus matched;
+    cancel_writer_->get_publication_matched_status(matched);
+    if (static_cast<size_t>(matched.current_count) >= servers || Clock::now() >= until) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   ase_wire::CancelRequest c;
   c.job_id(job_id);
   c.client_id(options_.client_id);
   if (!dds::write_checked(cancel_writer_, &c, "cancel " + job_id, dds::WriteImportance::kMustArrive)) {
     throw std::runtime_error("cancel: the DDS write for job " + job_id + " failed");
   }
+  cancel_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+}
+
+Client::CancelOutcome Client::cancel_and_wait(const std::string& job_id, std::chrono::milliseconds wait) {
+  CancelOutcome out;
+  out.status = status(job_id, wait);
+  if (!out.status) return out;  // kUnknown
+  const auto ended = [](const ase_wire::JobStatus& st) {
+    return st.state() == ase_wire::JOB_CANCELLED ? CancelOutcome::Kind::kCancelled
+                                                 : CancelOutcome::Kind::kAlreadyEnded;
+  };
+  if (wire::is_terminal(out.status->state())) {
+    out.kind = ended(*out.status);
+    return out;
+  }
+  cancel(job_id);
+  std::unique_lock<std::mutex> lock(mu_);
+  cv_.wait_for(lock, wait, [&] { return wire::is_terminal(status_[job_id].state()); });
+  out.status = status_[job_id];
+  out.kind = wire::is_terminal(out.status->state()) ? ended(*out.status) : CancelOutcome::Kind::kStillRunning;
+  return out;
 }
 
 std::vector<ase_wire::JobStatus> Client::jobs(bool all, std::chrono::milliseconds wait) {

@@ -134,7 +134,25 @@ class Client {
   /// caller's thread for every RUNNING status. Returns nullopt on timeout.
   std::optional<JobOutcome> wait(const std::string& job_id, std::chrono::milliseconds timeout,
                                  const std::function<void(double, const std::string&)>& progress = nullptr);
+  /// Writes a cancel once a server's cancel reader has matched (every asered
+  /// discovered, at most 2 s: the topic is volatile, and a cancel written
+  /// before the match was lost, 3 of 8 from new processes), then waits for
+  /// the servers to acknowledge it (at most 2 s), so that it is delivered even
+  /// when the process exits next.
   void cancel(const std::string& job_id);
+  /// What a cancel did.
+  struct CancelOutcome {
+    enum class Kind {
+      kCancelled,     ///< the job ended CANCELLED
+      kAlreadyEnded,  ///< it had ended (or ended meanwhile) in another state
+      kStillRunning,  ///< delivered and acknowledged; not ended within `wait`
+      kUnknown,       ///< no status of it (for this client) on a live server
+    } kind = Kind::kUnknown;
+    std::optional<ase_wire::JobStatus> status;  ///< its last status, if any
+  };
+  /// Looks the job up (its status, within `wait`), cancels it unless it has
+  /// ended, and waits up to `wait` for its terminal state.
+  CancelOutcome cancel_and_wait(const std::string& job_id, std::chrono::milliseconds wait);
   /// The last known status of a job (state, progress, stage, message).
   std::optional<ase_wire::JobStatus> status(const std::string& job_id, std::chrono::milliseconds wait);
   /// The last status of every job this client knows of on a live server:

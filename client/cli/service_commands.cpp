@@ -144,7 +144,30 @@ int run_status(GlobalOptions& global, const std::string& command, const std::str
                const std::string& out_path, const std::string& plot_path) {
   Session session = open_session(global);
   Client& client = *session.client;
-  if (command == "cancel") client.cancel(job);
+  if (command == "cancel") {
+    // Says what became of the job: 0 only when it ended CANCELLED.
+    const Client::CancelOutcome c = client.cancel_and_wait(job, session.timeout);
+    const auto where = [&] { return " on " + wire::text(c.status->server_id()); };
+    switch (c.kind) {
+      case Client::CancelOutcome::Kind::kCancelled:
+        std::cout << job << " cancelled" << where() << " (" << wire::text(c.status->message()) << ")\n";
+        return kExitOk;
+      case Client::CancelOutcome::Kind::kAlreadyEnded:
+        std::cerr << "ase-client: job " << job << " had already ended: " << wire::to_string(c.status->state())
+                  << where() << "\n";
+        return kExitFailed;
+      case Client::CancelOutcome::Kind::kStillRunning:
+        std::cerr << "ase-client: job " << job << ": the cancel reached" << where() << ", but the job is still "
+                  << wire::to_string(c.status->state()) << " (" << static_cast<int>(100 * c.status->progress())
+                  << "%, " << wire::text(c.status->stage()) << ") after " << global.timeout_s << " s\n";
+        return kExitFailed;
+      case Client::CancelOutcome::Kind::kUnknown:
+        std::cerr << "ase-client: job " << job << ": no status of it for client " << client.client_id()
+                  << " on a live server within " << global.timeout_s << " s (unknown, ended and forgotten, or "
+                  << "another client's)\n";
+        return kExitFailed;
+    }
+  }
   if (command == "result") {
     const auto o = client.wait(job, session.timeout);
     if (!o) {
@@ -197,7 +220,7 @@ void add_service_commands(CLI::App& app, GlobalOptions& global, Action& action) 
     auto j = std::make_shared<JobArgs>();
     const std::string command = name;
     CLI::App* c = app.add_subcommand(command, command == "status"   ? "a job's state and progress"
-                                              : command == "cancel" ? "cancel a job"
+                                              : command == "cancel" ? "cancel a job and say what became of it (exit 0 only when it ended cancelled)"
                                                                     : "fetch a finished job's result");
     c->add_option("JOB", j->job, "the job id")->required();
     if (command == "result") {

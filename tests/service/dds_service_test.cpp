@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "client.h"
+#include "wire/text.h"
 #include "dds/dds_support.h"
 #include "io/json.h"
 #include "jobs/jobs.h"
@@ -137,6 +138,46 @@ TEST(DdsService, CancellationTakesEffectInsideALongJob) {
   const auto next = c.wait(c.submit(reduce_spec(test::random_stable_system(8, 1, 1, 2), 3), 10s), 30s);
   ASSERT_TRUE(next.has_value());
   EXPECT_TRUE(next->succeeded());
+}
+
+// Every cancel arrives, each from a client started just for it (as the
+// command line does; before the match wait, 3 of 8 such cancels were lost),
+// and says what became of the job.
+TEST(DdsService, EveryCancelFromANewClientTakesEffectAndSaysWhatBecameOfTheJob) {
+  ServerOptions so = server_options(162, "srv162");
+  so.workers = 1;
+  ReductionServer srv(so);
+  Client owner(client_options(162, "gina"));
+  const StateSpace big = test::random_stable_system(250, 2, 2, 5);
+  std::vector<std::string> jobs;
+  for (int i = 0; i < 8; ++i) jobs.push_back(owner.submit(sweep_spec(big, 200), 10s));
+  // The first four: a client that cancels at once and is gone (no status
+  // looked up first); the owner sees each end CANCELLED.
+  for (int i = 0; i < 4; ++i) {
+    { Client once(client_options(162, "gina")); once.cancel(jobs[i]); }
+    const auto out = owner.wait(jobs[i], 20s);
+    ASSERT_TRUE(out.has_value()) << jobs[i];
+    EXPECT_EQ(out->state, ase_wire::JOB_CANCELLED) << jobs[i];
+  }
+  // The others as `ase-client cancel` does it: the outcome says what happened.
+  for (int i = 4; i < 8; ++i) {
+    Client once(client_options(162, "gina"));
+    const Client::CancelOutcome c = once.cancel_and_wait(jobs[i], 20s);
+    EXPECT_EQ(c.kind, Client::CancelOutcome::Kind::kCancelled) << jobs[i];
+    ASSERT_TRUE(c.status.has_value());
+    EXPECT_EQ(c.status->state(), ase_wire::JOB_CANCELLED);
+    EXPECT_THAT(wire::text(c.status->message()), HasSubstr("cancelled by gina"));
+  }
+  // A finished job says so; an unknown one is unknown; another analyst's
+  // cancel neither finds nor touches gina's job.
+  const std::string done = owner.submit(reduce_spec(test::random_stable_system(8, 1, 1, 2), 3), 10s);
+  ASSERT_TRUE(owner.wait(done, 30s)->succeeded());
+  EXPECT_EQ(owner.cancel_and_wait(done, 5s).kind, Client::CancelOutcome::Kind::kAlreadyEnded);
+  EXPECT_EQ(owner.cancel_and_wait("no-such-job", 1s).kind, Client::CancelOutcome::Kind::kUnknown);
+  const std::string long_job = owner.submit(sweep_spec(big, 200), 10s);
+  Client mallory(client_options(162, "mallory"));
+  EXPECT_EQ(mallory.cancel_and_wait(long_job, 1s).kind, Client::CancelOutcome::Kind::kUnknown);
+  EXPECT_EQ(owner.cancel_and_wait(long_job, 20s).kind, Client::CancelOutcome::Kind::kCancelled);
 }
 
 TEST(DdsService, RunningJobsReportProgressAtLeastTwiceASecond) {
