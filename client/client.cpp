@@ -94,8 +94,8 @@ Client::Client(Options options) : options_(std::move(options)) {
       [this](ase_wire::ServerAnnouncement&& a, const fdds::SampleInfo& info) {
         on_server(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE);
       });
-  participant_->reader(participant_->client_filter(dds::kTopicStatus, options_.client_id),
-                       status_listener_.get());
+  status_reader_ = participant_->reader(participant_->client_filter(dds::kTopicStatus, options_.client_id),
+                                       status_listener_.get());
   // Results come in this client's own partition only (dds::client_partition):
   // a newcomer receives its own retained results, not every client's.
   participant_->reader(dds::kTopicResult, result_listener_.get(), dds::client_partition(options_.client_id),
@@ -126,6 +126,7 @@ void Client::on_status(const ase_wire::JobStatus& s) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     keep_newest(status_, wire::text(s.job_id()), s);
+    last_status_at_ = Clock::now();
   }
   trace("*first job status received");
   cv_.notify_all();
@@ -487,15 +488,42 @@ Client::CancelOutcome Client::cancel_and_wait(const std::string& job_id, std::ch
   return out;
 }
 
+void Client::settle_history(fdds::DataReader* reader, std::chrono::milliseconds wait) {
+  // The retained statuses arrive after the reader has matched each server's
+  // status writer; done when it has matched every live server and no status
+  // came for 150 ms (bounded by `wait`).
+  const auto start = Clock::now();
+  const auto quiet = std::chrono::milliseconds(150);
+  for (;;) {
+    fdds::SubscriptionMatchedStatus matched;
+    reader->get_subscription_matched_status(matched);
+    const auto now = Clock::now();
+    size_t live = 0;
+    Clock::time_point last;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      live = live_servers_locked().size();
+      last = last_status_at_;
+    }
+    const bool all_matched = static_cast<size_t>(matched.current_count) >= live;
+    if ((all_matched && now - start >= quiet && now - last >= quiet) || now - start >= wait) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
 std::vector<ase_wire::JobStatus> Client::jobs(bool all, std::chrono::milliseconds wait) {
   if (all && !all_status_listener_) {
     all_status_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::JobStatus>>(
         [this](ase_wire::JobStatus&& s, const fdds::SampleInfo&) {
           std::lock_guard<std::mutex> lock(mu_);
           keep_newest(all_status_, wire::text(s.job_id()) + '\x1f' + wire::text(s.client_id()), s);
+          last_status_at_ = Clock::now();
         });
-    participant_->reader(dds::kTopicStatus, all_status_listener_.get());
-    std::this_thread::sleep_for(wait);  // the retained statuses arrive
+    fdds::DataReader* all_reader = participant_->reader(dds::kTopicStatus, all_status_listener_.get());
+    settle_history(all_reader, wait);
+  } else if (!all && !own_history_settled_) {
+    own_history_settled_ = true;
+    settle_history(status_reader_, wait);
   }
   std::lock_guard<std::mutex> lock(mu_);
   const std::vector<ServerInfo> live = live_servers_locked();

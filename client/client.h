@@ -24,6 +24,7 @@
 
 namespace eprosima::fastdds::dds {
 class DataWriter;
+class DataReader;
 class DataReaderListener;
 }
 
@@ -157,8 +158,10 @@ class Client {
   std::optional<ase_wire::JobStatus> status(const std::string& job_id, std::chrono::milliseconds wait);
   /// The last status of every job this client knows of on a live server:
   /// its own (the statuses the servers retain), or with all = true every
-  /// client's (the first call with all = true starts an unfiltered reader and
-  /// waits `wait` for the retained statuses). Sorted by arrival at the server.
+  /// client's (the first call with all = true starts an unfiltered reader).
+  /// The first call of each kind waits for the retained statuses to arrive
+  /// (every live server matched, then 150 ms without a new one; at most
+  /// `wait`). Sorted by arrival at the server.
   std::vector<ase_wire::JobStatus> jobs(bool all, std::chrono::milliseconds wait);
 
  private:
@@ -183,7 +186,13 @@ class Client {
   std::map<std::string, JobOutcome> results_;
   std::map<std::string, std::pair<ServerInfo, std::chrono::steady_clock::time_point>> servers_;
   std::set<std::string> server_participants_;
-  bool history_reader_ = false;  // new_results_only: the fallback reader exists  // GUID prefixes of asered participants discovered
+  bool history_reader_ = false;  // new_results_only: the fallback reader exists
+  /// Waits until `reader` has matched every live server and its retained
+  /// statuses have stopped arriving (150 ms quiet), at most `wait`.
+  void settle_history(eprosima::fastdds::dds::DataReader* reader, std::chrono::milliseconds wait);
+  eprosima::fastdds::dds::DataReader* status_reader_ = nullptr;
+  bool own_history_settled_ = false;
+  std::chrono::steady_clock::time_point last_status_at_{};  // GUID prefixes of asered participants discovered
   /// Breaks ties between equally loaded servers: random at start (so that
   /// one-job commands spread, rather than all taking the first server by
   /// name), then one more per submission.
