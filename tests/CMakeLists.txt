@@ -91,6 +91,13 @@ add_test(NAME service_processes
 set_tests_properties(service_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# Processes killed without cleanup (kill -9): the server keeps serving.
+add_test(NAME crash_processes
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/crash_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(crash_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 # The command line, end to end (exit codes, JSON document, error messages).
 add_test(NAME cli_reduce_json
   COMMAND ${CMAKE_COMMAND} -DCLIENT=$<TARGET_FILE:ase-client> -DASERED=$<TARGET_FILE:asered>

@@ -13,9 +13,11 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <thread>
 #include <mutex>
+#include <random>
 #include <sstream>
 
 #include "asePubSubTypes.h"
@@ -328,6 +330,137 @@ class NewcomerHold : public fdds::DomainParticipantListener {
   std::atomic<uint64_t> total_{0};
 };
 
+namespace {
+
+// Fast DDS 2.9.1 gives a participant the shared-memory ports of the lowest
+// free participant id, so a new process takes the ports of one that died
+// without closing them (kill -9, a crash). SharedMemGlobal::open_port_internal
+// then finds the port a zombie and removes its segment to make a new one, but
+// a live peer that wrote to the dead participant keeps its mapping of the
+// removed segment (SharedMemTransport::opened_ports_ is never refreshed; the
+// fix, eProsima/Fast-DDS PR #4728, sets is_port_ok = false first, which 2.9.1
+// lacks). That peer's every message to the newcomer then goes into a segment
+// nobody reads: measured here, after one SHM client was killed during a job,
+// 5 of 5 new clients in a row got no answer from the server within 10 s, and
+// it stays so until the server restarts.
+// The answer here: a participant chooses its own shared-memory ports, as
+// explicit locators, never one that a dead participant left locked. Fast DDS
+// keeps a port's exclusive-reader lock in /dev/shm/fastrtps_port<N>_el while
+// the port is open and removes it on a clean close; a crash leaves it. A port
+// pair is taken from this domain's range (2^24 + domain * 2^16, even ports)
+// among the first free pairs with no such file, at random among 8 so that
+// processes starting together rarely pick the same one. The range stays
+// bounded: a cleanly closed port is reused as before (a peer's mapping of it
+// is still the live segment); only a crash retires a pair, 105 KB of /dev/shm
+// each, until `fastdds shm clean` (safe only with no Fast DDS process
+// running). UDP keeps its well-known, id-based ports (port 0 below: Fast DDS
+// fills them in), on which discovery by initial peers relies. An SHM locator
+// names the host in address bytes 1-2 (SHMLocator::create_locator), the same
+// 16-bit host id as GUID prefix bytes 2-3 (GuidUtils), so the participant is
+// created disabled to read its GUID, given the locators, and enabled.
+bool uses_shared_memory(const fdds::DomainParticipantQos& qos) {
+  if (qos.transport().use_builtin_transports) return true;
+  for (const auto& t : qos.transport().user_transports) {
+    if (dynamic_cast<const eprosima::fastdds::rtps::SharedMemTransportDescriptor*>(t.get())) return true;
+  }
+  return false;
+}
+
+uint32_t free_shm_port_pair(int domain) {
+  namespace fs = std::filesystem;
+  const uint32_t base = (1u << 24) + uint32_t(domain) * (1u << 16);
+  auto locked = [](uint32_t port) {
+    std::error_code ec;
+    return fs::exists("/dev/shm/fastrtps_port" + std::to_string(port) + "_el", ec);
+  };
+  std::vector<uint32_t> free;
+  for (uint32_t k = 0; k < (1u << 15) && free.size() < 8; ++k) {
+    const uint32_t port = base + 2 * k;
+    if (!locked(port) && !locked(port + 1)) free.push_back(port);
+  }
+  std::random_device rd;
+  if (free.empty()) return base + 2 * std::uniform_int_distribution<uint32_t>(0, (1u << 15) - 1)(rd);
+  return free[std::uniform_int_distribution<size_t>(0, free.size() - 1)(rd)];
+}
+
+fdds::DomainParticipant* create_with_own_shm_ports(fdds::DomainParticipantFactory* factory, int domain,
+                                                   const fdds::DomainParticipantQos& qos,
+                                                   fdds::DomainParticipantListener* listener) {
+  using eprosima::fastrtps::rtps::Locator_t;
+  const auto& builtin = qos.wire_protocol().builtin;
+  const bool own_ports = uses_shared_memory(qos) && builtin.metatrafficUnicastLocatorList.empty() &&
+                         builtin.metatrafficMulticastLocatorList.empty() &&
+                         qos.wire_protocol().default_unicast_locator_list.empty() &&
+                         qos.wire_protocol().default_multicast_locator_list.empty();
+  // ASE_DDS_FASTDDS_SHM_PORTS=1 restores Fast DDS's own choice (to show the
+  // failure this avoids; tests/service/crash_test.sh).
+  const char* fastdds_ports = std::getenv("ASE_DDS_FASTDDS_SHM_PORTS");
+  if (!own_ports || (fastdds_ports != nullptr && std::string(fastdds_ports) == "1"))
+    return factory->create_participant(domain, qos, listener, fdds::StatusMask::none());
+
+  // The factory's QoS is process-wide: one creation at a time changes it.
+  static std::mutex factory_mu;
+  fdds::DomainParticipant* p = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(factory_mu);
+    fdds::DomainParticipantFactoryQos saved;
+    factory->get_qos(saved);
+    fdds::DomainParticipantFactoryQos disabled = saved;
+    disabled.entity_factory().autoenable_created_entities = false;
+    factory->set_qos(disabled);
+    p = factory->create_participant(domain, qos, listener, fdds::StatusMask::none());
+    factory->set_qos(saved);
+  }
+  if (p == nullptr) return nullptr;
+
+  const auto& prefix = p->guid().guidPrefix.value;
+  const uint32_t port = free_shm_port_pair(domain);
+  auto shm_locator = [&](uint32_t shm_port) {
+    Locator_t l;
+    l.kind = LOCATOR_KIND_SHM;
+    l.port = shm_port;
+    l.address[0] = 'U';  // unicast
+    l.address[1] = prefix[2];
+    l.address[2] = prefix[3];
+    return l;
+  };
+  auto udp_any = [] {
+    Locator_t l;  // 0.0.0.0: every interface the UDP transport allows
+    l.kind = LOCATOR_KIND_UDPv4;
+    l.port = 0;   // filled in from the domain and participant id
+    return l;
+  };
+  fdds::DomainParticipantQos with_ports = qos;
+  auto& wire = with_ports.wire_protocol();
+  wire.builtin.metatrafficUnicastLocatorList.push_back(shm_locator(port));
+  wire.default_unicast_locator_list.push_back(shm_locator(port + 1));
+  const bool udp = qos.transport().use_builtin_transports ||
+                   std::any_of(qos.transport().user_transports.begin(), qos.transport().user_transports.end(),
+                               [](const auto& t) {
+                                 return dynamic_cast<const eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(
+                                            t.get()) != nullptr;
+                               });
+  if (udp) {
+    wire.builtin.metatrafficUnicastLocatorList.push_back(udp_any());
+    wire.default_unicast_locator_list.push_back(udp_any());
+    if (wire.builtin.initialPeersList.empty()) {
+      // Discovery by multicast (no initial peers): keep Fast DDS's default
+      // metatraffic multicast group, which explicit locators would drop.
+      Locator_t group;
+      group.kind = LOCATOR_KIND_UDPv4;
+      eprosima::fastrtps::rtps::IPLocator::setIPv4(group, 239, 255, 0, 1);
+      wire.builtin.metatrafficMulticastLocatorList.push_back(group);
+    }
+  }
+  if (p->set_qos(with_ports) != ReturnCode_t::RETCODE_OK || p->enable() != ReturnCode_t::RETCODE_OK) {
+    factory->delete_participant(p);
+    return nullptr;
+  }
+  return p;
+}
+
+}  // namespace
+
 Participant::Participant(int domain, const std::string& profile_file, const std::string& name,
                          const ParticipantOptions& options) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -352,7 +485,7 @@ Participant::Participant(int domain, const std::string& profile_file, const std:
     qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
         eprosima::fastrtps::Duration_t(1, 0);
   }
-  participant_ = factory->create_participant(domain, qos, hold_.get(), fdds::StatusMask::none());
+  participant_ = create_with_own_shm_ports(factory, domain, qos, hold_.get());
   if (participant_ == nullptr) {
     hold_.reset();
     throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain));

@@ -75,8 +75,15 @@ doomed=$!
 sleep 2
 kill -KILL "$doomed" 2>/dev/null || true
 wait "$doomed" 2>/dev/null || true
-"$CLIENT" --domain $DOMAIN --json reduce "$MODEL" --order 1 > "$tmp/after_kill.json"
-grep -q '"order": 1' "$tmp/after_kill.json" || { echo "FAIL: server stopped serving after a client was killed"; exit 1; }
+# The killed client's shared-memory ports are left locked (a zombie); with
+# Fast DDS's own choice of ports the next clients took them over and the
+# server's messages went into the removed segment: 5 of 5 clients in a row got
+# no answer (dds_support.cpp, create_with_own_shm_ports). Three in a row now.
+for i in 1 2 3; do
+  "$CLIENT" --domain $DOMAIN --timeout 5 --json reduce "$MODEL" --order 1 > "$tmp/after_kill.json" ||
+    { echo "FAIL: client $i after a client was killed got no answer"; cat "$tmp/server.log"; exit 1; }
+  grep -q '"order": 1' "$tmp/after_kill.json" || { echo "FAIL: server stopped serving after a client was killed"; exit 1; }
+done
 
 # SIGTERM once this job runs, not after a fixed sleep: the killed client's
 # job may still be running, and a loaded machine may take seconds to start a
