@@ -11,6 +11,7 @@
 #include <cmath>
 #include <random>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -92,7 +93,27 @@ Client::Client(Options options) : options_(std::move(options)) {
       [this](ase_wire::JobResult&& r, const fdds::SampleInfo&) { on_result(std::move(r)); });
   server_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::ServerAnnouncement>>(
       [this](ase_wire::ServerAnnouncement&& a, const fdds::SampleInfo& info) {
+        {
+          std::lock_guard<std::mutex> lock(mu_);
+          server_writers_[info.publication_handle] = wire::text(a.server_id());
+        }
         on_server(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE);
+      },
+      // A server's announcement writer lost its liveliness (killed: its
+      // lease ran out) or its match (it stopped).
+      [this](const fdds::InstanceHandle_t& writer, bool alive) {
+        if (alive) return;  // its next announcement says so
+        std::string id;
+        {
+          std::lock_guard<std::mutex> lock(mu_);
+          const auto it = server_writers_.find(writer);
+          if (it == server_writers_.end()) return;
+          id = it->second;
+          server_writers_.erase(it);
+        }
+        ase_wire::ServerAnnouncement gone;
+        gone.server_id(id);
+        on_server(gone, false);
       });
   status_reader_ = participant_->reader(participant_->client_filter(dds::kTopicStatus, options_.client_id),
                                        status_listener_.get());
@@ -125,6 +146,8 @@ void keep_newest(std::map<std::string, ase_wire::JobStatus>& statuses, const std
 void Client::on_status(const ase_wire::JobStatus& s) {
   {
     std::lock_guard<std::mutex> lock(mu_);
+    const auto assigned = job_server_.find(wire::text(s.job_id()));
+    if (assigned != job_server_.end() && assigned->second != wire::text(s.server_id())) return;  // handed over
     keep_newest(status_, wire::text(s.job_id()), s);
     last_status_at_ = Clock::now();
   }
@@ -135,6 +158,8 @@ void Client::on_status(const ase_wire::JobStatus& s) {
 void Client::on_result(ase_wire::JobResult&& r) {
   {
     std::lock_guard<std::mutex> lock(mu_);
+    const auto assigned = job_server_.find(wire::text(r.job_id()));
+    if (assigned != job_server_.end() && assigned->second != wire::text(r.server_id())) return;  // handed over
     JobOutcome o;
     o.job_id = wire::text(r.job_id());
     o.server_id = wire::text(r.server_id());
@@ -151,8 +176,11 @@ void Client::on_server(const ase_wire::ServerAnnouncement& a, bool alive) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!alive || !a.accepting()) {
     servers_.erase(wire::text(a.server_id()));
+    if (!alive) gone_[wire::text(a.server_id())] = Clock::now();
+    cv_.notify_all();
     return;
   }
+  gone_.erase(wire::text(a.server_id()));
   ServerInfo s;
   s.id = wire::text(a.server_id());
   s.version = wire::text(a.version());
@@ -303,21 +331,7 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
     // The least loaded live server that runs this kind of job.
     std::unique_lock<std::mutex> lock(mu_);
     const std::string kind = wire::to_string(spec.kind);
-    // Least announced load; ties (announcements are periodic, so loads are
-    // often equal between them) are broken round-robin by this client's
-    // submission counter, so a burst of jobs spreads over the servers.
-    auto pick = [&]() -> std::string {
-      std::vector<const ServerInfo*> best;
-      for (const auto& [id, entry] : servers_) {
-        const ServerInfo& s = entry.first;
-        bool capable = false;
-        for (const auto& c : s.capabilities) capable |= (c == kind);
-        if (!capable || Clock::now() - entry.second > std::chrono::seconds(5)) continue;
-        if (best.empty() || s.load() < best.front()->load() - 1e-12) best = {&s};
-        else if (std::abs(s.load() - best.front()->load()) <= 1e-12) best.push_back(&s);
-      }
-      return best.empty() ? std::string() : best[counter_ % best.size()]->id;
-    };
+    auto pick = [&] { return least_loaded_locked(kind, ""); };
     cv_.wait_for(lock, server_timeout, [&] { return !pick().empty(); });
     if (!pick().empty()) {
       // Several servers answer a newcomer within a few ms of each other
@@ -345,11 +359,111 @@ std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server
   }
   const std::string job_id = new_job_id();
   ase_wire::JobRequest r = job_request(spec, job_id, options_.client_id, target);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    job_server_[job_id] = target;
+    if (options_.failover) submitted_[job_id] = r;
+  }
   if (!dds::write_checked(request_writer_, &r, "submit " + job_id, dds::WriteImportance::kMustArrive)) {
     throw std::runtime_error("submit: the DDS write of job " + job_id + " failed");
   }
   trace("job request written");
   return job_id;
+}
+
+std::string Client::least_loaded_locked(const std::string& kind, const std::string& exclude) const {
+  // Least announced load; ties (announcements are periodic, so loads are
+  // often equal between them) are broken round-robin by this client's
+  // submission counter, which starts at random, so a burst of jobs spreads
+  // over the servers.
+  std::vector<const ServerInfo*> best;
+  for (const auto& [id, entry] : servers_) {
+    const ServerInfo& s = entry.first;
+    bool capable = false;
+    for (const auto& c : s.capabilities) capable |= (c == kind);
+    if (!capable || id == exclude || Clock::now() - entry.second > std::chrono::seconds(5)) continue;
+    if (best.empty() || s.load() < best.front()->load() - 1e-12) best = {&s};
+    else if (std::abs(s.load() - best.front()->load()) <= 1e-12) best.push_back(&s);
+  }
+  return best.empty() ? std::string() : best[counter_ % best.size()]->id;
+}
+
+std::optional<JobOutcome> Client::watch_server(const std::string& job_id, std::unique_lock<std::mutex>& lock,
+                                               std::optional<std::string>& gone_notice) {
+  const auto assigned = job_server_.find(job_id);
+  if (assigned == job_server_.end()) return std::nullopt;
+  const std::string server = assigned->second;
+  const auto st = status_.find(job_id);
+  if (st != status_.end() && wire::is_terminal(st->second.state())) return std::nullopt;
+  auto say = [&](const std::string& what) {
+    if (!options_.notice) return;
+    lock.unlock();
+    options_.notice(what);
+    lock.lock();
+  };
+  const auto gone = gone_.find(server);
+  if (gone == gone_.end()) {
+    if (gone_notice) {
+      gone_notice.reset();
+      say("asered " + server + " is back; waiting for job " + job_id);
+    }
+    return std::nullopt;
+  }
+  const auto since = gone->second;
+  if (!gone_notice) {
+    std::string where = "not yet started";
+    if (st != status_.end()) {
+      std::ostringstream w;
+      w << wire::to_string(st->second.state());
+      if (st->second.state() == ase_wire::JOB_RUNNING) w << " at " << int(100 * st->second.progress() + 0.5) << "%";
+      where = w.str();
+    }
+    gone_notice = "asered " + server + " is gone; job " + job_id + " was " + where;
+    const auto wait_s = std::chrono::duration<double>(options_.wait_for_restart).count();
+    std::ostringstream what;
+    what << *gone_notice
+         << (options_.failover ? "; moving it to another server"
+                               : "; waiting up to " + std::to_string(int(wait_s + 0.5)) +
+                                     " s for it to restart (--wait-for-restart; --failover moves the job)");
+    say(what.str());
+  }
+  if (options_.failover) {
+    const auto req = submitted_.find(job_id);
+    const std::string kind = req != submitted_.end() ? wire::to_string(req->second.kind()) : "";
+    const std::string next = kind.empty() ? "" : least_loaded_locked(kind, server);
+    if (!next.empty()) {
+      // Same id: a server that already knows it answers with its state.
+      ase_wire::JobRequest r = req->second;
+      r.target_server(next);
+      req->second = r;
+      job_server_[job_id] = next;
+      status_.erase(job_id);
+      gone_notice.reset();
+      lock.unlock();
+      const bool written = dds::write_checked(request_writer_, &r, "failover " + job_id, dds::WriteImportance::kMustArrive);
+      if (options_.notice) {
+        options_.notice(written ? "job " + job_id + " submitted again to asered " + next
+                                : "job " + job_id + ": the DDS write to asered " + next + " failed");
+      }
+      lock.lock();
+      return std::nullopt;
+    }
+  }
+  if (Clock::now() - since >= options_.wait_for_restart) {
+    JobOutcome o;
+    o.job_id = job_id;
+    o.server_id = server;
+    o.state = st != status_.end() ? st->second.state() : ase_wire::JOB_QUEUED;
+    o.server_lost = true;
+    const auto wait_s = std::chrono::duration<double>(options_.wait_for_restart).count();
+    std::ostringstream m;
+    m << *gone_notice << ", and it did not come back within " << wait_s << " s"
+      << (options_.failover ? " (and no other live server takes the job)" : "")
+      << "; if it restarts with its journal the job still ends there: ase-client result " << job_id;
+    o.message = m.str();
+    return o;
+  }
+  return std::nullopt;
 }
 
 std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::milliseconds timeout,
@@ -358,6 +472,7 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
   std::unique_lock<std::mutex> lock(mu_);
   uint64_t seen_seq = 0;
   std::optional<Clock::time_point> terminal_since;  // a terminal status, no result yet
+  std::optional<std::string> gone_notice;           // the job's server is gone (what was said)
   for (;;) {
     // forget_request writes (an unregister): never under mu_, since a
     // same-process server's listener may run on this thread and a status
@@ -404,9 +519,15 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
         continue;
       }
     }
-    const auto wake = terminal_since && !history_reader_
-                          ? std::min(until, *terminal_since + std::chrono::milliseconds(300))
-                          : until;
+    if (auto lost = watch_server(job_id, lock, gone_notice)) {
+      lock.unlock();
+      forget_request(job_id);
+      return lost;
+    }
+    auto wake = terminal_since && !history_reader_
+                    ? std::min(until, *terminal_since + std::chrono::milliseconds(300))
+                    : until;
+    if (job_server_.count(job_id)) wake = std::min(wake, Clock::now() + std::chrono::milliseconds(250));
     if (cv_.wait_until(lock, wake) == std::cv_status::timeout && Clock::now() >= until) {
       auto r2 = results_.find(job_id);
       if (r2 != results_.end()) return r2->second;

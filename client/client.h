@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include <fastdds/rtps/common/InstanceHandle.h>
+
 #include "reduction/alpha_sweep.h"
 #include "ase.h"
 #include "jobs/jobs.h"
@@ -48,6 +50,10 @@ struct JobOutcome {
   ase_wire::JobState state = ase_wire::JOB_QUEUED;
   std::string message;   ///< reason for failed / cancelled / rejected
   std::string document;  ///< the JSON result document (succeeded jobs)
+  /// No terminal state: the job's server was gone for longer than
+  /// Options::wait_for_restart (and no failover); `message` says so. The
+  /// job may still end when that server starts again (its journal).
+  bool server_lost = false;
   bool succeeded() const { return state == ase_wire::JOB_SUCCEEDED; }
 };
 
@@ -110,6 +116,17 @@ class Client {
     /// matched is fetched after all: when a job's terminal status has come
     /// without its result for 0.3 s, wait() opens a reader of the history.
     bool new_results_only = false;
+    /// A job's server that loses liveliness (its announcement's lease,
+    /// dds::kServerLeaseSeconds) is waited for this long to come back (a
+    /// server with a journal finishes the job after a restart) before wait()
+    /// gives up with server_lost.
+    std::chrono::milliseconds wait_for_restart{60000};
+    /// Instead of waiting, submit the job again, same id, to another live
+    /// server; the first, if it restarts, hands its copy over (CANCELLED
+    /// "handed over to ...") and this client reads only the new server's.
+    bool failover = false;
+    /// Told what happens to a waited-for job's server (gone, back, failover).
+    std::function<void(const std::string&)> notice;
   };
   /// @throws dds::DdsError when DDS cannot start.
   explicit Client(Options options);
@@ -171,6 +188,14 @@ class Client {
   void forget_request(const std::string& job_id);
   /// Servers announced within the last 5 s. Caller holds mu_.
   std::vector<ServerInfo> live_servers_locked() const;
+  /// The least loaded live server that runs `kind` jobs, other than
+  /// `exclude`; ties from this client's counter. Caller holds mu_.
+  std::string least_loaded_locked(const std::string& kind, const std::string& exclude) const;
+  /// Watches the server of a job being waited for (wait()): says when it is
+  /// gone or back, fails over, or gives up. Caller holds `lock` on mu_;
+  /// may release it to write. Returns an outcome when wait() should end.
+  std::optional<JobOutcome> watch_server(const std::string& job_id, std::unique_lock<std::mutex>& lock,
+                                         std::optional<std::string>& gone_notice);
 
   Options options_;
   std::unique_ptr<dds::Participant> participant_;
@@ -186,6 +211,15 @@ class Client {
   std::map<std::string, JobOutcome> results_;
   std::map<std::string, std::pair<ServerInfo, std::chrono::steady_clock::time_point>> servers_;
   std::set<std::string> server_participants_;
+  /// Servers whose announcement lost liveliness (or was unregistered), when.
+  std::map<std::string, std::chrono::steady_clock::time_point> gone_;
+  /// The server id each announcement writer (publication handle) speaks for.
+  std::map<eprosima::fastrtps::rtps::InstanceHandle_t, std::string> server_writers_;
+  /// The server each job this client submitted went to, and its request
+  /// (for a failover). A status or result of such a job from another server
+  /// (one it was handed over from) is ignored.
+  std::map<std::string, std::string> job_server_;
+  std::map<std::string, ase_wire::JobRequest> submitted_;
   bool history_reader_ = false;  // new_results_only: the fallback reader exists
   /// Waits until `reader` has matched every live server and its retained
   /// statuses have stopped arriving (150 ms quiet), at most `wait`.

@@ -56,6 +56,14 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--profile", global.client.profile, "Fast DDS XML profile file")->check(CLI::ExistingFile);
   app.add_option("--client-id", global.client.client_id, "who submits (default $USER@host)");
+  double wait_for_restart_s = 60;
+  app.add_option("--wait-for-restart", wait_for_restart_s,
+                 "seconds to wait for a job's server that is gone to come back (a server with a journal "
+                 "finishes the job after a restart) before giving up")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--failover", global.client.failover,
+               "when a job's server is gone, submit the job (same id) to another live server instead of waiting");
+  global.client.notice = [](const std::string& what) { std::cerr << "ase-client: " << what << "\n"; };
   app.require_subcommand(1);
   app.fallthrough();  // global options are also accepted after the command
   Action action;
@@ -72,6 +80,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return report_parse_error(app, e);
   }
+  global.client.wait_for_restart =
+      std::chrono::milliseconds(static_cast<long long>(std::min(wait_for_restart_s, 1e9) * 1000));
   int rc = kExitFailed;
   try {
     rc = action();

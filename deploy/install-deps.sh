@@ -13,6 +13,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libcli11-dev
+  # asered's job journal (server/job_journal.h).
+  libsqlite3-dev
   # The isolation test (tests/service/isolation_test.sh): a network namespace
   # with a veth pair and packet captures on it and on lo.
   iproute2 tcpdump util-linux procps

@@ -2,6 +2,7 @@
 //   asered [--domain N] [--workers N] [--profile FILE.xml] [--id NAME]
 //          [--queue N] [--max-states N] [--max-sparse-states N] [--max-job-memory MIB]
 //          [--time-limit S] [--retain-results N] [--retain-mib MIB] [--finish-on-stop]
+//          [--state-dir DIR] [--reset-state]
 // SIGINT/SIGTERM: stop accepting, cancel (or, with --finish-on-stop, finish)
 // running jobs, publish their final status, tear DDS down, exit 0.
 
@@ -60,6 +61,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--finish-on-stop", o.finish_running_on_stop,
                "on SIGTERM finish running jobs (default: cancel them)");
+  app.add_option("--state-dir", o.state_dir,
+                 "folder of the job journal (asered.db, SQLite): queued, running and finished jobs survive a "
+                 "restart, and the server id is kept there (default: none, nothing survives)");
+  app.add_flag("--reset-state", o.reset_state,
+               "move an existing journal aside (asered.db.reset-<time>) and start with an empty one");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -74,6 +80,7 @@ int main(int argc, char** argv) {
     std::cerr << "asered: " << server.id() << " serving on domain " << o.domain << " with "
               << server.workers() << " workers\n"
               << "asered: transports: " << server.transports() << "\n";
+    for (const std::string& note : server.journal_notes()) std::cerr << "asered: " << note << "\n";
     while (!g_stop) {
       struct timespec ts = {0, 100 * 1000 * 1000};
       nanosleep(&ts, nullptr);

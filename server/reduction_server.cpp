@@ -35,7 +35,14 @@ std::string default_id() {
 
 ReductionServer::ReductionServer(ServerOptions options)
     : options_(std::move(options)), queue_(options_.queue_capacity) {
-  id_ = options_.id.empty() ? default_id() : options_.id;
+  if (!options_.state_dir.empty()) {
+    journal_ = std::make_unique<JobJournal>(options_.state_dir, options_.reset_state);
+    if (!journal_->reset_note().empty()) journal_notes_.push_back(journal_->reset_note());
+  }
+  id_ = options_.id;
+  if (id_.empty() && journal_) id_ = journal_->server_id();
+  if (id_.empty()) id_ = default_id();
+  if (journal_) journal_->set_server_id(id_);
   const int workers = options_.workers > 0 ? options_.workers : ThreadPool::hardware_cores();
   // Workers x BLAS threads <= cores (see thread_pool.h): each job runs serially.
   lapack::set_blas_threads(std::max(1, ThreadPool::hardware_cores() / workers));
@@ -62,6 +69,7 @@ ReductionServer::ReductionServer(ServerOptions options)
     std::lock_guard<std::mutex> lock(state_mu_);
     peers_[id_] = Clock::now();
   }
+  if (journal_) replay_journal();
   participant_->reader(dds::kTopicServer, server_listener_.get());
   participant_->reader(dds::kTopicModel, model_listener_.get());
   participant_->reader(dds::kTopicCancel, cancel_listener_.get());
@@ -138,7 +146,118 @@ bool ReductionServer::should_take(const ase_wire::JobRequest& r) {
   return true;
 }
 
+namespace {
+// What a job's statuses name as its model.
+std::string status_model(const ase_wire::JobRequest& r) {
+  return !wire::text(r.model_id()).empty() ? wire::text(r.model_id())
+         : r.has_inline_ase()              ? wire::text(r.inline_ase().name())
+         : r.has_inline_model()            ? wire::text(r.inline_model().name())
+                                           : std::string();
+}
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+template <class F>
+bool ReductionServer::journal(const char* what, F&& write) {
+  if (!journal_) return true;
+  try {
+    write(*journal_);
+    return true;
+  } catch (const std::exception& e) {
+    std::cerr << "asered " << id_ << ": journal (" << what << "): " << e.what() << "\n";
+    return false;
+  }
+}
+
+void ReductionServer::replay_journal() {
+  const auto now = Clock::now();
+  const double now_unix = unix_now();
+  const auto started = Clock::now();
+  auto age_of = [&](double unix_s) {
+    return std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(std::max(0.0, now_unix - unix_s)));
+  };
+  size_t terminal = 0, queued = 0, rerun = 0;
+  for (JobJournal::Entry& e : journal_->load()) {
+    {
+      std::lock_guard<std::mutex> lock(state_mu_);
+      job_owner_.emplace(e.job_id, e.client_id);
+      owner_order_.push_back(e.job_id);
+    }
+    {
+      std::lock_guard<std::mutex> lock(received_mu_);
+      received_unix_[status_key(e.job_id, e.client_id)] = e.received_unix_s;
+    }
+    if (wire::is_terminal(e.state)) {
+      // Published again as it was: the result in its client's partition,
+      // then the terminal status; the retention clock runs on from the
+      // job's end.
+      ++terminal;
+      ase_wire::JobRequest stub;
+      stub.job_id(e.job_id);
+      stub.client_id(e.client_id);
+      stub.kind(e.kind);
+      stub.model_id(e.model);
+      if (e.has_result) {
+        open_results(e.client_id);
+        publish_result(e.result);
+      }
+      publish_status(stub, e.state, e.state == ase_wire::JOB_SUCCEEDED ? 1.0 : 0.0,
+                     e.state == ase_wire::JOB_SUCCEEDED ? "done" : "", e.message);
+      retain(e.job_id, e.client_id, e.bytes, e.has_result, age_of(e.updated_unix_s));
+      continue;
+    }
+    // Queued or running when the server stopped: queued again. A running job
+    // runs again from the start: every job kind here is a pure function of
+    // its request (no side effects outside its result), so a second run
+    // gives the result the first would have.
+    if (!e.has_request) continue;  // not written by this version
+    e.state == ase_wire::JOB_RUNNING ? ++rerun : ++queued;
+    Job job;
+    job.cancel = std::make_shared<std::atomic<bool>>(false);
+    job.received = now - age_of(e.received_unix_s);
+    job.request = std::move(e.request);
+    {
+      std::lock_guard<std::mutex> lock(state_mu_);
+      cancel_flags_[e.job_id] = job.cancel;
+    }
+    publish_status(job.request, ase_wire::JOB_QUEUED, 0, "queued",
+                   e.state == ase_wire::JOB_RUNNING
+                       ? "server " + id_ + " restarted during the job; it runs again from the start"
+                       : "");
+    if (e.state == ase_wire::JOB_RUNNING) journal("requeue", [&](JobJournal& j) {
+      j.queued(job.request, e.model, e.received_unix_s);
+    });
+    ase_wire::JobRequest copy = job.request;
+    if (!queue_.push(e.client_id, std::move(job))) {
+      {
+        std::lock_guard<std::mutex> lock(state_mu_);
+        cancel_flags_.erase(e.job_id);
+      }
+      reject(copy, "queue full (" + std::to_string(queue_.capacity()) + " jobs waiting on " + id_ +
+                       ") when the journal was read back");
+    }
+  }
+  std::ostringstream note;
+  note << "journal " << journal_->path() << ": " << terminal << " finished jobs published again, " << queued
+       << " queued jobs queued again, " << rerun << " interrupted jobs to run again (in "
+       << static_cast<long>(std::chrono::duration<double, std::milli>(Clock::now() - started).count()) << " ms)";
+  journal_notes_.push_back(note.str());
+}
+
 void ReductionServer::reject(const ase_wire::JobRequest& r, const std::string& message) {
+  journal("rejected", [&](JobJournal& j) {
+    double received = unix_now();
+    {
+      std::lock_guard<std::mutex> lock(received_mu_);
+      const auto it = received_unix_.find(status_key(wire::text(r.job_id()), wire::text(r.client_id())));
+      if (it != received_unix_.end()) received = it->second;
+    }
+    j.rejected(r, status_model(r), received, message);
+  });
   publish_status(r, ase_wire::JOB_REJECTED, 0, "", message);
   retain(wire::text(r.job_id()), wire::text(r.client_id()), sizeof(ase_wire::JobStatus), false);
 }
@@ -146,16 +265,30 @@ void ReductionServer::reject(const ase_wire::JobRequest& r, const std::string& m
 void ReductionServer::on_request(ase_wire::JobRequest&& r) {
   // Every check before the request is keyed, queued or echoed. The ids are
   // within MAX_ID_LENGTH here: longer ones never deserialize (guarded_type.h).
+  const std::string to = wire::text(r.target_server());
+  if (!to.empty() && to != id_) {
+    // A job of ours whose client has moved it to another server (--failover
+    // while this one was gone): our copy ends, so it does not run twice.
+    std::lock_guard<std::mutex> lock(state_mu_);
+    const std::string jid = wire::text(r.job_id());
+    const auto owner = job_owner_.find(jid);
+    const auto flag = cancel_flags_.find(jid);
+    if (owner != job_owner_.end() && owner->second == wire::text(r.client_id()) && flag != cancel_flags_.end()) {
+      cancel_reason_[jid] = {CancelReason::Kind::kClient, "handed over to server " + to};
+      flag->second->store(true);
+    }
+    return;
+  }
   if (!should_take(r)) return;
   const std::string jid = wire::text(r.job_id()), cid = wire::text(r.client_id());
   if (cid.empty()) {
     std::cerr << "asered " << id_ << ": ignored a request without client_id (job id '" << jid << "')\n";
     return;  // nobody to answer: a status keyed by an empty client id would reach no filtered reader
   }
+  const double received_unix = unix_now();
   {
     std::lock_guard<std::mutex> lock(received_mu_);
-    received_unix_.emplace(status_key(jid, cid),
-                           std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
+    received_unix_.emplace(status_key(jid, cid), received_unix);
   }
   if (jid.empty()) {
     reject(r, "request without job_id");
@@ -202,6 +335,26 @@ void ReductionServer::on_request(ase_wire::JobRequest&& r) {
   }
   job.request = std::move(r);
   const ase_wire::JobRequest& req = job.request;
+  // In the journal before anyone hears QUEUED: a job once acknowledged
+  // survives a crash of this process. One that cannot be journaled is
+  // refused rather than held in memory only.
+  std::string journal_error;
+  if (journal_) {
+    try {
+      journal_->queued(req, status_model(req), received_unix);
+    } catch (const std::exception& e) {
+      journal_error = e.what();
+    }
+  }
+  if (!journal_error.empty()) {
+    {
+      std::lock_guard<std::mutex> lock(state_mu_);
+      cancel_flags_.erase(jid);
+    }
+    publish_status(req, ase_wire::JOB_REJECTED, 0, "", "server " + id_ + " cannot journal the job: " + journal_error);
+    retain(jid, cid, sizeof(ase_wire::JobStatus), false);
+    return;
+  }
   // Publish QUEUED before the job can start so the states stay in order.
   publish_status(req, ase_wire::JOB_QUEUED, 0, "queued", "");
   ase_wire::JobRequest copy_for_reject = req;
@@ -363,15 +516,15 @@ void ReductionServer::run_job(Job& job) {
       cancel_reason_.erase(jid);
       ++jobs_done_;
     }
+    const size_t bytes = sizeof(ase_wire::JobStatus) + sizeof(ase_wire::JobResult) + out.document().size() +
+                         sizeof(double) * (out.reduced().a().values().size() + out.reduced().b().values().size() +
+                                           out.reduced().c().values().size() + out.reduced().d().values().size() +
+                                           out.hsv().size() + 8 * out.sweep_points().size());
+    // Journaled before it is published: whoever has seen the result can read
+    // it again after a restart.
+    journal("finished", [&](JobJournal& j) { j.finished(out, bytes); });
     publish_result(out);
-    retain(jid, wire::text(r.client_id()), sizeof(ase_wire::JobStatus) + sizeof(ase_wire::JobResult) +
-                                               out.document().size() +
-                                               sizeof(double) * (out.reduced().a().values().size() +
-                                                                 out.reduced().b().values().size() +
-                                                                 out.reduced().c().values().size() +
-                                                                 out.reduced().d().values().size() + out.hsv().size() +
-                                                                 8 * out.sweep_points().size()),
-           true);
+    retain(jid, wire::text(r.client_id()), bytes, true);
     publish_status(r, state, state == ase_wire::JOB_SUCCEEDED ? 1.0 : 0.0,
                    state == ase_wire::JOB_SUCCEEDED ? "done" : "", message);
   });
@@ -403,6 +556,7 @@ void ReductionServer::run_job(Job& job) {
   ++running_;
   started = true;
   const auto start = Clock::now();
+  journal("running", [&](JobJournal& j) { j.running(jid, wire::text(r.client_id())); });
   publish_status(r, ase_wire::JOB_RUNNING, 0.0, "starting", "");
   JobControl ctl;
   ctl.cancel = job.cancel.get();
@@ -498,6 +652,9 @@ void ReductionServer::watchdog_loop() {
         std::lock_guard<std::mutex> r(received_mu_);
         received_unix_.erase(status_key(job.job_id, job.client_id));
       }
+      for (const Retained& job : expire) {
+        journal("retention", [&](JobJournal& j) { j.forget(job.job_id, job.client_id); });
+      }
       for (dds::fdds::DataWriter* w : idle_writers) participant_->delete_writer(w);
       if (now >= next_announce) {
         announce();
@@ -510,9 +667,9 @@ void ReductionServer::watchdog_loop() {
 }
 
 void ReductionServer::retain(const std::string& job_id, const std::string& client_id, size_t bytes,
-                             bool has_result) {
+                             bool has_result, Clock::duration age) {
   std::lock_guard<std::mutex> lock(state_mu_);
-  finished_.push_back(Retained{job_id, client_id, Clock::now(), bytes, has_result});
+  finished_.push_back(Retained{job_id, client_id, Clock::now() - age, bytes, has_result});
   finished_bytes_ += bytes;
 }
 
@@ -543,10 +700,7 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   s.stage(stage);
   s.message(message);
   s.kind(r.kind());
-  s.model(!wire::text(r.model_id()).empty() ? wire::text(r.model_id())
-          : r.has_inline_ase()              ? wire::text(r.inline_ase().name())
-          : r.has_inline_model()            ? wire::text(r.inline_model().name())
-                                            : std::string());
+  s.model(status_model(r));
   {
     std::lock_guard<std::mutex> lock(received_mu_);
     const auto it = received_unix_.find(status_key(wire::text(r.job_id()), wire::text(r.client_id())));

@@ -31,6 +31,7 @@
 #include "dds/dds_support.h"
 #include "fair_queue.h"
 #include "job_execution.h"
+#include "job_journal.h"
 #include "wire/request_limits.h"
 #include "sparse/sparse_model.h"
 #include "core/state_space.h"
@@ -60,6 +61,11 @@ struct ServerOptions {
   size_t result_retention_bytes = size_t(512) << 20;
   double result_retention_s = 24 * 3600;
   bool finish_running_on_stop = false;  ///< else running jobs are cancelled on SIGTERM
+  /// The job journal's folder (job_journal.h): empty, no durable state (a
+  /// restart forgets every job). With one, the server id is kept there too
+  /// when `id` is empty, so a restarted server answers under the same name.
+  std::string state_dir;
+  bool reset_state = false;  ///< set an unreadable journal aside and start empty
   double announce_period_s = 1.0;
 };
 
@@ -86,6 +92,8 @@ class ReductionServer {
   /// Clients with a result writer (a job in flight or a result retained).
   size_t result_writers() const;
   uint64_t jobs_done() const { return jobs_done_.load(); }
+  /// What the start did with the journal (one line each; empty without one).
+  const std::vector<std::string>& journal_notes() const { return journal_notes_; }
 
  private:
   struct Job {
@@ -107,6 +115,13 @@ class ReductionServer {
   using ServerListener = dds::TakeAllListener<ase_wire::ServerAnnouncement>;
 
   void on_request(ase_wire::JobRequest&& request);
+  /// Reads the journal back: terminal jobs published again, queued and
+  /// running ones queued again (before any reader exists).
+  void replay_journal();
+  /// Journal writes that fail are reported, never thrown into DDS threads
+  /// or workers: the job goes on in memory.
+  template <class F>
+  bool journal(const char* what, F&& write);
   void on_cancel(const ase_wire::CancelRequest& cancel);
   /// Queues an arriving model for model_loop (no conversion on the DDS thread).
   void on_model(ase_wire::ModelSample&& model);
@@ -214,7 +229,10 @@ class ReductionServer {
   static std::string status_key(const std::string& job_id, const std::string& client_id) {
     return job_id + '\x1f' + client_id;
   }
-  void retain(const std::string& job_id, const std::string& client_id, size_t bytes, bool has_result);
+  void retain(const std::string& job_id, const std::string& client_id, size_t bytes, bool has_result,
+              Clock::duration age = Clock::duration::zero());
+  std::unique_ptr<JobJournal> journal_;
+  std::vector<std::string> journal_notes_;
 
 };
 

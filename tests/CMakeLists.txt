@@ -56,6 +56,11 @@ target_link_libraries(job_handle_test PRIVATE ase_idl GTest::gtest_main)
 ase_warnings(job_handle_test)
 gtest_discover_tests(job_handle_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
+add_executable(job_journal_test service/job_journal_test.cpp)
+target_link_libraries(job_journal_test PRIVATE ase_server GTest::gtest_main)
+ase_warnings(job_journal_test)
+gtest_discover_tests(job_journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
 add_executable(fair_queue_test service/fair_queue_test.cpp)
 target_include_directories(fair_queue_test PRIVATE ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(fair_queue_test PRIVATE GTest::gtest_main Threads::Threads)

@@ -287,6 +287,10 @@ std::string check_figure_path(const std::string& path) {
 int report(const JobOutcome& o, bool json, const std::string& command, const std::string& out_path,
            const std::string& plot_path) {
   if (isatty(2)) std::fprintf(stderr, "\r%80s\r", "");
+  if (o.server_lost) {
+    std::cerr << "ase-client: " << o.message << "\n";
+    return 1;
+  }
   if (!o.succeeded()) {
     std::cerr << "ase-client: job " << o.job_id << " " << ase::wire::to_string(o.state) << " on "
               << o.server_id << ": " << with_flags(o.message) << "\n";

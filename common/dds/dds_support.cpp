@@ -600,7 +600,9 @@ fdds::DataReader* Participant::reader(fdds::TopicDescription* topic, fdds::DataR
   if (!history) qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   fdds::DataReader* r = subscriber(partition)->create_datareader(
       topic, qos, listener,
-      listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
+      listener ? fdds::StatusMask::data_available() << fdds::StatusMask::liveliness_changed()
+                     << fdds::StatusMask::subscription_matched()
+               : fdds::StatusMask::none());
   if (r == nullptr) throw DdsError("cannot create a reader on " + topic->get_name());
   readers_.push_back(r);
   return r;

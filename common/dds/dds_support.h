@@ -105,7 +105,14 @@ template <class Sample>
 class TakeAllListener : public fdds::DataReaderListener {
  public:
   using Handler = std::function<void(Sample&&, const fdds::SampleInfo&)>;
-  explicit TakeAllListener(Handler on_sample) : on_sample_(std::move(on_sample)) {}
+  /// A matched writer (info.publication_handle of its samples) lost its
+  /// liveliness or its match (alive = false), or regained liveliness. Fast
+  /// DDS 2.9 marks the writer's instances NOT_ALIVE_NO_WRITERS then but
+  /// queues no sample saying so (DataReaderHistory::writer_not_alive), so a
+  /// reader learns it here or not at all.
+  using WriterHandler = std::function<void(const fdds::InstanceHandle_t& writer, bool alive)>;
+  explicit TakeAllListener(Handler on_sample, WriterHandler on_writer = nullptr)
+      : on_sample_(std::move(on_sample)), on_writer_(std::move(on_writer)) {}
   void on_data_available(fdds::DataReader* reader) override {
     Sample sample;
     fdds::SampleInfo info;
@@ -113,9 +120,18 @@ class TakeAllListener : public fdds::DataReaderListener {
       if (info.valid_data) on_sample_(std::move(sample), info);
     }
   }
+  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
+    if (!on_writer_) return;
+    if (s.not_alive_count_change > 0) on_writer_(s.last_publication_handle, false);
+    else if (s.alive_count_change > 0) on_writer_(s.last_publication_handle, true);
+  }
+  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& s) override {
+    if (on_writer_ && s.current_count_change < 0) on_writer_(s.last_publication_handle, false);
+  }
 
  private:
   Handler on_sample_;
+  WriterHandler on_writer_;
 };
 
 /// How a participant departs from the transport policy's QoS.

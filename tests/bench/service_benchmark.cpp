@@ -11,7 +11,11 @@
 //     process (examples/hammerand3.json, order 2) against a running server
 //     (p50 / p99 / worst of 100), again once the server retains 300 results
 //     of 10 other analysts (of 30), and with --embedded (of 30); ase-client
-//     from the directory of ASERED_PATH, the example from ASE_SOURCE_DIR.
+//     from the directory of ASERED_PATH, the example from ASE_SOURCE_DIR;
+//  6. the job journal (--state-dir): a request's acknowledgment and jobs/s
+//     without and with it, the start of a server that reads 1000 retained
+//     results back, and the journal's size (run before 5, which drops the
+//     profile file).
 
 #include <fcntl.h>
 #include <signal.h>
@@ -23,6 +27,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -41,9 +46,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-pid_t start_server(const std::string& path, int domain, int workers, const std::string& id) {
+pid_t start_server(const std::string& path, int domain, int workers, const std::string& id,
+                   const std::vector<std::string>& extra = {}) {
   std::vector<std::string> args = {path, "--domain", std::to_string(domain), "--workers",
                                    std::to_string(workers), "--id", id, "--queue", "10000"};
+  args.insert(args.end(), extra.begin(), extra.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -111,10 +118,9 @@ int main(int argc, char** argv) {
     stop_server(srv);
   }
   // 2. Throughput with 4 clients.
-  for (int workers : {1, 2}) {
-    const pid_t srv = start_server(asered, domain, workers, "bench-tp");
-    const ase::StateSpace model = ase::test::random_stable_system(60, 2, 2, 3);
-    const int per_client = 40;
+  const ase::StateSpace tp_model = ase::test::random_stable_system(60, 2, 2, 3);
+  const int per_client = 40;
+  const auto jobs_per_s = [&] {
     std::vector<std::thread> threads;
     const auto t0 = Clock::now();
     for (int k = 0; k < 4; ++k) {
@@ -123,7 +129,7 @@ int main(int argc, char** argv) {
         c.servers(10s);
         ase::JobSpec spec;
         spec.kind = ase_wire::JOB_REDUCE;
-        spec.model = model;
+        spec.model = tp_model;
         spec.reduce.options.order = 10;
         std::vector<std::string> jobs;
         for (int i = 0; i < per_client; ++i) jobs.push_back(c.submit(spec, 10s));
@@ -131,9 +137,13 @@ int main(int argc, char** argv) {
       });
     }
     for (auto& t : threads) t.join();
-    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    return 4 * per_client / std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  for (int workers : {1, 2}) {
+    const pid_t srv = start_server(asered, domain, workers, "bench-tp");
+    const double rate = jobs_per_s();
     std::printf("| jobs/s, 4 clients x %d jobs, 60-state reduce, --workers %d | %.1f |\n", per_client,
-                workers, 4 * per_client / s);
+                workers, rate);
     stop_server(srv);
   }
   // 4. Memory with 50 cached models.
@@ -149,6 +159,79 @@ int main(int argc, char** argv) {
     std::printf("| asered RSS idle / with 50 cached 200-state models (16 MB of matrices) | %ld / %ld MiB |\n",
                 before / 1024, rss_kib(srv) / 1024);
     stop_server(srv);
+  }
+  // 6. The job journal (--state-dir): how long a request takes to be
+  //    acknowledged (its first status) and jobs/s, without and with it; a
+  //    restart that reads 1000 retained results back; the journal's size.
+  {
+    char tmpl[] = "/tmp/ase-bench-journal-XXXXXX";
+    const std::string state = mkdtemp(tmpl);
+    for (bool journal : {false, true}) {
+      const std::vector<std::string> extra =
+          journal ? std::vector<std::string>{"--state-dir", state} : std::vector<std::string>{};
+      const pid_t srv = start_server(asered, domain, 2, "bench-j", extra);
+      std::vector<double> ms;
+      {
+        ase::Client c({domain, "", "bench-j-client", ""});
+        c.servers(10s);
+        const ase::JobSpec spec = small_job();
+        for (int i = 0; i < 10; ++i) c.wait(c.submit(spec, 10s), 30s);
+        for (int i = 0; i < 200; ++i) {
+          const auto t0 = Clock::now();
+          const std::string job = c.submit(spec, 10s);
+          c.status(job, 10s);
+          ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          c.wait(job, 30s);
+        }
+      }
+      std::sort(ms.begin(), ms.end());
+      const double rate = jobs_per_s();
+      std::printf("| request to its first status, median of 200, journal %s | %.2f ms |\n", journal ? "on" : "off",
+                  ms[ms.size() / 2]);
+      std::printf("| jobs/s, 4 clients x %d jobs, --workers 2, journal %s | %.1f |\n", per_client,
+                  journal ? "on" : "off", rate);
+      stop_server(srv);
+    }
+    // 1000 more results of 10 clients; the server's retention keeps the
+    // newest 1000 of the 1370 it has run on this journal.
+    {
+      const pid_t srv = start_server(asered, domain, 2, "bench-j", {"--state-dir", state});
+      std::vector<std::thread> threads;
+      for (int k = 0; k < 10; ++k) {
+        threads.emplace_back([&, k] {
+          ase::Client c({domain, "", "bench-r-" + std::to_string(k), ""});
+          c.servers(10s);
+          const ase::JobSpec spec = small_job();
+          for (int i = 0; i < 100; ++i) c.wait(c.submit(spec, 10s), 30s);
+        });
+      }
+      for (auto& t : threads) t.join();
+      std::this_thread::sleep_for(300ms);  // the watchdog applies the retention every 100 ms
+      stop_server(srv);
+    }
+    uint64_t bytes = 0;
+    for (const char* f : {"/asered.db", "/asered.db-wal"}) {
+      std::ifstream in(state + f, std::ios::binary | std::ios::ate);
+      if (in) bytes += static_cast<uint64_t>(in.tellg());
+    }
+    for (bool journal : {false, true}) {
+      const auto t0 = Clock::now();
+      const pid_t srv = start_server(asered, domain, 2, "bench-j",
+                                     journal ? std::vector<std::string>{"--state-dir", state}
+                                             : std::vector<std::string>{});
+      {
+        ase::Client c({domain, "", "bench-j-probe", ""});
+        c.servers(30s);
+        std::printf("| start until a client sees the server, %s | %.0f ms |\n",
+                    journal ? "reading 1000 retained results back" : "no journal",
+                    std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      }
+      stop_server(srv);
+    }
+    std::printf("| journal on disk with 1000 retained 3-state reduce results | %.1f MiB (%.1f KiB each) |\n",
+                bytes / 1048576.0, bytes / 1024.0 / 1000);
+    std::error_code ec;
+    std::filesystem::remove_all(state, ec);
   }
   // 5. The whole command line, as a user runs it: a fresh process per
   //    command, the built-in loopback configuration (no profile file), the

@@ -1,7 +1,14 @@
 #!/usr/bin/env bash
 # Processes that die without cleaning up (kill -9) on domain 180, loopback
-# only, with the loopback profile's shared memory: after a client is killed
-# during its job, the next clients on the host are all served.
+# only, with the loopback profile's shared memory:
+#  1. after a client is killed during its job, the next clients are served;
+#  2. a server killed with a job running and one queued, restarted on its
+#     --state-dir: the finished result is still there, both jobs end once, and
+#     their waiting clients get their results without being restarted;
+#  3. a server killed and not restarted: the waiting client says so within
+#     the lease and gives up after --wait-for-restart (exit 1);
+#  4. --failover: the job of a killed server finishes on the other, once;
+#  5. a corrupt journal: a clear error naming it; --reset-state sets it aside.
 #
 # Fast DDS 2.9.1 alone fails this: the next client took the killed one's
 # shared-memory port, found it a zombie and remade it, while the server kept
@@ -16,7 +23,11 @@ DOMAIN=180
 MODEL=$SRC/examples/hammerand3.json
 tmp=$(mktemp -d)
 server_pid=""
-cleanup() { [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null || true; rm -rf "$tmp"; }
+other_pid=""
+cleanup() {
+  for p in $server_pid $other_pid; do kill "$p" 2>/dev/null || true; done
+  rm -rf "$tmp"
+}
 trap cleanup EXIT
 
 python3 - "$tmp/big.json" <<'PY'
@@ -54,4 +65,108 @@ for i in 1 2 3 4 5; do
   echo "client $i after the kill: served in $(( ($(date +%s%N) - start) / 1000000 )) ms"
   passed=$((passed + 1))
 done
+kill -TERM "$server_pid"; wait "$server_pid" || true; server_pid=""
+
+# --- 2. kill -9 and restart on the same journal -----------------------------
+state=$tmp/state
+"$ASERED" --domain $DOMAIN --state-dir "$state" --workers 1 2>"$tmp/s2.log" &
+server_pid=$!
+done_job=$("$CLIENT" --domain $DOMAIN --client-id carol --detach reduce "$MODEL" --order 2)
+"$CLIENT" --domain $DOMAIN --client-id carol --json result "$done_job" > "$tmp/before.json"
+"$CLIENT" --domain $DOMAIN --client-id alice --json sweep "$tmp/big.json" --points 24 > "$tmp/alice.json" 2>"$tmp/alice.err" &
+alice=$!
+for _ in $(seq 80); do
+  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"running": 1' && break
+  sleep 0.25
+done
+"$CLIENT" --domain $DOMAIN --client-id bob --json reduce "$MODEL" --order 1 > "$tmp/bob.json" 2>"$tmp/bob.err" &
+bob=$!
+for _ in $(seq 80); do
+  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"queue_depth": 1' && break
+  sleep 0.25
+done
+server_id=$(grep -o 'asered: [^ ]* serving' "$tmp/s2.log" | cut -d' ' -f2)
+kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true
+sleep 1
+"$ASERED" --domain $DOMAIN --state-dir "$state" --workers 1 2>"$tmp/s2b.log" &
+server_pid=$!
+wait "$alice" || { echo "FAIL: alice's running job after the restart: $(tr '\r' '\n' < "$tmp/alice.err" | tail -3)"; exit 1; }
+wait "$bob" || { echo "FAIL: bob's queued job after the restart: $(tail -3 "$tmp/bob.err")"; exit 1; }
+grep -q "asered: $server_id serving" "$tmp/s2b.log" || { echo "FAIL: the restart took another id:"; cat "$tmp/s2b.log"; exit 1; }
+grep -q "1 finished jobs published again, 1 queued jobs queued again, 1 interrupted jobs to run again (in" "$tmp/s2b.log" ||
+  { echo "FAIL: the journal was not read back as expected:"; cat "$tmp/s2b.log"; exit 1; }
+grep -q '"recommended_alpha"' "$tmp/alice.json" || { echo "FAIL: alice has no sweep result"; exit 1; }
+grep -q '"order": 1' "$tmp/bob.json" || { echo "FAIL: bob has no reduced model"; exit 1; }
+"$CLIENT" --domain $DOMAIN --client-id carol --json result "$done_job" > "$tmp/after.json"
+python3 - "$tmp/before.json" "$tmp/after.json" <<'PY' || { echo "FAIL: the finished result changed across the restart"; exit 1; }
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:])
+assert a == b, "differs"
+PY
+"$CLIENT" --domain $DOMAIN jobs --all > "$tmp/jobs.txt"
+for who in alice bob carol; do
+  [ "$(grep -c " $who " "$tmp/jobs.txt")" = 1 ] && grep " $who " "$tmp/jobs.txt" | grep -q succeeded ||
+    { echo "FAIL: $who's job is not listed once, succeeded:"; cat "$tmp/jobs.txt"; exit 1; }
+done
+echo "restart: the finished result read back unchanged; the running and the queued job ended once each"
+passed=$((passed + 1))
+
+# --- 3. killed, not restarted: the waiting client says so and gives up -------
+"$CLIENT" --domain $DOMAIN --client-id erin --wait-for-restart 2 sweep "$tmp/big.json" --points 40 > /dev/null 2>"$tmp/erin.err" &
+erin=$!
+for _ in $(seq 80); do
+  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"running": 1' && break
+  sleep 0.25
+done
+kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true; server_pid=""
+set +e
+wait "$erin"; erin_rc=$?
+set -e
+[ $erin_rc = 1 ] || { echo "FAIL: a client whose server died exited $erin_rc"; exit 1; }
+grep -q "asered $server_id is gone; job .* was running at" "$tmp/erin.err" &&
+  grep -q "did not come back within 2 s" "$tmp/erin.err" ||
+  { echo "FAIL: the client did not say its server was gone: $(tr '\r' '\n' < "$tmp/erin.err" | tail -3)"; exit 1; }
+echo "server gone: the client said so and gave up after --wait-for-restart"
+passed=$((passed + 1))
+
+# --- 4. --failover to the other server ---------------------------------------
+"$ASERED" --domain $DOMAIN --id srvA --state-dir "$tmp/a" --workers 1 2>"$tmp/a.log" &
+server_pid=$!
+"$ASERED" --domain $DOMAIN --id srvB --state-dir "$tmp/b" --workers 1 2>"$tmp/b.log" &
+other_pid=$!
+"$CLIENT" --domain $DOMAIN --client-id frank --server srvA --failover --json sweep "$tmp/big.json" --points 24 \
+  > "$tmp/frank.json" 2>"$tmp/frank.err" &
+frank=$!
+for _ in $(seq 80); do
+  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"running": 1' && break
+  sleep 0.25
+done
+kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true; server_pid=""
+wait "$frank" || { echo "FAIL: the failed-over job: $(tr '\r' '\n' < "$tmp/frank.err" | tail -3)"; exit 1; }
+grep -q '"server": "srvB"' "$tmp/frank.json" || { echo "FAIL: the job did not finish on srvB"; exit 1; }
+grep -q "submitted again to asered srvB" "$tmp/frank.err" || { echo "FAIL: no failover notice"; exit 1; }
+"$CLIENT" --domain $DOMAIN jobs --all > "$tmp/jobs.txt"
+[ "$(grep -c " frank " "$tmp/jobs.txt")" = 1 ] || { echo "FAIL: frank's job listed twice:"; cat "$tmp/jobs.txt"; exit 1; }
+echo "failover: the job finished on srvB, once"
+passed=$((passed + 1))
+kill -TERM "$other_pid"; wait "$other_pid" || true; other_pid=""
+
+# --- 5. a corrupt journal ----------------------------------------------------
+head -c 4096 /dev/urandom > "$tmp/a/asered.db"
+rm -f "$tmp/a/asered.db-wal" "$tmp/a/asered.db-shm"
+set +e
+"$ASERED" --domain $DOMAIN --id srvA --state-dir "$tmp/a" 2>"$tmp/corrupt.err"; corrupt_rc=$?
+set -e
+[ $corrupt_rc = 1 ] && grep -q "the job journal $tmp/a/asered.db is unreadable" "$tmp/corrupt.err" &&
+  grep -q -- "--reset-state" "$tmp/corrupt.err" ||
+  { echo "FAIL: a corrupt journal (exit $corrupt_rc): $(cat "$tmp/corrupt.err")"; exit 1; }
+"$ASERED" --domain $DOMAIN --id srvA --state-dir "$tmp/a" --reset-state 2>"$tmp/reset.log" &
+server_pid=$!
+"$CLIENT" --domain $DOMAIN --json reduce "$MODEL" --order 1 > "$tmp/r.json"
+grep -q "the previous journal was moved to $tmp/a/asered.db.reset-" "$tmp/reset.log" ||
+  { echo "FAIL: --reset-state did not say what it did:"; cat "$tmp/reset.log"; exit 1; }
+ls "$tmp/a"/asered.db.reset-* > /dev/null || { echo "FAIL: the corrupt journal was not kept aside"; exit 1; }
+echo "corrupt journal: refused with its path; --reset-state set it aside"
+passed=$((passed + 1))
+
 echo "crash_processes: $passed passed, 0 failed"

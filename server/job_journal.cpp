@@ -1,0 +1,317 @@
+#include "job_journal.h"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+#include <system_error>
+
+#include "asePubSubTypes.h"
+#include "wire/text.h"
+
+namespace ase::server {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Version 1: the layout below. A journal of another version is refused.
+constexpr int kSchemaVersion = 1;
+
+double now_unix() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+template <class PubSub, class T>
+std::vector<unsigned char> to_cdr(const T& value) {
+  PubSub type;
+  T copy = value;  // TopicDataType::serialize takes a non-const pointer
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
+  if (!type.serialize(&copy, &payload)) throw std::runtime_error("journal: CDR serialization failed");
+  return std::vector<unsigned char>(payload.data, payload.data + payload.length);
+}
+
+template <class PubSub, class T>
+bool from_cdr(const void* data, int bytes, T* out) {
+  if (data == nullptr || bytes <= 0) return false;
+  PubSub type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes));
+  std::memcpy(payload.data, data, static_cast<size_t>(bytes));
+  payload.length = static_cast<uint32_t>(bytes);
+  try {
+    return type.deserialize(&payload, out);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+// A prepared statement, finalized on scope exit.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) {
+      throw std::runtime_error(std::string("journal: ") + sqlite3_errmsg(db) + " in: " + sql);
+    }
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+  Statement& text(int i, const std::string& s) {
+    sqlite3_bind_text(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  Statement& real(int i, double v) {
+    sqlite3_bind_double(stmt_, i, v);
+    return *this;
+  }
+  Statement& integer(int i, int64_t v) {
+    sqlite3_bind_int64(stmt_, i, v);
+    return *this;
+  }
+  Statement& blob(int i, const std::vector<unsigned char>& b) {
+    sqlite3_bind_blob(stmt_, i, b.data(), static_cast<int>(b.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  /// Runs a statement that returns no rows.
+  void run() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc != SQLITE_DONE) throw std::runtime_error(std::string("journal: write failed: ") + sqlite3_errmsg(db_));
+  }
+  bool row() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc != SQLITE_DONE) throw std::runtime_error(std::string("journal: read failed: ") + sqlite3_errmsg(db_));
+    return false;
+  }
+  sqlite3_stmt* get() { return stmt_; }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+std::string column_text(sqlite3_stmt* s, int i) {
+  const unsigned char* t = sqlite3_column_text(s, i);
+  return t ? std::string(reinterpret_cast<const char*>(t), static_cast<size_t>(sqlite3_column_bytes(s, i)))
+           : std::string();
+}
+
+}  // namespace
+
+JobJournal::JobJournal(const std::string& dir, bool reset) : dir_(dir), path_((fs::path(dir) / "asered.db").string()) {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) throw std::runtime_error("state directory " + dir_ + ": " + ec.message());
+  if (reset && fs::exists(path_)) {
+    const std::string aside = path_ + ".reset-" + std::to_string(static_cast<long long>(now_unix()));
+    fs::rename(path_, aside, ec);
+    if (ec) throw std::runtime_error("--reset-state: cannot move " + path_ + " aside: " + ec.message());
+    for (const char* suffix : {"-wal", "-shm"}) {
+      if (fs::exists(path_ + suffix)) fs::rename(path_ + suffix, aside + suffix, ec);
+    }
+    reset_note_ = "--reset-state: the previous journal was moved to " + aside + "; starting empty";
+  } else if (reset) {
+    reset_note_ = "--reset-state: no journal at " + path_ + "; starting empty";
+  }
+  open_checked();
+}
+
+JobJournal::~JobJournal() {
+  if (db_ != nullptr) sqlite3_close(db_);
+}
+
+void JobJournal::exec(const char* sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+    const std::string why = err ? err : sqlite3_errmsg(db_);
+    sqlite3_free(err);
+    throw std::runtime_error(why);
+  }
+}
+
+void JobJournal::open_checked() {
+  const bool existed = fs::exists(path_);
+  auto fail = [&](const std::string& why) {
+    if (db_ != nullptr) sqlite3_close(db_);
+    db_ = nullptr;
+    throw std::runtime_error("the job journal " + path_ + " is unreadable (" + why +
+                             "); it still holds the previous jobs and results: move it aside, or start with "
+                             "--reset-state to set it aside and begin empty");
+  };
+  if (sqlite3_open_v2(path_.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                      nullptr) != SQLITE_OK) {
+    fail(db_ ? sqlite3_errmsg(db_) : "cannot open");
+  }
+  sqlite3_busy_timeout(db_, 5000);
+  try {
+    // quick_check reads every page: a damaged file is found now, not when a
+    // client asks for its result.
+    if (existed) {
+      Statement check(db_, "PRAGMA quick_check");
+      if (!check.row() || column_text(check.get(), 0) != "ok") {
+        fail("integrity check: " + column_text(check.get(), 0));
+      }
+    }
+    exec("PRAGMA journal_mode = WAL");
+    exec("PRAGMA synchronous = NORMAL");
+    exec("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)");
+    exec(
+        "CREATE TABLE IF NOT EXISTS jobs ("
+        " job_id TEXT NOT NULL, client_id TEXT NOT NULL, kind INTEGER NOT NULL, model TEXT NOT NULL,"
+        " state INTEGER NOT NULL,"
+        " received_unix REAL NOT NULL, updated_unix REAL NOT NULL, message TEXT NOT NULL DEFAULT '',"
+        " request BLOB, result BLOB, bytes INTEGER NOT NULL DEFAULT 0,"
+        " PRIMARY KEY (job_id, client_id))");
+    Statement version(db_, "SELECT value FROM meta WHERE key = 'schema'");
+    if (version.row()) {
+      const std::string v = column_text(version.get(), 0);
+      if (v != std::to_string(kSchemaVersion)) fail("journal version " + v + ", this asered reads version " +
+                                                    std::to_string(kSchemaVersion));
+    } else {
+      Statement(db_, "INSERT INTO meta (key, value) VALUES ('schema', ?1)").text(1, std::to_string(kSchemaVersion)).run();
+    }
+  } catch (const std::runtime_error& e) {
+    if (db_ == nullptr) throw;  // fail() already said it
+    fail(e.what());
+  }
+}
+
+std::string JobJournal::server_id() {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement s(db_, "SELECT value FROM meta WHERE key = 'server_id'");
+  return s.row() ? column_text(s.get(), 0) : std::string();
+}
+
+void JobJournal::set_server_id(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement(db_, "INSERT OR REPLACE INTO meta (key, value) VALUES ('server_id', ?1)").text(1, id).run();
+}
+
+void JobJournal::queued(const ase_wire::JobRequest& request, const std::string& model, double received_unix_s) {
+  const auto cdr = to_cdr<ase_wire::JobRequestPubSubType>(request);
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement(db_,
+            "INSERT OR REPLACE INTO jobs (job_id, client_id, kind, model, state, received_unix, updated_unix, request)"
+            " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
+      .text(1, wire::text(request.job_id()))
+      .text(2, wire::text(request.client_id()))
+      .integer(3, request.kind())
+      .text(4, model)
+      .integer(5, ase_wire::JOB_QUEUED)
+      .real(6, received_unix_s)
+      .real(7, now_unix())
+      .blob(8, cdr)
+      .run();
+}
+
+void JobJournal::rejected(const ase_wire::JobRequest& request, const std::string& model, double received_unix_s,
+                          const std::string& message) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement(db_,
+            "INSERT OR REPLACE INTO jobs (job_id, client_id, kind, model, state, received_unix, updated_unix,"
+            " message, bytes) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)")
+      .text(1, wire::text(request.job_id()))
+      .text(2, wire::text(request.client_id()))
+      .integer(3, request.kind())
+      .text(4, model)
+      .integer(5, ase_wire::JOB_REJECTED)
+      .real(6, received_unix_s)
+      .real(7, now_unix())
+      .text(8, message)
+      .integer(9, static_cast<int64_t>(sizeof(ase_wire::JobStatus)))
+      .run();
+}
+
+void JobJournal::running(const std::string& job_id, const std::string& client_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement(db_, "UPDATE jobs SET state = ?3, updated_unix = ?4 WHERE job_id = ?1 AND client_id = ?2")
+      .text(1, job_id)
+      .text(2, client_id)
+      .integer(3, ase_wire::JOB_RUNNING)
+      .real(4, now_unix())
+      .run();
+}
+
+void JobJournal::finished(const ase_wire::JobResult& result, uint64_t bytes) {
+  const auto cdr = to_cdr<ase_wire::JobResultPubSubType>(result);
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement(db_,
+            "UPDATE jobs SET state = ?3, updated_unix = ?4, message = ?5, result = ?6, request = NULL, bytes = ?7"
+            " WHERE job_id = ?1 AND client_id = ?2")
+      .text(1, wire::text(result.job_id()))
+      .text(2, wire::text(result.client_id()))
+      .integer(3, result.state())
+      .real(4, now_unix())
+      .text(5, wire::text(result.message()))
+      .blob(6, cdr)
+      .integer(7, static_cast<int64_t>(bytes))
+      .run();
+}
+
+void JobJournal::forget(const std::string& job_id, const std::string& client_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement(db_, "DELETE FROM jobs WHERE job_id = ?1 AND client_id = ?2").text(1, job_id).text(2, client_id).run();
+}
+
+std::vector<JobJournal::Entry> JobJournal::load() {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<Entry> out;
+  Statement s(db_,
+              "SELECT job_id, client_id, state, received_unix, updated_unix, message, request, result, bytes,"
+              " kind, model"
+              " FROM jobs ORDER BY received_unix, rowid");
+  while (s.row()) {
+    sqlite3_stmt* r = s.get();
+    Entry e;
+    e.job_id = column_text(r, 0);
+    e.client_id = column_text(r, 1);
+    const int64_t state = sqlite3_column_int64(r, 2);
+    if (state < ase_wire::JOB_QUEUED || state > ase_wire::JOB_REJECTED) {
+      throw std::runtime_error("the job journal " + path_ + " holds job " + e.job_id + " in unknown state " +
+                               std::to_string(state));
+    }
+    e.state = static_cast<ase_wire::JobState>(state);
+    e.received_unix_s = sqlite3_column_double(r, 3);
+    e.updated_unix_s = sqlite3_column_double(r, 4);
+    e.message = column_text(r, 5);
+    if (sqlite3_column_type(r, 6) == SQLITE_BLOB) {
+      e.has_request = from_cdr<ase_wire::JobRequestPubSubType>(sqlite3_column_blob(r, 6), sqlite3_column_bytes(r, 6),
+                                                               &e.request);
+      if (!e.has_request) {
+        throw std::runtime_error("the job journal " + path_ + " holds an unreadable request of job " + e.job_id);
+      }
+    }
+    if (sqlite3_column_type(r, 7) == SQLITE_BLOB) {
+      e.has_result = from_cdr<ase_wire::JobResultPubSubType>(sqlite3_column_blob(r, 7), sqlite3_column_bytes(r, 7),
+                                                             &e.result);
+      if (!e.has_result) {
+        throw std::runtime_error("the job journal " + path_ + " holds an unreadable result of job " + e.job_id);
+      }
+    }
+    e.bytes = static_cast<uint64_t>(sqlite3_column_int64(r, 8));
+    e.kind = static_cast<ase_wire::JobKind>(sqlite3_column_int64(r, 9));
+    e.model = column_text(r, 10);
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+size_t JobJournal::size() {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement s(db_, "SELECT COUNT(*) FROM jobs");
+  return s.row() ? static_cast<size_t>(sqlite3_column_int64(s.get(), 0)) : 0;
+}
+
+uint64_t JobJournal::file_bytes() const {
+  uint64_t bytes = 0;
+  std::error_code ec;
+  for (const std::string& f : {path_, path_ + "-wal"}) {
+    const auto n = fs::file_size(f, ec);
+    if (!ec) bytes += n;
+  }
+  return bytes;
+}
+
+}  // namespace ase::server
