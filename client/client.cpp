@@ -72,7 +72,12 @@ Client::Client(Options options) : options_(std::move(options)) {
   }
   // Servers are counted when discovered (SPDP), before their announcements
   // arrive, so that submit knows how many to wait for.
-  po.on_peer = [this](const std::string& guid, const std::string& user_data, bool alive) {
+  // A client that dies is dropped by the servers within 8 s (announcing
+  // every 2 s): its jobs are then orphans (asered --orphan-grace).
+  po.lease_s = 8;
+  po.announce_s = 2;
+  po.on_peer = [this](const std::string& guid, const std::string& user_data, dds::PeerEvent event) {
+    const bool alive = event == dds::PeerEvent::kDiscovered;
     if (user_data != dds::kServerUserData) return;
     {
       std::lock_guard<std::mutex> lock(mu_);

@@ -13,7 +13,8 @@ add_custom_command(
   OUTPUT ${ASE_IDL_SOURCES} ${ASE_IDL_OUT}/ase.h ${ASE_IDL_OUT}/asePubSubTypes.h ${ASE_IDL_OUT}/aseTypeObject.h
   COMMAND ${CMAKE_COMMAND} -E make_directory ${ASE_IDL_OUT}
   COMMAND ${FASTDDSGEN} -replace -typeobject -d ${ASE_IDL_OUT} ${ASE_IDL}
-  DEPENDS ${ASE_IDL}
+  COMMAND ${CMAKE_COMMAND} -DFILE=${ASE_IDL_OUT}/aseTypeObject.cxx -P ${CMAKE_CURRENT_SOURCE_DIR}/register_once.cmake
+  DEPENDS ${ASE_IDL} ${CMAKE_CURRENT_SOURCE_DIR}/register_once.cmake
   COMMENT "fastddsgen ase.idl"
   VERBATIM)
 add_library(ase_idl STATIC ${ASE_IDL_SOURCES})

@@ -24,9 +24,17 @@ double now_unix() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
+// One type support per thread: constructing one looks its TypeObject up in
+// Fast DDS's factory.
+template <class PubSub>
+PubSub& type_support() {
+  static thread_local PubSub type;
+  return type;
+}
+
 template <class PubSub, class T>
 std::vector<unsigned char> to_cdr(const T& value) {
-  PubSub type;
+  PubSub& type = type_support<PubSub>();
   T copy = value;  // TopicDataType::serialize takes a non-const pointer
   eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
   if (!type.serialize(&copy, &payload)) throw std::runtime_error("journal: CDR serialization failed");
@@ -36,7 +44,7 @@ std::vector<unsigned char> to_cdr(const T& value) {
 template <class PubSub, class T>
 bool from_cdr(const void* data, int bytes, T* out) {
   if (data == nullptr || bytes <= 0) return false;
-  PubSub type;
+  PubSub& type = type_support<PubSub>();
   eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes));
   std::memcpy(payload.data, data, static_cast<size_t>(bytes));
   payload.length = static_cast<uint32_t>(bytes);

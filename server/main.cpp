@@ -2,7 +2,7 @@
 //   asered [--domain N] [--workers N] [--profile FILE.xml] [--id NAME]
 //          [--queue N] [--max-states N] [--max-sparse-states N] [--max-job-memory MIB]
 //          [--time-limit S] [--retain-results N] [--retain-mib MIB] [--finish-on-stop]
-//          [--state-dir DIR] [--reset-state]
+//          [--orphan-grace S] [--state-dir DIR] [--reset-state]
 // SIGINT/SIGTERM: stop accepting, cancel (or, with --finish-on-stop, finish)
 // running jobs, publish their final status, tear DDS down, exit 0.
 
@@ -61,6 +61,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--finish-on-stop", o.finish_running_on_stop,
                "on SIGTERM finish running jobs (default: cancel them)");
+  app.add_option("--orphan-grace", o.orphan_grace_s,
+                 "seconds a job outlives its client's lost participant (killed or cut off; a client that "
+                 "exits cleanly, as --detach does, leaves its jobs running) before it is cancelled; 0: never")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--state-dir", o.state_dir,
                  "folder of the job journal (asered.db, SQLite): queued, running and finished jobs survive a "
                  "restart, and the server id is kept there (default: none, nothing survives)");

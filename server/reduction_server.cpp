@@ -51,12 +51,17 @@ ReductionServer::ReductionServer(ServerOptions options)
   dds::ParticipantOptions po;
   po.answer_newcomers = true;
   po.user_data = dds::kServerUserData;
+  po.on_peer = [this](const std::string& guid, const std::string&, dds::PeerEvent event) { on_peer(guid, event); };
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile, id_, po);
   status_writer_ = participant_->writer(dds::kTopicStatus);
   server_writer_ = participant_->writer(dds::kTopicServer);
   // Listeners only hand samples over (no numerics on DDS threads).
   request_listener_ = std::make_unique<RequestListener>(
-      [this](ase_wire::JobRequest&& r, const fdds::SampleInfo&) { on_request(std::move(r)); });
+      [this](ase_wire::JobRequest&& r, const fdds::SampleInfo& info) {
+        std::ostringstream writer;
+        writer << info.sample_identity.writer_guid().guidPrefix;
+        on_request(std::move(r), writer.str());
+      });
   cancel_listener_ = std::make_unique<CancelListener>(
       [this](ase_wire::CancelRequest&& c, const fdds::SampleInfo&) { on_cancel(c); });
   model_listener_ = std::make_unique<ModelListener>(
@@ -181,7 +186,9 @@ void ReductionServer::replay_journal() {
         std::chrono::duration<double>(std::max(0.0, now_unix - unix_s)));
   };
   size_t terminal = 0, queued = 0, rerun = 0;
-  for (JobJournal::Entry& e : journal_->load()) {
+  std::vector<JobJournal::Entry> entries = journal_->load();
+  const auto loaded = Clock::now();
+  for (JobJournal::Entry& e : entries) {
     {
       std::lock_guard<std::mutex> lock(state_mu_);
       job_owner_.emplace(e.job_id, e.client_id);
@@ -243,8 +250,10 @@ void ReductionServer::replay_journal() {
   }
   std::ostringstream note;
   note << "journal " << journal_->path() << ": " << terminal << " finished jobs published again, " << queued
-       << " queued jobs queued again, " << rerun << " interrupted jobs to run again (in "
-       << static_cast<long>(std::chrono::duration<double, std::milli>(Clock::now() - started).count()) << " ms)";
+       << " queued jobs queued again, " << rerun << " interrupted jobs to run again (read in "
+       << static_cast<long>(std::chrono::duration<double, std::milli>(loaded - started).count())
+       << " ms, published in "
+       << static_cast<long>(std::chrono::duration<double, std::milli>(Clock::now() - loaded).count()) << " ms)";
   journal_notes_.push_back(note.str());
 }
 
@@ -262,7 +271,27 @@ void ReductionServer::reject(const ase_wire::JobRequest& r, const std::string& m
   retain(wire::text(r.job_id()), wire::text(r.client_id()), sizeof(ase_wire::JobStatus), false);
 }
 
-void ReductionServer::on_request(ase_wire::JobRequest&& r) {
+void ReductionServer::on_peer(const std::string& guid_prefix, dds::PeerEvent event) {
+  if (event == dds::PeerEvent::kLeft) return;  // a clean exit (--detach): its jobs go on
+  std::lock_guard<std::mutex> lock(state_mu_);
+  size_t jobs = 0;
+  for (const auto& [job, writer] : request_writer_) {
+    if (writer != guid_prefix) continue;
+    ++jobs;
+    if (event == dds::PeerEvent::kLost) orphan_since_.emplace(job, Clock::now());
+    else orphan_since_.erase(job);  // back within the grace
+  }
+  if (jobs > 0 && event == dds::PeerEvent::kLost) {
+    std::cerr << "asered " << id_ << ": lost the client participant " << guid_prefix << " with " << jobs
+              << " jobs in flight"
+              << (options_.orphan_grace_s > 0
+                      ? "; they are cancelled in " + std::to_string(options_.orphan_grace_s) + " s unless it returns"
+                      : "")
+              << "\n";
+  }
+}
+
+void ReductionServer::on_request(ase_wire::JobRequest&& r, const std::string& writer) {
   // Every check before the request is keyed, queued or echoed. The ids are
   // within MAX_ID_LENGTH here: longer ones never deserialize (guarded_type.h).
   const std::string to = wire::text(r.target_server());
@@ -299,7 +328,12 @@ void ReductionServer::on_request(ase_wire::JobRequest&& r) {
     std::lock_guard<std::mutex> lock(state_mu_);
     const auto owner = job_owner_.find(jid);
     if (owner != job_owner_.end()) {
-      if (owner->second == cid) return;  // the same request again (transient-local replay)
+      if (owner->second == cid) {
+        // The same request again (transient-local replay, as after a
+        // restart from the journal): its writer is the job's client.
+        if (!writer.empty() && cancel_flags_.count(jid)) request_writer_[jid] = writer;
+        return;
+      }
       taken_by_another = true;
     } else {
       job_owner_.emplace(jid, cid);
@@ -332,6 +366,7 @@ void ReductionServer::on_request(ase_wire::JobRequest&& r) {
   {
     std::lock_guard<std::mutex> lock(state_mu_);
     cancel_flags_[jid] = job.cancel;
+    if (!writer.empty()) request_writer_[jid] = writer;
   }
   job.request = std::move(r);
   const ase_wire::JobRequest& req = job.request;
@@ -514,6 +549,8 @@ void ReductionServer::run_job(Job& job) {
       cancel_flags_.erase(jid);
       deadlines_.erase(jid);
       cancel_reason_.erase(jid);
+      request_writer_.erase(jid);
+      orphan_since_.erase(jid);
       ++jobs_done_;
     }
     const size_t bytes = sizeof(ase_wire::JobStatus) + sizeof(ase_wire::JobResult) + out.document().size() +
@@ -601,6 +638,27 @@ void ReductionServer::watchdog_loop() {
       if (now > deadline.at && cancel_flags_.count(job) && !cancel_flags_[job]->load()) {
         cancel_reason_[job] = {CancelReason::Kind::kTimeLimit, deadline.why};
         cancel_flags_[job]->store(true);
+      }
+    }
+    // Orphans: their client's participant lost for longer than the grace.
+    if (options_.orphan_grace_s > 0) {
+      const auto grace = std::chrono::duration<double>(options_.orphan_grace_s);
+      for (auto it = orphan_since_.begin(); it != orphan_since_.end();) {
+        const auto flag = cancel_flags_.find(it->first);
+        if (flag == cancel_flags_.end()) {
+          it = orphan_since_.erase(it);
+        } else if (now - it->second >= grace) {
+          const auto owner = job_owner_.find(it->first);
+          std::ostringstream why;
+          why << "its client " << (owner != job_owner_.end() ? owner->second : std::string("?"))
+              << " was lost (killed or cut off) and did not come back within --orphan-grace "
+              << options_.orphan_grace_s << " s";
+          cancel_reason_[it->first] = {CancelReason::Kind::kClient, why.str()};
+          flag->second->store(true);
+          it = orphan_since_.erase(it);
+        } else {
+          ++it;
+        }
       }
     }
     // Heartbeat: a running job's status is republished at least every 0.5 s,

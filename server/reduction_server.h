@@ -64,6 +64,11 @@ struct ServerOptions {
   /// The job journal's folder (job_journal.h): empty, no durable state (a
   /// restart forgets every job). With one, the server id is kept there too
   /// when `id` is empty, so a restarted server answers under the same name.
+  /// A job whose client's participant is lost (its lease ran out: killed,
+  /// crashed, cut off) is cancelled after this many more seconds unless the
+  /// participant comes back; 0: never. A client that exits cleanly (a
+  /// --detach command) leaves its jobs running.
+  double orphan_grace_s = 60;
   std::string state_dir;
   bool reset_state = false;  ///< set an unreadable journal aside and start empty
   double announce_period_s = 1.0;
@@ -114,7 +119,10 @@ class ReductionServer {
   using ModelListener = dds::TakeAllListener<ase_wire::ModelSample>;
   using ServerListener = dds::TakeAllListener<ase_wire::ServerAnnouncement>;
 
-  void on_request(ase_wire::JobRequest&& request);
+  /// `writer`: the GUID prefix of the participant that wrote the request.
+  void on_request(ase_wire::JobRequest&& request, const std::string& writer = "");
+  /// A participant discovered, gone or lost: orphans its jobs when lost.
+  void on_peer(const std::string& guid_prefix, dds::PeerEvent event);
   /// Reads the journal back: terminal jobs published again, queued and
   /// running ones queued again (before any reader exists).
   void replay_journal();
@@ -196,6 +204,10 @@ class ReductionServer {
     std::string text;
   };
   std::map<std::string, CancelReason> cancel_reason_;
+  /// Queued and running jobs by the participant that wrote their request
+  /// (GUID prefix), and since when that participant is lost.
+  std::map<std::string, std::string> request_writer_;
+  std::map<std::string, Clock::time_point> orphan_since_;
   struct LastStatus {
     ase_wire::JobRequest request;
     double progress = 0;

@@ -293,7 +293,7 @@ fdds::DataReaderQos reader_qos(const std::string& topic) {
 // about 40 test runs here.)
 class NewcomerHold : public fdds::DomainParticipantListener {
  public:
-  NewcomerHold(bool hold, std::function<void(const std::string&, const std::string&, bool)> on_peer)
+  NewcomerHold(bool hold, std::function<void(const std::string&, const std::string&, PeerEvent)> on_peer)
       : hold_(hold), on_peer_(std::move(on_peer)) {}
   uint64_t holds() const { return total_.load(); }
 
@@ -306,7 +306,10 @@ class NewcomerHold : public fdds::DomainParticipantListener {
       std::ostringstream guid;
       guid << info.info.m_guid.guidPrefix;
       const auto& data = info.info.m_userData;
-      on_peer_(guid.str(), std::string(data.begin(), data.end()), discovered);
+      on_peer_(guid.str(), std::string(data.begin(), data.end()),
+               discovered                                      ? PeerEvent::kDiscovered
+               : info.status == Info::DROPPED_PARTICIPANT ? PeerEvent::kLost
+                                                               : PeerEvent::kLeft);
     }
     if (!hold_ || !discovered) return;
     // Discovery callbacks of one participant are serialized (PDPListener
@@ -324,7 +327,7 @@ class NewcomerHold : public fdds::DomainParticipantListener {
 
  private:
   const bool hold_;
-  const std::function<void(const std::string&, const std::string&, bool)> on_peer_;
+  const std::function<void(const std::string&, const std::string&, PeerEvent)> on_peer_;
   std::chrono::steady_clock::time_point window_start_{};
   int holds_ = 0;
   std::atomic<uint64_t> total_{0};
@@ -484,6 +487,13 @@ Participant::Participant(int domain, const std::string& profile_file, const std:
     // its next periodic announcement: every second, not Fast DDS's 3 s.
     qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
         eprosima::fastrtps::Duration_t(1, 0);
+  }
+  if (options.lease_s > 0) {
+    qos.wire_protocol().builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(options.lease_s);
+  }
+  if (options.announce_s > 0) {
+    qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
+        eprosima::fastrtps::Duration_t(options.announce_s);
   }
   participant_ = create_with_own_shm_ports(factory, domain, qos, hold_.get());
   if (participant_ == nullptr) {

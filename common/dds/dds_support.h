@@ -134,6 +134,13 @@ class TakeAllListener : public fdds::DataReaderListener {
   WriterHandler on_writer_;
 };
 
+/// What became of another participant.
+enum class PeerEvent {
+  kDiscovered,
+  kLeft,  ///< said goodbye (deleted its participant)
+  kLost,  ///< its lease ran out: killed, crashed or cut off
+};
+
 /// How a participant departs from the transport policy's QoS.
 struct ParticipantOptions {
   /// Servers: hold the answer to a newly discovered participant 10 ms, so
@@ -151,9 +158,12 @@ struct ParticipantOptions {
   /// This participant's user_data (SPDP), fixed at creation; servers say
   /// kServerUserData so that clients count them before their announcements.
   std::string user_data;
-  /// Called for every other participant discovered (alive = true) or gone,
-  /// with its GUID prefix and user_data, on a DDS thread: no blocking.
-  std::function<void(const std::string& guid_prefix, const std::string& user_data, bool alive)> on_peer;
+  /// Called for every other participant discovered or gone, with its GUID
+  /// prefix and user_data, on a DDS thread: no blocking.
+  std::function<void(const std::string& guid_prefix, const std::string& user_data, PeerEvent event)> on_peer;
+  /// This participant's SPDP lease and announcement period, s (0: Fast DDS's
+  /// 20 s and 3 s). Peers drop it (PeerEvent::kLost) a lease after it dies.
+  double lease_s = 0, announce_s = 0;
 };
 
 /// The partition of one client's results on ase/job/result:

@@ -8,7 +8,9 @@
 #  3. a server killed and not restarted: the waiting client says so within
 #     the lease and gives up after --wait-for-restart (exit 1);
 #  4. --failover: the job of a killed server finishes on the other, once;
-#  5. a corrupt journal: a clear error naming it; --reset-state sets it aside.
+#  5. a corrupt journal: a clear error naming it; --reset-state sets it aside;
+#  6. --orphan-grace: the job of a killed client is cancelled once its
+#     participant is lost; a detached job (its client exited cleanly) runs on.
 #
 # Fast DDS 2.9.1 alone fails this: the next client took the killed one's
 # shared-memory port, found it a zombie and remade it, while the server kept
@@ -93,7 +95,7 @@ server_pid=$!
 wait "$alice" || { echo "FAIL: alice's running job after the restart: $(tr '\r' '\n' < "$tmp/alice.err" | tail -3)"; exit 1; }
 wait "$bob" || { echo "FAIL: bob's queued job after the restart: $(tail -3 "$tmp/bob.err")"; exit 1; }
 grep -q "asered: $server_id serving" "$tmp/s2b.log" || { echo "FAIL: the restart took another id:"; cat "$tmp/s2b.log"; exit 1; }
-grep -q "1 finished jobs published again, 1 queued jobs queued again, 1 interrupted jobs to run again (in" "$tmp/s2b.log" ||
+grep -q "1 finished jobs published again, 1 queued jobs queued again, 1 interrupted jobs to run again (read in" "$tmp/s2b.log" ||
   { echo "FAIL: the journal was not read back as expected:"; cat "$tmp/s2b.log"; exit 1; }
 grep -q '"recommended_alpha"' "$tmp/alice.json" || { echo "FAIL: alice has no sweep result"; exit 1; }
 grep -q '"order": 1' "$tmp/bob.json" || { echo "FAIL: bob has no reduced model"; exit 1; }
@@ -167,6 +169,32 @@ grep -q "the previous journal was moved to $tmp/a/asered.db.reset-" "$tmp/reset.
   { echo "FAIL: --reset-state did not say what it did:"; cat "$tmp/reset.log"; exit 1; }
 ls "$tmp/a"/asered.db.reset-* > /dev/null || { echo "FAIL: the corrupt journal was not kept aside"; exit 1; }
 echo "corrupt journal: refused with its path; --reset-state set it aside"
+passed=$((passed + 1))
+
+kill -TERM "$server_pid"; wait "$server_pid" || true; server_pid=""
+
+# --- 6. orphans ------------------------------------------------------------------
+"$ASERED" --domain $DOMAIN --id orphan-srv --workers 2 --orphan-grace 1 2>"$tmp/o.log" &
+server_pid=$!
+kept=$("$CLIENT" --domain $DOMAIN --client-id gina --detach sweep "$tmp/big.json" --points 400)
+"$CLIENT" --domain $DOMAIN --client-id hank sweep "$tmp/big.json" --points 400 > /dev/null 2>&1 &
+hank=$!
+for _ in $(seq 80); do
+  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"running": 2' && break
+  sleep 0.25
+done
+kill -KILL "$hank"; wait "$hank" 2>/dev/null || true
+# A client's lease is 8 s (client.cpp), then 1 s of grace.
+for _ in $(seq 60); do
+  "$CLIENT" --domain $DOMAIN --client-id observer jobs --all > "$tmp/jobs.txt"
+  grep " hank " "$tmp/jobs.txt" | grep -q cancelled && break
+  sleep 0.5
+done
+grep " hank " "$tmp/jobs.txt" | grep -q "cancelled.*its client hank was lost" ||
+  { echo "FAIL: the killed client's job was not cancelled as an orphan:"; cat "$tmp/jobs.txt"; exit 1; }
+grep "^$kept " "$tmp/jobs.txt" | grep -q "running" ||
+  { echo "FAIL: the detached job did not run on:"; cat "$tmp/jobs.txt"; exit 1; }
+echo "orphans: the killed client's job was cancelled, the detached one ran on"
 passed=$((passed + 1))
 
 echo "crash_processes: $passed passed, 0 failed"
