@@ -148,6 +148,33 @@ add_executable(ase-client client/main.cpp client/cli/job_commands.cpp client/cli
 target_link_libraries(ase-client PRIVATE ase_client ase_server ase_cli ase_plot)
 ase_warnings(ase-client)
 
+# Install rules and the Debian package (`cpack -G DEB` in the build folder):
+# the two programs, the profiles, the systemd unit with its user (postinst)
+# and state directory, the example.
+include(GNUInstallDirs)
+install(TARGETS asered ase-client RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES deploy/fastdds-loopback.xml deploy/fastdds-lan.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/asered)
+install(FILES deploy/fastdds-loopback.xml DESTINATION /etc/asered RENAME fastdds.xml)
+install(FILES deploy/asered.service DESTINATION lib/systemd/system)
+install(FILES examples/hammerand3.json DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/examples)
+install(FILES README.md idl/result-schema.json DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES idl/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME wire-contract.md)
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME asered)
+set(CPACK_PACKAGE_CONTACT "asered maintainers <asered@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "aeroservoelastic model reduction and control-law synthesis server (Fast DDS)")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "gnuplot-nox, fonts-dejavu-core")
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
+    ${CMAKE_CURRENT_SOURCE_DIR}/deploy/debian/postinst ${CMAKE_CURRENT_SOURCE_DIR}/deploy/debian/prerm
+    ${CMAKE_CURRENT_SOURCE_DIR}/deploy/debian/conffiles)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+include(CPack)
+
 if(ASE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -103,6 +103,10 @@ add_test(NAME crash_processes
 set_tests_properties(crash_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# The Debian package: files, dependencies, conffile, maintainer scripts.
+add_test(NAME deb_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/deb_package_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(deb_package PROPERTIES TIMEOUT 300)
+
 # The command line, end to end (exit codes, JSON document, error messages).
 add_test(NAME cli_reduce_json
   COMMAND ${CMAKE_COMMAND} -DCLIENT=$<TARGET_FILE:ase-client> -DASERED=$<TARGET_FILE:asered>

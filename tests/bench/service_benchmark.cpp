@@ -215,18 +215,22 @@ int main(int argc, char** argv) {
       if (in) bytes += static_cast<uint64_t>(in.tellg());
     }
     for (bool journal : {false, true}) {
-      const auto t0 = Clock::now();
-      const pid_t srv = start_server(asered, domain, 2, "bench-j",
-                                     journal ? std::vector<std::string>{"--state-dir", state}
-                                             : std::vector<std::string>{});
-      {
-        ase::Client c({domain, "", "bench-j-probe", ""});
-        c.servers(30s);
-        std::printf("| start until a client sees the server, %s | %.0f ms |\n",
-                    journal ? "reading 1000 retained results back" : "no journal",
-                    std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      std::vector<double> ms;
+      for (int i = 0; i < 5; ++i) {
+        const auto t0 = Clock::now();
+        const pid_t srv = start_server(asered, domain, 2, "bench-j",
+                                       journal ? std::vector<std::string>{"--state-dir", state}
+                                               : std::vector<std::string>{});
+        {
+          ase::Client c({domain, "", "bench-j-probe", ""});
+          c.servers(30s);
+          ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        }
+        stop_server(srv);
       }
-      stop_server(srv);
+      std::sort(ms.begin(), ms.end());
+      std::printf("| start until a client sees the server, %s, median / worst of 5 | %.0f / %.0f ms |\n",
+                  journal ? "reading 1000 retained results back" : "no journal", ms[2], ms[4]);
     }
     std::printf("| journal on disk with 1000 retained 3-state reduce results | %.1f MiB (%.1f KiB each) |\n",
                 bytes / 1048576.0, bytes / 1024.0 / 1000);
