@@ -31,16 +31,15 @@ cleanup() {
   rm -rf "$tmp"
 }
 trap cleanup EXIT
+# Until the live servers' announcements show PATTERN (at most 20 s).
+wait_for_servers() {
+  for _ in $(seq 80); do
+    "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q "$1" && return 0
+    sleep 0.25
+  done
+}
 
-python3 - "$tmp/big.json" <<'PY'
-import json, random, sys
-random.seed(4)
-n = 220
-A = [[(-1.0 - i * 0.05 if i == j else random.gauss(0, 0.01)) for j in range(n)] for i in range(n)]
-B = [[random.gauss(0, 1)] for _ in range(n)]
-C = [[random.gauss(0, 1) for _ in range(n)]]
-json.dump({"format": "ase-model/1", "name": "big", "state_space": {"A": A, "B": B, "C": C}}, open(sys.argv[1], "w"))
-PY
+python3 "$SRC/tests/service/big_model.py" "$tmp/big.json"
 
 "$ASERED" --domain $DOMAIN --id crash-server --workers 2 2>"$tmp/server.log" &
 server_pid=$!
@@ -49,10 +48,7 @@ server_pid=$!
 # A client killed while the server sends it progress.
 "$CLIENT" --domain $DOMAIN --client-id doomed sweep "$tmp/big.json" --points 40 >/dev/null 2>&1 &
 doomed=$!
-for _ in $(seq 80); do
-  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"running": [1-9]' && break
-  sleep 0.25
-done
+wait_for_servers '"running": [1-9]'
 sleep 0.5
 kill -KILL "$doomed"
 wait "$doomed" 2>/dev/null || true
@@ -77,16 +73,10 @@ done_job=$("$CLIENT" --domain $DOMAIN --client-id carol --detach reduce "$MODEL"
 "$CLIENT" --domain $DOMAIN --client-id carol --json result "$done_job" > "$tmp/before.json"
 "$CLIENT" --domain $DOMAIN --client-id alice --json sweep "$tmp/big.json" --points 24 > "$tmp/alice.json" 2>"$tmp/alice.err" &
 alice=$!
-for _ in $(seq 80); do
-  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"running": 1' && break
-  sleep 0.25
-done
+wait_for_servers '"running": 1'
 "$CLIENT" --domain $DOMAIN --client-id bob --json reduce "$MODEL" --order 1 > "$tmp/bob.json" 2>"$tmp/bob.err" &
 bob=$!
-for _ in $(seq 80); do
-  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"queue_depth": 1' && break
-  sleep 0.25
-done
+wait_for_servers '"queue_depth": 1'
 server_id=$(grep -o 'asered: [^ ]* serving' "$tmp/s2.log" | cut -d' ' -f2)
 kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true
 sleep 1
@@ -116,10 +106,7 @@ passed=$((passed + 1))
 # --- 3. killed, not restarted: the waiting client says so and gives up -------
 "$CLIENT" --domain $DOMAIN --client-id erin --wait-for-restart 2 sweep "$tmp/big.json" --points 40 > /dev/null 2>"$tmp/erin.err" &
 erin=$!
-for _ in $(seq 80); do
-  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"running": 1' && break
-  sleep 0.25
-done
+wait_for_servers '"running": 1'
 kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true; server_pid=""
 set +e
 wait "$erin"; erin_rc=$?
@@ -139,10 +126,7 @@ other_pid=$!
 "$CLIENT" --domain $DOMAIN --client-id frank --server srvA --failover --json sweep "$tmp/big.json" --points 24 \
   > "$tmp/frank.json" 2>"$tmp/frank.err" &
 frank=$!
-for _ in $(seq 80); do
-  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"running": 1' && break
-  sleep 0.25
-done
+wait_for_servers '"running": 1'
 kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true; server_pid=""
 wait "$frank" || { echo "FAIL: the failed-over job: $(tr '\r' '\n' < "$tmp/frank.err" | tail -3)"; exit 1; }
 grep -q '"server": "srvB"' "$tmp/frank.json" || { echo "FAIL: the job did not finish on srvB"; exit 1; }
@@ -179,10 +163,7 @@ server_pid=$!
 kept=$("$CLIENT" --domain $DOMAIN --client-id gina --detach sweep "$tmp/big.json" --points 400)
 "$CLIENT" --domain $DOMAIN --client-id hank sweep "$tmp/big.json" --points 400 > /dev/null 2>&1 &
 hank=$!
-for _ in $(seq 80); do
-  "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q '"running": 2' && break
-  sleep 0.25
-done
+wait_for_servers '"running": 2'
 kill -KILL "$hank"; wait "$hank" 2>/dev/null || true
 # A client's lease is 8 s (client.cpp), then 1 s of grace.
 for _ in $(seq 60); do

@@ -60,15 +60,7 @@ grep -q " dave " "$tmp/all.txt" && grep -q " carol " "$tmp/all.txt" ||
 
 # A long job is running when SIGTERM arrives: the client sees a terminal state.
 # (The model is also used first for a client killed mid-job.)
-python3 - "$tmp/big.json" <<'PY'
-import json, random, sys
-random.seed(4)
-n = 220
-A = [[(-1.0 - i * 0.05 if i == j else random.gauss(0, 0.01)) for j in range(n)] for i in range(n)]
-B = [[random.gauss(0, 1)] for _ in range(n)]
-C = [[random.gauss(0, 1) for _ in range(n)]]
-json.dump({"format": "ase-model/1", "name": "big", "state_space": {"A": A, "B": B, "C": C}}, open(sys.argv[1], "w"))
-PY
+python3 "$SRC/tests/service/big_model.py" "$tmp/big.json"
 # A client killed mid-job: the server finishes (or drops) it and keeps serving.
 "$CLIENT" --domain $DOMAIN --client-id doomed sweep "$tmp/big.json" --points 40 >/dev/null 2>&1 &
 doomed=$!
