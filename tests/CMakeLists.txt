@@ -103,6 +103,12 @@ add_test(NAME crash_processes
 set_tests_properties(crash_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# A Fast DDS Discovery Server, three servers and two clients, no multicast.
+add_test(NAME discovery_server
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/discovery_server_test.sh $<TARGET_FILE:asered>
+          $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
+set_tests_properties(discovery_server PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
 # The Debian package: files, dependencies, conffile, maintainer scripts.
 add_test(NAME deb_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/deb_package_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(deb_package PROPERTIES TIMEOUT 300)

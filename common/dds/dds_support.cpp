@@ -446,9 +446,11 @@ fdds::DomainParticipant* create_with_own_shm_ports(fdds::DomainParticipantFactor
   if (udp) {
     wire.builtin.metatrafficUnicastLocatorList.push_back(udp_any());
     wire.default_unicast_locator_list.push_back(udp_any());
-    if (wire.builtin.initialPeersList.empty()) {
-      // Discovery by multicast (no initial peers): keep Fast DDS's default
-      // metatraffic multicast group, which explicit locators would drop.
+    if (wire.builtin.initialPeersList.empty() &&
+        wire.builtin.discovery_config.discoveryProtocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::SIMPLE) {
+      // Discovery by multicast (no initial peers, no discovery server): keep
+      // Fast DDS's default metatraffic multicast group, which explicit
+      // locators would drop.
       Locator_t group;
       group.kind = LOCATOR_KIND_UDPv4;
       eprosima::fastrtps::rtps::IPLocator::setIPv4(group, 239, 255, 0, 1);
