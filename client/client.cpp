@@ -99,8 +99,16 @@ Client::Client(Options options) : options_(std::move(options)) {
   server_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::ServerAnnouncement>>(
       [this](ase_wire::ServerAnnouncement&& a, const fdds::SampleInfo& info) {
         {
+          // One writer per server id, the latest: a server restarted under
+          // its id (its journal) announces from a new writer, and the old
+          // one's liveliness, lost seconds later, must not mark it gone.
           std::lock_guard<std::mutex> lock(mu_);
-          server_writers_[info.publication_handle] = wire::text(a.server_id());
+          const std::string id = wire::text(a.server_id());
+          for (auto it = server_writers_.begin(); it != server_writers_.end();) {
+            if (it->second == id && it->first != info.publication_handle) it = server_writers_.erase(it);
+            else ++it;
+          }
+          server_writers_[info.publication_handle] = id;
         }
         on_server(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE);
       },

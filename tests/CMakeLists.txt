@@ -103,6 +103,17 @@ add_test(NAME crash_processes
 set_tests_properties(crash_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# Jobs through a server killed and restarted on its journal three times.
+# Disabled in the suite (run the script directly, as the add_test below
+# does): in 2 of about 26 runs here a new client found no
+# server within 20 s while the server was up (the residual discovery failure
+# of #15), although the journal held every finished job once.
+add_test(NAME restart_stress
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/restart_stress_test.sh $<TARGET_FILE:asered>
+          $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
+set_tests_properties(restart_stress PROPERTIES DISABLED TRUE TIMEOUT 600 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 # A Fast DDS Discovery Server, three servers and two clients, no multicast.
 add_test(NAME discovery_server
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/discovery_server_test.sh $<TARGET_FILE:asered>
