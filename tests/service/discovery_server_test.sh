@@ -30,7 +30,13 @@ for k in 1 2 3; do
   "$ASERED" --domain $DOMAIN --profile "$tmp/client.xml" --id ds-srv$k --workers 1 2>"$tmp/s$k.log" &
   pids+=($!)
 done
-"$CLIENT" --domain $DOMAIN --profile "$tmp/client.xml" --timeout 10 servers > "$tmp/servers.txt"
+# Until all three are up and announced (they start in parallel with this
+# client; on a loaded machine one may take seconds), at most 30 s.
+for _ in $(seq 30); do
+  "$CLIENT" --domain $DOMAIN --profile "$tmp/client.xml" --timeout 10 servers > "$tmp/servers.txt" 2>&1 || true
+  [ "$(grep -c '^ds-srv[123] ' "$tmp/servers.txt")" = 3 ] && break
+  sleep 0.5
+done
 for k in 1 2 3; do
   grep -q "ds-srv$k" "$tmp/servers.txt" || { echo "FAIL: ds-srv$k not discovered:"; cat "$tmp/servers.txt" "$tmp/ds.log"; exit 1; }
 done
