@@ -108,7 +108,7 @@ target_link_libraries(ase_wire PUBLIC ase_jobs ase_idl)
 ase_warnings(ase_wire)
 
 # DDS entities (RAII, QoS per topic), shared by server and client.
-add_library(ase_dds common/dds/dds_support.cpp)
+add_library(ase_dds common/dds/dds_support.cpp common/dds/security.cpp)
 target_include_directories(ase_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(ase_dds PUBLIC ase_idl)
 ase_warnings(ase_dds)

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "dds/dds_support.h"
+#include "dds/security.h"
 #include "wire/convert.h"
 
 namespace ase {
@@ -59,6 +60,22 @@ void check_id_length(const char* what, const std::string& id) {
 }  // namespace
 
 Client::Client(Options options) : options_(std::move(options)) {
+  if (!options_.security.empty()) {
+    // The identity is the certificate: its name is the client id, and the
+    // permissions let it write and read in that client's partition only.
+    const dds::Enclave enclave = dds::read_enclave(options_.security);
+    if (enclave.role == dds::Role::kServer) {
+      throw dds::DdsError("security enclave " + enclave.dir + " is a server's identity; ase-client needs an "
+                          "analyst's or an observer's (deploy/security/keystore.sh add KEYSTORE NAME)");
+    }
+    if (!options_.client_id.empty() && options_.client_id != enclave.name) {
+      throw std::invalid_argument("client id '" + options_.client_id + "' is not the identity of the security "
+                                  "enclave " + enclave.dir + " ('" + enclave.name +
+                                  "'): with --security the client id is the certificate's name");
+    }
+    options_.client_id = enclave.name;
+    observer_ = enclave.role == dds::Role::kObserver;
+  }
   if (options_.client_id.empty()) options_.client_id = default_client_id();
   check_id_length("client id", options_.client_id);
   trace("client: creating the DDS participant");
@@ -74,6 +91,7 @@ Client::Client(Options options) : options_(std::move(options)) {
   // arrive, so that submit knows how many to wait for.
   // A client that dies is dropped by the servers within 8 s (announcing
   // every 2 s): its jobs are then orphans (asered --orphan-grace).
+  po.security = options_.security;
   po.lease_s = 8;
   po.announce_s = 2;
   po.on_peer = [this](const std::string& guid, const std::string& user_data, dds::PeerEvent event) {
@@ -89,9 +107,14 @@ Client::Client(Options options) : options_(std::move(options)) {
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile,
                                                     "ase-client " + options_.client_id, po);
   trace("participant created");
-  request_writer_ = participant_->writer(dds::kTopicRequest);
-  cancel_writer_ = participant_->writer(dds::kTopicCancel);
-  model_writer_ = participant_->writer(dds::kTopicModel);
+  // Requests, cancels and models in this client's own partition: the server
+  // takes a sample as client X's only from a writer in X's partition.
+  const std::string own = dds::client_partition(options_.client_id);
+  if (!observer_) {
+    request_writer_ = participant_->writer(dds::kTopicRequest, nullptr, 1, own);
+    cancel_writer_ = participant_->writer(dds::kTopicCancel, nullptr, 1, own);
+    model_writer_ = participant_->writer(dds::kTopicModel, nullptr, 1, own);
+  }
   status_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::JobStatus>>(
       [this](ase_wire::JobStatus&& s, const fdds::SampleInfo&) { on_status(s); });
   result_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::JobResult>>(
@@ -128,13 +151,14 @@ Client::Client(Options options) : options_(std::move(options)) {
         gone.server_id(id);
         on_server(gone, false);
       });
-  status_reader_ = participant_->reader(participant_->client_filter(dds::kTopicStatus, options_.client_id),
-                                       status_listener_.get());
-  // Results come in this client's own partition only (dds::client_partition):
-  // a newcomer receives its own retained results, not every client's.
-  participant_->reader(dds::kTopicResult, result_listener_.get(), dds::client_partition(options_.client_id),
-                       /*history=*/!options_.new_results_only);
-  history_reader_ = !options_.new_results_only;
+  // Statuses and results come in this client's own partition only
+  // (dds::client_partition): a newcomer receives its own retained ones, not
+  // every client's. An observer has none (it lists every analyst's jobs).
+  if (!observer_) {
+    status_reader_ = participant_->reader(dds::kTopicStatus, status_listener_.get(), own);
+    participant_->reader(dds::kTopicResult, result_listener_.get(), own, /*history=*/!options_.new_results_only);
+    history_reader_ = !options_.new_results_only;
+  }
   participant_->reader(dds::kTopicServer, server_listener_.get());
   trace("readers and writers created");
 }
@@ -255,7 +279,15 @@ std::string publish_sample(eprosima::fastdds::dds::DataWriter* writer, const std
 
 }  // namespace
 
+void Client::require_writer(const char* what) const {
+  if (observer_) {
+    throw std::invalid_argument(std::string(what) + ": '" + options_.client_id +
+                                "' is an observer (its permissions let it list jobs, not submit, cancel or publish)");
+  }
+}
+
 std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
+  require_writer("publish");
   sys.validate("publish_model");
   const std::string hash = wire::content_hash(sys);
   if (model_id.empty()) model_id = (sys.name.empty() ? "model" : sys.name) + "-" + hash;
@@ -263,6 +295,7 @@ std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
 }
 
 std::string Client::publish_model(const SparseDescriptorModel& model, std::string model_id) {
+  require_writer("publish");
   model.validate("publish_model");
   const std::string hash = wire::content_hash(model);
   if (model_id.empty()) model_id = (model.name.empty() ? "sparse" : model.name) + "-" + hash;
@@ -270,6 +303,7 @@ std::string Client::publish_model(const SparseDescriptorModel& model, std::strin
 }
 
 std::string Client::publish_model(const AseModel& model, std::string model_id) {
+  require_writer("publish");
   model.validate("publish_model");
   const std::string hash = wire::content_hash(model);
   if (model_id.empty()) model_id = (model.name.empty() ? "ase" : model.name) + "-" + hash;
@@ -323,6 +357,7 @@ ase_wire::JobRequest job_request(const JobSpec& spec, const std::string& job_id,
 }
 
 std::string Client::submit(const JobSpec& spec, std::chrono::milliseconds server_timeout) {
+  require_writer("submit");
   std::string target = options_.server;
   if (!target.empty()) {
     // A named server must be live: a request addressed to a dead one would
@@ -572,6 +607,7 @@ std::string new_job_id() {
 }
 
 void Client::forget_request(const std::string& job_id) {
+  if (request_writer_ == nullptr) return;
   ase_wire::JobRequest key;
   key.job_id(job_id);
   key.client_id(options_.client_id);
@@ -581,6 +617,7 @@ void Client::forget_request(const std::string& job_id) {
 }
 
 void Client::cancel(const std::string& job_id) {
+  require_writer("cancel");
   const auto until = Clock::now() + std::chrono::seconds(2);
   for (;;) {
     size_t servers = 0;
@@ -653,9 +690,10 @@ std::vector<ase_wire::JobStatus> Client::jobs(bool all, std::chrono::millisecond
           keep_newest(all_status_, wire::text(s.job_id()) + '\x1f' + wire::text(s.client_id()), s);
           last_status_at_ = Clock::now();
         });
-    fdds::DataReader* all_reader = participant_->reader(dds::kTopicStatus, all_status_listener_.get());
+    fdds::DataReader* all_reader =
+        participant_->reader(dds::kTopicStatus, all_status_listener_.get(), dds::kAllClientsPartition);
     settle_history(all_reader, wait);
-  } else if (!all && !own_history_settled_) {
+  } else if (!all && !own_history_settled_ && status_reader_ != nullptr) {
     own_history_settled_ = true;
     settle_history(status_reader_, wait);
   }

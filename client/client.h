@@ -98,7 +98,11 @@ class Client {
   struct Options {
     int domain = 0;
     std::string profile;    ///< Fast DDS XML profile (empty: loopback or the env default)
-    std::string client_id;  ///< empty: $USER@host
+    std::string client_id;  ///< empty: $USER@host (with security: the enclave's name)
+    /// DDS Security: the enclave KEYSTORE/NAME (dds/security.h); empty: none.
+    /// The client id is then NAME, the certificate's; an observer's client
+    /// writes nothing and lists every analyst's jobs (jobs(all)).
+    std::string security;
     std::string server;     ///< empty: pick the least loaded live server
     /// The largest sample this client will write, bytes (wire_bytes of its
     /// job or model); with the built-in loopback configuration it chooses the
@@ -133,6 +137,8 @@ class Client {
   ~Client();
 
   const std::string& client_id() const { return options_.client_id; }
+  /// With security, whether this client's identity is an observer's.
+  bool observer() const { return observer_; }
 
   /// Live servers: waits up to `wait` for the first announcement, then until
   /// every asered participant discovered has announced (at most 0.4 s more).
@@ -220,6 +226,9 @@ class Client {
   /// (one it was handed over from) is ignored.
   std::map<std::string, std::string> job_server_;
   std::map<std::string, ase_wire::JobRequest> submitted_;
+  bool observer_ = false;
+  /// Throws, naming `what`, for an observer (it has no writers).
+  void require_writer(const char* what) const;
   bool history_reader_ = false;  // new_results_only: the fallback reader exists
   /// Waits until `reader` has matched every live server and its retained
   /// statuses have stopped arriving (150 ms quiet), at most `wait`.

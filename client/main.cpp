@@ -1,7 +1,7 @@
 // ase-client: the command line of DESIGN.md over ase::Client (DDS).
 //
 //   ase-client [--domain N] [--server ID] [--embedded] [--json] [--timeout S]
-//              [--profile FILE.xml] [--client-id ID] COMMAND ...
+//              [--profile FILE.xml] [--client-id ID] [--security KEYSTORE/NAME] COMMAND ...
 //     servers | publish MODEL [--id ID] | status JOB | cancel JOB | result JOB [-o OUT]
 //     sweep  MODEL [--alpha-min A --alpha-max B --points K | --alpha LIST]
 //                  [--output displacement|velocity|acceleration[,...]]
@@ -33,6 +33,7 @@
 
 #include "cli/commands.h"
 #include "cli_support.h"
+#include "dds/security.h"
 
 int main(int argc, char** argv) {
   ase::trace_point("main");
@@ -55,7 +56,11 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", global.timeout_s, "seconds to wait for a server / status / result")
       ->check(CLI::PositiveNumber);
   app.add_option("--profile", global.client.profile, "Fast DDS XML profile file")->check(CLI::ExistingFile);
-  app.add_option("--client-id", global.client.client_id, "who submits (default $USER@host)");
+  app.add_option("--client-id", global.client.client_id,
+                 "who submits (default $USER@host; with --security the enclave's name)");
+  app.add_option("--security", global.client.security,
+                 "DDS Security: this analyst's enclave KEYSTORE/NAME (deploy/security/keystore.sh add); default "
+                 "$ASE_SECURITY; without either the domain is open");
   double wait_for_restart_s = 60;
   app.add_option("--wait-for-restart", wait_for_restart_s,
                  "seconds to wait for a job's server that is gone to come back (a server with a journal "
@@ -80,6 +85,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return report_parse_error(app, e);
   }
+  global.client.security = ase::dds::security_dir(global.client.security);
   global.client.wait_for_restart =
       std::chrono::milliseconds(static_cast<long long>(std::min(wait_for_restart_s, 1e9) * 1000));
   int rc = kExitFailed;

@@ -2,7 +2,7 @@
 //   asered [--domain N] [--workers N] [--profile FILE.xml] [--id NAME]
 //          [--queue N] [--max-states N] [--max-sparse-states N] [--max-job-memory MIB]
 //          [--time-limit S] [--retain-results N] [--retain-mib MIB] [--finish-on-stop]
-//          [--orphan-grace S] [--state-dir DIR] [--reset-state]
+//          [--orphan-grace S] [--state-dir DIR] [--reset-state] [--security KEYSTORE/NAME]
 // SIGINT/SIGTERM: stop accepting, cancel (or, with --finish-on-stop, finish)
 // running jobs, publish their final status, tear DDS down, exit 0.
 
@@ -12,6 +12,7 @@
 #include <string>
 
 #include "cli_support.h"
+#include "dds/security.h"
 #include "reduction_server.h"
 
 namespace {
@@ -71,6 +72,9 @@ int main(int argc, char** argv) {
                  "restart, and the server id is kept there (default: none, nothing survives)");
   app.add_flag("--reset-state", o.reset_state,
                "move an existing journal aside (asered.db.reset-<time>) and start with an empty one");
+  app.add_option("--security", o.security,
+                 "DDS Security: the server's enclave KEYSTORE/NAME (deploy/security/keystore.sh add KEYSTORE "
+                 "NAME --role server); default $ASE_SECURITY; without either the domain is open");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -81,6 +85,15 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {
+    o.security = ase::dds::security_dir(o.security);
+    if (!o.security.empty()) {
+      const ase::dds::Enclave enclave = ase::dds::read_enclave(o.security);
+      if (enclave.role != ase::dds::Role::kServer) {
+        throw ase::dds::DdsError("security enclave " + enclave.dir + " is an " + to_string(enclave.role) +
+                                 "'s identity; asered needs a server's (deploy/security/keystore.sh add KEYSTORE "
+                                 "NAME --role server)");
+      }
+    }
     ase::server::ReductionServer server(o);
     std::cerr << "asered: " << server.id() << " serving on domain " << o.domain << " with "
               << server.workers() << " workers\n"

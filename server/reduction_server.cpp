@@ -5,6 +5,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <sstream>
@@ -52,20 +53,52 @@ ReductionServer::ReductionServer(ServerOptions options)
   po.answer_newcomers = true;
   po.user_data = dds::kServerUserData;
   po.on_peer = [this](const std::string& guid, const std::string&, dds::PeerEvent event) { on_peer(guid, event); };
+  po.on_writer = [this](const std::string& guid, const std::string& topic, const std::vector<std::string>& partitions,
+                        bool alive) { on_writer(guid, topic, partitions, alive); };
+  po.security = options_.security;
   participant_ = std::make_unique<dds::Participant>(options_.domain, options_.profile, id_, po);
-  status_writer_ = participant_->writer(dds::kTopicStatus);
   server_writer_ = participant_->writer(dds::kTopicServer);
-  // Listeners only hand samples over (no numerics on DDS threads).
+  // Listeners only check who wrote a sample and hand it over (no numerics,
+  // no DDS entities made on DDS threads).
+  auto writer_of = [](const fdds::SampleInfo& info) {
+    std::ostringstream guid;
+    guid << info.sample_identity.writer_guid();
+    return guid.str();
+  };
+  auto prefix_of = [](const fdds::SampleInfo& info) {
+    std::ostringstream prefix;
+    prefix << info.sample_identity.writer_guid().guidPrefix;
+    return prefix.str();
+  };
   request_listener_ = std::make_unique<RequestListener>(
-      [this](ase_wire::JobRequest&& r, const fdds::SampleInfo& info) {
-        std::ostringstream writer;
-        writer << info.sample_identity.writer_guid().guidPrefix;
-        on_request(std::move(r), writer.str());
+      [this, writer_of, prefix_of](ase_wire::JobRequest&& r, const fdds::SampleInfo& info) {
+        if (!from_its_client(writer_of(info), wire::text(r.client_id()), "request", wire::text(r.job_id()))) return;
+        Incoming in;
+        in.request = std::move(r);
+        in.writer_prefix = prefix_of(info);
+        {
+          std::lock_guard<std::mutex> lock(intake_mu_);
+          intake_.push_back(std::move(in));
+        }
+        intake_cv_.notify_one();
       });
   cancel_listener_ = std::make_unique<CancelListener>(
-      [this](ase_wire::CancelRequest&& c, const fdds::SampleInfo&) { on_cancel(c); });
+      [this, writer_of](ase_wire::CancelRequest&& c, const fdds::SampleInfo& info) {
+        if (!from_its_client(writer_of(info), wire::text(c.client_id()), "cancel", wire::text(c.job_id()))) return;
+        Incoming in;
+        in.is_cancel = true;
+        in.cancel = std::move(c);
+        {
+          std::lock_guard<std::mutex> lock(intake_mu_);
+          intake_.push_back(std::move(in));
+        }
+        intake_cv_.notify_one();
+      });
   model_listener_ = std::make_unique<ModelListener>(
-      [this](ase_wire::ModelSample&& m, const fdds::SampleInfo&) { on_model(std::move(m)); });
+      [this, writer_of](ase_wire::ModelSample&& m, const fdds::SampleInfo& info) {
+        if (!from_its_client(writer_of(info), wire::text(m.client_id()), "model", wire::text(m.model_id()))) return;
+        on_model(std::move(m));
+      });
   server_listener_ = std::make_unique<ServerListener>(
       [this](ase_wire::ServerAnnouncement&& a, const fdds::SampleInfo& info) {
         on_announcement(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE && a.accepting());
@@ -76,9 +109,11 @@ ReductionServer::ReductionServer(ServerOptions options)
   }
   if (journal_) replay_journal();
   participant_->reader(dds::kTopicServer, server_listener_.get());
-  participant_->reader(dds::kTopicModel, model_listener_.get());
-  participant_->reader(dds::kTopicCancel, cancel_listener_.get());
-  participant_->reader(dds::kTopicRequest, request_listener_.get());
+  intake_thread_ = std::thread([this] { intake_loop(); });
+  // Clients write requests, cancels and models in their own partitions.
+  participant_->reader(dds::kTopicModel, model_listener_.get(), dds::kAllClientsPartition);
+  participant_->reader(dds::kTopicCancel, cancel_listener_.get(), dds::kAllClientsPartition);
+  participant_->reader(dds::kTopicRequest, request_listener_.get(), dds::kAllClientsPartition);
   for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { worker_loop(); });
   watchdog_ = std::thread([this] { watchdog_loop(); });
   model_thread_ = std::thread([this] { model_loop(); });
@@ -90,6 +125,13 @@ ReductionServer::~ReductionServer() { stop(); }
 void ReductionServer::stop() {
   if (stopped_.exchange(true)) return;
   accepting_ = false;
+  {
+    // Requests still in intake are answered "shutting down" (accepting_).
+    std::lock_guard<std::mutex> lock(intake_mu_);
+    intake_stop_ = true;
+  }
+  intake_cv_.notify_all();
+  if (intake_thread_.joinable()) intake_thread_.join();
   for (Job& j : queue_.drain()) {
     publish_status(j.request, ase_wire::JOB_REJECTED, 0, "", "server " + id_ + " shutting down");
   }
@@ -114,11 +156,12 @@ void ReductionServer::stop() {
   if (model_thread_.joinable()) model_thread_.join();
   announce();  // accepting = false
   // Let the final statuses and results reach their readers before teardown.
-  status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
   {
     std::lock_guard<std::mutex> lock(write_mu_);
-    for (auto& [client, results] : result_writers_)
-      results.writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+    for (auto& [client, w] : client_writers_) {
+      if (w.status != nullptr) w.status->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+      if (w.result != nullptr) w.result->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+    }
   }
   server_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
   participant_->shutdown();
@@ -126,7 +169,8 @@ void ReductionServer::stop() {
 
 size_t ReductionServer::result_writers() const {
   std::lock_guard<std::mutex> lock(write_mu_);
-  return result_writers_.size();
+  return static_cast<size_t>(std::count_if(client_writers_.begin(), client_writers_.end(),
+                                           [](const auto& c) { return c.second.result != nullptr; }));
 }
 
 size_t ReductionServer::cached_models() const {
@@ -135,6 +179,49 @@ size_t ReductionServer::cached_models() const {
 }
 
 // --- incoming samples -----------------------------------------------------------
+
+void ReductionServer::on_writer(const std::string& guid, const std::string& topic,
+                                const std::vector<std::string>& partitions, bool alive) {
+  if (topic != dds::kTopicRequest && topic != dds::kTopicCancel && topic != dds::kTopicModel) return;
+  std::lock_guard<std::mutex> lock(writers_mu_);
+  if (alive) writer_partitions_[guid] = partitions;
+  else writer_partitions_.erase(guid);
+}
+
+bool ReductionServer::from_its_client(const std::string& writer_guid, const std::string& client_id, const char* what,
+                                      const std::string& job_or_model) {
+  const std::string own = dds::client_partition(client_id);
+  {
+    std::lock_guard<std::mutex> lock(writers_mu_);
+    const auto it = writer_partitions_.find(writer_guid);
+    // Exactly the client's partition: a writer in several could speak for
+    // several clients.
+    if (it != writer_partitions_.end() && it->second.size() == 1 && it->second.front() == own) return true;
+  }
+  ++foreign_samples_;
+  std::cerr << "asered " << id_ << ": dropped a " << what << " ('" << job_or_model << "') that names client '"
+            << client_id << "' from writer " << writer_guid << ", which is not in that client's partition " << own
+            << "\n";
+  return false;
+}
+
+void ReductionServer::intake_loop() {
+  std::unique_lock<std::mutex> lock(intake_mu_);
+  for (;;) {
+    intake_cv_.wait(lock, [this] { return intake_stop_ || !intake_.empty(); });
+    if (intake_.empty() && intake_stop_) return;
+    Incoming in = std::move(intake_.front());
+    intake_.pop_front();
+    lock.unlock();
+    try {
+      if (in.is_cancel) on_cancel(in.cancel);
+      else on_request(std::move(in.request), in.writer_prefix);
+    } catch (const std::exception& e) {
+      std::cerr << "asered " << id_ << ": intake: " << e.what() << "\n";
+    }
+    lock.lock();
+  }
+}
 
 bool ReductionServer::should_take(const ase_wire::JobRequest& r) {
   const std::string target = wire::text(r.target_server());
@@ -439,6 +526,7 @@ void ReductionServer::model_loop() {
 
 void ReductionServer::cache_model(ase_wire::ModelSample&& m) {
   const std::string model_id = wire::text(m.model_id());
+  const std::string key = model_key(wire::text(m.client_id()), model_id);
   try {
     // Shapes and sizes first, before anything is allocated.
     if (m.is_ase()) wire::check_model(m.ase(), options_.limits, "model '" + model_id + "'");
@@ -466,13 +554,13 @@ void ReductionServer::cache_model(ase_wire::ModelSample&& m) {
     }
     if (sys) bytes = sizeof(double) * (sys->A.size() + sys->B.size() + sys->C.size() + sys->D.size());
     std::lock_guard<std::mutex> lock(state_mu_);
-    auto old = models_.find(wire::text(m.model_id()));
+    auto old = models_.find(key);
     if (old != models_.end()) {
       model_bytes_ -= old->second.bytes;
       models_.erase(old);
     }
-    models_[model_id] = CachedModel{hash, sys, ase, sparse, bytes, ++lru_clock_};
-    model_errors_.erase(model_id);
+    models_[key] = CachedModel{hash, sys, ase, sparse, bytes, ++lru_clock_};
+    model_errors_.erase(key);
     model_bytes_ += bytes;
     while (model_bytes_ > options_.model_cache_bytes && models_.size() > 1) {
       auto lru = models_.begin();
@@ -486,7 +574,7 @@ void ReductionServer::cache_model(ase_wire::ModelSample&& m) {
     // A job that names this model fails with the reason, not "unknown model_id".
     std::lock_guard<std::mutex> lock(state_mu_);
     if (model_errors_.size() >= 1000) model_errors_.erase(model_errors_.begin());
-    model_errors_[model_id] = e.what();
+    model_errors_[key] = e.what();
   }
 }
 
@@ -506,7 +594,7 @@ ModelRef ReductionServer::model_for(const ase_wire::JobRequest& r) {
   auto until = Clock::now() + std::chrono::seconds(5);
   const auto hard_limit = Clock::now() + std::chrono::seconds(120);
   for (;;) {
-    auto it = models_.find(wire::text(r.model_id()));
+    auto it = models_.find(model_key(wire::text(r.client_id()), wire::text(r.model_id())));
     if (it != models_.end()) {
       it->second.last_used = ++lru_clock_;
       return ModelRef{it->second.sys, it->second.ase, it->second.sparse, it->second.hash};
@@ -516,9 +604,11 @@ ModelRef ReductionServer::model_for(const ase_wire::JobRequest& r) {
     }
     if (watchdog_cv_.wait_until(lock, until) == std::cv_status::timeout) break;
   }
-  const auto refused = model_errors_.find(wire::text(r.model_id()));
+  const auto refused = model_errors_.find(model_key(wire::text(r.client_id()), wire::text(r.model_id())));
   if (refused != model_errors_.end()) throw InvalidInput("the published " + refused->second);
-  throw InvalidInput("unknown model_id '" + wire::text(r.model_id()) + "' (publish it on ase/model first: ase-client publish MODEL)");
+  throw InvalidInput("unknown model_id '" + wire::text(r.model_id()) + "' for client '" + wire::text(r.client_id()) +
+                     "' (a published model belongs to the client id that published it; publish it on ase/model "
+                     "first: ase-client publish MODEL)");
 }
 
 void ReductionServer::worker_loop() {
@@ -689,24 +779,32 @@ void ReductionServer::watchdog_loop() {
       std::vector<dds::fdds::DataWriter*> idle_writers;
       for (const Retained& job : expire) {
         std::lock_guard<std::mutex> w(write_mu_);
-        const auto results = result_writers_.find(job.client_id);
-        if (job.has_result && results != result_writers_.end()) {
-          ase_wire::JobResult key;
-          key.job_id(job.job_id);
-          key.client_id(job.client_id);
-          // DataWriter::lookup_instance is a stub in Fast DDS 2.9 (always
-          // HANDLE_NIL): unregister by key, the handle computed from it.
-          results->second.writer->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
-          if (--results->second.retained == 0 && results->second.in_flight == 0 &&
-              results->second.writer != nullptr) {
-            idle_writers.push_back(results->second.writer);  // deleted below, with no lock held
-            result_writers_.erase(results);
+        const auto writers = client_writers_.find(job.client_id);
+        if (writers != client_writers_.end()) {
+          ClientWriters& cw = writers->second;
+          if (job.has_result && cw.result != nullptr) {
+            ase_wire::JobResult key;
+            key.job_id(job.job_id);
+            key.client_id(job.client_id);
+            // DataWriter::lookup_instance is a stub in Fast DDS 2.9 (always
+            // HANDLE_NIL): unregister by key, the handle computed from it.
+            cw.result->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+            if (cw.retained > 0) --cw.retained;
+          }
+          if (cw.status != nullptr) {
+            ase_wire::JobStatus skey;
+            skey.job_id(job.job_id);
+            skey.client_id(job.client_id);
+            cw.status->unregister_instance(&skey, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+          }
+          cw.jobs.erase(job.job_id);
+          if (cw.jobs.empty() && cw.retained == 0 && cw.in_flight == 0) {
+            // Deleted below, with no lock held.
+            if (cw.status != nullptr) idle_writers.push_back(cw.status);
+            if (cw.result != nullptr) idle_writers.push_back(cw.result);
+            client_writers_.erase(writers);
           }
         }
-        ase_wire::JobStatus skey;
-        skey.job_id(job.job_id);
-        skey.client_id(job.client_id);
-        status_writer_->unregister_instance(&skey, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
         std::lock_guard<std::mutex> r(received_mu_);
         received_unix_.erase(status_key(job.job_id, job.client_id));
       }
@@ -766,7 +864,16 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   }
   // write_mu_ also guards last_running_, so a heartbeat can never be written
   // after the job's terminal status.
-  std::lock_guard<std::mutex> lock(write_mu_);
+  const std::string cid = wire::text(r.client_id());
+  std::unique_lock<std::mutex> lock(write_mu_);
+  while (client_writers_[cid].status == nullptr) {
+    lock.unlock();
+    status_writer(cid);  // made with no lock held; the retention may delete it again meanwhile
+    lock.lock();
+  }
+  ClientWriters& cw = client_writers_[cid];
+  dds::fdds::DataWriter* writer = cw.status;
+  cw.jobs.insert(wire::text(r.job_id()));
   if (state == ase_wire::JOB_RUNNING) {
     auto it = last_running_.find(wire::text(r.job_id()));
     if (heartbeat && it == last_running_.end()) return;  // finished meanwhile
@@ -779,7 +886,7 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   }
   s.sequence_number(++sequence_);
   const bool terminal = wire::is_terminal(state);
-  if (!dds::write_checked(status_writer_, &s, "asered " + id_ + ": status of job " + wire::text(r.job_id()),
+  if (!dds::write_checked(writer, &s, "asered " + id_ + ": status of job " + wire::text(r.job_id()),
                           terminal ? dds::WriteImportance::kMustArrive : dds::WriteImportance::kBestEffort) &&
       terminal) {
     std::cerr << "asered " << id_ << ": the terminal status of job " << wire::text(r.job_id()) << " ("
@@ -787,12 +894,33 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   }
 }
 
+dds::fdds::DataWriter* ReductionServer::status_writer(const std::string& client_id) {
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    const auto it = client_writers_.find(client_id);
+    if (it != client_writers_.end() && it->second.status != nullptr) return it->second.status;
+  }
+  // As open_results: made with no lock of ours held.
+  dds::fdds::DataWriter* made = participant_->writer(dds::kTopicStatus, nullptr, 1, dds::client_partition(client_id));
+  dds::fdds::DataWriter* spare = nullptr;
+  dds::fdds::DataWriter* out = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    ClientWriters& cw = client_writers_[client_id];
+    if (cw.status == nullptr) cw.status = made;
+    else spare = made;
+    out = cw.status;
+  }
+  if (spare != nullptr) participant_->delete_writer(spare);
+  return out;
+}
+
 void ReductionServer::open_results(const std::string& client_id) {
   {
     std::lock_guard<std::mutex> lock(write_mu_);
-    ClientResults& results = result_writers_[client_id];
+    ClientWriters& results = client_writers_[client_id];
     ++results.in_flight;
-    if (results.writer != nullptr) return;
+    if (results.result != nullptr) return;
   }
   // Made with no lock of ours held: creating (or deleting) a DataWriter
   // takes Fast DDS's locks, and DDS threads that hold those call our
@@ -801,8 +929,8 @@ void ReductionServer::open_results(const std::string& client_id) {
   dds::fdds::DataWriter* spare = nullptr;
   {
     std::lock_guard<std::mutex> lock(write_mu_);
-    ClientResults& results = result_writers_[client_id];
-    if (results.writer == nullptr) results.writer = made;
+    ClientWriters& results = client_writers_[client_id];
+    if (results.result == nullptr) results.result = made;
     else spare = made;  // another worker made one meanwhile
   }
   if (spare != nullptr) participant_->delete_writer(spare);
@@ -811,17 +939,17 @@ void ReductionServer::open_results(const std::string& client_id) {
 void ReductionServer::publish_result(ase_wire::JobResult& result) {
   std::lock_guard<std::mutex> lock(write_mu_);
   const std::string client_id = wire::text(result.client_id());
-  const auto it = result_writers_.find(client_id);
-  if (it == result_writers_.end()) {
+  const auto it = client_writers_.find(client_id);
+  if (it == client_writers_.end() || it->second.result == nullptr) {
     std::cerr << "asered " << id_ << ": no result writer for client " << client_id << "\n";
     return;
   }
-  ClientResults& results = it->second;
+  ClientWriters& results = it->second;
   --results.in_flight;
   // Counted as retained either way: its Retained record (has_result) will
   // unregister it, and only then may the writer go.
   ++results.retained;
-  if (!dds::write_checked(results.writer, &result, "asered " + id_ + ": result of job " + wire::text(result.job_id()),
+  if (!dds::write_checked(results.result, &result, "asered " + id_ + ": result of job " + wire::text(result.job_id()),
                           dds::WriteImportance::kMustArrive)) {
     std::cerr << "asered " << id_ << ": the result of job " << wire::text(result.job_id()) << " never went out\n";
   }

@@ -22,6 +22,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -43,6 +44,8 @@ struct ServerOptions {
   int workers = 0;              ///< <= 0: the number of cores
   std::string profile;          ///< Fast DDS XML profile (empty: see dds_support.h)
   std::string id;               ///< empty: asered-<host>-<pid>
+  /// DDS Security enclave (dds/security.h); empty: none.
+  std::string security;
   size_t queue_capacity = 256;  ///< queued jobs beyond this are REJECTED
   /// Every request and model sample is checked against these before anything
   /// is allocated (wire/request_limits.h): model sizes (--max-states,
@@ -96,6 +99,9 @@ class ReductionServer {
   size_t cached_models() const;
   /// Clients with a result writer (a job in flight or a result retained).
   size_t result_writers() const;
+  /// Requests, cancels and models dropped because their writer was not in
+  /// the partition of the client id they named (from_its_client).
+  uint64_t foreign_samples() const { return foreign_samples_.load(); }
   uint64_t jobs_done() const { return jobs_done_.load(); }
   /// What the start did with the journal (one line each; empty without one).
   const std::vector<std::string>& journal_notes() const { return journal_notes_; }
@@ -119,8 +125,27 @@ class ReductionServer {
   using ModelListener = dds::TakeAllListener<ase_wire::ModelSample>;
   using ServerListener = dds::TakeAllListener<ase_wire::ServerAnnouncement>;
 
+  /// Runs on the intake thread (never a DDS thread: it may create writers).
   /// `writer`: the GUID prefix of the participant that wrote the request.
   void on_request(ase_wire::JobRequest&& request, const std::string& writer = "");
+  /// Requests and cancels, in their order of arrival, for intake_loop.
+  struct Incoming {
+    bool is_cancel = false;
+    ase_wire::JobRequest request;
+    ase_wire::CancelRequest cancel;
+    std::string writer_prefix;
+  };
+  void intake_loop();
+  /// A remote writer of ase/job/request, cancel or model, and its partitions.
+  void on_writer(const std::string& guid, const std::string& topic, const std::vector<std::string>& partitions,
+                 bool alive);
+  /// Whether the writer of a sample (its GUID) is in the partition of the
+  /// client id the sample names: the identity check. With DDS Security the
+  /// permissions bind a writer's partitions to its certificate; without, it
+  /// keeps honest clients apart. A sample that fails it is dropped (logged):
+  /// answering it would write into the named client's partition.
+  bool from_its_client(const std::string& writer_guid, const std::string& client_id, const char* what,
+                       const std::string& job_or_model);
   /// A participant discovered, gone or lost: orphans its jobs when lost.
   void on_peer(const std::string& guid_prefix, dds::PeerEvent event);
   /// Reads the journal back: terminal jobs published again, queued and
@@ -154,19 +179,31 @@ class ReductionServer {
   ServerOptions options_;
   std::string id_;
   std::unique_ptr<dds::Participant> participant_;
-  dds::fdds::DataWriter* status_writer_ = nullptr;
-  /// One result writer per client id, in that client's partition
-  /// (dds::client_partition), so that a client receives only its own
-  /// retained results. Made when a worker takes the client's job; deleted
-  /// when no job of the client is in flight and none of its results is
-  /// retained. Guarded by write_mu_.
-  struct ClientResults {
-    dds::fdds::DataWriter* writer = nullptr;
+  /// One status and one result writer per client id, in that client's
+  /// partition (dds::client_partition): a client receives only its own
+  /// statuses and retained results, and with DDS Security no other
+  /// analyst's reader may join that partition. The status writer is made at
+  /// the client's first status, the result writer when a worker takes its
+  /// job; both are deleted when none of its jobs has a status instance, none
+  /// is in flight and none of its results is retained. Guarded by write_mu_.
+  struct ClientWriters {
+    dds::fdds::DataWriter* status = nullptr;
+    dds::fdds::DataWriter* result = nullptr;
+    std::set<std::string> jobs;  ///< jobs with a status instance
     size_t in_flight = 0, retained = 0;
   };
-  std::map<std::string, ClientResults> result_writers_;
+  std::map<std::string, ClientWriters> client_writers_;
   /// The client's result writer, made if needed; one more job in flight.
   void open_results(const std::string& client_id);
+  /// The client's status writer, made if needed (not on a DDS thread).
+  dds::fdds::DataWriter* status_writer(const std::string& client_id);
+  std::mutex writers_mu_;
+  std::map<std::string, std::vector<std::string>> writer_partitions_;  // guarded by writers_mu_
+  std::thread intake_thread_;
+  std::mutex intake_mu_;
+  std::condition_variable intake_cv_;
+  std::deque<Incoming> intake_;  // guarded by intake_mu_
+  bool intake_stop_ = false;     // guarded by intake_mu_
   dds::fdds::DataWriter* server_writer_ = nullptr;
   std::unique_ptr<RequestListener> request_listener_;
   std::unique_ptr<CancelListener> cancel_listener_;
@@ -186,6 +223,7 @@ class ReductionServer {
   std::atomic<bool> watchdog_stop_{false};
   std::atomic<int> running_{0};
   std::atomic<uint64_t> jobs_done_{0};
+  std::atomic<uint64_t> foreign_samples_{0};
   std::atomic<uint64_t> sequence_{0};
 
   mutable std::mutex write_mu_;  // serializes DDS writes from workers and listeners
@@ -215,8 +253,13 @@ class ReductionServer {
     Clock::time_point at;
   };
   std::map<std::string, LastStatus> last_running_;  // guarded by write_mu_ (0.5 s heartbeat)
+  /// Models are owned by the client id that published them: keyed by
+  /// model_key(client_id, model_id), and a job finds only its client's.
+  static std::string model_key(const std::string& client_id, const std::string& model_id) {
+    return client_id + '\x1f' + model_id;
+  }
   std::map<std::string, CachedModel> models_;
-  std::map<std::string, std::string> model_errors_;  // model_id -> why it was refused
+  std::map<std::string, std::string> model_errors_;  // model_key -> why it was refused
   size_t model_bytes_ = 0;
   uint64_t lru_clock_ = 0;
   std::map<std::string, std::chrono::steady_clock::time_point> peers_;  // live servers

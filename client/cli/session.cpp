@@ -19,6 +19,9 @@ Session open_session(GlobalOptions& global) {
     so.domain = 200 + static_cast<int>(getpid() % 30);  // private domain (200-229), loopback only
     so.profile = global.client.profile;
     so.id = "embedded-" + std::to_string(getpid());
+    // A private, in-process domain on loopback: no enclave (the identity, if
+    // any, is still the client id).
+    global.client.security.clear();
     s.local = std::make_unique<server::ReductionServer>(so);
     global.client.domain = so.domain;
     global.client.server = so.id;

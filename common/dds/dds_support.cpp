@@ -23,6 +23,7 @@
 #include "asePubSubTypes.h"
 #include "aseTypeObject.h"
 #include "dds/guarded_type.h"
+#include "dds/security.h"
 
 namespace ase::dds {
 
@@ -293,9 +294,18 @@ fdds::DataReaderQos reader_qos(const std::string& topic) {
 // about 40 test runs here.)
 class NewcomerHold : public fdds::DomainParticipantListener {
  public:
-  NewcomerHold(bool hold, std::function<void(const std::string&, const std::string&, PeerEvent)> on_peer)
-      : hold_(hold), on_peer_(std::move(on_peer)) {}
+  explicit NewcomerHold(const ParticipantOptions& options)
+      : hold_(options.answer_newcomers), on_peer_(options.on_peer), on_writer_(options.on_writer) {}
   uint64_t holds() const { return total_.load(); }
+
+  void on_publisher_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (!on_writer_) return;
+    using Info = eprosima::fastrtps::rtps::WriterDiscoveryInfo;
+    const bool alive = info.status == Info::DISCOVERED_WRITER || info.status == Info::CHANGED_QOS_WRITER;
+    std::ostringstream guid;
+    guid << info.info.guid();
+    on_writer_(guid.str(), info.info.topicName().to_string(), info.info.m_qos.m_partition.getNames(), alive);
+  }
 
   void on_participant_discovery(fdds::DomainParticipant*,
                                 eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
@@ -328,6 +338,7 @@ class NewcomerHold : public fdds::DomainParticipantListener {
  private:
   const bool hold_;
   const std::function<void(const std::string&, const std::string&, PeerEvent)> on_peer_;
+  const decltype(ParticipantOptions::on_writer) on_writer_;
   std::chrono::steady_clock::time_point window_start_{};
   int holds_ = 0;
   std::atomic<uint64_t> total_{0};
@@ -481,8 +492,8 @@ Participant::Participant(int domain, const std::string& profile_file, const std:
     qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(options.user_data.begin(),
                                                                           options.user_data.end()));
   }
-  if (options.answer_newcomers || options.on_peer) {
-    hold_ = std::make_unique<NewcomerHold>(options.answer_newcomers, options.on_peer);
+  if (options.answer_newcomers || options.on_peer || options.on_writer) {
+    hold_ = std::make_unique<NewcomerHold>(options);
   }
   if (options.answer_newcomers) {
     // The newcomer that still loses the race hears of this participant at
@@ -497,10 +508,22 @@ Participant::Participant(int domain, const std::string& profile_file, const std:
     qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
         eprosima::fastrtps::Duration_t(options.announce_s);
   }
+  std::optional<Enclave> enclave;
+  if (!options.security.empty()) {
+    enclave = read_enclave(options.security);  // throws naming a missing file
+    apply_security(qos, *enclave);
+    transports_ += "; DDS Security as " + enclave->name + " (" + to_string(enclave->role) + ", " + enclave->dir + ")";
+  }
   participant_ = create_with_own_shm_ports(factory, domain, qos, hold_.get());
   if (participant_ == nullptr) {
     hold_.reset();
-    throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain));
+    throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain) +
+                   (enclave ? " with the security enclave " + enclave->dir +
+                                  ": Fast DDS refused its certificate, key, governance or permissions (its log "
+                                  "above says which; a certificate not signed by identity_ca.cert.pem, or a "
+                                  "document not signed by permissions_ca.cert.pem, or permissions out of their "
+                                  "validity, are refused here)"
+                            : std::string()));
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);

@@ -164,6 +164,16 @@ struct ParticipantOptions {
   /// This participant's SPDP lease and announcement period, s (0: Fast DDS's
   /// 20 s and 3 s). Peers drop it (PeerEvent::kLost) a lease after it dies.
   double lease_s = 0, announce_s = 0;
+  /// Called for every remote DataWriter discovered (alive = true, also when
+  /// its QoS changed) or gone, with its GUID (as SampleInfo's
+  /// sample_identity.writer_guid() prints), topic and partitions, on a DDS
+  /// thread: no blocking. Fast DDS reports a writer here before it matches
+  /// any local reader (PDP::addWriterProxyData), so before its first sample.
+  std::function<void(const std::string& writer_guid, const std::string& topic,
+                     const std::vector<std::string>& partitions, bool alive)>
+      on_writer;
+  /// DDS Security: the enclave directory (see enclave.h); empty: none.
+  std::string security;
 };
 
 /// The partition of one client's results on ase/job/result:
@@ -172,6 +182,9 @@ struct ParticipantOptions {
 /// A reader sees only the results of the partitions it joins, and a newcomer
 /// receives the retained results of its own client id alone.
 std::string client_partition(const std::string& client_id);
+/// Every client's partition, as a reader's partition pattern (servers read
+/// requests, cancels and models in it; `ase-client jobs --all` reads statuses).
+inline constexpr const char* kAllClientsPartition = "ase/client/*";
 
 class NewcomerHold;
 

@@ -83,6 +83,39 @@ TEST(DdsService, PublishedModelServesSeveralJobsWithResultsEqualToTheJobLayer) {
   EXPECT_EQ(srv.cached_models(), 1u);
 }
 
+// A published model belongs to the client id that published it: bob's model
+// of the same id is another model, and alice's jobs by that id run hers.
+TEST(DdsService, AModelIdIsOwnedByItsPublisherAndAnotherClientCannotReplaceIt) {
+  ReductionServer srv(server_options(150, "srv150own"));
+  Client alice(client_options(150, "alice"));
+  Client bob(client_options(150, "bob"));
+  Client carol(client_options(150, "carol"));
+  const StateSpace mine = test::random_stable_system(10, 1, 1, 5);
+  const StateSpace other = test::random_stable_system(14, 1, 1, 6);
+  alice.publish_model(mine, "wing");
+  std::this_thread::sleep_for(300ms);
+  bob.publish_model(other, "wing");  // after alice's: a replacement, were ids shared
+  JobSpec spec;
+  spec.kind = ase_wire::JOB_REDUCE;
+  spec.model_id = "wing";
+  spec.reduce.options.order = 3;
+  const auto states_of = [&](Client& c) {
+    const auto out = c.wait(c.submit(spec, 10s), 60s);
+    EXPECT_TRUE(out.has_value() && out->succeeded()) << (out ? out->message : "no outcome");
+    return out && out->succeeded() ? nlohmann::json::parse(out->document)["hsv"].size() : size_t(0);
+  };
+  // The HSV count is the model's order: alice's job ran her 10 states.
+  EXPECT_EQ(states_of(alice), 10u);
+  EXPECT_EQ(states_of(bob), 14u);
+  // carol never published "wing": she cannot use another client's.
+  const auto refused = carol.wait(carol.submit(spec, 10s), 60s);
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_EQ(refused->state, ase_wire::JOB_FAILED);
+  EXPECT_THAT(refused->message, HasSubstr("unknown model_id 'wing' for client 'carol'"));
+  EXPECT_EQ(srv.cached_models(), 2u);
+  EXPECT_EQ(srv.foreign_samples(), 0u);
+}
+
 TEST(DdsService, FourAnalystsAtOnceEachGetExactlyTheirOwnTenResults) {
   ReductionServer srv(server_options(151, "srv151"));
   const StateSpace sys = test::random_stable_system(12, 1, 1, 3);

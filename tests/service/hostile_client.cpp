@@ -122,6 +122,18 @@ class Collect : public fdds::DataReaderListener {
   }
 };
 
+// dds::client_partition, written out: this peer links only the unbounded
+// wire types.
+std::string client_partition(const std::string& client_id) {
+  static const char* hex = "0123456789abcdef";
+  std::string out = "ase/client/";
+  for (unsigned char c : client_id) {
+    out += hex[c >> 4];
+    out += hex[c & 15];
+  }
+  return out;
+}
+
 class RawPeer {
  public:
   RawPeer() {
@@ -141,15 +153,13 @@ class RawPeer {
     if (participant_ == nullptr) throw std::runtime_error("hostile client: no participant");
     pub_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     sub_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    request_ = writer<ase_wire::JobRequestPubSubType>("ase/job/request", true, true);
-    cancel_ = writer<ase_wire::CancelRequestPubSubType>("ase/job/cancel", false, false);
-    model_ = writer<ase_wire::ModelSamplePubSubType>("ase/model", true, false);
-    reader<ase_wire::JobStatusPubSubType>("ase/job/status", &status);
-    // Results travel in one partition per client id (idl/README.md); this
-    // peer reads those of every id it plays, so it joins them all by pattern.
+    // Statuses and results travel in one partition per client id
+    // (idl/README.md); this peer reads those of every id it plays, so it
+    // joins them all by pattern.
     fdds::SubscriberQos all_clients = fdds::SUBSCRIBER_QOS_DEFAULT;
     all_clients.partition().push_back("ase/client/*");
     result_sub_ = participant_->create_subscriber(all_clients);
+    reader<ase_wire::JobStatusPubSubType>("ase/job/status", &status, false, result_sub_);
     reader<ase_wire::JobResultPubSubType>("ase/job/result", &result, false, result_sub_);
     reader<ase_wire::ServerAnnouncementPubSubType>("ase/server", &servers, /*server_topic=*/true);
   }
@@ -158,11 +168,19 @@ class RawPeer {
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
 
-  // The wire contract (idl/README.md): requests transient-local, keep last 1.
-  void send(ase_wire::JobRequest& r) { ASSERT_TRUE(request_->write(&r)); }
-  void send(ase_wire::CancelRequest& c) { ASSERT_TRUE(cancel_->write(&c)); }
-  void send(ase_wire::ModelSample& m) { ASSERT_TRUE(model_->write(&m)); }
-  void unregister(ase_wire::JobRequest& r) { request_->unregister_instance(&r, fdds::HANDLE_NIL); }
+  // The wire contract (idl/README.md): requests transient-local, keep last 1,
+  // written in the partition of the client id they name (else the server
+  // drops them). `as`: write from another client's partition instead.
+  void send(ase_wire::JobRequest& r, const std::string& as = "") {
+    ASSERT_TRUE(writers(as.empty() ? str(r.client_id()) : as).request->write(&r));
+  }
+  void send(ase_wire::CancelRequest& c, const std::string& as = "") {
+    ASSERT_TRUE(writers(as.empty() ? str(c.client_id()) : as).cancel->write(&c));
+  }
+  void send(ase_wire::ModelSample& m) { ASSERT_TRUE(writers(str(m.client_id())).model->write(&m)); }
+  void unregister(ase_wire::JobRequest& r) {
+    writers(str(r.client_id())).request->unregister_instance(&r, fdds::HANDLE_NIL);
+  }
 
   /// The latest status of (job, client) in a terminal state, within `timeout`.
   std::optional<ase_wire::JobStatus> terminal(const std::string& job, const std::string& client,
@@ -207,12 +225,38 @@ class RawPeer {
  private:
   template <class PubSub>
   fdds::Topic* topic(const std::string& name) {
+    if (topics_.count(name)) return topics_[name];
     fdds::TypeSupport type(new PubSub());
     type->auto_fill_type_object(false);  // see tests/CMakeLists.txt
     type->auto_fill_type_information(false);
     type.register_type(participant_);
-    return participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    return topics_[name] = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   }
+  struct Writers {
+    fdds::DataWriter* request = nullptr;
+    fdds::DataWriter* cancel = nullptr;
+    fdds::DataWriter* model = nullptr;
+  };
+  // One publisher per client id played, in its partition.
+  Writers& writers(const std::string& client) {
+    std::lock_guard<std::mutex> lock(writers_mu_);
+    auto it = writers_.find(client);
+    if (it != writers_.end()) return it->second;
+    fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
+    pq.partition().push_back(client_partition(client).c_str());
+    pub_ = participant_->create_publisher(pq);
+    Writers w;
+    w.request = writer<ase_wire::JobRequestPubSubType>("ase/job/request", true, true);
+    w.cancel = writer<ase_wire::CancelRequestPubSubType>("ase/job/cancel", false, false);
+    w.model = writer<ase_wire::ModelSamplePubSubType>("ase/model", true, false);
+    // Let the server match the new writers before their first sample.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    return writers_.emplace(client, w).first->second;
+  }
+  std::mutex writers_mu_;
+  std::map<std::string, Writers> writers_;
+  std::map<std::string, fdds::Topic*> topics_;
+
   template <class PubSub>
   fdds::DataWriter* writer(const std::string& name, bool transient_local, bool keep_last) {
     fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
@@ -252,9 +296,6 @@ class RawPeer {
   fdds::Subscriber* result_sub_ = nullptr;
   fdds::Publisher* pub_ = nullptr;
   fdds::Subscriber* sub_ = nullptr;
-  fdds::DataWriter* request_ = nullptr;
-  fdds::DataWriter* cancel_ = nullptr;
-  fdds::DataWriter* model_ = nullptr;
 };
 
 RawPeer* g_peer = nullptr;
@@ -502,9 +543,19 @@ TEST(Hostile, JobIdsAreOwned) {
   c.job_id(slow.job_id());
   c.client_id("mallory");
   g_peer->send(c);
+  // Nor one that names alice, written from mallory's partition: dropped.
+  ase_wire::CancelRequest forged;
+  forged.job_id(slow.job_id());
+  forged.client_id("alice");
+  g_peer->send(forged, /*as=*/"mallory");
   const auto s = g_peer->terminal(str(slow.job_id()), "alice");
   ASSERT_TRUE(s.has_value());
   EXPECT_EQ(s->state(), ase_wire::JOB_SUCCEEDED) << s->message();
+  // A request that names alice from mallory's partition is never answered:
+  // the server drops it (its log says so) rather than write into alice's.
+  ase_wire::JobRequest posing = reduce_request("alice", 2);
+  g_peer->send(posing, /*as=*/"mallory");
+  EXPECT_FALSE(g_peer->terminal(str(posing.job_id()), "alice", 3s).has_value());
   g_peer->unregister(alice);
   g_peer->unregister(slow);
 }
