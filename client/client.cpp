@@ -288,6 +288,9 @@ void Client::require_writer(const char* what) const {
 
 std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
   require_writer("publish");
+  // Written once every discovered server has matched the model writer, so
+  // that the acknowledgment wait below covers them all.
+  wait_matched(model_writer_, std::chrono::seconds(2));
   sys.validate("publish_model");
   const std::string hash = wire::content_hash(sys);
   if (model_id.empty()) model_id = (sys.name.empty() ? "model" : sys.name) + "-" + hash;
@@ -296,6 +299,9 @@ std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
 
 std::string Client::publish_model(const SparseDescriptorModel& model, std::string model_id) {
   require_writer("publish");
+  // Written once every discovered server has matched the model writer, so
+  // that the acknowledgment wait below covers them all.
+  wait_matched(model_writer_, std::chrono::seconds(2));
   model.validate("publish_model");
   const std::string hash = wire::content_hash(model);
   if (model_id.empty()) model_id = (model.name.empty() ? "sparse" : model.name) + "-" + hash;
@@ -304,6 +310,9 @@ std::string Client::publish_model(const SparseDescriptorModel& model, std::strin
 
 std::string Client::publish_model(const AseModel& model, std::string model_id) {
   require_writer("publish");
+  // Written once every discovered server has matched the model writer, so
+  // that the acknowledgment wait below covers them all.
+  wait_matched(model_writer_, std::chrono::seconds(2));
   model.validate("publish_model");
   const std::string hash = wire::content_hash(model);
   if (model_id.empty()) model_id = (model.name.empty() ? "ase" : model.name) + "-" + hash;
@@ -616,9 +625,8 @@ void Client::forget_request(const std::string& job_id) {
   request_writer_->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
 }
 
-void Client::cancel(const std::string& job_id) {
-  require_writer("cancel");
-  const auto until = Clock::now() + std::chrono::seconds(2);
+void Client::wait_matched(fdds::DataWriter* writer, std::chrono::milliseconds wait) {
+  const auto until = Clock::now() + wait;
   for (;;) {
     size_t servers = 0;
     {
@@ -626,10 +634,15 @@ void Client::cancel(const std::string& job_id) {
       servers = std::max<size_t>(1, server_participants_.size());
     }
     fdds::PublicationMatchedStatus matched;
-    cancel_writer_->get_publication_matched_status(matched);
+    writer->get_publication_matched_status(matched);
     if (static_cast<size_t>(matched.current_count) >= servers || Clock::now() >= until) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+}
+
+void Client::cancel(const std::string& job_id) {
+  require_writer("cancel");
+  wait_matched(cancel_writer_, std::chrono::seconds(2));
   ase_wire::CancelRequest c;
   c.job_id(job_id);
   c.client_id(options_.client_id);

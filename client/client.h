@@ -227,6 +227,9 @@ class Client {
   std::map<std::string, std::string> job_server_;
   std::map<std::string, ase_wire::JobRequest> submitted_;
   bool observer_ = false;
+  /// Waits (at most `wait`) until `writer` has matched every server
+  /// participant discovered (at least one).
+  void wait_matched(eprosima::fastdds::dds::DataWriter* writer, std::chrono::milliseconds wait);
   /// Throws, naming `what`, for an observer (it has no writers).
   void require_writer(const char* what) const;
   bool history_reader_ = false;  // new_results_only: the fallback reader exists

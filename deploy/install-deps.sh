@@ -15,6 +15,8 @@ packages=(
   libcli11-dev
   # asered's job journal (server/job_journal.h).
   libsqlite3-dev
+  # The team keystore for DDS Security (deploy/security/keystore.sh).
+  openssl
   # The isolation test (tests/service/isolation_test.sh): a network namespace
   # with a veth pair and packet captures on it and on lo.
   iproute2 tcpdump util-linux procps

@@ -96,6 +96,21 @@ add_test(NAME service_processes
 set_tests_properties(service_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# The same with DDS Security: a keystore, an enclave per analyst, an observer.
+add_test(NAME service_processes_secure
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/service_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
+          ${PROJECT_SOURCE_DIR} secure)
+set_tests_properties(service_processes_secure PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
+# DDS Security: identities, per-analyst access, outsiders, encryption, removal.
+add_executable(security_probe service/security_probe.cpp)
+target_link_libraries(security_probe PRIVATE ase_dds)
+add_test(NAME security_processes
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/security_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
+          $<TARGET_FILE:security_probe> ${PROJECT_SOURCE_DIR})
+set_tests_properties(security_processes PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
 # Processes killed without cleanup (kill -9): the server keeps serving.
 add_test(NAME crash_processes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/crash_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>

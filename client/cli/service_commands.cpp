@@ -108,7 +108,7 @@ int run_jobs(GlobalOptions& global, const JobsArgs& a) {
   }
   const bool tty = isatty(1);
   for (int i = 0;; ++i) {
-    const std::vector<ase_wire::JobStatus> jobs = client.jobs(a.all, i == 0 ? wait : std::chrono::milliseconds(0));
+    const std::vector<ase_wire::JobStatus> jobs = client.jobs(a.all || client.observer(), i == 0 ? wait : std::chrono::milliseconds(0));
     if (a.watch && tty) std::printf("\033[H\033[2J");  // refresh in place
     if (a.watch && !tty && !global.json) {
       const std::time_t t = std::time(nullptr);
@@ -131,11 +131,15 @@ int run_publish(GlobalOptions& global, const std::string& target, const std::str
                                                          : wire_bytes(m.model->sys));
   Session session = open_session(global);
   Client& client = *session.client;
+  // A model lives in the servers' caches: with none to take it, say so.
+  if (client.servers(session.timeout).empty()) {
+    std::cerr << "ase-client: publish: no asered server answered within " << global.timeout_s << " s on domain "
+              << global.client.domain << "; the model was not published\n";
+    return kExitFailed;
+  }
   const std::string published = m.sparse       ? client.publish_model(*m.sparse, id)
                                 : m.model->ase ? client.publish_model(*m.model->ase, id)
                                                : client.publish_model(m.model->sys, id);
-  // Transient-local: the sample stays available while this process lives.
-  client.servers(std::chrono::milliseconds(1500));
   std::cout << published << "\n";
   return kExitOk;
 }
@@ -167,6 +171,21 @@ int run_status(GlobalOptions& global, const std::string& command, const std::str
                   << "another client's)\n";
         return kExitFailed;
     }
+  }
+  if (client.observer() && command == "result") {
+    std::cerr << "ase-client: '" << client.client_id() << "' is an observer: its permissions let it list jobs "
+              << "(jobs --all, status JOB), not read their results\n";
+    return kExitFailed;
+  }
+  if (client.observer() && command == "status") {
+    for (const ase_wire::JobStatus& st : client.jobs(true, session.timeout)) {
+      if (wire::text(st.job_id()) != job) continue;
+      std::cout << job << " " << wire::to_string(st.state()) << " " << static_cast<int>(100 * st.progress()) << "% "
+                << wire::text(st.stage()) << " (client " << wire::text(st.client_id()) << ")\n";
+      return kExitOk;
+    }
+    std::cerr << "ase-client: no status for job " << job << " within " << global.timeout_s << " s\n";
+    return kExitFailed;
   }
   if (command == "result") {
     const auto o = client.wait(job, session.timeout);

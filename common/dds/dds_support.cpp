@@ -512,6 +512,7 @@ Participant::Participant(int domain, const std::string& profile_file, const std:
   if (!options.security.empty()) {
     enclave = read_enclave(options.security);  // throws naming a missing file
     apply_security(qos, *enclave);
+    security_enclave_ = enclave->dir;
     transports_ += "; DDS Security as " + enclave->name + " (" + to_string(enclave->role) + ", " + enclave->dir + ")";
   }
   participant_ = create_with_own_shm_ports(factory, domain, qos, hold_.get());
@@ -603,7 +604,7 @@ fdds::DataWriter* Participant::writer(const std::string& topic_name, fdds::DataW
   fdds::DataWriter* w = publisher(partition)->create_datawriter(
       topic(topic_name), writer_qos(topic_name, result_depth), listener,
       listener ? fdds::StatusMask::all() : fdds::StatusMask::none());
-  if (w == nullptr) throw DdsError("cannot create a writer on " + topic_name);
+  if (w == nullptr) throw DdsError("cannot create a writer on " + topic_name + denied_by(partition));
   writers_.push_back(w);
   return w;
 }
@@ -638,9 +639,16 @@ fdds::DataReader* Participant::reader(fdds::TopicDescription* topic, fdds::DataR
       listener ? fdds::StatusMask::data_available() << fdds::StatusMask::liveliness_changed()
                      << fdds::StatusMask::subscription_matched()
                : fdds::StatusMask::none());
-  if (r == nullptr) throw DdsError("cannot create a reader on " + topic->get_name());
+  if (r == nullptr) throw DdsError("cannot create a reader on " + topic->get_name() + denied_by(partition));
   readers_.push_back(r);
   return r;
+}
+
+std::string Participant::denied_by(const std::string& partition) const {
+  if (security_enclave_.empty()) return "";
+  return " in partition '" + partition + "': the permissions of the security enclave " + security_enclave_ +
+         " do not allow it (an analyst reads and writes only in its own partition, dds::client_partition of its "
+         "name)";
 }
 
 uint64_t Participant::newcomer_holds() const { return hold_ ? hold_->holds() : 0; }

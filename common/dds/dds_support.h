@@ -227,6 +227,9 @@ class Participant {
   fdds::DomainParticipant* participant_ = nullptr;
   std::unique_ptr<NewcomerHold> hold_;
   std::string transports_;
+  std::string security_enclave_;  ///< empty: no DDS Security
+  /// Why an entity in `partition` was refused, when security may be why.
+  std::string denied_by(const std::string& partition) const;
   fdds::Publisher* publisher(const std::string& partition);
   fdds::Subscriber* subscriber(const std::string& partition);
 

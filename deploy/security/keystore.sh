@@ -103,7 +103,7 @@ init)
     openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -sha256 \
       -keyout "$ks/private/${ca}_ca.key.pem" -out "$ks/public/${ca}_ca.cert.pem" -days $((days * 10)) \
       -subj "/O=asered team/CN=asered $ca CA" \
-      -addext "basicConstraints=critical,CA:true" -addext "keyUsage=critical,keyCertSign,cRLSign" 2>/dev/null \
+      -addext "basicConstraints=critical,CA:true" -addext "keyUsage=critical,digitalSignature,keyCertSign,cRLSign" 2>/dev/null \
       || die "cannot make the $ca CA"
   done
   : >"$ks/private/ca/index.txt"

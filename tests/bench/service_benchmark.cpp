@@ -15,7 +15,11 @@
 //  6. the job journal (--state-dir): a request's acknowledgment and jobs/s
 //     without and with it, the start of a server that reads 1000 retained
 //     results back, and the journal's size (run before 5, which drops the
-//     profile file).
+//     profile file);
+//  7. DDS Security (a keystore made by deploy/security/keystore.sh in a
+//     temporary folder): the round trip of 1 and the publication of 3,
+//     without and with security in the same run, and how long 1, 4 and 16
+//     analysts starting at once take until each sees the server.
 
 #include <fcntl.h>
 #include <signal.h>
@@ -303,6 +307,80 @@ int main(int argc, char** argv) {
     print("the same with 300 results of 10 other analysts retained, of 30", run({}, 30));
     print("`ase-client --embedded reduce` process, p50 / p99 / worst of 30", run({"--embedded"}, 30));
     stop_server(srv);
+  }
+  // 7. DDS Security, side by side with the open domain.
+  {
+    const std::string ks = std::filesystem::temp_directory_path() / ("ase-bench-ks-" + std::to_string(getpid()));
+    const std::string tool = std::string(ASE_SOURCE_DIR) + "/deploy/security/keystore.sh";
+    std::string cmd = tool + " init " + ks + " >/dev/null && " + tool + " add " + ks + " bench-server --role server >/dev/null";
+    for (int k = 0; k < 16; ++k) cmd += " && " + tool + " add " + ks + " analyst" + std::to_string(k) + " >/dev/null";
+    if (std::system(cmd.c_str()) != 0) {
+      std::fprintf(stderr, "cannot make the keystore in %s\n", ks.c_str());
+      return 1;
+    }
+    struct Mode {
+      const char* name;
+      bool secure;
+    };
+    double rt[2] = {0, 0}, pub[2] = {0, 0};
+    double disc_med[2][3] = {}, disc_max[2][3] = {};
+    const int counts[3] = {1, 4, 16};
+    for (const Mode& mode : {Mode{"open", false}, Mode{"secure", true}}) {
+      const int d = domain + 1;
+      std::vector<std::string> extra;
+      if (mode.secure) extra = {"--security", ks + "/bench-server"};
+      const pid_t srv = start_server(asered, d, 2, "bench-sec", extra);
+      auto options = [&](int k) {
+        ase::Client::Options o;
+        o.domain = d;
+        if (mode.secure) o.security = ks + "/analyst" + std::to_string(k);
+        else o.client_id = "analyst" + std::to_string(k);
+        return o;
+      };
+      {
+        ase::Client c(options(0));
+        c.servers(10s);
+        const ase::JobSpec spec = small_job();
+        for (int i = 0; i < 10; ++i) c.wait(c.submit(spec, 10s), 30s);
+        std::vector<double> ms;
+        for (int i = 0; i < 100; ++i) {
+          const auto t0 = Clock::now();
+          c.wait(c.submit(spec, 10s), 30s);
+          ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        }
+        std::sort(ms.begin(), ms.end());
+        rt[mode.secure] = ms[ms.size() / 2];
+        const ase::StateSpace big = ase::test::random_stable_system(2000, 2, 2, 1);
+        const auto t0 = Clock::now();
+        c.publish_model(big, "bench-big");
+        pub[mode.secure] = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      }
+      for (int ci = 0; ci < 3; ++ci) {
+        std::vector<double> ms(counts[ci]);
+        std::vector<std::thread> threads;
+        const auto t0 = Clock::now();
+        for (int k = 0; k < counts[ci]; ++k) {
+          threads.emplace_back([&, k] {
+            ase::Client c(options(k));
+            c.servers(30s);
+            ms[k] = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+          });
+        }
+        for (auto& t : threads) t.join();
+        std::sort(ms.begin(), ms.end());
+        disc_med[mode.secure][ci] = ms[ms.size() / 2];
+        disc_max[mode.secure][ci] = ms.back();
+      }
+      stop_server(srv);
+    }
+    std::printf("\n| DDS Security | open domain | with security |\n|---|---|---|\n");
+    std::printf("| round trip, 3-state reduce, median of 100 | %.2f ms | %.2f ms |\n", rt[0], rt[1]);
+    std::printf("| publish a 2000-state dense model (32 MB) until acknowledged | %.0f ms | %.0f ms |\n", pub[0], pub[1]);
+    for (int ci = 0; ci < 3; ++ci)
+      std::printf("| %d analysts start at once: until each sees the server, median / worst | %.0f / %.0f ms | %.0f / %.0f ms |\n",
+                  counts[ci], disc_med[0][ci], disc_max[0][ci], disc_med[1][ci], disc_max[1][ci]);
+    std::error_code ec;
+    std::filesystem::remove_all(ks, ec);
   }
   return 0;
 }

@@ -3,10 +3,15 @@
 # a reduction through the server equals the --embedded one bit for bit; a
 # client with no server answering fails clearly; SIGTERM ends asered with
 # exit 0 after publishing the final status of a running job.
+# With a fourth argument "secure" the same runs on domain 172 with DDS
+# Security: a team keystore in a temporary folder, the server and every
+# analyst with their own enclave (deploy/security/keystore.sh), and an
+# observer for the list of every analyst's jobs.
 set -euo pipefail
 ASERED=$1
 CLIENT=$2
 SRC=$3
+MODE=${4:-open}
 DOMAIN=171
 MODEL=$SRC/examples/hammerand3.json
 tmp=$(mktemp -d)
@@ -14,16 +19,34 @@ server_pid=""
 cleanup() { [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null || true; rm -rf "$tmp"; }
 trap cleanup EXIT
 
+SERVER_SECURITY=()
+if [ "$MODE" = secure ]; then
+  DOMAIN=172
+  ks=$tmp/keystore
+  "$SRC/deploy/security/keystore.sh" init "$ks" >/dev/null
+  "$SRC/deploy/security/keystore.sh" add "$ks" proc-server --role server >/dev/null
+  for who in analyst carol dave doomed; do "$SRC/deploy/security/keystore.sh" add "$ks" $who >/dev/null; done
+  "$SRC/deploy/security/keystore.sh" add "$ks" auditor --role observer >/dev/null
+  SERVER_SECURITY=(--security "$ks/proc-server")
+fi
+# as NAME ARGS...: ase-client as the analyst NAME (its client id, or with
+# security its enclave, whose name is the client id).
+as() {
+  local who=$1
+  shift
+  if [ "$MODE" = secure ]; then "$CLIENT" --security "$ks/$who" "$@"; else "$CLIENT" --client-id "$who" "$@"; fi
+}
+
 # No server: a clear message and a non-zero exit within --timeout.
-if "$CLIENT" --domain $DOMAIN --timeout 1 reduce "$MODEL" --order 2 2>"$tmp/err"; then
+if as analyst --domain $DOMAIN --timeout 1 reduce "$MODEL" --order 2 2>"$tmp/err"; then
   echo "FAIL: reduce without a server succeeded"; exit 1
 fi
 grep -q "no asered server" "$tmp/err" || { echo "FAIL: unclear message: $(cat "$tmp/err")"; exit 1; }
 
-"$ASERED" --domain $DOMAIN --id proc-server --workers 2 2>"$tmp/server.log" &
+"$ASERED" --domain $DOMAIN --id proc-server --workers 2 "${SERVER_SECURITY[@]}" 2>"$tmp/server.log" &
 server_pid=$!
 
-"$CLIENT" --domain $DOMAIN --json reduce "$MODEL" --order 2 --alpha 1000 > "$tmp/remote.json"
+as analyst --domain $DOMAIN --json reduce "$MODEL" --order 2 --alpha 1000 > "$tmp/remote.json"
 "$CLIENT" --embedded --json reduce "$MODEL" --order 2 --alpha 1000 > "$tmp/embedded.json"
 # Identical documents except the server's name, the job id and the timings;
 # both name the same model content hash.
@@ -37,32 +60,34 @@ cmp -s "$tmp/a" "$tmp/b" || { echo "FAIL: remote and embedded results differ"; d
 grep -q '"server": "proc-server"' "$tmp/remote.json" || { echo "FAIL: not run on proc-server"; exit 1; }
 
 # Publish a model once and refer to it by id.
-"$CLIENT" --domain $DOMAIN servers > "$tmp/servers.txt" || true
+as analyst --domain $DOMAIN servers > "$tmp/servers.txt" || true
 grep -q proc-server "$tmp/servers.txt" || { echo "FAIL: server not listed: $(cat "$tmp/servers.txt")"; cat "$tmp/server.log"; exit 1; }
 
 # --detach returns the job id once the server holds the job; `result` fetches
 # it; `jobs` lists this client's jobs (kind, model, state), `jobs --all`
 # every client's, and another client's plain `jobs` does not show them.
-job=$("$CLIENT" --domain $DOMAIN --client-id carol --detach reduce "$MODEL" --order 2)
+job=$(as carol --domain $DOMAIN --detach reduce "$MODEL" --order 2)
 [[ "$job" =~ ^[0-9a-f-]{36}$ ]] || { echo "FAIL: --detach printed '$job', not a job id"; exit 1; }
-"$CLIENT" --domain $DOMAIN --client-id carol --json result "$job" > "$tmp/detached.json"
+as carol --domain $DOMAIN --json result "$job" > "$tmp/detached.json"
 grep -q '"order": 2' "$tmp/detached.json" || { echo "FAIL: the detached job's result: $(head -c 300 "$tmp/detached.json")"; exit 1; }
-"$CLIENT" --domain $DOMAIN --client-id dave reduce "$MODEL" --order 1 > /dev/null
-"$CLIENT" --domain $DOMAIN --client-id carol jobs > "$tmp/jobs.txt"
+as dave --domain $DOMAIN reduce "$MODEL" --order 1 > /dev/null
+as carol --domain $DOMAIN jobs > "$tmp/jobs.txt"
 grep -q "^$job reduce .*succeeded 100%.* proc-server .*hammerand3" "$tmp/jobs.txt" ||
   { echo "FAIL: jobs does not list $job:"; cat "$tmp/jobs.txt"; exit 1; }
 [ "$(grep -c ' reduce ' "$tmp/jobs.txt")" = 1 ] || { echo "FAIL: carol's jobs list others':"; cat "$tmp/jobs.txt"; exit 1; }
-"$CLIENT" --domain $DOMAIN --client-id carol jobs --all > "$tmp/all.txt"
+# With security only an observer may list every analyst's jobs.
+if [ "$MODE" = secure ]; then as auditor --domain $DOMAIN jobs --all > "$tmp/all.txt"
+else as carol --domain $DOMAIN jobs --all > "$tmp/all.txt"; fi
 grep -q " dave " "$tmp/all.txt" && grep -q " carol " "$tmp/all.txt" ||
   { echo "FAIL: jobs --all lacks a client:"; cat "$tmp/all.txt"; exit 1; }
-"$CLIENT" --domain $DOMAIN --client-id carol jobs --watch --count 2 --interval 0.2 > "$tmp/watch.txt"
+as carol --domain $DOMAIN jobs --watch --count 2 --interval 0.2 > "$tmp/watch.txt"
 [ "$(grep -c '^# [0-9][0-9]:' "$tmp/watch.txt")" = 2 ] || { echo "FAIL: jobs --watch (not a terminal):"; cat "$tmp/watch.txt"; exit 1; }
 
 # A long job is running when SIGTERM arrives: the client sees a terminal state.
 # (The model is also used first for a client killed mid-job.)
 python3 "$SRC/tests/service/big_model.py" "$tmp/big.json"
 # A client killed mid-job: the server finishes (or drops) it and keeps serving.
-"$CLIENT" --domain $DOMAIN --client-id doomed sweep "$tmp/big.json" --points 40 >/dev/null 2>&1 &
+as doomed --domain $DOMAIN sweep "$tmp/big.json" --points 40 >/dev/null 2>&1 &
 doomed=$!
 sleep 2
 kill -KILL "$doomed" 2>/dev/null || true
@@ -72,7 +97,7 @@ wait "$doomed" 2>/dev/null || true
 # server's messages went into the removed segment: 5 of 5 clients in a row got
 # no answer (dds_support.cpp, create_with_own_shm_ports). Three in a row now.
 for i in 1 2 3; do
-  "$CLIENT" --domain $DOMAIN --timeout 5 --json reduce "$MODEL" --order 1 > "$tmp/after_kill.json" ||
+  as analyst --domain $DOMAIN --timeout 5 --json reduce "$MODEL" --order 1 > "$tmp/after_kill.json" ||
     { echo "FAIL: client $i after a client was killed got no answer"; cat "$tmp/server.log"; exit 1; }
   grep -q '"order": 1' "$tmp/after_kill.json" || { echo "FAIL: server stopped serving after a client was killed"; exit 1; }
 done
@@ -80,10 +105,10 @@ done
 # SIGTERM once this job runs, not after a fixed sleep: the killed client's
 # job may still be running, and a loaded machine may take seconds to start a
 # client, so wait for an idle server first, then for the new job.
-running() { "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -o '"running": [0-9]*' | grep -o '[0-9]*$'; }
+running() { as analyst --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -o '"running": [0-9]*' | grep -o '[0-9]*$'; }
 for _ in $(seq 240); do [ "$(running)" = 0 ] && break; sleep 0.25; done
 set +e
-"$CLIENT" --domain $DOMAIN sweep "$tmp/big.json" --points 400 2>"$tmp/long.err" >/dev/null &
+as analyst --domain $DOMAIN sweep "$tmp/big.json" --points 400 2>"$tmp/long.err" >/dev/null &
 client_pid=$!
 for _ in $(seq 240); do r=$(running); [ -n "$r" ] && [ "$r" -ge 1 ] && break; sleep 0.25; done
 sleep 0.5
@@ -96,4 +121,4 @@ set -e
 [ $client_rc -ne 0 ] || { echo "FAIL: the interrupted job reported success"; exit 1; }
 grep -q -E "cancelled.*shutting down|shutting down" "$tmp/long.err" || { echo "FAIL: client saw: $(cat "$tmp/long.err")"; exit 1; }
 grep -q "stopping" "$tmp/server.log" || { echo "FAIL: no clean stop in the log"; exit 1; }
-echo "service_processes: 1 passed, 0 failed"
+echo "service_processes ($MODE): 1 passed, 0 failed"

@@ -1,0 +1,71 @@
+// A participant with a security enclave that tries to read one topic in one
+// partition, the way an analyst who wants another's work would:
+//
+//   security_probe DOMAIN ENCLAVE TOPIC PARTITION SECONDS
+//
+// Prints "refused: <why>" and exits 3 when its own permissions do not let it
+// create the reader (Fast DDS checks them locally, Permissions::
+// check_create_datareader); else reads for SECONDS and prints "received N
+// samples from M writers" (exit 0). tests/service/security_test.sh uses it.
+
+#include <atomic>
+#include <chrono>
+#include <iostream>
+#include <set>
+#include <string>
+#include <thread>
+
+#include "ase.h"
+#include "dds/dds_support.h"
+
+namespace {
+
+template <class Sample>
+int probe(ase::dds::Participant& p, const std::string& topic, const std::string& partition, int seconds) {
+  std::atomic<int> samples{0};
+  std::mutex mu;
+  std::set<std::string> writers;
+  ase::dds::TakeAllListener<Sample> listener([&](Sample&&, const eprosima::fastdds::dds::SampleInfo& info) {
+    ++samples;
+    std::ostringstream w;
+    w << info.sample_identity.writer_guid();
+    std::lock_guard<std::mutex> lock(mu);
+    writers.insert(w.str());
+  });
+  try {
+    p.reader(topic, &listener, partition);
+  } catch (const std::exception& e) {
+    std::cout << "refused: " << e.what() << "\n";
+    p.shutdown();
+    return 3;
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(seconds));
+  p.shutdown();
+  std::cout << "received " << samples.load() << " samples from " << writers.size() << " writers\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 6) {
+    std::cerr << "usage: security_probe DOMAIN ENCLAVE TOPIC PARTITION SECONDS\n";
+    return 2;
+  }
+  const int domain = std::stoi(argv[1]);
+  const std::string topic = argv[3], partition = argv[4];
+  const int seconds = std::stoi(argv[5]);
+  try {
+    ase::dds::ParticipantOptions po;
+    po.security = argv[2];
+    ase::dds::Participant p(domain, "", "security-probe", po);
+    if (topic == ase::dds::kTopicStatus) return probe<ase_wire::JobStatus>(p, topic, partition, seconds);
+    if (topic == ase::dds::kTopicResult) return probe<ase_wire::JobResult>(p, topic, partition, seconds);
+    if (topic == ase::dds::kTopicServer) return probe<ase_wire::ServerAnnouncement>(p, topic, partition, seconds);
+    std::cerr << "security_probe: topic " << topic << " is not probed\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cout << "refused: " << e.what() << "\n";
+    return 3;
+  }
+}
