@@ -377,7 +377,7 @@ int main(int argc, char** argv) {
     std::printf("| round trip, 3-state reduce, median of 100 | %.2f ms | %.2f ms |\n", rt[0], rt[1]);
     std::printf("| publish a 2000-state dense model (32 MB) until acknowledged | %.0f ms | %.0f ms |\n", pub[0], pub[1]);
     for (int ci = 0; ci < 3; ++ci)
-      std::printf("| %d analysts start at once: until each sees the server, median / worst | %.0f / %.0f ms | %.0f / %.0f ms |\n",
+      std::printf("| analysts starting at once: %d; until each sees the server, median / worst | %.0f / %.0f ms | %.0f / %.0f ms |\n",
                   counts[ci], disc_med[0][ci], disc_max[0][ci], disc_med[1][ci], disc_max[1][ci]);
     std::error_code ec;
     std::filesystem::remove_all(ks, ec);
