@@ -119,15 +119,16 @@ set_tests_properties(crash_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # Jobs through a server killed and restarted on its journal three times.
-# Disabled in the suite (run the script directly, as the add_test below
-# does): in 2 of about 26 runs here a new client found no
-# server within 20 s while the server was up (the residual discovery failure
-# of #15), although the journal held every finished job once.
+# 1000 one-job commands through five kill -9 and restarts on the journal, in
+# the built-in configuration a user gets (one-job clients on UDPv4 only). With
+# the loopback profile's shared memory in every client, 2 of 320 commands in
+# two runs here found no server within 20 s while it was up (README, "When a
+# server or a client dies"); with the built-in configuration 0 of 1000 in a
+# run with 36 restarts.
 add_test(NAME restart_stress
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/restart_stress_test.sh $<TARGET_FILE:asered>
           $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
-set_tests_properties(restart_stress PROPERTIES DISABLED TRUE TIMEOUT 600 RUN_SERIAL TRUE
-  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+set_tests_properties(restart_stress PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE)
 
 # A Fast DDS Discovery Server, three servers and two clients, no multicast.
 add_test(NAME discovery_server

@@ -1,6 +1,7 @@
 #include "dds/dds_support.h"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -480,6 +481,16 @@ fdds::DomainParticipant* create_with_own_shm_ports(fdds::DomainParticipantFactor
 Participant::Participant(int domain, const std::string& profile_file, const std::string& name,
                          const ParticipantOptions& options) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
+  // ASE_DDS_LOG=warning|info: Fast DDS's own log at that verbosity (default:
+  // errors only), e.g. to see its shared-memory transport's port warnings.
+  static std::once_flag log_once;
+  std::call_once(log_once, [] {
+    const char* level = std::getenv("ASE_DDS_LOG");
+    if (level == nullptr) return;
+    const std::string l = level;
+    if (l == "warning") fdds::Log::SetVerbosity(fdds::Log::Warning);
+    else if (l == "info") fdds::Log::SetVerbosity(fdds::Log::Info);
+  });
   register_type_objects();
   ParticipantConfig config = participant_config(profile_file);
   if (options.shm_segment_bytes && config.source == kBuiltinSource) {
