@@ -2,8 +2,8 @@
 # Processes that die without cleaning up (kill -9) on domain 180, loopback
 # only, with the loopback profile's shared memory:
 #  1. after a client is killed during its job, the next clients are served;
-#  2. a server killed with a job running and one queued, restarted on its
-#     --state-dir: the finished result is still there, both jobs end once, and
+#  2. a server killed with a job running and two queued, restarted on its
+#     --state-dir: the finished result is still there, the three jobs end once, and
 #     their waiting clients get their results without being restarted;
 #  3. a server killed and not restarted: the waiting client says so within
 #     the lease and gives up after --wait-for-restart (exit 1);
@@ -77,6 +77,9 @@ wait_for_servers '"running": 1'
 "$CLIENT" --domain $DOMAIN --client-id bob --json reduce "$MODEL" --order 1 > "$tmp/bob.json" 2>"$tmp/bob.err" &
 bob=$!
 wait_for_servers '"queue_depth": 1'
+"$CLIENT" --domain $DOMAIN --client-id dave --json reduce "$MODEL" --order 2 > "$tmp/dave.json" 2>"$tmp/dave.err" &
+dave=$!
+wait_for_servers '"queue_depth": 2'
 server_id=$(grep -o 'asered: [^ ]* serving' "$tmp/s2.log" | cut -d' ' -f2)
 kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true
 sleep 1
@@ -84,11 +87,13 @@ sleep 1
 server_pid=$!
 wait "$alice" || { echo "FAIL: alice's running job after the restart: $(tr '\r' '\n' < "$tmp/alice.err" | tail -3)"; exit 1; }
 wait "$bob" || { echo "FAIL: bob's queued job after the restart: $(tail -3 "$tmp/bob.err")"; exit 1; }
+wait "$dave" || { echo "FAIL: dave's queued job after the restart: $(tail -3 "$tmp/dave.err")"; exit 1; }
 grep -q "asered: $server_id serving" "$tmp/s2b.log" || { echo "FAIL: the restart took another id:"; cat "$tmp/s2b.log"; exit 1; }
-grep -q "1 finished jobs published again, 1 queued jobs queued again, 1 interrupted jobs to run again (read in" "$tmp/s2b.log" ||
+grep -q "1 finished jobs published again, 2 queued jobs queued again, 1 interrupted jobs to run again (read in" "$tmp/s2b.log" ||
   { echo "FAIL: the journal was not read back as expected:"; cat "$tmp/s2b.log"; exit 1; }
 grep -q '"recommended_alpha"' "$tmp/alice.json" || { echo "FAIL: alice has no sweep result"; exit 1; }
 grep -q '"order": 1' "$tmp/bob.json" || { echo "FAIL: bob has no reduced model"; exit 1; }
+grep -q '"order": 2' "$tmp/dave.json" || { echo "FAIL: dave has no reduced model"; exit 1; }
 "$CLIENT" --domain $DOMAIN --client-id carol --json result "$done_job" > "$tmp/after.json"
 python3 - "$tmp/before.json" "$tmp/after.json" <<'PY' || { echo "FAIL: the finished result changed across the restart"; exit 1; }
 import json, sys
@@ -96,11 +101,11 @@ a, b = (json.load(open(f)) for f in sys.argv[1:])
 assert a == b, "differs"
 PY
 "$CLIENT" --domain $DOMAIN jobs --all > "$tmp/jobs.txt"
-for who in alice bob carol; do
+for who in alice bob carol dave; do
   [ "$(grep -c " $who " "$tmp/jobs.txt")" = 1 ] && grep " $who " "$tmp/jobs.txt" | grep -q succeeded ||
     { echo "FAIL: $who's job is not listed once, succeeded:"; cat "$tmp/jobs.txt"; exit 1; }
 done
-echo "restart: the finished result read back unchanged; the running and the queued job ended once each"
+echo "restart: the finished result read back unchanged; the running and the two queued jobs ended once each"
 passed=$((passed + 1))
 
 # --- 3. killed, not restarted: the waiting client says so and gives up -------
