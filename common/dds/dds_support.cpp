@@ -559,20 +559,6 @@ fdds::Topic* Participant::topic(const std::string& name) {
   return t;
 }
 
-fdds::ContentFilteredTopic* Participant::client_filter(const std::string& name,
-                                                       const std::string& client_id) {
-  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
-  if (client_id.find('\'') != std::string::npos) {
-    throw DdsError("client id must not contain a quote: " + client_id);
-  }
-  const std::string filter_name = name + "/client/" + client_id + "/" + std::to_string(filters_.size());
-  fdds::ContentFilteredTopic* f = participant_->create_contentfilteredtopic(
-      filter_name, topic(name), "client_id = %0", {"'" + client_id + "'"});
-  if (f == nullptr) throw DdsError("cannot create the content filter on " + name);
-  filters_.push_back(f);
-  return f;
-}
-
 std::string client_partition(const std::string& client_id) {
   static const char* hex = "0123456789abcdef";
   std::string out = "ase/client/";
@@ -678,8 +664,6 @@ void Participant::shutdown() {
   partition_publishers_.clear();
   for (auto& [name, sub] : partition_subscribers_) participant_->delete_subscriber(sub);
   partition_subscribers_.clear();
-  for (fdds::ContentFilteredTopic* f : filters_) participant_->delete_contentfilteredtopic(f);
-  filters_.clear();
   if (publisher_) participant_->delete_publisher(publisher_);
   if (subscriber_) participant_->delete_subscriber(subscriber_);
   for (auto& [n, t] : topics_) participant_->delete_topic(t);

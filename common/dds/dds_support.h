@@ -201,8 +201,6 @@ class Participant {
   /// describe_transports() of the QoS in effect, with its source.
   const std::string& transports() const { return transports_; }
   fdds::Topic* topic(const std::string& name);
-  /// A content-filtered view of `name` for one client: client_id = 'id'.
-  fdds::ContentFilteredTopic* client_filter(const std::string& name, const std::string& client_id);
   /// A writer on `topic`; with a partition, in a publisher of that partition
   /// (one per partition, created on first use).
   fdds::DataWriter* writer(const std::string& topic, fdds::DataWriterListener* listener = nullptr,
@@ -243,7 +241,6 @@ class Participant {
   std::map<std::string, fdds::Topic*> topics_;
   std::vector<fdds::DataReader*> readers_;
   std::vector<fdds::DataWriter*> writers_;
-  std::vector<fdds::ContentFilteredTopic*> filters_;
 };
 
 }  // namespace ase::dds
