@@ -286,37 +286,33 @@ void Client::require_writer(const char* what) const {
   }
 }
 
-std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
+fdds::DataWriter* Client::ready_model_writer() {
   require_writer("publish");
   // Written once every discovered server has matched the model writer, so
-  // that the acknowledgment wait below covers them all.
+  // that publish_sample's acknowledgment wait covers them all.
   wait_matched(model_writer_, std::chrono::seconds(2));
+  return model_writer_;
+}
+
+std::string Client::publish_model(const StateSpace& sys, std::string model_id) {
   sys.validate("publish_model");
   const std::string hash = wire::content_hash(sys);
   if (model_id.empty()) model_id = (sys.name.empty() ? "model" : sys.name) + "-" + hash;
-  return publish_sample(model_writer_, model_id, hash, options_.client_id, wire::to_wire(sys), nullptr);
+  return publish_sample(ready_model_writer(), model_id, hash, options_.client_id, wire::to_wire(sys), nullptr);
 }
 
 std::string Client::publish_model(const SparseDescriptorModel& model, std::string model_id) {
-  require_writer("publish");
-  // Written once every discovered server has matched the model writer, so
-  // that the acknowledgment wait below covers them all.
-  wait_matched(model_writer_, std::chrono::seconds(2));
   model.validate("publish_model");
   const std::string hash = wire::content_hash(model);
   if (model_id.empty()) model_id = (model.name.empty() ? "sparse" : model.name) + "-" + hash;
-  return publish_sample(model_writer_, model_id, hash, options_.client_id, wire::to_wire(model), nullptr);
+  return publish_sample(ready_model_writer(), model_id, hash, options_.client_id, wire::to_wire(model), nullptr);
 }
 
 std::string Client::publish_model(const AseModel& model, std::string model_id) {
-  require_writer("publish");
-  // Written once every discovered server has matched the model writer, so
-  // that the acknowledgment wait below covers them all.
-  wait_matched(model_writer_, std::chrono::seconds(2));
   model.validate("publish_model");
   const std::string hash = wire::content_hash(model);
   if (model_id.empty()) model_id = (model.name.empty() ? "ase" : model.name) + "-" + hash;
-  return publish_sample(model_writer_, model_id, hash, options_.client_id, wire::to_wire(assemble(model)), &model);
+  return publish_sample(ready_model_writer(), model_id, hash, options_.client_id, wire::to_wire(assemble(model)), &model);
 }
 
 uint64_t wire_bytes(const StateSpace& sys) {

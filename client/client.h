@@ -230,6 +230,8 @@ class Client {
   /// Waits (at most `wait`) until `writer` has matched every server
   /// participant discovered (at least one).
   void wait_matched(eprosima::fastdds::dds::DataWriter* writer, std::chrono::milliseconds wait);
+  /// The model writer once it has matched the servers (publish_model).
+  eprosima::fastdds::dds::DataWriter* ready_model_writer();
   /// Throws, naming `what`, for an observer (it has no writers).
   void require_writer(const char* what) const;
   bool history_reader_ = false;  // new_results_only: the fallback reader exists

@@ -76,11 +76,7 @@ ReductionServer::ReductionServer(ServerOptions options)
         Incoming in;
         in.request = std::move(r);
         in.writer_prefix = prefix_of(info);
-        {
-          std::lock_guard<std::mutex> lock(intake_mu_);
-          intake_.push_back(std::move(in));
-        }
-        intake_cv_.notify_one();
+        enqueue(std::move(in));
       });
   cancel_listener_ = std::make_unique<CancelListener>(
       [this, writer_of](ase_wire::CancelRequest&& c, const fdds::SampleInfo& info) {
@@ -88,11 +84,7 @@ ReductionServer::ReductionServer(ServerOptions options)
         Incoming in;
         in.is_cancel = true;
         in.cancel = std::move(c);
-        {
-          std::lock_guard<std::mutex> lock(intake_mu_);
-          intake_.push_back(std::move(in));
-        }
-        intake_cv_.notify_one();
+        enqueue(std::move(in));
       });
   model_listener_ = std::make_unique<ModelListener>(
       [this, writer_of](ase_wire::ModelSample&& m, const fdds::SampleInfo& info) {
@@ -203,6 +195,14 @@ bool ReductionServer::from_its_client(const std::string& writer_guid, const std:
             << client_id << "' from writer " << writer_guid << ", which is not in that client's partition " << own
             << "\n";
   return false;
+}
+
+void ReductionServer::enqueue(Incoming&& in) {
+  {
+    std::lock_guard<std::mutex> lock(intake_mu_);
+    intake_.push_back(std::move(in));
+  }
+  intake_cv_.notify_one();
 }
 
 void ReductionServer::intake_loop() {
@@ -868,7 +868,8 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   std::unique_lock<std::mutex> lock(write_mu_);
   while (client_writers_[cid].status == nullptr) {
     lock.unlock();
-    status_writer(cid);  // made with no lock held; the retention may delete it again meanwhile
+    // Made with no lock held; the retention may delete it again meanwhile.
+    client_writer(cid, &ClientWriters::status, dds::kTopicStatus);
     lock.lock();
   }
   ClientWriters& cw = client_writers_[cid];
@@ -894,22 +895,25 @@ void ReductionServer::publish_status(const ase_wire::JobRequest& r, ase_wire::Jo
   }
 }
 
-dds::fdds::DataWriter* ReductionServer::status_writer(const std::string& client_id) {
+dds::fdds::DataWriter* ReductionServer::client_writer(const std::string& client_id,
+                                                     dds::fdds::DataWriter* ClientWriters::*slot, const char* topic) {
   {
     std::lock_guard<std::mutex> lock(write_mu_);
     const auto it = client_writers_.find(client_id);
-    if (it != client_writers_.end() && it->second.status != nullptr) return it->second.status;
+    if (it != client_writers_.end() && it->second.*slot != nullptr) return it->second.*slot;
   }
-  // As open_results: made with no lock of ours held.
-  dds::fdds::DataWriter* made = participant_->writer(dds::kTopicStatus, nullptr, 1, dds::client_partition(client_id));
+  // Made with no lock of ours held: creating (or deleting) a DataWriter
+  // takes Fast DDS's locks, and DDS threads that hold those call our
+  // listeners, which take write_mu_ (publish_status).
+  dds::fdds::DataWriter* made = participant_->writer(topic, nullptr, 1, dds::client_partition(client_id));
   dds::fdds::DataWriter* spare = nullptr;
   dds::fdds::DataWriter* out = nullptr;
   {
     std::lock_guard<std::mutex> lock(write_mu_);
-    ClientWriters& cw = client_writers_[client_id];
-    if (cw.status == nullptr) cw.status = made;
-    else spare = made;
-    out = cw.status;
+    dds::fdds::DataWriter*& w = client_writers_[client_id].*slot;
+    if (w == nullptr) w = made;
+    else spare = made;  // another thread made one meanwhile
+    out = w;
   }
   if (spare != nullptr) participant_->delete_writer(spare);
   return out;
@@ -918,22 +922,9 @@ dds::fdds::DataWriter* ReductionServer::status_writer(const std::string& client_
 void ReductionServer::open_results(const std::string& client_id) {
   {
     std::lock_guard<std::mutex> lock(write_mu_);
-    ClientWriters& results = client_writers_[client_id];
-    ++results.in_flight;
-    if (results.result != nullptr) return;
+    ++client_writers_[client_id].in_flight;
   }
-  // Made with no lock of ours held: creating (or deleting) a DataWriter
-  // takes Fast DDS's locks, and DDS threads that hold those call our
-  // listeners, which take write_mu_ (publish_status).
-  dds::fdds::DataWriter* made = participant_->writer(dds::kTopicResult, nullptr, 1, dds::client_partition(client_id));
-  dds::fdds::DataWriter* spare = nullptr;
-  {
-    std::lock_guard<std::mutex> lock(write_mu_);
-    ClientWriters& results = client_writers_[client_id];
-    if (results.result == nullptr) results.result = made;
-    else spare = made;  // another worker made one meanwhile
-  }
-  if (spare != nullptr) participant_->delete_writer(spare);
+  client_writer(client_id, &ClientWriters::result, dds::kTopicResult);
 }
 
 void ReductionServer::publish_result(ase_wire::JobResult& result) {

@@ -136,6 +136,8 @@ class ReductionServer {
     std::string writer_prefix;
   };
   void intake_loop();
+  /// Hands a request or cancel to intake_loop (from a DDS listener).
+  void enqueue(Incoming&& in);
   /// A remote writer of ase/job/request, cancel or model, and its partitions.
   void on_writer(const std::string& guid, const std::string& topic, const std::vector<std::string>& partitions,
                  bool alive);
@@ -195,8 +197,10 @@ class ReductionServer {
   std::map<std::string, ClientWriters> client_writers_;
   /// The client's result writer, made if needed; one more job in flight.
   void open_results(const std::string& client_id);
-  /// The client's status writer, made if needed (not on a DDS thread).
-  dds::fdds::DataWriter* status_writer(const std::string& client_id);
+  /// The client's writer in `slot` (status or result) on `topic`, made in
+  /// its partition if needed (not on a DDS thread).
+  dds::fdds::DataWriter* client_writer(const std::string& client_id, dds::fdds::DataWriter* ClientWriters::*slot,
+                                       const char* topic);
   std::mutex writers_mu_;
   std::map<std::string, std::vector<std::string>> writer_partitions_;  // guarded by writers_mu_
   std::thread intake_thread_;
