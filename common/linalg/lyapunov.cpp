@@ -52,60 +52,103 @@ Eigen::MatrixXd solve_lyapunov(const Eigen::Ref<const Eigen::MatrixXd>& A,
 namespace {
 
 using cd = std::complex<double>;
+using MatC = Eigen::MatrixXcd;
 using RowMatrixC = Eigen::Matrix<cd, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using RealView = Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
 
-// Solves z (T22 + mu I) = rhs for the complex row z, T22 real upper
-// quasi-triangular (Schur canonical form), optionally preceded by one complex
-// diagonal entry `lead` with its real-part-free coupling row `lead_row`
-// (the second eigenvalue of a 2x2 block already triangularized):
-//   [lead  lead_row]
-//   [0     T22     ]
-// Columns are swept in panels of 64 (two real GEMVs per panel for the
-// finished columns), 2x2 diagonal blocks of T22 by Cramer's rule.
-void solve_complex_row(const Eigen::Ref<const Eigen::MatrixXd>& T22, cd mu, Eigen::RowVectorXcd& z) {
-  const int N = static_cast<int>(z.size());
-  constexpr int kPanel = 64;
-  // Real and imaginary parts of the solved columns as the two rows of one
-  // real matrix, so each panel update reads T22 once (one 2 x c GEMM).
-  Eigen::Matrix<double, 2, Eigen::Dynamic> zri(2, N);
-  int c = 0;
-  while (c < N) {
-    int c1 = std::min(N, c + kPanel);
-    if (c1 < N && T22(c1, c1 - 1) != 0.0) ++c1;
-    if (c > 0) {
-      const Eigen::Matrix<double, 2, Eigen::Dynamic> d = zri.leftCols(c) * T22.block(0, c, c, c1 - c);
-      for (int l = c; l < c1; ++l) z(l) -= cd(d(0, l - c), d(1, l - c));
-    }
-    int l = c;
-    while (l < c1) {
-      const int w = (l + 1 < c1 && T22(l + 1, l) != 0.0) ? 2 : 1;
-      for (int t = 0; t < w; ++t) {  // contributions from this panel's finished columns
-        cd acc = 0;
-        for (int q = c; q < l; ++q) acc += z(q) * T22(q, l + t);
-        z(l + t) -= acc;
+// Leaves of the recursive Sylvester solver below: at most kColumnLeaf
+// columns of T22 and kRowLeaf rows of L are solved entry by entry.
+constexpr int kColumnLeaf = 32;
+// Columns per block of the blocked Hammarling method (the inner pass costs
+// O(nb^2) per column, the rest is GEMM).
+constexpr int kHammarlingBlock = 64;
+constexpr int kRowLeaf = 16;
+
+// The rows r0..r1-1, columns c0..c1-1 of the complex column-major W as a real
+// matrix with interleaved real and imaginary rows (2 (r1 - r0) rows): a
+// product with a real matrix from the right is then one real GEMM.
+RealView real_rows(MatC& W, int r0, int r1, int c0, int c1) {
+  double* base = reinterpret_cast<double*>(W.data());
+  const Eigen::Index ld = W.rows();
+  return RealView(base + 2 * (r0 + c0 * ld), 2 * (r1 - r0), c1 - c0,
+                  Eigen::OuterStride<>(2 * ld));
+}
+
+// Solves  L W + W T22 = W_in  in place on the rows r0..r1-1 and columns
+// c0..c1-1 of W, once the contributions of the rows above r0 and the columns
+// left of c0 have been subtracted. L is complex lower triangular, T22 real
+// upper quasi-triangular (Schur canonical form); their spectra are in the open
+// left half-plane, so L(i,i) + lambda(T22) != 0.
+//
+// Recursive blocking in the style of Jonsson and Kagstrom's RECSY (ACM TOMS
+// 28(4), 2002): a split of T22's columns costs one real GEMM with all rows,
+// a split of L's rows one complex GEMM; the leaves are small.
+void block_sylvester(const MatC& L, const Eigen::Ref<const Eigen::MatrixXd>& T22, MatC& W,
+                     int r0, int r1, int c0, int c1) {
+  const int nr = r1 - r0, nc = c1 - c0;
+  if (nr <= 0 || nc <= 0) return;
+  if (nc > kColumnLeaf) {
+    int mid = c0 + nc / 2;
+    if (T22(mid, mid - 1) != 0.0) ++mid;  // never split a 2x2 block
+    block_sylvester(L, T22, W, r0, r1, c0, mid);
+    real_rows(W, r0, r1, mid, c1).noalias() -=
+        real_rows(W, r0, r1, c0, mid) * T22.block(c0, mid, mid - c0, c1 - mid);
+    block_sylvester(L, T22, W, r0, r1, mid, c1);
+    return;
+  }
+  if (nr > kRowLeaf) {
+    const int mid = r0 + nr / 2;
+    block_sylvester(L, T22, W, r0, mid, c0, c1);
+    W.block(mid, c0, r1 - mid, nc).noalias() -=
+        L.block(mid, r0, r1 - mid, mid - r0) * W.block(r0, c0, mid - r0, nc);
+    block_sylvester(L, T22, W, mid, r1, c0, c1);
+    return;
+  }
+  // Leaf: column by column (a 2x2 block of T22 as a pair), row by row.
+  int l = c0;
+  while (l < c1) {
+    const int w = (l + 1 < c1 && T22(l + 1, l) != 0.0) ? 2 : 1;
+    for (int t = 0; t < w; ++t) {
+      for (int q = c0; q < l; ++q) {
+        const double tq = T22(q, l + t);
+        if (tq != 0.0) W.block(r0, l + t, nr, 1) -= tq * W.block(r0, q, nr, 1);
       }
+    }
+    for (int i = r0; i < r1; ++i) {
+      cd b0 = W(i, l), b1 = w == 2 ? W(i, l + 1) : cd(0);
+      for (int q = r0; q < i; ++q) {
+        b0 -= L(i, q) * W(q, l);
+        if (w == 2) b1 -= L(i, q) * W(q, l + 1);
+      }
+      const cd mu = L(i, i);
       if (w == 1) {
-        z(l) /= (T22(l, l) + mu);
+        W(i, l) = b0 / (T22(l, l) + mu);
       } else {
-        // [z_l z_{l+1}] M = [b_l b_{l+1}],  M = T_ll + mu I.
+        // [x0 x1] M = [b0 b1],  M = T22(l:l+2, l:l+2) + mu I (Cramer's rule).
         const cd m00 = T22(l, l) + mu, m01 = T22(l, l + 1), m10 = T22(l + 1, l),
                  m11 = T22(l + 1, l + 1) + mu;
         const cd det = m00 * m11 - m01 * m10;
-        const cd b0 = z(l), b1 = z(l + 1);
-        z(l) = (b0 * m11 - b1 * m10) / det;
-        z(l + 1) = (b1 * m00 - b0 * m01) / det;
+        W(i, l) = (b0 * m11 - b1 * m10) / det;
+        W(i, l + 1) = (b1 * m00 - b0 * m01) / det;
       }
-      for (int t = 0; t < w; ++t) {
-        zri(0, l + t) = z(l + t).real();
-        zri(1, l + t) = z(l + t).imag();
-      }
-      l += w;
     }
-    c = c1;
+    l += w;
   }
 }
 
+// z / |z| without losing bits when z is subnormal (1 for z = 0).
+cd unit_phase(cd z) {
+  const double s = std::max(std::abs(z.real()), std::abs(z.imag()));
+  if (s == 0.0) return cd(1);
+  const cd zs = z / s;  // components in [-1, 1], full precision
+  return zs / std::abs(zs);
+}
+
 // Zeroes R(k, c) against R(i, c) with a complex Givens rotation on columns c..
+// The coefficients are formed from the scaled pair, so the rotation stays
+// unitary to working precision when the pair is subnormal (the right-hand
+// side of a strongly graded Gramian decays to ~1e-320 while later columns
+// are O(1); a rotation that is off by a few percent there would scale them).
 void givens_rows_complex(RowMatrixC& R, int i, int k, int c) {
   const cd a = R(i, c), b = R(k, c);
   if (b == cd(0)) return;
@@ -116,158 +159,243 @@ void givens_rows_complex(RowMatrixC& R, int i, int k, int c) {
     for (int t = 0; t < len; ++t) std::swap(ri[t], rk[t]);
     return;
   }
-  const double r = std::hypot(std::abs(a), std::abs(b));
-  const cd alpha = a / std::abs(a);
-  const double cs = std::abs(a) / r;
-  const cd sn = alpha * std::conj(b) / r;
-  for (int t = 0; t < len; ++t) {
-    const cd x = ri[t], y = rk[t];
-    ri[t] = cs * x + sn * y;
-    rk[t] = -std::conj(sn) * x + cs * y;
+  const double t = std::max({std::abs(a.real()), std::abs(a.imag()), std::abs(b.real()),
+                             std::abs(b.imag())});
+  const cd as = a / t, bs = b / t;
+  const double na = std::abs(as), r = std::hypot(na, std::abs(bs));
+  const double cs = na / r;
+  const cd sn = unit_phase(a) * std::conj(bs) / r;
+  for (int q = 0; q < len; ++q) {
+    const cd x = ri[q], y = rk[q];
+    ri[q] = cs * x + sn * y;
+    rk[q] = -std::conj(sn) * x + cs * y;
   }
   rk[0] = 0;
 }
 
+// The 2x2 unitary G = [v, w] with t11 v = lambda v (Im lambda > 0), w
+// orthogonal to v: G^H t11 G is upper triangular.
+Eigen::Matrix2cd triangularizer(const Eigen::Matrix2d& t11) {
+  const double mu_im = std::sqrt(std::abs(t11(0, 1) * t11(1, 0)));
+  const cd lambda(0.5 * (t11(0, 0) + t11(1, 1)), mu_im);
+  Eigen::Vector2cd v;
+  if (std::abs(t11(0, 1)) >= std::abs(t11(1, 0))) v << t11(0, 1), lambda - t11(0, 0);
+  else v << lambda - t11(1, 1), t11(1, 0);
+  v.normalize();
+  Eigen::Matrix2cd G;
+  G << v(0), -std::conj(v(1)), v(1), std::conj(v(0));
+  return G;
+}
+
+// M(:, pos:pos+2) <- M(:, pos:pos+2) G for every rotation (pos relative to M).
+template <typename Matrix>
+void rotate_columns(Matrix&& M, const std::vector<std::pair<int, Eigen::Matrix2cd>>& rot,
+                    int offset) {
+  for (const auto& [pos, G] : rot) {
+    const int c = pos - offset;
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      const cd a = M(i, c), b = M(i, c + 1);
+      M(i, c) = a * G(0, 0) + b * G(1, 0);
+      M(i, c + 1) = a * G(0, 1) + b * G(1, 1);
+    }
+  }
+}
+
+// a = r / u with u = |r| / sqrt(-2 Re lambda), formed as
+// sqrt(-2 Re lambda) r / |r| so that |a| is exact when r is subnormal: once
+// the right-hand side of the fast modes has decayed to ~1e-320, r / u would
+// carry a few bits and corrupt the trailing right-hand side through y = r12 -
+// a u12 (|a| sets the all-pass factor every trailing entry is multiplied by).
+// a = 0 when r = 0: then u = 0, u12 = 0 and y = r12, equally valid.
+cd bounded_coefficient(cd r, cd lambda) {
+  if (r == cd(0)) return cd(0);
+  return std::sqrt(-2 * lambda.real()) * unit_phase(r);
+}
+
+// The first `rows` rows of the R factor of M's QR (upper trapezoidal), by
+// Givens rotations: M has few rows, and a Householder reflector formed from a
+// subnormal column (Eigen's makeHouseholder squares it) is not orthogonal.
+MatC upper_trapezoid(const MatC& M, int rows) {
+  RowMatrixC R = M;
+  const int m = static_cast<int>(R.rows()), cols = static_cast<int>(R.cols());
+  for (int c = 0; c < std::min(m - 1, cols); ++c) {
+    for (int k = m - 1; k > c; --k) givens_rows_complex(R, k - 1, k, c);
+  }
+  return R.topRows(rows);
+}
+
 }  // namespace
 
-// Hammarling's method in complex arithmetic ([H82] sec. 5; Hammarling's own
-// treatment of complex eigenvalues): each 2x2 block of the real Schur form is
-// triangularized by a 2x2 unitary G (its eigenvector), so every step is a 1x1
-// step whose formulas are well conditioned: u = |r| / sqrt(-2 Re lambda),
-// a = r / u with |a| = sqrt(-2 Re lambda). (A real 2x2 step that forms
-// Y11 and its Cholesky factor loses accuracy when the block is close to a
-// real double eigenvalue.) Returns the real n x n factor F with
-// F F^T = Y,  T^T Y + Y T = -R0^T R0.
+// Hammarling's method ([H82] Hammarling, IMA J. Numer. Anal. 2 (1982)) in
+// complex arithmetic, blocked as in Kressner's block variants (ACM TOMS 34(1),
+// 2008) so that all but O(n^2 nb) of the work is level-3.
+//
+// The scalar step (eigenvalue lambda, first right-hand-side row r, coupling
+// row t of T, trailing T22) is
+//   u = |r| / sqrt(-2 Re lambda),  a = r / u  (a = 0 when u = 0),
+//   u12 (conj(lambda) I + T22) = -conj(a) r12 - u t12,
+//   y = r12 - a u12,  new right-hand-side factor [R22; y],
+// with bounded coefficients (|a| = sqrt(-2 Re lambda)): tiny Gramian
+// eigenvalues keep their relative accuracy. Each 2x2 block of the real Schur
+// form is triangularized by a 2x2 unitary (its eigenvector), so every step is
+// a 1x1 step; a real 2x2 step that forms Y11 and its Cholesky factor loses
+// accuracy next to a real double eigenvalue.
+//
+// Blocking: the steps of a block of nb columns are run on the block's own
+// columns only. Their effect on the trailing columns is linear in the
+// trailing rows W = U(block, trailing) and in the trailing right-hand side
+// R12, so the inner pass carries the coefficients along as extra columns of
+// the right-hand-side factor (identity for R12, zero for W; step i adds -a e_i
+// to W's). Row i of the trailing equation is then
+//   conj(lambda_i) w_i + sum_{q<i} conj(a_i) c_iq w_q + w_i T22
+//       = -conj(a_i) p_i R12 - (U11 T12)_i,
+// one triangular Sylvester equation  L W + W T22 = RHS  for the whole block
+// (block_sylvester), and the new right-hand side is P R12 + C W, triangularized
+// by one QR. The Givens folds of the inner pass stop at the block's last
+// column, so the rotations depend on the block's columns alone.
 Eigen::MatrixXd hammarling_factor(const Eigen::Ref<const Eigen::MatrixXd>& T,
                                   const Eigen::Ref<const Eigen::MatrixXd>& R0,
-                                  const JobControl* ctl) {
+                                  const JobControl* ctl, int block_size) {
   const int n = static_cast<int>(T.rows());
   if (T.cols() != n || R0.cols() != n) {
     throw InvalidInput("hammarling_upper: T must be n x n and R0 k x n");
   }
   if (n == 0 || R0.rows() == 0) return Eigen::MatrixXd::Zero(n, n);
-  const int k = static_cast<int>(R0.rows());
-  int rows = std::min(k, n);
-  RowMatrixC R = lapack::qr_r(R0).topRows(rows).cast<cd>();
-  Eigen::MatrixXcd Uc = Eigen::MatrixXcd::Zero(n, n);
-  // The 2x2 rotations, applied later to form the factor: Y = Q Uc^H Uc Q^H.
+  const int nb = block_size > 0 ? block_size : kHammarlingBlock;
+  int rows = std::min(static_cast<int>(R0.rows()), n);
+  // Right-hand-side factor over the columns j0..n-1 (upper trapezoidal).
+  MatC R = lapack::qr_r(R0).topRows(rows).cast<cd>();
+  // The triangular factor Uc = Ure + i Uim (kept as two real matrices: they
+  // become the pair the real factor is formed from without another n x n
+  // copy; fresh n x n allocations cost page faults comparable to the work).
+  Eigen::MatrixXd Ure = Eigen::MatrixXd::Zero(n, n), Uim = Eigen::MatrixXd::Zero(n, n);
+  // The 2x2 rotations, applied at the end to form the factor: Y = Q Uc^H Uc Q^H.
   std::vector<std::pair<int, Eigen::Matrix2cd>> rotations;
 
-  // One complex 1x1 step at column `col` with eigenvalue lambda, coupling
-  // row t12 (over columns col+1..n-1) and trailing matrix described by
-  // (lead, lead_row, T22 = T(first_real.., first_real..)).
-  auto step = [&](int col, cd lambda, const Eigen::RowVectorXcd& t12, bool has_lead, cd lead,
-                  const Eigen::RowVectorXcd& lead_row) {
-    if (!(lambda.real() < 0)) {
-      throw InvalidInput("hammarling_upper: T is not stable (eigenvalue with real part " +
-                         std::to_string(lambda.real()) + ")");
-    }
-    const int n2 = n - col - 1;
-    const cd r = rows > 0 ? R(0, col) : cd(0);
-    const double u = std::abs(r) / std::sqrt(-2 * lambda.real());
-    Eigen::RowVectorXcd r12 = rows > 0 ? Eigen::RowVectorXcd(R.block(0, col + 1, 1, n2))
-                                       : Eigen::RowVectorXcd::Zero(n2);
-    Eigen::RowVectorXcd u12 = Eigen::RowVectorXcd::Zero(n2), y = r12;
-    if (u > 0 && n2 > 0) {
-      // (1,2): conj(lambda) z + z T22 = -conj(r) r12 - u^2 t12,  z = u u12.
-      Eigen::RowVectorXcd z = -std::conj(r) * r12 - (u * u) * t12;
-      const cd mu = std::conj(lambda);
-      if (has_lead) {
-        z(0) /= (lead + mu);
-        if (n2 > 1) {
-          z.tail(n2 - 1) -= z(0) * lead_row;
-          Eigen::RowVectorXcd rest = z.tail(n2 - 1);
-          solve_complex_row(T.bottomRightCorner(n2 - 1, n2 - 1), mu, rest);
-          z.tail(n2 - 1) = rest;
-        }
-      } else {
-        solve_complex_row(T.bottomRightCorner(n2, n2), mu, z);
-      }
-      u12 = z / u;
-      y = r12 - (r / u) * u12;  // a = r / u
-    }
-    Uc(col, col) = u;
-    if (n2 > 0) Uc.block(col, col + 1, 1, n2) = u12;
-    // New right-hand-side factor [R22; y] over columns col+1..
-    const int c0 = col + 1;
-    const int sp = std::min(rows, 1);
-    const int keep = rows - sp;
-    for (int i = 0; i < keep; ++i) R.block(i, c0, 1, n2) = R.block(i + 1, c0, 1, n2);
-    int new_rows = keep;
-    if (sp == 1 && n2 > 0) {
-      const int rr = new_rows;
-      R.block(rr, c0, 1, n2) = y;
-      const int folds = std::min(rr, n2);
-      for (int i = 0; i < folds; ++i) givens_rows_complex(R, i, rr, c0 + i);
-      if (rr < n2) ++new_rows;
-    }
-    rows = std::min(new_rows, n2);
-  };
+  int j0 = 0;
+  while (j0 < n) {
+    if (ctl) ctl->check("Hammarling's method");
+    int j1 = std::min(n, j0 + nb);
+    if (j1 < n && T(j1, j1 - 1) != 0.0) ++j1;  // keep 2x2 blocks whole
+    const int b = j1 - j0, n2 = n - j1;
 
-  int j = 0;
-  int since_check = 0;
-  while (j < n) {
-    if (ctl && ++since_check >= 32) {
-      since_check = 0;
-      ctl->check("Hammarling's method");
-    }
-    const bool block = j + 1 < n && T(j + 1, j) != 0.0;
-    if (!block) {
-      const Eigen::RowVectorXcd t12 = T.block(j, j + 1, 1, n - j - 1).cast<cd>();
-      step(j, cd(T(j, j), 0.0), t12, false, 0.0, Eigen::RowVectorXcd());
-      j += 1;
-      continue;
-    }
-    // Triangularize the 2x2 block: G = [v, w], t11 v = lambda v, w orthogonal.
-    const Eigen::Matrix2d t11 = T.block<2, 2>(j, j);
-    const double mu_im = std::sqrt(std::abs(t11(0, 1) * t11(1, 0)));
-    const cd lambda(0.5 * (t11(0, 0) + t11(1, 1)), mu_im);
-    Eigen::Vector2cd v;
-    if (std::abs(t11(0, 1)) >= std::abs(t11(1, 0))) v << t11(0, 1), lambda - t11(0, 0);
-    else v << lambda - t11(1, 1), t11(1, 0);
-    v.normalize();
-    Eigen::Matrix2cd G;
-    G << v(0), -std::conj(v(1)), v(1), std::conj(v(0));
-    const Eigen::Matrix2cd Tb = G.adjoint() * t11.cast<cd>() * G;  // upper triangular
-    const int n2 = n - j - 2;
-    const Eigen::MatrixXcd Trows = G.adjoint() * T.block(j, j + 2, 2, n2).cast<cd>();
-    // R(:, j:j+2) <- R(:, j:j+2) G, then restore the trapezoidal shape.
-    if (rows > 0) {
-      for (int i = 0; i < rows; ++i) {
-        const cd a = R(i, j), b = R(i, j + 1);
-        R(i, j) = a * G(0, 0) + b * G(1, 0);
-        R(i, j + 1) = a * G(0, 1) + b * G(1, 1);
+    // Complex triangular form of the diagonal block: T11 <- Q^H T11 Q,
+    // T12 <- Q^H T12; the block's columns of U's rows above and of R follow.
+    std::vector<std::pair<int, Eigen::Matrix2cd>> block_rot;
+    for (int i = j0; i < j1;) {
+      if (i + 1 < j1 && T(i + 1, i) != 0.0) {
+        block_rot.emplace_back(i, triangularizer(T.block<2, 2>(i, i)));
+        i += 2;
+      } else {
+        ++i;
       }
-      if (rows > 1) givens_rows_complex(R, 0, 1, j);
     }
-    // Rows of U computed so far hold columns j, j+1 in the old coordinates:
-    // rotate them too, so U is in the transformed coordinates throughout.
-    if (j > 0) Uc.block(0, j, j, 2) = Uc.block(0, j, j, 2) * G;
-    rotations.emplace_back(j, G);
-    // Step A: eigenvalue Tb(0,0); coupling row [Tb(0,1), Trows.row(0)];
-    // trailing matrix [Tb(1,1) Trows.row(1); 0 T22].
-    Eigen::RowVectorXcd tA(n2 + 1);
-    tA(0) = Tb(0, 1);
-    tA.tail(n2) = Trows.row(0);
-    step(j, Tb(0, 0), tA, true, Tb(1, 1), Trows.row(1));
-    // Step B: eigenvalue Tb(1,1), coupling row Trows.row(1), trailing T22.
-    step(j + 1, Tb(1, 1), Trows.row(1), false, 0.0, Eigen::RowVectorXcd());
-    j += 2;
+    MatC T11 = T.block(j0, j0, b, b).cast<cd>();
+    MatC T12 = T.block(j0, j1, b, n2).cast<cd>();
+    for (const auto& [pos, G] : block_rot) {
+      const int c = pos - j0;
+      T11.middleRows(c, 2) = G.adjoint() * T11.middleRows(c, 2);
+      T12.middleRows(c, 2) = G.adjoint() * T12.middleRows(c, 2);
+    }
+    rotate_columns(T11, block_rot, j0);
+    T11.triangularView<Eigen::StrictlyLower>().setZero();
+    if (j0 > 0) {
+      MatC above = Ure.block(0, j0, j0, b).cast<cd>() + cd(0, 1) * Uim.block(0, j0, j0, b).cast<cd>();
+      rotate_columns(above, block_rot, j0);
+      Ure.block(0, j0, j0, b) = above.real();
+      Uim.block(0, j0, j0, b) = above.imag();
+    }
+    if (!block_rot.empty()) {
+      // The rotated columns break R's trapezoidal shape: one QR restores it.
+      rotate_columns(R.leftCols(b), block_rot, j0);
+      R = upper_trapezoid(R, rows);
+    }
+    rotations.insert(rotations.end(), block_rot.begin(), block_rot.end());
+
+    // Inner pass on the block's columns, with the coefficient columns
+    // [block columns | P (rows) | C (b)].
+    const int vr = b, vw = b + rows;
+    RowMatrixC Ra = RowMatrixC::Zero(rows, b + rows + b);
+    Ra.leftCols(b) = R.leftCols(b);
+    Ra.middleCols(vr, rows).setIdentity();
+    MatC Lm = MatC::Zero(b, b), Kh = MatC::Zero(b, rows);
+    Eigen::RowVectorXcd uin(b);
+    MatC U11 = MatC::Zero(b, b);
+    for (int i = 0; i < b; ++i) {
+      const cd lambda = T11(i, i);
+      if (!(lambda.real() < 0)) {
+        throw InvalidInput("hammarling_upper: T is not stable (eigenvalue with real part " +
+                           std::to_string(lambda.real()) + ")");
+      }
+      const cd r = Ra(0, i);
+      const double u = std::abs(r) / std::sqrt(-2 * lambda.real());
+      const cd a = bounded_coefficient(r, lambda);
+      const cd mu = std::conj(lambda);
+      for (int l = i + 1; l < b; ++l) {
+        cd s = -std::conj(a) * Ra(0, l) - u * T11(i, l);
+        for (int q = i + 1; q < l; ++q) s -= uin(q) * T11(q, l);
+        uin(l) = s / (mu + T11(l, l));
+      }
+      U11(i, i) = u;
+      for (int l = i + 1; l < b; ++l) U11(i, l) = uin(l);
+      Lm(i, i) = mu;
+      for (int q = 0; q < i; ++q) Lm(i, q) = std::conj(a) * Ra(0, vw + q);
+      Kh.row(i) = std::conj(a) * Ra.block(0, vr, 1, rows);
+      // y = r12 - a u12 (block and coefficient columns), then [R22; y].
+      Eigen::RowVectorXcd y = Ra.row(0);
+      for (int l = i + 1; l < b; ++l) y(l) -= a * uin(l);
+      y(vw + i) -= a;
+      for (int t = 0; t + 1 < rows; ++t) Ra.row(t) = Ra.row(t + 1);
+      Ra.row(rows - 1) = y;
+      Ra.row(rows - 1).head(i + 1).setZero();
+      for (int t = 0; t + 1 < rows && i + 1 + t < b; ++t) givens_rows_complex(Ra, t, rows - 1, i + 1 + t);
+    }
+    Ure.block(j0, j0, b, b) = U11.real();
+    Uim.block(j0, j0, b, b) = U11.imag();
+    if (n2 == 0) break;
+
+    // The block's trailing rows: L W + W T22 = -K^H R12 - U11 T12.
+    const MatC R12 = R.rightCols(n2);
+    MatC W = -(Kh * R12);
+    W.noalias() -= U11.triangularView<Eigen::Upper>() * T12;
+    block_sylvester(Lm, T.bottomRightCorner(n2, n2), W, 0, b, 0, n2);
+    Ure.block(j0, j1, b, n2) = W.real();
+    Uim.block(j0, j1, b, n2) = W.imag();
+    // The trailing right-hand side P R12 + C W, triangularized.
+    MatC Y = Ra.middleCols(vr, rows) * R12;
+    Y.noalias() += Ra.rightCols(b) * W;
+    rows = std::min(rows, n2);
+    R = upper_trapezoid(Y, rows);
+    j0 = j1;
   }
+
   // L = Q Uc^H (Q = blockdiag of the G's): Y = L L^H is real, so
   // Y = [Re L, Im L] [Re L, Im L]^T and a QR of that n x 2n matrix's
-  // transpose gives the real factor.
-  Eigen::MatrixXcd L = Uc.adjoint();
-  for (const auto& [pos, G] : rotations) {
-    L.middleRows(pos, 2) = G * L.middleRows(pos, 2);
+  // transpose gives the real factor. Formed in place as conj(L^T) = Uc Q^H,
+  // whose real part is Re(L)^T and imaginary part -Im(L)^T (the sign of the
+  // second block of the pair does not change A^T A + B^T B).
+  if (rotations.empty()) {  // Uc is real
+    Ure.transposeInPlace();
+    return Ure;
   }
-  if (rotations.empty()) return L.real();
+  for (const auto& [pos, G] : rotations) {
+    for (int i = 0; i < n; ++i) {
+      const cd za(Ure(i, pos), Uim(i, pos)), zb(Ure(i, pos + 1), Uim(i, pos + 1));
+      const cd ya = za * std::conj(G(0, 0)) + zb * std::conj(G(0, 1)),
+               yb = za * std::conj(G(1, 0)) + zb * std::conj(G(1, 1));
+      Ure(i, pos) = ya.real();
+      Uim(i, pos) = ya.imag();
+      Ure(i, pos + 1) = yb.real();
+      Uim(i, pos + 1) = yb.imag();
+    }
+  }
   // L is lower triangular but for one superdiagonal entry per 2x2 block, so
   // A = Re(L)^T and B = Im(L)^T are upper triangular but for one subdiagonal
   // entry per block: a Givens rotation of the two rows removes it (an
   // orthogonal change of the stacked rows keeps A^T A + B^T B = Y), then
   // DTPQRT factors the triangular pair.
-  Eigen::MatrixXd A = L.real().transpose(), B = L.imag().transpose();
+  Eigen::MatrixXd& A = Ure;
+  Eigen::MatrixXd& B = Uim;
   for (Eigen::MatrixXd* M : {&A, &B}) {
     for (const auto& entry : rotations) {
       const int pos = entry.first;
@@ -283,7 +411,8 @@ Eigen::MatrixXd hammarling_factor(const Eigen::Ref<const Eigen::MatrixXd>& T,
     }
   }
   lapack::triangular_pair_qr(A, B);
-  return A.transpose();
+  A.transposeInPlace();
+  return std::move(A);
 }
 
 Eigen::MatrixXd hammarling_upper(const Eigen::Ref<const Eigen::MatrixXd>& T,
@@ -306,6 +435,9 @@ Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
     throw InvalidInput(os.str());
   }
   const Eigen::MatrixXd& U = schur.U;
+  // The Schur form of a matrix that is already quasi-triangular (the stable
+  // part of a split) has U = I: skip the two n^3 products with it.
+  const bool identity = U.isIdentity(0.0);
   if (form == LyapunovForm::kObservability) {
     if (G.cols() != n) {
       std::ostringstream os;
@@ -313,6 +445,7 @@ Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
       throw InvalidInput(os.str());
     }
     // T^T Y + Y T = -(G U)^T (G U),  Y = Uh^T Uh,  X = (U Uh^T)(U Uh^T)^T.
+    if (identity) return hammarling_factor(schur.T, G, ctl);
     return U * hammarling_factor(schur.T, G * U, ctl);
   }
   if (G.rows() != n) {
@@ -325,8 +458,12 @@ Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
   // T_flip^T (P Y P) + (P Y P) T_flip = -(G^T U P)^T (G^T U P).
   const Eigen::MatrixXd T_flip = schur.T.transpose().colwise().reverse().rowwise().reverse();
   const Eigen::MatrixXd R0 = (G.transpose() * U).rowwise().reverse();
-  const Eigen::MatrixXd F = hammarling_factor(T_flip, R0, ctl);
+  Eigen::MatrixXd F = hammarling_factor(T_flip, R0, ctl);
   // Y = P F F^T P  =>  X = (U P F)(U P F)^T.
+  if (identity) {
+    F.colwise().reverseInPlace();
+    return F;
+  }
   return U.rowwise().reverse() * F;
 }
 

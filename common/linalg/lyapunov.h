@@ -45,10 +45,10 @@ Eigen::MatrixXd solve_lyapunov(const Eigen::Ref<const Eigen::MatrixXd>& A,
 /// @pre A Hurwitz (every eigenvalue has negative real part).
 /// @throws InvalidInput when G has the wrong shape or A is not Hurwitz (the
 ///         message gives the largest real part).
-/// Cost: O(n^3) given the Schur form (about n^3/3 flops in level-2 kernels plus
-///       two n^3 GEMMs for the back-transformation).
-/// `ctl` (optional) is checked every 32 eigenvalues: cancellation takes
-/// effect inside the solve, not only between solves.
+/// Cost: O(n^3) given the Schur form (hammarling_factor, then one GEMM with
+///       the Schur vectors unless they are the identity).
+/// `ctl` (optional) is checked once per block of 64 eigenvalues: cancellation
+/// takes effect inside the solve, not only between solves.
 Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
                                 const Eigen::Ref<const Eigen::MatrixXd>& G, LyapunovForm form,
                                 const JobControl* ctl = nullptr);
@@ -58,12 +58,15 @@ Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
 ///   T^T Y + Y T = -R0^T R0,   Y = F F^T,
 /// by Hammarling's method in complex arithmetic (each 2x2 block is
 /// triangularized by a 2x2 unitary, so every step is a well-conditioned 1x1
-/// step). O(n^3): per step a thin triangular solve against the trailing T
-/// (panelled GEMVs) and a Givens fold of one new row into the right-hand-side
-/// factor, whose row count stays min(k, n).
+/// step), blocked after Kressner (ACM TOMS 34(1), 2008): the steps of a block
+/// of `block_size` columns (0: the default, 64) run on the block alone, and
+/// their effect on the trailing columns is one triangular Sylvester equation
+/// solved by recursive blocking (real GEMMs against T) and a QR of the new
+/// right-hand side, whose row count stays min(k, n). block_size = 1 is the
+/// unblocked method. O(n^3): about (2/3) n^3 flops of GEMM plus O(n^2 nb).
 Eigen::MatrixXd hammarling_factor(const Eigen::Ref<const Eigen::MatrixXd>& T,
                                   const Eigen::Ref<const Eigen::MatrixXd>& R0,
-                                  const JobControl* ctl = nullptr);
+                                  const JobControl* ctl = nullptr, int block_size = 0);
 
 /// For tests: for T upper
 /// quasi-triangular in Schur canonical form and stable, and R0 (k x n), returns

@@ -18,6 +18,8 @@
 //                                 (its own DGEES, then Bartels-Stewart/DTRSYL3),
 //                                 i.e. what calling a dense solver twice costs
 //   BM_LyapunovFactorGivenSchur/n one Hammarling factor (B) on a given Schur form
+//   BM_BothFactorsGivenSchur/n    both Hammarling factors on a given Schur form
+//                                 (U = I, B and C in Schur coordinates: the job)
 //   BM_SolveLyapunovGivenSchur/n  one Bartels-Stewart solve (B B^T) on a given Schur form
 //   BM_Cond2/n                    cond2(A) (DGESDD, values only), which
 //                                 balanced_truncation computes for its diagnostics
@@ -288,6 +290,28 @@ void run_solve_given_schur(benchmark::State& state, const ase::StateSpace& sys) 
   state.counters["n"] = sys.n();
 }
 
+// Both Cholesky factors on a given real Schur form, as the reduce job uses
+// them: the stable part is already quasi-triangular (U = I), B and C are in
+// its coordinates. Issue 17's goal: at most one DGEES of the same matrix.
+void run_both_factors_given_schur(benchmark::State& state, const ase::StateSpace& sys) {
+  const ase::lapack::RealSchur full = ase::lapack::real_schur(sys.A);
+  ase::lapack::RealSchur schur = full;
+  schur.U = Eigen::MatrixXd::Identity(sys.n(), sys.n());
+  const Eigen::MatrixXd B = full.U.transpose() * sys.B, C = sys.C * full.U;
+  for (auto _ : state) {
+    Eigen::MatrixXd Lc = ase::lyapunov_factor(schur, B, ase::LyapunovForm::kControllability);
+    Eigen::MatrixXd Lo = ase::lyapunov_factor(schur, C, ase::LyapunovForm::kObservability);
+    benchmark::DoNotOptimize(Lc.data());
+    benchmark::DoNotOptimize(Lo.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["n"] = sys.n();
+}
+
+void BM_BothFactorsGivenSchur(benchmark::State& state) {
+  run_both_factors_given_schur(state, random_model(static_cast<int>(state.range(0))));
+}
+
 void BM_LyapunovFactorGivenSchur(benchmark::State& state) {
   run_factor_given_schur(state, random_model(static_cast<int>(state.range(0))));
 }
@@ -377,6 +401,7 @@ int main(int argc, char** argv) {
   register_sized("BM_TwoDenseLyapunovSolves", BM_TwoDenseLyapunovSolves);
   register_sized("BM_GramiansSharedBS", BM_GramiansSharedBS);
   register_sized("BM_LyapunovFactorGivenSchur", BM_LyapunovFactorGivenSchur);
+  register_sized("BM_BothFactorsGivenSchur", BM_BothFactorsGivenSchur);
   register_sized("BM_SolveLyapunovGivenSchur", BM_SolveLyapunovGivenSchur);
   register_sized("BM_Cond2", BM_Cond2);
   register_iss("BM_Schur_ISS12A", BM_Schur_ISS12A);

@@ -97,6 +97,88 @@ TEST(Lyapunov, HammarlingKeepsTinyGramianEigenvaluesThatBartelsStewartLoses) {
   }
 }
 
+TEST(Lyapunov, BlockedHammarlingAgreesWithTheUnblockedMethodAcrossBlockBoundaries) {
+  // Block sizes that split the 150 columns into blocks of 1 (the unblocked
+  // method), 2, 5 and 64 (the default, three blocks) and one block of all;
+  // k = 1, 3 and 9 right-hand-side rows (9 > the block of 5: the trailing
+  // right-hand side keeps more rows than a block has columns).
+  const int n = 150;
+  for (int k : {1, 3, 9}) {
+    const StateSpace s = test::random_stable_system(n, k, k, 900 + k);
+    const auto schur = lapack::real_schur(s.A);
+    int pairs = 0;
+    for (int i = 0; i + 1 < n; ++i) pairs += schur.T(i + 1, i) != 0.0;
+    ASSERT_GT(pairs, 5) << "the test needs 2x2 blocks";
+    const Eigen::MatrixXd R0 = s.C * schur.U;
+    const Eigen::MatrixXd F1 = hammarling_factor(schur.T, R0, nullptr, 1);
+    const Eigen::MatrixXd Y1 = F1 * F1.transpose();
+    const Eigen::VectorXd sv1 = lapack::singular_values(F1);
+    for (int nb : {2, 5, 64, 0, 200}) {
+      const Eigen::MatrixXd F = hammarling_factor(schur.T, R0, nullptr, nb);
+      EXPECT_TRUE(F.isLowerTriangular()) << "k=" << k << " nb=" << nb;
+      const Eigen::MatrixXd Y = F * F.transpose();
+      const Eigen::MatrixXd res = schur.T.transpose() * Y + Y * schur.T + R0.transpose() * R0;
+      EXPECT_LT(res.norm() / (2 * schur.T.norm() * Y.norm() + R0.squaredNorm()), 10 * n * eps())
+          << "k=" << k << " nb=" << nb;
+      EXPECT_LT(rel(Y, Y1), 100 * n * eps()) << "k=" << k << " nb=" << nb;
+      // The factor's singular values (square roots of the Gramian's
+      // eigenvalues) agree to the SVD's own accuracy, n eps sigma_max.
+      const Eigen::VectorXd sv = lapack::singular_values(F);
+      EXPECT_LT((sv - sv1).cwiseAbs().maxCoeff(), 10 * n * eps() * sv1(0))
+          << "k=" << k << " nb=" << nb;
+    }
+  }
+}
+
+TEST(Lyapunov, BlockedHammarlingKeepsTinyGramianEntriesAcrossBlocks) {
+  // As HammarlingKeepsTinyGramianEigenvaluesThatBartelsStewartLoses, with the
+  // diagonal entries spread over several blocks: b_i = 10^(-2 i) down to
+  // 1e-38, W_ii = b_i^2 / (2 |a_i|) down to ~1e-86.
+  const int n = 20;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  Eigen::MatrixXd C(1, n);
+  for (int i = 0; i < n; ++i) {
+    A(i, i) = -std::pow(10.0, i * 0.25);
+    C(0, i) = std::pow(10.0, -2.0 * i);
+  }
+  for (int nb : {1, 3, 8, 0}) {
+    const Eigen::MatrixXd F = hammarling_factor(A, C, nullptr, nb);
+    const Eigen::MatrixXd Wh = F * F.transpose();
+    for (int i = 0; i < n; ++i) {
+      const double exact = C(0, i) * C(0, i) / (-2 * A(i, i));
+      EXPECT_NEAR(Wh(i, i) / exact, 1.0, 1e3 * eps()) << "nb=" << nb << " entry " << i;
+    }
+  }
+}
+
+TEST(Lyapunov, HammarlingSurvivesARightHandSideThatDecaysIntoSubnormals) {
+  // 170 clustered fast modes (as the FE wing's E^-1 A has, -7.5e7 within
+  // 1%), then 30 slow ones, T diagonal: each fast step multiplies the next
+  // fast column's right-hand side by (l_c - l_j) / (l_c + l_j) ~ 3e-6, so it
+  // reaches subnormal numbers after ~55 steps, while the slow columns keep
+  // |factor| ~ 1. The coefficient a = r / u must keep |a| = sqrt(-2 Re l)
+  // there (and the rotations their unitarity), or the slow block of the
+  // Gramian, which carries the large Hankel singular values, is scaled
+  // wrongly. Exact: Y_ij = c_i c_j / -(l_i + l_j). (The 609-state FE wing of
+  // dds_service_test lost 1.5% of its largest HSV to this.)
+  const int fast = 170, slow = 30, n = fast + slow;
+  Eigen::MatrixXd T = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < fast; ++i) T(i, i) = -1e8 * (1 + 1e-3 * i / fast);
+  for (int i = 0; i < slow; ++i) T(fast + i, fast + i) = -(1.0 + i);
+  const Eigen::MatrixXd C = Eigen::MatrixXd::Ones(1, n);
+  for (int nb : {1, 2, 7, 0}) {
+    const Eigen::MatrixXd F = hammarling_factor(T, C, nullptr, nb);
+    const Eigen::MatrixXd Y = F * F.transpose();
+    double worst = 0;
+    for (int i = fast; i < n; ++i)
+      for (int j = fast; j < n; ++j) {
+        const double exact = 1.0 / -(T(i, i) + T(j, j));
+        worst = std::max(worst, std::abs(Y(i, j) - exact) / exact);
+      }
+    EXPECT_LT(worst, 1e3 * eps()) << "nb=" << nb;
+  }
+}
+
 TEST(Lyapunov, HammarlingStaysAccurateForNearlyRealNonNormalComplexPairs) {
   // 2x2 Schur blocks [a b; c a] with |b| >> |c| and a tiny imaginary part
   // sqrt(-bc): the real 2x2 step (Y11 and its Cholesky factor) loses many
