@@ -34,6 +34,9 @@ BalanceMethod parse_balance_method(const std::string& t) {
 
 namespace {
 
+// Above this order a stable model's cond(A~) is estimated (cond2_from_schur).
+constexpr int kExactCondLimit = 500;
+
 void validate_options(const BalancedTruncationOptions& o) {
   const char* fn = "balanced_truncation: ";
   if (!(o.alpha > 0) || !std::isfinite(o.alpha)) {
@@ -87,10 +90,6 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   res.alpha = alpha;
   res.beta = beta;
   res.diagnostics.time_scaling_note = ts.note;
-  {
-    TimedStage t(ctl, "cond(A~) (SVD)");
-    res.diagnostics.cond_A_tilde = cond2(ts.sys.A);
-  }
 
   if (ctl) {
     ctl->check("stable/unstable split");
@@ -101,6 +100,18 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
     return stable_split(ts.sys.A, ts.sys.B, ts.sys.C, o.stability_boundary / alpha, o.marginal_tol);
   }();
   const int ns = sp.n_stable, nu = sp.n_unstable;
+  // cond(A~) ([H] sec. VIII): the SVD where it is cheap; above that, for a
+  // stable model, an estimate on the Schur form the split already computed
+  // (the SVD alone was half a DGEES at n = 2000).
+  if (nu == 0 && ns > kExactCondLimit) {
+    TimedStage t(ctl, "cond(A~) (estimate on the Schur form)");
+    res.diagnostics.cond_A_tilde = cond2_from_schur(sp.T_s);
+    res.notes += "cond(A~) is a power-iteration estimate on the Schur form (n > " +
+                 std::to_string(kExactCondLimit) + "); ";
+  } else {
+    TimedStage t(ctl, "cond(A~) (SVD)");
+    res.diagnostics.cond_A_tilde = cond2(ts.sys.A);
+  }
   res.stable_states = ns;
   res.unstable_states = nu;
   res.diagnostics.sylvester_residual = sp.sylvester_residual;
@@ -166,6 +177,9 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
       case BalanceMethod::kEig: {
         // [H] eq 60: W~c W~o T~ = T~ sigma~^2, columns scaled so that
         // T~^T W~o T~ = sigma~ (then T~^{-1} W~c T~^{-T} = sigma~ too).
+        // The Gramians are formed only here (the factors suffice elsewhere).
+        if (g.W_c.size() == 0) g.W_c = g.L_c * g.L_c.transpose();
+        if (g.W_o.size() == 0) g.W_o = g.L_o * g.L_o.transpose();
         Eigen::EigenSolver<Eigen::MatrixXd> es(g.W_c * g.W_o);
         std::vector<int> idx(ns);
         std::iota(idx.begin(), idx.end(), 0);

@@ -1,5 +1,6 @@
 #include "reduction/conditioning.h"
 
+#include <cmath>
 #include <limits>
 
 #include "core/errors.h"
@@ -14,6 +15,54 @@ double cond2(const Eigen::Ref<const Eigen::MatrixXd>& A) {
   const double smin = s(s.size() - 1);
   if (smin <= 0) return std::numeric_limits<double>::infinity();
   return s(0) / smin;
+}
+
+namespace {
+
+// Largest eigenvalue of the symmetric positive definite operator `apply` by
+// power iteration from a fixed start (deterministic diagnostics).
+template <typename Apply>
+double power_iteration(Eigen::Index n, Apply apply) {
+  Eigen::VectorXd x(n);
+  for (Eigen::Index i = 0; i < n; ++i) x(i) = 1.0 + 0.5 * std::sin(1.0 + static_cast<double>(i));
+  x.normalize();
+  double est = 0;
+  for (int k = 0; k < 100; ++k) {
+    Eigen::VectorXd y = apply(x);
+    const double next = y.norm();  // ||M x|| -> lambda_max(M) for unit x
+    if (!std::isfinite(next)) return std::numeric_limits<double>::infinity();
+    if (next == 0) return 0;
+    x = y / next;
+    const bool converged = std::abs(next - est) <= 1e-10 * next;
+    est = next;
+    if (converged) break;
+  }
+  return est;
+}
+
+}  // namespace
+
+double cond2_from_schur(const Eigen::Ref<const Eigen::MatrixXd>& T) {
+  const Eigen::Index n = T.rows();
+  if (n == 0) return 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const bool in_block = (i + 1 < n && T(i + 1, i) != 0.0) || (i > 0 && T(i, i - 1) != 0.0);
+    if (!in_block && T(i, i) == 0.0) return std::numeric_limits<double>::infinity();
+  }
+  const double smax2 = power_iteration(n, [&](const Eigen::VectorXd& x) {
+    const Eigen::VectorXd y = T * x;
+    return Eigen::VectorXd(T.transpose() * y);
+  });
+  const Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(1, 1);
+  const double inv_smin2 = power_iteration(n, [&](const Eigen::VectorXd& x) {
+    // (T^T T)^-1 x = T^-1 T^-T x.
+    Eigen::VectorXd z = x;
+    const double s1 = lapack::trsyl('T', 'N', 1, T, zero, z);
+    const double s2 = lapack::trsyl('N', 'N', 1, T, zero, z);
+    return Eigen::VectorXd(z / (s1 * s2));
+  });
+  if (!std::isfinite(inv_smin2)) return inv_smin2;
+  return std::sqrt(smax2 * inv_smin2);
 }
 
 double norm2(const Eigen::Ref<const Eigen::MatrixXd>& A) {

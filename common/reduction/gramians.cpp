@@ -58,7 +58,7 @@ GramianFactor gramian(const lapack::RealSchur& schur, const Eigen::Ref<const Eig
                                   : Eigen::MatrixXd(G.transpose() * G);
   if (method == LyapunovMethod::kHammarling) {
     g.L = lyapunov_factor(schur, G, form, ctl);
-    g.W = g.L * g.L.transpose();
+    if (residual) g.W = g.L * g.L.transpose();
   } else {
     g.W = solve_lyapunov(schur, Q, form);
     g.L = psd_factor(g.W);

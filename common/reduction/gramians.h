@@ -25,6 +25,8 @@ LyapunovMethod parse_lyapunov_method(const std::string& text);
 
 struct GramianResult {
   Eigen::MatrixXd L_c, L_o;  ///< W_c = L_c L_c^T, W_o = L_o L_o^T
+  /// The Gramians themselves: formed (two n^3 products) only when residuals
+  /// are asked for or the method is Bartels-Stewart; empty otherwise.
   Eigen::MatrixXd W_c, W_o;
   LyapunovResidual residual_c, residual_o;
   /// Hankel singular values, descending: the singular values of L_o^T L_c
@@ -46,8 +48,9 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
                                LyapunovMethod method = LyapunovMethod::kHammarling,
                                const JobControl* ctl = nullptr, bool residuals = true);
 
-/// One Gramian: W = L L^T with its residual (left zero when `residual` is
-/// false, e.g. when the caller evaluates it in other coordinates).
+/// One Gramian: W = L L^T with its residual (both left empty/zero for the
+/// Hammarling method when `residual` is false, e.g. when the caller evaluates
+/// it in other coordinates).
 struct GramianFactor {
   Eigen::MatrixXd L, W;
   LyapunovResidual residual;

@@ -125,7 +125,7 @@ TEST(BalancedTruncation, TimesEveryStageOnceWithinTheWallTime) {
     EXPECT_GE(e.seconds, 0.0) << e.stage;
     sum += e.seconds;
   }
-  EXPECT_THAT(names, ::testing::ElementsAre("time scaling", "cond(A~) (SVD)", "Schur form and stable split",
+  EXPECT_THAT(names, ::testing::ElementsAre("time scaling", "Schur form and stable split", "cond(A~) (SVD)",
                                             "controllability Gramian", "observability Gramian",
                                             "Hankel singular values (SVD)", "Lyapunov residuals ([H] eqs 76-77)",
                                             "projection"));

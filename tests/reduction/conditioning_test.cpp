@@ -57,6 +57,30 @@ TEST(Conditioning, Cond2OfSingularMatrixIsInfinite) {
   EXPECT_NEAR(cond2(Eigen::Matrix2d::Identity() * 3), 1.0, 1e-15);
 }
 
+TEST(Conditioning, EstimateOnTheSchurFormMatchesTheSvd) {
+  // The reduce job's cond(A~) above 500 states: power iteration on the real
+  // Schur form (2x2 blocks included) against DGESDD on A itself, and on the
+  // paper's 3-state system at alpha = 1 ([H] Table 1: 5.9420e7).
+  for (int n : {3, 40, 300}) {
+    const StateSpace s = n == 3 ? test::hammerand3() : test::random_stable_system(n, 2, 2, 500 + n);
+    const auto schur = lapack::real_schur(s.A);
+    int pairs = 0;
+    for (int i = 0; i + 1 < n; ++i) pairs += schur.T(i + 1, i) != 0.0;
+    if (n > 3) {
+      EXPECT_GT(pairs, 0) << "n = " << n;
+    }
+    const double exact = cond2(s.A), est = cond2_from_schur(schur.T);
+    // Power iteration stops on a relative change < 1e-10 per step; where the
+    // smallest singular values cluster it stops early (5e-5 low at n = 300).
+    EXPECT_NEAR(est / exact, 1.0, 1e-3) << "n = " << n;
+    EXPECT_LE(est, exact * (1 + 1e-9)) << "a power-iteration estimate is a lower bound";
+  }
+  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(3, 3);
+  T(1, 1) = 0;
+  T(0, 2) = 5;
+  EXPECT_TRUE(std::isinf(cond2_from_schur(T)));
+}
+
 TEST(Conditioning, PerturbationLeavesKinematicIdentityEntriesUnchanged) {
   const Perturbation d = table1_perturbation(test::hammerand3(), 0.01);
   EXPECT_EQ(d.dA(0, 1), 0.0);                       // xi_dot = xi_dot
