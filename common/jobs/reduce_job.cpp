@@ -149,6 +149,9 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
     try {
       TimedStage t(ctl, "frequency samples (plot)");
       if (grid.size() == 0) grid = default_frequency_grid(sys, job.frequency_points);
+      // A stable model's G is its stable part, already in Schur form: its
+      // evaluator skips the O(n^3) Hessenberg reduction of A.
+      const StateSpace& full = r.unstable_states == 0 && r.stable_states == sys.n() ? r.stable_part : sys;
       // Every k-th frequency of the estimate's grid, about plot_frequency_points
       // (fewer above 300 states: each costs an O(n^2) complex Hessenberg solve
       // of the full model, measured 16 ms at n = 1000).
@@ -158,7 +161,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
       Eigen::VectorXd w((grid.size() + step - 1) / step);
       for (Eigen::Index i = 0; i < w.size(); ++i) w(i) = grid(i * step);
       doc["frequency_response"] =
-          frequency_samples(w, frequency_response(sys, w).G, frequency_response(r.reduced, w).G);
+          frequency_samples(w, frequency_response(full, w).G, frequency_response(r.reduced, w).G);
     } catch (const NumericalError& e) {
       doc["frequency_response_note"] = std::string("no frequency samples: ") + e.what();
     }

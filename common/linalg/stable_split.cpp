@@ -32,6 +32,27 @@ StableSplit stable_split(const Eigen::Ref<const Eigen::MatrixXd>& A,
   }
   const Eigen::MatrixXd UtB = U.transpose() * B;
   const Eigen::MatrixXd CU = C * U;
+  if (nu == 0) {
+    // All stable (the common case): no coupling, and the n x n matrices move
+    // instead of being copied (each fresh n x n copy costs page faults of the
+    // order of a GEMM on this kind of machine).
+    s.B_s = UtB;
+    s.C_s = CU;
+    s.A_u.resize(0, 0);
+    s.B_u.resize(0, B.cols());
+    s.C_u.resize(C.rows(), 0);
+    s.schur_s.T = T;
+    s.T_s = std::move(schur.T);
+    s.W_s = U;
+    s.V_s = std::move(schur.U);
+    s.V_u.resize(n, 0);
+    s.W_u.resize(n, 0);
+    s.schur_s.U = Eigen::MatrixXd::Identity(ns, ns);
+    s.schur_s.eigenvalues = schur.eigenvalues;
+    s.schur_s.n_selected = ns;
+    s.eigenvalues_unstable.resize(0);
+    return s;
+  }
   s.T_s = T.topLeftCorner(ns, ns);
   s.B_s = UtB.topRows(ns) - X * UtB.bottomRows(nu);
   s.C_s = CU.leftCols(ns);

@@ -20,24 +20,77 @@ double cond2(const Eigen::Ref<const Eigen::MatrixXd>& A) {
 namespace {
 
 // Largest eigenvalue of the symmetric positive definite operator `apply` by
-// power iteration from a fixed start (deterministic diagnostics).
+// power iteration from a fixed start (deterministic diagnostics), until the
+// estimate changes by less than kPowerTol relative (a condition number is
+// reported to three digits) or after kPowerSteps steps.
+constexpr double kPowerTol = 1e-6;
+constexpr int kPowerSteps = 60;
+
 template <typename Apply>
 double power_iteration(Eigen::Index n, Apply apply) {
   Eigen::VectorXd x(n);
   for (Eigen::Index i = 0; i < n; ++i) x(i) = 1.0 + 0.5 * std::sin(1.0 + static_cast<double>(i));
   x.normalize();
   double est = 0;
-  for (int k = 0; k < 100; ++k) {
+  for (int k = 0; k < kPowerSteps; ++k) {
     Eigen::VectorXd y = apply(x);
     const double next = y.norm();  // ||M x|| -> lambda_max(M) for unit x
     if (!std::isfinite(next)) return std::numeric_limits<double>::infinity();
     if (next == 0) return 0;
     x = y / next;
-    const bool converged = std::abs(next - est) <= 1e-10 * next;
+    const bool converged = std::abs(next - est) <= kPowerTol * next;
     est = next;
     if (converged) break;
   }
   return est;
+}
+
+// x <- T^-1 x (trans = false) or T^-T x, T upper quasi-triangular in Schur
+// canonical form: substitution by columns of T (contiguous), 2x2 blocks by
+// Cramer's rule. Returns false when a diagonal block is singular.
+bool quasi_triangular_solve(const Eigen::Ref<const Eigen::MatrixXd>& T, bool trans,
+                            Eigen::VectorXd& x) {
+  const Eigen::Index n = T.rows();
+  auto solve2 = [&](Eigen::Index j, bool tr) {
+    const double a = T(j, j), b = tr ? T(j + 1, j) : T(j, j + 1), c = tr ? T(j, j + 1) : T(j + 1, j),
+                 d = T(j + 1, j + 1);
+    const double det = a * d - b * c;
+    if (det == 0.0) return false;
+    const double x0 = x(j), x1 = x(j + 1);
+    x(j) = (d * x0 - b * x1) / det;
+    x(j + 1) = (a * x1 - c * x0) / det;
+    return true;
+  };
+  if (!trans) {  // back substitution, column axpys
+    Eigen::Index j = n - 1;
+    while (j >= 0) {
+      const bool block = j > 0 && T(j, j - 1) != 0.0;
+      const Eigen::Index j0 = block ? j - 1 : j;
+      if (block) {
+        if (!solve2(j0, false)) return false;
+      } else {
+        if (T(j, j) == 0.0) return false;
+        x(j) /= T(j, j);
+      }
+      for (Eigen::Index c = j0; c <= j; ++c) x.head(j0) -= x(c) * T.col(c).head(j0);
+      j = j0 - 1;
+    }
+  } else {  // forward substitution, column dots
+    Eigen::Index j = 0;
+    while (j < n) {
+      const bool block = j + 1 < n && T(j + 1, j) != 0.0;
+      const Eigen::Index w = block ? 2 : 1;
+      for (Eigen::Index c = j; c < j + w; ++c) x(c) -= T.col(c).head(j).dot(x.head(j));
+      if (block) {
+        if (!solve2(j, true)) return false;
+      } else {
+        if (T(j, j) == 0.0) return false;
+        x(j) /= T(j, j);
+      }
+      j += w;
+    }
+  }
+  return true;
 }
 
 }  // namespace
@@ -45,23 +98,21 @@ double power_iteration(Eigen::Index n, Apply apply) {
 double cond2_from_schur(const Eigen::Ref<const Eigen::MatrixXd>& T) {
   const Eigen::Index n = T.rows();
   if (n == 0) return 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const bool in_block = (i + 1 < n && T(i + 1, i) != 0.0) || (i > 0 && T(i, i - 1) != 0.0);
-    if (!in_block && T(i, i) == 0.0) return std::numeric_limits<double>::infinity();
-  }
   const double smax2 = power_iteration(n, [&](const Eigen::VectorXd& x) {
     const Eigen::VectorXd y = T * x;
     return Eigen::VectorXd(T.transpose() * y);
   });
-  const Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(1, 1);
+  bool singular = false;
   const double inv_smin2 = power_iteration(n, [&](const Eigen::VectorXd& x) {
     // (T^T T)^-1 x = T^-1 T^-T x.
     Eigen::VectorXd z = x;
-    const double s1 = lapack::trsyl('T', 'N', 1, T, zero, z);
-    const double s2 = lapack::trsyl('N', 'N', 1, T, zero, z);
-    return Eigen::VectorXd(z / (s1 * s2));
+    if (!quasi_triangular_solve(T, true, z) || !quasi_triangular_solve(T, false, z)) {
+      singular = true;
+      return Eigen::VectorXd(Eigen::VectorXd::Constant(x.size(), std::numeric_limits<double>::infinity()));
+    }
+    return z;
   });
-  if (!std::isfinite(inv_smin2)) return inv_smin2;
+  if (singular || !std::isfinite(inv_smin2)) return std::numeric_limits<double>::infinity();
   return std::sqrt(smax2 * inv_smin2);
 }
 

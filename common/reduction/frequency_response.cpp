@@ -37,6 +37,17 @@ std::string num(cd z) {
   return os.str();
 }
 
+/// True when every entry below A's first subdiagonal is zero: a real Schur
+/// form (the stable part of a split) already is upper Hessenberg, and its
+/// O(n^3) reduction can be skipped.
+bool is_upper_hessenberg(const Eigen::MatrixXd& A) {
+  const Index n = A.rows();
+  for (Index j = 0; j < n; ++j)
+    for (Index i = j + 2; i < n; ++i)
+      if (A(i, j) != 0.0) return false;
+  return true;
+}
+
 /// Eigenvalues of an upper Hessenberg matrix by Francis QR (Eigen::RealSchur
 /// from the Hessenberg form, no Schur vectors), scaled by the largest entry
 /// to avoid overflow as RealSchur::compute does. The 2x2 blocks are resolved
@@ -220,7 +231,7 @@ HinfEstimate grid_and_refine(const std::function<Sample(double)>& f,
 FrequencyResponseEvaluator::FrequencyResponseEvaluator(const StateSpace& sys) {
   sys.validate("FrequencyResponseEvaluator");
   const Index n = sys.A.rows();
-  if (n == 1) {
+  if (n == 1 || is_upper_hessenberg(sys.A)) {
     H_ = sys.A;
     B_ = sys.B;
     C_ = sys.C;
@@ -388,6 +399,8 @@ Eigen::VectorXd default_frequency_grid(const StateSpace& sys, int points) {
   std::vector<cd> lambda;
   if (n == 1) {
     lambda.emplace_back(sys.A(0, 0), 0.0);
+  } else if (is_upper_hessenberg(sys.A)) {  // e.g. a Schur form: deflates at once
+    lambda = hessenberg_eigenvalues(sys.A, "default_frequency_grid");
   } else {
     Eigen::HessenbergDecomposition<Eigen::MatrixXd> hess(sys.A);
     lambda = hessenberg_eigenvalues(hess.matrixH(), "default_frequency_grid");

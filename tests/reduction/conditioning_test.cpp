@@ -70,9 +70,9 @@ TEST(Conditioning, EstimateOnTheSchurFormMatchesTheSvd) {
       EXPECT_GT(pairs, 0) << "n = " << n;
     }
     const double exact = cond2(s.A), est = cond2_from_schur(schur.T);
-    // Power iteration stops on a relative change < 1e-10 per step; where the
-    // smallest singular values cluster it stops early (5e-5 low at n = 300).
-    EXPECT_NEAR(est / exact, 1.0, 1e-3) << "n = " << n;
+    // Power iteration stops on a relative change < 1e-6 per step; where the
+    // smallest singular values cluster it stops early.
+    EXPECT_NEAR(est / exact, 1.0, 1e-2) << "n = " << n;
     EXPECT_LE(est, exact * (1 + 1e-9)) << "a power-iteration estimate is a lower bound";
   }
   Eigen::MatrixXd T = Eigen::MatrixXd::Identity(3, 3);

@@ -1,0 +1,146 @@
+// Side-by-side timing of the dense reduce job against SLICOT AB09AD and
+// LAPACK DGEES, on the same matrices, in one process (issue 17's table).
+//
+//   build/tests/slicot_compare [n ...]        (default: 500 1000 2000)
+//
+// For each n (the benchmarks' random stable model, tests/bench/random_model.h:
+// m = p = 2, order 20, square-root balanced truncation, alpha = 1):
+//   DGEES    ase::lapack::real_schur(A) alone (the floor: the Schur form);
+//   AB09AD   SLICOT's square-root balanced truncation, DICO = 'C',
+//            JOB = 'N', EQUIL = 'N', ORDSEL = 'F', NR = 20 (Schur form,
+//            SB03OU twice, MB03UD, projection): the reduced model and HSVs;
+//   job      run_reduce_job as the server runs it (time scaling, the Schur
+//            form and split, cond(A~), both Hammarling factors, the SVD,
+//            [H] eqs 76-77 residuals, the projection, the H-infinity error
+//            estimate and the plot samples), with its stage timings.
+// Each timing is the minimum of `repeats` runs (2 up to n = 1000, 1 above).
+// The HSVs of the job and of AB09AD are compared (relative to sigma_1).
+// Prints a Markdown table (tests/bench/compare_peers.sh puts it in the README).
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "bench/random_model.h"
+#include "core/blas_threads.h"
+#include "core/job_control.h"
+#include "jobs/jobs.h"
+#include "linalg/lapack.h"
+
+extern "C" void ab09ad_(const char* dico, const char* job, const char* equil, const char* ordsel,
+                        const int* n, const int* m, const int* p, int* nr, double* a, const int* lda,
+                        double* b, const int* ldb, double* c, const int* ldc, double* hsv,
+                        const double* tol, int* iwork, double* dwork, const int* ldwork,
+                        int* iwarn, int* info, std::size_t, std::size_t, std::size_t, std::size_t);
+
+namespace {
+
+constexpr int kOrder = 20;
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct Ab09 {
+  double seconds = 0;
+  Eigen::VectorXd hsv;
+  int nr = 0;
+};
+
+Ab09 run_ab09ad(const ase::StateSpace& s) {
+  const int n = static_cast<int>(s.n()), m = static_cast<int>(s.m()), p = static_cast<int>(s.p());
+  Eigen::MatrixXd A = s.A, B = s.B, C = s.C;
+  Ab09 out;
+  out.hsv.resize(n);
+  int nr = kOrder, iwarn = 0, info = 0;
+  const double tol = 0.0;
+  const int mx = std::max({n, m, p});
+  const int ldwork = std::max(1, n * (2 * n + mx + 5) + n * (n + 1) / 2);
+  std::vector<double> dwork(static_cast<std::size_t>(ldwork));
+  std::vector<int> iwork(static_cast<std::size_t>(std::max(1, n)));
+  const int lda = std::max(1, n), ldb = std::max(1, n), ldc = std::max(1, p);
+  const auto t0 = std::chrono::steady_clock::now();
+  ab09ad_("C", "N", "N", "F", &n, &m, &p, &nr, A.data(), &lda, B.data(), &ldb, C.data(), &ldc,
+          out.hsv.data(), &tol, iwork.data(), dwork.data(), &ldwork, &iwarn, &info, 1, 1, 1, 1);
+  out.seconds = seconds_since(t0);
+  if (info != 0) {
+    std::fprintf(stderr, "AB09AD failed: INFO = %d\n", info);
+    std::exit(1);
+  }
+  out.nr = nr;
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<int> sizes;
+  for (int i = 1; i < argc; ++i) sizes.push_back(std::atoi(argv[i]));
+  if (sizes.empty()) sizes = {500, 1000, 2000};
+  ase::lapack::set_blas_threads(2);
+
+  std::printf("| n | DGEES | SLICOT AB09AD | reduce job | job / DGEES | AB09AD / job | max HSV difference / sigma_1 |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::vector<std::string> breakdowns;
+  for (int n : sizes) {
+    const ase::StateSpace sys = ase::bench::make_random_stable_model(n);
+    const int repeats = n <= 1000 ? 2 : 1;
+    double t_gees = 1e300, t_ab = 1e300, t_job = 1e300;
+    Ab09 ab;
+    ase::ReduceJobResult job_result;
+    std::vector<ase::StageTimings::Entry> best_stages;
+    for (int r = 0; r < repeats; ++r) {
+      {
+        const auto t0 = std::chrono::steady_clock::now();
+        const ase::lapack::RealSchur schur = ase::lapack::real_schur(sys.A);
+        t_gees = std::min(t_gees, seconds_since(t0));
+        if (schur.T.rows() != n) return 1;
+      }
+      {
+        Ab09 a = run_ab09ad(sys);
+        if (a.seconds < t_ab) {
+          t_ab = a.seconds;
+          ab = std::move(a);
+        }
+      }
+      {
+        ase::ReduceJob job;
+        job.options.order = kOrder;
+        job.options.method = ase::BalanceMethod::kSqrt;
+        job.options.alpha = 1.0;
+        ase::StageTimings stages;
+        ase::JobControl ctl;
+        ctl.timings = &stages;
+        const auto t0 = std::chrono::steady_clock::now();
+        ase::ReduceJobResult res = ase::run_reduce_job(sys, job, nullptr, &ctl);
+        const double t = seconds_since(t0);
+        if (t < t_job) {
+          t_job = t;
+          job_result = std::move(res);
+          best_stages = stages.entries();
+        }
+      }
+    }
+    double worst = 0;
+    const Eigen::VectorXd& h = job_result.hsv;
+    for (int i = 0; i < std::min<int>(kOrder + 10, n); ++i)
+      worst = std::max(worst, std::abs(h(i) - ab.hsv(i)) / ab.hsv(0));
+    std::printf("| %d | %.2f s | %.2f s | %.2f s | %.2fx | %.2fx | %.1e |\n", n, t_gees, t_ab, t_job,
+                t_job / t_gees, t_ab / t_job, worst);
+    std::string b = "n = " + std::to_string(n) + ":";
+    char buf[96];
+    for (const auto& e : best_stages) {
+      std::snprintf(buf, sizeof buf, " %s %.3f s;", e.stage.c_str(), e.seconds);
+      b += buf;
+    }
+    breakdowns.push_back(b);
+  }
+  std::printf("\nStages of the reduce job (the timings it reports):\n\n");
+  for (const auto& b : breakdowns) std::printf("- %s\n", b.c_str());
+  return 0;
+}
