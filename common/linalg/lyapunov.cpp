@@ -59,10 +59,10 @@ using RealView = Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
 // Leaves of the recursive Sylvester solver below: at most kColumnLeaf
 // columns of T22 and kRowLeaf rows of L are solved entry by entry.
 constexpr int kColumnLeaf = 32;
+constexpr int kRowLeaf = 16;
 // Columns per block of the blocked Hammarling method (the inner pass costs
 // O(nb^2) per column, the rest is GEMM).
 constexpr int kHammarlingBlock = 64;
-constexpr int kRowLeaf = 16;
 
 // The rows r0..r1-1, columns c0..c1-1 of the complex column-major W as a real
 // matrix with interleaved real and imaginary rows (2 (r1 - r0) rows): a

@@ -107,6 +107,29 @@ TEST(BalancedTruncation, UnstablePartIsKeptExactly) {
   EXPECT_LE((eg.evaluate_s(s0) - er.evaluate_s(s0)).norm(), 2 * r.error_bound);
 }
 
+TEST(BalancedTruncation, StablePartIsTheModelInSchurFormWithTheSameResponse) {
+  // The reduce job evaluates a stable model's plot samples on stable_part,
+  // whose A is the Schur form (upper Hessenberg: no O(n^3) reduction), so it
+  // must be the same transfer function as the model, at any alpha.
+  const StateSpace s = test::random_stable_system(60, 2, 3, 4242);
+  Eigen::VectorXd w(5);
+  w << 0.0, 0.01, 0.7, 3.0, 250.0;
+  for (double alpha : {1.0, 40.0}) {
+    BalancedTruncationOptions o;
+    o.order = 6;
+    o.alpha = alpha;
+    const BalancedTruncationResult r = balanced_truncation(s, o);
+    ASSERT_EQ(r.unstable_states, 0);
+    ASSERT_EQ(r.stable_part.n(), s.n());
+    for (Eigen::Index j = 0; j < s.n(); ++j)
+      for (Eigen::Index i = j + 2; i < s.n(); ++i) ASSERT_EQ(r.stable_part.A(i, j), 0.0);
+    const FrequencyResponse g = frequency_response(s, w), gs = frequency_response(r.stable_part, w);
+    for (Eigen::Index k = 0; k < w.size(); ++k) {
+      EXPECT_LT((g.G[k] - gs.G[k]).norm(), 1e-10 * g.G[k].norm()) << "alpha " << alpha << " omega " << w(k);
+    }
+  }
+}
+
 TEST(BalancedTruncation, TimesEveryStageOnceWithinTheWallTime) {
   const StateSpace s = test::random_stable_system(120, 2, 2, 31);
   BalancedTruncationOptions o;
