@@ -11,18 +11,13 @@
 #include <vector>
 
 #include "core/state_space.h"
+#include "support/test_models.h"
 
 namespace ase::bench {
 
 constexpr unsigned kSeed = 20240611u;
 
-inline Eigen::MatrixXd gaussian(int rows, int cols, std::mt19937& rng) {
-  std::normal_distribution<double> N(0.0, 1.0);
-  Eigen::MatrixXd M(rows, cols);
-  for (int j = 0; j < cols; ++j)
-    for (int i = 0; i < rows; ++i) M(i, j) = N(rng);
-  return M;
-}
+using ase::test::gaussian;
 
 inline ase::StateSpace make_random_stable_model(int n) {
   std::mt19937 rng(kSeed + static_cast<unsigned>(n));
