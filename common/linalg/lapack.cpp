@@ -1,5 +1,6 @@
 #include "linalg/lapack.h"
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -251,6 +252,95 @@ Eigen::MatrixXd lu_solve(const Lu& lu, char trans, const Eigen::Ref<const Eigen:
   dgetrs_(&trans, &n, &nrhs, lu.LU.data(), &n, lu.ipiv.data(), X.data(), &n, &info);
   check_info("DGETRS", info);
   return X;
+}
+
+}  // namespace ase::lapack
+
+extern "C" {
+void dorgqr_(const int* m, const int* n, const int* k, double* a, const int* lda, const double* tau,
+             double* work, const int* lwork, int* info);
+void dgeev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda, double* wr,
+            double* wi, double* vl, const int* ldvl, double* vr, const int* ldvr, double* work,
+            const int* lwork, int* info);
+void dggev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda, double* b,
+            const int* ldb, double* alphar, double* alphai, double* beta, double* vl, const int* ldvl,
+            double* vr, const int* ldvr, double* work, const int* lwork, int* info);
+}
+
+namespace ase::lapack {
+
+Eigen::MatrixXd qr_q(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const int m = static_cast<int>(M.rows()), n = static_cast<int>(M.cols());
+  const int k = std::min(m, n);
+  if (k == 0) return Eigen::MatrixXd::Zero(m, k);
+  Eigen::MatrixXd a = M;
+  std::vector<double> tau(k);
+  int info = 0, lwork = -1;
+  double wq = 0, wq2 = 0;
+  dgeqrf_(&m, &n, a.data(), &m, tau.data(), &wq, &lwork, &info);
+  check_info("DGEQRF", info);
+  dorgqr_(&m, &k, &k, a.data(), &m, tau.data(), &wq2, &lwork, &info);
+  check_info("DORGQR", info);
+  lwork = std::max({1, static_cast<int>(wq), static_cast<int>(wq2)});
+  std::vector<double> work(lwork);
+  dgeqrf_(&m, &n, a.data(), &m, tau.data(), work.data(), &lwork, &info);
+  check_info("DGEQRF", info);
+  a.conservativeResize(m, k);
+  dorgqr_(&m, &k, &k, a.data(), &m, tau.data(), work.data(), &lwork, &info);
+  check_info("DORGQR", info);
+  return a;
+}
+
+Eigen::VectorXcd eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const int n = static_cast<int>(M.rows());
+  if (M.cols() != n) throw InvalidInput("eigenvalues: M must be square");
+  if (n == 0) return Eigen::VectorXcd(0);
+  Eigen::MatrixXd a = M;
+  std::vector<double> wr(n), wi(n);
+  const char no = 'N';
+  const int one = 1;
+  double dummy = 0, wq = 0;
+  int info = 0, lwork = -1;
+  dgeev_(&no, &no, &n, a.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, &wq, &lwork, &info);
+  check_info("DGEEV", info);
+  lwork = std::max(1, static_cast<int>(wq));
+  std::vector<double> work(lwork);
+  dgeev_(&no, &no, &n, a.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, work.data(), &lwork,
+         &info);
+  check_info("DGEEV", info);
+  if (info > 0) throw NumericalError("DGEEV: the QR algorithm did not converge (INFO = " + std::to_string(info) + ")");
+  Eigen::VectorXcd out(n);
+  for (int i = 0; i < n; ++i) out(i) = std::complex<double>(wr[i], wi[i]);
+  return out;
+}
+
+GeneralizedEigenvalues generalized_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                               const Eigen::Ref<const Eigen::MatrixXd>& B) {
+  const int n = static_cast<int>(A.rows());
+  if (A.cols() != n || B.rows() != n || B.cols() != n) {
+    throw InvalidInput("generalized_eigenvalues: A and B must be square and of the same size");
+  }
+  GeneralizedEigenvalues out;
+  out.alpha.resize(n);
+  out.beta.resize(n);
+  if (n == 0) return out;
+  Eigen::MatrixXd a = A, b = B;
+  std::vector<double> ar(n), ai(n);
+  const char no = 'N';
+  const int one = 1;
+  double dummy = 0, wq = 0;
+  int info = 0, lwork = -1;
+  dggev_(&no, &no, &n, a.data(), &n, b.data(), &n, ar.data(), ai.data(), out.beta.data(), &dummy, &one, &dummy,
+         &one, &wq, &lwork, &info);
+  check_info("DGGEV", info);
+  lwork = std::max(1, static_cast<int>(wq));
+  std::vector<double> work(lwork);
+  dggev_(&no, &no, &n, a.data(), &n, b.data(), &n, ar.data(), ai.data(), out.beta.data(), &dummy, &one, &dummy,
+         &one, work.data(), &lwork, &info);
+  check_info("DGGEV", info);
+  if (info > 0) throw NumericalError("DGGEV: the QZ algorithm did not converge (INFO = " + std::to_string(info) + ")");
+  for (int i = 0; i < n; ++i) out.alpha(i) = std::complex<double>(ar[i], ai[i]);
+  return out;
 }
 
 }  // namespace ase::lapack

@@ -89,3 +89,29 @@ Lu lu_factor(const Eigen::Ref<const Eigen::MatrixXd>& M);
 Eigen::MatrixXd lu_solve(const Lu& lu, char trans, const Eigen::Ref<const Eigen::MatrixXd>& B);
 
 }  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// The thin Q (m x min(m, n), orthonormal columns) of M = Q R (DGEQRF +
+/// DORGQR, blocked Householder). O(m n^2). For a basis of range(M), M should
+/// have full column rank (no pivoting here).
+Eigen::MatrixXd qr_q(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+/// Eigenvalues of a square M (DGEEV, no eigenvectors): Hessenberg reduction
+/// and the Francis QR algorithm, about 10 n^3 flops. Complex pairs adjacent,
+/// positive imaginary part first.
+/// @throws NumericalError when the QR algorithm fails to converge (INFO > 0).
+Eigen::VectorXcd eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+/// Generalized eigenvalues lambda = alpha / beta of the pencil (A, B), A and B
+/// n x n (DGGEV, no eigenvectors: Hessenberg-triangular reduction and the QZ
+/// algorithm). beta = 0 marks an infinite eigenvalue.
+/// @throws NumericalError when QZ fails to converge (INFO > 0).
+struct GeneralizedEigenvalues {
+  Eigen::VectorXcd alpha;
+  Eigen::VectorXd beta;
+};
+GeneralizedEigenvalues generalized_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                               const Eigen::Ref<const Eigen::MatrixXd>& B);
+
+}  // namespace ase::lapack

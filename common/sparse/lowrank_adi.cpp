@@ -31,6 +31,11 @@ namespace {
 
 using cplx = std::complex<double>;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
+/// AdiProjectionSpace::kAdaptive: the latest block's shifts are taken to
+/// stall when the residual falls by less than a factor 10 over this many
+/// iterations (the rail models gain that in about 5, heat-cont in 3; the
+/// lightly damped ISS12A, CDplayer and iss need 200 to 500 per digit).
+constexpr int kStallWindow = 25;
 
 std::string num(double x) {
   std::ostringstream os;
@@ -80,25 +85,27 @@ std::vector<cplx> arnoldi_ritz_values(int n, int k, Op op) {
   return out;
 }
 
-/// Moves unstable values to the left half plane (-|Re| + i Im), drops zero
-/// and non-finite ones, and keeps one representative order: p with Im > 0,
-/// then its conjugate.
-std::vector<cplx> stabilize(const std::vector<cplx>& values, std::string* notes, const char* source) {
+/// Moves unstable values to the left half plane (-|Re| + i Im) and drops
+/// zero and non-finite ones; *mirrored counts the unstable ones.
+std::vector<cplx> stabilize(const std::vector<cplx>& values, int* mirrored) {
   std::vector<cplx> out;
-  int mirrored = 0;
   for (cplx z : values) {
     if (!std::isfinite(z.real()) || !std::isfinite(z.imag()) || z.real() == 0) continue;
     if (z.real() > 0) {
       z = cplx(-z.real(), z.imag());
-      ++mirrored;
+      ++*mirrored;
     }
     out.push_back(z);
   }
-  if (mirrored > 0 && notes != nullptr) {
-    *notes += std::string(notes->empty() ? "" : "; ") + std::to_string(mirrored) + " unstable " + source +
-              " mirrored to the left half plane (is the pencil stable?)";
-  }
   return out;
+}
+
+void append_note(std::string* notes, const std::string& note) {
+  if (notes != nullptr) *notes += std::string(notes->empty() ? "" : "; ") + note;
+}
+
+std::string mirrored_note(int mirrored, const char* source) {
+  return std::to_string(mirrored) + " unstable " + source + " mirrored to the left half plane";
 }
 
 /// max_{t in R} prod_{p in P} |(t - p)/(t + p)| and the index of the maximizer.
@@ -155,23 +162,36 @@ Eigen::MatrixXd orth(const Eigen::Ref<const Eigen::MatrixXd>& M) {
 }
 
 /// [BKS14]: eigenvalues of the pencil projected onto range(U):
-/// (Q^T op(A) Q, Q^T op(E) Q), stable-mirrored.
+/// (Q^T op(A) Q, Q^T op(E) Q), stable-mirrored (*mirrored counts them). Q
+/// from the SVD of U (which may be rank deficient), or from its QR when
+/// full_rank (a column-compressed factor: singular values above
+/// compression_tol * s_1). The projected problem by DGEEV when E = I (then
+/// Q^T Q = I), else DGGEV: both LAPACK's blocked reductions, since the whole
+/// factor of a lightly damped model has ~n columns (1220 for ISS12A).
 std::vector<cplx> projection_shifts(ShiftedSparseSolver& solver, const Eigen::Ref<const Eigen::MatrixXd>& U,
-                                    bool transpose, std::string* notes) {
-  const Eigen::MatrixXd Q = orth(U);
+                                    bool transpose, bool full_rank, int* mirrored) {
+  const Eigen::MatrixXd Q = full_rank ? lapack::qr_q(U) : orth(U);
   if (Q.cols() == 0) return {};
   const Eigen::MatrixXd Ah = Q.transpose() * solver.apply_A(Q, transpose);
-  const Eigen::MatrixXd Eh = Q.transpose() * solver.apply_E(Q, transpose);
-  Eigen::GeneralizedEigenSolver<Eigen::MatrixXd> ges(Ah, Eh, false);
-  if (ges.info() != Eigen::Success) return {};
   std::vector<cplx> vals;
-  const double scale = Eh.norm();
-  for (Eigen::Index i = 0; i < ges.alphas().size(); ++i) {
-    const double beta = ges.betas()(i);
-    if (std::abs(beta) <= Q.cols() * kEps * scale) continue;  // infinite eigenvalue
-    vals.emplace_back(ges.alphas()(i) / beta);
+  try {
+    if (solver.identity_E()) {
+      const Eigen::VectorXcd ev = lapack::eigenvalues(Ah);
+      vals.assign(ev.data(), ev.data() + ev.size());
+    } else {
+      const Eigen::MatrixXd Eh = Q.transpose() * solver.apply_E(Q, transpose);
+      const lapack::GeneralizedEigenvalues ge = lapack::generalized_eigenvalues(Ah, Eh);
+      const double scale = Eh.norm();
+      for (Eigen::Index i = 0; i < ge.beta.size(); ++i) {
+        const double beta = ge.beta(i);
+        if (std::abs(beta) <= Q.cols() * kEps * scale) continue;  // infinite eigenvalue
+        vals.emplace_back(ge.alpha(i) / beta);
+      }
+    }
+  } catch (const NumericalError&) {
+    return {};  // no convergence: the caller keeps its previous shifts
   }
-  vals = stabilize(vals, notes, "projected Ritz values");
+  vals = stabilize(vals, mirrored);
   // One representative per conjugate pair, then the pair in order.
   std::vector<cplx> out;
   for (cplx z : vals) {
@@ -246,7 +266,9 @@ std::vector<cplx> penzl_shifts(ShiftedSparseSolver& solver, int kp, int km, int 
   for (cplx z : rm) {
     if (std::abs(z) > 0) all.push_back(1.0 / z);
   }
-  std::vector<cplx> cand = stabilize(all, notes, "Ritz values");
+  int mirrored = 0;
+  std::vector<cplx> cand = stabilize(all, &mirrored);
+  if (mirrored > 0) append_note(notes, mirrored_note(mirrored, "Ritz values") + " (is the pencil stable?)");
   if (cand.empty()) throw NumericalError(fn + ": no usable Ritz value (all zero or not finite)");
   return penzl_minmax_selection(cand, l0);
 }
@@ -300,13 +322,14 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
   }
 
   std::vector<cplx> shifts;
+  int mirrored = 0;  // unstable projected Ritz values, over all the shift sets
   switch (options.shift_strategy) {
     case AdiShiftStrategy::kGiven: shifts = options.shifts; break;
     case AdiShiftStrategy::kPenzl:
       shifts = penzl_shifts(solver, options.penzl_kp, options.penzl_km, options.penzl_l0, &res.notes);
       break;
     case AdiShiftStrategy::kProjection:
-      shifts = projection_shifts(solver, W, trans, &res.notes);
+      shifts = projection_shifts(solver, W, trans, false, &mirrored);
       if (shifts.empty()) {
         shifts = penzl_shifts(solver, options.penzl_kp, options.penzl_km, options.penzl_l0, &res.notes);
       }
@@ -330,6 +353,9 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
 
   double rel = 1, progress = 0;
   bool converged = false;
+  bool whole_factor = options.projection_space == AdiProjectionSpace::kWholeFactor;
+  double best_at_set_end = std::numeric_limits<double>::infinity();
+  std::vector<std::pair<int, double>> set_ends;  // (iterations, residual) at the end of each shift set
   while (true) {
     if (ctl != nullptr) ctl->check("low-rank ADI iteration");
     const cplx p = shifts[idx];
@@ -379,14 +405,50 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
     if (idx >= shifts.size()) {
       idx = 0;
       if (options.shift_strategy == AdiShiftStrategy::kProjection) {
-        // [BKS14]: new shifts from the latest ADI block (the last 2 m
-        // columns: one complex pair, or two real steps). Measured on
-        // rail_1357: 50/46 iterations; projecting onto all the columns of the
-        // last set (up to 150) took 88/128.
-        const Eigen::MatrixXd U = concat(cycle_blocks, n);
+        if (!whole_factor && options.projection_space == AdiProjectionSpace::kAdaptive) {
+          // Stalled: no lower than at an earlier set's end, or less than a
+          // factor 10 lower than kStallWindow iterations ago.
+          std::string why;
+          if (rel >= best_at_set_end) {
+            why = "not below " + num(best_at_set_end) + ", reached at the end of an earlier shift set";
+          } else {
+            double then = std::numeric_limits<double>::infinity();
+            for (const auto& [it, r] : set_ends) {
+              if (it <= res.iterations - kStallWindow) then = std::min(then, r);
+            }
+            if (rel > 0.1 * then) {
+              why = "less than a factor 10 below " + num(then) + ", reached " + std::to_string(kStallWindow) +
+                    " or more iterations before";
+            }
+          }
+          if (!why.empty()) {
+            whole_factor = true;
+            append_note(&res.notes, "projection shifts from the whole factor from iteration " +
+                                        std::to_string(res.iterations) + " (relative residual " + num(rel) + " " +
+                                        why + ")");
+          }
+        }
+        best_at_set_end = std::min(best_at_set_end, rel);
+        set_ends.emplace_back(res.iterations, rel);
+        std::vector<cplx> fresh;
+        if (whole_factor) {
+          // All of Z: its Ritz values approximate the modes it has taken
+          // up, which on a lightly damped pencil are the ones left in the
+          // residual (see AdiProjectionSpace).
+          const bool compressed = options.compression_tol > 0;
+          if (compressed) compress();
+          fresh = projection_shifts(solver, compressed ? blocks.back() : concat(blocks, n), trans, compressed,
+                                    &mirrored);
+        } else {
+          // [BKS14]: new shifts from the latest ADI block (the last 2 m
+          // columns: one complex pair, or two real steps). Measured on
+          // rail_1357: 50/46 iterations; projecting onto all the columns of
+          // the last set (up to 150) took 88/128.
+          const Eigen::MatrixXd U = concat(cycle_blocks, n);
+          fresh = projection_shifts(solver, U.rightCols(std::min<Eigen::Index>(U.cols(), 2 * W.cols())), trans,
+                                    false, &mirrored);
+        }
         cycle_blocks.clear();
-        std::vector<cplx> fresh =
-            projection_shifts(solver, U.rightCols(std::min<Eigen::Index>(U.cols(), 2 * W.cols())), trans, &res.notes);
         if (!fresh.empty()) shifts = fresh;
       }
     }
@@ -394,6 +456,7 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
       compress();
     }
   }
+  if (mirrored > 0) append_note(&res.notes, mirrored_note(mirrored, "projected Ritz values"));
   res.residual = rel;
   res.factorizations = solver.factorizations();
   res.summary.iterations = res.iterations;

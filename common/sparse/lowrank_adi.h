@@ -56,6 +56,17 @@ enum class AdiShiftStrategy {
                 ///< (last 2 m columns of Z); one new LU per iteration
   kGiven,       ///< LowRankAdiOptions::shifts, used cyclically
 };
+
+/// kProjection: the subspace the pencil is projected onto each time a shift
+/// set is used up.
+enum class AdiProjectionSpace {
+  /// The latest ADI block until a shift set ends with the residual no lower
+  /// than at the end of an earlier set, then the whole factor for the rest of
+  /// the run (noted in LowRankAdiResult::notes).
+  kAdaptive,
+  kLatestBlock,  ///< the last 2 m columns of Z ([BKS14]'s choice)
+  kWholeFactor,  ///< all of Z, column-compressed
+};
 std::string to_string(AdiShiftStrategy s);
 /// "projection" or "penzl" ("given" shifts come with their values, not by name).
 /// @throws InvalidInput naming the text.
@@ -86,6 +97,14 @@ struct LowRankAdiOptions {
   /// 0 disables compression. Must be in [0, 1).
   double compression_tol = 1.4901161193847656e-08;
   int compress_columns = 400;
+  /// kProjection only. The latest block is cheap and best on the rail models
+  /// (rail_1357: 50/46 iterations against 256/216 with the whole factor); it
+  /// stalls on lightly damped or strongly non-normal pencils, where its few
+  /// Ritz values are poor (many lie in the right half plane) and miss the
+  /// modes the residual is made of. There the whole factor's Ritz values
+  /// approximate those modes: NICONET iss converges in 383/466 iterations and
+  /// ISS12A in 3395/2806 where the latest block had not after 3000 (README).
+  AdiProjectionSpace projection_space = AdiProjectionSpace::kAdaptive;
 };
 
 struct LowRankAdiResult {

@@ -37,6 +37,8 @@ class ShiftedSparseSolver {
   ShiftedSparseSolver& operator=(const ShiftedSparseSolver&) = delete;
 
   int n() const { return n_; }
+  /// True when E was given empty (the identity).
+  bool identity_E() const { return identity_E_; }
 
   /// X = (A + p E)^{-1} R, or (A + p E)^{-T} R when transpose (the plain
   /// transpose, not the conjugate one, also for complex p).

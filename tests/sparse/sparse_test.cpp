@@ -9,7 +9,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <complex>
+#include <limits>
 #include <cstdio>
 #include <random>
 
@@ -19,6 +21,7 @@
 #include "io/mat.h"
 #include "sparse/lowrank_adi.h"
 #include "sparse/lowrank_balanced_truncation.h"
+#include "linalg/lapack.h"
 #include "linalg/lyapunov.h"
 #include "sparse/shifted_solver.h"
 #include "io/sparse_file.h"
@@ -595,6 +598,105 @@ TEST(SparseModel, Lf10FirstOrderFormHasTheSecondOrderTransferFunction) {
     const Eigen::MatrixXcd G2 = C.cast<cplx>() * S.partialPivLu().solve(B.cast<cplx>());
     EXPECT_LT(max_sigma(G[k] - G2), 1e-10 * max_sigma(G2)) << "omega " << w(k);
   }
+}
+
+// ---------------------------------------------------------------------------
+// The low-rank ADI on every stable NICONET model (rail_5177 is in the
+// benchmarks: sparse_benchmark, compare_peers.sh)
+
+/// sqrt(||M||_1 ||M||_inf) >= ||M||_2.
+double norm2_bound(const Eigen::MatrixXd& M) {
+  return std::sqrt(M.cwiseAbs().colwise().sum().maxCoeff() * M.cwiseAbs().rowwise().sum().maxCoeff());
+}
+
+/// ||R||_2 / ||G G^T||_2 for the true residual R of the equation eq with X = Z
+/// Z^T, formed densely: an independent check of the ADI's ||W^T W||_2. *floor
+/// is the rounding level of forming R: eps ||A||_2 ||E||_2 ||X||_2 / ||G G^T||_2.
+double true_relative_residual(const SparseDescriptorModel& m, const Eigen::MatrixXd& Z, AdiEquation eq,
+                              double* floor) {
+  const bool obs = eq == AdiEquation::kObservability;
+  const Eigen::MatrixXd A = obs ? Eigen::MatrixXd(Eigen::MatrixXd(m.A).transpose()) : Eigen::MatrixXd(m.A);
+  const Eigen::MatrixXd E = obs ? Eigen::MatrixXd(dense_E(m).transpose()) : dense_E(m);
+  const Eigen::MatrixXd G = obs ? Eigen::MatrixXd(m.C.transpose()) : m.B;
+  const Eigen::MatrixXd AZ = A * Z, EZ = E * Z;
+  const Eigen::MatrixXd R = AZ * EZ.transpose() + EZ * AZ.transpose() + G * G.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> r(R, Eigen::EigenvaluesOnly);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> g(G.transpose() * G, Eigen::EigenvaluesOnly);
+  const double norm_gg = g.eigenvalues().maxCoeff();
+  const double norm_x = std::pow(lapack::singular_values(Z)(0), 2);
+  *floor = std::numeric_limits<double>::epsilon() * norm2_bound(A) * norm2_bound(E) * norm_x / norm_gg;
+  return r.eigenvalues().cwiseAbs().maxCoeff() / norm_gg;
+}
+
+class NiconetAdi : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(NiconetAdi, BothGramiansConvergeWithTheDefaultShifts) {
+  // Before the adaptive projection space, the latest-block projection shifts
+  // did not reach 1e-10 in 3000 iterations on building, random, iss and
+  // ISS12A (iss: 1.9e-7 / 9.0e-6, residuals rising to 3e2 on the way); the
+  // lightly damped pencils (damping ratio 0.005 on iss and ISS12A) need a
+  // shift near every excited mode. M-M.E.S.S. 3.0 (projection shifts) needs
+  // 1697 / 1957 iterations on iss and 4243 / 3618 on ISS12A; here 475 / 696
+  // and 3477 / 2382 (2026-12-18).
+  const std::string name = GetParam();
+  ASE_REQUIRE_DATA("niconet/" + name + ".mat");
+  const SparseDescriptorModel m = read_sparse_mat(test::data_path("niconet/" + name + ".mat"));
+  ShiftedSparseSolver solver(m.A, m.E);
+  solver.set_max_cached_factorizations(4);  // as lowrank_balanced_truncation does for projection shifts
+  LowRankAdiOptions o;
+  o.max_iterations = 5000;
+  for (AdiEquation eq : {AdiEquation::kControllability, AdiEquation::kObservability}) {
+    SCOPED_TRACE(eq == AdiEquation::kControllability ? "controllability" : "observability");
+    const LowRankAdiResult r =
+        lowrank_adi(solver, eq == AdiEquation::kControllability ? m.B : m.C, eq, o);
+    ASSERT_TRUE(r.summary.converged()) << r.summary.message;
+    EXPECT_LE(r.residual, o.tol);
+    EXPECT_LE(r.Z.cols(), m.n());  // compressed: no more columns than states
+    // The residual the ADI measured is the true one, up to the compression
+    // (X changes by < compression_tol^2 ||X||) and the rounding of forming
+    // it (beam's observability equation: 6.7e-8 true against 2.2e-11
+    // measured, with a rounding level of 1.2e-7 from ||A||_F = 5.6e3 and
+    // ||X|| = 9.5e4; without compression 1.4e-8).
+    double floor = 0;
+    const double true_res = true_relative_residual(m, r.Z, eq, &floor);
+    EXPECT_LT(true_res, 10 * o.tol + 10 * floor) << "ADI reported " << r.residual;
+    std::printf("%s %s: %d iterations, rank %d, residual %.3g (true %.3g, rounding level %.3g)%s%.200s\n",
+                name.c_str(), eq == AdiEquation::kControllability ? "c" : "o", r.iterations,
+                static_cast<int>(r.Z.cols()), r.residual, true_res, floor, r.notes.empty() ? "" : "; ",
+                r.notes.c_str());
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, NiconetAdi,
+                         ::testing::Values("building", "CDplayer", "heat-cont", "random", "iss", "beam", "LF10",
+                                           "rail_1357", "ISS12A"),
+                         [](const auto& info) {
+                           std::string s = info.param;
+                           for (char& c : s)
+                             if (c == '-') c = '_';
+                           return s;
+                         });
+
+TEST(NiconetAdiHsv, IssLowRankHankelSingularValuesAgreeWithTheStoredOnes) {
+  // iss (n = 270, damping ratio 0.005): the low-rank square-root method with
+  // the default (adaptive projection) shifts against NICONET's stored hsv.
+  ASE_REQUIRE_DATA("niconet/iss.mat");
+  const ModelFile f = test::load_niconet("iss");
+  ASSERT_TRUE(f.reference_hsv.has_value());
+  const SparseDescriptorModel m = read_sparse_mat(test::data_path("niconet/iss.mat"));
+  LowRankBalancedTruncationOptions o;
+  o.order = 20;
+  o.adi.max_iterations = 5000;
+  const LowRankBalancedTruncationResult r = lowrank_balanced_truncation(m, o);
+  const Eigen::VectorXd& ref = *f.reference_hsv;
+  ASSERT_GE(r.hsv.size(), 20);
+  double worst = 0;
+  for (int i = 0; i < 20; ++i) {
+    EXPECT_NEAR(r.hsv(i), ref(i), 1e-9 * ref(i)) << "sigma_" << i + 1;  // measured 6e-14
+    worst = std::max(worst, std::abs(r.hsv(i) - ref(i)) / ref(i));
+  }
+  EXPECT_LE(r.error_bound, 2 * ref.tail(ref.size() - 20).sum() * (1 + 1e-6));
+  std::printf("iss: max relative HSV deviation (1..20) %.3g; notes: %s\n", worst, r.notes.c_str());
 }
 
 // ---------------------------------------------------------------------------
