@@ -1,14 +1,18 @@
 #!/usr/bin/env bash
-# Regenerates the README's "Against SLICOT" table: the dense reduce job,
-# SLICOT AB09AD and LAPACK DGEES on the same matrices in one run
-# (tests/bench/slicot_compare.cpp). Installs Debian's libslicot-dev when it is
-# missing, configures the build with it and builds the one program.
+# Regenerates the README's comparison with the peers, in one run:
+#  - dense: the reduce job, SLICOT AB09AD and LAPACK DGEES on the same
+#    matrices (tests/bench/slicot_compare.cpp);
+#  - sparse: the low-rank balanced truncation and M-M.E.S.S. 3.0 on the rail
+#    models (tests/bench/mess_compare.py, ../shared/peers/mmess-rail).
+# Installs Debian's libslicot-dev and octave when they are missing, configures
+# the build with SLICOT and builds the two programs.
 #
 #   tests/bench/compare_peers.sh [--update-readme] [n ...]
 #
-# With --update-readme the table between the README's markers
-# <!-- slicot-table:begin --> and <!-- slicot-table:end --> is replaced, with
-# the date and the machine's CPU. Takes about 2 minutes on 2 cores.
+# With --update-readme the tables between the README's markers
+# <!-- slicot-table:begin/end --> and <!-- mess-table:begin/end --> are
+# replaced, with the date and the machine's CPU. Takes about 4 minutes on 2
+# cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 update=0
@@ -16,27 +20,37 @@ if [[ "${1:-}" == "--update-readme" ]]; then
   update=1
   shift
 fi
-if ! ls /usr/lib/*/libslicot.so* >/dev/null 2>&1; then
+install() {  # Debian packages, quietly; apt-get update only when the install fails
   export DEBIAN_FRONTEND=noninteractive
-  apt-get install -y -q libslicot-dev >/dev/null || { apt-get update -q >/dev/null && apt-get install -y -q libslicot-dev >/dev/null; }
-fi
+  apt-get install -y -q --no-install-recommends "$@" >/dev/null ||
+    { apt-get update -q >/dev/null && apt-get install -y -q --no-install-recommends "$@" >/dev/null; }
+}
+ls /usr/lib/*/libslicot.so* >/dev/null 2>&1 || install libslicot-dev
+command -v octave >/dev/null || install octave
+[[ -x /usr/bin/time ]] || install time
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DASE_BUILD_TESTS=ON -DASE_BUILD_BENCHMARKS=ON >/dev/null
-cmake --build build -j2 --target slicot_compare >/dev/null
-out=$(build/tests/slicot_compare "$@")
-echo "$out"
+cmake --build build -j2 --target slicot_compare sparse_benchmark >/dev/null
+dense=$(build/tests/slicot_compare "$@")
+echo "$dense"
+sparse=$(python3 tests/bench/mess_compare.py)
+echo "$sparse"
 if [[ $update == 1 ]]; then
   cpu=$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')
-  header="Measured $(date -u +%Y-%m-%d) by \`tests/bench/compare_peers.sh\` on $(nproc) vCPU ${cpu}, OpenBLAS $(dpkg-query -W -f='${Version}' libopenblas0-pthread 2>/dev/null || echo '?') with 2 threads, SLICOT $(dpkg-query -W -f='${Version}' libslicot0 2>/dev/null || dpkg-query -W -f='${Version}' libslicot-dev 2>/dev/null || echo '?'):"
-  TABLE="$header"$'\n\n'"$out" python3 - <<'PY'
-import os, re
+  machine="$(nproc) vCPU ${cpu}, OpenBLAS $(dpkg-query -W -f='${Version}' libopenblas0-pthread 2>/dev/null || echo '?') with 2 threads"
+  on="Measured $(date -u +%Y-%m-%d) by \`tests/bench/compare_peers.sh\` on ${machine}"
+  DENSE="$on, SLICOT $(dpkg-query -W -f='${Version}' libslicot0 2>/dev/null || dpkg-query -W -f='${Version}' libslicot-dev 2>/dev/null || echo '?'):"$'\n\n'"$dense" \
+  SPARSE="$on, GNU Octave $(dpkg-query -W -f='${Version}' octave 2>/dev/null || echo '?'), M-M.E.S.S. 3.0 (median of 3, alternating):"$'\n\n'"$sparse" \
+  python3 - <<'PY'
+import os
 p = "README.md"
 s = open(p).read()
-begin, end = "<!-- slicot-table:begin -->", "<!-- slicot-table:end -->"
-if begin not in s or end not in s:
-    raise SystemExit("README.md has no slicot-table markers")
-a = s.index(begin) + len(begin)
-b = s.index(end)
-s = s[:a] + "\n" + os.environ["TABLE"].rstrip() + "\n" + s[b:]
+for tag, text in (("slicot-table", os.environ["DENSE"]), ("mess-table", os.environ["SPARSE"])):
+    begin, end = f"<!-- {tag}:begin -->", f"<!-- {tag}:end -->"
+    if begin not in s or end not in s:
+        raise SystemExit(f"README.md has no {tag} markers")
+    a = s.index(begin) + len(begin)
+    b = s.index(end)
+    s = s[:a] + "\n" + text.rstrip() + "\n" + s[b:]
 open(p, "w").write(s)
 PY
   echo "README.md updated"

@@ -4,7 +4,7 @@
 // (VmHWM of /proc/self/status, taken before the dense comparison), and for
 // n <= 2000 the time of the dense path (balanced_truncation on E^{-1} A) to
 // the same order. Each model runs in its own child process, so VmHWM is that
-// model's peak. Usage: sparse_benchmark [model ...], where a model is a
+// model's peak. Usage: sparse_benchmark [--no-dense] [model ...], where a model is a
 // NICONET file name (read from <shared data>/niconet/<model>.mat) or
 // wing:<n>, the generated FE wing of sparse_wing.h with about n states
 // (default: rail_1357 rail_5177 wing:100 wing:250 wing:1000 wing:2000 wing:10000
@@ -37,6 +37,8 @@ long vm_hwm_kib() {
   return -1;
 }
 
+bool g_dense = true;  // --no-dense: skip the dense comparison
+
 int run(const std::string& name) {
   const std::string path = name.rfind("wing:", 0) == 0 ? std::string() : ase::test::data_path("niconet/" + name + ".mat");
   try {
@@ -59,7 +61,7 @@ int run(const std::string& name) {
     const double hwm_mib = vm_hwm_kib() / 1024.0;  // before the dense comparison below
     // The dense path (E^{-1} A, Hammarling, square root) for comparison, where feasible.
     double t_dense = -1;
-    if (model.n() <= 2000) {
+    if (g_dense && model.n() <= 2000) {
       const auto t3 = std::chrono::steady_clock::now();
       ase::BalancedTruncationOptions bo;
       bo.order = 20;
@@ -67,7 +69,7 @@ int run(const std::string& name) {
       ase::balanced_truncation(ase::to_dense_state_space(model), bo);
       t_dense = std::chrono::duration<double>(std::chrono::steady_clock::now() - t3).count();
     }
-    std::printf("%-10s %6d %5d/%-5d %5d/%-5d %9.2e/%-9.2e %6d %8.3f %8.3f %9.1f %10.3e %10.3e %8s\n", name.c_str(),
+    std::printf("%-10s %6d %5d/%-5d %5d/%-5d %9.2e/%-9.2e %6d %8.3f %8.3f %9.1f %16.9e %10.3e %8s\n", name.c_str(),
                 model.n(), r.adi_c.iterations, r.adi_o.iterations, static_cast<int>(r.adi_c.Z.cols()),
                 static_cast<int>(r.adi_o.Z.cols()), r.adi_c.residual, r.adi_o.residual, r.adi_o.factorizations,
                 t_read, t_red, hwm_mib, r.hsv(0), r.error_bound,
@@ -84,10 +86,16 @@ int run(const std::string& name) {
 
 int main(int argc, char** argv) {
   std::vector<std::string> models;
-  for (int i = 1; i < argc; ++i) models.emplace_back(argv[i]);
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--no-dense") {
+      g_dense = false;
+    } else {
+      models.emplace_back(argv[i]);
+    }
+  }
   if (models.empty()) models = {"rail_1357", "rail_5177", "wing:100",   "wing:250",    "wing:1000",
               "wing:2000", "wing:10000", "wing:100000"};
-  std::printf("%-10s %6s %11s %11s %19s %6s %8s %8s %9s %10s %10s %8s\n", "model", "n", "ADI it c/o", "rank c/o",
+  std::printf("%-10s %6s %11s %11s %19s %6s %8s %8s %9s %16s %10s %8s\n", "model", "n", "ADI it c/o", "rank c/o",
               "residual c/o", "LUs", "load s", "reduce s", "VmHWM MiB", "sigma_1", "bound r=20", "dense s");
   std::fflush(stdout);
   int failures = 0;
