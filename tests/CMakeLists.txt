@@ -15,6 +15,7 @@ set(ASE_UNIT_TESTS
   core/state_space_test
   linalg/lyapunov_test
   linalg/riccati_test
+  linalg/lapack_test
   reduction/time_scaling_test
   reduction/conditioning_test
   reduction/balanced_truncation_test

@@ -344,3 +344,99 @@ GeneralizedEigenvalues generalized_eigenvalues(const Eigen::Ref<const Eigen::Mat
 }
 
 }  // namespace ase::lapack
+
+extern "C" {
+void dgebrd_(const int* m, const int* n, double* a, const int* lda, double* d, double* e, double* tauq,
+             double* taup, double* work, const int* lwork, int* info);
+void dbdsqr_(const char* uplo, const int* n, const int* ncvt, const int* nru, const int* ncc, double* d,
+             double* e, double* vt, const int* ldvt, double* u, const int* ldu, double* c, const int* ldc,
+             double* work, int* info);
+void dbdsvdx_(const char* uplo, const char* jobz, const char* range, const int* n, const double* d,
+              const double* e, const double* vl, const double* vu, const int* il, const int* iu, int* ns,
+              double* s, double* z, const int* ldz, double* work, int* iwork, int* info);
+void dormbr_(const char* vect, const char* side, const char* trans, const int* m, const int* n, const int* k,
+             const double* a, const int* lda, const double* tau, double* c, const int* ldc, double* work,
+             const int* lwork, int* info);
+}
+
+namespace ase::lapack {
+
+PartialSvd::PartialSvd(const Eigen::Ref<const Eigen::MatrixXd>& M) : a_(M) {
+  const int m = static_cast<int>(M.rows()), n = static_cast<int>(M.cols());
+  if (m < n) throw InvalidInput("PartialSvd: M is " + std::to_string(m) + " x " + std::to_string(n) + ", needs m >= n");
+  s_.resize(n);
+  if (n == 0) return;
+  d_.resize(n);
+  e_.assign(std::max(1, n - 1), 0.0);
+  tauq_.resize(n);
+  taup_.resize(n);
+  int info = 0, lwork = -1;
+  double wq = 0;
+  dgebrd_(&m, &n, a_.data(), &m, d_.data(), e_.data(), tauq_.data(), taup_.data(), &wq, &lwork, &info);
+  check_info("DGEBRD", info);
+  lwork = std::max(1, static_cast<int>(wq));
+  std::vector<double> work(lwork);
+  dgebrd_(&m, &n, a_.data(), &m, d_.data(), e_.data(), tauq_.data(), taup_.data(), work.data(), &lwork, &info);
+  check_info("DGEBRD", info);
+  std::vector<double> d = d_, e = e_, w(4 * static_cast<size_t>(n));
+  const char up = 'U';
+  const int zero = 0, one = 1;
+  double dummy = 0;
+  dbdsqr_(&up, &n, &zero, &zero, &zero, d.data(), e.data(), &dummy, &one, &dummy, &one, &dummy, &one, w.data(),
+          &info);
+  check_info("DBDSQR", info);
+  if (info > 0) throw NumericalError("PartialSvd: DBDSQR did not converge (INFO = " + std::to_string(info) + ")");
+  for (int i = 0; i < n; ++i) s_(i) = d[i];  // DBDSQR sorts them descending
+}
+
+void PartialSvd::leading_vectors(int k, Eigen::MatrixXd* U, Eigen::MatrixXd* V) const {
+  const int m = static_cast<int>(a_.rows()), n = static_cast<int>(a_.cols());
+  if (k < 0 || k > n) throw InvalidInput("PartialSvd::leading_vectors: k = " + std::to_string(k) + " not in [0, " + std::to_string(n) + "]");
+  *U = Eigen::MatrixXd::Zero(m, k);
+  *V = Eigen::MatrixXd::Zero(n, k);
+  if (k == 0) return;
+  // DBDSVDX numbers the singular values from the largest: IL = 1, IU = k.
+  const char up = 'U', jobz = 'V', range = 'I';
+  const int il = 1, iu = k, ldz = 2 * n;
+  int ns = 0, info = 0;
+  const double vl = 0, vu = 0;
+  std::vector<double> s(n);
+  // DBDSVDX asks for at least NS + 1 columns of Z; with splits of B its
+  // DSTEVX calls may use more (k + 1 corrupted the heap for a 120-state
+  // model whose graded bidiagonal splits), so Z
+  // gets N + 1 columns, as DGESVDX gives it.
+  Eigen::MatrixXd z(2 * n, n + 1);
+  std::vector<double> work(14 * static_cast<size_t>(n));
+  std::vector<int> iwork(12 * static_cast<size_t>(n));
+  dbdsvdx_(&up, &jobz, &range, &n, d_.data(), e_.data(), &vl, &vu, &il, &iu, &ns, s.data(), z.data(), &ldz,
+           work.data(), iwork.data(), &info);
+  check_info("DBDSVDX", info);
+  if (info > 0 || ns != k) {
+    throw NumericalError("PartialSvd: DBDSVDX found " + std::to_string(ns) + " of " + std::to_string(k) +
+                         " singular vectors (INFO = " + std::to_string(info) + ")");
+  }
+  // Z = [U_B; V_B]; order the pairs by descending value.
+  std::vector<int> order(k);
+  for (int j = 0; j < k; ++j) order[j] = j;
+  std::sort(order.begin(), order.end(), [&s](int a, int b) { return s[a] > s[b]; });
+  for (int j = 0; j < k; ++j) {
+    U->col(j).head(n) = z.col(order[j]).head(n);
+    V->col(j) = z.col(order[j]).segment(n, n);
+  }
+  // U = Q [U_B; 0], V = P V_B.
+  const char q = 'Q', p = 'P', left = 'L', notrans = 'N';
+  int lwork = -1;
+  double wq = 0, wq2 = 0;
+  dormbr_(&q, &left, &notrans, &m, &k, &n, a_.data(), &m, tauq_.data(), U->data(), &m, &wq, &lwork, &info);
+  check_info("DORMBR", info);
+  dormbr_(&p, &left, &notrans, &n, &k, &n, a_.data(), &m, taup_.data(), V->data(), &n, &wq2, &lwork, &info);
+  check_info("DORMBR", info);
+  lwork = std::max({1, static_cast<int>(wq), static_cast<int>(wq2)});
+  std::vector<double> w(lwork);
+  dormbr_(&q, &left, &notrans, &m, &k, &n, a_.data(), &m, tauq_.data(), U->data(), &m, w.data(), &lwork, &info);
+  check_info("DORMBR", info);
+  dormbr_(&p, &left, &notrans, &n, &k, &n, a_.data(), &m, taup_.data(), V->data(), &n, w.data(), &lwork, &info);
+  check_info("DORMBR", info);
+}
+
+}  // namespace ase::lapack

@@ -115,3 +115,35 @@ GeneralizedEigenvalues generalized_eigenvalues(const Eigen::Ref<const Eigen::Mat
                                                const Eigen::Ref<const Eigen::MatrixXd>& B);
 
 }  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// The SVD of a square or tall M (m >= n) in two steps, for when all the
+/// singular values are needed but only the leading singular vectors:
+///  1. the constructor: M = Q B P^T with B upper bidiagonal (DGEBRD,
+///     8/3 n^3 flops for a square M), then every singular value of B by the
+///     dqds algorithm (DBDSQR without vectors, O(n^2), high relative accuracy);
+///  2. leading_vectors(k): the k leading singular vector pairs of B
+///     (DBDSVDX: bisection and inverse iteration on the Golub-Kahan
+///     tridiagonal, O(n k) plus reorthogonalization within clusters), mapped
+///     back by Q and P (DORMBR, 4 n^2 k flops).
+/// DGESDD with vectors costs about 2.2x step 1 at n = 2000.
+class PartialSvd {
+ public:
+  /// @throws InvalidInput when M has fewer rows than columns; NumericalError
+  ///         when dqds does not converge.
+  explicit PartialSvd(const Eigen::Ref<const Eigen::MatrixXd>& M);
+  /// Descending.
+  const Eigen::VectorXd& values() const { return s_; }
+  /// U (m x k) and V (n x k) with M V = U diag(values().head(k)) up to
+  /// rounding; 0 <= k <= n. @throws InvalidInput on a bad k, NumericalError
+  /// when DBDSVDX fails.
+  void leading_vectors(int k, Eigen::MatrixXd* U, Eigen::MatrixXd* V) const;
+
+ private:
+  Eigen::MatrixXd a_;               // DGEBRD's output: B and the reflectors of Q and P
+  std::vector<double> d_, e_, tauq_, taup_;
+  Eigen::VectorXd s_;
+};
+
+}  // namespace ase::lapack

@@ -36,6 +36,10 @@ namespace {
 
 // Above this order a stable model's cond(A~) is estimated (cond2_from_schur).
 constexpr int kExactCondLimit = 500;
+/// balanced_order: trailing balanced states are dropped from the error
+/// realization while their bound 2 sum sigma_i stays below this fraction of
+/// sigma_{r+1}, a lower bound of ||G - G_r||_inf.
+constexpr double kBalancedTailFraction = 1e-6;
 
 void validate_options(const BalancedTruncationOptions& o) {
   const char* fn = "balanced_truncation: ";
@@ -121,7 +125,7 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   if (ns > 0) {
     if (ctl) ctl->report(0.3, "Gramians");
     g = compute_gramians(sp.schur_s, sp.T_s, sp.B_s, sp.C_s, o.lyapunov, ctl,
-                         /*residuals=*/nu > 0);
+                         /*residuals=*/nu > 0, /*all_singular_vectors=*/false);
     // [H] eqs 76-77 in the recast coordinates when the model is stable.
     LyapunovResidual rc = g.residual_c, ro = g.residual_o;
     if (nu == 0) {
@@ -152,9 +156,23 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
     ctl->check("balancing transformation");
     ctl->report(0.7, "balancing transformation");
   }
-  TimedStage projection_stage(ctl, "projection");
   // Projection of the stable part in its Schur coordinates (recast time).
   const int k = (o.method == BalanceMethod::kSpa) ? res.minimal_order : r;
+  // The balanced realization for the error estimate (see balanced_order).
+  int q = res.minimal_order;
+  double tail = 0;
+  if (o.method != BalanceMethod::kSpa && r < q) {
+    const double allowed = kBalancedTailFraction * res.hsv(r);
+    while (q > r && 2 * (tail + res.hsv(q - 1)) <= allowed) tail += res.hsv(--q);
+  }
+  res.balanced_order = q;
+  res.balanced_tail_bound = 2 * tail;
+  if (ns > 0) {
+    // Singular vectors only for the kept states and that realization.
+    TimedStage t(ctl, "Hankel singular vectors (leading)");
+    g.leading_singular_vectors(std::max(k, q));
+  }
+  TimedStage projection_stage(ctl, "projection");
   Eigen::MatrixXd Vs(ns, k), Ws(ns, k);
   double c = std::sqrt(alpha / beta);  // balances in the original time units
   if (k > 0) {
@@ -215,8 +233,8 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   }
   const Eigen::VectorXd& rdiag = ts.r;
   const Eigen::VectorXd rinv = rdiag.cwiseInverse();
-  if (res.minimal_order > 0) {
-    const SquareRootBases sb = square_root_bases(g.L_c, g.L_o, g.U_h, g.V_h, hsv_tilde, res.minimal_order);
+  if (q > 0) {
+    const SquareRootBases sb = square_root_bases(g.L_c, g.L_o, g.U_h, g.V_h, hsv_tilde, q);
     const double cb = std::sqrt(alpha / beta);
     const Eigen::MatrixXd Vb = rdiag.asDiagonal() * (sp.V_s * sb.T_r) * cb;
     const Eigen::MatrixXd Wb = rinv.asDiagonal() * (sp.W_s * sb.T_l) / cb;

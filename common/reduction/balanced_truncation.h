@@ -90,11 +90,20 @@ struct BalancedTruncationResult {
   /// units; the reduced model's D goes with them). G - G_r = G_s - G_r,s exactly,
   /// since the unstable part is kept: error estimates use these.
   StateSpace stable_part, reduced_stable_part;
-  /// The square-root balanced realization of the stable part at its minimal
-  /// order (original units): W_c = W_o = diag(hsv(1:minimal_order)). Its
-  /// leading stable_kept states are the kSqrt truncation; used for the
+  /// The square-root balanced realization of the stable part at order
+  /// balanced_order (original units): W_c = W_o = diag(hsv(1:balanced_order)).
+  /// Its leading stable_kept states are the kSqrt truncation; used for the
   /// cancellation-free error estimate (estimate_truncation_error).
   StateSpace balanced_stable;
+  /// The order of balanced_stable: the minimal order, less the trailing
+  /// states whose bound 2 sum_{i > q} sigma_i is at most 1e-6 sigma_{r+1}
+  /// (so the error estimate on it is within 1e-6, relative, of that on the
+  /// minimal realization, since ||G - G_r|| >= sigma_{r+1}); the minimal
+  /// order for kSpa. Only this many singular vectors are computed: a random
+  /// 2000-state model has a minimal order of about 2000.
+  int balanced_order = 0;
+  /// 2 sum of the HSVs from balanced_order + 1 to minimal_order.
+  double balanced_tail_bound = 0;
   std::string notes;  ///< warnings (order capped at the minimal order, ...)
 };
 

@@ -102,7 +102,7 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
                                const Eigen::Ref<const Eigen::MatrixXd>& A,
                                const Eigen::Ref<const Eigen::MatrixXd>& B,
                                const Eigen::Ref<const Eigen::MatrixXd>& C, LyapunovMethod method,
-                               const JobControl* ctl, bool residuals) {
+                               const JobControl* ctl, bool residuals, bool all_singular_vectors) {
   if (ctl) ctl->check("controllability Gramian");
   GramianFactor c = [&] {
     TimedStage t(ctl, "controllability Gramian");
@@ -122,11 +122,27 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
   g.L_o = std::move(o.L);
   g.W_o = std::move(o.W);
   g.residual_o = o.residual;
-  lapack::Svd s = lapack::svd(g.L_o.transpose() * g.L_c);
-  g.hsv = std::move(s.s);
-  g.U_h = std::move(s.U);
-  g.V_h = std::move(s.V);
+  if (all_singular_vectors) {
+    lapack::Svd s = lapack::svd(g.L_o.transpose() * g.L_c);
+    g.hsv = std::move(s.s);
+    g.U_h = std::move(s.U);
+    g.V_h = std::move(s.V);
+  } else {
+    g.hsv_svd = std::make_shared<const lapack::PartialSvd>(g.L_o.transpose() * g.L_c);
+    g.hsv = g.hsv_svd->values();
+    g.U_h.resize(g.hsv.size(), 0);
+    g.V_h.resize(g.hsv.size(), 0);
+  }
   return g;
+}
+
+void GramianResult::leading_singular_vectors(int k) {
+  if (U_h.cols() >= k && V_h.cols() >= k) return;
+  if (!hsv_svd) {
+    throw InvalidInput("GramianResult::leading_singular_vectors: " + std::to_string(k) +
+                       " vectors asked for, " + std::to_string(U_h.cols()) + " kept and no bidiagonal form");
+  }
+  hsv_svd->leading_vectors(k, &U_h, &V_h);
 }
 
 }  // namespace ase

@@ -6,6 +6,8 @@
 
 #include <Eigen/Dense>
 
+#include <memory>
+
 #include "core/job_control.h"
 #include <string>
 
@@ -33,20 +35,34 @@ struct GramianResult {
   /// (square-root approach: relative accuracy is kept far below sigma_1,
   /// unlike forming eig(W_c W_o)).
   Eigen::VectorXd hsv;
-  /// Thin SVD of L_o^T L_c = U_h diag(hsv) V_h^T (for square-root balancing).
+  /// Thin SVD of L_o^T L_c = U_h diag(hsv) V_h^T (for square-root balancing):
+  /// every column, or only the leading ones (see leading_singular_vectors).
   Eigen::MatrixXd U_h, V_h;
+  /// With compute_gramians(..., all_singular_vectors = false): the bidiagonal
+  /// form of L_o^T L_c, kept for leading_singular_vectors.
+  std::shared_ptr<const lapack::PartialSvd> hsv_svd;
+  /// Sets U_h and V_h to the k leading singular vector pairs (DBDSVDX on the
+  /// kept bidiagonal form, then DORMBR); a no-op when they already have k or
+  /// more columns. @throws InvalidInput when there is no kept form and fewer
+  /// than k columns, or k > n.
+  void leading_singular_vectors(int k);
 };
 
 /// @pre schur is the real Schur form of A (A = U T U^T) and A is Hurwitz.
 /// @throws InvalidInput on shape mismatch or unstable A; Cancelled via ctl.
 /// Cost: O(n^3): two Lyapunov solves on the shared Schur form, two residual
 /// evaluations (4 GEMMs) and one n x n SVD.
+/// all_singular_vectors = false: the Hankel singular values only (the
+/// bidiagonal reduction and dqds, PartialSvd; 0.9 s instead of 2.0 s for
+/// DGESDD with vectors at n = 2000), the vectors on request by
+/// GramianResult::leading_singular_vectors.
 GramianResult compute_gramians(const lapack::RealSchur& schur,
                                const Eigen::Ref<const Eigen::MatrixXd>& A,
                                const Eigen::Ref<const Eigen::MatrixXd>& B,
                                const Eigen::Ref<const Eigen::MatrixXd>& C,
                                LyapunovMethod method = LyapunovMethod::kHammarling,
-                               const JobControl* ctl = nullptr, bool residuals = true);
+                               const JobControl* ctl = nullptr, bool residuals = true,
+                               bool all_singular_vectors = true);
 
 /// One Gramian: W = L L^T with its residual (both left empty/zero for the
 /// Hammarling method when `residual` is false, e.g. when the caller evaluates

@@ -151,7 +151,7 @@ TEST(BalancedTruncation, TimesEveryStageOnceWithinTheWallTime) {
   EXPECT_THAT(names, ::testing::ElementsAre("time scaling", "Schur form and stable split", "cond(A~) (SVD)",
                                             "controllability Gramian", "observability Gramian",
                                             "Hankel singular values (SVD)", "Lyapunov residuals ([H] eqs 76-77)",
-                                            "projection"));
+                                            "Hankel singular vectors (leading)", "projection"));
   // The stages of one call do not overlap: their sum is at most the call's.
   EXPECT_LE(sum, wall);
   // Without a timings sink nothing is recorded and nothing fails.
