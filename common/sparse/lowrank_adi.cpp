@@ -354,7 +354,6 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
   double rel = 1, progress = 0;
   bool converged = false;
   bool whole_factor = options.projection_space == AdiProjectionSpace::kWholeFactor;
-  double best_at_set_end = std::numeric_limits<double>::infinity();
   std::vector<std::pair<int, double>> set_ends;  // (iterations, residual) at the end of each shift set
   while (true) {
     if (ctl != nullptr) ctl->check("low-rank ADI iteration");
@@ -406,29 +405,20 @@ LowRankAdiResult lowrank_adi(ShiftedSparseSolver& solver, const Eigen::Ref<const
       idx = 0;
       if (options.shift_strategy == AdiShiftStrategy::kProjection) {
         if (!whole_factor && options.projection_space == AdiProjectionSpace::kAdaptive) {
-          // Stalled: no lower than at an earlier set's end, or less than a
-          // factor 10 lower than kStallWindow iterations ago.
-          std::string why;
-          if (rel >= best_at_set_end) {
-            why = "not below " + num(best_at_set_end) + ", reached at the end of an earlier shift set";
-          } else {
-            double then = std::numeric_limits<double>::infinity();
-            for (const auto& [it, r] : set_ends) {
-              if (it <= res.iterations - kStallWindow) then = std::min(then, r);
-            }
-            if (rel > 0.1 * then) {
-              why = "less than a factor 10 below " + num(then) + ", reached " + std::to_string(kStallWindow) +
-                    " or more iterations before";
-            }
+          // Stalled: less than a factor 10 below the lowest residual at a
+          // set's end kStallWindow or more iterations ago.
+          double then = std::numeric_limits<double>::infinity();
+          for (const auto& [it, r] : set_ends) {
+            if (it <= res.iterations - kStallWindow) then = std::min(then, r);
           }
-          if (!why.empty()) {
+          if (rel > 0.1 * then) {
             whole_factor = true;
             append_note(&res.notes, "projection shifts from the whole factor from iteration " +
-                                        std::to_string(res.iterations) + " (relative residual " + num(rel) + " " +
-                                        why + ")");
+                                        std::to_string(res.iterations) + " (relative residual " + num(rel) +
+                                        ", less than a factor 10 below " + num(then) + ", reached " +
+                                        std::to_string(kStallWindow) + " or more iterations before)");
           }
         }
-        best_at_set_end = std::min(best_at_set_end, rel);
         set_ends.emplace_back(res.iterations, rel);
         std::vector<cplx> fresh;
         if (whole_factor) {

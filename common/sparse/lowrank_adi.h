@@ -60,9 +60,14 @@ enum class AdiShiftStrategy {
 /// kProjection: the subspace the pencil is projected onto each time a shift
 /// set is used up.
 enum class AdiProjectionSpace {
-  /// The latest ADI block until a shift set ends with the residual no lower
-  /// than at the end of an earlier set, then the whole factor for the rest of
-  /// the run (noted in LowRankAdiResult::notes).
+  /// The latest ADI block until a shift set ends with the residual less than
+  /// a factor 10 below the lowest at a set's end 25 or more iterations
+  /// before, then the whole factor for the rest of the run (noted in
+  /// LowRankAdiResult::notes). Switching at the first set that ends no lower
+  /// than an earlier one was too eager: it switched the FE wing of
+  /// sparse_wing.h, which the latest block converges, and there the shifts
+  /// close to eigenvalues made the residual recurrence drift from the true
+  /// residual (2.6e-12 true for 9.6e-14 measured; sigma_1 off by 1.6e-4).
   kAdaptive,
   kLatestBlock,  ///< the last 2 m columns of Z ([BKS14]'s choice)
   kWholeFactor,  ///< all of Z, column-compressed
@@ -102,8 +107,8 @@ struct LowRankAdiOptions {
   /// stalls on lightly damped or strongly non-normal pencils, where its few
   /// Ritz values are poor (many lie in the right half plane) and miss the
   /// modes the residual is made of. There the whole factor's Ritz values
-  /// approximate those modes: NICONET iss converges in 383/466 iterations and
-  /// ISS12A in 3395/2806 where the latest block had not after 3000 (README).
+  /// approximate those modes: NICONET iss converges in 475/531 iterations and
+  /// ISS12A in 3477/2382 where the latest block had not after 3000 (README).
   AdiProjectionSpace projection_space = AdiProjectionSpace::kAdaptive;
 };
 

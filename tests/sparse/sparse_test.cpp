@@ -636,7 +636,7 @@ TEST_P(NiconetAdi, BothGramiansConvergeWithTheDefaultShifts) {
   // ISS12A (iss: 1.9e-7 / 9.0e-6, residuals rising to 3e2 on the way); the
   // lightly damped pencils (damping ratio 0.005 on iss and ISS12A) need a
   // shift near every excited mode. M-M.E.S.S. 3.0 (projection shifts) needs
-  // 1697 / 1957 iterations on iss and 4243 / 3618 on ISS12A; here 475 / 696
+  // 1697 / 1957 iterations on iss and 4243 / 3618 on ISS12A; here 475 / 531
   // and 3477 / 2382 (2026-12-18).
   const std::string name = GetParam();
   ASE_REQUIRE_DATA("niconet/" + name + ".mat");
