@@ -1,11 +1,16 @@
 #include "sparse/lowrank_balanced_truncation.h"
 
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "core/job_control.h"
 #include "core/errors.h"
+#include "core/blas_threads.h"
 #include "linalg/lapack.h"
 #include "reduction/square_root.h"
 
@@ -60,42 +65,129 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
     adi.shift_strategy = AdiShiftStrategy::kGiven;
     out.notes = notes;
   }
-  // Each ADI run reports its own progress in [0, 1]; map it to its share.
-  const JobControl ctl_c = sub_range(ctl, 0.05, 0.5, "low-rank ADI (controllability)", SubStage::kReplace);
-  const JobControl ctl_o = sub_range(ctl, 0.5, 0.95, "low-rank ADI (observability)", SubStage::kReplace);
   // A strategy that does not converge gets one retry with the other one
   // (projection <-> Penzl): neither is best on every pencil (projection
   // shifts stall on a 12-state oscillator chain, Penzl's cyclic set on the
   // observability Gramian of the FE wing); the retry is reported in notes.
   const AdiShiftStrategy requested = options.adi.shift_strategy;
-  auto gramian = [&](const Eigen::MatrixXd& G, AdiEquation eq, const JobControl* sub, const char* name) {
-    LowRankAdiResult first = lowrank_adi(solver, G, eq, adi, sub);
+  auto gramian = [&](ShiftedSparseSolver& s, const Eigen::MatrixXd& G, AdiEquation eq, const JobControl* sub,
+                     const char* name, std::string* notes) {
+    LowRankAdiResult first = lowrank_adi(s, G, eq, adi, sub);
     if (first.summary.converged()) return first;
     if (requested == AdiShiftStrategy::kGiven) throw NumericalError(first.summary.message);
     LowRankAdiOptions other = options.adi;
     if (requested == AdiShiftStrategy::kProjection) {
-      std::string notes;
-      other.shifts = penzl_shifts(solver, other.penzl_kp, other.penzl_km, other.penzl_l0, &notes);
+      std::string ignored;
+      other.shifts = penzl_shifts(s, other.penzl_kp, other.penzl_km, other.penzl_l0, &ignored);
       other.shift_strategy = AdiShiftStrategy::kGiven;
     } else {
       other.shift_strategy = AdiShiftStrategy::kProjection;
     }
-    out.notes += std::string(out.notes.empty() ? "" : "; ") + name + ": " + to_string(requested) +
-                 " shifts did not converge (" + first.summary.message + "), retried with " +
-                 (requested == AdiShiftStrategy::kProjection ? "Penzl" : "projection") + " shifts";
-    LowRankAdiResult retry = lowrank_adi(solver, G, eq, other, sub);
+    *notes += std::string(notes->empty() ? "" : "; ") + name + ": " + to_string(requested) +
+              " shifts did not converge (" + first.summary.message + "), retried with " +
+              (requested == AdiShiftStrategy::kProjection ? "Penzl" : "projection") + " shifts";
+    LowRankAdiResult retry = lowrank_adi(s, G, eq, other, sub);
     if (!retry.summary.converged()) throw NumericalError(retry.summary.message);
     return retry;
   };
-  if (ctl != nullptr) ctl->report(0.05, "low-rank ADI (controllability)");
-  {
-    TimedStage t(ctl, "low-rank ADI (controllability)");
-    out.adi_c = gramian(mt.B, AdiEquation::kControllability, ctl != nullptr ? &ctl_c : nullptr, "controllability");
+  std::string notes_c, notes_o;
+  // Projection shifts differ between the two equations, so a shared solver
+  // saves almost nothing: when this job has the BLAS threads of two cores or
+  // more, the two Gramians run on two threads instead, each with its own
+  // solver (at most 4 factorizations each) and a single-threaded BLAS (two
+  // ADI threads over two-thread BLAS calls were slower than one: rail_1357
+  // 0.55-0.63 s against 0.33-0.35 s). With one BLAS thread (a server whose
+  // workers share the cores, the points of a sweep) they run one after the
+  // other on the shared solver.
+  const int blas_threads = lapack::blas_threads();
+  const bool parallel = requested == AdiShiftStrategy::kProjection && blas_threads >= 2;
+  if (!parallel) {
+    // Penzl's or given shifts are the same for both equations: one solver,
+    // so the second Gramian reuses every factorization of the first.
+    const JobControl ctl_c = sub_range(ctl, 0.05, 0.5, "low-rank ADI (controllability)", SubStage::kReplace);
+    const JobControl ctl_o = sub_range(ctl, 0.5, 0.95, "low-rank ADI (observability)", SubStage::kReplace);
+    if (ctl != nullptr) ctl->report(0.05, "low-rank ADI (controllability)");
+    {
+      TimedStage t(ctl, "low-rank ADI (controllability)");
+      out.adi_c = gramian(solver, mt.B, AdiEquation::kControllability, ctl != nullptr ? &ctl_c : nullptr,
+                          "controllability", &notes_c);
+    }
+    if (ctl != nullptr) ctl->report(0.5, "low-rank ADI (observability)");
+    {
+      TimedStage t(ctl, "low-rank ADI (observability)");
+      out.adi_o = gramian(solver, mt.C, AdiEquation::kObservability, ctl != nullptr ? &ctl_o : nullptr,
+                          "observability", &notes_o);
+    }
+  } else {
+    struct BlasThreadsRestored {
+      int threads;
+      ~BlasThreadsRestored() { lapack::set_blas_threads(threads); }
+    } restore{blas_threads};
+    lapack::set_blas_threads(1);
+    ShiftedSparseSolver solver_o(mt.A, mt.E);
+    solver_o.set_max_cached_factorizations(4);
+    // Both report into one monotone progress, and either stops the other when
+    // it fails; the caller's cancel flag is polled at every iteration.
+    std::atomic<bool> stop{false};
+    std::mutex mu;
+    double fraction[2] = {0, 0}, shown = 0.05;
+    auto control = [&](int which) {
+      JobControl c;
+      c.cancel = &stop;
+      c.timings = ctl != nullptr ? ctl->timings : nullptr;
+      c.progress = [&, which](double f, const std::string&) {
+        if (ctl == nullptr) return;
+        if (ctl->cancel != nullptr && ctl->cancel->load()) stop = true;
+        std::lock_guard<std::mutex> lock(mu);
+        fraction[which] = std::max(fraction[which], f);
+        const double p = 0.05 + 0.45 * (fraction[0] + fraction[1]);
+        if (p > shown) {
+          shown = p;
+          ctl->report(p, "low-rank ADI (both Gramians)");
+        }
+      };
+      return c;
+    };
+    const JobControl ctl_c = control(0), ctl_o = control(1);
+    if (ctl != nullptr) ctl->report(0.05, "low-rank ADI (both Gramians)");
+    std::exception_ptr error_c, error_o;
+    std::thread observability([&] {
+      try {
+        TimedStage t(ctl, "low-rank ADI (observability)");
+        out.adi_o = gramian(solver_o, mt.C, AdiEquation::kObservability, &ctl_o, "observability", &notes_o);
+      } catch (...) {
+        error_o = std::current_exception();
+        stop = true;
+      }
+    });
+    try {
+      TimedStage t(ctl, "low-rank ADI (controllability)");
+      out.adi_c = gramian(solver, mt.B, AdiEquation::kControllability, &ctl_c, "controllability", &notes_c);
+    } catch (...) {
+      error_c = std::current_exception();
+      stop = true;
+    }
+    observability.join();
+    // The error to report: not a Cancelled that one run caused in the other.
+    const bool cancelled = ctl != nullptr && ctl->cancel != nullptr && ctl->cancel->load();
+    auto is_cancel = [](const std::exception_ptr& e) {
+      try {
+        std::rethrow_exception(e);
+      } catch (const Cancelled&) {
+        return true;
+      } catch (...) {
+        return false;
+      }
+    };
+    for (const std::exception_ptr& e : {error_c, error_o}) {
+      if (e && (cancelled || !is_cancel(e))) std::rethrow_exception(e);
+    }
+    for (const std::exception_ptr& e : {error_c, error_o}) {
+      if (e) std::rethrow_exception(e);
+    }
   }
-  if (ctl != nullptr) ctl->report(0.5, "low-rank ADI (observability)");
-  {
-    TimedStage t(ctl, "low-rank ADI (observability)");
-    out.adi_o = gramian(mt.C, AdiEquation::kObservability, ctl != nullptr ? &ctl_o : nullptr, "observability");
+  for (const std::string* n : {&notes_c, &notes_o}) {
+    if (!n->empty()) out.notes += std::string(out.notes.empty() ? "" : "; ") + *n;
   }
   if (ctl != nullptr) ctl->check("low-rank balanced truncation");
   solver.clear();
