@@ -677,6 +677,29 @@ INSTANTIATE_TEST_SUITE_P(Models, NiconetAdi,
                            return s;
                          });
 
+TEST(NiconetAdiHsv, IssStallsOnTheLatestBlockAndConvergesOnTheWholeFactor) {
+  // The cause of the stall, isolated: with the latest block as the only
+  // projection space the residual is still above 1e-6 after 1000 shifts
+  // (1.9e-7 / 9.0e-6 after 3000, 2026-12-18); with the whole factor from the
+  // start it converges in a few hundred.
+  ASE_REQUIRE_DATA("niconet/iss.mat");
+  const SparseDescriptorModel m = read_sparse_mat(test::data_path("niconet/iss.mat"));
+  LowRankAdiOptions o;
+  o.max_iterations = 1000;
+  o.projection_space = AdiProjectionSpace::kLatestBlock;
+  const LowRankAdiResult latest = lowrank_adi(m.A, m.E, m.C, AdiEquation::kObservability, o);
+  EXPECT_EQ(latest.summary.termination, Termination::kMaxIterations);
+  EXPECT_GT(latest.residual, 1e-6);
+  o.projection_space = AdiProjectionSpace::kWholeFactor;
+  const LowRankAdiResult whole = lowrank_adi(m.A, m.E, m.C, AdiEquation::kObservability, o);
+  ASSERT_TRUE(whole.summary.converged()) << whole.summary.message;
+  EXPECT_LT(whole.iterations, 700);
+  double floor = 0;
+  EXPECT_LT(true_relative_residual(m, whole.Z, AdiEquation::kObservability, &floor), 10 * o.tol + 10 * floor);
+  std::printf("iss observability: latest block %.3g after %d, whole factor %d iterations\n", latest.residual,
+              latest.iterations, whole.iterations);
+}
+
 TEST(NiconetAdiHsv, IssLowRankHankelSingularValuesAgreeWithTheStoredOnes) {
   // iss (n = 270, damping ratio 0.005): the low-rank square-root method with
   // the default (adaptive projection) shifts against NICONET's stored hsv.
