@@ -1,6 +1,7 @@
 #include "linalg/lapack.h"
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -437,6 +438,59 @@ void PartialSvd::leading_vectors(int k, Eigen::MatrixXd* U, Eigen::MatrixXd* V) 
   check_info("DORMBR", info);
   dormbr_(&p, &left, &notrans, &n, &k, &n, a_.data(), &m, taup_.data(), V->data(), &n, w.data(), &lwork, &info);
   check_info("DORMBR", info);
+}
+
+}  // namespace ase::lapack
+
+// DSYR2K and DSYRK are declared by Eigen's BLAS header (EIGEN_USE_BLAS).
+namespace ase::lapack {
+
+void syr2k_lower(double alpha, const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::MatrixXd>& B,
+                 double beta, Eigen::Ref<Eigen::MatrixXd> C) {
+  const int n = static_cast<int>(A.rows()), k = static_cast<int>(A.cols());
+  if (B.rows() != n || B.cols() != k || C.rows() != n || C.cols() != n) {
+    throw InvalidInput("syr2k_lower: A and B must be n x k and C n x n");
+  }
+  if (n == 0) return;
+  const char lo = 'L', no = 'N';
+  const int lda = static_cast<int>(A.outerStride()), ldb = static_cast<int>(B.outerStride()),
+            ldc = static_cast<int>(C.outerStride());
+  dsyr2k_(&lo, &no, &n, &k, &alpha, A.data(), &lda, B.data(), &ldb, &beta, C.data(), &ldc);
+}
+
+void gram_lower(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::Ref<Eigen::MatrixXd> C) {
+  const int n = static_cast<int>(A.rows()), k = static_cast<int>(A.cols());
+  if (C.rows() != k || C.cols() != k) throw InvalidInput("gram_lower: A must be n x k and C k x k");
+  if (k == 0) return;
+  const char lo = 'L', tr = 'T';
+  const double one = 1.0, zero = 0.0;
+  const int lda = static_cast<int>(A.outerStride()), ldc = static_cast<int>(C.outerStride());
+  dsyrk_(&lo, &tr, &k, &n, &one, A.data(), &lda, &zero, C.data(), &ldc);
+}
+
+double symmetric_frobenius_norm_lower(const Eigen::Ref<const Eigen::MatrixXd>& S) {
+  const Eigen::Index n = S.rows();
+  double diag = 0, off = 0;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    diag += S(j, j) * S(j, j);
+    off += S.col(j).tail(n - j - 1).squaredNorm();
+  }
+  return std::sqrt(diag + 2 * off);
+}
+
+}  // namespace ase::lapack
+
+namespace ase::lapack {
+
+void multiply_by_triangular_right(Eigen::Ref<Eigen::MatrixXd> B, const Eigen::Ref<const Eigen::MatrixXd>& T,
+                                  bool upper) {
+  const int m = static_cast<int>(B.rows()), n = static_cast<int>(B.cols());
+  if (T.rows() != n || T.cols() != n) throw InvalidInput("multiply_by_triangular_right: T must be square, B's width");
+  if (m == 0 || n == 0) return;
+  const char side = 'R', uplo = upper ? 'U' : 'L', no = 'N', diag = 'N';
+  const double one = 1.0;
+  const int ldt = static_cast<int>(T.outerStride()), ldb = static_cast<int>(B.outerStride());
+  dtrmm_(&side, &uplo, &no, &diag, &m, &n, &one, T.data(), &ldt, B.data(), &ldb);
 }
 
 }  // namespace ase::lapack

@@ -147,3 +147,30 @@ class PartialSvd {
 };
 
 }  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// C := alpha (A B^T + B A^T) + beta C on the lower triangle of C (DSYR2K,
+/// UPLO = 'L', TRANS = 'N'); A and B n x k, C n x n. 2 n^2 k flops.
+void syr2k_lower(double alpha, const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::MatrixXd>& B,
+                 double beta, Eigen::Ref<Eigen::MatrixXd> C);
+
+/// C := A^T A on the lower triangle of C (DSYRK, UPLO = 'L', TRANS = 'T');
+/// A n x k, C k x k. n k^2 flops.
+void gram_lower(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::Ref<Eigen::MatrixXd> C);
+
+/// The Frobenius norm of the symmetric matrix whose lower triangle is that
+/// of S (the upper one is not read).
+double symmetric_frobenius_norm_lower(const Eigen::Ref<const Eigen::MatrixXd>& S);
+
+}  // namespace ase::lapack
+
+namespace ase::lapack {
+
+/// B := B T for T square triangular (DTRMM, SIDE = 'R'), upper or lower as
+/// `upper` says; n^3 flops for B n x n, half a GEMM's. T's other triangle is
+/// not read.
+void multiply_by_triangular_right(Eigen::Ref<Eigen::MatrixXd> B, const Eigen::Ref<const Eigen::MatrixXd>& T,
+                                  bool upper);
+
+}  // namespace ase::lapack

@@ -88,7 +88,9 @@ GramianFactor observability_gramian(const lapack::RealSchur& schur,
 /// Residual of a Gramian W_s = L_s L_s^T computed in Schur coordinates
 /// (A = U T U^T), evaluated in the ORIGINAL coordinates of A, as the paper's
 /// eps of eqs 76-77 is: W = (U L_s)(U L_s)^T and Q = G G^T (controllability,
-/// G n x m) or G^T G (observability, G p x n). Costs 3 GEMMs.
+/// G n x m) or G^T G (observability, G p x n), without forming W: U L_s (a
+/// DTRMM when L_s is triangular), one GEMM, one DSYR2K and one DSYRK (5 n^3
+/// flops for a triangular L_s).
 LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& U,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& L_s,

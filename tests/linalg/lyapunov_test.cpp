@@ -279,3 +279,37 @@ TEST(Gramians, SharedSchurGivesHankelSingularValuesInvariantUnderStateTransforma
 
 }  // namespace
 }  // namespace ase
+
+namespace ase {
+namespace {
+
+TEST(Gramians, ResidualInOriginalCoordinatesEqualsTheFormedGramiansResidual) {
+  // residual_in_original_coordinates never forms W = (U L)(U L)^T (one DSYR2K
+  // and one DSYRK instead); it must give what lyapunov_residual gives on the
+  // formed W, for both forms, for a factor of the Schur form's equation.
+  const StateSpace s = test::random_stable_system(70, 3, 2, 41);
+  const lapack::RealSchur schur = lapack::real_schur(s.A);
+  lapack::RealSchur in_schur_coordinates = schur;  // the stable split's form: T with U = I
+  in_schur_coordinates.U = Eigen::MatrixXd::Identity(70, 70);
+  for (LyapunovForm form : {LyapunovForm::kControllability, LyapunovForm::kObservability}) {
+    const bool ctrl = form == LyapunovForm::kControllability;
+    const Eigen::MatrixXd G = ctrl ? s.B : s.C;
+    const Eigen::MatrixXd Gs = ctrl ? Eigen::MatrixXd(schur.U.transpose() * G) : Eigen::MatrixXd(G * schur.U);
+    const Eigen::MatrixXd L = lyapunov_factor(in_schur_coordinates, Gs, form);
+    const Eigen::MatrixXd Y = schur.U * L;
+    const Eigen::MatrixXd Q = ctrl ? Eigen::MatrixXd(G * G.transpose()) : Eigen::MatrixXd(G.transpose() * G);
+    const LyapunovResidual want = lyapunov_residual(s.A, Y * Y.transpose(), Q, form);
+    const LyapunovResidual got = residual_in_original_coordinates(s.A, schur.U, L, G, form);
+    // The residual is a difference of O(||A|| ||W||) terms: both agree to
+    // rounding of those, which is the residual's own size here.
+    EXPECT_NEAR(got.eps, want.eps, 0.5 * want.eps + 100 * test::eps());
+    EXPECT_NEAR(got.relative, want.relative, 0.5 * want.relative + 1e-15);
+    EXPECT_LT(got.relative, 1e-13);
+    // A wrong Gramian shows: the residual of 2 W is of the size of Q.
+    const LyapunovResidual wrong = residual_in_original_coordinates(s.A, schur.U, std::sqrt(2.0) * L, G, form);
+    EXPECT_GT(wrong.relative, 1e-3);
+  }
+}
+
+}  // namespace
+}  // namespace ase
