@@ -112,9 +112,8 @@ LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::
   // matrices instead of five: 0.71 s against 0.94 s per Gramian at n = 2000,
   // the fresh pages of a 2000 x 2000 matrix alone cost about 0.1 s here).
   const bool ctrl = form == LyapunovForm::kControllability;
-  // Y = U L_s: half the flops when L_s is triangular (the stable split's
-  // observability factor is, computed in Schur coordinates with U = I; the
-  // controllability factor is not).
+  // Y = U L_s: half the flops when L_s is triangular (one of the stable
+  // split's two factors is, on the benchmarks' random models).
   Eigen::MatrixXd Y;
   const bool square = L_s.rows() == L_s.cols() && U.cols() == L_s.rows();
   const bool upper = square && zero_triangle(L_s, /*below=*/true);
