@@ -168,6 +168,7 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
       stop = true;
     }
     observability.join();
+    out.factorizations = solver_o.factorizations();
     // The error to report: not a Cancelled that one run caused in the other.
     const bool cancelled = ctl != nullptr && ctl->cancel != nullptr && ctl->cancel->load();
     auto is_cancel = [](const std::exception_ptr& e) {
@@ -189,6 +190,7 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
   for (const std::string* n : {&notes_c, &notes_o}) {
     if (!n->empty()) out.notes += std::string(out.notes.empty() ? "" : "; ") + *n;
   }
+  out.factorizations += solver.factorizations();
   if (ctl != nullptr) ctl->check("low-rank balanced truncation");
   solver.clear();
 

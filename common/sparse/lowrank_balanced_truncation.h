@@ -62,6 +62,9 @@ struct LowRankBalancedTruncationResult {
   double error_bound = 0;
   double alpha = 1, beta = 1;
   LowRankAdiResult adi_c, adi_o;  ///< factors of the recast model's Gramians
+  /// Sparse LU factorizations of the whole job (both Gramians; with two
+  /// solvers, see lowrank_balanced_truncation.cpp, their sum).
+  int factorizations = 0;
   /// Projection in original coordinates: x ~ V x_r, x_r = W^T E x.
   Eigen::MatrixXd V, W;
   double projected_E_deviation = 0;  ///< ||W^T E V - I||_F

@@ -71,7 +71,7 @@ int run(const std::string& name) {
     }
     std::printf("%-10s %6d %5d/%-5d %5d/%-5d %9.2e/%-9.2e %6d %8.3f %8.3f %9.1f %16.9e %10.3e %8s\n", name.c_str(),
                 model.n(), r.adi_c.iterations, r.adi_o.iterations, static_cast<int>(r.adi_c.Z.cols()),
-                static_cast<int>(r.adi_o.Z.cols()), r.adi_c.residual, r.adi_o.residual, r.adi_o.factorizations,
+                static_cast<int>(r.adi_o.Z.cols()), r.adi_c.residual, r.adi_o.residual, r.factorizations,
                 t_read, t_red, hwm_mib, r.hsv(0), r.error_bound,
                 t_dense < 0 ? "-" : std::to_string(t_dense).substr(0, 6).c_str());
     std::fflush(stdout);
