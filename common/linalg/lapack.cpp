@@ -162,12 +162,12 @@ extern "C" void dgeqrf_(const int* m, const int* n, double* a, const int* lda, d
 
 namespace ase::lapack {
 
-Eigen::MatrixXd qr_r(const Eigen::Ref<const Eigen::MatrixXd>& M) {
-  const int m = static_cast<int>(M.rows()), n = static_cast<int>(M.cols());
-  const int k = std::min(m, n);
-  if (k == 0) return Eigen::MatrixXd::Zero(k, n);
-  Eigen::MatrixXd a = M;
-  std::vector<double> tau(k);
+namespace {
+/// DGEQRF in place: R in the upper triangle of a, the reflectors below it
+/// with their factors in tau (min(m, n) of them). a must not be empty.
+void geqrf(Eigen::MatrixXd& a, std::vector<double>& tau) {
+  const int m = static_cast<int>(a.rows()), n = static_cast<int>(a.cols());
+  tau.resize(std::min(m, n));
   int info = 0, lwork = -1;
   double wq = 0;
   dgeqrf_(&m, &n, a.data(), &m, tau.data(), &wq, &lwork, &info);
@@ -176,6 +176,15 @@ Eigen::MatrixXd qr_r(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   std::vector<double> work(lwork);
   dgeqrf_(&m, &n, a.data(), &m, tau.data(), work.data(), &lwork, &info);
   check_info("DGEQRF", info);
+}
+}  // namespace
+
+Eigen::MatrixXd qr_r(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const int k = static_cast<int>(std::min(M.rows(), M.cols()));
+  if (k == 0) return Eigen::MatrixXd::Zero(k, M.cols());
+  Eigen::MatrixXd a = M;
+  std::vector<double> tau;
+  geqrf(a, tau);
   return a.topRows(k).triangularView<Eigen::Upper>();
 }
 
@@ -275,18 +284,15 @@ Eigen::MatrixXd qr_q(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   const int k = std::min(m, n);
   if (k == 0) return Eigen::MatrixXd::Zero(m, k);
   Eigen::MatrixXd a = M;
-  std::vector<double> tau(k);
-  int info = 0, lwork = -1;
-  double wq = 0, wq2 = 0;
-  dgeqrf_(&m, &n, a.data(), &m, tau.data(), &wq, &lwork, &info);
-  check_info("DGEQRF", info);
-  dorgqr_(&m, &k, &k, a.data(), &m, tau.data(), &wq2, &lwork, &info);
-  check_info("DORGQR", info);
-  lwork = std::max({1, static_cast<int>(wq), static_cast<int>(wq2)});
-  std::vector<double> work(lwork);
-  dgeqrf_(&m, &n, a.data(), &m, tau.data(), work.data(), &lwork, &info);
-  check_info("DGEQRF", info);
+  std::vector<double> tau;
+  geqrf(a, tau);
   a.conservativeResize(m, k);
+  int info = 0, lwork = -1;
+  double wq = 0;
+  dorgqr_(&m, &k, &k, a.data(), &m, tau.data(), &wq, &lwork, &info);
+  check_info("DORGQR", info);
+  lwork = std::max(1, static_cast<int>(wq));
+  std::vector<double> work(lwork);
   dorgqr_(&m, &k, &k, a.data(), &m, tau.data(), work.data(), &lwork, &info);
   check_info("DORGQR", info);
   return a;

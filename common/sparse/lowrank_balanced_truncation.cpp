@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -151,22 +152,20 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
     const JobControl ctl_c = control(0), ctl_o = control(1);
     if (ctl != nullptr) ctl->report(0.05, "low-rank ADI (both Gramians)");
     std::exception_ptr error_c, error_o;
-    std::thread observability([&] {
+    // One Gramian; a failure is kept for after the join and stops the other.
+    auto run = [&](ShiftedSparseSolver& s, const Eigen::MatrixXd& G, AdiEquation eq, const JobControl* sub,
+                   const char* name, std::string* notes, LowRankAdiResult* result, std::exception_ptr* error) {
       try {
-        TimedStage t(ctl, "low-rank ADI (observability)");
-        out.adi_o = gramian(solver_o, mt.C, AdiEquation::kObservability, &ctl_o, "observability", &notes_o);
+        TimedStage t(ctl, std::string("low-rank ADI (") + name + ")");
+        *result = gramian(s, G, eq, sub, name, notes);
       } catch (...) {
-        error_o = std::current_exception();
+        *error = std::current_exception();
         stop = true;
       }
-    });
-    try {
-      TimedStage t(ctl, "low-rank ADI (controllability)");
-      out.adi_c = gramian(solver, mt.B, AdiEquation::kControllability, &ctl_c, "controllability", &notes_c);
-    } catch (...) {
-      error_c = std::current_exception();
-      stop = true;
-    }
+    };
+    std::thread observability(run, std::ref(solver_o), std::cref(mt.C), AdiEquation::kObservability, &ctl_o,
+                              "observability", &notes_o, &out.adi_o, &error_o);
+    run(solver, mt.B, AdiEquation::kControllability, &ctl_c, "controllability", &notes_c, &out.adi_c, &error_c);
     observability.join();
     out.factorizations = solver_o.factorizations();
     // The error to report: not a Cancelled that one run caused in the other.
