@@ -112,6 +112,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
   doc["unstable_states"] = r.unstable_states;
   doc["minimal_order"] = r.minimal_order;
   doc["error_bound"] = r.error_bound;
+  doc["balanced_order"] = r.balanced_order;  // the error realization's order
   // ||G - G_r||_inf = ||G_s - G_r,s||_inf, estimated on a grid (lower bound).
   nlohmann::json hinf;
   // One frequency grid (its eigenvalues cost O(n^3)) for the H-infinity
@@ -174,6 +175,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
                         {"rel_residual_c", r.diagnostics.rel_residual_c},
                         {"rel_residual_o", r.diagnostics.rel_residual_o},
                         {"sylvester_residual", r.diagnostics.sylvester_residual},
+                        {"residual_probes", r.diagnostics.residual_probes},
                         {"time_scaling", r.diagnostics.time_scaling_note},
                         {"lyapunov", to_string(options.lyapunov)}};
   return finish_reduce(std::move(doc), r.notes, state_space_json_summary(sys), r.order, r.reduced, r.hsv, ctl);

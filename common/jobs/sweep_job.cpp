@@ -29,6 +29,7 @@ nlohmann::json to_json(const AlphaSweepResult& r) {
     j["cond_A_tilde"] = p.cond_A_tilde;
     j["eps_c"] = p.eps_c;
     j["rel_residual_c"] = p.rel_residual_c;
+    j["residual_probes"] = p.residual_probes;
     nlohmann::json eo = nlohmann::json::object(), ro = nlohmann::json::object(),
                    hs = nlohmann::json::object();
     for (const OutputPoint& op : p.outputs) {

@@ -488,15 +488,33 @@ double symmetric_frobenius_norm_lower(const Eigen::Ref<const Eigen::MatrixXd>& S
 
 namespace ase::lapack {
 
-void multiply_by_triangular_right(Eigen::Ref<Eigen::MatrixXd> B, const Eigen::Ref<const Eigen::MatrixXd>& T,
-                                  bool upper) {
+namespace {
+
+void trmm(char side, bool upper, bool transpose, Eigen::Ref<Eigen::MatrixXd> B,
+          const Eigen::Ref<const Eigen::MatrixXd>& T, const char* fn) {
   const int m = static_cast<int>(B.rows()), n = static_cast<int>(B.cols());
-  if (T.rows() != n || T.cols() != n) throw InvalidInput("multiply_by_triangular_right: T must be square, B's width");
+  const int t = side == 'R' ? n : m;
+  if (T.rows() != t || T.cols() != t) {
+    throw InvalidInput(std::string(fn) + ": T is " + std::to_string(T.rows()) + "x" + std::to_string(T.cols()) +
+                       ", B " + std::to_string(m) + "x" + std::to_string(n));
+  }
   if (m == 0 || n == 0) return;
-  const char side = 'R', uplo = upper ? 'U' : 'L', no = 'N', diag = 'N';
+  const char uplo = upper ? 'U' : 'L', op = transpose ? 'T' : 'N', diag = 'N';
   const double one = 1.0;
   const int ldt = static_cast<int>(T.outerStride()), ldb = static_cast<int>(B.outerStride());
-  dtrmm_(&side, &uplo, &no, &diag, &m, &n, &one, T.data(), &ldt, B.data(), &ldb);
+  dtrmm_(&side, &uplo, &op, &diag, &m, &n, &one, T.data(), &ldt, B.data(), &ldb);
+}
+
+}  // namespace
+
+void multiply_by_triangular_right(Eigen::Ref<Eigen::MatrixXd> B, const Eigen::Ref<const Eigen::MatrixXd>& T,
+                                  bool upper) {
+  trmm('R', upper, /*transpose=*/false, B, T, "multiply_by_triangular_right");
+}
+
+void multiply_by_triangular_left(Eigen::Ref<Eigen::MatrixXd> B, const Eigen::Ref<const Eigen::MatrixXd>& T,
+                                 bool upper, bool transpose) {
+  trmm('L', upper, transpose, B, T, "multiply_by_triangular_left");
 }
 
 }  // namespace ase::lapack

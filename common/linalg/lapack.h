@@ -172,5 +172,9 @@ namespace ase::lapack {
 /// not read.
 void multiply_by_triangular_right(Eigen::Ref<Eigen::MatrixXd> B, const Eigen::Ref<const Eigen::MatrixXd>& T,
                                   bool upper);
+/// B := op(T) B for T square triangular (DTRMM, SIDE = 'L'), op(T) = T^T
+/// when `transpose`; n^2 k flops for B n x k.
+void multiply_by_triangular_left(Eigen::Ref<Eigen::MatrixXd> B, const Eigen::Ref<const Eigen::MatrixXd>& T,
+                                 bool upper, bool transpose);
 
 }  // namespace ase::lapack

@@ -84,6 +84,9 @@ struct LyapunovResidual {
   /// ||A X + X A^T + Q||_F / (2 ||A||_F ||X||_F + ||Q||_F): scale invariant,
   /// of the order of n * machine epsilon for a backward-stable solver.
   double relative = 0;
+  /// 0 when both norms are exact; else the number of random probes of
+  /// their estimate (residual_in_original_coordinates).
+  int probes = 0;
 };
 LyapunovResidual lyapunov_residual(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                    const Eigen::Ref<const Eigen::MatrixXd>& X,

@@ -75,6 +75,7 @@ AlphaPoint sweep_point(const StateSpace& sys, const std::vector<StateSpace>& out
                                                LyapunovForm::kControllability)
             : gc.residual;
   pt.eps_c = rc.eps;
+  pt.residual_probes = rc.probes;
   pt.rel_residual_c = rc.relative;
   Eigen::Index row = 0;
   for (size_t k = 0; k < outputs.size(); ++k) {

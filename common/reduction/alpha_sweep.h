@@ -55,6 +55,9 @@ struct AlphaPoint {
   double alpha = 1;
   double cond_A_tilde = 0;
   double eps_c = 0, rel_residual_c = 0;
+  /// 0 when eps_c/eps_o are exact, else the probes of their estimate
+  /// (residual_in_original_coordinates, above kExactResidualLimit states).
+  int residual_probes = 0;
   std::vector<OutputPoint> outputs;
   std::optional<SensitivityBound> sensitivity;
   std::string error;  ///< non-empty when this alpha failed (others still run)

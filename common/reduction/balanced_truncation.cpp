@@ -135,6 +135,11 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
       ro = residual_in_original_coordinates(ts.sys.A, sp.V_s, g.L_o, ts.sys.C,
                                             LyapunovForm::kObservability);
     }
+    if (rc.probes > 0) {
+      res.notes += "eps_c, eps_o and the relative residuals are estimates from " + std::to_string(rc.probes) +
+                   " Gaussian probes (n > " + std::to_string(kExactResidualLimit) + "); ";
+    }
+    res.diagnostics.residual_probes = rc.probes;
     res.diagnostics.eps_c = rc.eps;
     res.diagnostics.eps_o = ro.eps;
     res.diagnostics.rel_residual_c = rc.relative;

@@ -69,6 +69,9 @@ struct ReductionDiagnostics {
   double eps_c = 0, eps_o = 0;                    ///< [H] eqs 76-77, stable part
   double rel_residual_c = 0, rel_residual_o = 0;  ///< scale-invariant residuals
   double sylvester_residual = 0;                  ///< of the stable/unstable split
+  /// 0 when eps and the residuals are exact, else the Gaussian probes of
+  /// their estimate (residual_in_original_coordinates).
+  int residual_probes = 0;
   std::string time_scaling_note;
 };
 

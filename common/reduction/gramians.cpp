@@ -1,6 +1,9 @@
 #include "reduction/gramians.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
 #include <sstream>
 
 #include "core/job_control.h"
@@ -101,23 +104,95 @@ bool zero_triangle(const Eigen::Ref<const Eigen::MatrixXd>& M, bool below) {
 
 }  // namespace
 
+namespace {
+
+// The two measures of lyapunov_residual from the norms r = ||R||_F,
+// a = ||A||_F, w = ||W||_F and q = ||Q||_F.
+LyapunovResidual residual_measures(double r, double a, double w, double q) {
+  LyapunovResidual out;
+  out.eps = a > 0 ? r / a : r;
+  const double denom = 2 * a * w + q;
+  out.relative = denom > 0 ? r / denom : r;
+  return out;
+}
+
+// L X and L^T X for the Gramian factor L, by DTRMM when it is triangular.
+struct FactorProducts {
+  const Eigen::Ref<const Eigen::MatrixXd>& L;
+  bool upper = false, lower = false;
+  Eigen::MatrixXd times(const Eigen::MatrixXd& X) const {  // L X
+    if (!upper && !lower) return L * X;
+    Eigen::MatrixXd Y = X;
+    lapack::multiply_by_triangular_left(Y, L, upper, /*transpose=*/false);
+    return Y;
+  }
+  Eigen::MatrixXd transposed_times(const Eigen::MatrixXd& X) const {  // L^T X
+    if (!upper && !lower) return L.transpose() * X;
+    Eigen::MatrixXd Y = X;
+    lapack::multiply_by_triangular_left(Y, L, upper, /*transpose=*/true);
+    return Y;
+  }
+};
+
+// The Gaussian estimate of ||R||_F and ||W||_F (see the header).
+LyapunovResidual estimated_residual(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                    const Eigen::Ref<const Eigen::MatrixXd>& U,
+                                    const FactorProducts& L, const Eigen::Ref<const Eigen::MatrixXd>& G,
+                                    bool ctrl) {
+  const Eigen::Index n = A.rows();
+  const int k = kResidualProbes;
+  std::mt19937_64 rng(0x5eedu + static_cast<std::uint64_t>(n));
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd Omega(n, k);
+  for (Eigen::Index j = 0; j < k; ++j)
+    for (Eigen::Index i = 0; i < n; ++i) Omega(i, j) = normal(rng);
+  // W X = U L L^T U^T X.
+  auto W_times = [&](const Eigen::MatrixXd& X) -> Eigen::MatrixXd {
+    return U * L.times(L.transposed_times(U.transpose() * X));
+  };
+  const Eigen::MatrixXd WO = W_times(Omega);
+  // Controllability R = A W + W A^T + G G^T, observability A^T W + W A + G^T G.
+  Eigen::MatrixXd RO = ctrl ? Eigen::MatrixXd(A * WO) : Eigen::MatrixXd(A.transpose() * WO);
+  RO += W_times(ctrl ? Eigen::MatrixXd(A.transpose() * Omega) : Eigen::MatrixXd(A * Omega));
+  if (ctrl) RO += G * (G.transpose() * Omega);
+  else RO += G.transpose() * (G * Omega);
+  const Eigen::MatrixXd GG = ctrl ? Eigen::MatrixXd(G.transpose() * G) : Eigen::MatrixXd(G * G.transpose());
+  LyapunovResidual out = residual_measures(RO.norm() / std::sqrt(double(k)), A.norm(),
+                                           WO.norm() / std::sqrt(double(k)), GG.norm());
+  out.probes = k;
+  return out;
+}
+
+}  // namespace
+
 LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& U,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& L_s,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& G,
-                                                  LyapunovForm form) {
+                                                  LyapunovForm form, ResidualEvaluation how) {
   // With Y = U L_s: op(A) W + W op(A)^T + Q = Z Y^T + Y Z^T + Q, Z = op(A) Y,
   // by one DSYR2K on the lower triangle, and ||W||_F = ||Y^T Y||_F by DSYRK:
   // the quantities of lyapunov_residual without forming W (three n x n
   // matrices instead of five: 0.71 s against 0.94 s per Gramian at n = 2000,
   // the fresh pages of a 2000 x 2000 matrix alone cost about 0.1 s here).
   const bool ctrl = form == LyapunovForm::kControllability;
-  // Y = U L_s: half the flops when L_s is triangular (one of the stable
-  // split's two factors is, on the benchmarks' random models).
-  Eigen::MatrixXd Y;
-  const bool square = L_s.rows() == L_s.cols() && U.cols() == L_s.rows();
+  const Eigen::Index n = A.rows();
+  if (A.cols() != n || U.rows() != n || U.cols() != L_s.rows() || (ctrl ? G.rows() : G.cols()) != n) {
+    std::ostringstream os;
+    os << "residual_in_original_coordinates: A is " << A.rows() << "x" << A.cols() << ", U " << U.rows()
+       << "x" << U.cols() << ", L " << L_s.rows() << "x" << L_s.cols() << ", " << (ctrl ? "B " : "C ")
+       << G.rows() << "x" << G.cols();
+    throw InvalidInput(os.str());
+  }
+  // Products with L_s: half the flops when it is triangular (both factors
+  // of the stable split are).
+  const bool square = L_s.rows() == L_s.cols();
   const bool upper = square && zero_triangle(L_s, /*below=*/true);
   const bool lower = square && !upper && zero_triangle(L_s, /*below=*/false);
+  const bool estimate = how == ResidualEvaluation::kEstimate ||
+                        (how == ResidualEvaluation::kAuto && n > kExactResidualLimit);
+  if (estimate) return estimated_residual(A, U, FactorProducts{L_s, upper, lower}, G, ctrl);
+  Eigen::MatrixXd Y;
   if (upper || lower) {
     Y = U;
     lapack::multiply_by_triangular_right(Y, L_s, upper);
@@ -133,12 +208,7 @@ LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::
   Eigen::Ref<Eigen::MatrixXd> YtY = Z.topLeftCorner(Y.cols(), Y.cols());  // Z is no longer needed
   lapack::gram_lower(Y, YtY);
   const double w = lapack::symmetric_frobenius_norm_lower(YtY);
-  const double a = A.norm();
-  LyapunovResidual out;  // as lyapunov_residual defines them
-  out.eps = a > 0 ? r / a : r;
-  const double denom = 2 * a * w + q;
-  out.relative = denom > 0 ? r / denom : r;
-  return out;
+  return residual_measures(r, A.norm(), w, q);
 }
 
 GramianResult compute_gramians(const lapack::RealSchur& schur,

@@ -85,17 +85,41 @@ GramianFactor observability_gramian(const lapack::RealSchur& schur,
                                     LyapunovMethod method = LyapunovMethod::kHammarling,
                                     bool residual = true, const JobControl* ctl = nullptr);
 
+/// How residual_in_original_coordinates evaluates ||R||_F and ||W||_F.
+enum class ResidualEvaluation {
+  kExact,     ///< formed on the lower triangle: 5-6 n^3 flops
+  kEstimate,  ///< Gaussian probes: O(n^2) flops per probe
+  kAuto,      ///< exact up to kExactResidualLimit states, estimated above
+};
+/// Order above which kAuto estimates the residual (the exact one took 1.6 s
+/// for both Gramians at n = 2000, against 2.0 s for the Schur form).
+constexpr int kExactResidualLimit = 500;
+/// Probes of the estimate (see residual_in_original_coordinates).
+constexpr int kResidualProbes = 32;
+
 /// Residual of a Gramian W_s = L_s L_s^T computed in Schur coordinates
 /// (A = U T U^T), evaluated in the ORIGINAL coordinates of A, as the paper's
 /// eps of eqs 76-77 is: W = (U L_s)(U L_s)^T and Q = G G^T (controllability,
-/// G n x m) or G^T G (observability, G p x n), without forming W: U L_s (a
-/// DTRMM when L_s is triangular), one GEMM, one DSYR2K and one DSYRK (5 n^3
-/// flops for a triangular L_s).
+/// G n x m) or G^T G (observability, G p x n), never forming W.
+///  - kExact: U L_s (a DTRMM when L_s is triangular), one GEMM, one DSYR2K
+///    and one DSYRK (5 n^3 flops for a triangular L_s).
+///  - kEstimate: ||R||_F^2 = E ||R w||^2 for w ~ N(0, I) (the Gaussian trace
+///    estimator of tr(R^T R), Hutchinson 1990; Avron and Toledo 2011), with
+///    k = kResidualProbes probes in one block Omega, R Omega applied as
+///    op(A) (W Omega) + W (op(A)^T Omega) + G (G^T Omega) in O(k n^2) flops;
+///    ||W||_F from the same W Omega; ||A||_F and ||Q||_F = ||G^T G||_F exact.
+///    For symmetric R with eigenvalues l_i the squared estimate has relative
+///    standard deviation sqrt(2 sum l^4 / (sum l^2)^2 / k) <= 0.25; its worst
+///    case, rank one, is chi^2_k / k, below 1/4 (the norm below half) with
+///    probability 4.9e-6. The probes come from a fixed seed: the same input
+///    gives the same estimate.
+/// `probes` of the result is 0 when exact, else k.
 LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& U,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& L_s,
                                                   const Eigen::Ref<const Eigen::MatrixXd>& G,
-                                                  LyapunovForm form);
+                                                  LyapunovForm form,
+                                                  ResidualEvaluation how = ResidualEvaluation::kAuto);
 
 /// Factor L with X = L L^T of a symmetric positive semidefinite X, by the
 /// symmetric eigendecomposition with negative (rounding) eigenvalues set to 0.

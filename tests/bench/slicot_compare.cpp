@@ -132,7 +132,9 @@ int main(int argc, char** argv) {
       worst = std::max(worst, std::abs(h(i) - ab.hsv(i)) / ab.hsv(0));
     std::printf("| %d | %.2f s | %.2f s | %.2f s | %.2fx | %.2fx | %.1e |\n", n, t_gees, t_ab, t_job,
                 t_job / t_gees, t_ab / t_job, worst);
-    std::string b = "n = " + std::to_string(n) + ":";
+    std::string b = "n = " + std::to_string(n) + " (minimal order " +
+                    std::to_string(job_result.document.value("minimal_order", 0)) + ", error realization " +
+                    std::to_string(job_result.document.value("balanced_order", 0)) + "):";
     char buf[96];
     for (const auto& e : best_stages) {
       std::snprintf(buf, sizeof buf, " %s %.3f s;", e.stage.c_str(), e.seconds);

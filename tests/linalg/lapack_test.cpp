@@ -108,6 +108,31 @@ TEST(PartialSvd, NoVectorsAndBadArguments) {
   EXPECT_THROW(lapack::PartialSvd(test::gaussian(4, 5, rng)), InvalidInput);
 }
 
+TEST(TriangularProduct, LeftAndRightMatchTheDenseProducts) {
+  // DTRMM reads only T's own triangle: the other is filled with garbage.
+  std::mt19937 rng(5);
+  const Eigen::MatrixXd M = test::gaussian(7, 7, rng), B = test::gaussian(7, 4, rng);
+  for (bool upper : {true, false}) {
+    Eigen::MatrixXd T = upper ? Eigen::MatrixXd(M.triangularView<Eigen::Upper>())
+                              : Eigen::MatrixXd(M.triangularView<Eigen::Lower>());
+    Eigen::MatrixXd garbage = T;
+    if (upper) garbage.triangularView<Eigen::StrictlyLower>().setConstant(1e300);
+    else garbage.triangularView<Eigen::StrictlyUpper>().setConstant(1e300);
+    for (bool transpose : {false, true}) {
+      Eigen::MatrixXd got = B;
+      lapack::multiply_by_triangular_left(got, garbage, upper, transpose);
+      const Eigen::MatrixXd want = transpose ? Eigen::MatrixXd(T.transpose() * B) : Eigen::MatrixXd(T * B);
+      EXPECT_LT((got - want).norm(), 10 * eps * T.norm() * B.norm());
+    }
+    Eigen::MatrixXd got = B.transpose();
+    lapack::multiply_by_triangular_right(got, garbage, upper);
+    EXPECT_LT((got - B.transpose() * T).norm(), 10 * eps * T.norm() * B.norm());
+  }
+  Eigen::MatrixXd wrong = B;
+  EXPECT_THAT([&] { lapack::multiply_by_triangular_left(wrong, M.topRows(4), true, false); },
+              ::testing::ThrowsMessage<InvalidInput>(::testing::HasSubstr("T is 4x7, B 7x4")));
+}
+
 TEST(QrQ, OrthonormalBasisOfTheRange) {
   std::mt19937 rng(11);
   const Eigen::MatrixXd M = test::gaussian(70, 12, rng);

@@ -311,5 +311,78 @@ TEST(Gramians, ResidualInOriginalCoordinatesEqualsTheFormedGramiansResidual) {
   }
 }
 
+TEST(Gramians, ResidualEstimateAgreesWithTheExactResidual) {
+  // Above kExactResidualLimit states kAuto estimates ||R||_F and ||W||_F
+  // from Gaussian probes (gramians.h): within a factor 2 of the exact
+  // measures (the squared estimate's relative standard deviation is at most
+  // 0.25 for 32 probes; for this full-rank rounding residual far less).
+  const int n = kExactResidualLimit + 100;
+  const StateSpace s = test::random_stable_system(n, 2, 2, 43);
+  const lapack::RealSchur schur = lapack::real_schur(s.A);
+  lapack::RealSchur in_schur_coordinates = schur;
+  in_schur_coordinates.U = Eigen::MatrixXd::Identity(n, n);
+  for (LyapunovForm form : {LyapunovForm::kControllability, LyapunovForm::kObservability}) {
+    const bool ctrl = form == LyapunovForm::kControllability;
+    const Eigen::MatrixXd G = ctrl ? s.B : s.C;
+    const Eigen::MatrixXd Gs = ctrl ? Eigen::MatrixXd(schur.U.transpose() * G) : Eigen::MatrixXd(G * schur.U);
+    const Eigen::MatrixXd L = lyapunov_factor(in_schur_coordinates, Gs, form);
+    const LyapunovResidual exact =
+        residual_in_original_coordinates(s.A, schur.U, L, G, form, ResidualEvaluation::kExact);
+    const LyapunovResidual got = residual_in_original_coordinates(s.A, schur.U, L, G, form);
+    EXPECT_EQ(exact.probes, 0);
+    EXPECT_EQ(got.probes, kResidualProbes);
+    EXPECT_GT(got.eps, 0.5 * exact.eps);
+    EXPECT_LT(got.eps, 2.0 * exact.eps);
+    EXPECT_GT(got.relative, 0.5 * exact.relative);
+    EXPECT_LT(got.relative, 2.0 * exact.relative);
+    EXPECT_LT(got.relative, 1e-13);
+    // The same input gives the same estimate (fixed seed).
+    EXPECT_EQ(residual_in_original_coordinates(s.A, schur.U, L, G, form).eps, got.eps);
+    // A wrong Gramian (2 W) shows in the estimate as in the exact value.
+    const LyapunovResidual wrong = residual_in_original_coordinates(s.A, schur.U, std::sqrt(2.0) * L, G, form);
+    const LyapunovResidual wrong_exact = residual_in_original_coordinates(
+        s.A, schur.U, std::sqrt(2.0) * L, G, form, ResidualEvaluation::kExact);
+    EXPECT_GT(wrong.relative, 1e-3);
+    EXPECT_GT(wrong.relative, 0.5 * wrong_exact.relative);
+    EXPECT_LT(wrong.relative, 2.0 * wrong_exact.relative);
+  }
+}
+
+TEST(Gramians, ResidualEstimateHoldsForARankOneResidual) {
+  // The estimator's worst case is a rank-one R (chi^2_k / k): solve for
+  // [B, d b] and measure against B alone, so that R = -d^2 b b^T exactly up
+  // to rounding, ||R||_F = d^2 ||b||^2.
+  const int n = 150;
+  const StateSpace s = test::random_stable_system(n, 2, 2, 47);
+  const lapack::RealSchur schur = lapack::real_schur(s.A);
+  lapack::RealSchur in_schur_coordinates = schur;
+  in_schur_coordinates.U = Eigen::MatrixXd::Identity(n, n);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, -1.0, 2.0);
+  const double d = 1e-3 * s.B.norm() / b.norm();
+  Eigen::MatrixXd B_plus(n, 3);
+  B_plus << s.B, d * b;
+  const Eigen::MatrixXd L = lyapunov_factor(in_schur_coordinates, schur.U.transpose() * B_plus,
+                                            LyapunovForm::kControllability);
+  const double r = d * d * b.squaredNorm();
+  const double a = s.A.norm();
+  const LyapunovResidual exact = residual_in_original_coordinates(
+      s.A, schur.U, L, s.B, LyapunovForm::kControllability, ResidualEvaluation::kExact);
+  EXPECT_NEAR(exact.eps, r / a, 1e-6 * r / a);
+  const LyapunovResidual got = residual_in_original_coordinates(
+      s.A, schur.U, L, s.B, LyapunovForm::kControllability, ResidualEvaluation::kEstimate);
+  EXPECT_EQ(got.probes, kResidualProbes);
+  EXPECT_GT(got.eps, 0.5 * r / a);
+  EXPECT_LT(got.eps, 2.0 * r / a);
+}
+
+TEST(Gramians, ResidualRejectsMismatchedShapes) {
+  const StateSpace s = test::random_stable_system(8, 2, 2, 3);
+  const Eigen::MatrixXd U = Eigen::MatrixXd::Identity(8, 8), L = Eigen::MatrixXd::Identity(8, 8);
+  EXPECT_THAT([&] { residual_in_original_coordinates(s.A, U, L, s.C, LyapunovForm::kControllability); },
+              ::testing::ThrowsMessage<InvalidInput>(::testing::HasSubstr("B 2x8")));
+  EXPECT_THAT([&] { residual_in_original_coordinates(s.A, U.topRows(5), L, s.B, LyapunovForm::kControllability); },
+              ::testing::ThrowsMessage<InvalidInput>(::testing::HasSubstr("U 5x8")));
+}
+
 }  // namespace
 }  // namespace ase
