@@ -459,12 +459,13 @@ Eigen::MatrixXd lyapunov_factor(const lapack::RealSchur& schur,
   const Eigen::MatrixXd T_flip = schur.T.transpose().colwise().reverse().rowwise().reverse();
   const Eigen::MatrixXd R0 = (G.transpose() * U).rowwise().reverse();
   Eigen::MatrixXd F = hammarling_factor(T_flip, R0, ctl);
-  // Y = P F F^T P  =>  X = (U P F)(U P F)^T.
-  if (identity) {
-    F.colwise().reverseInPlace();
-    return F;
-  }
-  return U.rowwise().reverse() * F;
+  // Y = P F F^T P = (P F P)(P F P)^T  =>  X = (U P F P)(U P F P)^T, and
+  // P F P is upper triangular (F is lower): with the observability factor
+  // (lower) the Hankel product L_o^T L_c is upper triangular, as SLICOT's
+  // R S in AB09AX.
+  F.reverseInPlace();
+  if (identity) return F;
+  return U * F;
 }
 
 LyapunovResidual lyapunov_residual(const Eigen::Ref<const Eigen::MatrixXd>& A,

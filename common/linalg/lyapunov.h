@@ -43,7 +43,9 @@ Eigen::MatrixXd solve_lyapunov(const Eigen::Ref<const Eigen::MatrixXd>& A,
 /// Hammarling's method: returns L (n x n) with X = L L^T, where
 ///   controllability: A X + X A^T + G G^T = 0   (G is n x m, e.g. B)
 ///   observability:   A^T X + X A + G^T G = 0   (G is p x n, e.g. C)
-/// L = U * (triangular factor)^T, so L is not itself triangular.
+/// L = U F with F triangular: lower for the observability form, upper for
+/// the controllability form (so that F_o^T F_c is upper triangular). With
+/// U = I (a Schur form that is already quasi-triangular) L = F.
 /// @pre A Hurwitz (every eigenvalue has negative real part).
 /// @throws InvalidInput when G has the wrong shape or A is not Hurwitz (the
 ///         message gives the largest real part).

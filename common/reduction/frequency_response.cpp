@@ -12,6 +12,7 @@
 #include <string>
 
 #include "core/errors.h"
+#include "linalg/lapack.h"
 
 namespace ase {
 
@@ -225,16 +226,54 @@ HinfEstimate grid_and_refine(const std::function<Sample(double)>& f,
 
 }  // namespace
 
+namespace {
+
+[[noreturn]] void throw_singular(const char* function, bool on_axis, cd s, Index k, Index n, double piv,
+                                 double tol) {
+  std::ostringstream os;
+  os << function << ": ";
+  if (on_axis) {
+    os << "(j*omega*I - A) is singular to working precision at omega = " << num(s.imag());
+  } else {
+    os << "(s*I - A) is singular to working precision at s = " << num(s);
+  }
+  os << " (LU pivot " << k << " of " << n << " has modulus " << num(piv)
+     << " <= n*eps*(||H||_1 + |s|) = " << num(tol) << "); ";
+  if (on_axis) {
+    os << "A has an eigenvalue on the imaginary axis at +-j*" << num(std::abs(s.imag()))
+       << " to working precision, so the response is infinite there";
+  } else {
+    os << "s is an eigenvalue of A to working precision, so G(s) is infinite";
+  }
+  throw NumericalError(os.str());
+}
+
+void check_finite_response(const Eigen::MatrixXcd& G, const char* function, bool on_axis, cd s) {
+  if (G.allFinite()) return;
+  std::ostringstream os;
+  os << function << ": the response overflowed at "
+     << (on_axis ? "omega = " + num(s.imag()) : "s = " + num(s))
+     << " (a pole is within rounding of this point)";
+  throw NumericalError(os.str());
+}
+
+}  // namespace
+
 // ---------------------------------------------------------------------------
 // FrequencyResponseEvaluator
 
-FrequencyResponseEvaluator::FrequencyResponseEvaluator(const StateSpace& sys) {
+FrequencyResponseEvaluator::FrequencyResponseEvaluator(const StateSpace& sys, EvaluatorForm form) {
   sys.validate("FrequencyResponseEvaluator");
   const Index n = sys.A.rows();
   if (n == 1 || is_upper_hessenberg(sys.A)) {
     H_ = sys.A;
     B_ = sys.B;
     C_ = sys.C;
+  } else if (form == EvaluatorForm::kSchur) {
+    lapack::RealSchur schur = lapack::real_schur(sys.A);  // A = U T U^T
+    H_ = std::move(schur.T);
+    B_ = schur.U.transpose() * sys.B;
+    C_ = sys.C * schur.U;
   } else {
     Eigen::HessenbergDecomposition<Eigen::MatrixXd> hess(sys.A);
     H_ = hess.matrixH();
@@ -243,8 +282,22 @@ FrequencyResponseEvaluator::FrequencyResponseEvaluator(const StateSpace& sys) {
     C_ = sys.C * hess.matrixQ();
   }
   D_ = sys.D;
-  H_row_ = H_;
   norm1_H_ = H_.cwiseAbs().colwise().sum().maxCoeff();
+  // Quasi-triangular: no two adjacent nonzeros on the subdiagonal.
+  quasi_ = true;
+  for (Index i = 0; i < n;) {
+    block_.push_back(i);
+    const bool pair = i + 1 < n && H_(i + 1, i) != 0.0;
+    if (pair && i + 2 < n && H_(i + 2, i + 1) != 0.0) {
+      quasi_ = false;
+      break;
+    }
+    i += pair ? 2 : 1;
+  }
+  if (!quasi_) {
+    block_.clear();
+    H_row_ = H_;
+  }
 }
 
 Eigen::MatrixXcd FrequencyResponseEvaluator::evaluate(double omega) const {
@@ -265,6 +318,7 @@ Eigen::MatrixXcd FrequencyResponseEvaluator::evaluate_s(std::complex<double> s) 
 
 Eigen::MatrixXcd FrequencyResponseEvaluator::evaluate_impl(cd s, const char* function,
                                                            bool on_axis) const {
+  if (quasi_) return evaluate_quasi_triangular(s, function, on_axis);
   const Index n = H_.rows();
   const Index m = B_.cols();
   const Index p = C_.rows();
@@ -302,24 +356,7 @@ Eigen::MatrixXcd FrequencyResponseEvaluator::evaluate_impl(cd s, const char* fun
   const double tol = static_cast<double>(n) * kEps * (norm1_H_ + std::abs(s));
   for (Index k = 0; k < n; ++k) {
     const double piv = std::abs(U(k, k));
-    if (!(piv > tol)) {
-      std::ostringstream os;
-      os << function << ": ";
-      if (on_axis) {
-        os << "(j*omega*I - A) is singular to working precision at omega = " << num(s.imag());
-      } else {
-        os << "(s*I - A) is singular to working precision at s = " << num(s);
-      }
-      os << " (LU pivot " << k << " of " << n << " has modulus " << num(piv)
-         << " <= n*eps*(||H||_1 + |s|) = " << num(tol) << "); ";
-      if (on_axis) {
-        os << "A has an eigenvalue on the imaginary axis at +-j*" << num(std::abs(s.imag()))
-           << " to working precision, so the response is infinite there";
-      } else {
-        os << "s is an eigenvalue of A to working precision, so G(s) is infinite";
-      }
-      throw NumericalError(os.str());
-    }
+    if (!(piv > tol)) throw_singular(function, on_axis, s, k, n, piv, tol);
   }
 
   Eigen::MatrixXcd G;
@@ -356,14 +393,80 @@ Eigen::MatrixXcd FrequencyResponseEvaluator::evaluate_impl(cd s, const char* fun
     G = Z * B_.cast<cd>();
   }
   G += D_.cast<cd>();
+  check_finite_response(G, function, on_axis, s);
+  return G;
+}
 
-  if (!G.allFinite()) {
-    std::ostringstream os;
-    os << function << ": the response overflowed at "
-       << (on_axis ? "omega = " + num(s.imag()) : "s = " + num(s))
-       << " (a pole is within rounding of this point)";
-    throw NumericalError(os.str());
+Eigen::MatrixXcd FrequencyResponseEvaluator::evaluate_quasi_triangular(cd s, const char* function,
+                                                                       bool on_axis) const {
+  const Index n = H_.rows(), m = B_.cols(), p = C_.rows();
+  const Index blocks = static_cast<Index>(block_.size());
+  const auto start = [&](Index b) { return block_[static_cast<size_t>(b)]; };
+  const auto size = [&](Index b) { return (b + 1 < blocks ? start(b + 1) : n) - start(b); };
+  // The inverse of each diagonal block of sI - H from its LU with partial
+  // pivoting: the pivots the Hessenberg LU would have (it eliminates only
+  // within these blocks), checked against the same tolerance.
+  const double tol = static_cast<double>(n) * kEps * (norm1_H_ + std::abs(s));
+  std::vector<Eigen::Matrix2cd> inverse(static_cast<size_t>(blocks));
+  for (Index b = 0; b < blocks; ++b) {
+    const Index i = start(b);
+    Eigen::Matrix2cd& X = inverse[static_cast<size_t>(b)];
+    if (size(b) == 1) {
+      const cd d = s - H_(i, i);
+      if (!(std::abs(d) > tol)) throw_singular(function, on_axis, s, i, n, std::abs(d), tol);
+      X(0, 0) = 1.0 / d;
+      continue;
+    }
+    Eigen::Matrix2cd M;
+    M << s - H_(i, i), -H_(i, i + 1), -H_(i + 1, i), s - H_(i + 1, i + 1);
+    const bool swap = std::abs(M(1, 0)) > std::abs(M(0, 0));
+    if (swap) M.row(0).swap(M.row(1));
+    const cd l = M(1, 0) / M(0, 0);
+    const cd u11 = M(1, 1) - l * M(0, 1);
+    if (!(std::abs(M(0, 0)) > tol)) throw_singular(function, on_axis, s, i, n, std::abs(M(0, 0)), tol);
+    if (!(std::abs(u11) > tol)) throw_singular(function, on_axis, s, i + 1, n, std::abs(u11), tol);
+    // (P M)^{-1} = U^{-1} L^{-1}; M^{-1} = (P M)^{-1} P swaps its columns.
+    X << 1.0 / M(0, 0) + M(0, 1) * l / (M(0, 0) * u11), -M(0, 1) / (M(0, 0) * u11), -l / u11, 1.0 / u11;
+    if (swap) X.col(0).swap(X.col(1));
   }
+  // Real and imaginary parts kept apart: the updates are real GEMVs with H.
+  Eigen::MatrixXd Gr, Gi;
+  if (m <= p) {
+    // (sI - H) X = B^ by blocks from the last: X_b = inv_b (B_b + H_{b,>b} X_{>b}).
+    Eigen::MatrixXd Xr = B_, Xi = Eigen::MatrixXd::Zero(n, m);
+    for (Index b = blocks - 1; b >= 0; --b) {
+      const Index i = start(b), k = size(b);
+      const Eigen::MatrixXcd x = inverse[static_cast<size_t>(b)].topLeftCorner(k, k) *
+                                 (Xr.middleRows(i, k).cast<cd>() + cd(0, 1) * Xi.middleRows(i, k).cast<cd>());
+      Xr.middleRows(i, k) = x.real();
+      Xi.middleRows(i, k) = x.imag();
+      if (i > 0) {
+        Xr.topRows(i).noalias() += H_.block(0, i, i, k) * Xr.middleRows(i, k);
+        Xi.topRows(i).noalias() += H_.block(0, i, i, k) * Xi.middleRows(i, k);
+      }
+    }
+    Gr = C_ * Xr;
+    Gi = C_ * Xi;
+  } else {
+    // Z (sI - H) = C^ by blocks from the first: Z_b = (C_b + Z_{<b} H_{<b,b}) inv_b.
+    Eigen::MatrixXd Zr(p, n), Zi(p, n);
+    for (Index b = 0; b < blocks; ++b) {
+      const Index i = start(b), k = size(b);
+      Eigen::MatrixXd ar = C_.middleCols(i, k), ai = Eigen::MatrixXd::Zero(p, k);
+      if (i > 0) {
+        ar.noalias() += Zr.leftCols(i) * H_.block(0, i, i, k);
+        ai.noalias() += Zi.leftCols(i) * H_.block(0, i, i, k);
+      }
+      const Eigen::MatrixXcd z =
+          (ar.cast<cd>() + cd(0, 1) * ai.cast<cd>()) * inverse[static_cast<size_t>(b)].topLeftCorner(k, k);
+      Zr.middleCols(i, k) = z.real();
+      Zi.middleCols(i, k) = z.imag();
+    }
+    Gr = Zr * B_;
+    Gi = Zi * B_;
+  }
+  Eigen::MatrixXcd G = (Gr + D_).cast<cd>() + cd(0, 1) * Gi.cast<cd>();
+  check_finite_response(G, function, on_axis, s);
   return G;
 }
 
@@ -518,7 +621,9 @@ HinfEstimate estimate_truncation_error(const StateSpace& balanced, int r,
   h2.B.bottomRows(q).setIdentity();
   h2.C = balanced.C;
   h2.D = Eigen::MatrixXd::Zero(p, q);
-  const FrequencyResponseEvaluator ev_h2(h2);
+  // Hundreds of points (the grid, the pole frequencies, the refinement): the
+  // Schur form's cheaper points pay for its reduction.
+  const FrequencyResponseEvaluator ev_h2(h2, EvaluatorForm::kSchur);
   std::unique_ptr<FrequencyResponseEvaluator> ev_f;
   if (r > 0) {
     StateSpace f;
@@ -526,7 +631,7 @@ HinfEstimate estimate_truncation_error(const StateSpace& balanced, int r,
     f.B = balanced.B.topRows(r);
     f.C = balanced.A.bottomLeftCorner(q, r);
     f.D = balanced.B.bottomRows(q);
-    ev_f = std::make_unique<FrequencyResponseEvaluator>(f);
+    ev_f = std::make_unique<FrequencyResponseEvaluator>(f, EvaluatorForm::kSchur);
   }
   const Eigen::MatrixXcd B2 = balanced.B.bottomRows(q).cast<cd>();
   std::vector<double> candidates(omega_grid.data(), omega_grid.data() + omega_grid.size());

@@ -24,9 +24,21 @@
 
 namespace ase {
 
+/// The form FrequencyResponseEvaluator reduces A to once.
+enum class EvaluatorForm {
+  kHessenberg,  ///< [L]: 10/3 n^3 once, an O(n^2) Hessenberg LU per point
+  kSchur,       ///< real Schur form (LAPACK DGEES, about 25 n^3 once): each
+                ///< point is a quasi-triangular back substitution, no LU
+                ///< and no copy of the matrix (about 4x faster per point
+                ///< at n = 2000); pays off above roughly 100 points
+};
+
 /// Evaluates G(s) = C (sI - A)^{-1} B + D at many points after a one-time
 /// Hessenberg reduction of A ([L]). Immutable after construction; evaluate()
 /// and evaluate_s() are const and may be called from several threads at once.
+/// When A is already upper quasi-triangular (a real Schur form, e.g. the
+/// stable part of a split) it is used as it is, with the quasi-triangular
+/// solve of EvaluatorForm::kSchur.
 class FrequencyResponseEvaluator {
  public:
   /// Reduces A to upper Hessenberg form H = Q^T A Q with
@@ -36,7 +48,8 @@ class FrequencyResponseEvaluator {
   /// @throws ase::InvalidInput (message starting
   /// "FrequencyResponseEvaluator") when sys fails validate().
   /// Cost: O(n^3) once (10/3 n^3 for H, Q), plus O(n^2 (m + p)) for B^, C^.
-  explicit FrequencyResponseEvaluator(const StateSpace& sys);
+  explicit FrequencyResponseEvaluator(const StateSpace& sys,
+                                      EvaluatorForm form = EvaluatorForm::kHessenberg);
 
   /// G(j omega) = C^ (j omega I - H)^{-1} B^ + D, a p x m complex matrix.
   /// Preconditions: omega finite (negative omega gives conj(G(j|omega|))).
@@ -72,6 +85,10 @@ class FrequencyResponseEvaluator {
  private:
   Eigen::MatrixXcd evaluate_impl(std::complex<double> s, const char* function,
                                  bool on_axis) const;
+  // (sI - H)^{-1} applied by blocks of the quasi-triangular H (quasi_).
+  Eigen::MatrixXcd evaluate_quasi_triangular(std::complex<double> s, const char* function,
+                                             bool on_axis) const;
+  void use_as_is(const StateSpace& sys);
 
   using RowMajorMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -81,6 +98,8 @@ class FrequencyResponseEvaluator {
   Eigen::MatrixXd C_;       // C Q
   Eigen::MatrixXd D_;
   double norm1_H_ = 0;      // ||H||_1, the scale of the singularity test
+  bool quasi_ = false;      // H upper quasi-triangular (then H_row_ is empty)
+  std::vector<Eigen::Index> block_;  // quasi_: first row of each diagonal block
 };
 
 /// The response on a frequency grid: G[k] = G(j omega(k)).

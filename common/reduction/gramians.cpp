@@ -58,8 +58,11 @@ GramianFactor gramian(const lapack::RealSchur& schur, const Eigen::Ref<const Eig
   const bool input = form == LyapunovForm::kControllability;
   check_shapes(schur, A, G.rows(), G.cols(), input);
   GramianFactor g;
-  const Eigen::MatrixXd Q = input ? Eigen::MatrixXd(G * G.transpose())
-                                  : Eigen::MatrixXd(G.transpose() * G);
+  // Q only where it is used (an n x n matrix: 0.05 s of fresh pages at n = 2000).
+  const bool need_Q = residual || method == LyapunovMethod::kBartelsStewart;
+  const Eigen::MatrixXd Q = !need_Q ? Eigen::MatrixXd()
+                            : input ? Eigen::MatrixXd(G * G.transpose())
+                                    : Eigen::MatrixXd(G.transpose() * G);
   if (method == LyapunovMethod::kHammarling) {
     g.L = lyapunov_factor(schur, G, form, ctl);
     if (residual) g.W = g.L * g.L.transpose();
@@ -163,6 +166,18 @@ LyapunovResidual estimated_residual(const Eigen::Ref<const Eigen::MatrixXd>& A,
   return out;
 }
 
+// L_o^T L_c, by DTRMM when L_o is lower and L_c upper triangular
+// (lyapunov_factor's factors with U = I): n^3 flops instead of 2 n^3.
+Eigen::MatrixXd hankel_product(const Eigen::MatrixXd& L_o, const Eigen::MatrixXd& L_c) {
+  const bool square = L_o.rows() == L_o.cols() && L_c.rows() == L_c.cols() && L_o.rows() == L_c.rows();
+  if (!square || !zero_triangle(L_o, /*below=*/false) || !zero_triangle(L_c, /*below=*/true)) {
+    return L_o.transpose() * L_c;
+  }
+  Eigen::MatrixXd M = L_c;
+  lapack::multiply_by_triangular_left(M, L_o, /*upper=*/false, /*transpose=*/true);
+  return M;
+}
+
 }  // namespace
 
 LyapunovResidual residual_in_original_coordinates(const Eigen::Ref<const Eigen::MatrixXd>& A,
@@ -236,12 +251,12 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
   g.W_o = std::move(o.W);
   g.residual_o = o.residual;
   if (all_singular_vectors) {
-    lapack::Svd s = lapack::svd(g.L_o.transpose() * g.L_c);
+    lapack::Svd s = lapack::svd(hankel_product(g.L_o, g.L_c));
     g.hsv = std::move(s.s);
     g.U_h = std::move(s.U);
     g.V_h = std::move(s.V);
   } else {
-    g.hsv_svd = std::make_shared<const lapack::PartialSvd>(g.L_o.transpose() * g.L_c);
+    g.hsv_svd = std::make_shared<const lapack::PartialSvd>(hankel_product(g.L_o, g.L_c));
     g.hsv = g.hsv_svd->values();
     g.U_h.resize(g.hsv.size(), 0);
     g.V_h.resize(g.hsv.size(), 0);

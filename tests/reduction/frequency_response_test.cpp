@@ -4,6 +4,7 @@
 
 #include "reduction/frequency_response.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -19,6 +20,7 @@
 
 #include "core/errors.h"
 #include "core/state_space.h"
+#include "linalg/lapack.h"
 
 #ifndef ASE_SHARED_DATA_DIR
 #define ASE_SHARED_DATA_DIR ""
@@ -83,9 +85,10 @@ StateSpace second_order(double wn, double zeta) {
 // ---------------------------------------------------------------------------
 // Accuracy against a dense solve
 
-void check_against_dense(int n, int m, int p, unsigned seed) {
+void check_against_dense(int n, int m, int p, unsigned seed,
+                         EvaluatorForm form = EvaluatorForm::kHessenberg) {
   const StateSpace sys = random_stable(n, m, p, seed);
-  const FrequencyResponseEvaluator ev(sys);
+  const FrequencyResponseEvaluator ev(sys, form);
   const Eigen::VectorXd omega = Eigen::VectorXd::LinSpaced(20, -2.0, 2.0).unaryExpr(
       [](double e) { return std::pow(10.0, e); });
   double worst = 0.0;
@@ -107,6 +110,52 @@ TEST(FrequencyResponse, MatchesDenseSolveRandomStable) { check_against_dense(60,
 
 // m > p takes the left-solve path (C^ (sI - H)^{-1} first).
 TEST(FrequencyResponse, MatchesDenseSolveLeftSolvePath) { check_against_dense(60, 3, 2, 777u); }
+
+// The real Schur form's quasi-triangular back substitution, both sides.
+TEST(FrequencyResponse, SchurFormMatchesDenseSolve) {
+  check_against_dense(60, 2, 3, 12345u, EvaluatorForm::kSchur);
+  check_against_dense(60, 3, 2, 777u, EvaluatorForm::kSchur);
+}
+
+TEST(FrequencyResponse, QuasiTriangularModelIsEvaluatedAsItIs) {
+  // A model already in real Schur form (2x2 blocks for complex pairs) takes
+  // the quasi-triangular path without a reduction; it must agree with a
+  // dense solve of the original coordinates and with the Hessenberg path.
+  const StateSpace sys = random_stable(50, 2, 2, 4242u);
+  const lapack::RealSchur schur = lapack::real_schur(sys.A);
+  int pairs = 0;
+  for (int i = 0; i + 1 < 50; ++i) pairs += schur.T(i + 1, i) != 0.0;
+  ASSERT_GT(pairs, 0) << "the test needs complex pairs";
+  const StateSpace in_schur = make(schur.T, schur.U.transpose() * sys.B, sys.C * schur.U, sys.D);
+  const FrequencyResponseEvaluator ev(in_schur), hess(sys);
+  for (const cd s : {cd(0.0, 0.01), cd(0.0, 1.3), cd(0.0, 40.0), cd(0.7, -2.0)}) {
+    Eigen::MatrixXcd M = s * Eigen::MatrixXcd::Identity(50, 50) - sys.A.cast<cd>();
+    const Eigen::MatrixXcd Gd =
+        sys.C.cast<cd>() * Eigen::PartialPivLU<Eigen::MatrixXcd>(M).solve(sys.B.cast<cd>()) + sys.D.cast<cd>();
+    EXPECT_LT((ev.evaluate_s(s) - Gd).norm() / Gd.norm(), 1e3 * 50 * kEps) << s;
+    EXPECT_LT((hess.evaluate_s(s) - Gd).norm() / Gd.norm(), 1e3 * 50 * kEps) << s;
+  }
+}
+
+TEST(FrequencyResponse, AxisPairInsideAQuasiTriangularMatrixThrows) {
+  // An undamped pair +-3j as the middle 2x2 block of a 5x5 Schur form.
+  Eigen::MatrixXd T = Eigen::MatrixXd::Zero(5, 5);
+  T.triangularView<Eigen::StrictlyUpper>().setConstant(0.5);
+  T(0, 0) = -1;
+  T.block(1, 1, 2, 2) << 0.0, 3.0, -3.0, 0.0;
+  T(3, 3) = -2;
+  T(4, 4) = -0.5;
+  const StateSpace sys = make(T, Eigen::MatrixXd::Ones(5, 1), Eigen::MatrixXd::Ones(1, 5));
+  const FrequencyResponseEvaluator ev(sys);
+  try {
+    ev.evaluate(3.0);
+    FAIL() << "expected NumericalError";
+  } catch (const NumericalError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("omega = 3"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("LU pivot 2 of 5"));
+  }
+  EXPECT_TRUE(ev.evaluate(2.9).allFinite());
+}
 
 TEST(FrequencyResponse, GeneralPointMatchesDenseSolve) {
   const StateSpace sys = random_stable(40, 2, 2, 99u);
