@@ -361,6 +361,8 @@ void dbdsqr_(const char* uplo, const int* n, const int* ncvt, const int* nru, co
 void dbdsvdx_(const char* uplo, const char* jobz, const char* range, const int* n, const double* d,
               const double* e, const double* vl, const double* vu, const int* il, const int* iu, int* ns,
               double* s, double* z, const int* ldz, double* work, int* iwork, int* info);
+void dbdsdc_(const char* uplo, const char* compq, const int* n, double* d, double* e, double* u, const int* ldu,
+             double* vt, const int* ldvt, double* q, int* iq, double* work, int* iwork, int* info);
 void dormbr_(const char* vect, const char* side, const char* trans, const int* m, const int* n, const int* k,
              const double* a, const int* lda, const double* tau, double* c, const int* ldc, double* work,
              const int* lwork, int* info);
@@ -396,39 +398,59 @@ PartialSvd::PartialSvd(const Eigen::Ref<const Eigen::MatrixXd>& M) : a_(M) {
   for (int i = 0; i < n; ++i) s_(i) = d[i];  // DBDSQR sorts them descending
 }
 
-void PartialSvd::leading_vectors(int k, Eigen::MatrixXd* U, Eigen::MatrixXd* V) const {
+void PartialSvd::leading_vectors(int k, Eigen::MatrixXd* U, Eigen::MatrixXd* V, VectorMethod method) const {
   const int m = static_cast<int>(a_.rows()), n = static_cast<int>(a_.cols());
   if (k < 0 || k > n) throw InvalidInput("PartialSvd::leading_vectors: k = " + std::to_string(k) + " not in [0, " + std::to_string(n) + "]");
   *U = Eigen::MatrixXd::Zero(m, k);
   *V = Eigen::MatrixXd::Zero(n, k);
   if (k == 0) return;
-  // DBDSVDX numbers the singular values from the largest: IL = 1, IU = k.
-  const char up = 'U', jobz = 'V', range = 'I';
-  const int il = 1, iu = k, ldz = 2 * n;
-  int ns = 0, info = 0;
-  const double vl = 0, vu = 0;
-  std::vector<double> s(n);
-  // DBDSVDX asks for at least NS + 1 columns of Z; with splits of B its
-  // DSTEVX calls may use more (k + 1 corrupted the heap for a 120-state
-  // model whose graded bidiagonal splits), so Z
-  // gets N + 1 columns, as DGESVDX gives it.
-  Eigen::MatrixXd z(2 * n, n + 1);
-  std::vector<double> work(14 * static_cast<size_t>(n));
-  std::vector<int> iwork(12 * static_cast<size_t>(n));
-  dbdsvdx_(&up, &jobz, &range, &n, d_.data(), e_.data(), &vl, &vu, &il, &iu, &ns, s.data(), z.data(), &ldz,
-           work.data(), iwork.data(), &info);
-  check_info("DBDSVDX", info);
-  if (info > 0 || ns != k) {
-    throw NumericalError("PartialSvd: DBDSVDX found " + std::to_string(ns) + " of " + std::to_string(k) +
-                         " singular vectors (INFO = " + std::to_string(info) + ")");
-  }
-  // Z = [U_B; V_B]; order the pairs by descending value.
-  std::vector<int> order(k);
-  for (int j = 0; j < k; ++j) order[j] = j;
-  std::sort(order.begin(), order.end(), [&s](int a, int b) { return s[a] > s[b]; });
-  for (int j = 0; j < k; ++j) {
-    U->col(j).head(n) = z.col(order[j]).head(n);
-    V->col(j) = z.col(order[j]).segment(n, n);
+  const bool divide = method == VectorMethod::kDivideAndConquer ||
+                      (method == VectorMethod::kAuto && 16 * static_cast<long>(k) > n);
+  int info = 0;
+  if (divide) {
+    // B = U_B S V_B^T, every vector (COMPQ = 'I'), descending.
+    std::vector<double> d = d_, e = e_;
+    Eigen::MatrixXd UB(n, n), VBt(n, n);
+    std::vector<double> work(3 * static_cast<size_t>(n) * n + 4 * static_cast<size_t>(n));
+    std::vector<int> iwork(8 * static_cast<size_t>(n));
+    double q = 0;
+    int iq = 0;
+    const char up = 'U', compq = 'I';
+    dbdsdc_(&up, &compq, &n, d.data(), e.data(), UB.data(), &n, VBt.data(), &n, &q, &iq, work.data(), iwork.data(),
+            &info);
+    check_info("DBDSDC", info);
+    if (info > 0) throw NumericalError("PartialSvd: DBDSDC did not converge (INFO = " + std::to_string(info) + ")");
+    U->topRows(n) = UB.leftCols(k);
+    *V = VBt.topRows(k).transpose();
+  } else {
+    // DBDSVDX numbers the singular values from the largest: IL = 1, IU = k.
+    const char up = 'U', jobz = 'V', range = 'I';
+    const int il = 1, iu = k, ldz = 2 * n;
+    int ns = 0;
+    const double vl = 0, vu = 0;
+    std::vector<double> s(n);
+    // DBDSVDX asks for at least NS + 1 columns of Z; with splits of B its
+    // DSTEVX calls may use more (k + 1 corrupted the heap for a 120-state
+    // model whose graded bidiagonal splits), so Z
+    // gets N + 1 columns, as DGESVDX gives it.
+    Eigen::MatrixXd z(2 * n, n + 1);
+    std::vector<double> work(14 * static_cast<size_t>(n));
+    std::vector<int> iwork(12 * static_cast<size_t>(n));
+    dbdsvdx_(&up, &jobz, &range, &n, d_.data(), e_.data(), &vl, &vu, &il, &iu, &ns, s.data(), z.data(), &ldz,
+             work.data(), iwork.data(), &info);
+    check_info("DBDSVDX", info);
+    if (info > 0 || ns != k) {
+      throw NumericalError("PartialSvd: DBDSVDX found " + std::to_string(ns) + " of " + std::to_string(k) +
+                           " singular vectors (INFO = " + std::to_string(info) + ")");
+    }
+    // Z = [U_B; V_B]; order the pairs by descending value.
+    std::vector<int> order(k);
+    for (int j = 0; j < k; ++j) order[j] = j;
+    std::sort(order.begin(), order.end(), [&s](int a, int b) { return s[a] > s[b]; });
+    for (int j = 0; j < k; ++j) {
+      U->col(j).head(n) = z.col(order[j]).head(n);
+      V->col(j) = z.col(order[j]).segment(n, n);
+    }
   }
   // U = Q [U_B; 0], V = P V_B.
   const char q = 'Q', p = 'P', left = 'L', notrans = 'N';

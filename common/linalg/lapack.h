@@ -123,10 +123,15 @@ namespace ase::lapack {
 ///  1. the constructor: M = Q B P^T with B upper bidiagonal (DGEBRD,
 ///     8/3 n^3 flops for a square M), then every singular value of B by the
 ///     dqds algorithm (DBDSQR without vectors, O(n^2), high relative accuracy);
-///  2. leading_vectors(k): the k leading singular vector pairs of B
-///     (DBDSVDX: bisection and inverse iteration on the Golub-Kahan
-///     tridiagonal, O(n k) plus reorthogonalization within clusters), mapped
-///     back by Q and P (DORMBR, 4 n^2 k flops).
+///  2. leading_vectors(k): the k leading singular vector pairs of B, mapped
+///     back by Q and P (DORMBR, 4 n^2 k flops), from either
+///     - DBDSVDX: bisection and inverse iteration on the Golub-Kahan
+///       tridiagonal, O(n k) plus reorthogonalization within clusters
+///       (1.5 ms per vector at n = 2000, 0.75 ms at n = 1000), or
+///     - DBDSDC: divide and conquer for every vector of B (0.20 s at
+///       n = 2000, 0.037 s at n = 1000), of which k are kept;
+///     kAuto takes DBDSDC when k > n / 16 (measured crossovers: k = 130 at
+///     n = 2000, 50 at n = 1000).
 /// DGESDD with vectors costs about 2.2x step 1 at n = 2000.
 class PartialSvd {
  public:
@@ -138,7 +143,9 @@ class PartialSvd {
   /// U (m x k) and V (n x k) with M V = U diag(values().head(k)) up to
   /// rounding; 0 <= k <= n. @throws InvalidInput on a bad k, NumericalError
   /// when DBDSVDX fails.
-  void leading_vectors(int k, Eigen::MatrixXd* U, Eigen::MatrixXd* V) const;
+  enum class VectorMethod { kAuto, kBisection, kDivideAndConquer };
+  void leading_vectors(int k, Eigen::MatrixXd* U, Eigen::MatrixXd* V,
+                       VectorMethod method = VectorMethod::kAuto) const;
 
  private:
   Eigen::MatrixXd a_;               // DGEBRD's output: B and the reflectors of Q and P

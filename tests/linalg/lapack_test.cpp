@@ -31,6 +31,9 @@ Eigen::MatrixXd with_singular_values(int m, const Eigen::VectorXd& s, std::mt199
   return Q * s.asDiagonal() * W.transpose();
 }
 
+void expect_leading_vectors(const Eigen::MatrixXd& M, const lapack::PartialSvd& p, const Eigen::VectorXd& ref,
+                            int k, lapack::PartialSvd::VectorMethod method);
+
 void expect_partial_svd_of(const Eigen::MatrixXd& M, int k) {
   const int n = static_cast<int>(M.cols());
   const lapack::PartialSvd p(M);
@@ -42,8 +45,18 @@ void expect_partial_svd_of(const Eigen::MatrixXd& M, int k) {
       EXPECT_LE(p.values()(i), p.values()(i - 1));
     }
   }
+  for (const auto method : {lapack::PartialSvd::VectorMethod::kBisection,
+                            lapack::PartialSvd::VectorMethod::kDivideAndConquer}) {
+    SCOPED_TRACE(method == lapack::PartialSvd::VectorMethod::kBisection ? "DBDSVDX" : "DBDSDC");
+    expect_leading_vectors(M, p, ref, k, method);
+  }
+}
+
+void expect_leading_vectors(const Eigen::MatrixXd& M, const lapack::PartialSvd& p, const Eigen::VectorXd& ref,
+                            int k, lapack::PartialSvd::VectorMethod method) {
+  const int n = static_cast<int>(M.cols());
   Eigen::MatrixXd U, V;
-  p.leading_vectors(k, &U, &V);
+  p.leading_vectors(k, &U, &V, method);
   ASSERT_EQ(U.rows(), M.rows());
   ASSERT_EQ(U.cols(), k);
   ASSERT_EQ(V.rows(), n);
