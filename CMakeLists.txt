@@ -51,7 +51,7 @@ endfunction()
 
 ase_layer(ase_core
   SOURCES common/core/state_space.cpp common/core/checks.cpp common/core/thread_pool.cpp
-          common/core/blas_threads.cpp
+          common/core/blas_threads.cpp common/core/allocator.cpp
   DEPS Eigen3::Eigen Threads::Threads PkgConfig::OPENBLAS)
 target_include_directories(ase_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_features(ase_core PUBLIC cxx_std_17)

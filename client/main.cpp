@@ -33,10 +33,12 @@
 
 #include "cli/commands.h"
 #include "cli_support.h"
+#include "core/allocator.h"
 #include "dds/security.h"
 
 int main(int argc, char** argv) {
   ase::trace_point("main");
+  ase::tune_allocator_for_dense_jobs();  // --embedded runs jobs in this process
   using namespace ase::cli;
   CLI::App app{"ase-client: aeroservoelastic model reduction and control-law synthesis over DDS",
                "ase-client"};

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "cli_support.h"
+#include "core/allocator.h"
 #include "dds/security.h"
 #include "reduction_server.h"
 
@@ -23,6 +24,7 @@ void on_signal(int) { g_stop = 1; }
 }  // namespace
 
 int main(int argc, char** argv) {
+  ase::tune_allocator_for_dense_jobs();
   ase::server::ServerOptions o;
   CLI::App app{"asered: the aeroservoelastic model-reduction server (DDS)", "asered"};
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();

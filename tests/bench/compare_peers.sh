@@ -30,7 +30,8 @@ command -v octave >/dev/null || install octave
 [[ -x /usr/bin/time ]] || install time
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DASE_BUILD_TESTS=ON -DASE_BUILD_BENCHMARKS=ON >/dev/null
 cmake --build build -j2 --target slicot_compare sparse_benchmark >/dev/null
-dense=$(build/tests/slicot_compare "$@")
+# As deploy/asered.service runs the server (huge pages for malloc), for both.
+dense=$(GLIBC_TUNABLES=glibc.malloc.hugetlb=1 build/tests/slicot_compare "$@")
 echo "$dense"
 sparse=$(python3 tests/bench/mess_compare.py)
 echo "$sparse"

@@ -13,6 +13,8 @@
 //            form and split, cond(A~), both Hammarling factors, the SVD,
 //            [H] eqs 76-77 residuals, the projection, the H-infinity error
 //            estimate and the plot samples), with its stage timings.
+// The process takes the server's malloc settings (core/allocator.h);
+// compare_peers.sh runs it with the service unit's GLIBC_TUNABLES.
 // Each timing is the minimum of `repeats` runs (2 up to n = 1000, 1 above).
 // The HSVs of the job and of AB09AD are compared (relative to sigma_1).
 // Prints a Markdown table (tests/bench/compare_peers.sh puts it in the README).
@@ -27,6 +29,7 @@
 #include <vector>
 
 #include "bench/random_model.h"
+#include "core/allocator.h"
 #include "core/blas_threads.h"
 #include "core/job_control.h"
 #include "jobs/jobs.h"
@@ -79,6 +82,8 @@ Ab09 run_ab09ad(const ase::StateSpace& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The server's allocator settings (server/main.cpp), for both peers.
+  ase::tune_allocator_for_dense_jobs();
   std::vector<int> sizes;
   for (int i = 1; i < argc; ++i) sizes.push_back(std::atoi(argv[i]));
   if (sizes.empty()) sizes = {500, 1000, 2000};
