@@ -110,7 +110,7 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   if (nu == 0 && ns > kExactCondLimit) {
     TimedStage t(ctl, "cond(A~) (estimate on the Schur form)");
     res.diagnostics.cond_A_tilde = cond2_from_schur(sp.T_s);
-    res.notes += "cond(A~) is a power-iteration estimate on the Schur form (n > " +
+    res.notes += "cond(A~) is a Lanczos estimate on the Schur form (n > " +
                  std::to_string(kExactCondLimit) + "); ";
   } else {
     TimedStage t(ctl, "cond(A~) (SVD)");

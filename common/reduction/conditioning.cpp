@@ -1,5 +1,8 @@
 #include "reduction/conditioning.h"
 
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -19,30 +22,41 @@ double cond2(const Eigen::Ref<const Eigen::MatrixXd>& A) {
 
 namespace {
 
-// Largest eigenvalue of the symmetric positive definite operator `apply` by
-// power iteration from a fixed start (deterministic diagnostics), until the
-// estimate changes by less than kPowerTol relative (a condition number is
-// reported to three digits) or after kPowerSteps steps.
-constexpr double kPowerTol = 1e-6;
-constexpr int kPowerSteps = 60;
+// Largest eigenvalue of the symmetric positive semidefinite operator `apply`
+// by the Lanczos process with full reorthogonalization (Golub and Van Loan,
+// Matrix Computations, 4th ed., sec. 10.1) from a fixed start (deterministic
+// diagnostics). It stops when the largest Ritz value theta has the residual
+// bound beta_k |s_k| <= kLanczosTol theta (some eigenvalue lies within it of
+// theta, Parlett, The Symmetric Eigenvalue Problem, sec. 13.2), or after
+// kLanczosSteps steps. theta is a lower bound of lambda_max. Power iteration
+// (up to 60 steps to a relative change of 1e-6) took 0.22 s at n = 2000.
+constexpr double kLanczosTol = 1e-6;
+constexpr int kLanczosSteps = 60;
 
 template <typename Apply>
-double power_iteration(Eigen::Index n, Apply apply) {
-  Eigen::VectorXd x(n);
-  for (Eigen::Index i = 0; i < n; ++i) x(i) = 1.0 + 0.5 * std::sin(1.0 + static_cast<double>(i));
-  x.normalize();
-  double est = 0;
-  for (int k = 0; k < kPowerSteps; ++k) {
-    Eigen::VectorXd y = apply(x);
-    const double next = y.norm();  // ||M x|| -> lambda_max(M) for unit x
-    if (!std::isfinite(next)) return std::numeric_limits<double>::infinity();
-    if (next == 0) return 0;
-    x = y / next;
-    const bool converged = std::abs(next - est) <= kPowerTol * next;
-    est = next;
-    if (converged) break;
+double largest_eigenvalue(Eigen::Index n, Apply apply) {
+  const Eigen::Index steps = std::min<Eigen::Index>(kLanczosSteps, n);
+  Eigen::MatrixXd Q(n, steps + 1);
+  for (Eigen::Index i = 0; i < n; ++i) Q(i, 0) = 1.0 + 0.5 * std::sin(1.0 + static_cast<double>(i));
+  Q.col(0).normalize();
+  Eigen::VectorXd alpha(steps), beta(steps);
+  double theta = 0;
+  for (Eigen::Index k = 0; k < steps; ++k) {
+    Eigen::VectorXd w = apply(Eigen::VectorXd(Q.col(k)));
+    if (!w.allFinite()) return std::numeric_limits<double>::infinity();
+    alpha(k) = Q.col(k).dot(w);
+    // Full reorthogonalization, twice ("twice is enough").
+    for (int pass = 0; pass < 2; ++pass) w -= Q.leftCols(k + 1) * (Q.leftCols(k + 1).transpose() * w);
+    beta(k) = w.norm();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ritz;
+    ritz.computeFromTridiagonal(alpha.head(k + 1), beta.head(k), Eigen::ComputeEigenvectors);
+    theta = ritz.eigenvalues()(k);
+    const double bound = beta(k) * std::abs(ritz.eigenvectors()(k, k));
+    if (!(theta > 0)) return theta == 0 && beta(k) == 0 ? 0.0 : std::max(theta, 0.0);
+    if (bound <= kLanczosTol * theta || k + 1 == n) break;
+    Q.col(k + 1) = w / beta(k);
   }
-  return est;
+  return theta;
 }
 
 // x <- T^-1 x (trans = false) or T^-T x, T upper quasi-triangular in Schur
@@ -98,12 +112,12 @@ bool quasi_triangular_solve(const Eigen::Ref<const Eigen::MatrixXd>& T, bool tra
 double cond2_from_schur(const Eigen::Ref<const Eigen::MatrixXd>& T) {
   const Eigen::Index n = T.rows();
   if (n == 0) return 0;
-  const double smax2 = power_iteration(n, [&](const Eigen::VectorXd& x) {
+  const double smax2 = largest_eigenvalue(n, [&](const Eigen::VectorXd& x) {
     const Eigen::VectorXd y = T * x;
     return Eigen::VectorXd(T.transpose() * y);
   });
   bool singular = false;
-  const double inv_smin2 = power_iteration(n, [&](const Eigen::VectorXd& x) {
+  const double inv_smin2 = largest_eigenvalue(n, [&](const Eigen::VectorXd& x) {
     // (T^T T)^-1 x = T^-1 T^-T x.
     Eigen::VectorXd z = x;
     if (!quasi_triangular_solve(T, true, z) || !quasi_triangular_solve(T, false, z)) {

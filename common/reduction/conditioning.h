@@ -14,12 +14,11 @@ namespace ase {
 double cond2(const Eigen::Ref<const Eigen::MatrixXd>& A);
 
 /// Estimate of cond2 of a matrix from its real Schur form T (orthogonally
-/// similar, so the same singular values): power iteration on T^T T for
+/// similar, so the same singular values): the Lanczos process on T^T T for
 /// sigma_max and on (T^T T)^-1 for 1 / sigma_min, each step two GEMVs or two
-/// quasi-triangular substitutions, until the estimate changes by < 1e-6 or
-/// after 60 steps. A lower bound that converges to cond2 (for clustered
-/// extreme singular values more slowly). O(n^2) per step. +inf when a
-/// diagonal block of T is singular.
+/// quasi-triangular substitutions, until the largest Ritz value's residual
+/// bound is < 1e-6 of it or after 60 steps. A lower bound that converges to
+/// cond2. O(n^2) per step. +inf when a diagonal block of T is singular.
 double cond2_from_schur(const Eigen::Ref<const Eigen::MatrixXd>& T);
 
 /// 2-norm (largest singular value). O(n^3).

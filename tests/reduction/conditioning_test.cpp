@@ -58,7 +58,7 @@ TEST(Conditioning, Cond2OfSingularMatrixIsInfinite) {
 }
 
 TEST(Conditioning, EstimateOnTheSchurFormMatchesTheSvd) {
-  // The reduce job's cond(A~) above 500 states: power iteration on the real
+  // The reduce job's cond(A~) above 500 states: Lanczos on the real
   // Schur form (2x2 blocks included) against DGESDD on A itself, and on the
   // paper's 3-state system at alpha = 1 ([H] Table 1: 5.9420e7).
   for (int n : {3, 40, 300}) {
@@ -70,10 +70,10 @@ TEST(Conditioning, EstimateOnTheSchurFormMatchesTheSvd) {
       EXPECT_GT(pairs, 0) << "n = " << n;
     }
     const double exact = cond2(s.A), est = cond2_from_schur(schur.T);
-    // Power iteration stops on a relative change < 1e-6 per step; where the
-    // smallest singular values cluster it stops early.
-    EXPECT_NEAR(est / exact, 1.0, 1e-2) << "n = " << n;
-    EXPECT_LE(est, exact * (1 + 1e-9)) << "a power-iteration estimate is a lower bound";
+    // Lanczos stops on a residual bound of 1e-6 relative for each of the
+    // two extreme eigenvalues of T^T T: cond2 to about 1e-6.
+    EXPECT_NEAR(est / exact, 1.0, 1e-5) << "n = " << n;
+    EXPECT_LE(est, exact * (1 + 1e-9)) << "a Ritz-value estimate is a lower bound";
   }
   Eigen::MatrixXd T = Eigen::MatrixXd::Identity(3, 3);
   T(1, 1) = 0;
