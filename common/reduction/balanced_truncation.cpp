@@ -239,13 +239,15 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   const Eigen::VectorXd& rdiag = ts.r;
   const Eigen::VectorXd rinv = rdiag.cwiseInverse();
   if (q > 0) {
+    // The stable part in its Schur coordinates (stable_part below: alpha T_s,
+    // alpha B_s, beta C_s, by [H] eq 36 and W_s^T A~ V_s = T_s), balanced
+    // by the square-root bases and scaled by c as V and W are: one
+    // n x n x q product with T_s instead of three with V_s, W_s and A.
     const SquareRootBases sb = square_root_bases(g.L_c, g.L_o, g.U_h, g.V_h, hsv_tilde, q);
     const double cb = std::sqrt(alpha / beta);
-    const Eigen::MatrixXd Vb = rdiag.asDiagonal() * (sp.V_s * sb.T_r) * cb;
-    const Eigen::MatrixXd Wb = rinv.asDiagonal() * (sp.W_s * sb.T_l) / cb;
-    res.balanced_stable.A = Wb.transpose() * sys.A * Vb;
-    res.balanced_stable.B = Wb.transpose() * sys.B;
-    res.balanced_stable.C = sys.C * Vb;
+    res.balanced_stable.A = alpha * (sb.T_l.transpose() * (sp.T_s * sb.T_r));
+    res.balanced_stable.B = (alpha / cb) * (sb.T_l.transpose() * sp.B_s);
+    res.balanced_stable.C = (beta * cb) * (sp.C_s * sb.T_r);
     res.balanced_stable.D = sys.D;
     res.balanced_stable.output_kind = sys.output_kind;
   }

@@ -107,6 +107,44 @@ TEST(BalancedTruncation, UnstablePartIsKeptExactly) {
   EXPECT_LE((eg.evaluate_s(s0) - er.evaluate_s(s0)).norm(), 2 * r.error_bound);
 }
 
+TEST(BalancedTruncation, ErrorRealizationIsBalancedAndMatchesTheStablePart) {
+  // balanced_stable, of order balanced_order, is the stable part balanced
+  // (Gramians diag(sigma_1..sigma_q)) and truncated where the tail bound is
+  // below 1e-6 sigma_{r+1}: its response is the stable part's within that
+  // bound. A stable model at two alphas, and one with an unstable part.
+  StateSpace unstable = test::random_stable_system(40, 2, 2, 31);
+  unstable.A.row(0) *= 0.1;
+  unstable.A(0, 0) = 3.0;  // one unstable real pole, coupled to the rest
+  for (const auto& [model, alpha] : std::vector<std::pair<StateSpace, double>>{
+           {test::random_stable_system(80, 2, 2, 29), 1.0},
+           {test::random_stable_system(80, 2, 2, 29), 30.0},
+           {unstable, 1.0}}) {
+    BalancedTruncationOptions o;
+    o.order = 5;
+    o.alpha = alpha;
+    const BalancedTruncationResult r = balanced_truncation(model, o);
+    const int q = r.balanced_order;
+    SCOPED_TRACE("alpha " + std::to_string(alpha) + ", unstable states " + std::to_string(r.unstable_states));
+    if (model.n() == unstable.n()) {
+      EXPECT_GT(r.unstable_states, 0);
+    }
+    ASSERT_EQ(r.balanced_stable.n(), q);
+    EXPECT_LE(q, r.minimal_order);
+    EXPECT_GT(q, r.stable_kept);
+    EXPECT_LE(r.balanced_tail_bound, 1e-6 * r.hsv(r.stable_kept));
+    const GramianResult g = compute_gramians(lapack::real_schur(r.balanced_stable.A), r.balanced_stable.A,
+                                             r.balanced_stable.B, r.balanced_stable.C);
+    const Eigen::MatrixXd S = r.hsv.head(q).asDiagonal();
+    EXPECT_LT((g.W_c - S).norm(), 1e-8 * r.hsv(0));
+    EXPECT_LT((g.W_o - S).norm(), 1e-8 * r.hsv(0));
+    const Eigen::VectorXd w = default_frequency_grid(r.stable_part, 40);
+    const FrequencyResponse gs = frequency_response(r.stable_part, w), gb = frequency_response(r.balanced_stable, w);
+    for (Eigen::Index k = 0; k < w.size(); ++k) {
+      EXPECT_LE((gs.G[k] - gb.G[k]).norm(), r.balanced_tail_bound + 1e-10 * r.hsv(0)) << "omega " << w(k);
+    }
+  }
+}
+
 TEST(BalancedTruncation, StablePartIsTheModelInSchurFormWithTheSameResponse) {
   // The reduce job evaluates a stable model's plot samples on stable_part,
   // whose A is the Schur form (upper Hessenberg: no O(n^3) reduction), so it
