@@ -88,6 +88,9 @@ server_pid=$!
 wait "$alice" || { echo "FAIL: alice's running job after the restart: $(tr '\r' '\n' < "$tmp/alice.err" | tail -3)"; exit 1; }
 wait "$bob" || { echo "FAIL: bob's queued job after the restart: $(tail -3 "$tmp/bob.err")"; exit 1; }
 wait "$dave" || { echo "FAIL: dave's queued job after the restart: $(tail -3 "$tmp/dave.err")"; exit 1; }
+# The constructor recovers the journal (and may finish the jobs) before main
+# prints the serving line: under load the clients can be done first.
+for _ in $(seq 100); do grep -q "asered: .* serving" "$tmp/s2b.log" && break; sleep 0.1; done
 grep -q "asered: $server_id serving" "$tmp/s2b.log" || { echo "FAIL: the restart took another id:"; cat "$tmp/s2b.log"; exit 1; }
 grep -q "1 finished jobs published again, 2 queued jobs queued again, 1 interrupted jobs to run again (read in" "$tmp/s2b.log" ||
   { echo "FAIL: the journal was not read back as expected:"; cat "$tmp/s2b.log"; exit 1; }
