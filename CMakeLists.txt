@@ -18,16 +18,18 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 
-# SuiteSparse (Debian 12 libsuitesparse-dev): UMFPACK for the sparse shifted
-# solves of the low-rank ADI method (common/sparse/shifted_solver.cpp).
+# SuiteSparse (Debian 12 libsuitesparse-dev): UMFPACK and CHOLMOD for the
+# sparse shifted solves of the low-rank ADI method
+# (common/sparse/shifted_solver.cpp).
 find_path(UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse)
 find_library(UMFPACK_LIBRARY umfpack)
+find_library(CHOLMOD_LIBRARY cholmod)
 find_library(AMD_LIBRARY amd)
 find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig)
-foreach(v UMFPACK_INCLUDE_DIR UMFPACK_LIBRARY AMD_LIBRARY SUITESPARSECONFIG_LIBRARY)
+foreach(v UMFPACK_INCLUDE_DIR UMFPACK_LIBRARY CHOLMOD_LIBRARY AMD_LIBRARY SUITESPARSECONFIG_LIBRARY)
   if(NOT ${v})
     message(FATAL_ERROR "SuiteSparse not found (${v}): install libsuitesparse-dev "
-                        "(umfpack.h in /usr/include/suitesparse, libumfpack, libamd, libsuitesparseconfig)")
+                        "(umfpack.h in /usr/include/suitesparse, libumfpack, libcholmod, libamd, libsuitesparseconfig)")
   endif()
 endforeach()
 
@@ -76,7 +78,7 @@ ase_layer(ase_sparse
   SOURCES common/sparse/shifted_solver.cpp common/sparse/sparse_model.cpp
           common/sparse/lowrank_adi.cpp common/sparse/lowrank_balanced_truncation.cpp
   DEPS ase_reduction
-  PRIVATE_DEPS ${UMFPACK_LIBRARY} ${AMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+  PRIVATE_DEPS ${UMFPACK_LIBRARY} ${CHOLMOD_LIBRARY} ${AMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 target_include_directories(ase_sparse PRIVATE ${UMFPACK_INCLUDE_DIR})
 
 ase_layer(ase_aeroelastic

@@ -1,5 +1,6 @@
 #include "sparse/shifted_solver.h"
 
+#include <cholmod.h>
 #include <umfpack.h>
 
 #include <cmath>
@@ -35,12 +36,30 @@ std::string shift_text(double a, std::complex<double> b) {
 
 }  // namespace
 
+struct ShiftedSparseSolver::Cholmod {
+  cholmod_common common;
+  cholmod_factor* symbolic = nullptr;  // the analysis every shift shares
+  Cholmod() {
+    cholmod_start(&common);
+    common.print = 0;                        // failures are reported by status
+    common.quick_return_if_not_posdef = 1;   // an indefinite matrix goes to UMFPACK
+  }
+  ~Cholmod() {
+    if (symbolic != nullptr) cholmod_free_factor(&symbolic, &common);
+    cholmod_finish(&common);
+  }
+};
+
 struct ShiftedSparseSolver::Factor {
   bool complex = false;
   uint64_t last_use = 0;
   std::vector<double> values;  // real: nnz; complex: 2 nnz, packed (re, im)
   void* numeric = nullptr;
+  cholmod_factor* chol = nullptr;  // L L^T = sign * (the matrix), or UMFPACK's numeric
+  cholmod_common* common = nullptr;
+  double sign = 1;
   ~Factor() {
+    if (chol != nullptr) cholmod_free_factor(&chol, common);
     if (numeric != nullptr) {
       if (complex) {
         umfpack_zi_free_numeric(&numeric);
@@ -71,6 +90,10 @@ ShiftedSparseSolver::ShiftedSparseSolver(const Eigen::SparseMatrix<double>& A,
   Em.makeCompressed();
   // Union pattern, column by column (both inputs have sorted row indices
   // once compressed; Eigen keeps inner indices sorted).
+  const auto symmetric = [](const Eigen::SparseMatrix<double>& M) {
+    return (M - Eigen::SparseMatrix<double>(M.transpose())).norm() == 0.0;
+  };
+  symmetric_ = symmetric(A_) && symmetric(Em);
   Ap_.assign(n_ + 1, 0);
   for (int j = 0; j < n_; ++j) {
     Eigen::SparseMatrix<double>::InnerIterator ia(A_, j), ie(Em, j);
@@ -162,6 +185,10 @@ ShiftedSparseSolver::Factor& ShiftedSparseSolver::factor(double a, std::complex<
     umfpack_di_defaults(control);
     f->values.resize(nnz);
     for (std::size_t k = 0; k < nnz; ++k) f->values[k] = a * a_vals_[k] + b.real() * e_vals_[k];
+  }
+  if (!f->complex && symmetric_ && use_cholesky_ && a != 0 && b != 0.0 && cholesky(*f)) {
+    ++cholesky_factorizations_;
+  } else if (!f->complex) {
     // A or E alone (Penzl's Arnoldi, the E check) get their own analysis:
     // their structural zeros (q' = v rows of a first-order form have no
     // diagonal in A) make the shifted matrices' ordering a poor one for them
@@ -191,14 +218,71 @@ ShiftedSparseSolver::Factor& ShiftedSparseSolver::factor(double a, std::complex<
   // stiff FE model (eigenvalues spread over 10^15 and more) has tiny ratios
   // yet backward-stable solves, which is all ADI needs. Only an exact zero
   // pivot (above) or a non-finite solution (solve_real / solve) is an error;
-  // the smallest ratio is kept for the diagnostics.
-  const double rcond = info[UMFPACK_RCOND];
+  // the smallest ratio is kept for the diagnostics (CHOLMOD's:
+  // (min diag L / max diag L)^2, cholmod_rcond).
+  const double rcond = f->chol != nullptr ? cholmod_rcond(f->chol, &chol_->common) : info[UMFPACK_RCOND];
   if (std::isfinite(rcond)) min_pivot_ratio_ = std::min(min_pivot_ratio_, rcond);
   ++factorizations_;
   f->last_use = ++use_clock_;
   Factor& ref = *f;
   cache_.emplace(key, std::move(f));
   return ref;
+}
+
+bool ShiftedSparseSolver::cholesky(Factor& f) {
+  // Definite only if the diagonal has one sign throughout (a necessary
+  // condition; the factorization decides).
+  bool positive = true, negative = true;
+  for (int j = 0; j < n_ && (positive || negative); ++j) {
+    double d = 0;
+    for (int k = Ap_[j]; k < Ap_[j + 1]; ++k)
+      if (Ai_[k] == j) d = f.values[k];
+    positive = positive && d > 0;
+    negative = negative && d < 0;
+  }
+  if (!positive && !negative) return false;
+  if (!chol_) chol_ = std::make_unique<Cholmod>();
+  cholmod_common& c = chol_->common;
+  const double sign = positive ? 1.0 : -1.0;
+  std::vector<double> x(f.values.size());
+  for (std::size_t k = 0; k < x.size(); ++k) x[k] = sign * f.values[k];
+  // The union pattern as a CHOLMOD matrix whose lower triangle is used.
+  cholmod_sparse S{};
+  S.nrow = S.ncol = static_cast<size_t>(n_);
+  S.nzmax = Ai_.size();
+  S.p = Ap_.data();
+  S.i = Ai_.data();
+  S.x = x.data();
+  S.stype = -1;
+  S.itype = CHOLMOD_INT;
+  S.xtype = CHOLMOD_REAL;
+  S.dtype = CHOLMOD_DOUBLE;
+  S.sorted = 1;
+  S.packed = 1;
+  if (chol_->symbolic == nullptr) {
+    chol_->symbolic = cholmod_analyze(&S, &c);
+    if (chol_->symbolic == nullptr) return false;
+  }
+  cholmod_factor* L = cholmod_copy_factor(chol_->symbolic, &c);
+  if (L == nullptr) return false;
+  cholmod_factorize(&S, L, &c);
+  bool definite = c.status == CHOLMOD_OK && L->minor == L->n;
+  if (definite && !L->is_ll) {
+    // The simplicial method computes L D L^T, which exists (without
+    // pivoting) for indefinite matrices too: definite iff D > 0. D is the
+    // first entry of each column.
+    const int* p = static_cast<const int*>(L->p);
+    const double* v = static_cast<const double*>(L->x);
+    for (size_t j = 0; j < L->n && definite; ++j) definite = v[p[j]] > 0;
+  }
+  if (!definite) {
+    cholmod_free_factor(&L, &c);
+    return false;
+  }
+  f.chol = L;
+  f.common = &c;
+  f.sign = sign;
+  return true;
 }
 
 namespace {
@@ -240,6 +324,27 @@ Matrix solve_columns(const Eigen::Ref<const Matrix>& R, int n, const std::string
 
 Eigen::MatrixXd ShiftedSparseSolver::solve_real(Factor& f, const Eigen::Ref<const Eigen::MatrixXd>& R,
                                                 bool transpose, const std::string& what) {
+  if (f.chol != nullptr) {
+    // Symmetric: the transpose is the matrix itself. All columns at once.
+    Eigen::MatrixXd B = R;
+    cholmod_dense b{};
+    b.nrow = static_cast<size_t>(n_);
+    b.ncol = static_cast<size_t>(B.cols());
+    b.nzmax = b.nrow * b.ncol;
+    b.d = b.nrow;
+    b.x = B.data();
+    b.xtype = CHOLMOD_REAL;
+    b.dtype = CHOLMOD_DOUBLE;
+    cholmod_dense* x = cholmod_solve(CHOLMOD_A, f.chol, &b, f.common);
+    if (x == nullptr) {
+      throw NumericalError("ShiftedSparseSolver: CHOLMOD solve with " + what + " failed (status " +
+                           std::to_string(f.common->status) + ")");
+    }
+    B = f.sign * Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(x->x), n_, R.cols());
+    cholmod_free_dense(&x, f.common);
+    if (!B.allFinite()) throw NumericalError(singular_text(what));
+    return B;
+  }
   double control[UMFPACK_CONTROL], info[UMFPACK_INFO];
   umfpack_di_defaults(control);
   return solve_columns<Eigen::MatrixXd>(R, n_, what, [&](double* x, const double* b) {

@@ -9,6 +9,13 @@
 // used are freed beyond a bound. The symbolic analysis (ordering) is done once
 // per arithmetic: every a A + b E has the union pattern of A and E.
 //
+// Symmetric pencils (A and E symmetric, as the rail models' are) factor real
+// shifted matrices that are definite by CHOLMOD instead (T. A. Davis et al.,
+// "Algorithm 887: CHOLMOD, supernodal sparse Cholesky factorization and
+// update/downdate", ACM TOMS 35(3), 2008): L L^T of s (a A + b E), s = +-1
+// by the sign of the diagonal, one symbolic analysis shared by every shift;
+// a shifted matrix that turns out indefinite falls back to UMFPACK.
+//
 // Used by the low-rank ADI method (lowrank_adi.h), its shift heuristics and
 // the sparse frequency response (sparse_model.h).
 
@@ -65,8 +72,16 @@ class ShiftedSparseSolver {
   /// after UMFPACK's row scaling) over the factorizations so far: a rough
   /// inverse condition number of the shifted matrices (1 before any).
   double min_pivot_ratio() const { return min_pivot_ratio_; }
-  /// Number of LU factorizations computed so far (cache misses).
+  /// Number of factorizations computed so far (cache misses), LU or Cholesky.
   int factorizations() const { return factorizations_; }
+  /// How many of them were Cholesky factorizations (CHOLMOD).
+  int cholesky_factorizations() const { return cholesky_factorizations_; }
+  /// True when A and E are symmetric (E = I counts), so that definite real
+  /// shifted matrices are factored by CHOLMOD.
+  bool symmetric() const { return symmetric_; }
+  /// Whether symmetric pencils use CHOLMOD (default true); false: UMFPACK
+  /// for every matrix (for comparisons). Applies to factorizations to come.
+  void set_use_cholesky(bool use) { use_cholesky_ = use; }
   /// Drops every cached factorization (frees the LU factors).
   void clear();
   /// At most this many factorizations are kept (least recently used ones
@@ -90,6 +105,14 @@ class ShiftedSparseSolver {
   std::vector<double> a_vals_, e_vals_; // A and E on that pattern
   std::map<std::pair<double, std::pair<double, double>>, std::unique_ptr<Factor>> cache_;
   int factorizations_ = 0;
+  int cholesky_factorizations_ = 0;
+  bool symmetric_ = false;
+  bool use_cholesky_ = true;
+  struct Cholmod;                  // CHOLMOD's workspace and symbolic factor
+  std::unique_ptr<Cholmod> chol_;  // created on the first Cholesky attempt
+  /// s (a A + b E) = L L^T by CHOLMOD into f (values set); false when it is
+  /// not positive definite for either sign.
+  bool cholesky(Factor& f);
   int max_cached_ = 32;
   uint64_t use_clock_ = 0;
   void* symbolic_real_ = nullptr;     // UMFPACK symbolic analyses of the union

@@ -118,6 +118,66 @@ double max_sigma(const Eigen::MatrixXcd& M) {
 // ---------------------------------------------------------------------------
 // Low-rank ADI against the dense solvers
 
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+// A - p E for the 1D FE heat equation: A = -K (stiffness), E = M (mass),
+// both symmetric, as the rail models' pencils are.
+std::pair<Eigen::SparseMatrix<double>, Eigen::SparseMatrix<double>> heat_pencil(int n) {
+  std::vector<Eigen::Triplet<double>> k, m;
+  for (int i = 0; i < n; ++i) {
+    k.emplace_back(i, i, -2.0);
+    m.emplace_back(i, i, 4.0 / 6);
+    if (i + 1 < n) {
+      for (auto [r, c] : {std::pair<int, int>{i, i + 1}, {i + 1, i}}) {
+        k.emplace_back(r, c, 1.0);
+        m.emplace_back(r, c, 1.0 / 6);
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> A(n, n), E(n, n);
+  A.setFromTriplets(k.begin(), k.end());
+  E.setFromTriplets(m.begin(), m.end());
+  return {A, E};
+}
+
+TEST(ShiftedSparseSolver, SymmetricDefinitePencilIsFactoredByCholeskyAndAgreesWithLu) {
+  const int n = 300;
+  const auto [A, E] = heat_pencil(n);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd R(n, 3);
+  for (Eigen::Index i = 0; i < R.size(); ++i) R.data()[i] = normal(rng);
+  ShiftedSparseSolver chol(A, E), lu(A, E);
+  lu.set_use_cholesky(false);
+  EXPECT_TRUE(chol.symmetric());
+  for (const double p : {-3.7, -0.01}) {  // A + p E negative definite: -(A + p E) = L L^T
+    const Eigen::MatrixXd M = Eigen::MatrixXd(A) + p * Eigen::MatrixXd(E);
+    for (bool transpose : {false, true}) {
+      const Eigen::MatrixXd X = chol.solve(p, R, transpose), Y = lu.solve(p, R, transpose);
+      EXPECT_LT((M * X - R).norm(), 100 * n * kEps * M.norm() * X.norm()) << p;
+      EXPECT_LT((X - Y).norm(), 100 * n * kEps * M.norm() * M.inverse().norm() * X.norm()) << p;
+    }
+  }
+  EXPECT_EQ(chol.cholesky_factorizations(), 2);
+  EXPECT_EQ(chol.factorizations(), 2);
+  EXPECT_EQ(lu.cholesky_factorizations(), 0);
+  // A + 2 E is indefinite (the pencil's eigenvalues lie in (-12, 0)) although
+  // its diagonal is negative: the Cholesky attempt fails, UMFPACK factors it.
+  const Eigen::MatrixXd M = Eigen::MatrixXd(A) + 2.0 * Eigen::MatrixXd(E);
+  const Eigen::MatrixXd X = chol.solve(2.0, R);
+  EXPECT_LT((M * X - R).norm(), 1e-8 * M.norm() * X.norm());
+  EXPECT_EQ(chol.cholesky_factorizations(), 2);
+  EXPECT_EQ(chol.factorizations(), 3);
+  // A or E alone and complex shifts keep UMFPACK; so does a pencil that is
+  // not exactly symmetric.
+  EXPECT_LT((Eigen::MatrixXd(E) * chol.solve_E(R) - R).norm(), 100 * n * kEps * R.norm());
+  EXPECT_EQ(chol.cholesky_factorizations(), 2);
+  Eigen::SparseMatrix<double> B = A;
+  B.coeffRef(0, 1) += 1e-3;
+  EXPECT_FALSE(ShiftedSparseSolver(B, E).symmetric());
+  EXPECT_TRUE(ShiftedSparseSolver(A, Eigen::SparseMatrix<double>()).symmetric());
+}
+
 TEST(LowRankAdi, FactorMatchesDenseGramiansOfRandomDescriptorModel) {
   const SparseDescriptorModel m = random_sparse_model(80, 2, 3, 7);
   const DenseGramians d = dense_gramians(m);
