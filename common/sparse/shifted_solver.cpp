@@ -186,8 +186,14 @@ ShiftedSparseSolver::Factor& ShiftedSparseSolver::factor(double a, std::complex<
     f->values.resize(nnz);
     for (std::size_t k = 0; k < nnz; ++k) f->values[k] = a * a_vals_[k] + b.real() * e_vals_[k];
   }
-  if (!f->complex && symmetric_ && use_cholesky_ && a != 0 && b != 0.0 && cholesky(*f)) {
+  // After one indefinite shifted matrix the pencil's others go to UMFPACK
+  // directly: an attempt costs a factorization.
+  if (!f->complex && symmetric_ && use_cholesky_ && !cholesky_failed_ && a != 0 && b != 0.0) {
+    cholesky_failed_ = !cholesky(*f);
+  }
+  if (f->chol != nullptr) {
     ++cholesky_factorizations_;
+    f->values = std::vector<double>();  // the solves need only L
   } else if (!f->complex) {
     // A or E alone (Penzl's Arnoldi, the E check) get their own analysis:
     // their structural zeros (q' = v rows of a first-order form have no

@@ -14,7 +14,8 @@
 // "Algorithm 887: CHOLMOD, supernodal sparse Cholesky factorization and
 // update/downdate", ACM TOMS 35(3), 2008): L L^T of s (a A + b E), s = +-1
 // by the sign of the diagonal, one symbolic analysis shared by every shift;
-// a shifted matrix that turns out indefinite falls back to UMFPACK.
+// a shifted matrix that turns out indefinite falls back to UMFPACK, and so
+// do the later ones (each attempt costs a factorization).
 //
 // Used by the low-rank ADI method (lowrank_adi.h), its shift heuristics and
 // the sparse frequency response (sparse_model.h).
@@ -108,6 +109,7 @@ class ShiftedSparseSolver {
   int cholesky_factorizations_ = 0;
   bool symmetric_ = false;
   bool use_cholesky_ = true;
+  bool cholesky_failed_ = false;  // a shifted matrix was indefinite: UMFPACK from then on
   struct Cholmod;                  // CHOLMOD's workspace and symbolic factor
   std::unique_ptr<Cholmod> chol_;  // created on the first Cholesky attempt
   /// s (a A + b E) = L L^T by CHOLMOD into f (values set); false when it is
