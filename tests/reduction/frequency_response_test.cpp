@@ -147,13 +147,9 @@ TEST(FrequencyResponse, AxisPairInsideAQuasiTriangularMatrixThrows) {
   T(4, 4) = -0.5;
   const StateSpace sys = make(T, Eigen::MatrixXd::Ones(5, 1), Eigen::MatrixXd::Ones(1, 5));
   const FrequencyResponseEvaluator ev(sys);
-  try {
-    ev.evaluate(3.0);
-    FAIL() << "expected NumericalError";
-  } catch (const NumericalError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("omega = 3"));
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("LU pivot 2 of 5"));
-  }
+  EXPECT_THAT([&] { ev.evaluate(3.0); },
+              ::testing::ThrowsMessage<NumericalError>(
+                  ::testing::AllOf(::testing::HasSubstr("omega = 3"), ::testing::HasSubstr("LU pivot 2 of 5"))));
   EXPECT_TRUE(ev.evaluate(2.9).allFinite());
 }
 
