@@ -127,7 +127,7 @@ set_tests_properties(crash_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
 # server or a client dies"); with the built-in configuration 0 of 1000 in a
 # run with 36 restarts.
 add_test(NAME restart_stress
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/restart_stress_test.sh $<TARGET_FILE:asered>
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/restart_stress.py $<TARGET_FILE:asered>
           $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
 set_tests_properties(restart_stress PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE)
 
