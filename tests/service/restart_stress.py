@@ -10,11 +10,14 @@ Every command must end with its result (it waits for the restart), and the
 journal must hold each of the 1000 jobs once, SUCCEEDED, under its client:
 nothing lost, no id run to two ends.
 
-The driver is Python rather than bash: bash 5.2 (Debian 12) sometimes loses
-the record of a child when background subshells, command substitutions and
-`wait` on a killed process overlap ("wait_for: No record of process N"), and
-a driver that loses its own children cannot tell the server's faults from its
-own. subprocess keeps one Popen per child and reaps each exactly once.
+The driver is Python rather than bash. Its bash predecessor failed 1 CI run
+and 5 of 15 local runs with no client output at all: when the last random kill
+fell after the clients had finished, its final SIGTERM reached the server's
+freshly forked bash child before that child had exec'd asered, and bash 5.2
+(Debian 12) runs the parent's EXIT trap in such a child, so the child removed
+the temporary directory with every result in it (bash then printed
+"wait_for: No record of process N" from the child's rm). subprocess.Popen
+returns only after exec, so a signal sent to it reaches the server itself.
 
 Environment: PER_CLIENT (250), KILLS (5), STRESS_SEED (random; printed, so a
 failing run can be replayed with the same kill times).
