@@ -9,7 +9,7 @@ build=${1:-build}
 client="$build/ase-client"
 out=docs/figures
 tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+trap '[ "$BASHPID" = "$$" ] && rm -rf "$tmp"' EXIT  # not in a forked child (see tests/service/restart_stress.py)
 export FASTRTPS_DEFAULT_PROFILES_FILE=${FASTRTPS_DEFAULT_PROFILES_FILE:-$PWD/deploy/fastdds-loopback.xml}
 mkdir -p "$out"
 "$client" generate goland -o "$tmp/goland.json" > /dev/null

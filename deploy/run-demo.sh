@@ -12,7 +12,7 @@ export FASTRTPS_DEFAULT_PROFILES_FILE="$PWD/deploy/fastdds-loopback.xml"
 DOMAIN=${ASE_DEMO_DOMAIN:-77}
 build/asered --domain "$DOMAIN" --id demo-server &
 server=$!
-trap 'kill "$server" 2>/dev/null || true' EXIT
+trap '[ "$BASHPID" = "$$" ] && kill "$server" 2>/dev/null || true' EXIT
 build/ase-client --domain "$DOMAIN" servers
 build/ase-client --domain "$DOMAIN" reduce examples/hammerand3.json --order 2 --alpha auto
 # An ASE model from its ingredients: the Goland wing (beam FE modes, Theodorsen

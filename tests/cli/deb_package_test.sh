@@ -6,7 +6,7 @@
 set -euo pipefail
 BUILD=$1
 tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+trap '[ "$BASHPID" = "$$" ] && rm -rf "$tmp"' EXIT  # not in a forked child (see tests/service/restart_stress.py)
 (cd "$BUILD" && cpack -G DEB -B "$tmp" > "$tmp/cpack.log" 2>&1) || { cat "$tmp/cpack.log"; exit 1; }
 deb=$(ls "$tmp"/asered_*.deb)
 dpkg-deb -c "$deb" | awk '{print $6}' > "$tmp/files"

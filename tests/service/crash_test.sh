@@ -27,6 +27,7 @@ tmp=$(mktemp -d)
 server_pid=""
 other_pid=""
 cleanup() {
+  [ "$BASHPID" = "$$" ] || return 0  # a forked child that bash sends here must not clean up (see restart_stress.py)
   for p in $server_pid $other_pid; do kill "$p" 2>/dev/null || true; done
   rm -rf "$tmp"
 }

@@ -14,6 +14,7 @@ MODEL=$SRC/examples/hammerand3.json
 tmp=$(mktemp -d)
 pids=()
 cleanup() {
+  [ "$BASHPID" = "$$" ] || return 0  # a forked child that bash sends here must not clean up (see restart_stress.py)
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
   rm -rf "$tmp"
 }

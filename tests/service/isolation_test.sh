@@ -44,6 +44,7 @@ unset FASTRTPS_DEFAULT_PROFILES_FILE
 tmp=$(mktemp -d)
 pids=()
 cleanup() {
+  [ "$BASHPID" = "$$" ] || return 0  # a forked child that bash sends here must not clean up (see restart_stress.py)
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
   rm -rf "$tmp"
 }

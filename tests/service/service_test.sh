@@ -16,7 +16,7 @@ DOMAIN=171
 MODEL=$SRC/examples/hammerand3.json
 tmp=$(mktemp -d)
 server_pid=""
-cleanup() { [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null || true; rm -rf "$tmp"; }
+cleanup() { [ "$BASHPID" = "$$" ] || return 0; [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null || true; rm -rf "$tmp"; }
 trap cleanup EXIT
 
 SERVER_SECURITY=()
