@@ -2,6 +2,7 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -481,10 +482,17 @@ fdds::DomainParticipant* create_with_own_shm_ports(fdds::DomainParticipantFactor
 Participant::Participant(int domain, const std::string& profile_file, const std::string& name,
                          const ParticipantOptions& options) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  // ASE_DDS_LOG=warning|info: Fast DDS's own log at that verbosity (default:
-  // errors only), e.g. to see its shared-memory transport's port warnings.
+  // Fast DDS's own log goes to stderr, whatever its kind: its default
+  // consumer writes to stdout, where a line after a client's --json document
+  // makes the document unreadable (one CI run of security_test.sh failed so).
+  // ASE_DDS_LOG=warning|info: that log at that verbosity (default: errors
+  // only), e.g. to see its shared-memory transport's port warnings.
   static std::once_flag log_once;
   std::call_once(log_once, [] {
+    auto to_stderr = std::make_unique<fdds::StdoutErrConsumer>();
+    to_stderr->stderr_threshold(fdds::Log::Kind::Info);
+    fdds::Log::ClearConsumers();
+    fdds::Log::RegisterConsumer(std::move(to_stderr));
     const char* level = std::getenv("ASE_DDS_LOG");
     if (level == nullptr) return;
     const std::string l = level;

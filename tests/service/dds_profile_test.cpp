@@ -4,6 +4,7 @@
 // process (gtest_discover_tests): Fast DDS's XML profiles are process-global.
 #include <gtest/gtest.h>
 
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -82,6 +83,23 @@ TEST(DdsProfile, MissingProfileFileIsRefusedNamingIt) {
   } catch (const ase::dds::DdsError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/ase-profile.xml"), std::string::npos) << e.what();
   }
+}
+
+// Fast DDS's own log (its default consumer writes to stdout) must not land in
+// a client's stdout, where `ase-client --json` writes its document: one CI run
+// of security_test.sh read a document followed by another line. The first
+// Participant routes it to stderr.
+TEST(DdsProfile, FastDdsLogGoesToStderrAndNeverToStdout) {
+  ase::dds::Participant participant(177, "", "log-routing");  // built-in loopback configuration
+  const std::string marker = "ase-log-routing-marker";
+  testing::internal::CaptureStdout();
+  testing::internal::CaptureStderr();
+  EPROSIMA_LOG_ERROR(ASE_TEST, marker);
+  fdds::Log::Flush();
+  const std::string out = testing::internal::GetCapturedStdout();
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(out.find(marker), std::string::npos) << "stdout: " << out;
+  EXPECT_NE(err.find(marker), std::string::npos) << "stderr: " << err;
 }
 
 }  // namespace

@@ -45,7 +45,7 @@ cp "$tmp/rogue/public/"{permissions_ca.cert.pem,governance.p7s} "$tmp/forged/ali
 sed 's/CN=alice,/CN=bob,/' "$ks/alice/permissions.xml" >"$tmp/forged/alice/permissions.xml"
 openssl smime -sign -text -in "$tmp/forged/alice/permissions.xml" -out "$tmp/forged/alice/permissions.p7s" \
   -signer "$tmp/rogue/public/permissions_ca.cert.pem" -inkey "$tmp/rogue/private/permissions_ca.key.pem"
-# (Fast DDS logs on stdout: the probe's verdict is its last line.)
+# (the probe's verdict is the last line of its stdout.)
 # bob's enclave with those permissions but the team's permissions CA.
 cp -r "$ks/bob" "$tmp/tampered-bob"
 cp "$tmp/forged/alice/permissions.p7s" "$tmp/tampered-bob/permissions.p7s"
