@@ -1,6 +1,7 @@
 #include "core/blas_threads.h"
 
 #include <algorithm>
+#include <mutex>
 
 extern "C" {
 void openblas_set_num_threads(int);
@@ -9,7 +10,26 @@ int openblas_get_num_threads(void);
 
 namespace ase::lapack {
 
+namespace {
+std::mutex scope_mutex;
+int open_scopes = 0;
+int saved_threads = 1;
+}  // namespace
+
 void set_blas_threads(int threads) { openblas_set_num_threads(std::max(1, threads)); }
 int blas_threads() { return openblas_get_num_threads(); }
+
+SingleThreadedBlas::SingleThreadedBlas() {
+  std::lock_guard<std::mutex> lock(scope_mutex);
+  if (open_scopes++ == 0) {
+    saved_threads = blas_threads();
+    set_blas_threads(1);
+  }
+}
+
+SingleThreadedBlas::~SingleThreadedBlas() {
+  std::lock_guard<std::mutex> lock(scope_mutex);
+  if (--open_scopes == 0) set_blas_threads(saved_threads);
+}
 
 }  // namespace ase::lapack

@@ -7,4 +7,19 @@ namespace ase::lapack {
 void set_blas_threads(int threads);
 int blas_threads();
 
+/// Single-threaded BLAS for the scope, for a computation that runs its own
+/// threads (two BLAS thread teams on two cores are slower than one: see
+/// compute_gramians and the low-rank balanced truncation). OpenBLAS 0.3.21
+/// has one process-wide count, so the scopes are counted: the first to open
+/// saves the count and sets 1, the last to close restores it, whatever
+/// order the threads close them in. While one is open, every BLAS call of
+/// the process runs on one thread.
+class SingleThreadedBlas {
+ public:
+  SingleThreadedBlas();
+  ~SingleThreadedBlas();
+  SingleThreadedBlas(const SingleThreadedBlas&) = delete;
+  SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
+};
+
 }  // namespace ase::lapack

@@ -5,7 +5,9 @@
 #include <cstdint>
 #include <random>
 #include <sstream>
+#include <thread>
 
+#include "core/blas_threads.h"
 #include "core/job_control.h"
 #include "core/errors.h"
 
@@ -231,16 +233,46 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
                                const Eigen::Ref<const Eigen::MatrixXd>& B,
                                const Eigen::Ref<const Eigen::MatrixXd>& C, LyapunovMethod method,
                                const JobControl* ctl, bool residuals, bool all_singular_vectors) {
-  if (ctl) ctl->check("controllability Gramian");
-  GramianFactor c = [&] {
-    TimedStage t(ctl, "controllability Gramian");
-    return controllability_gramian(schur, A, B, method, residuals, ctl);
-  }();
-  if (ctl) ctl->check("observability Gramian");
-  GramianFactor o = [&] {
+  GramianFactor c, o;
+  const bool concurrent = method == LyapunovMethod::kHammarling && !residuals &&
+                          schur.T.rows() >= kConcurrentGramianOrder && lapack::blas_threads() >= 2;
+  if (concurrent) {
+    // The two factors are independent; Hammarling's kernel gains nothing
+    // from a second BLAS thread (n = 2000, the benchmark's random model: the
+    // controllability factor 0.47 s on one, 0.52 s on two), so each takes
+    // one core: 0.57 s for both against 0.82 s one after the other on two
+    // BLAS threads. Residuals (W = L L^T and its products) stay sequential,
+    // on every BLAS thread.
+    if (ctl) ctl->check("Gramians");
+    TimedStage t(ctl, kConcurrentGramiansStage);
+    const lapack::SingleThreadedBlas single_threaded_blas;
+    std::exception_ptr error_o;
+    std::thread observability([&] {
+      try {
+        o = observability_gramian(schur, A, C, method, residuals, ctl);
+      } catch (...) {
+        error_o = std::current_exception();
+      }
+    });
+    std::exception_ptr error_c;
+    try {
+      c = controllability_gramian(schur, A, B, method, residuals, ctl);
+    } catch (...) {
+      error_c = std::current_exception();
+    }
+    observability.join();
+    if (error_c) std::rethrow_exception(error_c);
+    if (error_o) std::rethrow_exception(error_o);
+  } else {
+    if (ctl) ctl->check("controllability Gramian");
+    {
+      TimedStage t(ctl, "controllability Gramian");
+      c = controllability_gramian(schur, A, B, method, residuals, ctl);
+    }
+    if (ctl) ctl->check("observability Gramian");
     TimedStage t(ctl, "observability Gramian");
-    return observability_gramian(schur, A, C, method, residuals, ctl);
-  }();
+    o = observability_gramian(schur, A, C, method, residuals, ctl);
+  }
   if (ctl) ctl->check("Hankel singular values");
   TimedStage svd_stage(ctl, "Hankel singular values (SVD)");
   GramianResult g;

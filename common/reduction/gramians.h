@@ -48,6 +48,15 @@ struct GramianResult {
   void leading_singular_vectors(int k);
 };
 
+/// compute_gramians runs the two Hammarling factors on two threads, each
+/// with a single-threaded BLAS (lapack::SingleThreadedBlas), when the order
+/// is at least this, no residuals are asked for and the process has two BLAS
+/// threads or more (a server whose workers share the cores has one). The
+/// job's timings then have one stage, kConcurrentGramiansStage, in place of
+/// "controllability Gramian" and "observability Gramian".
+inline constexpr int kConcurrentGramianOrder = 200;
+inline constexpr const char* kConcurrentGramiansStage = "Gramians (both, on two threads)";
+
 /// @pre schur is the real Schur form of A (A = U T U^T) and A is Hurwitz.
 /// @throws InvalidInput on shape mismatch or unstable A; Cancelled via ctl.
 /// Cost: O(n^3): two Lyapunov solves on the shared Schur form, two residual

@@ -120,11 +120,7 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
                           "observability", &notes_o);
     }
   } else {
-    struct BlasThreadsRestored {
-      int threads;
-      ~BlasThreadsRestored() { lapack::set_blas_threads(threads); }
-    } restore{blas_threads};
-    lapack::set_blas_threads(1);
+    const lapack::SingleThreadedBlas single_threaded_blas;
     ShiftedSparseSolver solver_o(mt.A, mt.E);
     solver_o.set_max_cached_factorizations(4);
     // Both report into one monotone progress, and either stops the other when

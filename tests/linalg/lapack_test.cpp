@@ -11,9 +11,12 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <memory>
 #include <random>
+#include <thread>
 #include <vector>
 
+#include "core/blas_threads.h"
 #include "core/errors.h"
 #include "support/test_models.h"
 
@@ -74,6 +77,25 @@ void expect_leading_vectors(const Eigen::MatrixXd& M, const lapack::PartialSvd& 
   const Eigen::MatrixXd Uref = full.U.leftCols(k);
   const double gap = k < n ? ref(k - 1) - ref(k) : ref(k - 1);
   EXPECT_LT((U - Uref * (Uref.transpose() * U)).norm(), 100 * n * eps * ref(0) / gap);
+}
+
+TEST(SingleThreadedBlas, ScopesOpenedAndClosedOnTwoThreadsInAnyOrderRestoreTheCount) {
+  // The scopes are counted: OpenBLAS has one process-wide thread count, and a
+  // scope closed by one thread must not restore it under another's open one.
+  lapack::set_blas_threads(2);
+  auto first = std::make_unique<lapack::SingleThreadedBlas>();
+  EXPECT_EQ(lapack::blas_threads(), 1);
+  std::unique_ptr<lapack::SingleThreadedBlas> second;
+  std::thread([&] { second = std::make_unique<lapack::SingleThreadedBlas>(); }).join();
+  first.reset();  // the first to open closes first: the other is still open
+  EXPECT_EQ(lapack::blas_threads(), 1);
+  std::thread([&] { second.reset(); }).join();
+  EXPECT_EQ(lapack::blas_threads(), 2);
+  {
+    const lapack::SingleThreadedBlas again;  // and a later scope saves the count anew
+    EXPECT_EQ(lapack::blas_threads(), 1);
+  }
+  EXPECT_EQ(lapack::blas_threads(), 2);
 }
 
 TEST(PartialSvd, GradedSquareMatrixMatchesDgesdd) {

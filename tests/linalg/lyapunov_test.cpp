@@ -3,7 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/blas_threads.h"
 #include "core/errors.h"
+#include "core/job_control.h"
 #include "reduction/gramians.h"
 #include "support/test_data.h"
 #include "support/test_models.h"
@@ -282,6 +284,44 @@ TEST(Gramians, SharedSchurGivesHankelSingularValuesInvariantUnderStateTransforma
 
 namespace ase {
 namespace {
+
+TEST(Gramians, FactorsOnTwoThreadsEqualTheSequentialOnesAndRestoreTheBlasThreads) {
+  // At kConcurrentGramianOrder states and more, with two BLAS threads and no
+  // residuals, the two factors run at once on a single-threaded BLAS; with
+  // one BLAS thread, one after the other. Same Gramians and HSVs (the
+  // factors of a numerically rank-deficient Gramian are not unique in their
+  // trailing part, so L L^T is compared), one stage, and the process's BLAS
+  // thread count is back afterwards, also when a factor fails.
+  const int n = kConcurrentGramianOrder + 50;
+  const StateSpace s = test::random_stable_system(n, 2, 3, 17);
+  const auto schur = lapack::real_schur(s.A);
+  lapack::set_blas_threads(1);
+  const GramianResult seq = compute_gramians(schur, s.A, s.B, s.C, LyapunovMethod::kHammarling, nullptr,
+                                             /*residuals=*/false, /*all_singular_vectors=*/false);
+  lapack::set_blas_threads(2);
+  StageTimings timings;
+  JobControl ctl;
+  ctl.timings = &timings;
+  const GramianResult par = compute_gramians(schur, s.A, s.B, s.C, LyapunovMethod::kHammarling, &ctl,
+                                             /*residuals=*/false, /*all_singular_vectors=*/false);
+  EXPECT_EQ(lapack::blas_threads(), 2);
+  ASSERT_FALSE(timings.entries().empty());
+  EXPECT_EQ(timings.entries().front().stage, kConcurrentGramiansStage);
+  for (const auto& e : timings.entries()) EXPECT_EQ(e.stage.find("controllability"), std::string::npos) << e.stage;
+  const Eigen::MatrixXd Wc = seq.L_c * seq.L_c.transpose(), Wo = seq.L_o * seq.L_o.transpose();
+  EXPECT_LT((par.L_c * par.L_c.transpose() - Wc).norm(), 1e-12 * Wc.norm());
+  EXPECT_LT((par.L_o * par.L_o.transpose() - Wo).norm(), 1e-12 * Wo.norm());
+  ASSERT_EQ(par.hsv.size(), n);
+  EXPECT_LT((par.hsv - seq.hsv).cwiseAbs().maxCoeff(), 1e-12 * seq.hsv(0));
+  // An unstable matrix: both threads fail; the error names it, and BLAS has
+  // its two threads again.
+  const Eigen::MatrixXd A_unstable = s.A + 100.0 * Eigen::MatrixXd::Identity(n, n);
+  const auto schur_u = lapack::real_schur(A_unstable);
+  EXPECT_THAT([&] { compute_gramians(schur_u, A_unstable, s.B, s.C, LyapunovMethod::kHammarling, nullptr, false,
+                                     false); },
+              ::testing::ThrowsMessage<InvalidInput>(::testing::HasSubstr("not Hurwitz")));
+  EXPECT_EQ(lapack::blas_threads(), 2);
+}
 
 TEST(Gramians, ResidualInOriginalCoordinatesEqualsTheFormedGramiansResidual) {
   // residual_in_original_coordinates never forms W = (U L)(U L)^T (one DSYR2K
