@@ -10,6 +10,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "core/allocator.h"
 #include "core/errors.h"
 #include "job_handle.h"
 #include "jobs/job.h"
@@ -612,7 +613,13 @@ ModelRef ReductionServer::model_for(const ase_wire::JobRequest& r) {
 }
 
 void ReductionServer::worker_loop() {
-  while (auto job = queue_.pop()) run_job(*job);
+  while (auto job = queue_.pop()) {
+    run_job(*job);
+    // Idle now: the freed n x n blocks that the allocator settings keep for
+    // the next job go back to the kernel (after the result is out, so no
+    // client waits for it; tests/core/allocator_test.cpp measures it).
+    if (running_.load() == 0 && queue_.size() == 0) release_free_heap();
+  }
 }
 
 void ReductionServer::run_job(Job& job) {

@@ -13,6 +13,7 @@ target_compile_definitions(ase_test_support PUBLIC ASE_SHARED_DATA_DIR="${ASE_SH
 # Unit tests mirror the layout of common/ (tests/<layer>/<module>_test.cpp).
 set(ASE_UNIT_TESTS
   core/state_space_test
+  core/allocator_test
   linalg/lyapunov_test
   linalg/riccati_test
   linalg/lapack_test

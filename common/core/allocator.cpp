@@ -18,4 +18,12 @@ bool tune_allocator_for_dense_jobs() {
 #endif
 }
 
+bool release_free_heap() {
+#if defined(__GLIBC__)
+  return malloc_trim(0) == 1;
+#else
+  return false;
+#endif
+}
+
 }  // namespace ase

@@ -27,6 +27,14 @@ namespace ase {
 /// non-glibc build: then nothing changes).
 bool tune_allocator_for_dense_jobs();
 
+/// Returns the heap's free memory to the kernel (glibc malloc_trim(0): the
+/// top of every arena, and the whole free pages inside them). With the
+/// settings above a server keeps up to kRetainedHeap per arena between jobs;
+/// asered calls this when its last running job ends and none is queued, so
+/// an idle server holds only what it uses. Returns true when memory was
+/// released (false on a non-glibc build).
+bool release_free_heap();
+
 constexpr std::size_t kHeapBlockLimit = std::size_t{32} << 20;
 constexpr std::size_t kRetainedHeap = std::size_t{256} << 20;
 
