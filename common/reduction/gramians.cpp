@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <random>
 #include <sstream>
-#include <thread>
+#include <future>
 
 #include "core/blas_threads.h"
 #include "core/job_control.h"
@@ -246,23 +246,13 @@ GramianResult compute_gramians(const lapack::RealSchur& schur,
     if (ctl) ctl->check("Gramians");
     TimedStage t(ctl, kConcurrentGramiansStage);
     const lapack::SingleThreadedBlas single_threaded_blas;
-    std::exception_ptr error_o;
-    std::thread observability([&] {
-      try {
-        o = observability_gramian(schur, A, C, method, residuals, ctl);
-      } catch (...) {
-        error_o = std::current_exception();
-      }
-    });
-    std::exception_ptr error_c;
-    try {
-      c = controllability_gramian(schur, A, B, method, residuals, ctl);
-    } catch (...) {
-      error_c = std::current_exception();
-    }
-    observability.join();
-    if (error_c) std::rethrow_exception(error_c);
-    if (error_o) std::rethrow_exception(error_o);
+    // The future carries the observability factor's exception; when the
+    // controllability factor throws first, its destructor waits for the
+    // other thread before the BLAS count is restored.
+    std::future<GramianFactor> observability = std::async(
+        std::launch::async, [&] { return observability_gramian(schur, A, C, method, residuals, ctl); });
+    c = controllability_gramian(schur, A, B, method, residuals, ctl);
+    o = observability.get();
   } else {
     if (ctl) ctl->check("controllability Gramian");
     {
