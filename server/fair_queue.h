@@ -19,10 +19,11 @@ class FairQueue {
   explicit FairQueue(size_t capacity) : capacity_(capacity) {}
 
   /// False when the queue is full (the caller rejects the job) or closed.
-  bool push(const std::string& client, Job job) {
+  /// `force`: past the capacity (jobs accepted before a restart).
+  bool push(const std::string& client, Job job, bool force = false) {
     {
       std::lock_guard<std::mutex> lock(mu_);
-      if (closed_ || size_ >= capacity_) return false;
+      if (closed_ || (size_ >= capacity_ && !force)) return false;
       auto& q = per_client_[client];
       if (q.empty()) rotation_.push_back(client);
       q.push_back(std::move(job));

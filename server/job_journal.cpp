@@ -8,7 +8,10 @@
 #include <stdexcept>
 #include <system_error>
 
+#include <unistd.h>
+
 #include "asePubSubTypes.h"
+#include "state_dir.h"
 #include "wire/text.h"
 
 namespace ase::server {
@@ -17,8 +20,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Version 1: the layout below. A journal of another version is refused.
-constexpr int kSchemaVersion = 1;
+// Version 2: the layout below. Version 1 (no handed_over_to, no models) is
+// migrated in place; a journal of another version is refused.
+constexpr int kSchemaVersion = 2;
 
 double now_unix() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -82,10 +86,14 @@ class Statement {
     sqlite3_bind_blob(stmt_, i, b.data(), static_cast<int>(b.size()), SQLITE_TRANSIENT);
     return *this;
   }
-  /// Runs a statement that returns no rows.
+  /// Runs a statement that returns no rows. @throws JournalError naming the file.
   void run() {
     const int rc = sqlite3_step(stmt_);
-    if (rc != SQLITE_DONE) throw std::runtime_error(std::string("journal: write failed: ") + sqlite3_errmsg(db_));
+    if (rc != SQLITE_DONE) {
+      const char* file = sqlite3_db_filename(db_, "main");
+      throw JournalError(std::string("journal ") + (file ? file : "?") + ": write failed: " + sqlite3_errmsg(db_),
+                         (rc & 0xff) == SQLITE_FULL);
+    }
   }
   bool row() {
     const int rc = sqlite3_step(stmt_);
@@ -111,7 +119,7 @@ std::string column_text(sqlite3_stmt* s, int i) {
 JobJournal::JobJournal(const std::string& dir, bool reset) : dir_(dir), path_((fs::path(dir) / "asered.db").string()) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
-  if (ec) throw std::runtime_error("state directory " + dir_ + ": " + ec.message());
+  if (ec) throw StateDirUnusable("state directory " + dir_ + " cannot be created: " + ec.message());
   if (reset && fs::exists(path_)) {
     const std::string aside = path_ + ".reset-" + std::to_string(static_cast<long long>(now_unix()));
     fs::rename(path_, aside, ec);
@@ -135,12 +143,23 @@ void JobJournal::exec(const char* sql) {
   if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
     const std::string why = err ? err : sqlite3_errmsg(db_);
     sqlite3_free(err);
+    const int code = sqlite3_errcode(db_) & 0xff;
+    if (code == SQLITE_FULL || code == SQLITE_READONLY || code == SQLITE_IOERR) {
+      throw JournalError("journal " + path_ + ": " + why, code == SQLITE_FULL);
+    }
     throw std::runtime_error(why);
   }
 }
 
 void JobJournal::open_checked() {
-  const bool existed = fs::exists(path_);
+  std::error_code ec;
+  const bool existed = fs::exists(path_, ec);
+  // Not the journal's fault: said as it is, with no advice to set it aside.
+  auto unusable = [&](const std::string& why) {
+    if (db_ != nullptr) sqlite3_close(db_);
+    db_ = nullptr;
+    throw StateDirUnusable("the job journal " + path_ + " " + why);
+  };
   auto fail = [&](const std::string& why) {
     if (db_ != nullptr) sqlite3_close(db_);
     db_ = nullptr;
@@ -148,9 +167,19 @@ void JobJournal::open_checked() {
                              "); it still holds the previous jobs and results: move it aside, or start with "
                              "--reset-state to set it aside and begin empty");
   };
+  if (existed) {
+    if (access(path_.c_str(), R_OK | W_OK) != 0) {
+      const int e = errno;
+      unusable(std::string("cannot be opened for reading and writing: ") + std::strerror(e) +
+               (e == EROFS ? " (a read-only mount)" : " (asered runs as uid " + std::to_string(getuid()) + ")"));
+    }
+    // SQLite takes an empty file for an empty database: 0 bytes here is a
+    // journal that lost its contents (truncated, or copied wrongly).
+    if (fs::file_size(path_, ec) == 0 && !ec) fail("the file is empty (0 bytes)");
+  }
   if (sqlite3_open_v2(path_.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
                       nullptr) != SQLITE_OK) {
-    fail(db_ ? sqlite3_errmsg(db_) : "cannot open");
+    unusable(std::string("cannot be opened: ") + (db_ ? sqlite3_errmsg(db_) : "out of memory"));
   }
   sqlite3_busy_timeout(db_, 5000);
   try {
@@ -165,23 +194,44 @@ void JobJournal::open_checked() {
     exec("PRAGMA journal_mode = WAL");
     exec("PRAGMA synchronous = NORMAL");
     exec("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)");
+    Statement version(db_, "SELECT value FROM meta WHERE key = 'schema'");
+    std::string v = version.row() ? column_text(version.get(), 0) : std::string();
+    if (!v.empty() && v != "1" && v != std::to_string(kSchemaVersion)) {
+      fail("journal version " + v + ", this asered reads version " + std::to_string(kSchemaVersion) + " (and 1)");
+    }
     exec(
         "CREATE TABLE IF NOT EXISTS jobs ("
         " job_id TEXT NOT NULL, client_id TEXT NOT NULL, kind INTEGER NOT NULL, model TEXT NOT NULL,"
         " state INTEGER NOT NULL,"
         " received_unix REAL NOT NULL, updated_unix REAL NOT NULL, message TEXT NOT NULL DEFAULT '',"
         " request BLOB, result BLOB, bytes INTEGER NOT NULL DEFAULT 0,"
+        " handed_over_to TEXT NOT NULL DEFAULT '',"
         " PRIMARY KEY (job_id, client_id))");
-    Statement version(db_, "SELECT value FROM meta WHERE key = 'schema'");
-    if (version.row()) {
-      const std::string v = column_text(version.get(), 0);
-      if (v != std::to_string(kSchemaVersion)) fail("journal version " + v + ", this asered reads version " +
-                                                    std::to_string(kSchemaVersion));
-    } else {
-      Statement(db_, "INSERT INTO meta (key, value) VALUES ('schema', ?1)").text(1, std::to_string(kSchemaVersion)).run();
+    if (v == "1") exec("ALTER TABLE jobs ADD COLUMN handed_over_to TEXT NOT NULL DEFAULT ''");
+    exec(
+        "CREATE TABLE IF NOT EXISTS models ("
+        " client_id TEXT NOT NULL, model_id TEXT NOT NULL, updated_unix REAL NOT NULL, sample BLOB NOT NULL,"
+        " PRIMARY KEY (client_id, model_id))");
+    if (v != std::to_string(kSchemaVersion)) {
+      Statement(db_, "INSERT OR REPLACE INTO meta (key, value) VALUES ('schema', ?1)")
+          .text(1, std::to_string(kSchemaVersion))
+          .run();
     }
+  } catch (const JournalError& e) {
+    if (db_ == nullptr) throw;
+    // A write at open: the data may be fine, the disk or mount is not.
+    unusable(std::string("cannot be written at start: ") + e.what() +
+             (e.full() ? "; free space in " + dir_ + " and start again" : ""));
+  } catch (const StateDirUnusable&) {
+    throw;
   } catch (const std::runtime_error& e) {
     if (db_ == nullptr) throw;  // fail() already said it
+    const int code = sqlite3_errcode(db_) & 0xff;
+    if (code == SQLITE_READONLY || code == SQLITE_CANTOPEN || code == SQLITE_PERM || code == SQLITE_FULL ||
+        code == SQLITE_IOERR) {
+      unusable(std::string("cannot be used: ") + e.what() +
+               (code == SQLITE_FULL ? "; free space in " + dir_ + " and start again" : ""));
+    }
     fail(e.what());
   }
 }
@@ -268,7 +318,7 @@ std::vector<JobJournal::Entry> JobJournal::load() {
   std::vector<Entry> out;
   Statement s(db_,
               "SELECT job_id, client_id, state, received_unix, updated_unix, message, request, result, bytes,"
-              " kind, model"
+              " kind, model, handed_over_to"
               " FROM jobs ORDER BY received_unix, rowid");
   while (s.row()) {
     sqlite3_stmt* r = s.get();
@@ -301,9 +351,65 @@ std::vector<JobJournal::Entry> JobJournal::load() {
     e.bytes = static_cast<uint64_t>(sqlite3_column_int64(r, 8));
     e.kind = static_cast<ase_wire::JobKind>(sqlite3_column_int64(r, 9));
     e.model = column_text(r, 10);
+    e.handed_over_to = column_text(r, 11);
     out.push_back(std::move(e));
   }
   return out;
+}
+
+void JobJournal::handed_over(const std::string& job_id, const std::string& client_id, const std::string& to) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement(db_,
+            "UPDATE jobs SET state = ?3, updated_unix = ?4, message = ?5, request = NULL, handed_over_to = ?6"
+            " WHERE job_id = ?1 AND client_id = ?2")
+      .text(1, job_id)
+      .text(2, client_id)
+      .integer(3, ase_wire::JOB_CANCELLED)
+      .real(4, now_unix())
+      .text(5, "handed over to server " + to)
+      .text(6, to)
+      .run();
+}
+
+void JobJournal::put_model(const ase_wire::ModelSample& sample) {
+  const auto cdr = to_cdr<ase_wire::ModelSamplePubSubType>(sample);
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement(db_, "INSERT OR REPLACE INTO models (client_id, model_id, updated_unix, sample) VALUES (?1, ?2, ?3, ?4)")
+      .text(1, wire::text(sample.client_id()))
+      .text(2, wire::text(sample.model_id()))
+      .real(3, now_unix())
+      .blob(4, cdr)
+      .run();
+}
+
+void JobJournal::drop_model(const std::string& client_id, const std::string& model_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement(db_, "DELETE FROM models WHERE client_id = ?1 AND model_id = ?2").text(1, client_id).text(2, model_id).run();
+}
+
+std::vector<JobJournal::StoredModel> JobJournal::load_models() {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<StoredModel> out;
+  Statement s(db_, "SELECT client_id, model_id, sample FROM models ORDER BY updated_unix, rowid");
+  while (s.row()) {
+    sqlite3_stmt* r = s.get();
+    StoredModel m;
+    m.client_id = column_text(r, 0);
+    m.model_id = column_text(r, 1);
+    if (!from_cdr<ase_wire::ModelSamplePubSubType>(sqlite3_column_blob(r, 2), sqlite3_column_bytes(r, 2),
+                                                   &m.sample)) {
+      throw std::runtime_error("the job journal " + path_ + " holds an unreadable model '" + m.model_id +
+                               "' of client " + m.client_id);
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+size_t JobJournal::model_count() {
+  std::lock_guard<std::mutex> lock(mu_);
+  Statement s(db_, "SELECT COUNT(*) FROM models");
+  return s.row() ? static_cast<size_t>(sqlite3_column_int64(s.get(), 0)) : 0;
 }
 
 size_t JobJournal::size() {

@@ -18,6 +18,20 @@
 // while results go through one writer per client partition that come and go
 // (reduction_server.h).
 //
+// A job handed over to another server (a client's --failover while this one
+// was gone) ends here as CANCELLED with `handed_over_to` set: it is never run
+// again and never published again (the job's outcome is the other server's).
+//
+// Published models (ase/model) are kept here too, one row per (client_id,
+// model_id) with the sample's CDR, so that a job recovered after a restart
+// finds its model; a model leaves when the model cache evicts it.
+//
+// Errors name the file and the cause: a file that is not a journal (empty,
+// garbage, damaged, another version) is refused with the advice to move it
+// aside or --reset-state; a permission, read-only or full-disk problem says
+// so and never suggests --reset-state (the journal is fine). Writes that fail
+// throw JournalError (`full()` for SQLITE_FULL).
+//
 // Durability: PRAGMA synchronous = NORMAL in WAL mode survives the process's
 // death (kill -9, a crash: the WAL is in the kernel's page cache) but may
 // lose the last transactions on a power cut or a kernel crash; FULL would
@@ -25,6 +39,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -34,6 +49,17 @@
 struct sqlite3;
 
 namespace ase::server {
+
+/// A journal write that failed; the message names the file.
+class JournalError : public std::runtime_error {
+ public:
+  JournalError(const std::string& what, bool full) : std::runtime_error(what), full_(full) {}
+  /// The disk (or the file system's quota) is full: SQLITE_FULL.
+  bool full() const { return full_; }
+
+ private:
+  bool full_;
+};
 
 class JobJournal {
  public:
@@ -51,13 +77,21 @@ class JobJournal {
     bool has_result = false;
     ase_wire::JobResult result;  ///< terminal jobs that ran
     uint64_t bytes = 0;          ///< what its retention counts
+    std::string handed_over_to;  ///< non-empty: ended by a hand-over (CANCELLED, never published)
+  };
+  /// A published model as the journal holds it.
+  struct StoredModel {
+    std::string client_id, model_id;
+    ase_wire::ModelSample sample;
   };
 
   /// Opens (or creates) DIR/asered.db. A file that is not a readable journal
-  /// of this version is an error naming the path, never a silent fresh
-  /// start; with `reset` it is moved aside (asered.db.reset-<unix time>) and
-  /// an empty journal begins (`reset_note()` says what happened).
-  /// @throws std::runtime_error.
+  /// of this version (0 bytes included) is an error naming the path, never a
+  /// silent fresh start; with `reset` it is moved aside (asered.db.reset-<unix
+  /// time>) and an empty journal begins (`reset_note()` says what happened).
+  /// A version-1 journal is migrated to version 2 in place.
+  /// @throws std::runtime_error (StateDirUnusable for permission, read-only
+  ///   and full-disk problems).
   JobJournal(const std::string& dir, bool reset);
   ~JobJournal();
   JobJournal(const JobJournal&) = delete;
@@ -78,6 +112,8 @@ class JobJournal {
   void running(const std::string& job_id, const std::string& client_id);
   /// Terminal: the result (its document and numbers) replaces the request.
   void finished(const ase_wire::JobResult& result, uint64_t bytes);
+  /// Handed over to server `to`: terminal, never published again.
+  void handed_over(const std::string& job_id, const std::string& client_id, const std::string& to);
   /// Retention over: the job leaves the journal.
   void forget(const std::string& job_id, const std::string& client_id);
 
@@ -85,6 +121,14 @@ class JobJournal {
   std::vector<Entry> load();
   /// Jobs in the journal.
   size_t size();
+
+  /// A published model, replacing the client's model of that id.
+  void put_model(const ase_wire::ModelSample& sample);
+  /// The model cache evicted it (or its client replaced it by a bad one).
+  void drop_model(const std::string& client_id, const std::string& model_id);
+  /// Every model, oldest first (by when it was published).
+  std::vector<StoredModel> load_models();
+  size_t model_count();
   /// The database's size on disk, bytes (the main file and its WAL).
   uint64_t file_bytes() const;
 

@@ -130,10 +130,16 @@ void set_common_qos(Qos& q, const std::string& topic, int depth) {
   if (topic == kTopicServer) {
     // A dead server's announcement turns NOT_ALIVE within the lease, even if
     // it could not unregister (kill -9): clients tell a dead server from a
-    // quiet one. Writer and reader use the same lease (offered <= requested).
-    q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    // quiet one. Writer and reader use the same kind and lease (Fast DDS
+    // tells a reader of a writer's liveliness only when both kinds are
+    // equal, WLP::sub_liveliness_changed). MANUAL_BY_TOPIC, asserted by each
+    // announcement (every 1 s), not AUTOMATIC: Fast DDS 2.9 renews every
+    // remote AUTOMATIC writer whenever any participant's WLP message arrives
+    // (WLPListener::onNewCacheChangeAdded), so with a second server or client
+    // alive a killed server's writer stayed alive until its 20 s participant
+    // lease ran out (measured: 19.8-20.0 s with two or three servers).
+    q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
     q.liveliness().lease_duration = eprosima::fastrtps::Duration_t(kServerLeaseSeconds, 0);
-    q.liveliness().announcement_period = eprosima::fastrtps::Duration_t(1, 0);
   }
   q.resource_limits().max_samples = 0;  // <= 0: unlimited
   q.resource_limits().max_instances = 0;
@@ -629,6 +635,16 @@ void Participant::delete_writer(fdds::DataWriter* w) {
       break;
     }
   }
+}
+
+void Participant::delete_reader(fdds::DataReader* r) {
+  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
+  const auto it = std::find(readers_.begin(), readers_.end(), r);
+  if (it == readers_.end()) return;
+  readers_.erase(it);
+  // Its listener runs no more once delete_datareader has returned.
+  r->set_listener(nullptr);
+  const_cast<fdds::Subscriber*>(r->get_subscriber())->delete_datareader(r);
 }
 
 fdds::DataReader* Participant::reader(fdds::TopicDescription* topic, fdds::DataReaderListener* listener,

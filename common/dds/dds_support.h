@@ -216,6 +216,8 @@ class Participant {
                            const std::string& partition = "", bool history = true) {
     return reader(this->topic(topic), listener, partition, history);
   }
+  /// Deletes a reader made by reader(); its listener is not called again.
+  void delete_reader(fdds::DataReader* reader);
   /// Newcomers whose answer ParticipantOptions::answer_newcomers held.
   uint64_t newcomer_holds() const;
   /// Deletes every entity (readers first so no listener runs afterwards).

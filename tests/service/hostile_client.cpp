@@ -286,7 +286,7 @@ class RawPeer {
     q.resource_limits().max_instances = 0;
     q.resource_limits().max_samples_per_instance = 0;
     if (server_topic) {
-      q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+      q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;  // idl/README.md: as asered offers it
       q.liveliness().lease_duration = eprosima::fastrtps::Duration_t(4, 0);
     }
     ASSERT_NE((sub ? sub : sub_)->create_datareader(topic<PubSub>(name), q, listener), nullptr) << name;

@@ -1,0 +1,84 @@
+#pragma once
+// The model cache: the models analysts publish on ase/model, converted and
+// hashed off the DDS threads, owned by the client id that published them,
+// and kept in the journal so that a restarted server still has them.
+//
+// Owns: the incoming model queue and its conversion thread, the cache (LRU
+// by bytes: --model-cache), the reasons models were refused, and the
+// journal's model rows (written when a model is cached, dropped when it is
+// evicted).
+// Calls: wire:: conversions and checks, the ASE assembly, JobJournal.
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "ase.h"
+#include "job_execution.h"
+#include "job_journal.h"
+#include "wire/request_limits.h"
+
+namespace ase::server {
+
+class ModelCache {
+ public:
+  /// `journal` may be null. Starts the conversion thread.
+  ModelCache(std::string server_id, const wire::RequestLimits& limits, size_t budget_bytes, JobJournal* journal);
+  ~ModelCache();
+  ModelCache(const ModelCache&) = delete;
+  ModelCache& operator=(const ModelCache&) = delete;
+
+  /// Queues an arriving model (from a DDS listener: no conversion here).
+  void offer(ase_wire::ModelSample&& model);
+  /// Queues the journal's models for conversion (at start, before any job
+  /// runs); returns how many.
+  size_t restore();
+  /// The model a request names. Waits while the sample may still be in
+  /// flight (5 s, and as long as models are being converted, 120 s at
+  /// most); a job recovered from the journal waits only for conversions.
+  /// @throws InvalidInput naming the model, why it was refused, or that the
+  /// server restarted without it.
+  ModelRef find(const ase_wire::JobRequest& r, bool recovered);
+  /// Stops and joins the conversion thread. Idempotent.
+  void stop();
+  size_t size() const;
+
+ private:
+  struct Cached {
+    std::string hash;
+    std::shared_ptr<const StateSpace> sys;
+    std::shared_ptr<const AseModel> ase;
+    std::shared_ptr<const SparseDescriptorModel> sparse;
+    size_t bytes = 0;
+    uint64_t last_used = 0;
+  };
+  /// Models are keyed by (client_id, model_id): a job finds only its client's.
+  static std::string key(const std::string& client_id, const std::string& model_id) {
+    return client_id + '\x1f' + model_id;
+  }
+  void loop();
+  /// Converts, checks and caches one model; `from_journal`: not written back.
+  void convert(ase_wire::ModelSample&& m, bool from_journal);
+
+  const std::string id_;
+  const wire::RequestLimits limits_;
+  const size_t budget_bytes_;
+  JobJournal* const journal_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;          // new work, or a model converted
+  std::deque<std::pair<ase_wire::ModelSample, bool>> incoming_;  // (sample, from the journal)
+  size_t converting_ = 0;
+  bool stop_ = false;
+  std::map<std::string, Cached> models_;
+  std::map<std::string, std::string> errors_;  ///< why a model was refused
+  size_t bytes_ = 0;
+  uint64_t clock_ = 0;
+  std::thread thread_;
+};
+
+}  // namespace ase::server

@@ -1,0 +1,142 @@
+#include "publisher.h"
+
+#include <algorithm>
+#include <iostream>
+
+#include "wire/convert.h"
+#include "wire/text.h"
+
+namespace ase::server {
+
+Publisher::Publisher(dds::Participant& participant, JobTable& table, std::string server_id)
+    : participant_(participant), table_(table), id_(std::move(server_id)) {}
+
+dds::fdds::DataWriter* Publisher::client_writer(const std::string& client_id,
+                                                dds::fdds::DataWriter* ClientWriters::*slot, const char* topic) {
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    const auto it = clients_.find(client_id);
+    if (it != clients_.end() && it->second.*slot != nullptr) return it->second.*slot;
+  }
+  dds::fdds::DataWriter* made = participant_.writer(topic, nullptr, 1, dds::client_partition(client_id));
+  dds::fdds::DataWriter* spare = nullptr;
+  dds::fdds::DataWriter* out = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    dds::fdds::DataWriter*& w = clients_[client_id].*slot;
+    if (w == nullptr) w = made;
+    else spare = made;  // another thread made one meanwhile
+    out = w;
+  }
+  if (spare != nullptr) participant_.delete_writer(spare);
+  return out;
+}
+
+void Publisher::open_results(const std::string& client_id, const std::string& job_id) {
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    clients_[client_id].in_flight.insert(job_id);
+  }
+  client_writer(client_id, &ClientWriters::result, dds::kTopicResult);
+}
+
+void Publisher::unregister_status(ClientWriters& cw, const std::string& job_id, const std::string& client_id) {
+  if (cw.status == nullptr) return;
+  ase_wire::JobStatus key;
+  key.job_id(job_id);
+  key.client_id(client_id);
+  // DataWriter::lookup_instance is a stub in Fast DDS 2.9 (always
+  // HANDLE_NIL): unregister by key, the handle computed from it.
+  cw.status->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+}
+
+void Publisher::publish(const Publication& p) {
+  const std::string cid = wire::text(p.status.client_id()), jid = wire::text(p.status.job_id());
+  const bool terminal = wire::is_terminal(p.status.state());
+  std::unique_lock<std::mutex> lock(write_mu_);
+  for (;;) {
+    const ClientWriters& c = clients_[cid];
+    const bool need_status = p.kind == Publication::Kind::kStatus && c.status == nullptr;
+    const bool need_result = p.result && c.result == nullptr;
+    if (!need_status && !need_result) break;
+    lock.unlock();
+    // Made with no lock held; the retention may delete them again meanwhile.
+    if (need_result) client_writer(cid, &ClientWriters::result, dds::kTopicResult);
+    if (need_status) client_writer(cid, &ClientWriters::status, dds::kTopicStatus);
+    lock.lock();
+  }
+  ClientWriters& cw = clients_[cid];
+  if (p.kind == Publication::Kind::kWithdraw) {
+    unregister_status(cw, jid, cid);
+    cw.jobs.erase(jid);
+    cw.in_flight.erase(jid);
+    return;
+  }
+  // A progress, heartbeat or QUEUED status that a later transition has
+  // outrun would go out after it: dropped.
+  if (!terminal && !table_.current({jid, cid}, p.version)) return;
+  if (p.result) {
+    ase_wire::JobResult copy = *p.result;
+    cw.in_flight.erase(jid);
+    // Counted as retained either way: its Expired record (has_result)
+    // unregisters it, and only then may the writer go.
+    ++cw.retained;
+    if (!dds::write_checked(cw.result, &copy, "asered " + id_ + ": result of job " + jid,
+                            dds::WriteImportance::kMustArrive)) {
+      std::cerr << "asered " << id_ << ": the result of job " << jid << " never went out\n";
+    }
+  }
+  ase_wire::JobStatus s = p.status;
+  s.sequence_number(++sequence_);
+  cw.jobs.insert(jid);
+  if (!dds::write_checked(cw.status, &s, "asered " + id_ + ": status of job " + jid,
+                          terminal ? dds::WriteImportance::kMustArrive : dds::WriteImportance::kBestEffort) &&
+      terminal) {
+    std::cerr << "asered " << id_ << ": the terminal status of job " << jid << " (" << wire::to_string(s.state())
+              << ") never went out\n";
+  }
+}
+
+void Publisher::forget(const std::vector<JobTable::Expired>& expired) {
+  std::vector<dds::fdds::DataWriter*> idle;
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    for (const JobTable::Expired& job : expired) {
+      const auto it = clients_.find(job.client_id);
+      if (it == clients_.end()) continue;
+      ClientWriters& cw = it->second;
+      if (job.has_result && cw.result != nullptr) {
+        ase_wire::JobResult key;
+        key.job_id(job.job_id);
+        key.client_id(job.client_id);
+        cw.result->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+        if (cw.retained > 0) --cw.retained;
+      }
+      unregister_status(cw, job.job_id, job.client_id);
+      cw.jobs.erase(job.job_id);
+      if (cw.jobs.empty() && cw.retained == 0 && cw.in_flight.empty()) {
+        if (cw.status != nullptr) idle.push_back(cw.status);
+        if (cw.result != nullptr) idle.push_back(cw.result);
+        clients_.erase(it);
+      }
+    }
+  }
+  // Deleted with no lock held (see client_writer).
+  for (dds::fdds::DataWriter* w : idle) participant_.delete_writer(w);
+}
+
+void Publisher::flush() {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  for (auto& [client, w] : clients_) {
+    if (w.status != nullptr) w.status->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+    if (w.result != nullptr) w.result->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  }
+}
+
+size_t Publisher::result_writers() const {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  return static_cast<size_t>(
+      std::count_if(clients_.begin(), clients_.end(), [](const auto& c) { return c.second.result != nullptr; }));
+}
+
+}  // namespace ase::server

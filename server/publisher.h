@@ -1,0 +1,73 @@
+#pragma once
+// The publisher: what asered says on ase/job/status and ase/job/result.
+//
+// Owns: one status and one result writer per client id, in that client's
+// partition (dds::client_partition): a client receives only its own statuses
+// and retained results, and with DDS Security no other analyst's reader may
+// join that partition. The status writer is made at the client's first
+// status, the result writer when a worker takes its job (so the client has
+// usually matched it before the result); both are deleted when none of the
+// client's jobs has a status instance, none is in flight and none of its
+// results is retained. Every DDS write of a job goes through here, under one
+// lock, in the order the job table's transitions were made.
+// Calls: dds::Participant, and JobTable::current() to drop a non-terminal
+// status its record has outrun (lock order: this lock, then the table's).
+
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "dds/dds_support.h"
+#include "job_table.h"
+
+namespace ase::server {
+
+class Publisher {
+ public:
+  Publisher(dds::Participant& participant, JobTable& table, std::string server_id);
+
+  /// The client's result writer, made if needed; the job is in flight until
+  /// its result or withdrawal is published. Not on a DDS thread.
+  void open_results(const std::string& client_id, const std::string& job_id);
+  /// Sends one transition's publication: the result first, then the status
+  /// (or, for a withdrawal, unregisters this server's status instance).
+  /// A non-terminal status the record has outrun is dropped.
+  void publish(const Publication& p);
+  void publish(const std::vector<Publication>& ps) {
+    for (const Publication& p : ps) publish(p);
+  }
+  /// Retention over: unregisters the jobs' status and result instances, and
+  /// deletes the writers of clients left with nothing.
+  void forget(const std::vector<JobTable::Expired>& expired);
+  /// Lets the final statuses and results reach their readers (shutdown).
+  void flush();
+
+  /// Clients with a result writer (a job in flight or a result retained).
+  size_t result_writers() const;
+
+ private:
+  struct ClientWriters {
+    dds::fdds::DataWriter* status = nullptr;
+    dds::fdds::DataWriter* result = nullptr;
+    std::set<std::string> jobs;       ///< jobs with a status instance
+    std::set<std::string> in_flight;  ///< jobs taken by a worker, not yet ended
+    size_t retained = 0;
+  };
+  /// The client's writer in `slot`, made in its partition if needed (with no
+  /// lock of ours held: creating a DataWriter takes Fast DDS's locks, and
+  /// DDS threads that hold those call listeners that may wait for ours).
+  dds::fdds::DataWriter* client_writer(const std::string& client_id, dds::fdds::DataWriter* ClientWriters::*slot,
+                                       const char* topic);
+  void unregister_status(ClientWriters& cw, const std::string& job_id, const std::string& client_id);
+
+  dds::Participant& participant_;
+  JobTable& table_;
+  const std::string id_;
+  mutable std::mutex write_mu_;
+  std::map<std::string, ClientWriters> clients_;  // guarded by write_mu_
+  uint64_t sequence_ = 0;                         // guarded by write_mu_
+};
+
+}  // namespace ase::server

@@ -1,0 +1,137 @@
+#include "workers.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/allocator.h"
+#include "core/errors.h"
+#include "job_execution.h"
+#include "job_handle.h"
+#include "wire/convert.h"
+#include "wire/text.h"
+
+namespace ase::server {
+
+using Clock = std::chrono::steady_clock;
+
+Workers::Workers(Context context, JobTable& table, Publisher& publisher, ModelCache& models,
+                 FairQueue<JobTable::Key>& queue)
+    : ctx_(std::move(context)), table_(table), publisher_(publisher), models_(models), queue_(queue) {}
+
+Workers::~Workers() { stop(); }
+
+void Workers::start() {
+  for (int i = 0; i < ctx_.workers; ++i) workers_.emplace_back([this] { worker_loop(); });
+  watchdog_ = std::thread([this] { watchdog_loop(); });
+}
+
+void Workers::stop() {
+  for (auto& t : workers_) t.join();
+  workers_.clear();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (watchdog_.joinable()) watchdog_.join();
+}
+
+void Workers::worker_loop() {
+  while (auto key = queue_.pop()) {
+    ++busy_;
+    run(*key);
+    // Idle now: the freed n x n blocks that the allocator settings keep for
+    // the next job go back to the kernel (after the result is out, so no
+    // client waits for it; tests/core/allocator_test.cpp measures it).
+    if (--busy_ == 0 && queue_.size() == 0) release_free_heap();
+  }
+}
+
+void Workers::run(const JobTable::Key& key) {
+  const auto& [jid, cid] = key;
+  auto started = table_.start(key);
+  if (!started) return;  // cancelled, rejected or handed over while it waited
+  const ase_wire::JobRequest& r = *started->request;
+  // The server's limit is a cap: a request may ask for less, never for
+  // more; 0, negative and non-finite values mean the server's limit.
+  const double requested = r.time_limit_s();
+  const bool lowered = std::isfinite(requested) && requested > 0 && requested < ctx_.time_limit_s;
+  const double limit = lowered ? requested : ctx_.time_limit_s;
+  std::ostringstream why;
+  why << "time limit of " << limit << " s exceeded ("
+      << (lowered ? "the request's time_limit_s" : "the server's --time-limit") << ")";
+  table_.set_deadline(key, limit, why.str());
+  // Its result writer exists before the job can end, and its client has
+  // usually matched it by then (on a worker, not a DDS listener thread).
+  publisher_.open_results(cid, jid);
+  const auto start = Clock::now();
+  publisher_.publish(started->running);
+  JobHandle handle(jid, [&](ase_wire::JobState state, const std::string& message, ase_wire::JobResult* res) {
+    auto out = std::make_shared<ase_wire::JobResult>(res ? std::move(*res) : ase_wire::JobResult());
+    out->job_id(jid);
+    out->client_id(cid);
+    out->server_id(ctx_.server_id);
+    out->kind(r.kind());
+    out->elapsed_s(std::chrono::duration<double>(Clock::now() - started->received).count());
+    const uint64_t bytes = sizeof(ase_wire::JobStatus) + sizeof(ase_wire::JobResult) + out->document().size() +
+                           sizeof(double) * (out->reduced().a().values().size() + out->reduced().b().values().size() +
+                                             out->reduced().c().values().size() + out->reduced().d().values().size() +
+                                             out->hsv().size() + 8 * out->sweep_points().size());
+    // The table journals the end before it returns what to publish:
+    // whoever has seen the result can read it again after a restart.
+    publisher_.publish(table_.finish(key, state, message, std::move(out), bytes));
+  });
+  JobControl ctl;
+  ctl.cancel = started->cancel.get();
+  auto last = Clock::now() - std::chrono::seconds(1);
+  std::string last_stage;
+  ctl.progress = [&](double f, const std::string& stage) {
+    const auto now = Clock::now();
+    if (stage != last_stage || now - last >= std::chrono::milliseconds(200)) {
+      last = now;
+      last_stage = stage;
+      if (auto p = table_.progress(key, f, stage)) publisher_.publish(*p);
+    }
+  };
+  auto reason = [&] { return table_.cancel_reason(key); };
+  try {
+    const ModelRef model = models_.find(r, started->recovered);
+    RunContext context;
+    context.server_id = ctx_.server_id;
+    context.workers = ctx_.workers;
+    context.received = started->received;
+    context.start = start;
+    context.model_conversion_s = std::chrono::duration<double>(Clock::now() - start).count();
+    JobResult result = execute(r, model, &ctl, ctx_.limits, context);
+    ase_wire::JobResult res = wire::to_wire(result);
+    handle.succeed(res);
+  } catch (const Cancelled&) {
+    const CancelReason why_cancelled = reason();
+    if (why_cancelled.kind == CancelReason::Kind::kTimeLimit) handle.fail(why_cancelled.text);
+    else handle.cancel(why_cancelled.text.empty() ? "cancelled" : why_cancelled.text);
+  } catch (const std::exception& e) {
+    if (!handle.done()) handle.fail(e.what());
+  }
+}
+
+void Workers::watchdog_loop() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stop_) {
+    cv_.wait_for(lock, std::chrono::milliseconds(100));
+    if (stop_) break;
+    lock.unlock();
+    const auto now = Clock::now();
+    publisher_.publish(table_.watch(now, ctx_.orphan_grace_s));
+    // Heartbeat: a running job's status is republished at least every 0.5 s,
+    // even while its numerics sit in one long LAPACK call.
+    publisher_.publish(table_.heartbeats(now, std::chrono::milliseconds(450)));
+    publisher_.publish(table_.retry_pending());
+    // Retention: the oldest terminal jobs beyond the count, the bytes or the
+    // age leave the table and the journal, and their instances are unregistered.
+    const auto expired = table_.expire(now);
+    if (!expired.empty()) publisher_.forget(expired);
+    lock.lock();
+  }
+}
+
+}  // namespace ase::server
