@@ -122,8 +122,8 @@ target_compile_definitions(ase_server PRIVATE ASE_VERSION="${PROJECT_VERSION}")
 ase_warnings(ase_server)
 
 # Command-line support shared by both programs (CLI11).
-add_library(ase_cli client/cli_support.cpp)
-target_include_directories(ase_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client)
+add_library(ase_cli common/cli/cli_support.cpp)
+target_include_directories(ase_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(ase_cli PUBLIC CLI11::CLI11)
 target_compile_features(ase_cli PUBLIC cxx_std_17)
 ase_warnings(ase_cli)

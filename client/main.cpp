@@ -32,7 +32,7 @@
 #include <string>
 
 #include "cli/commands.h"
-#include "cli_support.h"
+#include "cli/cli_support.h"
 #include "core/allocator.h"
 #include "dds/security.h"
 

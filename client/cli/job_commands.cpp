@@ -11,7 +11,7 @@
 
 #include "cli/commands.h"
 #include "cli/print.h"
-#include "cli_support.h"
+#include "cli/cli_support.h"
 #include "aeroelastic/ase_model.h"
 #include "aeroelastic/flutter.h"
 #include "core/errors.h"

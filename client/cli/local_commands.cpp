@@ -10,7 +10,7 @@
 #include "cli/commands.h"
 #include "cli/print.h"
 #include "plot/plot.h"
-#include "cli_support.h"
+#include "cli/cli_support.h"
 #include "aeroelastic/rfa.h"
 #include "reduction/time_scaling.h"
 #include "aeroelastic/sparse_wing.h"

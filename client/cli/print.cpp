@@ -9,7 +9,7 @@
 #include <map>
 #include <string>
 
-#include "cli_support.h"
+#include "cli/cli_support.h"
 #include "jobs/jobs.h"
 #include "plot/plot.h"
 #include "wire/convert.h"

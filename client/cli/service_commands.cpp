@@ -14,7 +14,7 @@
 #include "wire/text.h"
 #include "cli/commands.h"
 #include "cli/print.h"
-#include "cli_support.h"
+#include "cli/cli_support.h"
 #include "wire/convert.h"
 
 namespace ase::cli {
