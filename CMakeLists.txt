@@ -132,7 +132,8 @@ add_executable(asered server/main.cpp)
 target_link_libraries(asered PRIVATE ase_server ase_cli)
 ase_warnings(asered)
 
-add_library(ase_client client/client.cpp)
+add_library(ase_client client/client.cpp client/servers.cpp client/models.cpp client/submit.cpp client/wait.cpp
+            client/jobs.cpp)
 target_include_directories(ase_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client)
 target_link_libraries(ase_client PUBLIC ase_wire ase_dds)
 ase_warnings(ase_client)
