@@ -17,33 +17,18 @@
 # writing into the removed segment (5 of 5 clients in a row: "no asered
 # server answered within 10 s"). See create_with_own_shm_ports in
 # common/dds/dds_support.cpp.
-set -euo pipefail
+source "$(dirname "$0")/lib.sh"
 ASERED=$1
 CLIENT=$2
 SRC=$3
 DOMAIN=180
 MODEL=$SRC/examples/hammerand3.json
-tmp=$(mktemp -d)
-server_pid=""
-other_pid=""
-cleanup() {
-  [ "$BASHPID" = "$$" ] || return 0  # a forked child that bash sends here must not clean up (see restart_stress.py)
-  for p in $server_pid $other_pid; do kill "$p" 2>/dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-# Until the live servers' announcements show PATTERN (at most 20 s).
-wait_for_servers() {
-  for _ in $(seq 80); do
-    "$CLIENT" --domain $DOMAIN --json --timeout 2 servers 2>/dev/null | grep -q "$1" && return 0
-    sleep 0.25
-  done
-}
 
 python3 "$SRC/tests/service/big_model.py" "$tmp/big.json"
 
 "$ASERED" --domain $DOMAIN --id crash-server --workers 2 2>"$tmp/server.log" &
 server_pid=$!
+pids+=("$server_pid")
 "$CLIENT" --domain $DOMAIN reduce "$MODEL" --order 1 > /dev/null
 
 # A client killed while the server sends it progress.
@@ -58,18 +43,19 @@ passed=0
 for i in 1 2 3 4 5; do
   start=$(date +%s%N)
   if ! "$CLIENT" --domain $DOMAIN --timeout 5 --json reduce "$MODEL" --order 1 > "$tmp/r.json" 2>"$tmp/err"; then
-    echo "FAIL: client $i after the kill: $(cat "$tmp/err")"; exit 1
+    fail "client $i after the kill: $(cat "$tmp/err")"
   fi
-  grep -q '"order": 1' "$tmp/r.json" || { echo "FAIL: client $i: no reduced model"; exit 1; }
+  grep -q '"order": 1' "$tmp/r.json" || fail "client $i: no reduced model"
   echo "client $i after the kill: served in $(( ($(date +%s%N) - start) / 1000000 )) ms"
   passed=$((passed + 1))
 done
-kill -TERM "$server_pid"; wait "$server_pid" || true; server_pid=""
+kill -TERM "$server_pid"; wait "$server_pid" || true; reaped "$server_pid"
 
 # --- 2. kill -9 and restart on the same journal -----------------------------
 state=$tmp/state
 "$ASERED" --domain $DOMAIN --state-dir "$state" --workers 1 2>"$tmp/s2.log" &
 server_pid=$!
+pids+=("$server_pid")
 done_job=$("$CLIENT" --domain $DOMAIN --client-id carol --detach reduce "$MODEL" --order 2)
 "$CLIENT" --domain $DOMAIN --client-id carol --json result "$done_job" > "$tmp/before.json"
 "$CLIENT" --domain $DOMAIN --client-id alice --json sweep "$tmp/big.json" --points 24 > "$tmp/alice.json" 2>"$tmp/alice.err" &
@@ -82,24 +68,25 @@ wait_for_servers '"queue_depth": 1'
 dave=$!
 wait_for_servers '"queue_depth": 2'
 server_id=$(grep -o 'asered: [^ ]* serving' "$tmp/s2.log" | cut -d' ' -f2)
-kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true
+kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true; reaped "$server_pid"
 sleep 1
 "$ASERED" --domain $DOMAIN --state-dir "$state" --workers 1 2>"$tmp/s2b.log" &
 server_pid=$!
-wait "$alice" || { echo "FAIL: alice's running job after the restart: $(tr '\r' '\n' < "$tmp/alice.err" | tail -3)"; exit 1; }
-wait "$bob" || { echo "FAIL: bob's queued job after the restart: $(tail -3 "$tmp/bob.err")"; exit 1; }
-wait "$dave" || { echo "FAIL: dave's queued job after the restart: $(tail -3 "$tmp/dave.err")"; exit 1; }
+pids+=("$server_pid")
+wait "$alice" || fail "alice's running job after the restart: $(tr '\r' '\n' < "$tmp/alice.err" | tail -3)"
+wait "$bob" || fail "bob's queued job after the restart: $(tail -3 "$tmp/bob.err")"
+wait "$dave" || fail "dave's queued job after the restart: $(tail -3 "$tmp/dave.err")"
 # The constructor recovers the journal (and may finish the jobs) before main
 # prints the serving line: under load the clients can be done first.
 for _ in $(seq 100); do grep -q "asered: .* serving" "$tmp/s2b.log" && break; sleep 0.1; done
-grep -q "asered: $server_id serving" "$tmp/s2b.log" || { echo "FAIL: the restart took another id:"; cat "$tmp/s2b.log"; exit 1; }
+grep -q "asered: $server_id serving" "$tmp/s2b.log" || fail "the restart took another id:" "$tmp/s2b.log"
 grep -q "1 finished jobs published again, 2 queued jobs queued again, 1 interrupted jobs to run again (read in" "$tmp/s2b.log" ||
-  { echo "FAIL: the journal was not read back as expected:"; cat "$tmp/s2b.log"; exit 1; }
-grep -q '"recommended_alpha"' "$tmp/alice.json" || { echo "FAIL: alice has no sweep result"; exit 1; }
-grep -q '"order": 1' "$tmp/bob.json" || { echo "FAIL: bob has no reduced model"; exit 1; }
-grep -q '"order": 2' "$tmp/dave.json" || { echo "FAIL: dave has no reduced model"; exit 1; }
+  fail "the journal was not read back as expected:" "$tmp/s2b.log"
+grep -q '"recommended_alpha"' "$tmp/alice.json" || fail "alice has no sweep result"
+grep -q '"order": 1' "$tmp/bob.json" || fail "bob has no reduced model"
+grep -q '"order": 2' "$tmp/dave.json" || fail "dave has no reduced model"
 "$CLIENT" --domain $DOMAIN --client-id carol --json result "$done_job" > "$tmp/after.json"
-python3 - "$tmp/before.json" "$tmp/after.json" <<'PY' || { echo "FAIL: the finished result changed across the restart"; exit 1; }
+python3 - "$tmp/before.json" "$tmp/after.json" <<'PY' || fail "the finished result changed across the restart"
 import json, sys
 a, b = (json.load(open(f)) for f in sys.argv[1:])
 assert a == b, "differs"
@@ -107,7 +94,7 @@ PY
 "$CLIENT" --domain $DOMAIN jobs --all > "$tmp/jobs.txt"
 for who in alice bob carol dave; do
   [ "$(grep -c " $who " "$tmp/jobs.txt")" = 1 ] && grep " $who " "$tmp/jobs.txt" | grep -q succeeded ||
-    { echo "FAIL: $who's job is not listed once, succeeded:"; cat "$tmp/jobs.txt"; exit 1; }
+    fail "$who's job is not listed once, succeeded:" "$tmp/jobs.txt"
 done
 echo "restart: the finished result read back unchanged; the running and the two queued jobs ended once each"
 passed=$((passed + 1))
@@ -116,35 +103,37 @@ passed=$((passed + 1))
 "$CLIENT" --domain $DOMAIN --client-id erin --wait-for-restart 2 sweep "$tmp/big.json" --points 40 > /dev/null 2>"$tmp/erin.err" &
 erin=$!
 wait_for_servers '"running": 1'
-kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true; server_pid=""
+kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true; reaped "$server_pid"
 set +e
 wait "$erin"; erin_rc=$?
 set -e
-[ $erin_rc = 1 ] || { echo "FAIL: a client whose server died exited $erin_rc"; exit 1; }
+[ $erin_rc = 1 ] || fail "a client whose server died exited $erin_rc"
 grep -q "asered $server_id is gone; job .* was running at" "$tmp/erin.err" &&
   grep -q "did not come back within 2 s" "$tmp/erin.err" ||
-  { echo "FAIL: the client did not say its server was gone: $(tr '\r' '\n' < "$tmp/erin.err" | tail -3)"; exit 1; }
+  fail "the client did not say its server was gone: $(tr '\r' '\n' < "$tmp/erin.err" | tail -3)"
 echo "server gone: the client said so and gave up after --wait-for-restart"
 passed=$((passed + 1))
 
 # --- 4. --failover to the other server ---------------------------------------
 "$ASERED" --domain $DOMAIN --id srvA --state-dir "$tmp/a" --workers 1 2>"$tmp/a.log" &
 server_pid=$!
+pids+=("$server_pid")
 "$ASERED" --domain $DOMAIN --id srvB --state-dir "$tmp/b" --workers 1 2>"$tmp/b.log" &
 other_pid=$!
+pids+=("$other_pid")
 "$CLIENT" --domain $DOMAIN --client-id frank --server srvA --failover --json sweep "$tmp/big.json" --points 24 \
   > "$tmp/frank.json" 2>"$tmp/frank.err" &
 frank=$!
 wait_for_servers '"running": 1'
-kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true; server_pid=""
-wait "$frank" || { echo "FAIL: the failed-over job: $(tr '\r' '\n' < "$tmp/frank.err" | tail -3)"; exit 1; }
-grep -q '"server": "srvB"' "$tmp/frank.json" || { echo "FAIL: the job did not finish on srvB"; exit 1; }
-grep -q "submitted again to asered srvB" "$tmp/frank.err" || { echo "FAIL: no failover notice"; exit 1; }
+kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null || true; reaped "$server_pid"
+wait "$frank" || fail "the failed-over job: $(tr '\r' '\n' < "$tmp/frank.err" | tail -3)"
+grep -q '"server": "srvB"' "$tmp/frank.json" || fail "the job did not finish on srvB"
+grep -q "submitted again to asered srvB" "$tmp/frank.err" || fail "no failover notice"
 "$CLIENT" --domain $DOMAIN jobs --all > "$tmp/jobs.txt"
-[ "$(grep -c " frank " "$tmp/jobs.txt")" = 1 ] || { echo "FAIL: frank's job listed twice:"; cat "$tmp/jobs.txt"; exit 1; }
+[ "$(grep -c " frank " "$tmp/jobs.txt")" = 1 ] || fail "frank's job listed twice:" "$tmp/jobs.txt"
 echo "failover: the job finished on srvB, once"
 passed=$((passed + 1))
-kill -TERM "$other_pid"; wait "$other_pid" || true; other_pid=""
+kill -TERM "$other_pid"; wait "$other_pid" || true; reaped "$other_pid"
 
 # --- 5. a corrupt journal ----------------------------------------------------
 head -c 4096 /dev/urandom > "$tmp/a/asered.db"
@@ -154,21 +143,23 @@ set +e
 set -e
 [ $corrupt_rc = 1 ] && grep -q "the job journal $tmp/a/asered.db is unreadable" "$tmp/corrupt.err" &&
   grep -q -- "--reset-state" "$tmp/corrupt.err" ||
-  { echo "FAIL: a corrupt journal (exit $corrupt_rc): $(cat "$tmp/corrupt.err")"; exit 1; }
+  fail "a corrupt journal (exit $corrupt_rc): $(cat "$tmp/corrupt.err")"
 "$ASERED" --domain $DOMAIN --id srvA --state-dir "$tmp/a" --reset-state 2>"$tmp/reset.log" &
 server_pid=$!
+pids+=("$server_pid")
 "$CLIENT" --domain $DOMAIN --json reduce "$MODEL" --order 1 > "$tmp/r.json"
 grep -q "the previous journal was moved to $tmp/a/asered.db.reset-" "$tmp/reset.log" ||
-  { echo "FAIL: --reset-state did not say what it did:"; cat "$tmp/reset.log"; exit 1; }
-ls "$tmp/a"/asered.db.reset-* > /dev/null || { echo "FAIL: the corrupt journal was not kept aside"; exit 1; }
+  fail "--reset-state did not say what it did:" "$tmp/reset.log"
+ls "$tmp/a"/asered.db.reset-* > /dev/null || fail "the corrupt journal was not kept aside"
 echo "corrupt journal: refused with its path; --reset-state set it aside"
 passed=$((passed + 1))
 
-kill -TERM "$server_pid"; wait "$server_pid" || true; server_pid=""
+kill -TERM "$server_pid"; wait "$server_pid" || true; reaped "$server_pid"
 
 # --- 6. orphans ------------------------------------------------------------------
 "$ASERED" --domain $DOMAIN --id orphan-srv --workers 2 --orphan-grace 1 2>"$tmp/o.log" &
 server_pid=$!
+pids+=("$server_pid")
 kept=$("$CLIENT" --domain $DOMAIN --client-id gina --detach sweep "$tmp/big.json" --points 400)
 "$CLIENT" --domain $DOMAIN --client-id hank sweep "$tmp/big.json" --points 400 > /dev/null 2>&1 &
 hank=$!
@@ -181,9 +172,9 @@ for _ in $(seq 60); do
   sleep 0.5
 done
 grep " hank " "$tmp/jobs.txt" | grep -q "cancelled.*its client hank was lost" ||
-  { echo "FAIL: the killed client's job was not cancelled as an orphan:"; cat "$tmp/jobs.txt"; exit 1; }
+  fail "the killed client's job was not cancelled as an orphan:" "$tmp/jobs.txt"
 grep "^$kept " "$tmp/jobs.txt" | grep -q "running" ||
-  { echo "FAIL: the detached job did not run on:"; cat "$tmp/jobs.txt"; exit 1; }
+  fail "the detached job did not run on:" "$tmp/jobs.txt"
 echo "orphans: the killed client's job was cancelled, the detached one ran on"
 passed=$((passed + 1))
 

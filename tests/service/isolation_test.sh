@@ -22,10 +22,6 @@
 # usage: isolation_test.sh ASERED ASE_CLIENT SOURCE_DIR
 # Needs root (network namespaces), unshare, ip and tcpdump; exits 77 (skipped)
 # without them. Domains 140-149.
-set -euo pipefail
-ASERED=$1
-CLIENT=$2
-SRC=$3
 
 if [ -z "${ASE_ISOLATION_NETNS:-}" ]; then
   for tool in unshare ip tcpdump mount; do
@@ -35,20 +31,17 @@ if [ -z "${ASE_ISOLATION_NETNS:-}" ]; then
   exec unshare -n -m --propagation private env ASE_ISOLATION_NETNS=1 bash "$0" "$@"
 fi
 
+# In the namespace: strict mode, $tmp and the clean-up of the processes
+# started (lib.sh).
+source "$(dirname "$0")/lib.sh"
+ASERED=$1
+CLIENT=$2
+SRC=$3
 LOOPBACK_XML=$SRC/deploy/fastdds-loopback.xml
 LAN_XML=$SRC/deploy/fastdds-lan.xml
 UDP_XML=$SRC/tests/service/fastdds-udp-only.xml
 MODEL=$SRC/examples/hammerand3.json
 unset FASTRTPS_DEFAULT_PROFILES_FILE
-
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  [ "$BASHPID" = "$$" ] || return 0  # a forked child that bash sends here must not clean up (see restart_stress.py)
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
 
 # The namespace: lo, and a veth pair without IPv6 (no router solicitations or
 # MLD reports: every packet on d0 is then one the programs caused).
@@ -61,6 +54,8 @@ ip addr add 192.0.2.10/24 dev d0
 ip link set d1 up
 ip link set d0 up
 
+# Here a failed check is counted and the run goes on, so that every
+# configuration is reported (lib.sh's fail would stop at the first).
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 

@@ -13,7 +13,7 @@
 #     in a loopback packet; without security they do (so the check can fail);
 #  4. keystore.sh remove: the revoked analyst is still served by the server
 #     that started before the removal, and refused once it restarts.
-set -euo pipefail
+source "$(dirname "$0")/lib.sh"
 ASERED=$1
 CLIENT=$2
 PROBE=$3
@@ -22,11 +22,7 @@ DOMAIN=183
 OPEN_DOMAIN=184
 KS="$SRC/deploy/security/keystore.sh"
 MODEL=$SRC/examples/hammerand3.json
-tmp=$(mktemp -d)
-pids=()
-cleanup() { [ "$BASHPID" = "$$" ] || return 0; for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$tmp"; }
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; [ -f "$tmp/server.log" ] && tail -20 "$tmp/server.log"; exit 1; }
+fail_log=$tmp/server.log
 
 ks=$tmp/team
 "$KS" init "$ks" >/dev/null

@@ -7,17 +7,13 @@
 # Security: a team keystore in a temporary folder, the server and every
 # analyst with their own enclave (deploy/security/keystore.sh), and an
 # observer for the list of every analyst's jobs.
-set -euo pipefail
+source "$(dirname "$0")/lib.sh"
 ASERED=$1
 CLIENT=$2
 SRC=$3
 MODE=${4:-open}
 DOMAIN=171
 MODEL=$SRC/examples/hammerand3.json
-tmp=$(mktemp -d)
-server_pid=""
-cleanup() { [ "$BASHPID" = "$$" ] || return 0; [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null || true; rm -rf "$tmp"; }
-trap cleanup EXIT
 
 SERVER_SECURITY=()
 if [ "$MODE" = secure ]; then
@@ -39,12 +35,13 @@ as() {
 
 # No server: a clear message and a non-zero exit within --timeout.
 if as analyst --domain $DOMAIN --timeout 1 reduce "$MODEL" --order 2 2>"$tmp/err"; then
-  echo "FAIL: reduce without a server succeeded"; exit 1
+  fail "reduce without a server succeeded"
 fi
-grep -q "no asered server" "$tmp/err" || { echo "FAIL: unclear message: $(cat "$tmp/err")"; exit 1; }
+grep -q "no asered server" "$tmp/err" || fail "unclear message: $(cat "$tmp/err")"
 
 "$ASERED" --domain $DOMAIN --id proc-server --workers 2 "${SERVER_SECURITY[@]}" 2>"$tmp/server.log" &
 server_pid=$!
+pids+=("$server_pid")
 
 as analyst --domain $DOMAIN --json reduce "$MODEL" --order 2 --alpha 1000 > "$tmp/remote.json"
 "$CLIENT" --embedded --json reduce "$MODEL" --order 2 --alpha 1000 > "$tmp/embedded.json"
@@ -53,35 +50,35 @@ as analyst --domain $DOMAIN --json reduce "$MODEL" --order 2 --alpha 1000 > "$tm
 strip='import json,sys; d=json.load(open(sys.argv[1])); [d.pop(k,None) for k in ("server","server_info","job_id","timings")]; print(json.dumps(d,indent=1,sort_keys=True))'
 python3 -c "$strip" "$tmp/remote.json" > "$tmp/a"
 python3 -c "$strip" "$tmp/embedded.json" > "$tmp/b"
-grep -q '"timings"' "$tmp/remote.json" || { echo "FAIL: the result has no timings"; exit 1; }
-grep -q '"model_hash": "[0-9a-f]\{16\}"' "$tmp/remote.json" || { echo "FAIL: no model_hash in the result"; exit 1; }
-grep -q '"job_id": "[0-9a-f-]\{36\}"' "$tmp/remote.json" || { echo "FAIL: the result does not name its (UUID) job id"; exit 1; }
+grep -q '"timings"' "$tmp/remote.json" || fail "the result has no timings"
+grep -q '"model_hash": "[0-9a-f]\{16\}"' "$tmp/remote.json" || fail "no model_hash in the result"
+grep -q '"job_id": "[0-9a-f-]\{36\}"' "$tmp/remote.json" || fail "the result does not name its (UUID) job id"
 cmp -s "$tmp/a" "$tmp/b" || { echo "FAIL: remote and embedded results differ"; diff "$tmp/a" "$tmp/b" | head; exit 1; }
-grep -q '"server": "proc-server"' "$tmp/remote.json" || { echo "FAIL: not run on proc-server"; exit 1; }
+grep -q '"server": "proc-server"' "$tmp/remote.json" || fail "not run on proc-server"
 
 # Publish a model once and refer to it by id.
 as analyst --domain $DOMAIN servers > "$tmp/servers.txt" || true
-grep -q proc-server "$tmp/servers.txt" || { echo "FAIL: server not listed: $(cat "$tmp/servers.txt")"; cat "$tmp/server.log"; exit 1; }
+grep -q proc-server "$tmp/servers.txt" || fail "server not listed: $(cat "$tmp/servers.txt")" "$tmp/server.log"
 
 # --detach returns the job id once the server holds the job; `result` fetches
 # it; `jobs` lists this client's jobs (kind, model, state), `jobs --all`
 # every client's, and another client's plain `jobs` does not show them.
 job=$(as carol --domain $DOMAIN --detach reduce "$MODEL" --order 2)
-[[ "$job" =~ ^[0-9a-f-]{36}$ ]] || { echo "FAIL: --detach printed '$job', not a job id"; exit 1; }
+[[ "$job" =~ ^[0-9a-f-]{36}$ ]] || fail "--detach printed '$job', not a job id"
 as carol --domain $DOMAIN --json result "$job" > "$tmp/detached.json"
-grep -q '"order": 2' "$tmp/detached.json" || { echo "FAIL: the detached job's result: $(head -c 300 "$tmp/detached.json")"; exit 1; }
+grep -q '"order": 2' "$tmp/detached.json" || fail "the detached job's result: $(head -c 300 "$tmp/detached.json")"
 as dave --domain $DOMAIN reduce "$MODEL" --order 1 > /dev/null
 as carol --domain $DOMAIN jobs > "$tmp/jobs.txt"
 grep -q "^$job reduce .*succeeded 100%.* proc-server .*hammerand3" "$tmp/jobs.txt" ||
-  { echo "FAIL: jobs does not list $job:"; cat "$tmp/jobs.txt"; exit 1; }
-[ "$(grep -c ' reduce ' "$tmp/jobs.txt")" = 1 ] || { echo "FAIL: carol's jobs list others':"; cat "$tmp/jobs.txt"; exit 1; }
+  fail "jobs does not list $job:" "$tmp/jobs.txt"
+[ "$(grep -c ' reduce ' "$tmp/jobs.txt")" = 1 ] || fail "carol's jobs list others':" "$tmp/jobs.txt"
 # With security only an observer may list every analyst's jobs.
 if [ "$MODE" = secure ]; then as auditor --domain $DOMAIN jobs --all > "$tmp/all.txt"
 else as carol --domain $DOMAIN jobs --all > "$tmp/all.txt"; fi
 grep -q " dave " "$tmp/all.txt" && grep -q " carol " "$tmp/all.txt" ||
-  { echo "FAIL: jobs --all lacks a client:"; cat "$tmp/all.txt"; exit 1; }
+  fail "jobs --all lacks a client:" "$tmp/all.txt"
 as carol --domain $DOMAIN jobs --watch --count 2 --interval 0.2 > "$tmp/watch.txt"
-[ "$(grep -c '^# [0-9][0-9]:' "$tmp/watch.txt")" = 2 ] || { echo "FAIL: jobs --watch (not a terminal):"; cat "$tmp/watch.txt"; exit 1; }
+[ "$(grep -c '^# [0-9][0-9]:' "$tmp/watch.txt")" = 2 ] || fail "jobs --watch (not a terminal):" "$tmp/watch.txt"
 
 # A long job is running when SIGTERM arrives: the client sees a terminal state.
 # (The model is also used first for a client killed mid-job.)
@@ -98,8 +95,8 @@ wait "$doomed" 2>/dev/null || true
 # no answer (dds_support.cpp, create_with_own_shm_ports). Three in a row now.
 for i in 1 2 3; do
   as analyst --domain $DOMAIN --timeout 5 --json reduce "$MODEL" --order 1 > "$tmp/after_kill.json" ||
-    { echo "FAIL: client $i after a client was killed got no answer"; cat "$tmp/server.log"; exit 1; }
-  grep -q '"order": 1' "$tmp/after_kill.json" || { echo "FAIL: server stopped serving after a client was killed"; exit 1; }
+    fail "client $i after a client was killed got no answer" "$tmp/server.log"
+  grep -q '"order": 1' "$tmp/after_kill.json" || fail "server stopped serving after a client was killed"
 done
 
 # SIGTERM once this job runs, not after a fixed sleep: the killed client's
@@ -114,11 +111,11 @@ for _ in $(seq 240); do r=$(running); [ -n "$r" ] && [ "$r" -ge 1 ] && break; sl
 sleep 0.5
 kill -TERM "$server_pid"
 wait "$server_pid"; server_rc=$?
-server_pid=""
+reaped "$server_pid"
 wait "$client_pid"; client_rc=$?
 set -e
-[ $server_rc -eq 0 ] || { echo "FAIL: asered exited $server_rc"; cat "$tmp/server.log"; exit 1; }
-[ $client_rc -ne 0 ] || { echo "FAIL: the interrupted job reported success"; exit 1; }
-grep -q -E "cancelled.*shutting down|shutting down" "$tmp/long.err" || { echo "FAIL: client saw: $(cat "$tmp/long.err")"; exit 1; }
-grep -q "stopping" "$tmp/server.log" || { echo "FAIL: no clean stop in the log"; exit 1; }
+[ $server_rc -eq 0 ] || fail "asered exited $server_rc" "$tmp/server.log"
+[ $client_rc -ne 0 ] || fail "the interrupted job reported success"
+grep -q -E "cancelled.*shutting down|shutting down" "$tmp/long.err" || fail "client saw: $(cat "$tmp/long.err")"
+grep -q "stopping" "$tmp/server.log" || fail "no clean stop in the log"
 echo "service_processes ($MODE): 1 passed, 0 failed"
