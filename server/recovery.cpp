@@ -24,7 +24,6 @@ std::string Recovery::replay(JobJournal& journal, ModelCache& models) {
   const double now_unix =
       std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   size_t held = 0, interrupted = 0, handed_over = 0;
-  const size_t total = entries.size();
   const std::vector<Publication> terminal =
       table_.recover(std::move(entries), Clock::now(), now_unix, &held, &interrupted, &handed_over);
   publisher_.publish(terminal);
@@ -34,9 +33,9 @@ std::string Recovery::replay(JobJournal& journal, ModelCache& models) {
     return static_cast<long>(std::chrono::duration<double, std::milli>(d).count());
   };
   note << "journal " << journal.path() << ": " << terminal.size() << " finished jobs published again, "
-       << (held - interrupted) << " queued jobs queued again, " << interrupted << " interrupted jobs to run again, "
-       << handed_over << " handed over earlier, " << model_count << " models restored (" << total
-       << " jobs read in " << ms(loaded - started) << " ms, published in " << ms(Clock::now() - loaded) << " ms)";
+       << (held - interrupted) << " queued jobs queued again, " << interrupted << " interrupted jobs to run again"
+       << " (read in " << ms(loaded - started) << " ms, published in " << ms(Clock::now() - loaded) << " ms); "
+       << handed_over << " handed over to other servers earlier, " << model_count << " published models restored";
   return note.str();
 }
 

@@ -95,7 +95,10 @@ void Workers::run(const JobTable::Key& key) {
   };
   auto reason = [&] { return table_.cancel_reason(key); };
   try {
-    const ModelRef model = models_.find(r, started->recovered);
+    // An inline model is converted here, on the worker; a published one
+    // comes from the cache.
+    std::optional<ModelRef> inline_ref = inline_model(r, ctx_.limits);
+    const ModelRef model = inline_ref ? std::move(*inline_ref) : models_.find(r, started->recovered);
     RunContext context;
     context.server_id = ctx_.server_id;
     context.workers = ctx_.workers;

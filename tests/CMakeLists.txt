@@ -63,6 +63,11 @@ target_link_libraries(job_journal_test PRIVATE ase_server GTest::gtest_main)
 ase_warnings(job_journal_test)
 gtest_discover_tests(job_journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
+add_executable(job_table_test service/job_table_test.cpp)
+target_link_libraries(job_table_test PRIVATE ase_server GTest::gtest_main)
+ase_warnings(job_table_test)
+gtest_discover_tests(job_table_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
 add_executable(fair_queue_test service/fair_queue_test.cpp)
 target_include_directories(fair_queue_test PRIVATE ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(fair_queue_test PRIVATE GTest::gtest_main Threads::Threads)
@@ -118,6 +123,16 @@ add_test(NAME crash_processes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/crash_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(crash_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
+# Exactly one terminal state on the paths beside the crash path: a locked
+# state directory, SIGTERM with queued jobs, failover and a restart of the
+# first server, a full disk (tmpfs), an empty journal, a read-only state
+# directory, models across a kill -9 (tests/service/terminal_states_test.py).
+add_test(NAME terminal_states
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/terminal_states_test.py $<TARGET_FILE:asered>
+          $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
+set_tests_properties(terminal_states PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # Jobs through a server killed and restarted on its journal three times.
