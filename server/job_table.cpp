@@ -34,6 +34,23 @@ JobTable::Record* JobTable::find(const Key& key) {
   return it == records_.end() ? nullptr : &it->second;
 }
 
+JobTable::Record& JobTable::make(const Key& key) {
+  auto [it, made] = records_.try_emplace(key);
+  if (made) ++per_client_[key.second];
+  return it->second;
+}
+
+void JobTable::erase(std::map<Key, Record>::iterator it) {
+  const auto c = per_client_.find(it->first.second);
+  if (c != per_client_.end() && --c->second == 0) per_client_.erase(c);
+  records_.erase(it);
+}
+
+bool JobTable::has_client(const std::string& client_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  return per_client_.count(client_id) > 0;
+}
+
 void JobTable::remember_owner(const std::string& job_id, const std::string& client_id) {
   if (!owner_.emplace(job_id, client_id).second) return;
   owner_order_.push_back(job_id);
@@ -101,7 +118,7 @@ Publication JobTable::reject_new(const ase_wire::JobRequest& req, const std::str
       log(std::string("journal (rejected): ") + e.what());
     }
   }
-  Record& r = records_[{jid, cid}];
+  Record& r = make({jid, cid});
   const bool again = r.version > 0 && wire::is_terminal(r.state);
   if (again) {
     // The same refused request once more: refused again, counted once.
@@ -132,7 +149,7 @@ std::optional<Publication> JobTable::queue(std::shared_ptr<const ase_wire::JobRe
       return std::nullopt;
     }
   }
-  Record& r = records_[{jid, cid}];
+  Record& r = make({jid, cid});
   r.job_id = jid;
   r.client_id = cid;
   r.kind = req->kind();
@@ -395,183 +412,6 @@ std::vector<Publication> JobTable::stop(const std::string& message, bool finish_
     if (!was_held) out.push_back(status_of(r));
   }
   return out;
-}
-
-std::vector<Publication> JobTable::watch(Clock::time_point now, double grace_s) {
-  std::vector<Key> orphaned_queued;
-  std::vector<CancelReason> reasons;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    for (auto& [key, r] : records_) {
-      if (r.state == ase_wire::JOB_RUNNING && r.deadline && now > *r.deadline && !r.cancel->load()) {
-        r.cancel_reason = {CancelReason::Kind::kTimeLimit, r.deadline_why, ""};
-        r.cancel->store(true);
-      }
-      if (grace_s <= 0 || !r.orphan_since || wire::is_terminal(r.state)) continue;
-      if (std::chrono::duration<double>(now - *r.orphan_since).count() < grace_s) continue;
-      std::ostringstream why;
-      why << "its client " << r.client_id << " was lost (killed or cut off) and did not come back within "
-          << "--orphan-grace " << grace_s << " s";
-      r.orphan_since.reset();
-      if (r.state == ase_wire::JOB_RUNNING) {
-        r.cancel_reason = {CancelReason::Kind::kClient, why.str(), ""};
-        r.cancel->store(true);
-      } else if (!r.held) {
-        orphaned_queued.push_back(key);
-        reasons.push_back({CancelReason::Kind::kClient, why.str(), ""});
-      }
-    }
-  }
-  std::vector<Publication> out;
-  for (size_t i = 0; i < orphaned_queued.size(); ++i) {
-    if (auto p = cancel(orphaned_queued[i], reasons[i])) out.push_back(std::move(*p));
-  }
-  return out;
-}
-
-std::vector<Publication> JobTable::heartbeats(Clock::time_point now, Clock::duration period) {
-  std::lock_guard<std::mutex> lock(mu_);
-  std::vector<Publication> out;
-  for (auto& [key, r] : records_) {
-    if (r.state != ase_wire::JOB_RUNNING || now - r.published_at < period) continue;
-    r.published_at = now;
-    Publication p = status_of(r);
-    p.heartbeat = true;
-    out.push_back(std::move(p));
-  }
-  return out;
-}
-
-size_t JobTable::writer_lost(const std::string& writer_prefix, bool lost, Clock::time_point now) {
-  std::lock_guard<std::mutex> lock(mu_);
-  size_t jobs = 0;
-  for (auto& [key, r] : records_) {
-    if (r.request_writer != writer_prefix || wire::is_terminal(r.state)) continue;
-    ++jobs;
-    if (lost && !r.orphan_since) r.orphan_since = now;
-    if (!lost) r.orphan_since.reset();  // back within the grace
-  }
-  return jobs;
-}
-
-std::vector<JobTable::Expired> JobTable::expire(Clock::time_point now) {
-  std::vector<Expired> out;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    while (!finished_.empty()) {
-      const auto it = records_.find(finished_.front());
-      if (it == records_.end()) {
-        finished_.pop_front();
-        continue;
-      }
-      const Record& r = it->second;
-      const bool over = finished_.size() > limits_.retention_count || finished_bytes_ > limits_.retention_bytes ||
-                        std::chrono::duration<double>(now - r.ended).count() > limits_.retention_s;
-      if (!over) break;
-      finished_bytes_ -= std::min(finished_bytes_, r.bytes);
-      out.push_back({r.job_id, r.client_id, r.has_result});
-      records_.erase(it);
-      finished_.pop_front();
-    }
-  }
-  // The journal rows go after the lock: nothing reads them until a restart.
-  for (const Expired& e : out) {
-    if (journal_ == nullptr) break;
-    try {
-      journal_->forget(e.job_id, e.client_id);
-    } catch (const std::exception& ex) {
-      log(std::string("journal (retention): ") + ex.what());
-    }
-  }
-  return out;
-}
-
-std::vector<Publication> JobTable::recover(std::vector<JobJournal::Entry> entries, Clock::time_point now,
-                                           double now_unix, size_t* held, size_t* interrupted,
-                                           size_t* handed_over) {
-  std::lock_guard<std::mutex> lock(mu_);
-  std::vector<Publication> out;
-  auto age_of = [&](double unix_s) {
-    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(std::max(0.0, now_unix - unix_s)));
-  };
-  for (JobJournal::Entry& e : entries) {
-    remember_owner(e.job_id, e.client_id);
-    if (!e.handed_over_to.empty()) {
-      ++*handed_over;  // known, never run, never published
-      continue;
-    }
-    Record& r = records_[{e.job_id, e.client_id}];
-    r.job_id = e.job_id;
-    r.client_id = e.client_id;
-    r.kind = e.kind;
-    r.model = e.model;
-    r.received_unix = e.received_unix_s;
-    r.received = now - age_of(e.received_unix_s);
-    r.recovered = true;
-    r.cancel = std::make_shared<std::atomic<bool>>(false);
-    if (wire::is_terminal(e.state)) {
-      // Published again as it was; the retention clock runs on from its end.
-      r.state = e.state;
-      r.message = e.message;
-      r.ended = now - age_of(e.updated_unix_s);
-      r.bytes = e.bytes;
-      r.has_result = e.has_result;
-      r.version = 1;
-      finished_.push_back({e.job_id, e.client_id});
-      finished_bytes_ += e.bytes;
-      Publication p = status_of(r);
-      if (e.has_result) p.result = std::make_shared<const ase_wire::JobResult>(std::move(e.result));
-      out.push_back(std::move(p));
-      continue;
-    }
-    if (!e.has_request) {  // not written by this version
-      records_.erase({e.job_id, e.client_id});
-      continue;
-    }
-    // Queued or running when the server stopped: held, then queued again. A
-    // running job runs again from the start: every job kind is a pure
-    // function of its request, so a second run gives the first one's result.
-    r.request = std::make_shared<const ase_wire::JobRequest>(std::move(e.request));
-    r.state = ase_wire::JOB_QUEUED;
-    r.stage = "queued";
-    r.held = true;
-    r.interrupted = e.state == ase_wire::JOB_RUNNING;
-    r.version = 1;
-    ++*held;
-    if (r.interrupted) ++*interrupted;
-  }
-  return out;
-}
-
-std::vector<std::pair<JobTable::Key, Publication>> JobTable::release_held() {
-  std::lock_guard<std::mutex> lock(mu_);
-  std::vector<std::pair<Key, Publication>> out;
-  for (auto& [key, r] : records_) {
-    if (!r.held || r.state != ase_wire::JOB_QUEUED) continue;
-    r.held = false;
-    if (r.interrupted) {
-      r.message = "server " + server_id_ + " restarted during the job; it runs again from the start";
-      if (journal_ != nullptr) {
-        try {
-          journal_->queued(*r.request, r.model, r.received_unix);
-        } catch (const std::exception& e) {
-          log(std::string("journal (requeue): ") + e.what());
-        }
-      }
-    }
-    ++r.version;
-    out.emplace_back(key, status_of(r));
-  }
-  std::sort(out.begin(), out.end(), [this](const auto& a, const auto& b) {
-    return records_.at(a.first).received_unix < records_.at(b.first).received_unix;
-  });
-  return out;
-}
-
-bool JobTable::is_held(const std::string& job_id, const std::string& client_id) {
-  std::lock_guard<std::mutex> lock(mu_);
-  const Record* r = find({job_id, client_id});
-  return r != nullptr && r->held;
 }
 
 bool JobTable::current(const Key& key, uint64_t version) {

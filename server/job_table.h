@@ -159,6 +159,9 @@ class JobTable {
   bool current(const Key& key, uint64_t version);
   /// The client that owns a job id, if known.
   std::optional<std::string> owner(const std::string& job_id);
+  /// Whether any record of this client remains (queued, running, or ended
+  /// and retained): the publisher keeps the client's writers while one does.
+  bool has_client(const std::string& client_id);
 
   size_t running() const;
   uint64_t ended() const { return ended_.load(); }
@@ -197,6 +200,10 @@ class JobTable {
 
   Publication status_of(const Record& r) const;
   Record* find(const Key& key);
+  /// The record of `key`, made if new (counted under its client).
+  Record& make(const Key& key);
+  /// Removes a record (and its client's count).
+  void erase(std::map<Key, Record>::iterator it);
   void remember_owner(const std::string& job_id, const std::string& client_id);
   /// Marks a record terminal after its journal row is written (no journal here).
   void end(Record& r, ase_wire::JobState state, const std::string& message, uint64_t bytes, bool has_result);
@@ -212,6 +219,7 @@ class JobTable {
   const Limits limits_;
   mutable std::mutex mu_;
   std::map<Key, Record> records_;
+  std::map<std::string, size_t> per_client_;  ///< records of each client
   std::map<std::string, std::string> owner_;  ///< job_id -> client_id, bounded by id_memory
   std::deque<std::string> owner_order_;
   std::deque<Key> finished_;  ///< retention order

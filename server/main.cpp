@@ -3,18 +3,20 @@
 //          [--queue N] [--max-states N] [--max-sparse-states N] [--max-job-memory MIB]
 //          [--time-limit S] [--retain-results N] [--retain-mib MIB] [--finish-on-stop]
 //          [--orphan-grace S] [--state-dir DIR] [--reset-state] [--security KEYSTORE/NAME]
-// SIGINT/SIGTERM: stop accepting, cancel (or, with --finish-on-stop, finish)
-// running jobs, publish their final status, tear DDS down, exit 0.
+// SIGINT/SIGTERM: stop accepting, reject queued jobs (journalled), cancel (or,
+// with --finish-on-stop, finish) running jobs, publish their final status,
+// tear DDS down, exit 0. Exit 2: the --state-dir is held by another server.
 
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
 #include <string>
 
-#include "cli_support.h"
+#include "cli/cli_support.h"
 #include "core/allocator.h"
 #include "dds/security.h"
 #include "reduction_server.h"
+#include "state_dir.h"
 
 namespace {
 
@@ -107,6 +109,10 @@ int main(int argc, char** argv) {
     }
     std::cerr << "asered: stopping (" << server.jobs_done() << " jobs done)\n";
     server.stop();
+  } catch (const ase::server::StateDirInUse& e) {
+    // Another live server holds the state directory: nothing was touched.
+    std::cerr << "asered: error: " << e.what() << "\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "asered: error: " << e.what() << "\n";
     return 1;

@@ -32,11 +32,7 @@ dds::fdds::DataWriter* Publisher::client_writer(const std::string& client_id,
   return out;
 }
 
-void Publisher::open_results(const std::string& client_id, const std::string& job_id) {
-  {
-    std::lock_guard<std::mutex> lock(write_mu_);
-    clients_[client_id].in_flight.insert(job_id);
-  }
+void Publisher::open_results(const std::string& client_id) {
   client_writer(client_id, &ClientWriters::result, dds::kTopicResult);
 }
 
@@ -68,8 +64,6 @@ void Publisher::publish(const Publication& p) {
   ClientWriters& cw = clients_[cid];
   if (p.kind == Publication::Kind::kWithdraw) {
     unregister_status(cw, jid, cid);
-    cw.jobs.erase(jid);
-    cw.in_flight.erase(jid);
     return;
   }
   // A progress, heartbeat or QUEUED status that a later transition has
@@ -77,10 +71,6 @@ void Publisher::publish(const Publication& p) {
   if (!terminal && !table_.current({jid, cid}, p.version)) return;
   if (p.result) {
     ase_wire::JobResult copy = *p.result;
-    cw.in_flight.erase(jid);
-    // Counted as retained either way: its Expired record (has_result)
-    // unregisters it, and only then may the writer go.
-    ++cw.retained;
     if (!dds::write_checked(cw.result, &copy, "asered " + id_ + ": result of job " + jid,
                             dds::WriteImportance::kMustArrive)) {
       std::cerr << "asered " << id_ << ": the result of job " << jid << " never went out\n";
@@ -88,7 +78,6 @@ void Publisher::publish(const Publication& p) {
   }
   ase_wire::JobStatus s = p.status;
   s.sequence_number(++sequence_);
-  cw.jobs.insert(jid);
   if (!dds::write_checked(cw.status, &s, "asered " + id_ + ": status of job " + jid,
                           terminal ? dds::WriteImportance::kMustArrive : dds::WriteImportance::kBestEffort) &&
       terminal) {
@@ -110,11 +99,11 @@ void Publisher::forget(const std::vector<JobTable::Expired>& expired) {
         key.job_id(job.job_id);
         key.client_id(job.client_id);
         cw.result->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
-        if (cw.retained > 0) --cw.retained;
       }
       unregister_status(cw, job.job_id, job.client_id);
-      cw.jobs.erase(job.job_id);
-      if (cw.jobs.empty() && cw.retained == 0 && cw.in_flight.empty()) {
+      // The expired records left the table before this call: a client
+      // with none left has nothing to say and nothing retained.
+      if (!table_.has_client(job.client_id)) {
         if (cw.status != nullptr) idle.push_back(cw.status);
         if (cw.result != nullptr) idle.push_back(cw.result);
         clients_.erase(it);

@@ -6,16 +6,15 @@
 // and retained results, and with DDS Security no other analyst's reader may
 // join that partition. The status writer is made at the client's first
 // status, the result writer when a worker takes its job (so the client has
-// usually matched it before the result); both are deleted when none of the
-// client's jobs has a status instance, none is in flight and none of its
-// results is retained. Every DDS write of a job goes through here, under one
+// usually matched it before the result); both are deleted when the job table
+// holds no record of the client any more (JobTable::has_client: nothing
+// queued, running or retained), after its last instances are unregistered. Every DDS write of a job goes through here, under one
 // lock, in the order the job table's transitions were made.
 // Calls: dds::Participant, and JobTable::current() to drop a non-terminal
 // status its record has outrun (lock order: this lock, then the table's).
 
 #include <map>
 #include <mutex>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -28,9 +27,9 @@ class Publisher {
  public:
   Publisher(dds::Participant& participant, JobTable& table, std::string server_id);
 
-  /// The client's result writer, made if needed; the job is in flight until
-  /// its result or withdrawal is published. Not on a DDS thread.
-  void open_results(const std::string& client_id, const std::string& job_id);
+  /// The client's result writer, made if needed (before its job can end).
+  /// Not on a DDS thread.
+  void open_results(const std::string& client_id);
   /// Sends one transition's publication: the result first, then the status
   /// (or, for a withdrawal, unregisters this server's status instance).
   /// A non-terminal status the record has outrun is dropped.
@@ -51,9 +50,6 @@ class Publisher {
   struct ClientWriters {
     dds::fdds::DataWriter* status = nullptr;
     dds::fdds::DataWriter* result = nullptr;
-    std::set<std::string> jobs;       ///< jobs with a status instance
-    std::set<std::string> in_flight;  ///< jobs taken by a worker, not yet ended
-    size_t retained = 0;
   };
   /// The client's writer in `slot`, made in its partition if needed (with no
   /// lock of ours held: creating a DataWriter takes Fast DDS's locks, and

@@ -63,7 +63,7 @@ void Workers::run(const JobTable::Key& key) {
   table_.set_deadline(key, limit, why.str());
   // Its result writer exists before the job can end, and its client has
   // usually matched it by then (on a worker, not a DDS listener thread).
-  publisher_.open_results(cid, jid);
+  publisher_.open_results(cid);
   const auto start = Clock::now();
   publisher_.publish(started->running);
   JobHandle handle(jid, [&](ase_wire::JobState state, const std::string& message, ase_wire::JobResult* res) {
