@@ -42,6 +42,7 @@ struct ServerInfo {
   uint64_t jobs_done = 0;
   bool accepting = false;
   std::vector<std::string> capabilities;
+  ase_wire::AnalystBudget budget;  ///< what each analyst may hold there by default
   double load() const { return workers > 0 ? double(running + queue_depth) / workers : 1e9; }
 };
 

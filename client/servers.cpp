@@ -38,6 +38,7 @@ void Client::on_server(const ase_wire::ServerAnnouncement& a, bool alive) {
   s.jobs_done = a.jobs_done();
   s.accepting = a.accepting();
   s.capabilities = a.capabilities();
+  s.budget = a.budget();
   servers_[s.id] = {s, Clock::now()};
   trace("*first server announcement received");
   cv_.notify_all();

@@ -35,11 +35,23 @@ class FairQueue {
 
   /// Blocks until a job is available or the queue is closed (then nullopt).
   std::optional<Job> pop() {
+    return pop([](const std::string&) { return true; });
+  }
+  /// The next job of the first client in turn that `may_take` allows (a
+  /// client at its running budget waits its turn); blocks until there is
+  /// one, re-asking after every wake(), or until the queue is closed.
+  template <class MayTake>
+  std::optional<Job> pop(MayTake&& may_take) {
     std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait(lock, [this] { return closed_ || size_ > 0; });
-    if (size_ == 0) return std::nullopt;
-    const std::string client = rotation_.front();
-    rotation_.pop_front();
+    auto next = rotation_.end();
+    cv_.wait(lock, [&] {
+      for (next = rotation_.begin(); next != rotation_.end(); ++next)
+        if (may_take(*next)) return true;
+      return closed_;
+    });
+    if (next == rotation_.end()) return std::nullopt;  // closed
+    const std::string client = *next;
+    rotation_.erase(next);
     auto it = per_client_.find(client);
     Job job = std::move(it->second.front());
     it->second.pop_front();
@@ -59,6 +71,12 @@ class FairQueue {
     rotation_.clear();
     size_ = 0;
     return all;
+  }
+
+  /// Something `may_take` depends on changed (a job ended): ask again.
+  void wake() {
+    { std::lock_guard<std::mutex> lock(mu_); }
+    cv_.notify_all();
   }
 
   void close() {

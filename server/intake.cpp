@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include <algorithm>
 #include "job_execution.h"
 #include "wire/text.h"
 
@@ -104,12 +105,55 @@ bool Intake::from_its_client(const std::string& writer_guid, const std::string& 
   return false;
 }
 
+const Budget& Intake::budget_of(const std::string& client_id) const {
+  return (ctx_.budgets != nullptr ? *ctx_.budgets : default_budgets_).of(client_id);
+}
+
 void Intake::enqueue(Incoming&& in) {
+  const std::string client =
+      in.is_cancel ? wire::text(in.cancel.client_id()) : wire::text(in.request.client_id());
+  const size_t cap = budget_of(client).intake_backlog;
+  size_t dropped = 0;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    incoming_.push_back(std::move(in));
+    size_t& waiting = backlog_[client];
+    if (!in.is_cancel && waiting >= cap) {
+      dropped = ++dropped_;
+    } else {
+      ++waiting;
+      incoming_.push_back(std::move(in));
+    }
   }
-  cv_.notify_one();
+  if (dropped == 0) {
+    cv_.notify_one();
+  } else if (dropped == 1 || dropped % 1000 == 0) {
+    // From a DDS thread: nothing is answered, nothing is kept (the flood's
+    // own analyst loses its excess, nobody else waits behind it).
+    std::cerr << "asered " << ctx_.server_id << ": " << client << ": " << cap
+              << " requests already wait for intake (the analyst's intake backlog); dropped unanswered (" << dropped
+              << " so far)\n";
+  }
+}
+
+std::string Intake::over_rate(const std::string& client_id) {
+  const Budget& b = budget_of(client_id);
+  if (!(b.requests_per_s > 0)) return "";
+  const auto now = std::chrono::steady_clock::now();
+  Bucket& k = buckets_[client_id];
+  if (!k.primed) {
+    k = {b.request_burst, now, true};
+  } else {
+    k.tokens = std::min(b.request_burst, k.tokens + b.requests_per_s * std::chrono::duration<double>(now - k.at).count());
+    k.at = now;
+  }
+  if (k.tokens >= 1) {
+    k.tokens -= 1;
+    return "";
+  }
+  std::ostringstream why;
+  why << client_id << ": more than " << b.requests_per_s << " requests/s (bursts of " << b.request_burst
+      << ") on " << ctx_.server_id << " (the analyst's request-rate budget); submit again later";
+  return why.str();
 }
 
 void Intake::loop() {
@@ -119,6 +163,10 @@ void Intake::loop() {
     if (incoming_.empty() && stop_) return;
     Incoming in = std::move(incoming_.front());
     incoming_.pop_front();
+    const std::string client =
+        in.is_cancel ? wire::text(in.cancel.client_id()) : wire::text(in.request.client_id());
+    const auto waiting = backlog_.find(client);
+    if (waiting != backlog_.end() && --waiting->second == 0) backlog_.erase(waiting);
     lock.unlock();
     try {
       if (in.is_cancel) on_cancel(in.cancel);
@@ -165,6 +213,10 @@ void Intake::on_request(ase_wire::JobRequest&& r, const std::string& writer) {
       break;
   }
   if (!accepting_) return reject(r, "server " + id + " shutting down", received_unix);
+  // The analyst's budgets before the server's: one analyst's flood is
+  // refused at that analyst's share, and the others' jobs still fit.
+  if (std::string why = over_rate(cid); !why.empty()) return reject(r, why, received_unix);
+  if (std::string why = table_.over_queue_budget(cid); !why.empty()) return reject(r, why, received_unix);
   try {
     check_admissible(r, ctx_.limits);
   } catch (const InvalidInput& e) {

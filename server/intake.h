@@ -8,7 +8,9 @@
 // the queue capacity, the journal-first QUEUED transition and the push onto
 // the fair queue. Cancels and hand-overs (a request that names another
 // server) go to the job table from here too; so do lost client participants.
-// Calls: WriterPartitions, JobTable, Publisher, Peers (should_take), ModelCache (offer),
+// Per-analyst budgets (budgets.h) are applied here: the intake backlog (a
+// flood waits in its own analyst's share), the request rate, and the queue.
+// Calls: WriterPartitions, Budgets, JobTable, Publisher, Peers (should_take), ModelCache (offer),
 // check_admissible (job_execution.h), the FairQueue of job keys.
 
 #include <atomic>
@@ -21,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "budgets.h"
 #include "dds/dds_support.h"
 #include "fair_queue.h"
 #include "job_table.h"
@@ -53,6 +56,7 @@ class Intake {
     std::string server_id;
     wire::RequestLimits limits;
     double orphan_grace_s = 60;
+    const Budgets* budgets = nullptr;  ///< null: the default budget for everyone
   };
   Intake(Context context, dds::Participant& participant, WriterPartitions& writers, JobTable& table,
          Publisher& publisher, Peers& peers, ModelCache& models, FairQueue<JobTable::Key>& queue);
@@ -66,6 +70,8 @@ class Intake {
 
   /// Requests, cancels and models dropped by the identity check.
   uint64_t foreign_samples() const { return foreign_samples_.load(); }
+  /// Requests dropped unanswered because their analyst's intake backlog was full.
+  uint64_t dropped_requests() const { return dropped_.load(); }
 
  private:
   struct Incoming {
@@ -90,6 +96,9 @@ class Intake {
   void on_request(ase_wire::JobRequest&& r, const std::string& writer);
   void on_cancel(const ase_wire::CancelRequest& c);
   void reject(const ase_wire::JobRequest& r, const std::string& message, double received_unix);
+  /// The analyst's request-rate budget (a token bucket): empty, or why not.
+  std::string over_rate(const std::string& client_id);
+  const Budget& budget_of(const std::string& client_id) const;
 
   const Context ctx_;
   dds::Participant& participant_;
@@ -103,6 +112,15 @@ class Intake {
   std::unique_ptr<CancelListener> cancel_listener_;
   std::unique_ptr<ModelListener> model_listener_;
   std::atomic<uint64_t> foreign_samples_{0};
+  std::atomic<uint64_t> dropped_{0};
+  const Budgets default_budgets_;
+  struct Bucket {
+    double tokens = 0;
+    std::chrono::steady_clock::time_point at{};
+    bool primed = false;
+  };
+  std::map<std::string, Bucket> buckets_;    // by client id; intake thread only
+  std::map<std::string, size_t> backlog_;    // requests waiting per client id, guarded by mu_
   std::atomic<bool> accepting_{true};
   std::mutex mu_;
   std::condition_variable cv_;

@@ -24,8 +24,56 @@ constexpr uint64_t kStatusBytes = sizeof(ase_wire::JobStatus);
 
 }  // namespace
 
-JobTable::JobTable(std::string server_id, JobJournal* journal, SpaceReserve* reserve, Limits limits)
-    : server_id_(std::move(server_id)), journal_(journal), reserve_(reserve), limits_(limits) {}
+JobTable::JobTable(std::string server_id, JobJournal* journal, SpaceReserve* reserve, Limits limits,
+                   const Budgets* budgets)
+    : server_id_(std::move(server_id)), journal_(journal), reserve_(reserve), limits_(limits), budgets_(budgets) {}
+
+const Budget& JobTable::budget_of(const std::string& client_id) const {
+  return (budgets_ != nullptr ? *budgets_ : default_budgets_).of(client_id);
+}
+
+void JobTable::set_live(Record& r, Record::Live live) {
+  Usage& u = usage_[r.client_id];
+  if (r.live == Record::Live::kQueued && u.queued > 0) --u.queued;
+  if (r.live == Record::Live::kRunning && u.running > 0) --u.running;
+  r.live = live;
+  if (live == Record::Live::kQueued) ++u.queued;
+  if (live == Record::Live::kRunning) ++u.running;
+}
+
+void JobTable::count_retained(const Record& r, int sign) {
+  Usage& u = usage_[r.client_id];
+  if (r.state == ase_wire::JOB_REJECTED) {
+    u.rejections = sign > 0 ? u.rejections + 1 : (u.rejections > 0 ? u.rejections - 1 : 0);
+  } else {
+    u.results = sign > 0 ? u.results + 1 : (u.results > 0 ? u.results - 1 : 0);
+    u.result_bytes = sign > 0 ? u.result_bytes + r.bytes : u.result_bytes - std::min(u.result_bytes, r.bytes);
+  }
+}
+
+JobTable::Usage JobTable::usage(const std::string& client_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto it = usage_.find(client_id);
+  return it == usage_.end() ? Usage{} : it->second;
+}
+
+std::string JobTable::over_queue_budget(const std::string& client_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const Budget& b = budget_of(client_id);
+  const auto it = usage_.find(client_id);
+  const size_t queued = it == usage_.end() ? 0 : it->second.queued;
+  if (queued < b.queued) return "";
+  return client_id + ": " + std::to_string(queued) + " queued jobs of " + std::to_string(b.queued) +
+         " allowed on " + server_id_ + " (the analyst's queue budget: asered --budget-queued, or its budgets file)";
+}
+
+bool JobTable::may_run(const std::string& client_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const Budget& b = budget_of(client_id);
+  if (b.running == 0) return true;
+  const auto it = usage_.find(client_id);
+  return it == usage_.end() || it->second.running < b.running;
+}
 
 void JobTable::log(const std::string& line) const { std::cerr << "asered " << server_id_ << ": " << line << "\n"; }
 
@@ -42,7 +90,10 @@ JobTable::Record& JobTable::make(const Key& key) {
 
 void JobTable::erase(std::map<Key, Record>::iterator it) {
   const auto c = per_client_.find(it->first.second);
-  if (c != per_client_.end() && --c->second == 0) per_client_.erase(c);
+  if (c != per_client_.end() && --c->second == 0) {
+    per_client_.erase(c);
+    usage_.erase(it->first.second);  // nothing of this client left to count
+  }
   records_.erase(it);
 }
 
@@ -103,6 +154,8 @@ void JobTable::end(Record& r, ase_wire::JobState state, const std::string& messa
   r.bytes = bytes;
   r.has_result = has_result;
   ++r.version;
+  set_live(r, Record::Live::kNone);
+  count_retained(r, +1);
   finished_.push_back({r.job_id, r.client_id});
   finished_bytes_ += bytes;
   ++ended_;
@@ -122,6 +175,7 @@ Publication JobTable::reject_new(const ase_wire::JobRequest& req, const std::str
   const bool again = r.version > 0 && wire::is_terminal(r.state);
   if (again) {
     // The same refused request once more: refused again, counted once.
+    count_retained(r, -1);
     finished_bytes_ -= std::min(finished_bytes_, r.bytes);
     const auto old = std::find(finished_.begin(), finished_.end(), Key{jid, cid});
     if (old != finished_.end()) finished_.erase(old);
@@ -162,6 +216,7 @@ std::optional<Publication> JobTable::queue(std::shared_ptr<const ase_wire::JobRe
   r.received_unix = received_unix;
   r.received = received;
   ++r.version;
+  set_live(r, Record::Live::kQueued);
   remember_owner(jid, cid);
   return status_of(r);
 }
@@ -180,6 +235,7 @@ std::optional<JobTable::Started> JobTable::start(const Key& key) {
     }
   }
   r->state = ase_wire::JOB_RUNNING;
+  set_live(*r, Record::Live::kRunning);
   r->progress = 0;
   r->stage = "starting";
   r->message.clear();

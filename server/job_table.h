@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "ase.h"
+#include "budgets.h"
 #include "job_journal.h"
 
 namespace ase::server {
@@ -74,8 +75,10 @@ class JobTable {
     size_t id_memory = 10000;  ///< job ids remembered (owner) after their records expire
   };
 
-  /// `journal` and `reserve` may be null (no durable state).
-  JobTable(std::string server_id, JobJournal* journal, SpaceReserve* reserve, Limits limits);
+  /// `journal` and `reserve` may be null (no durable state); `budgets` null:
+  /// the default budget for every analyst.
+  JobTable(std::string server_id, JobJournal* journal, SpaceReserve* reserve, Limits limits,
+           const Budgets* budgets = nullptr);
 
   enum class Known { kNew, kSame, kOtherClient };
   /// Whether the id is new, this client's job already (a replayed request:
@@ -159,6 +162,17 @@ class JobTable {
   bool current(const Key& key, uint64_t version);
   /// The client that owns a job id, if known.
   std::optional<std::string> owner(const std::string& job_id);
+  /// What one analyst holds of this server now.
+  struct Usage {
+    size_t queued = 0, running = 0, results = 0, rejections = 0;
+    uint64_t result_bytes = 0;
+  };
+  Usage usage(const std::string& client_id);
+  /// Why this client may not queue one more job ("alice: 32 queued jobs of
+  /// 32 allowed on srvA"), or empty.
+  std::string over_queue_budget(const std::string& client_id);
+  /// Whether one more of this client's jobs may run now (its running budget).
+  bool may_run(const std::string& client_id);
   /// Whether any record of this client remains (queued, running, or ended
   /// and retained): the publisher keeps the client's writers while one does.
   bool has_client(const std::string& client_id);
@@ -172,6 +186,8 @@ class JobTable {
 
  private:
   struct Record {
+    enum class Live { kNone, kQueued, kRunning };
+    Live live = Live::kNone;  ///< what it counts in its client's usage
     std::string job_id, client_id;
     std::shared_ptr<const ase_wire::JobRequest> request;  ///< while queued or running
     ase_wire::JobKind kind = ase_wire::JOB_REDUCE;
@@ -212,6 +228,10 @@ class JobTable {
                    uint64_t& bytes);
   void withdraw(Record& r, const std::string& to, std::vector<Publication>& out);
   void log(const std::string& line) const;
+  void set_live(Record& r, Record::Live live);
+  /// Its retained bytes / count in its client's usage (+1 when it ends, -1 when it expires).
+  void count_retained(const Record& r, int sign);
+  const Budget& budget_of(const std::string& client_id) const;
 
   const std::string server_id_;
   JobJournal* const journal_;
@@ -220,6 +240,9 @@ class JobTable {
   mutable std::mutex mu_;
   std::map<Key, Record> records_;
   std::map<std::string, size_t> per_client_;  ///< records of each client
+  std::map<std::string, Usage> usage_;        ///< each client's queued, running and retained jobs
+  const Budgets* const budgets_;
+  const Budgets default_budgets_;
   std::map<std::string, std::string> owner_;  ///< job_id -> client_id, bounded by id_memory
   std::deque<std::string> owner_order_;
   std::deque<Key> finished_;  ///< retention order

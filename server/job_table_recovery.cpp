@@ -44,6 +44,7 @@ std::vector<Publication> JobTable::recover(std::vector<JobJournal::Entry> entrie
       r.version = 1;
       finished_.push_back({e.job_id, e.client_id});
       finished_bytes_ += e.bytes;
+      count_retained(r, +1);
       Publication p = status_of(r);
       if (e.has_result) p.result = std::make_shared<const ase_wire::JobResult>(std::move(e.result));
       out.push_back(std::move(p));
@@ -60,6 +61,7 @@ std::vector<Publication> JobTable::recover(std::vector<JobJournal::Entry> entrie
     r.state = ase_wire::JOB_QUEUED;
     r.stage = "queued";
     r.held = true;
+    set_live(r, Record::Live::kQueued);
     r.interrupted = e.state == ase_wire::JOB_RUNNING;
     r.version = 1;
     ++*held;

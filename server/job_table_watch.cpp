@@ -72,22 +72,42 @@ size_t JobTable::writer_lost(const std::string& writer_prefix, bool lost, Clock:
 std::vector<JobTable::Expired> JobTable::expire(Clock::time_point now) {
   std::vector<Expired> out;
   {
+    // Oldest first. A job expires past the server's age limit; past its own
+    // analyst's budget (results and their bytes, or refusals and their
+    // shorter time), so one analyst's flood ages out only that analyst's
+    // jobs; or, as the last resort, past the server's global count or bytes.
     std::lock_guard<std::mutex> lock(mu_);
-    while (!finished_.empty()) {
-      const auto it = records_.find(finished_.front());
-      if (it == records_.end()) {
-        finished_.pop_front();
-        continue;
-      }
+    auto drop = [&](std::map<Key, Record>::iterator it) {
       const Record& r = it->second;
-      const bool over = finished_.size() > limits_.retention_count || finished_bytes_ > limits_.retention_bytes ||
-                        std::chrono::duration<double>(now - r.ended).count() > limits_.retention_s;
-      if (!over) break;
       finished_bytes_ -= std::min(finished_bytes_, r.bytes);
+      count_retained(r, -1);
       out.push_back({r.job_id, r.client_id, r.has_result});
       erase(it);
-      finished_.pop_front();
+    };
+    // First each analyst's own excess and every job past its age, so that
+    // the global limits below see only what the budgets allow.
+    std::deque<Key> kept;
+    for (const Key& key : finished_) {
+      const auto it = records_.find(key);
+      if (it == records_.end()) continue;
+      const Record& r = it->second;
+      const Budget& b = budget_of(r.client_id);
+      const Usage& u = usage_[r.client_id];
+      const double age = std::chrono::duration<double>(now - r.ended).count();
+      const bool own = r.state == ase_wire::JOB_REJECTED
+                           ? u.rejections > b.rejections || age > b.rejection_retention_s
+                           : u.results > b.results || u.result_bytes > b.result_bytes;
+      if (own || age > limits_.retention_s) drop(it);
+      else kept.push_back(key);
     }
+    // Then the server's global count and bytes, oldest first: the last
+    // resort, reached only when many analysts are all near their budgets.
+    while (!kept.empty() &&
+           (kept.size() > limits_.retention_count || finished_bytes_ > limits_.retention_bytes)) {
+      drop(records_.find(kept.front()));
+      kept.pop_front();
+    }
+    finished_.swap(kept);
   }
   // The journal rows go after the lock: nothing reads them until a restart.
   for (const Expired& e : out) {

@@ -76,6 +76,38 @@ int main(int argc, char** argv) {
                  "restart, and the server id is kept there (default: none, nothing survives)");
   app.add_flag("--reset-state", o.reset_state,
                "move an existing journal aside (asered.db.reset-<time>) and start with an empty one");
+  // Per-analyst budgets (server/budgets.h): the default for every client id;
+  // a budgets file gives named analysts their own.
+  double budget_model_mib = o.budget.model_bytes / double(1 << 20);
+  double budget_result_mib = o.budget.result_bytes / double(1 << 20);
+  app.add_option("--budget-queued", o.budget.queued, "queued jobs per analyst")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--budget-running", o.budget.running, "running jobs per analyst (0: as many as there are workers)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--budget-model-mib", budget_model_mib, "MiB of cached models per analyst")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--budget-models", o.budget.models, "cached models per analyst")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--budget-results", o.budget.results, "retained results per analyst")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--budget-result-mib", budget_result_mib, "MiB of retained results per analyst")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--budget-rejections", o.budget.rejections, "retained refusals per analyst (kept for 600 s at most)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--budget-rate", o.budget.requests_per_s, "requests per second per analyst (bursts of 8x that)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--budgets", o.budgets_file,
+                 "JSON file of per-analyst budgets over these defaults (server/budgets.h; default: "
+                 "STATE_DIR/budgets.json when it exists)")
+      ->check(CLI::ExistingFile);
   app.add_option("--security", o.security,
                  "DDS Security: the server's enclave KEYSTORE/NAME (deploy/security/keystore.sh add KEYSTORE "
                  "NAME --role server); default $ASE_SECURITY; without either the domain is open");
@@ -85,6 +117,9 @@ int main(int argc, char** argv) {
     return ase::cli::report_parse_error(app, e);
   }
   o.limits.max_job_memory_bytes = job_mib * (1 << 20);
+  o.budget.model_bytes = static_cast<uint64_t>(budget_model_mib * (1 << 20));
+  o.budget.result_bytes = static_cast<uint64_t>(budget_result_mib * (1 << 20));
+  o.budget.request_burst = 8 * o.budget.requests_per_s;
   o.result_retention_bytes = retain_mib << 20;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

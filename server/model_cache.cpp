@@ -2,6 +2,7 @@
 
 #include <iostream>
 
+#include "asePubSubTypes.h"
 #include "core/errors.h"
 #include "wire/convert.h"
 #include "wire/text.h"
@@ -10,10 +11,42 @@ namespace ase::server {
 
 using Clock = std::chrono::steady_clock;
 
+namespace {
+constexpr size_t kModelOverhead = 1024;  // key strings, map node, shared_ptr control blocks
+
+// A sample's CDR size (what it carries), with one type support per thread.
+size_t wire_size(ase_wire::ModelSample& m) {
+  static thread_local ase_wire::ModelSamplePubSubType type;
+  return static_cast<size_t>(type.getSerializedSizeProvider(&m)());
+}
+}  // namespace
+
 ModelCache::ModelCache(std::string server_id, const wire::RequestLimits& limits, size_t budget_bytes,
-                       JobJournal* journal)
-    : id_(std::move(server_id)), limits_(limits), budget_bytes_(budget_bytes), journal_(journal) {
+                       JobJournal* journal, const Budgets* budgets)
+    : id_(std::move(server_id)), limits_(limits), budget_bytes_(budget_bytes), journal_(journal), budgets_(budgets) {
   thread_ = std::thread([this] { loop(); });
+}
+
+const Budget& ModelCache::budget_of(const std::string& client_id) const {
+  return (budgets_ != nullptr ? *budgets_ : default_budgets_).of(client_id);
+}
+
+size_t ModelCache::bytes() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return bytes_;
+}
+
+size_t ModelCache::bytes_of(const std::string& client_id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto it = owners_.find(client_id);
+  return it == owners_.end() ? 0 : it->second.bytes;
+}
+
+void ModelCache::refuse(const std::string& k, const std::string& why) {
+  std::cerr << "asered " << id_ << ": ignored model: " << why << "\n";
+  std::lock_guard<std::mutex> lock(mu_);
+  if (errors_.size() >= 1000) errors_.erase(errors_.begin());
+  errors_[k] = why;
 }
 
 ModelCache::~ModelCache() { stop(); }
@@ -33,10 +66,29 @@ size_t ModelCache::size() const {
 }
 
 void ModelCache::offer(ase_wire::ModelSample&& model) {
+  const std::string client = wire::text(model.client_id()), model_id = wire::text(model.model_id());
+  const size_t size = wire_size(model) + kModelOverhead;
+  const Budget& b = budget_of(client);
+  std::string why;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    incoming_.emplace_back(std::move(model), false);
+    Owner& o = owners_[client];
+    // Sized on arrival: a sample the analyst's budget cannot hold is never
+    // queued, converted or kept (its memory goes with this call).
+    if (size > b.model_bytes) {
+      why = client + ": model '" + model_id + "' holds " + format_bytes(size) + ", more than " + client +
+            "'s model budget of " + format_bytes(b.model_bytes) + " on " + id_;
+    } else if (o.pending + size > b.model_bytes) {
+      why = client + ": model '" + model_id + "' (" + format_bytes(size) + ") arrived while " +
+            format_bytes(o.pending) + " of " + client + "'s models wait for conversion; the model budget is " +
+            format_bytes(b.model_bytes) + " on " + id_ + "; publish it again in a moment";
+    } else {
+      o.pending += size;
+      incoming_.push_back({std::move(model), false, size});
+    }
   }
+  if (!why.empty()) return refuse(key(client, model_id), why + " (the analyst's model budget: asered --budget-model-mib, "
+                                                            "or its budgets file)");
   cv_.notify_all();
 }
 
@@ -45,7 +97,11 @@ size_t ModelCache::restore() {
   std::vector<JobJournal::StoredModel> stored = journal_->load_models();
   {
     std::lock_guard<std::mutex> lock(mu_);
-    for (auto& m : stored) incoming_.emplace_back(std::move(m.sample), true);
+    for (auto& m : stored) {
+      const size_t size = wire_size(m.sample) + kModelOverhead;
+      owners_[m.client_id].pending += size;
+      incoming_.push_back({std::move(m.sample), true, size});
+    }
   }
   cv_.notify_all();
   return stored.size();
@@ -56,18 +112,21 @@ void ModelCache::loop() {
   for (;;) {
     cv_.wait(lock, [this] { return stop_ || !incoming_.empty(); });
     if (stop_) return;
-    auto [m, from_journal] = std::move(incoming_.front());
+    Incoming in = std::move(incoming_.front());
     incoming_.pop_front();
     ++converting_;
     lock.unlock();
-    convert(std::move(m), from_journal);
+    const std::string client = wire::text(in.sample.client_id());
+    convert(std::move(in.sample), in.from_journal, in.wire_bytes);
     lock.lock();
+    Owner& o = owners_[client];
+    o.pending -= std::min(o.pending, in.wire_bytes);
     --converting_;
     cv_.notify_all();  // wakes jobs waiting for this model
   }
 }
 
-void ModelCache::convert(ase_wire::ModelSample&& m, bool from_journal) {
+void ModelCache::convert(ase_wire::ModelSample&& m, bool from_journal, size_t wire_bytes) {
   const std::string model_id = wire::text(m.model_id()), client_id = wire::text(m.client_id());
   const std::string k = key(client_id, model_id);
   const std::string what = "model '" + model_id + "'";
@@ -91,6 +150,26 @@ void ModelCache::convert(ase_wire::ModelSample&& m, bool from_journal) {
       c.hash = wire::content_hash(*c.sys);
     }
     if (c.sys) c.bytes = sizeof(double) * (c.sys->A.size() + c.sys->B.size() + c.sys->C.size() + c.sys->D.size());
+    // Every allocation it holds: the ASE ingredients are about the sample's
+    // size (modal matrices, RFA tables), and the book-keeping.
+    if (c.ase) c.bytes += wire_bytes;
+    c.bytes += kModelOverhead;
+    const Budget& b = budget_of(client_id);
+    {
+      // Room is made from the owner's own least recently used models only:
+      // past the server's total even then, refused (another analyst's
+      // models are never evicted for it).
+      std::lock_guard<std::mutex> lock(mu_);
+      size_t own = 0;
+      for (const auto& [mk, mc] : models_)
+        if (mk.compare(0, client_id.size() + 1, client_id + '\x1f') == 0) own += mc.bytes;
+      if (bytes_ - own + c.bytes > budget_bytes_) {
+        throw InvalidInput(client_id + ": model '" + model_id + "' (" + format_bytes(c.bytes) + ") does not fit: " +
+                           "server " + id_ + "'s model cache holds " + format_bytes(bytes_) + " of " +
+                           format_bytes(budget_bytes_) + " for every analyst, and only " + client_id +
+                           "'s own models may be evicted for it");
+      }
+    }
     // In the journal before a job can use it: a job recovered after a
     // restart finds the model its request named.
     if (journal_ != nullptr && !from_journal) {
@@ -104,22 +183,35 @@ void ModelCache::convert(ase_wire::ModelSample&& m, bool from_journal) {
     std::vector<std::pair<std::string, std::string>> evicted;  // (client, model) leaving the journal
     {
       std::lock_guard<std::mutex> lock(mu_);
+      Owner& o = owners_[client_id];
       const auto old = models_.find(k);
-      if (old != models_.end()) {
+      if (old != models_.end()) {  // the same id again: replaced
         bytes_ -= old->second.bytes;
+        o.bytes -= std::min(o.bytes, old->second.bytes);
+        if (o.models > 0) --o.models;
         models_.erase(old);
       }
       c.last_used = ++clock_;
-      bytes_ += c.bytes;
+      const size_t new_bytes = c.bytes;
       models_[k] = std::move(c);
       errors_.erase(k);
-      while (bytes_ > budget_bytes_ && models_.size() > 1) {
-        auto lru = models_.begin();
-        for (auto it = models_.begin(); it != models_.end(); ++it)
-          if (it->second.last_used < lru->second.last_used) lru = it;
+      o.bytes += new_bytes;
+      ++o.models;
+      bytes_ += new_bytes;
+      // The owner's least recently used models go until the owner is within
+      // its budget (bytes and count) and the server within its total.
+      const std::string prefix = client_id + '\x1f';
+      while ((o.bytes > b.model_bytes || o.models > b.models || bytes_ > budget_bytes_) && o.models > 1) {
+        auto lru = models_.end();
+        for (auto it = models_.begin(); it != models_.end(); ++it) {
+          if (it->first == k || it->first.compare(0, prefix.size(), prefix) != 0) continue;
+          if (lru == models_.end() || it->second.last_used < lru->second.last_used) lru = it;
+        }
+        if (lru == models_.end()) break;
         bytes_ -= lru->second.bytes;
-        const auto sep = lru->first.find('\x1f');
-        evicted.emplace_back(lru->first.substr(0, sep), lru->first.substr(sep + 1));
+        o.bytes -= lru->second.bytes;
+        --o.models;
+        evicted.emplace_back(client_id, lru->first.substr(prefix.size()));
         models_.erase(lru);
       }
     }
@@ -132,13 +224,8 @@ void ModelCache::convert(ase_wire::ModelSample&& m, bool from_journal) {
       }
     }
   } catch (const std::exception& e) {
-    std::cerr << "asered " << id_ << ": ignored model '" << model_id << "': " << e.what() << "\n";
     // A job that names this model fails with the reason, not "unknown model_id".
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (errors_.size() >= 1000) errors_.erase(errors_.begin());
-      errors_[k] = e.what();
-    }
+    refuse(k, e.what());
     if (journal_ != nullptr && !from_journal) {
       try {
         journal_->drop_model(client_id, model_id);  // replaced by a bad one: the old one is gone too
@@ -169,7 +256,9 @@ ModelRef ModelCache::find(const ase_wire::JobRequest& r, bool recovered) {
     if (cv_.wait_until(lock, until) == std::cv_status::timeout) break;
   }
   const auto refused = errors_.find(k);
-  if (refused != errors_.end()) throw InvalidInput("the published " + refused->second);
+  if (refused != errors_.end()) {
+    throw InvalidInput("the published model '" + wire::text(r.model_id()) + "' was refused: " + refused->second);
+  }
   if (recovered) {
     throw InvalidInput("server " + id_ + " restarted during this job and no longer holds model '" +
                        wire::text(r.model_id()) + "' of client '" + wire::text(r.client_id()) +

@@ -3,11 +3,18 @@
 // hashed off the DDS threads, owned by the client id that published them,
 // and kept in the journal so that a restarted server still has them.
 //
-// Owns: the incoming model queue and its conversion thread, the cache (LRU
-// by bytes: --model-cache), the reasons models were refused, and the
-// journal's model rows (written when a model is cached, dropped when it is
-// evicted).
-// Calls: wire:: conversions and checks, the ASE assembly, JobJournal.
+// Owns: the incoming model queue and its conversion thread, the cache, the
+// reasons models were refused, and the journal's model rows (written when a
+// model is cached, dropped when it is evicted).
+// By owner (budgets.h): each analyst's models count against that analyst's
+// bytes and count, and a new one evicts only that analyst's least recently
+// used models; nothing one analyst publishes evicts another's. The server's
+// --model-cache total is the last resort: past it a model is refused, never
+// room made from someone else's. A model's bytes count what it holds: its
+// converted matrices, for an ASE model its ingredients (the sample's size),
+// and 1 KiB of book-keeping; a sample is sized and refused on arrival,
+// before it is queued or converted.
+// Calls: wire:: conversions and checks, the ASE assembly, JobJournal, Budgets.
 
 #include <chrono>
 #include <condition_variable>
@@ -19,6 +26,7 @@
 #include <thread>
 
 #include "ase.h"
+#include "budgets.h"
 #include "job_execution.h"
 #include "job_journal.h"
 #include "wire/request_limits.h"
@@ -27,8 +35,9 @@ namespace ase::server {
 
 class ModelCache {
  public:
-  /// `journal` may be null. Starts the conversion thread.
-  ModelCache(std::string server_id, const wire::RequestLimits& limits, size_t budget_bytes, JobJournal* journal);
+  /// `journal` and `budgets` may be null. Starts the conversion thread.
+  ModelCache(std::string server_id, const wire::RequestLimits& limits, size_t budget_bytes, JobJournal* journal,
+             const Budgets* budgets = nullptr);
   ~ModelCache();
   ModelCache(const ModelCache&) = delete;
   ModelCache& operator=(const ModelCache&) = delete;
@@ -47,6 +56,9 @@ class ModelCache {
   /// Stops and joins the conversion thread. Idempotent.
   void stop();
   size_t size() const;
+  /// Bytes of cached models, all owners / one owner.
+  size_t bytes() const;
+  size_t bytes_of(const std::string& client_id) const;
 
  private:
   struct Cached {
@@ -63,7 +75,13 @@ class ModelCache {
   }
   void loop();
   /// Converts, checks and caches one model; `from_journal`: not written back.
-  void convert(ase_wire::ModelSample&& m, bool from_journal);
+  void convert(ase_wire::ModelSample&& m, bool from_journal, size_t wire_bytes);
+  /// Records why a model was refused (a job naming it fails with this).
+  void refuse(const std::string& key, const std::string& why);
+  const Budget& budget_of(const std::string& client_id) const;
+  struct Owner {
+    size_t bytes = 0, models = 0, pending = 0;  ///< cached bytes and count, bytes waiting for conversion
+  };
 
   const std::string id_;
   const wire::RequestLimits limits_;
@@ -71,7 +89,15 @@ class ModelCache {
   JobJournal* const journal_;
   mutable std::mutex mu_;
   std::condition_variable cv_;          // new work, or a model converted
-  std::deque<std::pair<ase_wire::ModelSample, bool>> incoming_;  // (sample, from the journal)
+  struct Incoming {
+    ase_wire::ModelSample sample;
+    bool from_journal = false;
+    size_t wire_bytes = 0;
+  };
+  std::deque<Incoming> incoming_;
+  std::map<std::string, Owner> owners_;  ///< by client id
+  const Budgets* const budgets_;
+  const Budgets default_budgets_;
   size_t converting_ = 0;
   bool stop_ = false;
   std::map<std::string, Cached> models_;

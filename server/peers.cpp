@@ -56,6 +56,7 @@ void Peers::announce(const Load& load) {
   a.jobs_done(load.jobs_done);
   a.capabilities({"sweep", "reduce", "analyze", "synthesize", "sparse"});
   a.accepting(load.accepting);
+  a.budget(load.budget);
   // A write asserts this writer's MANUAL_BY_TOPIC liveliness.
   dds::write_checked(writer_, &a, "asered " + id_ + ": announcement", dds::WriteImportance::kBestEffort);
 }

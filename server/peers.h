@@ -37,6 +37,7 @@ class Peers {
     uint32_t workers = 0, queue_depth = 0, queue_capacity = 0, running = 0;
     uint64_t jobs_done = 0;
     bool accepting = true;
+    ase_wire::AnalystBudget budget;
   };
   void announce(const Load& load);
   /// Announces `load()` every period on a thread of its own (nothing else

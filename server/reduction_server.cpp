@@ -42,6 +42,17 @@ ReductionServer::ReductionServer(ServerOptions options) : options_(std::move(opt
                                ": a full disk may leave a job's end unrecorded until space returns");
     }
   }
+  budgets_ = Budgets(options_.budget);
+  std::string budgets_file = options_.budgets_file;
+  if (budgets_file.empty() && !options_.state_dir.empty()) {
+    const std::string beside = options_.state_dir + "/budgets.json";
+    if (access(beside.c_str(), F_OK) == 0) budgets_file = beside;
+  }
+  if (!budgets_file.empty()) {
+    budgets_ = Budgets::load(budgets_file, options_.budget);
+    journal_notes_.push_back("budgets " + budgets_file + ": " + std::to_string(budgets_.overrides()) +
+                             " analysts with their own budget");
+  }
   id_ = options_.id;
   if (id_.empty() && journal_) id_ = journal_->server_id();
   if (id_.empty()) id_ = default_id();
@@ -58,7 +69,7 @@ ReductionServer::ReductionServer(ServerOptions options) : options_(std::move(opt
   limits.retention_bytes = options_.result_retention_bytes;
   limits.retention_s = options_.result_retention_s;
   limits.id_memory = 10 * std::max<size_t>(1, options_.result_retention_count);
-  table_ = std::make_unique<JobTable>(id_, journal_.get(), reserve_.get(), limits);
+  table_ = std::make_unique<JobTable>(id_, journal_.get(), reserve_.get(), limits, &budgets_);
   queue_ = std::make_unique<FairQueue<JobTable::Key>>(options_.queue_capacity);
 
   // Discovery events reach the table and the writer registry, both made
@@ -91,8 +102,8 @@ ReductionServer::ReductionServer(ServerOptions options) : options_(std::move(opt
 
   publisher_ = std::make_unique<Publisher>(*participant_, *table_, id_);
   peers_ = std::make_unique<Peers>(*participant_, id_, options_.announce_period_s);
-  models_ = std::make_unique<ModelCache>(id_, options_.limits, options_.model_cache_bytes, journal_.get());
-  Intake::Context ic{id_, options_.limits, options_.orphan_grace_s};
+  models_ = std::make_unique<ModelCache>(id_, options_.limits, options_.model_cache_bytes, journal_.get(), &budgets_);
+  Intake::Context ic{id_, options_.limits, options_.orphan_grace_s, &budgets_};
   writers_registry_ = writers;
   intake_ = std::make_unique<Intake>(ic, *participant_, *writers, *table_, *publisher_, *peers_, *models_, *queue_);
   recovery_ = std::make_unique<Recovery>(id_, *participant_, *table_, *publisher_, *queue_);
@@ -117,6 +128,15 @@ ReductionServer::ReductionServer(ServerOptions options) : options_(std::move(opt
     load.running = static_cast<uint32_t>(table_->running());
     load.jobs_done = table_->ended();
     load.accepting = !stopped_.load();
+    const Budget& b = budgets_.defaults();
+    load.budget.queued(static_cast<uint32_t>(b.queued));
+    load.budget.running(static_cast<uint32_t>(b.running));
+    load.budget.model_bytes(b.model_bytes);
+    load.budget.models(static_cast<uint32_t>(b.models));
+    load.budget.results(static_cast<uint32_t>(b.results));
+    load.budget.result_bytes(b.result_bytes);
+    load.budget.rejections(static_cast<uint32_t>(b.rejections));
+    load.budget.requests_per_s(b.requests_per_s);
     return load;
   });
 }

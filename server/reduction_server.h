@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "budgets.h"
 #include "dds/dds_support.h"
 #include "fair_queue.h"
 #include "job_table.h"
@@ -61,7 +62,7 @@ struct ServerOptions {
   /// Terminal jobs (every state, REJECTED included) are remembered for late
   /// fetches until either limit is reached, oldest first; then their status
   /// and result instances are unregistered.
-  size_t result_retention_count = 1000;
+  size_t result_retention_count = 2000;
   size_t result_retention_bytes = size_t(512) << 20;
   double result_retention_s = 24 * 3600;
   bool finish_running_on_stop = false;  ///< else running jobs are cancelled on SIGTERM
@@ -82,6 +83,10 @@ struct ServerOptions {
   /// terminal rows when the disk fills (state_dir.h).
   uint64_t journal_reserve_bytes = uint64_t(2) << 20;
   double announce_period_s = 1.0;
+  /// What each analyst may hold (budgets.h): this default, with the
+  /// overrides of `budgets_file` (empty: STATE_DIR/budgets.json if present).
+  Budget budget;
+  std::string budgets_file;
 };
 
 class StateDirLock;
@@ -123,6 +128,7 @@ class ReductionServer {
   /// the partition of the client id they named.
   uint64_t foreign_samples() const;
   uint64_t jobs_done() const { return table_ ? table_->ended() : 0; }
+  const Budgets& budgets() const { return budgets_; }
   /// What the start did with the journal (one line each; empty without one).
   const std::vector<std::string>& journal_notes() const { return journal_notes_; }
 
@@ -132,6 +138,7 @@ class ReductionServer {
   int workers_count_ = 1;
   std::atomic<bool> stopped_{false};
   std::vector<std::string> journal_notes_;
+  Budgets budgets_;
   // Declared in the order they are made; destroyed in reverse.
   std::unique_ptr<StateDirLock> lock_;
   std::unique_ptr<JobJournal> journal_;

@@ -37,9 +37,22 @@ void Workers::stop() {
 }
 
 void Workers::worker_loop() {
-  while (auto key = queue_.pop()) {
+  for (;;) {
+    std::optional<JobTable::Key> key;
+    std::optional<JobTable::Started> started;
+    {
+      // Taking a job and marking it RUNNING are one step, so that two
+      // workers never both start a client's job past its running budget
+      // (JobTable::may_run). The other workers wait here instead of in pop.
+      std::lock_guard<std::mutex> take(take_mu_);
+      key = queue_.pop([this](const std::string& client) { return table_.may_run(client); });
+      if (!key) return;  // closed
+      started = table_.start(*key);
+    }
     ++busy_;
-    run(*key);
+    // Not started: cancelled, rejected or handed over while it waited.
+    if (started) run(*key, std::move(*started));
+    queue_.wake();  // a running budget may have room now
     // Idle now: the freed n x n blocks that the allocator settings keep for
     // the next job go back to the kernel (after the result is out, so no
     // client waits for it; tests/core/allocator_test.cpp measures it).
@@ -47,10 +60,9 @@ void Workers::worker_loop() {
   }
 }
 
-void Workers::run(const JobTable::Key& key) {
+void Workers::run(const JobTable::Key& key, JobTable::Started started_job) {
   const auto& [jid, cid] = key;
-  auto started = table_.start(key);
-  if (!started) return;  // cancelled, rejected or handed over while it waited
+  JobTable::Started* started = &started_job;
   const ase_wire::JobRequest& r = *started->request;
   // The server's limit is a cap: a request may ask for less, never for
   // more; 0, negative and non-finite values mean the server's limit.

@@ -44,7 +44,7 @@ class Workers {
 
  private:
   void worker_loop();
-  void run(const JobTable::Key& key);
+  void run(const JobTable::Key& key, JobTable::Started started);
   void watchdog_loop();
 
   const Context ctx_;
@@ -54,6 +54,7 @@ class Workers {
   FairQueue<JobTable::Key>& queue_;
   std::vector<std::thread> workers_;
   std::thread watchdog_;
+  std::mutex take_mu_;  // pop + start, one worker at a time
   std::mutex mu_;
   std::condition_variable cv_;
   bool stop_ = false;  // guarded by mu_ (the watchdog's)

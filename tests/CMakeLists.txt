@@ -63,6 +63,13 @@ target_link_libraries(job_journal_test PRIVATE ase_server GTest::gtest_main)
 ase_warnings(job_journal_test)
 gtest_discover_tests(job_journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
+# Per-analyst budgets: floods of jobs, models and refusals (domains 163-166).
+add_executable(budgets_test service/budgets_test.cpp)
+target_link_libraries(budgets_test PRIVATE ase_test_support ase_server ase_client GTest::gmock GTest::gtest_main)
+ase_warnings(budgets_test)
+gtest_discover_tests(budgets_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 add_executable(job_table_test service/job_table_test.cpp)
 target_link_libraries(job_table_test PRIVATE ase_server GTest::gtest_main)
 ase_warnings(job_table_test)

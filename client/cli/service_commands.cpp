@@ -21,20 +21,37 @@ namespace ase::cli {
 
 namespace {
 
-int run_servers(GlobalOptions& global) {
+nlohmann::json budget_json(const ase_wire::AnalystBudget& b) {
+  // Not "running" / "queue_depth": scripts grep a server's load by those.
+  return {{"queued_jobs", b.queued()},    {"running_jobs", b.running()},
+          {"model_bytes", b.model_bytes()}, {"models", b.models()},
+          {"results", b.results()},       {"result_bytes", b.result_bytes()},
+          {"rejections", b.rejections()}, {"requests_per_s", b.requests_per_s()}};
+}
+
+int run_servers(GlobalOptions& global, bool verbose) {
   Session session = open_session(global);
   const auto list = session.client->servers(session.timeout);
   if (global.json) {
     nlohmann::json a = nlohmann::json::array();
     for (const auto& s : list)
       a.push_back({{"id", s.id}, {"version", s.version}, {"workers", s.workers}, {"queue_depth", s.queue_depth},
-                   {"running", s.running}, {"jobs_done", s.jobs_done}, {"capabilities", s.capabilities}});
+                   {"queue_capacity", s.queue_capacity}, {"running", s.running}, {"jobs_done", s.jobs_done},
+                   {"capabilities", s.capabilities}, {"budget_per_analyst", budget_json(s.budget)}});
     std::cout << nlohmann::json{{"servers", a}}.dump(2) << "\n";
   } else {
     std::printf("%-36s %8s %8s %8s %10s\n", "server", "workers", "running", "queued", "jobs done");
-    for (const auto& s : list)
+    for (const auto& s : list) {
       std::printf("%-36s %8d %8d %8d %10llu\n", s.id.c_str(), s.workers, s.running, s.queue_depth,
                   static_cast<unsigned long long>(s.jobs_done));
+      if (!verbose) continue;
+      const ase_wire::AnalystBudget& b = s.budget;
+      std::printf("  each analyst: %u queued, %s running, %.0f MiB / %u models, %u results / %.0f MiB, "
+                  "%u refusals, %g requests/s (queue capacity %d)\n",
+                  b.queued(), b.running() == 0 ? "every worker" : std::to_string(b.running()).c_str(),
+                  b.model_bytes() / double(1 << 20), b.models(), b.results(), b.result_bytes() / double(1 << 20),
+                  b.rejections(), b.requests_per_s(), s.queue_capacity);
+    }
   }
   if (list.empty()) {
     std::cerr << "ase-client: no server answered on domain " << global.client.domain << "\n";
@@ -209,7 +226,9 @@ int run_status(GlobalOptions& global, const std::string& command, const std::str
 
 void add_service_commands(CLI::App& app, GlobalOptions& global, Action& action) {
   CLI::App* servers = app.add_subcommand("servers", "live servers and their load");
-  servers->callback([&global, &action] { action = [&global] { return run_servers(global); }; });
+  auto verbose = std::make_shared<bool>(false);
+  servers->add_flag("--verbose,-v", *verbose, "also each server's per-analyst budget");
+  servers->callback([&global, &action, verbose] { action = [&global, verbose] { return run_servers(global, *verbose); }; });
 
   auto ja = std::make_shared<JobsArgs>();
   CLI::App* jobs = app.add_subcommand("jobs", "this client's jobs on every live server (--all: every client's)");
