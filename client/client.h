@@ -178,6 +178,10 @@ class Client {
   /// Looks the job up (its status, within `wait`), cancels it unless it has
   /// ended, and waits up to `wait` for its terminal state.
   CancelOutcome cancel_and_wait(const std::string& job_id, std::chrono::milliseconds wait);
+  /// Follows a job this process did not submit (found by status()) on its
+  /// server: wait() then watches that server as it does a submitted job's
+  /// (says when it is gone or back, gives up after wait_for_restart).
+  void follow(const std::string& job_id, const std::string& server_id);
   /// The last known status of a job (state, progress, stage, message).
   std::optional<ase_wire::JobStatus> status(const std::string& job_id, std::chrono::milliseconds wait);
   /// The last status of every job this client knows of on a live server:

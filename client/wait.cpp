@@ -166,6 +166,11 @@ std::optional<JobOutcome> Client::wait(const std::string& job_id, std::chrono::m
   }
 }
 
+void Client::follow(const std::string& job_id, const std::string& server_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  job_server_.emplace(job_id, server_id);
+}
+
 void Client::forget_request(const std::string& job_id) {
   if (request_writer_ == nullptr) return;
   ase_wire::JobRequest key;

@@ -7,7 +7,9 @@
 # shutdown).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash deploy/build.sh
+# Only the two programs it runs: the first result comes once they are built
+# (the test command builds the tests and benchmarks).
+bash deploy/build.sh asered ase-client
 export FASTRTPS_DEFAULT_PROFILES_FILE="$PWD/deploy/fastdds-loopback.xml"
 DOMAIN=${ASE_DEMO_DOMAIN:-77}
 build/asered --domain "$DOMAIN" --id demo-server &

@@ -235,6 +235,14 @@ add_test(NAME plot_figures
 set_tests_properties(plot_figures PROPERTIES TIMEOUT 300
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# No option dropped silently, extensions mean formats, result follows a
+# running job (domain 186).
+add_test(NAME cli_options
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_options_test.py $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_options PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 # The result documents of every job kind against idl/result-schema.json.
 add_test(NAME result_schema
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/result_schema_test.py $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})

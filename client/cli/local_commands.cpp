@@ -1,6 +1,7 @@
 // Local commands (no server): generate an example model, fit an RFA.
 #include <cmath>
 #include <fstream>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -139,8 +140,18 @@ int run_generate(const GenerateArgs& a, bool json) {
   ase::GeneratedWing g = ase::generate_wing(p);
   if (q) g.model.flight.dynamic_pressure = *q;
   if (!gaf_path.empty()) ase::write_gaf_file(gaf_path, g.table);
-  ase::write_ase_model_file(out, g.model);
   const ase::StateSpace sys = ase::assemble(g.model);
+  // The extension names the format: .json keeps the ingredients (flight
+  // condition sweeps, analyze, synthesize); .mat the state space assembled
+  // at the nominal condition, as MATLAB reads it.
+  const bool mat = std::filesystem::path(out).extension() == ".mat";
+  if (mat) ase::write_model_file(out, sys);
+  else ase::write_ase_model_file(out, g.model);
+  if (mat && !json) {
+    std::cerr << "generate: " << out << " holds the state space assembled at V = " << fmt(g.model.flight.velocity)
+              << " m/s (A, B, C, D and the state kinds); the ASE ingredients (for analyze, synthesize and flight "
+                 "condition sweeps) need a .json file\n";
+  }
   std::vector<double> w(g.natural_frequencies.data(), g.natural_frequencies.data() + g.natural_frequencies.size());
   nlohmann::json summary = {{"model", out},
                             {"name", g.model.name},

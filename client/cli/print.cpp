@@ -87,6 +87,7 @@ void print_reduce_text(const nlohmann::json& r) {
   }
   print_wrapped("", d["time_scaling"].get<std::string>());
   if (r.contains("notes")) print_wrapped("notes", r["notes"].get<std::string>());
+  if (r.contains("path_note")) print_wrapped("path", r["path_note"].get<std::string>());
   if (!r["reduced"].is_null() && r["order"].get<int>() <= 8) {
     std::cout << "reduced model (original time units):\n";
     for (const char* name : {"A", "B", "C", "D"}) {
@@ -106,6 +107,7 @@ void print_reduce_text(const nlohmann::json& r) {
 
 void print_sweep_text(const nlohmann::json& r) {
   std::cout << "recommended alpha: " << fmt(r["recommended_alpha"]) << "\n";
+  if (r.contains("path_note")) print_wrapped("path", r["path_note"].get<std::string>());
   if (r.value("path", std::string()) == "lowrank") {
     std::printf("%12s %11s %11s %21s %9s  %s\n", "alpha", "ADI it c/o", "rank c/o", "residual c/o", "seconds",
                 "leading HSVs");

@@ -162,7 +162,7 @@ int run_publish(GlobalOptions& global, const std::string& target, const std::str
 }
 
 int run_status(GlobalOptions& global, const std::string& command, const std::string& job,
-               const std::string& out_path, const std::string& plot_path) {
+               const std::string& out_path, const std::string& plot_path, bool no_wait) {
   Session session = open_session(global);
   Client& client = *session.client;
   if (command == "cancel") {
@@ -205,7 +205,31 @@ int run_status(GlobalOptions& global, const std::string& command, const std::str
     return kExitFailed;
   }
   if (command == "result") {
-    const auto o = client.wait(job, session.timeout);
+    // A job that is still queued or running is followed to its end, with
+    // the progress line a submit shows; --timeout bounds only the silence
+    // (no status of the job from any server). --no-wait says where it is.
+    const auto st = client.status(job, session.timeout);
+    if (!st) {
+      std::cerr << "ase-client: no status for job " << job << " within " << global.timeout_s
+                << " s (unknown, ended and forgotten, or another client's)\n";
+      return kExitFailed;
+    }
+    std::optional<JobOutcome> o;
+    if (!wire::is_terminal(st->state())) {
+      if (no_wait) {
+        std::cout << job << " " << wire::to_string(st->state()) << " " << static_cast<int>(100 * st->progress() + 0.5)
+                  << "% " << wire::text(st->stage()) << " on " << wire::text(st->server_id()) << "\n";
+        return kExitPending;
+      }
+      client.follow(job, wire::text(st->server_id()));
+      if (!global.json && isatty(2)) {
+        std::cerr << "job " << job << " is " << wire::to_string(st->state()) << " on " << wire::text(st->server_id())
+                  << "; waiting for it (Ctrl-C leaves it running: ase-client result " << job << ")\n";
+      }
+      o = client.wait(job, std::chrono::hours(24 * 365), global.json ? nullptr : progress_bar);
+    } else {
+      o = client.wait(job, session.timeout);
+    }
     if (!o) {
       std::cerr << "ase-client: no result for job " << job << " within " << global.timeout_s << " s\n";
       return kExitFailed;
@@ -253,21 +277,24 @@ void add_service_commands(CLI::App& app, GlobalOptions& global, Action& action) 
 
   struct JobArgs {
     std::string job, out, plot;
+    bool no_wait = false;
   };
   for (const char* name : {"status", "cancel", "result"}) {
     auto j = std::make_shared<JobArgs>();
     const std::string command = name;
     CLI::App* c = app.add_subcommand(command, command == "status"   ? "a job's state and progress"
                                               : command == "cancel" ? "cancel a job and say what became of it (exit 0 only when it ended cancelled)"
-                                                                    : "fetch a finished job's result");
+                                                                    : "a job's result; waits for a queued or running job");
     c->add_option("JOB", j->job, "the job id")->required();
     if (command == "result") {
       c->add_option("-o,--out", j->out, "write a reduced model (.json or .mat)");
       c->add_option("--plot", j->plot, "draw the result's figure (.svg, .png or .pdf)")
           ->check(CLI::Validator(check_figure_path, "FIGURE"));
+      c->add_flag("--no-wait", j->no_wait,
+                  "a job still queued or running: print its state and progress and exit 3 instead of waiting");
     }
     c->callback([j, command, &global, &action] {
-      action = [j, command, &global] { return run_status(global, command, j->job, j->out, j->plot); };
+      action = [j, command, &global] { return run_status(global, command, j->job, j->out, j->plot, j->no_wait); };
     });
   }
 }

@@ -16,6 +16,8 @@ namespace ase::cli {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailed = 1;
 inline constexpr int kExitUsage = 2;
+/// `ase-client result JOB --no-wait`: the job is still queued or running.
+inline constexpr int kExitPending = 3;
 
 /// A usage error found after parsing (a missing choice among options...).
 struct Usage : std::runtime_error {

@@ -334,6 +334,11 @@ AseModel read_ase_model_file(const std::string& path) {
 }
 
 void write_ase_model_file(const std::string& path, const AseModel& model) {
+  // An extension names the format: the ingredients have a JSON form only.
+  if (std::filesystem::path(path).extension().string() != ".json") {
+    throw InvalidInput("write_ase_model_file: " + path + ": an ASE model (its ingredients) is written as .json; "
+                       "a .mat file holds a state space (write_model_file)");
+  }
   write_text_file(path, pretty_json(ase_model_to_json(model)) + "\n", "write_ase_model_file");
 }
 

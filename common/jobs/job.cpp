@@ -54,10 +54,29 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
   const auto start = std::chrono::steady_clock::now();
   JobResult out;
   out.kind = p.kind;
+  // --path lowrank on a dense model: run as asked, on A as a sparse matrix
+  // with E = I (never silently on the dense path), and say so.
+  std::optional<SparseDescriptorModel> as_sparse;
+  const bool lowrank_asked = (p.kind == JobKind::kReduce && p.reduce.path == ReducePath::kLowRank) ||
+                             (p.kind == JobKind::kSweep && p.sweep.path == ReducePath::kLowRank);
+  if (lowrank_asked && !model.sparse) {
+    std::optional<StateSpace> assembled;
+    if (model.ase && p.kind == JobKind::kSweep) assembled = assemble_for_outputs(*model.ase, p.sweep.options.output_kinds);
+    const StateSpace& dense = assembled ? *assembled : require_state_space(model);
+    as_sparse.emplace();
+    as_sparse->A = dense.A.sparseView();
+    as_sparse->B = dense.B;
+    as_sparse->C = dense.C;
+    as_sparse->D = dense.D;
+    as_sparse->state_kinds = dense.state_kinds;
+    as_sparse->output_kind = dense.output_kind;
+    as_sparse->name = dense.name;
+  }
+  const SparseDescriptorModel* sparse = model.sparse ? model.sparse.get() : as_sparse ? &*as_sparse : nullptr;
   switch (p.kind) {
     case JobKind::kSweep:
-      if (model.sparse) {
-        out.document = run_sweep_job(*model.sparse, p.sweep, ctl, limits.max_dense_states);
+      if (sparse) {
+        out.document = run_sweep_job(*sparse, p.sweep, ctl, limits.max_dense_states);
       } else {
         std::optional<StateSpace> assembled;
         if (model.ase) {
@@ -72,8 +91,8 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
       }
       break;
     case JobKind::kReduce: {
-      ReduceJobResult r = model.sparse
-                              ? run_reduce_job(*model.sparse, p.reduce, ctl, limits.max_dense_states)
+      ReduceJobResult r = sparse
+                              ? run_reduce_job(*sparse, p.reduce, ctl, limits.max_dense_states)
                               : run_reduce_job(require_state_space(model), p.reduce, nullptr, ctl);
       out.document = std::move(r.document);
       out.reduced = std::move(r.reduced);
@@ -86,6 +105,11 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
     case JobKind::kSynthesize:
       out.document = run_synthesize_job(require_ase(p.kind, model), p.synthesize, ctl);
       break;
+  }
+  if (as_sparse) {
+    out.document["path_note"] = "the dense model was run on the low-rank path as asked (--path lowrank): A as a "
+                                "sparse matrix with " + std::to_string(as_sparse->A.nonZeros()) +
+                                " nonzeros, E = I; without --path it runs on the dense path, exactly";
   }
   nlohmann::json stages = nlohmann::json::array();
   for (const StageTimings::Entry& e : timings.entries()) {

@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""Options that cannot apply are never dropped, extensions mean formats, and
+`result` follows a running job.
+
+Usage: cli_options_test.py ASERED ASE_CLIENT SOURCE_DIR   (domain 186, loopback)
+
+1. `generate goland -o g.mat` writes a MATLAB file (not JSON text), says what
+   it holds, and an ASE model written as .txt is refused naming the format.
+2. `reduce --path lowrank` on a dense model runs the low-rank path and says
+   so in the document (`path: lowrank`, `path_note`), with the same Hankel
+   singular values as the dense path to 1e-6 of sigma_1 (8.9e-9 measured).
+3. `result JOB --no-wait` on a running job prints its state and exits 3;
+   `result JOB` waits for it (past --timeout) and prints the result.
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ASERED, CLIENT, SRC = sys.argv[1:4]
+DOMAIN = "186"
+tmp = tempfile.mkdtemp(prefix="cli_options.")
+failures = []
+
+
+def fail(msg):
+    failures.append(msg)
+    print("FAIL:", msg)
+
+
+def run(*args, timeout=120):
+    return subprocess.run([CLIENT] + list(args), capture_output=True, text=True, timeout=timeout)
+
+
+def main():
+    g = os.path.join(tmp, "g.mat")
+    r = run("generate", "goland", "-o", g)
+    head = open(g, "rb").read(19) if os.path.exists(g) else b""
+    if r.returncode != 0 or head != b"MATLAB 5.0 MAT-file" or "holds the state space assembled" not in r.stderr:
+        fail("generate -o .mat: exit %d, file starts %r, stderr %r" % (r.returncode, head, r.stderr[-200:]))
+    r = run("generate", "goland", "-o", os.path.join(tmp, "g.txt"))
+    if r.returncode == 0 or "is written as .json" not in (r.stderr + r.stdout):
+        fail("generate -o .txt was not refused: %r" % r.stderr[-200:])
+
+    dense = run("--embedded", "--json", "reduce", g, "--order", "6", "--alpha", "1")
+    low = run("--embedded", "--json", "reduce", g, "--order", "6", "--alpha", "1", "--path", "lowrank")
+    try:
+        d, l = json.loads(dense.stdout), json.loads(low.stdout)
+        if l.get("path") != "lowrank" or "run on the low-rank path as asked" not in l.get("path_note", ""):
+            fail("--path lowrank on a dense model: path %r, note %r" % (l.get("path"), l.get("path_note")))
+        hd, hl = d["hsv"], l["hsv"]
+        # The ADI Gramians stop at a relative residual of 1e-10; measured here:
+        # 8.9e-9 of sigma_1 (Goland wing, 20 states). 1e-6 leaves room for the
+        # shift choice without hiding a wrong path.
+        k = min(len(hd), len(hl), 6)
+        err = max(abs(a - b) for a, b in zip(hd[:k], hl[:k])) / hd[0]
+        if err > 1e-6:
+            fail("low-rank HSVs differ from the dense ones by %.2e of sigma_1" % err)
+        print("2. --path lowrank on a dense model: ran low-rank, HSVs within %.1e of sigma_1 of the dense path" % err)
+    except (ValueError, KeyError) as e:
+        fail("reduce --path lowrank: %r (%s)" % (e, low.stderr[-300:]))
+
+    env = dict(os.environ)
+    big = os.path.join(tmp, "big.json")
+    subprocess.run([sys.executable, os.path.join(SRC, "tests", "service", "big_model.py"), big], check=True)
+    server = subprocess.Popen([ASERED, "--domain", DOMAIN, "--workers", "1"], stderr=subprocess.DEVNULL, env=env)
+    try:
+        job = run("--domain", DOMAIN, "--detach", "sweep", big, "--points", "120").stdout.strip()
+        time.sleep(1.0)
+        nw = run("--domain", DOMAIN, "result", job, "--no-wait")
+        if nw.returncode != 3 or job not in nw.stdout or "on " not in nw.stdout:
+            fail("result --no-wait on a running job: exit %d %r" % (nw.returncode, nw.stdout + nw.stderr))
+        t0 = time.time()
+        w = run("--domain", DOMAIN, "--timeout", "2", "--json", "result", job, timeout=300)
+        took = time.time() - t0
+        if w.returncode != 0 or json.loads(w.stdout or "{}").get("job") != "sweep":
+            fail("result of a running job: exit %d after %.1f s: %r" % (w.returncode, took, w.stderr[-200:]))
+        else:
+            print("3. result --no-wait: %r (exit 3); result waited %.1f s (--timeout 2) for the sweep"
+                  % (nw.stdout.strip(), took))
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+    print("cli_options: %d failures" % len(failures))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    try:
+        rc = main()
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    sys.exit(rc)
