@@ -71,7 +71,7 @@ ase_layer(ase_reduction
   SOURCES common/reduction/time_scaling.cpp common/reduction/gramians.cpp
           common/reduction/conditioning.cpp common/reduction/balanced_truncation.cpp
           common/reduction/frequency_response.cpp common/reduction/alpha_sweep.cpp
-          common/reduction/square_root.cpp
+          common/reduction/square_root.cpp common/reduction/parametric.cpp
   DEPS ase_linalg)
 
 ase_layer(ase_sparse
@@ -99,7 +99,7 @@ ase_layer(ase_io
 
 ase_layer(ase_jobs
   SOURCES common/jobs/job.cpp common/jobs/job_support.cpp common/jobs/sweep_job.cpp common/jobs/reduce_job.cpp
-          common/jobs/analyze_job.cpp common/jobs/synthesis_job.cpp
+          common/jobs/analyze_job.cpp common/jobs/synthesis_job.cpp common/jobs/study_job.cpp
   DEPS ase_io ase_control)
 
 # The wire: IDL types (generated into the build tree) and the one conversion

@@ -21,6 +21,7 @@
 #include "reduction/alpha_sweep.h"
 #include "ase.h"
 #include "jobs/jobs.h"
+#include "jobs/study_job.h"
 #include "core/state_space.h"
 #include "jobs/synthesis_job.h"
 
@@ -70,6 +71,7 @@ struct JobSpec {
   SweepJob sweep;
   FlutterOptions analyze;
   SynthesizeJob synthesize;
+  StudyJob study;  ///< an envelope study (needs an ASE model)
   double time_limit_s = 0;
 };
 

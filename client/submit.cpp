@@ -81,6 +81,7 @@ ase_wire::JobRequest job_request(const JobSpec& spec, const std::string& job_id,
   if (spec.ase) r.inline_ase(wire::to_wire(*spec.ase));
   r.analyze(wire::to_wire(spec.analyze));
   r.synthesize(wire::to_wire(spec.synthesize));
+  r.study(wire::to_wire(spec.study));
   r.reduce(wire::to_wire(spec.reduce));
   r.sweep(wire::to_wire(spec.sweep));
   r.time_limit_s(spec.time_limit_s);

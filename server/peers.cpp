@@ -54,7 +54,7 @@ void Peers::announce(const Load& load) {
   a.queue_capacity(load.queue_capacity);
   a.running(load.running);
   a.jobs_done(load.jobs_done);
-  a.capabilities({"sweep", "reduce", "analyze", "synthesize", "sparse"});
+  a.capabilities({"sweep", "reduce", "analyze", "synthesize", "sparse", "study"});
   a.accepting(load.accepting);
   a.budget(load.budget);
   // A write asserts this writer's MANUAL_BY_TOPIC liveliness.

@@ -24,6 +24,7 @@ set(ASE_UNIT_TESTS
   reduction/alpha_sweep_test
   reduction/reference_data_test
   reduction/square_root_test
+  reduction/parametric_test
   io/io_test
   aeroelastic/ase_model_test
   aeroelastic/sparse_wing_test

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -71,6 +72,7 @@ struct JobArgs {
   // Flags whose text is turned into the job's fields after parsing.
   std::vector<std::string> output_kinds, methods;
   std::string lyapunov, path, adi_shifts, alpha, method, optimizer, key_states, sweep_variable;
+  std::string speeds, q_grid;  // study: the grid of V or of q
   CLI::Option *order = nullptr, *hsv_tol = nullptr, *error_bound = nullptr;
 };
 
@@ -116,6 +118,17 @@ void finish(JobArgs& a) {
     if (!a.method.empty()) s.reduce.options.method = parse_balance_method(a.method);
   }
   if (a.command == "analyze") s.analyze.variable = parse_sweep_variable(a.sweep_variable);
+  if (a.command == "study") {
+    if (a.speeds.empty() == a.q_grid.empty()) throw Usage("study: give exactly one of --speeds and --q");
+    s.study.variable = a.speeds.empty() ? SweepVariable::kDynamicPressure : SweepVariable::kVelocity;
+    s.study.values = parse_grid(a.speeds.empty() ? a.q_grid : a.speeds);
+    if (!a.alpha.empty()) s.study.reduce.alpha = std::stod(a.alpha);
+    if (!a.method.empty()) s.study.reduce.method = parse_balance_method(a.method);
+    if (!a.out_path.empty() && std::filesystem::path(a.out_path).extension() != ".json") {
+      throw Usage("study -o " + a.out_path + ": the family is written as .json (N x r x r stacks); .mat is not "
+                  "written yet");
+    }
+  }
   if (a.command == "synthesize") {
     if (!a.optimizer.empty()) s.synthesize.optimizer.method = parse_optimizer_method(a.optimizer);
     if (!a.methods.empty()) s.synthesize.methods = a.methods;
@@ -136,7 +149,8 @@ int run_job(JobArgs& a, GlobalOptions& global) {
   ModelArgument model = read_model_argument(a.command, a.target);
   JobSpec& spec = a.spec;
   if (model.sparse) spec.sparse = std::move(*model.sparse);
-  else if (model.model && (a.command == "analyze" || a.command == "synthesize")) spec.ase = *model.model->ase;
+  else if (model.model && (a.command == "analyze" || a.command == "synthesize" || a.command == "study"))
+    spec.ase = *model.model->ase;
   else if (model.model && model.model->ase && a.command == "sweep")
     spec.model = assemble_for_outputs(*model.model->ase, spec.sweep.options.output_kinds);
   else if (model.model) spec.model = model.model->sys;
@@ -241,6 +255,25 @@ void add_job_commands(CLI::App& app, GlobalOptions& global, Action& action) {
                      "dense path: |Re lambda| < T ||A~||_F is marginal (1e-10)");
   reduce->add_option("-o,--out", a->out_path, "write the reduced model (.json or .mat)");
   add_sparse_options(reduce, *a, a->spec.reduce.adi);
+
+  CLI::App* study = add_job(app, global, action, "study",
+                            "an envelope study: the ASE model reduced at every speed (or q) of a grid, the "
+                            "reduced models in one basis, their interpolation checked at the midpoints",
+                            ase_wire::JOB_STUDY, a);
+  StudyJob& st = a->spec.study;
+  study->add_option("--speeds", a->speeds, "the grid of V, m/s: FIRST:LAST:COUNT or a,b,c");
+  study->add_option("--q", a->q_grid, "the grid of q, Pa (at the model's speed): FIRST:LAST:COUNT or a,b,c");
+  study->add_option_function<int>("--order", [&st](const int& r) { st.reduce.order = r; }, "reduced order")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  study->add_option("--alpha", a->alpha, "time scale alpha of each point's reduction (default 1)")
+      ->check(CLI::PositiveNumber);
+  study->add_option("--method", a->method, "sqrt|bfsqrt (each point's balancing bases; default sqrt)")
+      ->check(CLI::IsMember({"sqrt", "bfsqrt"}));
+  study->add_option("--frequency-points", st.frequency_points, "grid of the error estimates (default 200)")
+      ->check(CLI::Range(8, 100000));
+  study->add_flag("--no-flutter", [&st](int64_t) { st.flutter = false; }, "skip the flutter comparison");
+  study->add_option("-o,--out", a->out_path, "write the family (.json: grid and N x r x r stacks)");
 
   CLI::App* analyze = add_job(app, global, action, "analyze",
                               "flutter and root locus of an ASE model over a V or q sweep",

@@ -5,11 +5,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <string>
 
 #include "cli/cli_support.h"
+#include "core/errors.h"
 #include "jobs/jobs.h"
 #include "plot/plot.h"
 #include "wire/convert.h"
@@ -103,6 +106,46 @@ void print_reduce_text(const nlohmann::json& r) {
       }
     }
   }
+}
+
+void print_study_text(const nlohmann::json& r) {
+  const auto& pts = r["points"];
+  std::cout << "study        " << pts.size() << " points of " << r["variable"].get<std::string>() << " from "
+            << fmt(r["grid"].front()) << " to " << fmt(r["grid"].back()) << ", order " << r["order"]
+            << ", one basis (balanced for the summed Gramians; cond(V) = " << fmt(r["basis"]["cond_V"]) << ")\n";
+  std::cout << "  value        family err   local BT err  local bound\n";
+  for (const auto& p : pts) {
+    std::printf("  %-12s %-12s %-13s %s\n", fmt(p["value"]).c_str(), fmt(p["error"]).c_str(),
+                fmt(p["local_error"]).c_str(), fmt(p["local_bound"]).c_str());
+  }
+  std::cout << "midpoints    relative ||G - G_interp||inf (full model assembled there)\n"
+            << "  value        projection   linear       cubic\n";
+  for (const auto& m : r["midpoints"]) {
+    std::printf("  %-12s %-12s %-12s %s\n", fmt(m["value"]).c_str(), fmt(m["projection_error"]).c_str(),
+                fmt(m["linear_error"]).c_str(), fmt(m["cubic_error"]).c_str());
+  }
+  if (r.contains("flutter") && r["flutter"].contains("full")) {
+    std::cout << "flutter      full model " << fmt(r["flutter"]["full"]["value"]);
+    if (r["flutter"].contains("family")) {
+      std::cout << ", family (cubic) " << fmt(r["flutter"]["family"]["value"]) << " (relative error "
+                << fmt(r["flutter"]["relative_error"]) << ")";
+    }
+    std::cout << "\n";
+  }
+}
+
+void write_study_family(const std::string& path, const nlohmann::json& r) {
+  if (std::filesystem::path(path).extension() != ".json") {
+    throw InvalidInput("study -o " + path + ": the family is written as .json (grid, and A, B, C, D as N x r x r "
+                       "stacks that json.load / jsondecode read); .mat is not written yet");
+  }
+  std::ofstream f(path);
+  if (!f) throw InvalidInput("study -o " + path + ": cannot write the file");
+  f << nlohmann::json{{"format", "ase-family/1"}, {"variable", r["variable"]}, {"grid", r["grid"]},
+                      {"order", r["order"]}, {"A", r["family"]["A"]}, {"B", r["family"]["B"]},
+                      {"C", r["family"]["C"]}, {"D", r["family"]["D"]}}
+           .dump(1)
+    << "\n";
 }
 
 void print_sweep_text(const nlohmann::json& r) {
@@ -301,6 +344,7 @@ int report(const JobOutcome& o, bool json, const std::string& command, const std
   const nlohmann::json result = nlohmann::json::parse(o.document);
   const std::string kind = result.value("job", command);
   if (kind == "reduce" && !out_path.empty()) ase::write_reduce_result(out_path, result);
+  if (kind == "study" && !out_path.empty()) write_study_family(out_path, result);
   if (json) {
     std::cout << result.dump(2) << "\n";
   } else if (kind == "sweep") {
@@ -309,6 +353,9 @@ int report(const JobOutcome& o, bool json, const std::string& command, const std
     print_analyze_text(result);
   } else if (kind == "synthesize") {
     print_synthesize_text(result);
+  } else if (kind == "study") {
+    print_study_text(result);
+    if (!out_path.empty()) std::cout << "wrote " << out_path << "\n";
   } else {
     print_reduce_text(result);
     if (!out_path.empty()) std::cout << "wrote " << out_path << "\n";

@@ -14,6 +14,10 @@ namespace ase::cli {
 std::string fmt(double x);
 void print_reduce_text(const nlohmann::json& r);
 void print_sweep_text(const nlohmann::json& r);
+void print_study_text(const nlohmann::json& r);
+/// A study's family as .json (format ase-family/1: grid, A, B, C, D stacks).
+/// @throws InvalidInput for another extension or an unwritable file.
+void write_study_family(const std::string& path, const nlohmann::json& result);
 void print_analyze_text(const nlohmann::json& r);
 void print_synthesize_text(const nlohmann::json& r);
 /// A progress bar on stderr when it is a terminal.

@@ -33,7 +33,7 @@ Session open_session(GlobalOptions& global) {
 
 ModelArgument read_model_argument(const std::string& command, const std::string& target) {
   ModelArgument a;
-  const bool needs_ase = command == "analyze" || command == "synthesize";
+  const bool needs_ase = command == "analyze" || command == "synthesize" || command == "study";
   if (std::filesystem::exists(target) && (a.sparse = read_sparse_model_file(target))) {
     if (needs_ase) {
       throw InvalidInput(command + ": " + target + " is a sparse descriptor model; " + command +

@@ -9,12 +9,15 @@
 #include "core/thread_pool.h"
 
 namespace ase {
-namespace {
 
-FlightCondition condition(const AseModel& m, SweepVariable v, double x) {
+FlightCondition sweep_condition(const AseModel& m, SweepVariable v, double x) {
   if (v == SweepVariable::kVelocity) return FlightCondition::from_density(x, m.density);
   return FlightCondition{m.flight.velocity, x};
 }
+
+namespace {
+
+FlightCondition condition(const AseModel& m, SweepVariable v, double x) { return sweep_condition(m, v, x); }
 
 Eigen::VectorXcd eigenvalues_at(const AseModel& m, SweepVariable v, double x) {
   try {

@@ -68,6 +68,10 @@ struct FlutterResult {
   SolverSummary bisection;
 };
 
+/// The flight condition at sweep value x: V = x at the model's density
+/// (q = rho x^2 / 2), or q = x at the model's nominal speed.
+FlightCondition sweep_condition(const AseModel& model, SweepVariable variable, double x);
+
 /// Runs the sweep (points evaluated in parallel on `pool` when non-null).
 /// @throws ase::InvalidInput for a bad range, a model that fails validate,
 /// or an assembly failure (the message names the sweep value).

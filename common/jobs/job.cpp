@@ -13,6 +13,7 @@ std::string to_string(JobKind kind) {
     case JobKind::kSweep: return "sweep";
     case JobKind::kReduce: return "reduce";
     case JobKind::kAnalyze: return "analyze";
+    case JobKind::kStudy: return "study";
     case JobKind::kSynthesize: return "synthesize";
   }
   return "unknown";
@@ -104,6 +105,9 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
       break;
     case JobKind::kSynthesize:
       out.document = run_synthesize_job(require_ase(p.kind, model), p.synthesize, ctl);
+      break;
+    case JobKind::kStudy:
+      out.document = run_study_job(require_ase(p.kind, model), p.study, ctl);
       break;
   }
   if (as_sparse) {

@@ -17,14 +17,15 @@
 #include "core/job_control.h"
 #include "core/state_space.h"
 #include "jobs/jobs.h"
+#include "jobs/study_job.h"
 #include "jobs/synthesis_job.h"
 #include "reduction/alpha_sweep.h"
 #include "sparse/sparse_model.h"
 
 namespace ase {
 
-enum class JobKind { kSweep, kReduce, kAnalyze, kSynthesize };
-/// "sweep", "reduce", "analyze", "synthesize".
+enum class JobKind { kSweep, kReduce, kAnalyze, kSynthesize, kStudy };
+/// "sweep", "reduce", "analyze", "synthesize", "study".
 std::string to_string(JobKind kind);
 
 /// The parameters of the job's kind (the others are unused).
@@ -34,6 +35,7 @@ struct JobParameters {
   ReduceJob reduce;
   FlutterOptions analyze;
   SynthesizeJob synthesize;
+  StudyJob study;
 };
 
 /// The model a job runs on: an ASE model (which may also carry its assembled

@@ -397,9 +397,10 @@ JobKind from_wire(ase_wire::JobKind kind) {
     case ase_wire::JOB_REDUCE: return JobKind::kReduce;
     case ase_wire::JOB_ANALYZE: return JobKind::kAnalyze;
     case ase_wire::JOB_SYNTHESIZE: return JobKind::kSynthesize;
+    case ase_wire::JOB_STUDY: return JobKind::kStudy;
   }
   throw InvalidInput("job request: unknown job kind value " + std::to_string(static_cast<int>(kind)) +
-                     " (supported: sweep, reduce, analyze, synthesize)");
+                     " (supported: sweep, reduce, analyze, synthesize, study)");
 }
 
 ase_wire::JobKind to_wire(JobKind kind) {
@@ -408,6 +409,7 @@ ase_wire::JobKind to_wire(JobKind kind) {
     case JobKind::kReduce: return ase_wire::JOB_REDUCE;
     case JobKind::kAnalyze: return ase_wire::JOB_ANALYZE;
     case JobKind::kSynthesize: return ase_wire::JOB_SYNTHESIZE;
+    case JobKind::kStudy: return ase_wire::JOB_STUDY;
   }
   return ase_wire::JOB_REDUCE;
 }
@@ -420,6 +422,7 @@ JobParameters parameters_from_wire(const ase_wire::JobRequest& r) {
     case JobKind::kReduce: p.reduce = from_wire(r.reduce()); break;
     case JobKind::kAnalyze: p.analyze = from_wire(r.analyze()); break;
     case JobKind::kSynthesize: p.synthesize = from_wire(r.synthesize()); break;
+    case JobKind::kStudy: p.study = from_wire(r.study()); break;
   }
   return p;
 }
@@ -567,6 +570,32 @@ ase_wire::AnalyzeParameters to_wire(const FlutterOptions& o) {
   p.from(o.from);
   p.to(o.to);
   p.points(o.points);
+  return p;
+}
+
+StudyJob from_wire(const ase_wire::StudyParameters& p) {
+  StudyJob j;
+  j.variable = parse_sweep_variable(wire::text(p.variable()));
+  j.values = p.values();
+  j.reduce = from_wire(p.reduce()).options;
+  if (p.frequency_points() < 0 || p.frequency_points() > 100000) {
+    throw InvalidInput("study parameters: frequency_points = " + std::to_string(p.frequency_points()) +
+                       " is not in [0, 100000]");
+  }
+  if (p.frequency_points() > 0) j.frequency_points = p.frequency_points();
+  j.flutter = p.flutter();
+  return j;
+}
+
+ase_wire::StudyParameters to_wire(const StudyJob& j) {
+  ase_wire::StudyParameters p;
+  p.variable(to_string(j.variable));
+  p.values(j.values);
+  ReduceJob r;
+  r.options = j.reduce;
+  p.reduce(to_wire(r));
+  p.frequency_points(j.frequency_points);
+  p.flutter(j.flutter);
   return p;
 }
 

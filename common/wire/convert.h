@@ -51,6 +51,9 @@ AseModel from_wire(const ase_wire::AseModelData& data, const std::string& contex
                    int max_states = 0);
 ase_wire::AnalyzeParameters to_wire(const FlutterOptions& o);
 FlutterOptions from_wire(const ase_wire::AnalyzeParameters& p);
+ase_wire::StudyParameters to_wire(const StudyJob& j);
+/// @throws InvalidInput for a bad variable, reduce parameters or frequency_points.
+StudyJob from_wire(const ase_wire::StudyParameters& p);
 ase_wire::SynthesizeParameters to_wire(const SynthesizeJob& job);
 SynthesizeJob from_wire(const ase_wire::SynthesizeParameters& p);
 /// FNV-1a 64 of the model's JSON document.

@@ -144,6 +144,10 @@ ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limi
     case ase_wire::JOB_ANALYZE:
       check_count("analyze", "points", r.analyze().points(), limits.max_analyze_points);
       break;
+    case ase_wire::JOB_STUDY:
+      check_count("study", "values", static_cast<int64_t>(r.study().values().size()), limits.max_analyze_points);
+      check_count("study", "frequency_points", r.study().frequency_points(), 100000);
+      break;
     case ase_wire::JOB_SYNTHESIZE: {
       const auto& p = r.synthesize();
       check_count("synthesize", "max_iterations", p.max_iterations(), limits.max_iterations);

@@ -73,6 +73,26 @@ def main():
         nw = run("--domain", DOMAIN, "result", job, "--no-wait")
         if nw.returncode != 3 or job not in nw.stdout or "on " not in nw.stdout:
             fail("result --no-wait on a running job: exit %d %r" % (nw.returncode, nw.stdout + nw.stderr))
+        # 4. An envelope study through the server: the family in one basis,
+        # written as stacks; a .mat family is refused before anything is sent.
+        gj = os.path.join(tmp, "g.json")
+        run("generate", "goland", "-o", gj)
+        fam = os.path.join(tmp, "family.json")
+        st = run("--domain", DOMAIN, "study", gj, "--speeds", "60:200:15", "--order", "12", "-o", fam, timeout=300)
+        try:
+            f = json.load(open(fam))
+            shape = (len(f["A"]), len(f["A"][0]), len(f["A"][0][0]))
+            if st.returncode != 0 or shape != (15, 12, 12) or len(f["grid"]) != 15:
+                fail("study through the server: exit %d, A stack %s" % (st.returncode, shape))
+            else:
+                print("4. study through the server: A stack %s written; %s" %
+                      (shape, [l for l in st.stdout.splitlines() if l.startswith("flutter")]))
+        except (OSError, ValueError, KeyError, IndexError) as e:
+            fail("study through the server: %r; %s" % (e, st.stderr[-300:]))
+        bad = run("--domain", DOMAIN, "study", gj, "--speeds", "60:200:15", "--order", "12", "-o",
+                  os.path.join(tmp, "family.mat"))
+        if bad.returncode != 2 or "written as .json" not in bad.stderr:
+            fail("study -o .mat: exit %d %r" % (bad.returncode, bad.stderr[-200:]))
         t0 = time.time()
         w = run("--domain", DOMAIN, "--timeout", "2", "--json", "result", job, timeout=300)
         took = time.time() - t0

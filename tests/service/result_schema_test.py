@@ -35,6 +35,7 @@ docs = {
     "analyze": run("--embedded", "--json", "analyze", "goland.json", "--sweep", "V", "--from", "60", "--to", "200",
                    "--points", "8"),
     "synthesize": run("--embedded", "--json", "synthesize", "plant.json", "--order", "4", "--ru", "0,1e-5"),
+    "study": run("--embedded", "--json", "study", "goland.json", "--speeds", "60:120:4", "--order", "8"),
 }
 failures = 0
 for name, doc in docs.items():
@@ -57,6 +58,7 @@ d = copy.deepcopy(docs["sweep (dense)"]); d["points"] = []; broken.append(("swee
 d = copy.deepcopy(docs["analyze"]); d["sweep"]["variable"] = "M"; broken.append(("analyze variable M", d))
 d = copy.deepcopy(docs["synthesize"]); d["designs"][0]["closed_loop_stable"] = "yes"; broken.append(("synthesize stable as text", d))
 d = copy.deepcopy(docs["reduce (dense)"]); d["job"] = "shrink"; broken.append(("unknown job kind", d))
+d = copy.deepcopy(docs["study"]); d["grid"] = d["grid"][:2]; broken.append(("study on two points", d))
 for name, doc in broken:
     if validator.is_valid(doc):
         failures += 1

@@ -1,0 +1,276 @@
+#include "jobs/study_job.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <sstream>
+
+#include "core/errors.h"
+#include "io/json.h"
+#include "reduction/frequency_response.h"
+#include "reduction/parametric.h"
+
+namespace ase {
+
+namespace {
+
+double relative_error(const StateSpace& G, const StateSpace& Gr, int points) {
+  const Eigen::VectorXd grid = default_frequency_grid(G, points);
+  const double e = estimate_hinf_error(G, Gr, grid).value;
+  const double g = estimate_hinf_norm(G, grid).value;
+  return g > 0 ? e / g : e;
+}
+
+// The least-damped oscillatory mode (largest Re / |lambda| with Im > 0).
+struct Mode {
+  double frequency = 0, damping = 0;
+  double max_real = -1e300;  ///< over every eigenvalue
+};
+Mode least_damped(const Eigen::MatrixXd& A) {
+  Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
+  if (es.info() != Eigen::Success) throw NumericalError("study: the eigenvalue iteration did not converge");
+  Mode m;
+  double best = -1e300;
+  for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) {
+    const std::complex<double> l = es.eigenvalues()(i);
+    m.max_real = std::max(m.max_real, l.real());
+    if (l.imag() <= 1e-9 * std::abs(l)) continue;
+    const double zeta = -l.real() / std::abs(l);
+    if (-zeta > best) {
+      best = -zeta;
+      m.frequency = l.imag();
+      m.damping = zeta;
+    }
+  }
+  return m;
+}
+
+nlohmann::json stack(const std::vector<StateSpace>& family, Eigen::MatrixXd StateSpace::*M) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const StateSpace& s : family) {
+    const Eigen::MatrixXd& X = s.*M;
+    nlohmann::json rows = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < X.rows(); ++i) {
+      nlohmann::json row = nlohmann::json::array();
+      for (Eigen::Index j = 0; j < X.cols(); ++j) row.push_back(X(i, j));
+      rows.push_back(std::move(row));
+    }
+    out.push_back(std::move(rows));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> parse_grid(const std::string& text) {
+  std::vector<double> out;
+  auto number = [&](const std::string& t) {
+    try {
+      size_t used = 0;
+      const double v = std::stod(t, &used);
+      if (used != t.size() || !std::isfinite(v)) throw std::invalid_argument(t);
+      return v;
+    } catch (const std::exception&) {
+      throw InvalidInput("study grid '" + text + "': '" + t + "' is not a number (A:B:N or a,b,c)");
+    }
+  };
+  if (text.find(':') != std::string::npos) {
+    std::vector<std::string> parts;
+    std::stringstream ss(text);
+    for (std::string p; std::getline(ss, p, ':');) parts.push_back(p);
+    if (parts.size() != 3) throw InvalidInput("study grid '" + text + "': expected FIRST:LAST:COUNT");
+    const double a = number(parts[0]), b = number(parts[1]), n = number(parts[2]);
+    if (n < 2 || n > 10000 || n != std::floor(n)) throw InvalidInput("study grid '" + text + "': COUNT must be an integer in [2, 10000]");
+    for (int i = 0; i < static_cast<int>(n); ++i) out.push_back(a + (b - a) * i / (n - 1));
+  } else {
+    std::stringstream ss(text);
+    for (std::string p; std::getline(ss, p, ',');) out.push_back(number(p));
+  }
+  return out;
+}
+
+nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const JobControl* ctl) {
+  const std::vector<double>& grid = job.values;
+  const size_t N = grid.size();
+  if (N < 3) throw InvalidInput("study: " + std::to_string(N) + " flight conditions; at least 3 (cubic interpolation)");
+  for (size_t k = 0; k < N; ++k) {
+    if (!(std::isfinite(grid[k]) && grid[k] > 0)) throw InvalidInput("study: grid value " + std::to_string(grid[k]) + " is not positive");
+    if (k > 0 && !(grid[k] > grid[k - 1])) throw InvalidInput("study: the grid is not strictly ascending at point " + std::to_string(k + 1));
+  }
+  if (!job.reduce.order) throw InvalidInput("study: the reduced order is required (--order)");
+  const int r = *job.reduce.order;
+  auto at = [&](double x) {
+    try {
+      return assemble(model, sweep_condition(model, job.variable, x));
+    } catch (const std::exception& e) {
+      throw InvalidInput("study: the model at " + to_string(job.variable) + " = " + std::to_string(x) + ": " + e.what());
+    }
+  };
+  // 1. Each point's own balanced truncation, at twice the order (its leading
+  // columns are the order-r truncation, nested in balanced coordinates):
+  // the point's truncated Gramian factors L_c = V Sigma^{1/2}, L_o = W
+  // Sigma^{1/2} (reduction/parametric.h). Kept unstable states come first
+  // in V and W and are weighted above every stable direction, so that the
+  // global pair keeps them.
+  BalancedTruncationOptions wide = job.reduce;
+  std::vector<StateSpace> full, local_reduced;
+  std::vector<BalancedTruncationResult> local;
+  std::vector<Eigen::MatrixXd> Lc, Lo;
+  for (size_t k = 0; k < N; ++k) {
+    if (ctl) {
+      ctl->check("study: local reductions");
+      ctl->report(0.6 * k / N, "local balanced truncation " + std::to_string(k + 1) + " of " + std::to_string(N));
+    }
+    full.push_back(at(grid[k]));
+    wide.order = std::min<int>(full.back().n(), 2 * r);
+    local.push_back(balanced_truncation(full.back(), wide, ctl));
+    const BalancedTruncationResult& bt = local.back();
+    const int nu = bt.unstable_states, cols = static_cast<int>(bt.V.cols());
+    if (nu > r || cols < r) {
+      throw InvalidInput("study: at " + to_string(job.variable) + " = " + std::to_string(grid[k]) + " the model has " +
+                         std::to_string(nu) + " unstable states and a reduction of " + std::to_string(cols) +
+                         " states; the order " + std::to_string(r) + " does not fit");
+    }
+    Eigen::VectorXd weight(cols);
+    // Each point's Gramians scaled by its sigma_1: every flight condition
+    // counts by its relative Hankel singular values, as the relative error
+    // is measured (unscaled, the high-gain points near flutter dominate).
+    for (int j = 0; j < cols; ++j) weight(j) = j < nu ? 10.0 : std::sqrt(bt.hsv(j - nu) / bt.hsv(0));
+    Lc.push_back(bt.V * weight.asDiagonal());
+    Lo.push_back(bt.W * weight.asDiagonal());
+    // The point's own order-r balanced truncation, for comparison.
+    local_reduced.push_back(project(full.back(), bt.V.leftCols(r), bt.W.leftCols(r)));
+  }
+  // 2. One Petrov-Galerkin pair for every point, and the family on it.
+  const GlobalBasis basis = global_basis(Lc, Lo, r);
+  std::vector<StateSpace> family;
+  nlohmann::json points = nlohmann::json::array();
+  for (size_t k = 0; k < N; ++k) {
+    if (ctl) {
+      ctl->check("study: family");
+      ctl->report(0.6 + 0.2 * k / N, "family in one basis, point " + std::to_string(k + 1));
+    }
+    family.push_back(project(full[k], basis.V, basis.W));
+    const BalancedTruncationResult& bt = local[k];
+    const int stable_kept = r - bt.unstable_states;
+    double bound = 0;
+    for (Eigen::Index i = stable_kept; i < bt.hsv.size(); ++i) bound += 2 * bt.hsv(i);
+    nlohmann::json hsv = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < std::min<Eigen::Index>(bt.hsv.size(), r + 1); ++i) hsv.push_back(bt.hsv(i));
+    points.push_back({{"value", grid[k]},
+                      {"hsv", hsv},
+                      {"unstable_states", bt.unstable_states},
+                      {"local_bound", bound},
+                      {"local_error", relative_error(full[k], local_reduced[k], job.frequency_points)},
+                      {"error", relative_error(full[k], family.back(), job.frequency_points)}});
+  }
+  // 2b. The alternative measured beside it: each point's own order-r
+  // balanced truncation in consistent coordinates x~ = R^T x (Panzer,
+  // Mohring, Eid & Lohmann, "Parametric model order reduction by matrix
+  // interpolation", at - Automatisierungstechnik 58(8), 2010): R the leading
+  // r left singular vectors of [V_1 ... V_N], M_i = R^T V_i, and the local
+  // model transformed by M_i (A~ = M A_r M^-1, B~ = M B_r, C~ = C_r M^-1).
+  std::vector<StateSpace> aligned;
+  double worst_alignment = 1;
+  {
+    Eigen::MatrixXd X(full.front().n(), static_cast<Eigen::Index>(N) * r);
+    for (size_t k = 0; k < N; ++k) X.middleCols(static_cast<Eigen::Index>(k) * r, r) = local[k].V.leftCols(r).colwise().normalized();
+    Eigen::BDCSVD<Eigen::MatrixXd> sv(X, Eigen::ComputeThinU);
+    const Eigen::MatrixXd R = sv.matrixU().leftCols(r);
+    for (size_t k = 0; k < N; ++k) {
+      const Eigen::MatrixXd M = R.transpose() * local[k].V.leftCols(r);
+      Eigen::JacobiSVD<Eigen::MatrixXd> sm(M);
+      worst_alignment = std::max(worst_alignment, sm.singularValues()(0) / sm.singularValues()(r - 1));
+      const Eigen::PartialPivLU<Eigen::MatrixXd> lu(M);
+      StateSpace t = local_reduced[k];
+      t.A = M * local_reduced[k].A * lu.inverse();
+      t.B = M * local_reduced[k].B;
+      t.C = local_reduced[k].C * lu.inverse();
+      aligned.push_back(std::move(t));
+    }
+  }
+  // 3. The interpolated family at every midpoint, against the full model there.
+  nlohmann::json midpoints = nlohmann::json::array();
+  for (size_t k = 0; k + 1 < N; ++k) {
+    if (ctl) {
+      ctl->check("study: midpoints");
+      ctl->report(0.8 + 0.15 * k / N, "interpolation at midpoint " + std::to_string(k + 1));
+    }
+    const double x = 0.5 * (grid[k] + grid[k + 1]);
+    const StateSpace G = at(x);
+    const StateSpace lin = interpolate(grid, family, x, Interpolation::kLinear);
+    const StateSpace cub = interpolate(grid, family, x, Interpolation::kCubic);
+    const Mode mf = least_damped(G.A), mc = least_damped(cub.A);
+    midpoints.push_back({{"value", x},
+                         {"projection_error", relative_error(G, project(G, basis.V, basis.W), job.frequency_points)},
+                         {"linear_error", relative_error(G, lin, job.frequency_points)},
+                         {"cubic_error", relative_error(G, cub, job.frequency_points)},
+                         {"aligned_linear_error",
+                          relative_error(G, interpolate(grid, aligned, x, Interpolation::kLinear), job.frequency_points)},
+                         {"aligned_cubic_error",
+                          relative_error(G, interpolate(grid, aligned, x, Interpolation::kCubic), job.frequency_points)},
+                         {"full_mode", {{"frequency", mf.frequency}, {"damping", mf.damping}}},
+                         {"cubic_mode", {{"frequency", mc.frequency}, {"damping", mc.damping}}}});
+  }
+  nlohmann::json doc = {{"job", "study"},
+                        {"variable", to_string(job.variable)},
+                        {"grid", grid},
+                        {"order", r},
+                        {"method", "one Petrov-Galerkin pair: square-root balanced truncation of the summed Gramians "
+                                   "of the points (their truncated factors V_i Sigma_i^1/2, W_i Sigma_i^1/2; Baur & "
+                                   "Benner 2009), W^T V = I; elementwise linear and natural cubic interpolation"},
+                        {"basis",
+                         {{"sigma", std::vector<double>(basis.sigma.data(), basis.sigma.data() + basis.sigma.size())},
+                          {"cond_V", [&] {
+                             Eigen::JacobiSVD<Eigen::MatrixXd> sv(basis.V);
+                             return sv.singularValues()(0) / sv.singularValues()(sv.singularValues().size() - 1);
+                           }()}}},
+                        {"points", points},
+                        {"family", {{"A", stack(family, &StateSpace::A)}, {"B", stack(family, &StateSpace::B)},
+                                    {"C", stack(family, &StateSpace::C)}, {"D", stack(family, &StateSpace::D)}}},
+                        {"midpoints", midpoints},
+                        {"aligned", {{"worst_cond_M", worst_alignment}}}};
+  // 4. The family's flutter point (the cubic interpolant's first crossing of
+  // max Re lambda = 0) against the full model's (flutter.h).
+  if (job.flutter) {
+    if (ctl) ctl->report(0.95, "flutter of the family");
+    FlutterOptions fo;
+    fo.variable = job.variable;
+    fo.from = grid.front();
+    fo.to = grid.back();
+    fo.points = static_cast<int>(std::max<size_t>(4 * N, 40));
+    const FlutterResult fr = analyze_flutter(model, fo, nullptr, ctl);
+    nlohmann::json fl = nlohmann::json::object();
+    if (fr.flutter) fl["full"] = {{"value", job.variable == SweepVariable::kVelocity ? fr.flutter->velocity
+                                                                                    : fr.flutter->dynamic_pressure},
+                                  {"frequency", fr.flutter->frequency}};
+    auto growth = [&](double x) { return least_damped(interpolate(grid, family, x, Interpolation::kCubic).A).max_real; };
+    const int scan = 20 * static_cast<int>(N);
+    double lo = grid.front(), g_lo = growth(lo);
+    std::optional<double> crossing;
+    for (int i = 1; i <= scan && !crossing; ++i) {
+      const double hi = grid.front() + (grid.back() - grid.front()) * i / scan, g_hi = growth(hi);
+      if (g_lo < 0 && g_hi >= 0) {
+        double a = lo, b = hi;
+        for (int it = 0; it < 100 && b - a > 1e-9 * b; ++it) {
+          const double c = 0.5 * (a + b);
+          (growth(c) < 0 ? a : b) = c;
+        }
+        crossing = 0.5 * (a + b);
+      }
+      lo = hi;
+      g_lo = g_hi;
+    }
+    if (crossing) {
+      fl["family"] = {{"value", *crossing},
+                      {"frequency", least_damped(interpolate(grid, family, *crossing, Interpolation::kCubic).A).frequency}};
+      if (fr.flutter) fl["relative_error"] = std::abs(*crossing - fl["full"]["value"].get<double>()) / fl["full"]["value"].get<double>();
+    }
+    doc["flutter"] = fl;
+  }
+  return doc;
+}
+
+}  // namespace ase
