@@ -147,7 +147,12 @@ Client::Client(Options options) : options_(std::move(options)) {
           }
           server_writers_[info.publication_handle] = id;
         }
-        on_server(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE);
+        // A sample with data was just written by a live writer: the server
+        // is alive whatever the instance's state says at take time (after a
+        // restart under the same id the instance can still show the dead
+        // writer's NOT_ALIVE_NO_WRITERS). A stop says so by accepting = false.
+        (void)info;
+        on_server(a, true);
       },
       // A server's announcement writer lost its liveliness (killed: its
       // lease ran out) or its match (it stopped).

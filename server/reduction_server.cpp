@@ -112,7 +112,7 @@ ReductionServer::ReductionServer(ServerOptions options) : options_(std::move(opt
 
   server_listener_ = std::make_unique<dds::TakeAllListener<ase_wire::ServerAnnouncement>>(
       [this](ase_wire::ServerAnnouncement&& a, const fdds::SampleInfo& info) {
-        peers_->heard(a, info.instance_state == fdds::ALIVE_INSTANCE_STATE && a.accepting());
+        peers_->heard(a, a.accepting());  // a sample with data: its writer is alive (client.cpp)
       });
   participant_->reader(dds::kTopicServer, server_listener_.get());
   intake_->start();
