@@ -14,6 +14,7 @@
 #include "budgets.h"
 #include "client.h"
 #include "reduction_server.h"
+#include "support/service_specs.h"
 #include "support/test_models.h"
 #include "wire/convert.h"
 #include "wire/text.h"
@@ -27,28 +28,9 @@ using server::ReductionServer;
 using server::ServerOptions;
 namespace fs = std::filesystem;
 
-Client::Options client_options(int domain, const std::string& id) {
-  Client::Options o;
-  o.domain = domain;
-  o.client_id = id;
-  return o;
-}
-
-JobSpec sweep_spec(const StateSpace& sys, int points) {
-  JobSpec s;
-  s.kind = ase_wire::JOB_SWEEP;
-  s.model = sys;
-  s.sweep.options.points = points;
-  return s;
-}
-
-JobSpec reduce_spec(const StateSpace& sys, int order) {
-  JobSpec s;
-  s.kind = ase_wire::JOB_REDUCE;
-  s.model = sys;
-  s.reduce.options.order = order;
-  return s;
-}
+using test::client_options;
+using test::reduce_spec;
+using test::sweep_spec;
 
 // A budgets file for one test, removed with it.
 struct BudgetsFile {

@@ -15,6 +15,7 @@
 #include "jobs/jobs.h"
 #include "reduction_server.h"
 #include "aeroelastic/sparse_wing.h"
+#include "support/service_specs.h"
 #include "support/test_models.h"
 
 namespace ase {
@@ -34,29 +35,9 @@ ServerOptions server_options(int domain, const std::string& id) {
   return o;
 }
 
-Client::Options client_options(int domain, const std::string& id, const std::string& server = "") {
-  Client::Options o;
-  o.domain = domain;
-  o.client_id = id;
-  o.server = server;
-  return o;
-}
-
-JobSpec reduce_spec(const StateSpace& sys, int order) {
-  JobSpec s;
-  s.kind = ase_wire::JOB_REDUCE;
-  s.model = sys;
-  s.reduce.options.order = order;
-  return s;
-}
-
-JobSpec sweep_spec(const StateSpace& sys, int points) {
-  JobSpec s;
-  s.kind = ase_wire::JOB_SWEEP;
-  s.model = sys;
-  s.sweep.options.points = points;
-  return s;
-}
+using test::client_options;
+using test::reduce_spec;
+using test::sweep_spec;
 
 TEST(DdsService, PublishedModelServesSeveralJobsWithResultsEqualToTheJobLayer) {
   ReductionServer srv(server_options(150, "srv150"));
