@@ -94,7 +94,7 @@ TEST(WireConvert, UnknownValuesAreRefusedNamingTheField) {
   ase_wire::JobRequest r;
   r.kind(static_cast<ase_wire::JobKind>(42));
   EXPECT_THAT(error_of([&] { ase::wire::parameters_from_wire(r); }),
-              HasSubstr("unknown job kind value 42 (supported: sweep, reduce, analyze, synthesize)"));
+              HasSubstr("unknown job kind value 42 (supported: sweep, reduce, analyze, synthesize, study)"));
 }
 
 TEST(WireConvert, OnlyTheRequestedKindsParametersAreRead) {
@@ -104,9 +104,30 @@ TEST(WireConvert, OnlyTheRequestedKindsParametersAreRead) {
   r.sweep().adi_shifts("bogus");  // not a sweep: never read
   EXPECT_EQ(ase::wire::parameters_from_wire(r).kind, ase::JobKind::kReduce);
   for (ase::JobKind k : {ase::JobKind::kSweep, ase::JobKind::kReduce, ase::JobKind::kAnalyze,
-                         ase::JobKind::kSynthesize}) {
+                         ase::JobKind::kSynthesize, ase::JobKind::kStudy}) {
     EXPECT_EQ(ase::wire::from_wire(ase::wire::to_wire(k)), k);
   }
+}
+
+TEST(WireConvert, AStudysGridOrderAndOptionsSurviveTheRoundTripAndABadOneIsNamed) {
+  ase::StudyJob j;
+  j.variable = ase::SweepVariable::kDynamicPressure;
+  j.values = {1000, 2000, 3500};
+  j.reduce.order = 7;
+  j.reduce.alpha = 20;
+  j.frequency_points = 90;
+  j.flutter = false;
+  const ase::StudyJob back = ase::wire::from_wire(ase::wire::to_wire(j));
+  EXPECT_EQ(back.variable, j.variable);
+  EXPECT_EQ(back.values, j.values);
+  ASSERT_TRUE(back.reduce.order.has_value());
+  EXPECT_EQ(*back.reduce.order, 7);
+  EXPECT_EQ(back.reduce.alpha, 20);
+  EXPECT_EQ(back.frequency_points, 90);
+  EXPECT_FALSE(back.flutter);
+  ase_wire::StudyParameters bad = ase::wire::to_wire(j);
+  bad.frequency_points(-3);
+  EXPECT_THAT(error_of([&] { ase::wire::from_wire(bad); }), HasSubstr("frequency_points = -3 is not in [0, 100000]"));
 }
 
 TEST(WireConvert, ReduceResultReachesTheWireTyped) {
