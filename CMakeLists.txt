@@ -93,7 +93,7 @@ ase_layer(ase_control
 
 ase_layer(ase_io
   SOURCES common/io/json.cpp common/io/mat.cpp common/io/model_file.cpp common/io/ase_json.cpp
-          common/io/sparse_file.cpp
+          common/io/sparse_file.cpp common/io/family_file.cpp
   DEPS ase_aeroelastic nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::MATIO)
 

@@ -124,9 +124,10 @@ void finish(JobArgs& a) {
     s.study.values = parse_grid(a.speeds.empty() ? a.q_grid : a.speeds);
     if (!a.alpha.empty()) s.study.reduce.alpha = std::stod(a.alpha);
     if (!a.method.empty()) s.study.reduce.method = parse_balance_method(a.method);
-    if (!a.out_path.empty() && std::filesystem::path(a.out_path).extension() != ".json") {
-      throw Usage("study -o " + a.out_path + ": the family is written as .json (N x r x r stacks); .mat is not "
-                  "written yet");
+    const std::string ext = std::filesystem::path(a.out_path).extension().string();
+    if (!a.out_path.empty() && ext != ".json" && ext != ".mat") {
+      throw Usage("study -o " + a.out_path + ": the family is written as .json (N stacked matrices) or .mat "
+                  "(A as r x r x N, the grid beside it)");
     }
   }
   if (a.command == "synthesize") {
@@ -273,7 +274,7 @@ void add_job_commands(CLI::App& app, GlobalOptions& global, Action& action) {
   study->add_option("--frequency-points", st.frequency_points, "grid of the error estimates (default 200)")
       ->check(CLI::Range(8, 100000));
   study->add_flag("--no-flutter", [&st](int64_t) { st.flutter = false; }, "skip the flutter comparison");
-  study->add_option("-o,--out", a->out_path, "write the family (.json: grid and N x r x r stacks)");
+  study->add_option("-o,--out", a->out_path, "write the family (.json: N stacked matrices; .mat: A as r x r x N, grid)");
 
   CLI::App* analyze = add_job(app, global, action, "analyze",
                               "flutter and root locus of an ASE model over a V or q sweep",

@@ -13,6 +13,7 @@
 
 #include "cli/cli_support.h"
 #include "core/errors.h"
+#include "io/family_file.h"
 #include "jobs/jobs.h"
 #include "plot/plot.h"
 #include "wire/convert.h"
@@ -134,19 +135,7 @@ void print_study_text(const nlohmann::json& r) {
   }
 }
 
-void write_study_family(const std::string& path, const nlohmann::json& r) {
-  if (std::filesystem::path(path).extension() != ".json") {
-    throw InvalidInput("study -o " + path + ": the family is written as .json (grid, and A, B, C, D as N x r x r "
-                       "stacks that json.load / jsondecode read); .mat is not written yet");
-  }
-  std::ofstream f(path);
-  if (!f) throw InvalidInput("study -o " + path + ": cannot write the file");
-  f << nlohmann::json{{"format", "ase-family/1"}, {"variable", r["variable"]}, {"grid", r["grid"]},
-                      {"order", r["order"]}, {"A", r["family"]["A"]}, {"B", r["family"]["B"]},
-                      {"C", r["family"]["C"]}, {"D", r["family"]["D"]}}
-           .dump(1)
-    << "\n";
-}
+void write_study_family(const std::string& path, const nlohmann::json& r) { write_family_file(path, r); }
 
 void print_sweep_text(const nlohmann::json& r) {
   std::cout << "recommended alpha: " << fmt(r["recommended_alpha"]) << "\n";

@@ -15,7 +15,7 @@ std::string fmt(double x);
 void print_reduce_text(const nlohmann::json& r);
 void print_sweep_text(const nlohmann::json& r);
 void print_study_text(const nlohmann::json& r);
-/// A study's family as .json (format ase-family/1: grid, A, B, C, D stacks).
+/// A study's family as .json or .mat (io/family_file.h).
 /// @throws InvalidInput for another extension or an unwritable file.
 void write_study_family(const std::string& path, const nlohmann::json& result);
 void print_analyze_text(const nlohmann::json& r);

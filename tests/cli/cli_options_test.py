@@ -89,10 +89,15 @@ def main():
                       (shape, [l for l in st.stdout.splitlines() if l.startswith("flutter")]))
         except (OSError, ValueError, KeyError, IndexError) as e:
             fail("study through the server: %r; %s" % (e, st.stderr[-300:]))
+        fmat = os.path.join(tmp, "family.mat")
+        st = run("--domain", DOMAIN, "study", gj, "--speeds", "60:200:15", "--order", "12", "-o", fmat, timeout=300)
+        head = open(fmat, "rb").read(19) if os.path.exists(fmat) else b""
+        if st.returncode != 0 or head != b"MATLAB 5.0 MAT-file":
+            fail("study -o family.mat: exit %d, file starts %r" % (st.returncode, head))
         bad = run("--domain", DOMAIN, "study", gj, "--speeds", "60:200:15", "--order", "12", "-o",
-                  os.path.join(tmp, "family.mat"))
+                  os.path.join(tmp, "family.txt"))
         if bad.returncode != 2 or "written as .json" not in bad.stderr:
-            fail("study -o .mat: exit %d %r" % (bad.returncode, bad.stderr[-200:]))
+            fail("study -o .txt: exit %d %r" % (bad.returncode, bad.stderr[-200:]))
         t0 = time.time()
         w = run("--domain", DOMAIN, "--timeout", "2", "--json", "result", job, timeout=300)
         took = time.time() - t0

@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include "core/errors.h"
+#include "io/family_file.h"
 #include "io/json.h"
 #include "io/mat.h"
 #include "io/model_file.h"
@@ -1046,6 +1047,37 @@ TEST(SharedData, DataDirectoryIsNormalisedAndPathsJoin) {
   const std::string dir = ase::test::shared_data_dir();
   EXPECT_EQ(dir.find("/../"), std::string::npos) << dir;
   EXPECT_EQ(ase::test::data_path("slicot/AB09AD.dat"), dir + "/slicot/AB09AD.dat");
+}
+
+// A study's family as MATLAB indexes it: A(i, j, k) is entry (i, j) of the
+// model at grid(k) (io/family_file.h), read back by matio.
+TEST(FamilyFile, AMatFamilyStacksTheModelsAlongTheThirdDimensionBesideTheGrid) {
+  const std::string dir = ::testing::TempDir();
+  const std::string mat = dir + "/family_" + std::to_string(getpid()) + ".mat";
+  nlohmann::json doc = {{"job", "study"}, {"variable", "q"}, {"grid", {1000.0, 2000.0, 3000.0}}, {"order", 2}};
+  nlohmann::json A = nlohmann::json::array(), B = nlohmann::json::array(), C = nlohmann::json::array(),
+                 D = nlohmann::json::array();
+  for (int k = 0; k < 3; ++k) {
+    A.push_back({{1.0 + k, 2.0 + k}, {3.0 + k, 4.0 + k}});
+    B.push_back({{10.0 * k}, {5.0}});
+    C.push_back({{7.0, -1.0 * k}});
+    D.push_back({{0.5 * k}});
+  }
+  doc["family"] = {{"A", A}, {"B", B}, {"C", C}, {"D", D}};
+  ase::write_family_file(mat, doc);
+  const ase::MatArray a = ase::read_mat_array(mat, "A");
+  ASSERT_EQ(a.dims, (std::vector<size_t>{2, 2, 3}));
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) EXPECT_EQ(a.re[i + 2 * (j + 2 * k)], A[k][i][j].get<double>());
+  EXPECT_EQ(ase::read_mat_array(mat, "B").dims, (std::vector<size_t>{2, 1, 3}));
+  EXPECT_EQ(ase::read_mat_array(mat, "C").re[0 + 1 * (1 + 2 * 2)], -2.0);  // C(1, 2, 3)
+  EXPECT_EQ(ase::read_mat_array(mat, "q").re, (std::vector<double>{1000, 2000, 3000}));
+  EXPECT_EQ(ase::read_mat_array(mat, "grid").dims, (std::vector<size_t>{3, 1}));
+  std::filesystem::remove(mat);
+  EXPECT_THROW(ase::write_family_file(dir + "/family.txt", doc), ase::InvalidInput);
+  doc["family"]["A"][1] = {{1.0}};
+  EXPECT_THROW(ase::write_family_file(mat, doc), ase::InvalidInput);
 }
 
 }  // namespace
