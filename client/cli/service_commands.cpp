@@ -246,9 +246,47 @@ int run_status(GlobalOptions& global, const std::string& command, const std::str
   return kExitOk;
 }
 
+// Waits for several jobs, one line each as it ends (in the order given);
+// 0 only when every one succeeded.
+int run_wait(GlobalOptions& global, const std::vector<std::string>& jobs) {
+  Session session = open_session(global);
+  Client& client = *session.client;
+  int failed = 0;
+  for (const std::string& job : jobs) {
+    const auto st = client.status(job, session.timeout);
+    if (!st) {
+      std::cout << job << " unknown (no status within " << global.timeout_s << " s)\n";
+      ++failed;
+      continue;
+    }
+    if (!wire::is_terminal(st->state())) client.follow(job, wire::text(st->server_id()));
+    const auto o = wire::is_terminal(st->state()) ? client.wait(job, session.timeout)
+                                                  : client.wait(job, std::chrono::hours(24 * 365));
+    if (!o && st->state() == ase_wire::JOB_REJECTED) {
+      std::cout << job << " rejected on " << wire::text(st->server_id()) << ": " << wire::text(st->message()) << "\n";
+      ++failed;
+      continue;
+    }
+    if (!o) {
+      std::cout << job << " " << wire::to_string(st->state()) << ": no result within " << global.timeout_s << " s\n";
+      ++failed;
+      continue;
+    }
+    std::cout << job << " " << wire::to_string(o->state) << " on " << o->server_id
+              << (o->message.empty() ? "" : ": " + o->message) << "\n";
+    if (!o->succeeded()) ++failed;
+  }
+  return failed == 0 ? kExitOk : kExitFailed;
+}
+
 }  // namespace
 
 void add_service_commands(CLI::App& app, GlobalOptions& global, Action& action) {
+  auto wait_jobs = std::make_shared<std::vector<std::string>>();
+  CLI::App* wait = app.add_subcommand("wait", "wait for several jobs to end, a line each (exit 0 only when all succeeded)");
+  wait->add_option("JOB", *wait_jobs, "job ids")->required();
+  wait->callback([wait_jobs, &global, &action] { action = [wait_jobs, &global] { return run_wait(global, *wait_jobs); }; });
+
   CLI::App* servers = app.add_subcommand("servers", "live servers and their load");
   auto verbose = std::make_shared<bool>(false);
   servers->add_flag("--verbose,-v", *verbose, "also each server's per-analyst budget");

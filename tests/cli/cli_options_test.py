@@ -98,6 +98,16 @@ def main():
                   os.path.join(tmp, "family.txt"))
         if bad.returncode != 2 or "written as .json" not in bad.stderr:
             fail("study -o .txt: exit %d %r" % (bad.returncode, bad.stderr[-200:]))
+        # 5. wait for several jobs: a line each, exit 0 only when all succeeded.
+        quick = [run("--domain", DOMAIN, "--detach", "reduce", os.path.join(SRC, "examples", "hammerand3.json"),
+                     "--order", str(k)).stdout.strip() for k in (1, 2)]
+        wt = run("--domain", DOMAIN, "wait", *quick, timeout=300)
+        lines = wt.stdout.strip().splitlines()
+        if wt.returncode != 0 or len(lines) != 2 or not all("succeeded" in l for l in lines):
+            fail("wait JOB JOB: exit %d %r" % (wt.returncode, wt.stdout + wt.stderr))
+        wt = run("--domain", DOMAIN, "--timeout", "2", "wait", quick[0], "no-such-job", timeout=300)
+        if wt.returncode != 1 or "no-such-job unknown" not in wt.stdout:
+            fail("wait with an unknown job: exit %d %r" % (wt.returncode, wt.stdout))
         t0 = time.time()
         w = run("--domain", DOMAIN, "--timeout", "2", "--json", "result", job, timeout=300)
         took = time.time() - t0
