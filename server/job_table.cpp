@@ -22,6 +22,20 @@ std::string status_model(const ase_wire::JobRequest& r) {
 
 constexpr uint64_t kStatusBytes = sizeof(ase_wire::JobStatus);
 
+// A result with no numbers: who, what and how it ended.
+std::shared_ptr<ase_wire::JobResult> bare_result(const std::string& job_id, const std::string& client_id,
+                                                 const std::string& server_id, ase_wire::JobKind kind,
+                                                 ase_wire::JobState state, const std::string& message) {
+  auto r = std::make_shared<ase_wire::JobResult>();
+  r->job_id(job_id);
+  r->client_id(client_id);
+  r->server_id(server_id);
+  r->kind(kind);
+  r->state(state);
+  r->message(message);
+  return r;
+}
+
 }  // namespace
 
 JobTable::JobTable(std::string server_id, JobJournal* journal, SpaceReserve* reserve, Limits limits,
@@ -286,15 +300,10 @@ bool JobTable::journal_end(Record& r, ase_wire::JobState& state, std::shared_ptr
       // Not announced SUCCEEDED: a result the journal does not hold would be
       // lost by a restart, which would then run the job again. Failed with
       // the journal's error, in a small row that a full disk still takes.
-      auto failed = std::make_shared<ase_wire::JobResult>();
-      failed->job_id(result->job_id());
-      failed->client_id(result->client_id());
-      failed->server_id(result->server_id());
-      failed->kind(result->kind());
+      auto failed = bare_result(r.job_id, r.client_id, server_id_, result->kind(), ase_wire::JOB_FAILED,
+                                std::string("the job finished, but server ") + server_id_ +
+                                    " could not record its result and does not announce it: " + e.what());
       failed->elapsed_s(result->elapsed_s());
-      failed->state(ase_wire::JOB_FAILED);
-      failed->message(std::string("the job finished, but server ") + server_id_ +
-                      " could not record its result and does not announce it: " + e.what());
       result = failed;
       state = ase_wire::JOB_FAILED;
       bytes = sizeof(ase_wire::JobStatus) + sizeof(ase_wire::JobResult);
@@ -405,13 +414,7 @@ std::optional<Publication> JobTable::cancel(const Key& key, const CancelReason& 
   // Queued (or held): it never starts. Its (empty) result goes out as a
   // worker's would, so that a waiting client hears the end at once.
   const std::string message = why.text + " before it started";
-  auto res = std::make_shared<ase_wire::JobResult>();
-  res->job_id(r->job_id);
-  res->client_id(r->client_id);
-  res->server_id(server_id_);
-  res->kind(r->kind);
-  res->state(ase_wire::JOB_CANCELLED);
-  res->message(message);
+  auto res = bare_result(r->job_id, r->client_id, server_id_, r->kind, ase_wire::JOB_CANCELLED, message);
   const uint64_t bytes = sizeof(ase_wire::JobStatus) + sizeof(ase_wire::JobResult);
   if (journal_ != nullptr) {
     try {

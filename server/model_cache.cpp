@@ -160,9 +160,7 @@ void ModelCache::convert(ase_wire::ModelSample&& m, bool from_journal, size_t wi
       // past the server's total even then, refused (another analyst's
       // models are never evicted for it).
       std::lock_guard<std::mutex> lock(mu_);
-      size_t own = 0;
-      for (const auto& [mk, mc] : models_)
-        if (mk.compare(0, client_id.size() + 1, client_id + '\x1f') == 0) own += mc.bytes;
+      const size_t own = owners_[client_id].bytes;
       if (bytes_ - own + c.bytes > budget_bytes_) {
         throw InvalidInput(client_id + ": model '" + model_id + "' (" + format_bytes(c.bytes) + ") does not fit: " +
                            "server " + id_ + "'s model cache holds " + format_bytes(bytes_) + " of " +

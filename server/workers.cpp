@@ -60,10 +60,9 @@ void Workers::worker_loop() {
   }
 }
 
-void Workers::run(const JobTable::Key& key, JobTable::Started started_job) {
+void Workers::run(const JobTable::Key& key, JobTable::Started started) {
   const auto& [jid, cid] = key;
-  JobTable::Started* started = &started_job;
-  const ase_wire::JobRequest& r = *started->request;
+  const ase_wire::JobRequest& r = *started.request;
   // The server's limit is a cap: a request may ask for less, never for
   // more; 0, negative and non-finite values mean the server's limit.
   const double requested = r.time_limit_s();
@@ -77,14 +76,14 @@ void Workers::run(const JobTable::Key& key, JobTable::Started started_job) {
   // usually matched it by then (on a worker, not a DDS listener thread).
   publisher_.open_results(cid);
   const auto start = Clock::now();
-  publisher_.publish(started->running);
+  publisher_.publish(started.running);
   JobHandle handle(jid, [&](ase_wire::JobState state, const std::string& message, ase_wire::JobResult* res) {
     auto out = std::make_shared<ase_wire::JobResult>(res ? std::move(*res) : ase_wire::JobResult());
     out->job_id(jid);
     out->client_id(cid);
     out->server_id(ctx_.server_id);
     out->kind(r.kind());
-    out->elapsed_s(std::chrono::duration<double>(Clock::now() - started->received).count());
+    out->elapsed_s(std::chrono::duration<double>(Clock::now() - started.received).count());
     const uint64_t bytes = sizeof(ase_wire::JobStatus) + sizeof(ase_wire::JobResult) + out->document().size() +
                            sizeof(double) * (out->reduced().a().values().size() + out->reduced().b().values().size() +
                                              out->reduced().c().values().size() + out->reduced().d().values().size() +
@@ -94,7 +93,7 @@ void Workers::run(const JobTable::Key& key, JobTable::Started started_job) {
     publisher_.publish(table_.finish(key, state, message, std::move(out), bytes));
   });
   JobControl ctl;
-  ctl.cancel = started->cancel.get();
+  ctl.cancel = started.cancel.get();
   auto last = Clock::now() - std::chrono::seconds(1);
   std::string last_stage;
   ctl.progress = [&](double f, const std::string& stage) {
@@ -110,11 +109,11 @@ void Workers::run(const JobTable::Key& key, JobTable::Started started_job) {
     // An inline model is converted here, on the worker; a published one
     // comes from the cache.
     std::optional<ModelRef> inline_ref = inline_model(r, ctx_.limits);
-    const ModelRef model = inline_ref ? std::move(*inline_ref) : models_.find(r, started->recovered);
+    const ModelRef model = inline_ref ? std::move(*inline_ref) : models_.find(r, started.recovered);
     RunContext context;
     context.server_id = ctx_.server_id;
     context.workers = ctx_.workers;
-    context.received = started->received;
+    context.received = started.received;
     context.start = start;
     context.model_conversion_s = std::chrono::duration<double>(Clock::now() - start).count();
     JobResult result = execute(r, model, &ctl, ctx_.limits, context);

@@ -16,12 +16,20 @@ namespace ase {
 
 namespace {
 
-double relative_error(const StateSpace& G, const StateSpace& Gr, int points) {
-  const Eigen::VectorXd grid = default_frequency_grid(G, points);
-  const double e = estimate_hinf_error(G, Gr, grid).value;
-  const double g = estimate_hinf_norm(G, grid).value;
-  return g > 0 ? e / g : e;
-}
+// A full model with its frequency grid and ||G||_inf, computed once for the
+// several reduced models measured against it.
+struct Reference {
+  Reference(const StateSpace& full, int points)
+      : G(full), grid(default_frequency_grid(full, points)), norm(estimate_hinf_norm(full, grid).value) {}
+  /// Relative ||G - Gr||_inf (absolute when ||G||_inf is 0).
+  double error(const StateSpace& Gr) const {
+    const double e = estimate_hinf_error(G, Gr, grid).value;
+    return norm > 0 ? e / norm : e;
+  }
+  const StateSpace& G;
+  Eigen::VectorXd grid;
+  double norm;
+};
 
 // The least-damped oscillatory mode (largest Re / |lambda| with Im > 0).
 struct Mode {
@@ -159,12 +167,13 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
     for (Eigen::Index i = stable_kept; i < bt.hsv.size(); ++i) bound += 2 * bt.hsv(i);
     nlohmann::json hsv = nlohmann::json::array();
     for (Eigen::Index i = 0; i < std::min<Eigen::Index>(bt.hsv.size(), r + 1); ++i) hsv.push_back(bt.hsv(i));
+    const Reference ref(full[k], job.frequency_points);
     points.push_back({{"value", grid[k]},
                       {"hsv", hsv},
                       {"unstable_states", bt.unstable_states},
                       {"local_bound", bound},
-                      {"local_error", relative_error(full[k], local_reduced[k], job.frequency_points)},
-                      {"error", relative_error(full[k], family.back(), job.frequency_points)}});
+                      {"local_error", ref.error(local_reduced[k])},
+                      {"error", ref.error(family.back())}});
   }
   // 2b. The alternative measured beside it: each point's own order-r
   // balanced truncation in consistent coordinates x~ = R^T x (Panzer,
@@ -203,14 +212,15 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
     const StateSpace lin = interpolate(grid, family, x, Interpolation::kLinear);
     const StateSpace cub = interpolate(grid, family, x, Interpolation::kCubic);
     const Mode mf = least_damped(G.A), mc = least_damped(cub.A);
+    const Reference ref(G, job.frequency_points);
     midpoints.push_back({{"value", x},
-                         {"projection_error", relative_error(G, project(G, basis.V, basis.W), job.frequency_points)},
-                         {"linear_error", relative_error(G, lin, job.frequency_points)},
-                         {"cubic_error", relative_error(G, cub, job.frequency_points)},
+                         {"projection_error", ref.error(project(G, basis.V, basis.W))},
+                         {"linear_error", ref.error(lin)},
+                         {"cubic_error", ref.error(cub)},
                          {"aligned_linear_error",
-                          relative_error(G, interpolate(grid, aligned, x, Interpolation::kLinear), job.frequency_points)},
+                          ref.error(interpolate(grid, aligned, x, Interpolation::kLinear))},
                          {"aligned_cubic_error",
-                          relative_error(G, interpolate(grid, aligned, x, Interpolation::kCubic), job.frequency_points)},
+                          ref.error(interpolate(grid, aligned, x, Interpolation::kCubic))},
                          {"full_mode", {{"frequency", mf.frequency}, {"damping", mf.damping}}},
                          {"cubic_mode", {{"frequency", mc.frequency}, {"damping", mc.damping}}}});
   }
