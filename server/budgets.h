@@ -40,7 +40,7 @@ struct Budget {
   double rejection_retention_s = 600;      ///< a refusal is forgotten after this
   double requests_per_s = 50;              ///< intake rate (token bucket)
   double request_burst = 400;              ///< and its bucket
-  size_t intake_backlog = 2000;            ///< requests waiting for intake; beyond, dropped
+  size_t intake_backlog = 2000;            ///< requests waiting for intake with their payloads
 };
 
 class Budgets {

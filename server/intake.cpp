@@ -116,12 +116,32 @@ void Intake::enqueue(Incoming&& in) {
   size_t dropped = 0;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    size_t& waiting = backlog_[client];
-    if (!in.is_cancel && waiting >= cap) {
-      dropped = ++dropped_;
-    } else {
-      ++waiting;
-      incoming_.push_back(std::move(in));
+    Lane& lane = lanes_[client];
+    if (!in.is_cancel && lane.full >= cap) {
+      if (lane.stubs >= kStubsPerBacklog * std::max<size_t>(cap, 1)) {
+        dropped = ++dropped_;
+      } else {
+        // Its ids alone: the payload goes now, the answer comes in turn.
+        Incoming stub;
+        stub.request.job_id(in.request.job_id());
+        stub.request.client_id(in.request.client_id());
+        stub.request.target_server(in.request.target_server());
+        stub.request.model_id(in.request.model_id());
+        stub.request.kind(in.request.kind());
+        stub.writer_prefix = std::move(in.writer_prefix);
+        stub.refused = client + ": " + std::to_string(cap) + " requests were already waiting for intake on " +
+                       ctx_.server_id + " (the analyst's intake backlog); refused unread, submit again later";
+        in = std::move(stub);
+        ++lane.stubs;
+      }
+    } else if (!in.is_cancel) {
+      ++lane.full;
+    }
+    if (dropped == 0) {
+      if (lane.items.empty()) turns_.push_back(client);
+      lane.items.push_back(std::move(in));
+    } else if (lane.items.empty()) {
+      lanes_.erase(client);
     }
   }
   if (dropped == 0) {
@@ -129,8 +149,8 @@ void Intake::enqueue(Incoming&& in) {
   } else if (dropped == 1 || dropped % 1000 == 0) {
     // From a DDS thread: nothing is answered, nothing is kept (the flood's
     // own analyst loses its excess, nobody else waits behind it).
-    std::cerr << "asered " << ctx_.server_id << ": " << client << ": " << cap
-              << " requests already wait for intake (the analyst's intake backlog); dropped unanswered (" << dropped
+    std::cerr << "asered " << ctx_.server_id << ": " << client << ": " << cap << " requests and "
+              << kStubsPerBacklog * cap << " more as ids already wait for intake; dropped unanswered (" << dropped
               << " so far)\n";
   }
 }
@@ -159,18 +179,20 @@ std::string Intake::over_rate(const std::string& client_id) {
 void Intake::loop() {
   std::unique_lock<std::mutex> lock(mu_);
   for (;;) {
-    cv_.wait(lock, [this] { return stop_ || !incoming_.empty(); });
-    if (incoming_.empty() && stop_) return;
-    Incoming in = std::move(incoming_.front());
-    incoming_.pop_front();
-    const std::string client =
-        in.is_cancel ? wire::text(in.cancel.client_id()) : wire::text(in.request.client_id());
-    const auto waiting = backlog_.find(client);
-    if (waiting != backlog_.end() && --waiting->second == 0) backlog_.erase(waiting);
+    cv_.wait(lock, [this] { return stop_ || !turns_.empty(); });
+    if (turns_.empty() && stop_) return;
+    const std::string client = std::move(turns_.front());
+    turns_.pop_front();
+    Lane& lane = lanes_[client];
+    Incoming in = std::move(lane.items.front());
+    lane.items.pop_front();
+    if (!in.is_cancel) --(in.refused.empty() ? lane.full : lane.stubs);
+    if (lane.items.empty()) lanes_.erase(client);
+    else turns_.push_back(client);
     lock.unlock();
     try {
       if (in.is_cancel) on_cancel(in.cancel);
-      else on_request(std::move(in.request), in.writer_prefix);
+      else on_request(std::move(in.request), in.writer_prefix, in.refused);
     } catch (const std::exception& e) {
       std::cerr << "asered " << ctx_.server_id << ": intake: " << e.what() << "\n";
     }
@@ -182,7 +204,7 @@ void Intake::reject(const ase_wire::JobRequest& r, const std::string& message, d
   publisher_.publish(table_.reject_new(r, message, received_unix));
 }
 
-void Intake::on_request(ase_wire::JobRequest&& r, const std::string& writer) {
+void Intake::on_request(ase_wire::JobRequest&& r, const std::string& writer, const std::string& refused) {
   // Every check before the request is keyed, queued or echoed. The ids are
   // within MAX_ID_LENGTH here: longer ones never deserialize (guarded_type.h).
   const std::string& id = ctx_.server_id;
@@ -213,6 +235,7 @@ void Intake::on_request(ase_wire::JobRequest&& r, const std::string& writer) {
       break;
   }
   if (!accepting_) return reject(r, "server " + id + " shutting down", received_unix);
+  if (!refused.empty()) return reject(r, refused, received_unix);
   // The analyst's budgets before the server's: one analyst's flood is
   // refused at that analyst's share, and the others' jobs still fit.
   if (std::string why = over_rate(cid); !why.empty()) return reject(r, why, received_unix);

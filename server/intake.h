@@ -70,8 +70,13 @@ class Intake {
 
   /// Requests, cancels and models dropped by the identity check.
   uint64_t foreign_samples() const { return foreign_samples_.load(); }
-  /// Requests dropped unanswered because their analyst's intake backlog was full.
+  /// Requests dropped unanswered: their analyst's intake backlog and the
+  /// stubs beyond it (kStubsPerBacklog times as many) were full.
   uint64_t dropped_requests() const { return dropped_.load(); }
+  /// Past an analyst's intake backlog a request is kept as a stub (its ids
+  /// alone, about 1 KB) and refused in its turn: up to this many times the
+  /// backlog, so a burst gets its answers without holding its payloads.
+  static constexpr size_t kStubsPerBacklog = 8;
 
  private:
   struct Incoming {
@@ -79,6 +84,13 @@ class Intake {
     ase_wire::JobRequest request;
     ase_wire::CancelRequest cancel;
     std::string writer_prefix;
+    std::string refused;  ///< a stub: refused with this once its id is checked
+  };
+  /// One analyst's waiting requests and cancels, in arrival order.
+  struct Lane {
+    std::deque<Incoming> items;
+    size_t full = 0;   ///< requests with their payloads (the intake backlog)
+    size_t stubs = 0;  ///< requests past it, kept as ids
   };
   using RequestListener = dds::TakeAllListener<ase_wire::JobRequest>;
   using CancelListener = dds::TakeAllListener<ase_wire::CancelRequest>;
@@ -93,7 +105,8 @@ class Intake {
                        const std::string& job_or_model);
   void enqueue(Incoming&& in);
   void loop();
-  void on_request(ase_wire::JobRequest&& r, const std::string& writer);
+  /// `refused`: not empty for a stub, which is answered REJECTED with it.
+  void on_request(ase_wire::JobRequest&& r, const std::string& writer, const std::string& refused = "");
   void on_cancel(const ase_wire::CancelRequest& c);
   void reject(const ase_wire::JobRequest& r, const std::string& message, double received_unix);
   /// The analyst's request-rate budget (a token bucket): empty, or why not.
@@ -120,11 +133,13 @@ class Intake {
     bool primed = false;
   };
   std::map<std::string, Bucket> buckets_;    // by client id; intake thread only
-  std::map<std::string, size_t> backlog_;    // requests waiting per client id, guarded by mu_
   std::atomic<bool> accepting_{true};
   std::mutex mu_;
   std::condition_variable cv_;
-  std::deque<Incoming> incoming_;  // guarded by mu_
+  // Intake takes the analysts in turn, one item each, so one analyst's
+  // burst does not stand before another's request.
+  std::map<std::string, Lane> lanes_;  // by client id, guarded by mu_
+  std::deque<std::string> turns_;      // analysts with a waiting item, guarded by mu_
   bool stop_ = false;              // guarded by mu_
   std::thread thread_;
 };

@@ -1,7 +1,7 @@
 // asered: the long-running reduction server.
 //   asered [--domain N] [--workers N] [--profile FILE.xml] [--id NAME]
 //          [--queue N] [--max-states N] [--max-sparse-states N] [--max-job-memory MIB]
-//          [--time-limit S] [--retain-results N] [--retain-mib MIB] [--finish-on-stop]
+//          [--time-limit S] [--retain-results N] [--retain-mib MIB] [--retain-s S] [--finish-on-stop]
 //          [--orphan-grace S] [--state-dir DIR] [--reset-state] [--security KEYSTORE/NAME]
 // SIGINT/SIGTERM: stop accepting, reject queued jobs (journalled), cancel (or,
 // with --finish-on-stop, finish) running jobs, publish their final status,
@@ -62,6 +62,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   size_t retain_mib = o.result_retention_bytes >> 20;
   app.add_option("--retain-mib", retain_mib, "bytes of retained statuses and results, at most (MiB)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--retain-s", o.result_retention_s,
+                 "seconds a terminal job's status and result stay available, at most (refusals: the shorter of "
+                 "this and their own 600 s)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_flag("--finish-on-stop", o.finish_running_on_stop,

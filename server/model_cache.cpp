@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "asePubSubTypes.h"
+#include "core/allocator.h"
 #include "core/errors.h"
 #include "wire/convert.h"
 #include "wire/text.h"
@@ -46,7 +47,7 @@ void ModelCache::refuse(const std::string& k, const std::string& why) {
   std::cerr << "asered " << id_ << ": ignored model: " << why << "\n";
   std::lock_guard<std::mutex> lock(mu_);
   if (errors_.size() >= 1000) errors_.erase(errors_.begin());
-  errors_[k] = why;
+  errors_[k] = "was refused: " + why;
 }
 
 ModelCache::~ModelCache() { stop(); }
@@ -118,6 +119,10 @@ void ModelCache::loop() {
     lock.unlock();
     const std::string client = wire::text(in.sample.client_id());
     convert(std::move(in.sample), in.from_journal, in.wire_bytes);
+    // A large model's conversion (the sample, its wire copy, the journal's
+    // blob) leaves several times its size free in the heap: back to the
+    // kernel, so the server's RSS follows the cache, not the last publish.
+    if (in.wire_bytes >= kTrimAfterBytes) release_free_heap();
     lock.lock();
     Owner& o = owners_[client];
     o.pending -= std::min(o.pending, in.wire_bytes);
@@ -210,6 +215,11 @@ void ModelCache::convert(ase_wire::ModelSample&& m, bool from_journal, size_t wi
         o.bytes -= lru->second.bytes;
         --o.models;
         evicted.emplace_back(client_id, lru->first.substr(prefix.size()));
+        // A job that names it is told why it is gone.
+        if (errors_.size() >= 1000) errors_.erase(errors_.begin());
+        errors_[lru->first] = "was evicted by " + client_id + "'s newer models: " + client_id +
+                              "'s model budget on server " + id_ + " is " + format_bytes(b.model_bytes) + " and " +
+                              std::to_string(b.models) + " models (publish it again to use it)";
         models_.erase(lru);
       }
     }
@@ -255,7 +265,7 @@ ModelRef ModelCache::find(const ase_wire::JobRequest& r, bool recovered) {
   }
   const auto refused = errors_.find(k);
   if (refused != errors_.end()) {
-    throw InvalidInput("the published model '" + wire::text(r.model_id()) + "' was refused: " + refused->second);
+    throw InvalidInput("the published model '" + wire::text(r.model_id()) + "' " + refused->second);
   }
   if (recovered) {
     throw InvalidInput("server " + id_ + " restarted during this job and no longer holds model '" +

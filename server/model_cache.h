@@ -39,6 +39,8 @@ class ModelCache {
   ModelCache(std::string server_id, const wire::RequestLimits& limits, size_t budget_bytes, JobJournal* journal,
              const Budgets* budgets = nullptr);
   ~ModelCache();
+  /// Models at least this large on the wire are followed by malloc_trim.
+  static constexpr size_t kTrimAfterBytes = size_t(16) << 20;
   ModelCache(const ModelCache&) = delete;
   ModelCache& operator=(const ModelCache&) = delete;
 

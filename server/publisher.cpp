@@ -1,6 +1,7 @@
 #include "publisher.h"
 
 #include <algorithm>
+#include <set>
 #include <iostream>
 
 #include "wire/convert.h"
@@ -86,32 +87,88 @@ void Publisher::publish(const Publication& p) {
   }
 }
 
+Publisher::Readers Publisher::readers(const ClientWriters& cw, Clock::time_point now) {
+  int32_t current = 0, total = 0;
+  for (dds::fdds::DataWriter* w : {cw.status, cw.result}) {
+    if (w == nullptr) continue;
+    dds::fdds::PublicationMatchedStatus m;
+    w->get_publication_matched_status(m);
+    current += m.current_count;
+    total += m.total_count;
+  }
+  if (current > 0) return Readers::kMatched;
+  return total > 0 || now - cw.made >= kMatchGrace ? Readers::kGone : Readers::kComing;
+}
+
+bool Publisher::delivered(const ClientWriters& cw, const JobTable::Expired& job) {
+  // Not waited for (0 s): OK once acknowledged, PRECONDITION_NOT_MET when
+  // the instance was never written, TIMEOUT while a reader still lacks it.
+  const eprosima::fastrtps::Duration_t now_only(0, 0);
+  ase_wire::JobStatus status_key;
+  status_key.job_id(job.job_id);
+  status_key.client_id(job.client_id);
+  if (cw.status != nullptr &&
+      cw.status->wait_for_acknowledgments(&status_key, dds::fdds::HANDLE_NIL, now_only) == ReturnCode_t::RETCODE_TIMEOUT) {
+    return false;
+  }
+  if (!job.has_result || cw.result == nullptr) return true;
+  ase_wire::JobResult result_key;
+  result_key.job_id(job.job_id);
+  result_key.client_id(job.client_id);
+  return cw.result->wait_for_acknowledgments(&result_key, dds::fdds::HANDLE_NIL, now_only) !=
+         ReturnCode_t::RETCODE_TIMEOUT;
+}
+
+void Publisher::unregister(ClientWriters& cw, const JobTable::Expired& job) {
+  if (job.has_result && cw.result != nullptr) {
+    ase_wire::JobResult key;
+    key.job_id(job.job_id);
+    key.client_id(job.client_id);
+    cw.result->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+  }
+  unregister_status(cw, job.job_id, job.client_id);
+}
+
 void Publisher::forget(const std::vector<JobTable::Expired>& expired) {
-  std::vector<dds::fdds::DataWriter*> idle;
+  std::vector<dds::fdds::DataWriter*> gone;
   {
     std::lock_guard<std::mutex> lock(write_mu_);
-    for (const JobTable::Expired& job : expired) {
-      const auto it = clients_.find(job.client_id);
-      if (it == clients_.end()) continue;
-      ClientWriters& cw = it->second;
-      if (job.has_result && cw.result != nullptr) {
-        ase_wire::JobResult key;
-        key.job_id(job.job_id);
-        key.client_id(job.client_id);
-        cw.result->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+    const auto now = Clock::now();
+    expiring_.insert(expiring_.end(), expired.begin(), expired.end());
+    if (expiring_.empty()) return;
+    // The readers of each client with expiring jobs, judged once per tick.
+    std::map<std::string, Readers> judged;
+    std::set<std::string> waiting, done;
+    for (auto e = expiring_.begin(); e != expiring_.end();) {
+      const std::string& cid = e->client_id;
+      const auto it = clients_.find(cid);
+      if (it == clients_.end()) {
+        e = expiring_.erase(e);  // its writers (and instances) are gone
+        continue;
       }
-      unregister_status(cw, job.job_id, job.client_id);
-      // The expired records left the table before this call: a client
-      // with none left has nothing to say and nothing retained.
-      if (!table_.has_client(job.client_id)) {
-        if (cw.status != nullptr) idle.push_back(cw.status);
-        if (cw.result != nullptr) idle.push_back(cw.result);
-        clients_.erase(it);
+      auto j = judged.find(cid);
+      if (j == judged.end()) j = judged.emplace(cid, readers(it->second, now)).first;
+      if (j->second == Readers::kComing || (j->second == Readers::kMatched && !delivered(it->second, *e))) {
+        waiting.insert(cid);
+        ++e;
+        continue;
       }
+      unregister(it->second, *e);
+      done.insert(cid);
+      e = expiring_.erase(e);
+    }
+    // The expired records left the table before this call: a client with
+    // none left and nothing waiting has nothing more to say.
+    for (const std::string& id : done) {
+      if (waiting.count(id) || table_.has_client(id)) continue;
+      const auto it = clients_.find(id);
+      for (dds::fdds::DataWriter* w : {it->second.status, it->second.result})
+        if (w != nullptr) gone.push_back(w);
+      clients_.erase(it);
     }
   }
   // Deleted with no lock held (see client_writer).
-  for (dds::fdds::DataWriter* w : idle) participant_.delete_writer(w);
+  for (dds::fdds::DataWriter* w : gone) participant_.delete_writer(w);
 }
 
 void Publisher::flush() {

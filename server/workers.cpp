@@ -130,7 +130,8 @@ void Workers::run(const JobTable::Key& key, JobTable::Started started) {
 
 void Workers::watchdog_loop() {
   std::unique_lock<std::mutex> lock(mu_);
-  while (!stop_) {
+  size_t expired_since_trim = 0;
+  for (unsigned tick = 1; !stop_; ++tick) {
     cv_.wait_for(lock, std::chrono::milliseconds(100));
     if (stop_) break;
     lock.unlock();
@@ -141,9 +142,18 @@ void Workers::watchdog_loop() {
     publisher_.publish(table_.heartbeats(now, std::chrono::milliseconds(450)));
     publisher_.publish(table_.retry_pending());
     // Retention: the oldest terminal jobs beyond the count, the bytes or the
-    // age leave the table and the journal, and their instances are unregistered.
+    // age leave the table and the journal, and their instances are
+    // unregistered; idle writers whose client has gone are deleted.
     const auto expired = table_.expire(now);
-    if (!expired.empty()) publisher_.forget(expired);
+    expired_since_trim += expired.size();
+    publisher_.forget(expired);
+    // Retention over for a burst's jobs while no job runs: their records,
+    // statuses and DDS instances go back to the kernel too (checked every
+    // second, not at every expiry: malloc_trim walks the whole heap).
+    if (tick % 10 == 0 && expired_since_trim > 0 && busy_ == 0 && queue_.size() == 0) {
+      release_free_heap();
+      expired_since_trim = 0;
+    }
     lock.lock();
   }
 }

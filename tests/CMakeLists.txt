@@ -71,6 +71,14 @@ ase_warnings(budgets_test)
 gtest_discover_tests(budgets_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# Issue 29's floods at full scale against an asered process (domains 187-190).
+add_executable(flood_test service/flood_test.cpp)
+target_link_libraries(flood_test PRIVATE ase_test_support ase_client GTest::gmock GTest::gtest)
+ase_warnings(flood_test)
+add_test(NAME dds_floods COMMAND flood_test $<TARGET_FILE:asered> 187)
+set_tests_properties(dds_floods PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 add_executable(job_table_test service/job_table_test.cpp)
 target_link_libraries(job_table_test PRIVATE ase_server GTest::gtest_main)
 ase_warnings(job_table_test)
@@ -101,7 +109,9 @@ gtest_discover_tests(dds_profile_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60
 add_test(NAME dds_isolation_packets
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/isolation_test.sh $<TARGET_FILE:asered>
           $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
-set_tests_properties(dds_isolation_packets PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+# Serial: its LAN-profile check waits for multicast discovery on a veth pair,
+# which missed its window once beside two other tests on this 2-core machine.
+set_tests_properties(dds_isolation_packets PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
 # Separate processes: asered + ase-client over DDS, equal to --embedded bit
 # for bit, SIGTERM shutdown.

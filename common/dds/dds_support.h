@@ -10,6 +10,7 @@
 //                                    UDPv4 restricted to 127.0.0.1, shared memory,
 //                                    initial peers 127.0.0.1 (32 participants).
 
+#include <fastdds/dds/core/LoanableSequence.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -114,10 +115,24 @@ class TakeAllListener : public fdds::DataReaderListener {
   explicit TakeAllListener(Handler on_sample, WriterHandler on_writer = nullptr)
       : on_sample_(std::move(on_sample)), on_writer_(std::move(on_writer)) {}
   void on_data_available(fdds::DataReader* reader) override {
-    Sample sample;
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) on_sample_(std::move(sample), info);
+    // Taken in batches on loan, not with take_next_sample: in Fast DDS 2.9
+    // every take_next_sample walks the reader's history from its start
+    // (ReadTakeCommand, one WriterProxy::available_changes_max per change
+    // held), so a burst of N samples cost O(N^2): 10 000 requests held the
+    // server's receive thread for minutes. A batch walks it once.
+    for (;;) {
+      fdds::LoanableSequence<Sample> data;
+      fdds::SampleInfoSeq infos;
+      if (reader->take(data, infos) != ReturnCode_t::RETCODE_OK) return;
+      struct Loan {
+        fdds::DataReader* reader;
+        fdds::LoanableSequence<Sample>& data;
+        fdds::SampleInfoSeq& infos;
+        ~Loan() { reader->return_loan(data, infos); }
+      } loan{reader, data, infos};
+      for (fdds::LoanableCollection::size_type i = 0; i < data.length(); ++i) {
+        if (infos[i].valid_data) on_sample_(std::move(data[i]), infos[i]);
+      }
     }
   }
   void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {

@@ -12,7 +12,11 @@
 #  3. the 8 bytes of a distinctive value in a published model never appear
 #     in a loopback packet; without security they do (so the check can fail);
 #  4. keystore.sh remove: the revoked analyst is still served by the server
-#     that started before the removal, and refused once it restarts.
+#     that started before the removal, and refused once it restarts;
+#  5. forged servers: an analyst's permissions refuse its writer on
+#     ase/server; a server identity of another CA announcing the smallest id
+#     is not listed and gets no job; in the open domain a forger is listed
+#     by `servers` (all the open domain can promise: see README).
 source "$(dirname "$0")/lib.sh"
 ASERED=$1
 CLIENT=$2
@@ -131,6 +135,28 @@ rm "$tmp/tampered-bob/key.pem"
 "$CLIENT" --domain $DOMAIN --security "$tmp/tampered-bob" servers 2>"$tmp/nokey.err" && fail "an enclave without a key"
 grep -q "cannot read $tmp/tampered-bob/key.pem" "$tmp/nokey.err" || fail "no key: $(cat "$tmp/nokey.err")"
 
+# 5a. Forged servers under Security. bob, an analyst, may not write
+# ase/server: his own permissions refuse the writer (Fast DDS checks them
+# locally, and each remote participant checks them again when it discovers
+# the writer, SecurityManager::discovered_writer). A server identity of
+# another team's CA announces "aaa-forged", the smallest id (servers leave a
+# request without a target to the smallest live id): its authentication
+# fails, so alice does not list it and her job goes to sec-server.
+out=$("$PROBE" $DOMAIN "$ks/bob" announce aaa-forged 2 | tail -1) || true  # exit 3: refused
+case $out in refused:*) ;; *) fail "bob's permissions let him announce a server: $out" ;; esac
+"$KS" add "$tmp/rogue" evil-server --role server >/dev/null
+"$PROBE" $DOMAIN "$tmp/rogue/evil-server" announce aaa-forged 8 >"$tmp/forger.out" 2>&1 &
+forger=$!
+pids+=($forger)
+sleep 2
+alice --json --timeout 3 servers >"$tmp/listed.json" || fail "alice's servers with a forger about"
+grep -q aaa-forged "$tmp/listed.json" && fail "alice listed the forged server: $(cat "$tmp/listed.json")"
+grep -q sec-server "$tmp/listed.json" || fail "alice did not list sec-server"
+ASE_TRACE=1 alice reduce "$MODEL" --order 1 >/dev/null 2>"$tmp/forged-run.err" || fail "alice's job with a forger about"
+grep -q "chose server sec-server" "$tmp/forged-run.err" || fail "alice's job: $(grep 'chose server' "$tmp/forged-run.err")"
+wait $forger
+grep -q "^announced [1-9]" "$tmp/forger.out" || fail "the rogue server did not announce: $(cat "$tmp/forger.out")"
+
 # 3. Encrypted payloads: a model with A(1,1) = 1234.56789, published by a
 # UDP-only client (a small sample), captured on lo.
 python3 - "$tmp/marked.json" <<'PY'
@@ -170,6 +196,17 @@ for _ in $(seq 100); do
   sleep 0.2
 done
 capture "$tmp/open.pcap" $OPEN_DOMAIN --client-id alice
+# 5b. In the open domain anyone may announce a server: what a client can
+# promise is to list every announcer it would send a job to.
+"$PROBE" $OPEN_DOMAIN - announce aaa-forged 6 >"$tmp/open-forger.out" 2>&1 &
+forger=$!
+pids+=($forger)
+sleep 2
+"$CLIENT" --domain $OPEN_DOMAIN --client-id alice --json --timeout 3 servers >"$tmp/open-listed.json" ||
+  fail "servers in the open domain with a forger about"
+grep -q aaa-forged "$tmp/open-listed.json" || fail "the open domain's forger was not listed"
+grep -q open-server "$tmp/open-listed.json" || fail "open-server was not listed"
+wait $forger
 marked_in "$tmp/open.pcap" || fail "without security the marked value was not seen either: the check cannot fail"
 kill $open_pid
 packets() { tcpdump -r "$1" 2>/dev/null | wc -l; }
