@@ -70,7 +70,7 @@ ase_layer(ase_linalg
 ase_layer(ase_reduction
   SOURCES common/reduction/time_scaling.cpp common/reduction/gramians.cpp
           common/reduction/conditioning.cpp common/reduction/balanced_truncation.cpp
-          common/reduction/frequency_response.cpp common/reduction/alpha_sweep.cpp
+          common/reduction/frequency_response.cpp common/reduction/hinf_norm.cpp common/reduction/alpha_sweep.cpp
           common/reduction/square_root.cpp common/reduction/parametric.cpp
   DEPS ase_linalg)
 

@@ -21,6 +21,7 @@ set(ASE_UNIT_TESTS
   reduction/conditioning_test
   reduction/balanced_truncation_test
   reduction/frequency_response_test
+  reduction/hinf_norm_test
   reduction/alpha_sweep_test
   reduction/reference_data_test
   reduction/square_root_test

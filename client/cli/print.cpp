@@ -70,9 +70,17 @@ void print_reduce_text(const nlohmann::json& r) {
   }
   std::cout << hsv << "\n";
   std::cout << "error bound  2*sum(tail HSV) = " << fmt(r["error_bound"]) << "\n";
-  std::cout << "||G-Gr||inf  " << fmt(r["hinf_error_estimate"]) << "  (grid estimate";
-  if (r.contains("hinf_error_omega")) std::cout << ", peak at omega = " << r["hinf_error_omega"].dump();
-  std::cout << " rad/" << "time unit)\n";
+  const nlohmann::json cert = r.value("hinf_error", nlohmann::json::object());
+  if (cert.value("certified", false)) {
+    std::cout << "||G-Gr||inf  in [" << fmt(cert["lower"]) << ", " << fmt(cert["upper"]) << "]  (certified, peak at omega = "
+              << cert["omega_peak"].dump() << " rad/time unit; " << cert["iterations"] << " level-set iterations)\n";
+  } else {
+    std::cout << "||G-Gr||inf  " << fmt(r["hinf_error_estimate"]) << "  (grid estimate";
+    if (r.contains("hinf_error_omega")) std::cout << ", peak at omega = " << r["hinf_error_omega"].dump();
+    std::cout << " rad/" << "time unit";
+    if (cert.contains("reason")) std::cout << "; not certified: " << cert["reason"].get<std::string>();
+    std::cout << ")\n";
+  }
   const auto& d = r["diagnostics"];
   if (r.value("path", std::string()) == "lowrank") {
     const auto& c = d["adi"]["controllability"];

@@ -12,6 +12,7 @@
 #include "io/mat.h"
 #include "jobs/job_support.h"
 #include "reduction/frequency_response.h"
+#include "reduction/hinf_norm.h"
 #include "sparse/lowrank_balanced_truncation.h"
 
 namespace ase {
@@ -19,6 +20,42 @@ namespace ase {
 using namespace jobs_detail;
 
 namespace {
+
+// Largest error realization certified (its Hamiltonian has twice as many
+// rows; Eigen's EigenSolver takes about 1 s at 600 rows here).
+constexpr Eigen::Index kMaxCertifiedStates = 300;
+
+// ||G - G_r||_inf certified (reduction/hinf_norm.h) on the balanced
+// realization of the stable part the job built (r.balanced_stable, of
+// balanced_order states) against the reduced stable part, the neglected tail
+// 2 sum_{i > balanced_order} sigma_i added to the upper end (G_s and its
+// balanced realization differ by at most that: the balanced-truncation
+// bound, Enns 1984 / Glover 1984).
+nlohmann::json certify_error(const BalancedTruncationResult& r, const StateSpace& reduced_stable, double omega_hint) {
+  const StateSpace e = error_system(r.balanced_stable, reduced_stable);
+  if (e.n() > kMaxCertifiedStates) {
+    return {{"certified", false},
+            {"reason", "the balanced error realization has " + std::to_string(e.n()) +
+                           " states; certification runs up to " + std::to_string(kMaxCertifiedStates)}};
+  }
+  double tail = 0;
+  for (Eigen::Index i = r.balanced_stable.n(); i < r.hsv.size(); ++i) tail += 2 * r.hsv(i);
+  CertifiedHinf c;
+  try {
+    c = certified_hinf_norm(e, 1e-7, {omega_hint});
+  } catch (const std::exception& ex) {
+    return {{"certified", false}, {"reason", ex.what()}};
+  }
+  return {{"certified", true},
+          {"lower", c.lower},
+          {"upper", c.upper + tail},
+          {"omega_peak", std::isfinite(c.omega_peak) ? nlohmann::json(c.omega_peak) : nlohmann::json("inf")},
+          {"tolerance", c.tolerance},
+          {"tail_added", tail},
+          {"realization_states", e.n()},
+          {"iterations", c.iterations},
+          {"method", c.method}};
+}
 
 // The tail both reduce paths share: notes and model summary into the
 // document, the reduced model (none at order 0) and the HSVs alongside.
@@ -140,6 +177,8 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
     doc["hinf_error_omega"] = std::isfinite(e.omega_peak) ? nlohmann::json(e.omega_peak)
                                                           : nlohmann::json("inf");
     doc["hinf_error_evaluations"] = e.evaluations;
+    TimedStage tc(ctl, "H-infinity error certificate");
+    doc["hinf_error"] = certify_error(r, rs, e.omega_peak);
   } else {
     doc["hinf_error_estimate"] = 0.0;
   }

@@ -3,6 +3,7 @@
 // SLICOT AB13DD L-infinity norm example, and the failure paths.
 
 #include "reduction/frequency_response.h"
+#include "reduction/hinf_norm.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -404,6 +405,12 @@ TEST(FrequencyResponse, SlicotAB13DDReference) {
             << norm_text << " at " << freq_text << "\n";
   EXPECT_NEAR(est.value, ref_norm.value, ref_norm.half_ulp);
   EXPECT_NEAR(est.omega_peak, ref_freq.value, ref_freq.half_ulp);
+  // The certified interval (reduction/hinf_norm.h, AB13DD's own algorithm)
+  // holds the published value to its printed digits.
+  const CertifiedHinf c = certified_hinf_norm(sys, 1e-9);
+  EXPECT_LE(c.lower, ref_norm.value + ref_norm.half_ulp);
+  EXPECT_GE(c.upper, ref_norm.value - ref_norm.half_ulp);
+  EXPECT_NEAR(c.omega_peak, ref_freq.value, ref_freq.half_ulp);
 }
 
 // ---------------------------------------------------------------------------

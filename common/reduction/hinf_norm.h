@@ -1,0 +1,56 @@
+#pragma once
+// A certified H-infinity norm: an interval [lower, upper] that contains
+// ||G||_inf = sup_omega sigma_max(G(j omega)), not an estimate from a grid.
+//
+// Method: [BS] N. A. Bruinsma and M. Steinbuch, "A fast algorithm to compute
+// the H-infinity-norm of a transfer function matrix", Systems & Control
+// Letters 14:287-293, 1990 (the algorithm of SLICOT AB13DD); the level-set
+// idea is [BB] S. Boyd and V. Balakrishnan, Systems & Control Letters
+// 15:1-7, 1990. For gamma > sigma_max(D), gamma is a singular value of
+// G(j omega) exactly when j omega is an eigenvalue of the Hamiltonian
+//   H(gamma) = [ A - B R^-1 D^T C          -gamma B R^-1 B^T         ]
+//              [ gamma C^T S^-1 C          -(A - B R^-1 D^T C)^T     ]
+// with R = D^T D - gamma^2 I, S = D D^T - gamma^2 I ([BS] eq. 3). From a
+// lower bound gamma_lb (attained at a frequency), gamma = (1 + 2 tol)
+// gamma_lb is tested: no imaginary eigenvalue means ||G||_inf < gamma, the
+// upper end; otherwise sigma_max at the midpoints of the imaginary
+// eigenvalues' intervals raises gamma_lb ([BS] step 3), which converges
+// quadratically.
+
+#include <string>
+#include <vector>
+
+#include "core/state_space.h"
+
+namespace ase {
+
+/// A certified interval for an H-infinity (L-infinity) norm.
+struct CertifiedHinf {
+  double lower = 0;       ///< sigma_max(G(j omega_peak)), attained
+  double upper = 0;       ///< no singular value of G(j omega) reaches it at any omega
+  double omega_peak = 0;  ///< rad per time unit; +inf when the peak is sigma_max(D)
+  double tolerance = 0;   ///< relative: upper = (1 + 2 tolerance) lower
+  int iterations = 0;     ///< Hamiltonian eigenvalue problems solved
+  std::string method;
+};
+
+/// ||G||_inf certified by [BS]: lower <= ||G||_inf <= upper, with
+/// upper = (1 + 2 tol) lower. An eigenvalue of H(gamma) counts as imaginary
+/// when |Re lambda| <= 1e-8 (|lambda| + 1e-6 ||H||_1).
+/// Preconditions: sys passes validate(); A has no eigenvalue on the
+/// imaginary axis (for a stable A the result is the H-infinity norm, else
+/// the L-infinity norm); 0 < tol < 1e-2. `start_omegas`: frequencies where
+/// the peak may be (e.g. a grid estimate's), added to [BS]'s start.
+/// @throws ase::InvalidInput naming the problem (bad tol, a non-finite
+///   model, an eigenvalue of A on the imaginary axis).
+/// @throws ase::NumericalError when 30 iterations do not certify it.
+/// Cost: O((2n)^3) per iteration (a real nonsymmetric eigenvalue problem of
+/// order 2n, Eigen::EigenSolver: Hessenberg QR), usually 2 to 5 iterations.
+CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol = 1e-7,
+                                  const std::vector<double>& start_omegas = {});
+
+/// The error system G - Gr as one realization: [A 0; 0 Ar], [B; Br],
+/// [C -Cr], D - Dr (n + r states). Preconditions: equal inputs and outputs.
+StateSpace error_system(const StateSpace& g, const StateSpace& gr);
+
+}  // namespace ase

@@ -1,0 +1,142 @@
+// Certified H-infinity norms (reduction/hinf_norm.h): intervals that hold
+// known peaks, that a grid misses, agree with the grid-plus-refinement
+// estimate (an independent lower bound) and with SLICOT AB13DD's published
+// example (in frequency_response_test), and the bad inputs named.
+
+#include "reduction/hinf_norm.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/errors.h"
+#include "jobs/jobs.h"
+#include "reduction/balanced_truncation.h"
+#include "reduction/frequency_response.h"
+#include "support/test_data.h"
+#include "support/test_models.h"
+
+namespace ase {
+namespace {
+
+using ::testing::HasSubstr;
+
+// omega0^2 / (s^2 + 2 zeta omega0 s + omega0^2) in companion form.
+StateSpace second_order(double zeta, double omega0) {
+  StateSpace s;
+  s.A.resize(2, 2);
+  s.A << 0, 1, -omega0 * omega0, -2 * zeta * omega0;
+  s.B.resize(2, 1);
+  s.B << 0, omega0 * omega0;
+  s.C.resize(1, 2);
+  s.C << 1, 0;
+  s.D = Eigen::MatrixXd::Zero(1, 1);
+  return s;
+}
+
+// A mode with zeta = 1e-4 beside a well damped one: its peak,
+// 1 / (2 zeta sqrt(1 - zeta^2)) at omega0 sqrt(1 - 2 zeta^2) (the resonant
+// peak of a second-order system), lies between the points of a 400-point
+// logarithmic grid, which sees a fraction of it; the certified interval
+// holds it, 2e-7 wide.
+TEST(CertifiedHinf, FindsALightlyDampedPeakThatA400PointGridMisses) {
+  const double zeta = 1e-4, w0 = 7.3;
+  const StateSpace light = second_order(zeta, w0), heavy = second_order(0.5, 0.8);
+  StateSpace sys;  // light + heavy in parallel
+  sys.A = Eigen::MatrixXd::Zero(4, 4);
+  sys.A.topLeftCorner(2, 2) = light.A;
+  sys.A.bottomRightCorner(2, 2) = heavy.A;
+  sys.B.resize(4, 1);
+  sys.B << light.B, heavy.B;
+  sys.C.resize(1, 4);
+  sys.C << light.C, heavy.C;
+  sys.D = Eigen::MatrixXd::Zero(1, 1);
+  const double peak_light = 1.0 / (2 * zeta * std::sqrt(1 - zeta * zeta));
+  const Eigen::VectorXd grid = Eigen::VectorXd::LinSpaced(400, -2, 2).unaryExpr([](double x) {
+    return std::pow(10.0, x);
+  });
+  const FrequencyResponseEvaluator ev(sys);
+  double on_grid = 0;
+  for (Eigen::Index k = 0; k < grid.size(); ++k)
+    on_grid = std::max(on_grid, Eigen::JacobiSVD<Eigen::MatrixXcd>(ev.evaluate(grid(k))).singularValues()(0));
+  EXPECT_LT(on_grid, 0.2 * peak_light) << "the grid was meant to miss the peak";
+  const CertifiedHinf c = certified_hinf_norm(sys, 1e-7);
+  // The second mode adds |G_heavy(j w0)| ~ 0.013 at w0, with some phase:
+  // the norm is within 0.02 of the light mode's peak.
+  EXPECT_NEAR(c.lower, peak_light, 0.02);
+  EXPECT_LE(c.lower, c.upper);
+  EXPECT_LE(c.upper - c.lower, 2.0000001e-7 * c.lower);
+  EXPECT_NEAR(c.omega_peak, w0 * std::sqrt(1 - 2 * zeta * zeta), 1e-3);
+  // The single mode alone: the formula's value inside the interval.
+  const CertifiedHinf one = certified_hinf_norm(light, 1e-7);
+  EXPECT_LE(one.lower, peak_light * (1 + 1e-12));
+  EXPECT_GE(one.upper, peak_light * (1 - 1e-12));
+  EXPECT_GE(one.iterations, 1);
+}
+
+// MIMO with a feedthrough: the grid-plus-refinement estimate (a lower bound
+// found another way) lies in the interval, at its lower end.
+TEST(CertifiedHinf, HoldsTheRefinedGridEstimateOfAMimoModelWithFeedthrough) {
+  for (unsigned seed : {3u, 11u, 29u}) {
+    StateSpace sys = test::random_stable_system(30, 3, 2, seed, 3.0);
+    sys.D = Eigen::MatrixXd::Random(2, 3) * 0.3;
+    const HinfEstimate est = estimate_hinf_norm(sys, default_frequency_grid(sys, 400));
+    const CertifiedHinf c = certified_hinf_norm(sys, 1e-7, {est.omega_peak});
+    EXPECT_LE(est.value, c.upper * (1 + 1e-12)) << "seed " << seed;
+    EXPECT_GE(c.lower, est.value * (1 - 1e-9)) << "seed " << seed;
+    EXPECT_LE(c.upper, c.lower * (1 + 2.0000001e-7)) << "seed " << seed;
+  }
+}
+
+// NICONET CDplayer, 120 -> 12 states by balanced truncation: the error's
+// certified interval holds the refined estimate (issue 30: 6.3748 at
+// 580.8 rad/s, agreed to 1e-9 by an independent search) and lies below the
+// a-priori bound 2 sum(tail HSV).
+TEST(CertifiedHinf, CdPlayerErrorAtOrder12HoldsTheRefinedEstimateAndIsBelowTheBound) {
+  ASE_REQUIRE_DATA("niconet/CDplayer.mat");
+  const StateSpace g = test::load_niconet("CDplayer").sys;
+  BalancedTruncationOptions o;
+  o.order = 12;
+  const BalancedTruncationResult bt = balanced_truncation(g, o);
+  const StateSpace e = error_system(g, bt.reduced);
+  ASSERT_EQ(e.n(), 132);
+  const HinfEstimate est = estimate_hinf_error(g, bt.reduced, default_frequency_grid(g, 400));
+  const CertifiedHinf c = certified_hinf_norm(e, 1e-7, {est.omega_peak});
+  std::printf("CDplayer 120 -> 12: certified [%.10g, %.10g] at %.6g rad/s in %d iterations; estimate %.10g at %.6g; "
+              "bound %.6g\n",
+              c.lower, c.upper, c.omega_peak, c.iterations, est.value, est.omega_peak, bt.error_bound);
+  EXPECT_NEAR(c.lower, 6.3748, 1e-4);
+  EXPECT_LE(est.value, c.upper * (1 + 1e-12));
+  EXPECT_GE(c.lower, est.value * (1 - 1e-9));
+  EXPECT_LE(c.upper, bt.error_bound);
+}
+
+// The reduce job's document: the certificate on the balanced error
+// realization holds the grid estimate and the a-priori bound holds it.
+TEST(CertifiedHinf, AReduceJobsDocumentCarriesTheCertifiedInterval) {
+  ASE_REQUIRE_DATA("niconet/CDplayer.mat");
+  ReduceJob job;
+  job.options.order = 12;
+  const nlohmann::json doc = run_reduce_job(test::load_niconet("CDplayer").sys, job, nullptr, nullptr).document;
+  const nlohmann::json& c = doc["hinf_error"];
+  ASSERT_TRUE(c["certified"].get<bool>()) << c.dump();
+  EXPECT_LE(doc["hinf_error_estimate"].get<double>(), c["upper"].get<double>() * (1 + 1e-12));
+  EXPECT_GE(c["lower"].get<double>(), doc["hinf_error_estimate"].get<double>() * (1 - 1e-9));
+  EXPECT_LE(c["upper"].get<double>(), doc["error_bound"].get<double>());
+  EXPECT_NEAR(c["lower"].get<double>(), 6.3748, 1e-4);
+  EXPECT_LE(c["realization_states"].get<int>(), 132);
+}
+
+TEST(CertifiedHinf, NamesAPoleOnTheImaginaryAxisAndABadTolerance) {
+  const StateSpace undamped = second_order(0.0, 2.0);
+  EXPECT_THAT([&] { certified_hinf_norm(undamped); },
+              ::testing::ThrowsMessage<InvalidInput>(HasSubstr("on the imaginary axis: the norm is infinite")));
+  EXPECT_THAT([&] { certified_hinf_norm(second_order(0.1, 2.0), 0.5); },
+              ::testing::ThrowsMessage<InvalidInput>(HasSubstr("tolerance 0.5")));
+  StateSpace a = second_order(0.1, 1.0), b = test::random_stable_system(3, 2, 1, 1);
+  EXPECT_THAT([&] { error_system(a, b); }, ::testing::ThrowsMessage<InvalidInput>(HasSubstr("error_system")));
+}
+
+}  // namespace
+}  // namespace ase
