@@ -139,24 +139,21 @@ void Publisher::forget(const std::vector<JobTable::Expired>& expired) {
     // The readers of each client with expiring jobs, judged once per tick.
     std::map<std::string, Readers> judged;
     std::set<std::string> waiting, done;
-    for (auto e = expiring_.begin(); e != expiring_.end();) {
-      const std::string& cid = e->client_id;
-      const auto it = clients_.find(cid);
-      if (it == clients_.end()) {
-        e = expiring_.erase(e);  // its writers (and instances) are gone
+    std::deque<JobTable::Expired> still;  // rebuilt, not erased from: a burst's thousands expire at once
+    for (JobTable::Expired& e : expiring_) {
+      const auto it = clients_.find(e.client_id);
+      if (it == clients_.end()) continue;  // its writers (and instances) are gone
+      auto j = judged.find(e.client_id);
+      if (j == judged.end()) j = judged.emplace(e.client_id, readers(it->second, now)).first;
+      if (j->second == Readers::kComing || (j->second == Readers::kMatched && !delivered(it->second, e))) {
+        waiting.insert(e.client_id);
+        still.push_back(std::move(e));
         continue;
       }
-      auto j = judged.find(cid);
-      if (j == judged.end()) j = judged.emplace(cid, readers(it->second, now)).first;
-      if (j->second == Readers::kComing || (j->second == Readers::kMatched && !delivered(it->second, *e))) {
-        waiting.insert(cid);
-        ++e;
-        continue;
-      }
-      unregister(it->second, *e);
-      done.insert(cid);
-      e = expiring_.erase(e);
+      unregister(it->second, e);
+      done.insert(e.client_id);
     }
+    expiring_.swap(still);
     // The expired records left the table before this call: a client with
     // none left and nothing waiting has nothing more to say.
     for (const std::string& id : done) {

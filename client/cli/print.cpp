@@ -47,8 +47,14 @@ void print_wrapped(const std::string& label, const std::string& text) {
 void print_reduce_text(const nlohmann::json& r) {
   const auto& m = r["model"];
   // The answer first: the order reached and its error.
-  std::cout << "reduced      " << m["n"] << " -> " << r["order"] << " states, ||G-Gr||inf ~ "
-            << fmt(r["hinf_error_estimate"]) << " (bound 2*sum(tail HSV) = " << fmt(r["error_bound"]) << ")\n";
+  const nlohmann::json cert = r.value("hinf_error", nlohmann::json::object());
+  if (cert.value("certified", false)) {
+    std::cout << "reduced      " << m["n"] << " -> " << r["order"] << " states, ||G-Gr||inf <= " << fmt(cert["upper"])
+              << " certified (bound 2*sum(tail HSV) = " << fmt(r["error_bound"]) << ")\n";
+  } else {
+    std::cout << "reduced      " << m["n"] << " -> " << r["order"] << " states, ||G-Gr||inf ~ "
+              << fmt(r["hinf_error_estimate"]) << " (bound 2*sum(tail HSV) = " << fmt(r["error_bound"]) << ")\n";
+  }
   std::cout << "model        " << m["name"].get<std::string>() << "  (n = " << m["n"] << ", m = "
             << m["m"] << ", p = " << m["p"] << ", output " << m["output_kind"].get<std::string>()
             << ")\n";
@@ -70,10 +76,10 @@ void print_reduce_text(const nlohmann::json& r) {
   }
   std::cout << hsv << "\n";
   std::cout << "error bound  2*sum(tail HSV) = " << fmt(r["error_bound"]) << "\n";
-  const nlohmann::json cert = r.value("hinf_error", nlohmann::json::object());
   if (cert.value("certified", false)) {
-    std::cout << "||G-Gr||inf  in [" << fmt(cert["lower"]) << ", " << fmt(cert["upper"]) << "]  (certified, peak at omega = "
-              << cert["omega_peak"].dump() << " rad/time unit; " << cert["iterations"] << " level-set iterations)\n";
+    // Certified (reduction/hinf_norm.h): lower attained, upper proven.
+    std::cout << "||G-Gr||inf  in [" << fmt(cert["lower"]) << ", " << fmt(cert["upper"])
+              << "]  certified, peak at omega = " << cert["omega_peak"].dump() << " rad/time unit\n";
   } else {
     std::cout << "||G-Gr||inf  " << fmt(r["hinf_error_estimate"]) << "  (grid estimate";
     if (r.contains("hinf_error_omega")) std::cout << ", peak at omega = " << r["hinf_error_omega"].dump();

@@ -92,7 +92,10 @@ int main(int argc, char** argv) {
     ase::dds::ParticipantOptions po;
     if (std::string(argv[2]) != "-") po.security = argv[2];
     // A server's user_data, as a forger would send.
-    if (topic == "announce") po.user_data = ase::dds::kServerUserData;
+    if (topic == "announce") {
+      po.user_data = ase::dds::kServerUserData;
+      po.answer_newcomers = true;  // as asered does
+    }
     ase::dds::Participant p(domain, "", "security-probe", po);
     if (topic == "announce") return announce(p, partition, seconds);
     if (topic == ase::dds::kTopicStatus) return probe<ase_wire::JobStatus>(p, topic, partition, seconds);

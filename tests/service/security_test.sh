@@ -198,15 +198,21 @@ done
 capture "$tmp/open.pcap" $OPEN_DOMAIN --client-id alice
 # 5b. In the open domain anyone may announce a server: what a client can
 # promise is to list every announcer it would send a job to.
-"$PROBE" $OPEN_DOMAIN - announce aaa-forged 6 >"$tmp/open-forger.out" 2>&1 &
+"$PROBE" $OPEN_DOMAIN - announce aaa-forged 15 >"$tmp/open-forger.out" 2>&1 &
 forger=$!
 pids+=($forger)
-sleep 2
-"$CLIENT" --domain $OPEN_DOMAIN --client-id alice --json --timeout 3 servers >"$tmp/open-listed.json" ||
-  fail "servers in the open domain with a forger about"
-grep -q aaa-forged "$tmp/open-listed.json" || fail "the open domain's forger was not listed"
-grep -q open-server "$tmp/open-listed.json" || fail "open-server was not listed"
-wait $forger
+listed=0
+for _ in $(seq 10); do  # a newcomer may hear of it only at its next announcement
+  "$CLIENT" --domain $OPEN_DOMAIN --client-id alice --json --timeout 3 servers >"$tmp/open-listed.json" 2>/dev/null || true
+  if grep -q aaa-forged "$tmp/open-listed.json" && grep -q open-server "$tmp/open-listed.json"; then
+    listed=1
+    break
+  fi
+  sleep 1
+done
+[ $listed = 1 ] || fail "the open domain's forger and open-server were not both listed: $(cat "$tmp/open-listed.json")"
+kill $forger
+wait $forger 2>/dev/null || true
 marked_in "$tmp/open.pcap" || fail "without security the marked value was not seen either: the check cannot fail"
 kill $open_pid
 packets() { tcpdump -r "$1" 2>/dev/null | wc -l; }
