@@ -122,11 +122,7 @@ TEST(Budgets, AnAnalystsModelsEvictOnlyHerOwnAndOneOverHerBudgetIsRefusedByName)
   }
   const std::string big = mallory.publish_model(test::random_stable_system(500, 1, 1, 9), "big");  // 2 MB
   auto run_on = [](Client& c, const std::string& model) {
-    JobSpec s;
-    s.kind = ase_wire::JOB_REDUCE;
-    s.model_id = model;
-    s.reduce.options.order = 2;
-    return c.wait(c.submit(s, 10s), 60s);
+    return c.wait(c.submit(test::published_reduce_spec(model, 2), 10s), 60s);
   };
   const auto newest = run_on(mallory, ids.back());
   ASSERT_TRUE(newest && newest->succeeded()) << (newest ? newest->message : "no outcome");

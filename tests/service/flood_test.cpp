@@ -359,11 +359,7 @@ TEST(Flood, EighteenLargeModelsStopAtTheirOwnersBudget) {
   wait_for_server(alice);
   const std::string alices = alice.publish_model(test::random_stable_system(60, 1, 1, 2), "alices");
   auto run_on = [](Client& c, const std::string& model) {
-    JobSpec s;
-    s.kind = ase_wire::JOB_REDUCE;
-    s.model_id = model;
-    s.reduce.options.order = 2;
-    return c.wait(c.submit(s, 10s), 120s);
+    return c.wait(c.submit(test::published_reduce_spec(model, 2), 10s), 120s);
   };
   ASSERT_TRUE(run_on(alice, alices)->succeeded());
   const double idle = srv.settle_rss_mb(2s, [](double) { return false; });

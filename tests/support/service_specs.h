@@ -1,7 +1,7 @@
 #pragma once
 // What the in-process DDS tests (tests/service/*_test.cpp) build their
 // clients and jobs from: client options on a test's own domain, and the
-// reduce and sweep jobs of an inline model.
+// reduce and sweep jobs of an inline model, a reduce job of a published one.
 
 #include <string>
 
@@ -21,6 +21,15 @@ inline JobSpec reduce_spec(const StateSpace& sys, int order) {
   JobSpec s;
   s.kind = ase_wire::JOB_REDUCE;
   s.model = sys;
+  s.reduce.options.order = order;
+  return s;
+}
+
+/// A reduce job on a model the client published (by its model id).
+inline JobSpec published_reduce_spec(const std::string& model_id, int order) {
+  JobSpec s;
+  s.kind = ase_wire::JOB_REDUCE;
+  s.model_id = model_id;
   s.reduce.options.order = order;
   return s;
 }
