@@ -60,11 +60,15 @@ failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 # start_capture IFACE FILE [FILTER...]: tcpdump in the background, returns once
-# it is listening.
+# it is listening. --immediate-mode: without it libpcap hands packets over a
+# ring block at a time (when full or after its timeout), and packets still in
+# the kernel's block when SIGINT stops tcpdump are never written: a case of
+# 1-2 s then counted 0 packets of 8 the kernel had seen ("0 packets captured,
+# 8 packets received by filter"), 1 run in 4 here, which would also hide a leak.
 start_capture() {
   local iface=$1 file=$2
   shift 2
-  tcpdump -i "$iface" -n -U -w "$file" "$@" 2>"$file.log" &
+  tcpdump -i "$iface" -n --immediate-mode -U -w "$file" "$@" 2>"$file.log" &
   pids+=($!)
   capture_pid=$!
   for _ in $(seq 100); do

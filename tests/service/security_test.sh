@@ -175,7 +175,7 @@ PY
 capture() {  # capture PCAP DOMAIN ARGS...: publish the marked model, captured
   local pcap=$1 domain=$2
   shift 2
-  tcpdump -i lo -U -s 0 -w "$pcap" udp >/dev/null 2>&1 &
+  tcpdump -i lo --immediate-mode -U -s 0 -w "$pcap" udp >/dev/null 2>&1 &
   local cap=$!
   pids+=($cap)
   sleep 1
