@@ -20,6 +20,9 @@ packages=(
   # The isolation test (tests/service/isolation_test.sh): a network namespace
   # with a veth pair and packet captures on it and on lo.
   iproute2 tcpdump util-linux procps
+  # SLICOT (AB13DD) beside the certified H-infinity norm in a test
+  # (tests/reduction/slicot_hinf_test.cpp) and the dense peer benchmarks.
+  libslicot-dev
   # The result documents' JSON Schema test (tests/service/result_schema_test.py).
   python3 python3-jsonschema
   # Figures (ase-client plot, client/plot/plot.h): gnuplot's cairo PNG/PDF and

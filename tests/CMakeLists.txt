@@ -40,6 +40,18 @@ foreach(path ${ASE_UNIT_TESTS})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
+# Certified H-infinity against SLICOT AB13DD on the same error systems
+# (libslicot-dev, installed by deploy/install-deps.sh).
+find_library(ASE_SLICOT_LIBRARY slicot)
+if(ASE_SLICOT_LIBRARY)
+  add_executable(slicot_hinf_test reduction/slicot_hinf_test.cpp)
+  target_link_libraries(slicot_hinf_test PRIVATE ase_test_support ${ASE_SLICOT_LIBRARY} GTest::gtest_main)
+  ase_warnings(slicot_hinf_test)
+  gtest_discover_tests(slicot_hinf_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+else()
+  message(WARNING "libslicot not found: slicot_hinf_test (certified H-infinity against AB13DD) is not built")
+endif()
+
 # DDS loopback integration tests (in-process servers and clients, own domain ids).
 add_executable(dds_service_test service/dds_service_test.cpp)
 target_link_libraries(dds_service_test PRIVATE ase_test_support ase_server ase_client GTest::gmock GTest::gtest_main)

@@ -41,18 +41,43 @@ Eigen::MatrixXd hamiltonian(const StateSpace& s, double gamma) {
   return H;
 }
 
-// The nonnegative imaginary parts of H's eigenvalues on the imaginary axis,
-// sorted.
+// The frequencies |Im lambda| of H's eigenvalues that may lie on the
+// imaginary axis, sorted. An unstructured eigensolver (Hessenberg QR) moves an
+// imaginary eigenvalue off the axis by about eps ||H|| cond(lambda): on the
+// CDplayer error system (||H||_1 = 2e7) crossings at 44.4j and 53.1j came out
+// with real parts 3.1e-6 and -1.7e-6, which a relative 1e-8 test rejected,
+// and the norm was "certified" at 0.153 below AB13DD's 0.204. Two tests
+// admit an eigenvalue; either suffices:
+//  - SLICOT AB13DD's: |Re lambda| <= sqrt(eps) sqrt(100 + rho(H)) (its
+//    bound for the sqrt(eps rho) perturbation of a double eigenvalue);
+//  - its own mirror: the eigenvalues of a real Hamiltonian come as lambda,
+//    -conj(lambda), so one off the axis has a partner near -conj(lambda),
+//    found with the same error; one on the axis has none, and -conj(lambda)
+//    is then nearer to lambda itself (2 |Re lambda| away) than to any other
+//    eigenvalue. This needs no tolerance.
+// Admitting too many is safe (the level-set step evaluates sigma_max there
+// and only an attained value raises the lower bound); missing one is not.
 std::vector<double> imaginary_eigenvalues(const Eigen::MatrixXd& H) {
   Eigen::EigenSolver<Eigen::MatrixXd> es(H, false);
   if (es.info() != Eigen::Success) {
     throw NumericalError("certified_hinf_norm: the Hamiltonian's eigenvalues did not converge");
   }
-  const double normH = H.cwiseAbs().colwise().sum().maxCoeff();
+  const Eigen::VectorXcd& l = es.eigenvalues();
+  const double rho = l.cwiseAbs().maxCoeff();
+  const double admit = std::sqrt(std::numeric_limits<double>::epsilon()) * std::sqrt(100 + rho);
   std::vector<double> w;
-  for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) {
-    const std::complex<double> l = es.eigenvalues()(i);
-    if (std::abs(l.real()) <= 1e-8 * (std::abs(l) + 1e-6 * normH) && l.imag() >= 0) w.push_back(l.imag());
+  for (Eigen::Index i = 0; i < l.size(); ++i) {
+    if (l(i).imag() < 0) continue;
+    bool on_axis = std::abs(l(i).real()) <= admit;
+    if (!on_axis) {
+      const std::complex<double> mirror = -std::conj(l(i));
+      const double self = std::abs(mirror - l(i));
+      on_axis = true;
+      for (Eigen::Index k = 0; k < l.size() && on_axis; ++k) {
+        if (k != i && std::abs(mirror - l(k)) <= self) on_axis = false;
+      }
+    }
+    if (on_axis) w.push_back(l(i).imag());
   }
   std::sort(w.begin(), w.end());
   return w;
@@ -81,8 +106,10 @@ StateSpace error_system(const StateSpace& g, const StateSpace& gr) {
 
 CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::vector<double>& start_omegas) {
   sys.validate("certified_hinf_norm");
-  if (!(tol > 0 && tol < 1e-2)) {
-    throw InvalidInput("certified_hinf_norm: tolerance " + std::to_string(tol) + " is not in (0, 1e-2)");
+  if (!(tol >= 1e-9 && tol < 1e-2)) {
+    std::ostringstream why;
+    why << "certified_hinf_norm: tolerance " << tol << " is not in [1e-9, 1e-2)";
+    throw InvalidInput(why.str());
   }
   CertifiedHinf out;
   out.tolerance = tol;
@@ -112,22 +139,17 @@ CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::
       out.omega_peak = w;
     }
   };
-  // [BS] step 1: DC, and the most lightly damped pole's frequency (the
-  // pole maximizing |Im / Re| / |lambda|; all real: the smallest |lambda|).
+  // [BS] step 1, with SLICOT AB13DD's start set: DC and every pole's peak
+  // frequency |lambda| sqrt(max(1/4, 1 - 2 (Re lambda / |lambda|)^2)) (the
+  // resonant peak of a second-order mode; [BS] take only the most lightly
+  // damped pole's, which missed CDplayer's peak at 48.5 rad/s).
   raise(0.0);
-  double best = -1, w_p = 0, smallest = std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < poles.size(); ++i) {
     const std::complex<double> l = poles(i);
-    smallest = std::min(smallest, std::abs(l));
-    if (l.imag() != 0) {
-      const double score = std::abs(l.imag() / l.real()) / std::abs(l);
-      if (score > best) {
-        best = score;
-        w_p = std::abs(l);
-      }
-    }
+    if (l.imag() < 0) continue;
+    const double mod = std::abs(l), ratio = std::abs(l.real()) / mod;
+    raise(mod * std::sqrt(std::max(0.25, 1 - 2 * ratio * ratio)));
   }
-  raise(best >= 0 ? w_p : smallest);
   for (double w : start_omegas)
     if (std::isfinite(w) && w >= 0) raise(w);
   if (!(out.lower > 0)) {  // G = 0
@@ -142,18 +164,28 @@ CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::
       out.upper = gamma;
       return out;
     }
-    // [BS] step 3: sigma_max at the midpoints of consecutive crossings (and
-    // at the crossings themselves, which the tolerance may have admitted).
-    const double before = out.lower;
-    for (size_t k = 0; k + 1 < w.size(); ++k) raise(0.5 * (w[k] + w[k + 1]));
-    if (out.lower <= before) {
-      for (double wk : w) raise(wk);
-      if (out.lower <= before) {
-        // Every "crossing" is below the level: eigenvalues the tolerance
-        // admitted off the axis, not singular values equal to gamma.
-        out.upper = gamma;
-        return out;
+    // [BS] step 3: sigma_max at the midpoints of consecutive crossings and
+    // at the crossings themselves (the admitted eigenvalues may include some
+    // off the axis; a midpoint between those of a true crossing pair is still
+    // inside the interval where sigma_max > gamma). No test point above gamma:
+    // no interval of the level set was found, and gamma is the upper end.
+    double top = 0, w_top = 0;
+    auto test = [&](double wk) {
+      const double s = sigma_max(ev.evaluate(wk));
+      if (s > top) {
+        top = s;
+        w_top = wk;
       }
+    };
+    for (size_t k = 0; k + 1 < w.size(); ++k) test(0.5 * (w[k] + w[k + 1]));
+    for (double wk : w) test(wk);
+    if (top > out.lower) {
+      out.lower = top;
+      out.omega_peak = w_top;
+    }
+    if (top <= gamma) {
+      out.upper = gamma;
+      return out;
     }
   }
   throw NumericalError("certified_hinf_norm: 30 level-set iterations did not certify the norm (last lower bound " +

@@ -11,11 +11,16 @@
 //   H(gamma) = [ A - B R^-1 D^T C          -gamma B R^-1 B^T         ]
 //              [ gamma C^T S^-1 C          -(A - B R^-1 D^T C)^T     ]
 // with R = D^T D - gamma^2 I, S = D D^T - gamma^2 I ([BS] eq. 3). From a
-// lower bound gamma_lb (attained at a frequency), gamma = (1 + 2 tol)
-// gamma_lb is tested: no imaginary eigenvalue means ||G||_inf < gamma, the
-// upper end; otherwise sigma_max at the midpoints of the imaginary
-// eigenvalues' intervals raises gamma_lb ([BS] step 3), which converges
-// quadratically.
+// lower bound gamma_lb (attained at a frequency; started, as AB13DD does,
+// from DC and every pole's resonant frequency), gamma = (1 + 2 tol) gamma_lb
+// is tested: no imaginary eigenvalue means ||G||_inf < gamma, the upper end;
+// otherwise sigma_max at the midpoints of the imaginary eigenvalues'
+// intervals raises gamma_lb ([BS] step 3), which converges quadratically.
+// Which computed eigenvalues count as imaginary decides whether the upper
+// end holds: see imaginary_eigenvalues() in hinf_norm.cpp (AB13DD's test, or
+// an eigenvalue with no Hamiltonian partner -conj(lambda) nearer than itself).
+// Checked against AB13DD on NICONET and [H]-form wings in
+// tests/reduction/slicot_hinf_test.cpp.
 
 #include <string>
 #include <vector>
@@ -35,11 +40,14 @@ struct CertifiedHinf {
 };
 
 /// ||G||_inf certified by [BS]: lower <= ||G||_inf <= upper, with
-/// upper = (1 + 2 tol) lower. An eigenvalue of H(gamma) counts as imaginary
-/// when |Re lambda| <= 1e-8 (|lambda| + 1e-6 ||H||_1).
+/// upper = (1 + 2 tol) lower.
 /// Preconditions: sys passes validate(); A has no eigenvalue on the
 /// imaginary axis (for a stable A the result is the H-infinity norm, else
-/// the L-infinity norm); 0 < tol < 1e-2. `start_omegas`: frequencies where
+/// the L-infinity norm); 1e-9 <= tol < 1e-2. (Below 1e-9 the level set is
+/// finer than the Hamiltonian's eigenvalues resolve near a peak, where the
+/// two crossings merge: at tol = 1e-10 the upper end on NICONET building's
+/// error at order 20 came out 6e-10 below a value attained at AB13DD's
+/// frequency.) `start_omegas`: frequencies where
 /// the peak may be (e.g. a grid estimate's), added to [BS]'s start.
 /// @throws ase::InvalidInput naming the problem (bad tol, a non-finite
 ///   model, an eigenvalue of A on the imaginary axis).

@@ -112,6 +112,24 @@ TEST(CertifiedHinf, CdPlayerErrorAtOrder12HoldsTheRefinedEstimateAndIsBelowTheBo
   EXPECT_LE(c.upper, bt.error_bound);
 }
 
+// CDplayer 120 -> 24: the peak, 0.2039841530 at 48.4746 rad/s (SLICOT
+// AB13DD: 0.2039841483 at 48.4756; sigma_max there and at our frequency
+// re-evaluated in long double, tests/reduction/slicot_hinf_test.cpp), lies
+// where the Hamiltonian's crossings come out with real parts 3e-6 (||H||_1 =
+// 2e7): a relative 1e-8 test on them "certified" 0.1530 at 11163 rad/s, and
+// a start from the most lightly damped pole alone missed the peak.
+TEST(CertifiedHinf, CdPlayerErrorAtOrder24FindsThePeakBehindInexactCrossings) {
+  ASE_REQUIRE_DATA("niconet/CDplayer.mat");
+  const StateSpace g = test::load_niconet("CDplayer").sys;
+  BalancedTruncationOptions o;
+  o.order = 24;
+  const StateSpace e = error_system(g, balanced_truncation(g, o).reduced);
+  const CertifiedHinf c = certified_hinf_norm(e, 1e-7);
+  EXPECT_GE(c.upper, 0.2039841530);
+  EXPECT_LE(c.lower, 0.2039841531);
+  EXPECT_NEAR(c.omega_peak, 48.4746, 0.01);
+}
+
 // The reduce job's document: the certificate on the balanced error
 // realization holds the grid estimate and the a-priori bound holds it.
 TEST(CertifiedHinf, AReduceJobsDocumentCarriesTheCertifiedInterval) {
@@ -134,6 +152,8 @@ TEST(CertifiedHinf, NamesAPoleOnTheImaginaryAxisAndABadTolerance) {
               ::testing::ThrowsMessage<InvalidInput>(HasSubstr("on the imaginary axis: the norm is infinite")));
   EXPECT_THAT([&] { certified_hinf_norm(second_order(0.1, 2.0), 0.5); },
               ::testing::ThrowsMessage<InvalidInput>(HasSubstr("tolerance 0.5")));
+  EXPECT_THAT([&] { certified_hinf_norm(second_order(0.1, 2.0), 1e-10); },
+              ::testing::ThrowsMessage<InvalidInput>(HasSubstr("not in [1e-9, 1e-2)")));
   StateSpace a = second_order(0.1, 1.0), b = test::random_stable_system(3, 2, 1, 1);
   EXPECT_THAT([&] { error_system(a, b); }, ::testing::ThrowsMessage<InvalidInput>(HasSubstr("error_system")));
 }
