@@ -3,6 +3,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -155,6 +156,9 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
   // One frequency grid (its eigenvalues cost O(n^3)) for the H-infinity
   // estimate and the plot samples.
   Eigen::VectorXd grid;
+  // Frequencies the plot samples must hold: the error's local maxima on the
+  // grid and its peaks (estimated and certified).
+  std::vector<double> peaks;
   if (r.stable_states > 0) {
     grid = default_frequency_grid(r.stable_part, job.frequency_points);
     StateSpace rs = r.reduced_stable_part;
@@ -179,6 +183,11 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
     doc["hinf_error_evaluations"] = e.evaluations;
     TimedStage tc(ctl, "H-infinity error certificate");
     doc["hinf_error"] = certify_error(r, rs, e.omega_peak);
+    peaks = e.local_maxima;
+    peaks.push_back(e.omega_peak);
+    if (doc["hinf_error"].value("certified", false) && doc["hinf_error"]["omega_peak"].is_number()) {
+      peaks.push_back(doc["hinf_error"]["omega_peak"].get<double>());
+    }
   } else {
     doc["hinf_error_estimate"] = 0.0;
   }
@@ -197,9 +206,18 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
       // of the full model, measured 16 ms at n = 1000).
       const int points = sys.n() <= 300 ? job.plot_frequency_points
                                         : std::max(24, static_cast<int>(job.plot_frequency_points * 300.0 / sys.n()));
+      // The thinning keeps every local maximum of the error the grid saw and
+      // the certified peak, so that the |G - G_r| curve reaches
+      // hinf_error.lower (issue 30: CDplayer's curve of every third point
+      // peaked at 3.01 under an error of 6.37).
       const Eigen::Index step = std::max<Eigen::Index>(1, grid.size() / std::max(1, points));
-      Eigen::VectorXd w((grid.size() + step - 1) / step);
-      for (Eigen::Index i = 0; i < w.size(); ++i) w(i) = grid(i * step);
+      std::vector<double> ws;
+      for (Eigen::Index i = 0; i < grid.size(); i += step) ws.push_back(grid(i));
+      for (double p : peaks)
+        if (std::isfinite(p) && p > 0) ws.push_back(p);
+      std::sort(ws.begin(), ws.end());
+      ws.erase(std::unique(ws.begin(), ws.end()), ws.end());
+      const Eigen::VectorXd w = Eigen::Map<const Eigen::VectorXd>(ws.data(), static_cast<Eigen::Index>(ws.size()));
       doc["frequency_response"] =
           frequency_samples(w, frequency_response(full, w).G, frequency_response(r.reduced, w).G);
     } catch (const NumericalError& e) {

@@ -164,14 +164,21 @@ HinfEstimate grid_and_refine(const std::function<Sample(double)>& f,
   best = value_of(dc);
 
   const Index N = static_cast<Index>(candidates.size());
+  std::vector<double> values(static_cast<size_t>(N));
   for (Index k = 0; k < N; ++k) {
     ++result.evaluations;
     const Sample s = f(candidates[static_cast<size_t>(k)]);
     if (s.status == Status::kInfinite) return infinite_at(candidates[static_cast<size_t>(k)]);
+    values[static_cast<size_t>(k)] = value_of(s);
     if (value_of(s) > best) {
       best = value_of(s);
       best_index = k;
     }
+  }
+  for (size_t k = 0; k < values.size(); ++k) {
+    const double left = k > 0 ? values[k - 1] : value_of(dc);
+    const double right = k + 1 < values.size() ? values[k + 1] : -kInf;
+    if (values[k] > -kInf && values[k] > left && values[k] >= right) result.local_maxima.push_back(candidates[k]);
   }
   if (best_index >= 0) best_omega = candidates[static_cast<size_t>(best_index)];
 
@@ -612,7 +619,7 @@ HinfEstimate estimate_truncation_error(const StateSpace& balanced, int r,
     throw InvalidInput(std::string(fn) + ": r = " + std::to_string(r) + " is not in [0, " +
                        std::to_string(k) + "]");
   }
-  if (r == k) return HinfEstimate{0.0, 0.0, 0};
+  if (r == k) return HinfEstimate{};
   const int m = balanced.m(), p = balanced.p(), q = k - r;
   // H2 = (A, [0; I], C, 0): p x q.   F = (A11, B1, A21, B2): q x m (static when r = 0).
   StateSpace h2;

@@ -149,6 +149,10 @@ struct HinfEstimate {
   /// estimate_hinf_error each frequency counts once although both models are
   /// evaluated there). The omega = infinity check (sigma_max(D)) is not counted.
   int evaluations = 0;
+  /// The frequencies (sorted, finite, > 0) of the evaluated set where the
+  /// sampled value exceeds both neighbours': the curve's local maxima as the
+  /// grid sees them, for plots that thin the grid (every one is kept).
+  std::vector<double> local_maxima;
 };
 
 /// Estimates ||G||_inf = sup_omega sigma_max(G(j omega)) of sys: the maximum

@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <fstream>
@@ -234,6 +235,38 @@ TEST(FrequencyResponse, LightlyDampedPeakFoundWithoutPoleHintsOnGrid) {
   const HinfEstimate est = estimate_hinf_norm(sys, grid);
   const double peak = 1.0 / (2.0 * zeta * std::sqrt(1.0 - zeta * zeta));
   EXPECT_LT(std::abs(est.value - peak) / peak, 1e-8);
+}
+
+// The local maxima the estimate reports: two resonances a decade apart
+// (zeta = 0.02) in parallel; each peak's sample is among them, and each
+// reported point is above its neighbours on the evaluated set.
+TEST(FrequencyResponse, EstimateReportsEveryLocalMaximumOfTheGrid) {
+  const StateSpace a = second_order(1.0, 0.02), b = second_order(10.0, 0.02);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(4, 4);
+  A.topLeftCorner(2, 2) = a.A;
+  A.bottomRightCorner(2, 2) = b.A;
+  Eigen::MatrixXd B(4, 1), C(1, 4);
+  B << a.B, b.B;
+  C << a.C, b.C;
+  const StateSpace sys = make(A, B, C);
+  const Eigen::VectorXd grid = Eigen::VectorXd::LinSpaced(301, -1, 2).unaryExpr([](double x) {
+    return std::pow(10.0, x);
+  });
+  const HinfEstimate est = estimate_hinf_norm(sys, grid);
+  ASSERT_GE(est.local_maxima.size(), 2u);
+  EXPECT_TRUE(std::is_sorted(est.local_maxima.begin(), est.local_maxima.end()));
+  auto near = [&](double w0) {
+    return std::any_of(est.local_maxima.begin(), est.local_maxima.end(),
+                       [&](double w) { return std::abs(w - w0) < 0.03 * w0; });
+  };
+  EXPECT_TRUE(near(1.0)) << "no local maximum near the first resonance";
+  EXPECT_TRUE(near(10.0)) << "no local maximum near the second resonance";
+  const FrequencyResponseEvaluator ev(sys);
+  auto sigma = [&](double w) { return std::abs(ev.evaluate(w)(0, 0)); };
+  for (double w : est.local_maxima) {
+    EXPECT_GT(sigma(w), sigma(w * 0.99)) << w;
+    EXPECT_GT(sigma(w), sigma(w * 1.01)) << w;
+  }
 }
 
 TEST(FrequencyResponse, FeedthroughLimitAtInfinity) {

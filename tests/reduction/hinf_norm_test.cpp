@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/errors.h"
@@ -144,6 +145,34 @@ TEST(CertifiedHinf, AReduceJobsDocumentCarriesTheCertifiedInterval) {
   EXPECT_LE(c["upper"].get<double>(), doc["error_bound"].get<double>());
   EXPECT_NEAR(c["lower"].get<double>(), 6.3748, 1e-4);
   EXPECT_LE(c["realization_states"].get<int>(), 132);
+  // The figure's samples (issue 30): every third grid point alone peaked at
+  // 3.01. Now the certified peak frequency is a sample and the plotted
+  // |G - G_r| reaches the certified lower end (the plot evaluates G - G_r
+  // from the two models, the certificate the balanced error realization: they
+  // differ by rounding and by at most the neglected tail of the realization).
+  const nlohmann::json& fr = doc["frequency_response"];
+  const std::vector<double> w = fr["omega"].get<std::vector<double>>();
+  const std::vector<double> err = fr["sigma_max_error"].get<std::vector<double>>();
+  ASSERT_EQ(w.size(), err.size());
+  const double w_peak = c["omega_peak"].get<double>();
+  EXPECT_NE(std::find(w.begin(), w.end(), w_peak), w.end()) << "omega_peak " << w_peak << " is not a sample";
+  const double plotted_peak = *std::max_element(err.begin(), err.end());
+  EXPECT_NEAR(plotted_peak, c["lower"].get<double>(), 1e-6 * c["lower"].get<double>() + c["tail_added"].get<double>());
+  EXPECT_TRUE(std::is_sorted(w.begin(), w.end()));
+  // Every local maximum of the error that the 400-point grid saw is plotted:
+  // between two samples the curve never hides a grid maximum.
+  // (The job's estimate, recomputed as the job does it.)
+  const BalancedTruncationResult bt = balanced_truncation(test::load_niconet("CDplayer").sys, job.options);
+  const HinfEstimate est = estimate_truncation_error(bt.balanced_stable, bt.stable_kept,
+                                                     default_frequency_grid(bt.stable_part, job.frequency_points));
+  ASSERT_GE(est.local_maxima.size(), 3u);
+  for (double m : est.local_maxima) {
+    EXPECT_NE(std::find(w.begin(), w.end(), m), w.end()) << "the grid's local maximum at " << m << " is not plotted";
+  }
+  std::printf("plot samples %zu (grid 400, plot_frequency_points %d, %zu local maxima); plotted peak %.6g, "
+              "certified [%.6g, %.6g]\n",
+              w.size(), job.plot_frequency_points, est.local_maxima.size(), plotted_peak, c["lower"].get<double>(),
+              c["upper"].get<double>());
 }
 
 TEST(CertifiedHinf, NamesAPoleOnTheImaginaryAxisAndABadTolerance) {
