@@ -72,6 +72,7 @@ ase_layer(ase_reduction
           common/reduction/conditioning.cpp common/reduction/balanced_truncation.cpp
           common/reduction/frequency_response.cpp common/reduction/hinf_norm.cpp common/reduction/alpha_sweep.cpp
           common/reduction/square_root.cpp common/reduction/parametric.cpp
+          common/reduction/frequency_limited.cpp
   DEPS ase_linalg)
 
 ase_layer(ase_sparse

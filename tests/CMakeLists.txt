@@ -22,6 +22,7 @@ set(ASE_UNIT_TESTS
   reduction/balanced_truncation_test
   reduction/frequency_response_test
   reduction/hinf_norm_test
+  reduction/frequency_limited_test
   reduction/alpha_sweep_test
   reduction/reference_data_test
   reduction/square_root_test

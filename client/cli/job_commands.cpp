@@ -21,6 +21,7 @@
 #include "wire/text.h"
 #include "jobs/synthesis_job.h"
 #include "reduction/balanced_truncation.h"
+#include "reduction/frequency_limited.h"
 
 namespace ase::cli {
 
@@ -254,6 +255,14 @@ void add_job_commands(CLI::App& app, GlobalOptions& global, Action& action) {
                      "poles with Re >= this are kept exactly");
   reduce->add_option("--marginal-tol", bo.marginal_tol,
                      "dense path: |Re lambda| < T ||A~||_F is marginal (1e-10)");
+  reduce->add_option_function<std::vector<std::string>>(
+             "--band",
+             [a](const std::vector<std::string>& bands) {
+               for (const std::string& b : bands) a->spec.reduce.bands.push_back(parse_frequency_band(b));
+             },
+             "frequency-limited BT over W1:W2 rad/s (W2 may be inf; repeat for several bands; dense path, "
+             "stable models, needs --order)")
+      ->check(parsed_by(parse_frequency_band, "W1:W2"));
   reduce->add_option("-o,--out", a->out_path, "write the reduced model (.json or .mat)");
   add_sparse_options(reduce, *a, a->spec.reduce.adi);
 

@@ -44,11 +44,40 @@ void print_wrapped(const std::string& label, const std::string& text) {
   }
 }
 
+// "<= X certified" or "~ X (not certified: why)" for a certified_json entry.
+std::string certified_text(const nlohmann::json& c) {
+  if (c.value("certified", false)) return "<= " + fmt(c["upper"]) + " certified";
+  return "not certified (" + c.value("reason", std::string("?")) + ")";
+}
+
+// A band job (reduction/frequency_limited.h): the model returned is the
+// frequency-limited one; ordinary balanced truncation at the same order
+// beside it.
+void print_frequency_limited(const nlohmann::json& r) {
+  const nlohmann::json& f = r["frequency_limited"];
+  std::string bands;
+  for (const auto& b : f["bands"]) {
+    bands += (bands.empty() ? "" : ", ") + fmt(b[0]) + ":" + (b[1].is_string() ? b[1].get<std::string>() : fmt(b[1]));
+  }
+  std::cout << "band         " << bands << " rad/time unit, frequency-limited BT (Gawronski-Juang), "
+            << (f.value("reduced_stable", false) ? "stable" : "UNSTABLE") << " reduced model\n";
+  std::cout << "in band      FL " << certified_text(f["in_band"]["frequency_limited"]) << "; ordinary BT "
+            << certified_text(f["in_band"]["balanced"]) << "\n";
+  std::cout << "all omega    FL " << certified_text(f["all_frequencies"]["frequency_limited"]) << "; ordinary BT "
+            << certified_text(f["all_frequencies"]["balanced"]) << "\n";
+  print_wrapped("", f["error_bound_note"].get<std::string>());
+}
+
 void print_reduce_text(const nlohmann::json& r) {
   const auto& m = r["model"];
   // The answer first: the order reached and its error.
   const nlohmann::json cert = r.value("hinf_error", nlohmann::json::object());
-  if (cert.value("certified", false)) {
+  if (r.contains("frequency_limited")) {
+    std::cout << "reduced      " << m["n"] << " -> " << r["order"] << " states by frequency-limited BT, in-band error "
+              << certified_text(r["frequency_limited"]["in_band"]["frequency_limited"]) << "\n";
+    print_frequency_limited(r);
+    std::cout << "ordinary BT  at the same order (for comparison; not the model returned):\n";
+  } else if (cert.value("certified", false)) {
     std::cout << "reduced      " << m["n"] << " -> " << r["order"] << " states, ||G-Gr||inf <= " << fmt(cert["upper"])
               << " certified (bound 2*sum(tail HSV) = " << fmt(r["error_bound"]) << ")\n";
   } else {

@@ -17,9 +17,10 @@ void reduce_figure(const nlohmann::json& r, Figure& f) {
   const int order = r.value("order", 0);
   const double bound = num(r.value("error_bound", nlohmann::json()));
   const int n = r.contains("model") ? r["model"].value("n", static_cast<int>(hsv.size())) : static_cast<int>(hsv.size());
-  f.title = header_title(r, "balanced truncation, " + std::to_string(n) + " -> " + std::to_string(order) +
-                                " states (" + r.value("method", std::string("?")) + ", alpha " +
-                                g4(num(r.value("alpha", nlohmann::json()))) + ")");
+  const bool band = r.contains("frequency_limited");
+  f.title = header_title(r, std::string(band ? "frequency-limited " : "") + "balanced truncation, " + std::to_string(n) +
+                                " -> " + std::to_string(order) + " states (" + r.value("method", std::string("?")) +
+                                ", alpha " + g4(num(r.value("alpha", nlohmann::json()))) + ")");
 
   Panel p{"hsv", "Hankel singular values", "index i", "σ_i", false, true};
   std::vector<double> idx, kept, cut;
@@ -62,7 +63,9 @@ void reduce_figure(const nlohmann::json& r, Figure& f) {
     if (any_finite(err)) mag.curves.push_back({f.data({w, err}), "1:2", "lines lw 1.5 lc rgb \"#00a000\"",
                                                "|G - G_r|"});
     auto [w0, w1] = finite_range(w);
-    if (bound > 0 && std::isfinite(bound) && std::isfinite(w0)) {
+    // (The frequency-limited model has no a-priori bound: error_bound is
+    // ordinary balanced truncation's, drawn in the HSV panel only.)
+    if (!band && bound > 0 && std::isfinite(bound) && std::isfinite(w0)) {
       mag.curves.push_back(horizontal(f, w0, w1, bound, "bound 2 Σ tail = " + g4(bound), "#c00000"));
     }
     const std::vector<double> pf = nums(fr.value("phase_11_full_deg", nlohmann::json()));
@@ -72,6 +75,23 @@ void reduce_figure(const nlohmann::json& r, Figure& f) {
                                              "G_{r,11}, reduced"});
     mag.settings.push_back("set key bottom left");
     ph.settings.push_back("set key bottom left");
+    // reduce --band: the bands shaded (from the first sample when a band
+    // starts at 0, which a log axis cannot show).
+    if (band && std::isfinite(w0)) {
+      int object = 1;
+      for (const auto& b : r["frequency_limited"]["bands"]) {
+        const double lo = std::max(w0, num(b[0]));
+        const double hi = b[1].is_number() ? std::min(w1, num(b[1])) : w1;
+        if (!(hi > lo)) continue;
+        for (Panel* panel : {&mag, &ph}) {
+          panel->settings.push_back("set object " + std::to_string(object) + " rect from " + g4(lo) +
+                                    ", graph 0 to " + g4(hi) +
+                                    ", graph 1 behind fc rgb \"#e6edf8\" fs solid 1.0 noborder");
+        }
+        ++object;
+      }
+      mag.title += " (shaded: the frequency-limited band)";
+    }
   }
   const std::string none = r.contains("frequency_response_note")
                                ? r["frequency_response_note"].get<std::string>()

@@ -22,6 +22,7 @@
 #include "aeroelastic/ase_model.h"
 #include "aeroelastic/flutter.h"
 #include "reduction/balanced_truncation.h"
+#include "reduction/hinf_norm.h"
 #include "core/job_control.h"
 #include "sparse/lowrank_adi.h"
 #include "sparse/sparse_model.h"
@@ -60,6 +61,12 @@ struct ReduceJob {
   /// path, at most; fewer above 300 states, at least 24; the low-rank path
   /// stores its ||G - G_r|| grid instead).
   int plot_frequency_points = 120;
+  /// Frequency-limited balanced truncation over these bands (rad per time
+  /// unit of the model; dense path, stable models, fixed order): the
+  /// result's model is then the frequency-limited one and the document's
+  /// "frequency_limited" section compares it with ordinary balanced
+  /// truncation at the same order (reduction/frequency_limited.h).
+  std::vector<FrequencyBand> bands;
 };
 
 /// An alpha-sweep job: the sweep, and for sparse models the path and the

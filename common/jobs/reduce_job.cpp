@@ -7,12 +7,15 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <optional>
 
 #include "core/errors.h"
 #include "io/json.h"
 #include "io/mat.h"
 #include "jobs/job_support.h"
 #include "reduction/frequency_response.h"
+#include "reduction/frequency_limited.h"
 #include "reduction/hinf_norm.h"
 #include "sparse/lowrank_balanced_truncation.h"
 
@@ -109,6 +112,75 @@ ReduceJobResult finish_reduce(nlohmann::json doc, const std::string& notes, nloh
   return out;
 }
 
+// A certified norm as the document states it: over the bands, or over all
+// frequencies (L-infinity when the reduced model is unstable).
+nlohmann::json certified_json(const StateSpace& e, const std::vector<FrequencyBand>& bands, bool stable) {
+  if (e.n() > kMaxCertifiedStates) {
+    return {{"certified", false},
+            {"reason", "the error system has " + std::to_string(e.n()) + " states; certification runs up to " +
+                           std::to_string(kMaxCertifiedStates)}};
+  }
+  try {
+    const CertifiedHinf c = certified_band_norm(e, bands, 1e-7);
+    return {{"certified", true},
+            {"lower", c.lower},
+            {"upper", c.upper},
+            {"omega_peak", std::isfinite(c.omega_peak) ? nlohmann::json(c.omega_peak) : nlohmann::json("inf")},
+            {"tolerance", c.tolerance},
+            {"norm", stable ? "H-infinity" : "L-infinity (the reduced model is unstable)"},
+            {"iterations", c.iterations}};
+  } catch (const std::exception& ex) {
+    return {{"certified", false}, {"reason", ex.what()}};
+  }
+}
+
+// The frequency-limited reduction of a band job (ReduceJob::bands) beside
+// ordinary balanced truncation at the same order (bt, the job's): the
+// in-band and all-frequency certified errors of both, on G - G_r formed
+// from the full model (n + r states).
+struct BandOutcome {
+  FrequencyLimitedResult fl;
+  nlohmann::json doc;
+};
+BandOutcome frequency_limited_part(const StateSpace& sys, const ReduceJob& job, const BalancedTruncationOptions& options,
+                                   const BalancedTruncationResult& bt, const JobControl* ctl) {
+  BandOutcome out;
+  {
+    TimedStage t(ctl, "frequency-limited balanced truncation");
+    BalancedTruncationOptions o = options;
+    o.order = bt.order;
+    out.fl = frequency_limited_truncation(sys, job.bands, o, nullptr);
+  }
+  TimedStage t(ctl, "in-band and all-frequency error certificates");
+  const FrequencyBand all{0, std::numeric_limits<double>::infinity()};
+  const StateSpace e_fl = error_system(sys, out.fl.reduced), e_bt = error_system(sys, bt.reduced);
+  nlohmann::json bands = nlohmann::json::array();
+  for (const FrequencyBand& b : job.bands) {
+    bands.push_back({b.low, std::isfinite(b.high) ? nlohmann::json(b.high) : nlohmann::json("inf")});
+  }
+  out.doc = {
+      {"method", "frequency-limited balanced truncation (Gawronski and Juang 1990), square root"},
+      {"bands", bands},
+      {"order", out.fl.order},
+      {"sigma", vec(out.fl.sigma)},
+      {"reduced_stable", out.fl.reduced_stable},
+      {"reduced_max_real", out.fl.reduced_max_real},
+      {"rel_residual_c", out.fl.rel_residual_c},
+      {"rel_residual_o", out.fl.rel_residual_o},
+      {"in_band",
+       {{"frequency_limited", certified_json(e_fl, job.bands, out.fl.reduced_stable)},
+        {"balanced", certified_json(e_bt, job.bands, true)}}},
+      {"all_frequencies",
+       {{"frequency_limited", certified_json(e_fl, {all}, out.fl.reduced_stable)},
+        {"balanced", certified_json(e_bt, {all}, true)}}},
+      {"error_bound_note",
+       "frequency-limited balanced truncation has no a-priori error bound and need not keep stability: the "
+       "certified in-band error is the figure to sign off; error_bound (2 sum of the tail HSVs) bounds ordinary "
+       "balanced truncation's error at this order, not this model's"}};
+  if (!out.fl.notes.empty()) out.doc["notes"] = out.fl.notes;
+  return out;
+}
+
 }  // namespace
 
 ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, ThreadPool* pool,
@@ -119,6 +191,13 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
                        " (a reduced model has at least one state)");
   }
   BalancedTruncationOptions options = job.options;
+  if (!job.bands.empty()) {
+    validate_bands(job.bands, "reduce --band");
+    if (!options.order) {
+      throw InvalidInput("reduce --band: give --order (the frequency-limited and the ordinary reductions are "
+                         "compared at one order; the method has no error bound to choose it by)");
+    }
+  }
   nlohmann::json doc;
   doc["job"] = "reduce";
   if (job.auto_alpha) {
@@ -191,8 +270,16 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
   } else {
     doc["hinf_error_estimate"] = 0.0;
   }
+  // A band job returns the frequency-limited model (doc["frequency_limited"]).
+  std::optional<BandOutcome> band;
+  if (!job.bands.empty() && r.order > 0) {
+    band = frequency_limited_part(sys, job, options, r, ctl);
+    doc["frequency_limited"] = band->doc;
+    doc["reduced_by"] = "frequency_limited";
+  }
+  const StateSpace& returned = band ? band->fl.reduced : r.reduced;
   if (r.order > 0) {
-    doc["reduced"] = state_space_to_json(r.reduced);
+    doc["reduced"] = state_space_to_json(returned);
     // Samples for a Bode plot of G, G_r and G - G_r (ase-client plot), on
     // the grid of the stable part (poles two decades inside it).
     try {
@@ -219,7 +306,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
       ws.erase(std::unique(ws.begin(), ws.end()), ws.end());
       const Eigen::VectorXd w = Eigen::Map<const Eigen::VectorXd>(ws.data(), static_cast<Eigen::Index>(ws.size()));
       doc["frequency_response"] =
-          frequency_samples(w, frequency_response(full, w).G, frequency_response(r.reduced, w).G);
+          frequency_samples(w, frequency_response(full, w).G, frequency_response(returned, w).G);
     } catch (const NumericalError& e) {
       doc["frequency_response_note"] = std::string("no frequency samples: ") + e.what();
     }
@@ -235,7 +322,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
                         {"residual_probes", r.diagnostics.residual_probes},
                         {"time_scaling", r.diagnostics.time_scaling_note},
                         {"lyapunov", to_string(options.lyapunov)}};
-  return finish_reduce(std::move(doc), r.notes, state_space_json_summary(sys), r.order, r.reduced, r.hsv, ctl);
+  return finish_reduce(std::move(doc), r.notes, state_space_json_summary(sys), r.order, returned, r.hsv, ctl);
 }
 
 std::string to_string(ReducePath p) {
@@ -258,7 +345,13 @@ ReducePath parse_reduce_path(const std::string& text) {
 ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJob& job, const JobControl* ctl,
                                int max_dense_states) {
   model.validate("reduce");
-  if (!take_lowrank(model, job.path, job.lowrank_threshold, max_dense_states)) {
+  const bool lowrank = take_lowrank(model, job.path, job.lowrank_threshold, max_dense_states);
+  if (lowrank && !job.bands.empty()) {
+    throw InvalidInput("reduce --band: frequency-limited balanced truncation runs on the dense path only (the "
+                       "low-rank frequency-limited Gramians are not built); give --path dense (up to " +
+                       std::to_string(max_dense_states) + " states)");
+  }
+  if (!lowrank) {
     ReduceJobResult out = run_reduce_job(densified(model), job, nullptr, ctl);
     out.document["path"] = "dense";
     out.document["model"] = sparse_model_json(model);

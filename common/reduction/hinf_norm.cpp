@@ -19,11 +19,6 @@ double sigma_max(const Eigen::MatrixXcd& G) {
   return Eigen::JacobiSVD<Eigen::MatrixXcd>(G).singularValues()(0);
 }
 
-double sigma_max(const Eigen::MatrixXd& D) {
-  if (D.size() == 0) return 0.0;
-  return Eigen::JacobiSVD<Eigen::MatrixXd>(D).singularValues()(0);
-}
-
 // H(gamma) of [BS] eq. 3 (gamma > sigma_max(D), so R and S are negative
 // definite and invertible).
 Eigen::MatrixXd hamiltonian(const StateSpace& s, double gamma) {
@@ -104,20 +99,40 @@ StateSpace error_system(const StateSpace& g, const StateSpace& gr) {
   return e;
 }
 
-CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::vector<double>& start_omegas) {
-  sys.validate("certified_hinf_norm");
+namespace {
+
+bool in_bands(double w, const std::vector<FrequencyBand>& bands) {
+  for (const FrequencyBand& b : bands)
+    if (w >= b.low && w <= b.high) return true;
+  return false;
+}
+
+// The level-set iteration of [BS] over the frequencies of `bands` (the whole
+// axis [0, inf] for the H-infinity norm).
+CertifiedHinf certify(const StateSpace& sys, double tol, const std::vector<double>& start_omegas,
+                      const std::vector<FrequencyBand>& bands, const char* fn) {
+  sys.validate(fn);
   if (!(tol >= 1e-9 && tol < 1e-2)) {
     std::ostringstream why;
-    why << "certified_hinf_norm: tolerance " << tol << " is not in [1e-9, 1e-2)";
+    why << fn << ": tolerance " << tol << " is not in [1e-9, 1e-2)";
     throw InvalidInput(why.str());
   }
+  constexpr double kInf = std::numeric_limits<double>::infinity();
   CertifiedHinf out;
   out.tolerance = tol;
   out.method = "Bruinsma-Steinbuch level set on the Hamiltonian (as SLICOT AB13DD), relative tolerance";
-  const double d = sigma_max(sys.D);
-  out.lower = d;
-  out.omega_peak = std::numeric_limits<double>::infinity();
+  const bool to_infinity = std::any_of(bands.begin(), bands.end(), [](const FrequencyBand& b) {
+    return std::isinf(b.high);
+  });
+  // sigma_max(D) is the limit at omega -> inf, in the set only when a band
+  // reaches infinity.
+  const Eigen::VectorXd d_sv = sys.D.size() == 0 ? Eigen::VectorXd()
+                                                 : Eigen::JacobiSVD<Eigen::MatrixXd>(sys.D).singularValues();
+  const double d = d_sv.size() ? d_sv(0) : 0.0;
+  out.lower = to_infinity ? d : 0.0;
+  out.omega_peak = to_infinity ? kInf : bands.front().low;
   if (sys.n() == 0 || sys.B.cols() == 0 || sys.C.rows() == 0) {
+    out.lower = d;
     out.upper = d;
     return out;
   }
@@ -126,13 +141,14 @@ CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::
   for (Eigen::Index i = 0; i < poles.size(); ++i) {
     if (std::abs(poles(i).real()) <= 1e-12 * normA) {
       std::ostringstream why;
-      why << "certified_hinf_norm: A has the eigenvalue " << poles(i).real() << (poles(i).imag() < 0 ? " - " : " + ")
+      why << fn << ": A has the eigenvalue " << poles(i).real() << (poles(i).imag() < 0 ? " - " : " + ")
           << std::abs(poles(i).imag()) << "j on the imaginary axis: the norm is infinite";
       throw InvalidInput(why.str());
     }
   }
   const FrequencyResponseEvaluator ev(sys);
   auto raise = [&](double w) {
+    if (!in_bands(w, bands) || std::isinf(w)) return;
     const double s = sigma_max(ev.evaluate(w));
     if (s > out.lower) {
       out.lower = s;
@@ -142,8 +158,13 @@ CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::
   // [BS] step 1, with SLICOT AB13DD's start set: DC and every pole's peak
   // frequency |lambda| sqrt(max(1/4, 1 - 2 (Re lambda / |lambda|)^2)) (the
   // resonant peak of a second-order mode; [BS] take only the most lightly
-  // damped pole's, which missed CDplayer's peak at 48.5 rad/s).
+  // damped pole's, which missed CDplayer's peak at 48.5 rad/s); and the
+  // bands' finite edges.
   raise(0.0);
+  for (const FrequencyBand& b : bands) {
+    raise(b.low);
+    raise(b.high);
+  }
   for (Eigen::Index i = 0; i < poles.size(); ++i) {
     const std::complex<double> l = poles(i);
     if (l.imag() < 0) continue;
@@ -152,23 +173,31 @@ CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::
   }
   for (double w : start_omegas)
     if (std::isfinite(w) && w >= 0) raise(w);
-  if (!(out.lower > 0)) {  // G = 0
+  if (!(out.lower > 0)) {  // G = 0 on the bands
     out.upper = 0;
     return out;
   }
   for (out.iterations = 1; out.iterations <= 30; ++out.iterations) {
-    // [BS] step 2: the level (1 + 2 tol) gamma_lb.
+    // [BS] step 2: the level (1 + 2 tol) gamma_lb. H(gamma) needs gamma to
+    // be no singular value of D (R and S invertible).
     const double gamma = (1 + 2 * tol) * out.lower;
-    const std::vector<double> w = imaginary_eigenvalues(hamiltonian(sys, gamma));
-    if (w.empty()) {
-      out.upper = gamma;
-      return out;
+    for (Eigen::Index k = 0; k < d_sv.size(); ++k) {
+      if (std::abs(d_sv(k) - gamma) <= 1e-8 * gamma) {
+        throw NumericalError(std::string(fn) + ": the level " + std::to_string(gamma) +
+                             " is a singular value of D (the Hamiltonian is undefined there)");
+      }
     }
+    const std::vector<double> w = imaginary_eigenvalues(hamiltonian(sys, gamma));
     // [BS] step 3: sigma_max at the midpoints of consecutive crossings and
     // at the crossings themselves (the admitted eigenvalues may include some
     // off the axis; a midpoint between those of a true crossing pair is still
-    // inside the interval where sigma_max > gamma). No test point above gamma:
-    // no interval of the level set was found, and gamma is the upper end.
+    // inside the interval where sigma_max > gamma). In a band the edges join
+    // the crossings: sigma_max - gamma changes sign only at a crossing, so an
+    // interval of the band where it is positive is bounded by crossings or
+    // edges, and a midpoint of two consecutive points lies inside it (above
+    // the last crossing of a band reaching infinity it tends to
+    // sigma_max(D) - gamma < 0). No test point above gamma: no interval of the
+    // level set was found, and gamma is the upper end.
     double top = 0, w_top = 0;
     auto test = [&](double wk) {
       const double s = sigma_max(ev.evaluate(wk));
@@ -177,8 +206,14 @@ CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::
         w_top = wk;
       }
     };
-    for (size_t k = 0; k + 1 < w.size(); ++k) test(0.5 * (w[k] + w[k + 1]));
-    for (double wk : w) test(wk);
+    for (const FrequencyBand& b : bands) {
+      std::vector<double> pts{b.low};
+      for (double wk : w)
+        if (wk > b.low && wk < b.high) pts.push_back(wk);
+      if (std::isfinite(b.high)) pts.push_back(b.high);
+      for (size_t k = 0; k + 1 < pts.size(); ++k) test(0.5 * (pts[k] + pts[k + 1]));
+      for (size_t k = 1; k < pts.size(); ++k) test(pts[k]);
+    }
     if (top > out.lower) {
       out.lower = top;
       out.omega_peak = w_top;
@@ -188,8 +223,30 @@ CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::
       return out;
     }
   }
-  throw NumericalError("certified_hinf_norm: 30 level-set iterations did not certify the norm (last lower bound " +
+  throw NumericalError(std::string(fn) + ": 30 level-set iterations did not certify the norm (last lower bound " +
                        std::to_string(out.lower) + ")");
+}
+
+}  // namespace
+
+CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::vector<double>& start_omegas) {
+  return certify(sys, tol, start_omegas, {FrequencyBand{0.0, std::numeric_limits<double>::infinity()}},
+                 "certified_hinf_norm");
+}
+
+CertifiedHinf certified_band_norm(const StateSpace& sys, const std::vector<FrequencyBand>& bands, double tol,
+                                  const std::vector<double>& start_omegas) {
+  if (bands.empty()) throw InvalidInput("certified_band_norm: no frequency band");
+  for (const FrequencyBand& b : bands) {
+    if (!(b.low >= 0) || !std::isfinite(b.low) || !(b.high > b.low) || std::isnan(b.high)) {
+      std::ostringstream why;
+      why << "certified_band_norm: band " << b.low << ":" << b.high << " is not 0 <= W1 < W2";
+      throw InvalidInput(why.str());
+    }
+  }
+  CertifiedHinf c = certify(sys, tol, start_omegas, bands, "certified_band_norm");
+  c.method = "Bruinsma-Steinbuch level set on the Hamiltonian restricted to the bands, relative tolerance";
+  return c;
 }
 
 }  // namespace ase

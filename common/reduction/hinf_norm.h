@@ -29,6 +29,12 @@
 
 namespace ase {
 
+/// A band low <= |omega| <= high in rad per time unit; high may be +infinity.
+struct FrequencyBand {
+  double low = 0;
+  double high = 0;
+};
+
 /// A certified interval for an H-infinity (L-infinity) norm.
 struct CertifiedHinf {
   double lower = 0;       ///< sigma_max(G(j omega_peak)), attained
@@ -56,6 +62,16 @@ struct CertifiedHinf {
 /// order 2n, Eigen::EigenSolver: Hessenberg QR), usually 2 to 5 iterations.
 CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol = 1e-7,
                                   const std::vector<double>& start_omegas = {});
+
+/// max over omega in the bands of sigma_max(G(j omega)), certified as
+/// certified_hinf_norm is: the band edges start the lower bound and bound
+/// the level set's intervals (hinf_norm.cpp). omega_peak is in a band.
+/// Bands may be given in any order; sigma_max(D) counts only when a band
+/// reaches infinity. @throws as certified_hinf_norm, and InvalidInput for no
+/// band or a band that is not 0 <= low < high; NumericalError when a level
+/// is a singular value of D.
+CertifiedHinf certified_band_norm(const StateSpace& sys, const std::vector<FrequencyBand>& bands,
+                                  double tol = 1e-7, const std::vector<double>& start_omegas = {});
 
 /// The error system G - Gr as one realization: [A 0; 0 Ar], [B; Br],
 /// [C -Cr], D - Dr (n + r states). Preconditions: equal inputs and outputs.

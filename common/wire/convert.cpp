@@ -9,6 +9,7 @@
 
 #include "core/errors.h"
 #include "io/ase_json.h"
+#include "reduction/frequency_limited.h"
 
 namespace ase::wire {
 
@@ -211,6 +212,12 @@ ase_wire::ReduceParameters to_wire(const ReduceJob& job) {
   p.adi_max_iterations(job.adi.max_iterations);
   p.adi_shifts(to_string(job.adi.shift_strategy));
   p.marginal_tol(o.marginal_tol);
+  std::vector<double> bands;
+  for (const FrequencyBand& b : job.bands) {
+    bands.push_back(b.low);
+    bands.push_back(b.high);
+  }
+  p.bands(bands);
   return p;
 }
 
@@ -353,6 +360,12 @@ ReduceJob from_wire(const ase_wire::ReduceParameters& p) {
     o.marginal_tol = p.marginal_tol();
   }
   adi_from_wire(p.adi_tol(), p.adi_max_iterations(), wire::text(p.adi_shifts()), job.adi, "reduce parameters");
+  if (p.bands().size() % 2 != 0) {
+    throw InvalidInput("reduce parameters: bands has " + std::to_string(p.bands().size()) +
+                       " numbers; it takes pairs W1, W2");
+  }
+  for (size_t k = 0; k + 1 < p.bands().size(); k += 2) job.bands.push_back({p.bands()[k], p.bands()[k + 1]});
+  if (!job.bands.empty()) validate_bands(job.bands, "reduce parameters");
   return job;
 }
 
@@ -577,6 +590,10 @@ StudyJob from_wire(const ase_wire::StudyParameters& p) {
   StudyJob j;
   j.variable = parse_sweep_variable(wire::text(p.variable()));
   j.values = p.values();
+  if (!p.reduce().bands().empty()) {
+    throw InvalidInput("study parameters: a study takes no frequency bands (frequency-limited balanced truncation "
+                       "runs in reduce jobs)");
+  }
   j.reduce = from_wire(p.reduce()).options;
   if (p.frequency_points() < 0 || p.frequency_points() > 100000) {
     throw InvalidInput("study parameters: frequency_points = " + std::to_string(p.frequency_points()) +

@@ -140,6 +140,7 @@ ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limi
     }
     case ase_wire::JOB_REDUCE:
       check_count("reduce", "adi_max_iterations", r.reduce().adi_max_iterations(), limits.max_iterations);
+      check_count("reduce", "bands (numbers, two per band)", static_cast<int64_t>(r.reduce().bands().size()), 32);
       break;
     case ase_wire::JOB_ANALYZE:
       check_count("analyze", "points", r.analyze().points(), limits.max_analyze_points);

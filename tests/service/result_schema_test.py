@@ -29,6 +29,7 @@ run("--json", "generate", "fe-wing", "--elements", "30", "-o", "fw.json")
 h3 = os.path.join(src, "examples", "hammerand3.json")
 docs = {
     "reduce (dense)": run("--embedded", "--json", "reduce", h3, "--order", "2", "--alpha", "1000"),
+    "reduce (band)": run("--embedded", "--json", "reduce", "goland.json", "--order", "8", "--band", "0:150"),
     "reduce (low-rank)": run("--embedded", "--json", "reduce", "fw.json", "--order", "6", "--path", "lowrank"),
     "sweep (dense)": run("--embedded", "--json", "sweep", h3, "--points", "5"),
     "sweep (low-rank)": run("--embedded", "--json", "sweep", "fw.json", "--points", "3", "--path", "lowrank"),

@@ -4,6 +4,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include <nlohmann/json.hpp>
 
 #include "aeroelastic/wing_generator.h"
@@ -67,7 +70,12 @@ TEST(WireConvert, EveryReduceOptionSurvivesTheRoundTrip) {
     job.adi.tol = 1e-7;
     job.adi.max_iterations = 31;
     job.adi.shift_strategy = ase::AdiShiftStrategy::kPenzl;
+    job.bands = {{0.0, 150.0}, {300.0, std::numeric_limits<double>::infinity()}};
     const ase::ReduceJob back = ase::wire::from_wire(ase::wire::to_wire(job));
+    ASSERT_EQ(back.bands.size(), 2u);
+    EXPECT_EQ(back.bands[0].high, 150.0);
+    EXPECT_EQ(back.bands[1].low, 300.0);
+    EXPECT_TRUE(std::isinf(back.bands[1].high));
     EXPECT_EQ(back.options.method, job.options.method);
     EXPECT_EQ(back.options.order, job.options.order);
     EXPECT_EQ(back.options.hsv_tol, job.options.hsv_tol);
@@ -91,6 +99,13 @@ TEST(WireConvert, UnknownValuesAreRefusedNamingTheField) {
   sweep.adi_shifts("");
   sweep.adi_tol(2.0);
   EXPECT_THAT(error_of([&] { ase::wire::from_wire(sweep); }), HasSubstr("sweep parameters: adi_tol 2"));
+  ase_wire::ReduceParameters reduce = ase::wire::to_wire(ase::ReduceJob{});
+  reduce.bands({0.0, 10.0, 5.0});
+  EXPECT_THAT(error_of([&] { ase::wire::from_wire(reduce); }), HasSubstr("bands has 3 numbers; it takes pairs"));
+  reduce.bands({0.0, 10.0, 5.0, 20.0});
+  EXPECT_THAT(error_of([&] { ase::wire::from_wire(reduce); }), HasSubstr("bands 0:10 and 5:20 overlap"));
+  reduce.bands({std::nan(""), 10.0});
+  EXPECT_THAT(error_of([&] { ase::wire::from_wire(reduce); }), HasSubstr("is not 0 <= W1 < W2"));
   ase_wire::JobRequest r;
   r.kind(static_cast<ase_wire::JobKind>(42));
   EXPECT_THAT(error_of([&] { ase::wire::parameters_from_wire(r); }),
