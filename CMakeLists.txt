@@ -89,8 +89,8 @@ ase_layer(ase_aeroelastic
   DEPS ase_sparse)
 
 ase_layer(ase_control
-  SOURCES common/control/controller_synthesis.cpp
-  DEPS ase_linalg)
+  SOURCES common/control/controller_synthesis.cpp common/control/controller_reduction.cpp
+  DEPS ase_reduction)
 
 ase_layer(ase_io
   SOURCES common/io/json.cpp common/io/mat.cpp common/io/model_file.cpp common/io/ase_json.cpp

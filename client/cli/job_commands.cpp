@@ -42,7 +42,7 @@ constexpr const char* kSynthesizeHelp =
     "             plant at 1.3 q_f; [N]'s 0, 1e-5, 1e-4 are in its own units)\n"
     "  --key-states auto|LIST  columns of the plant's modal basis ([N]'s choice:\n"
     "             the lowest-frequency structural modes and their rates)\n"
-    "  --methods LIST  any of lqg,reoptimized,truncated,residualized\n"
+    "  --methods LIST  any of lqg,reoptimized,truncated,residualized,balanced\n"
     "  --optimizer bfgs|cg   (bfgs; either is followed by Newton steps on a\n"
     "             difference Hessian to a certified local minimum)\n"
     "  --max-iterations N    BFGS / CG iterations at the design point (400)\n";
@@ -310,9 +310,11 @@ void add_job_commands(CLI::App& app, GlobalOptions& global, Action& action) {
   syn->add_option("--rv", sj.Rv, "sensor noise intensity");
   syn->add_option("--ru", sj.Ru, "fictitious input-noise intensities a,b,.. (rad^2 s)")->delimiter(',');
   syn->add_option("--key-states", a->key_states, "auto|LIST of modal-basis columns");
-  syn->add_option("--methods", a->methods, "lqg,reoptimized,truncated,residualized")
+  syn->add_option("--methods", a->methods,
+                  "lqg,reoptimized,truncated,residualized,balanced (balanced: closed-loop weighted BT of the LQG "
+                  "controller)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"lqg", "reoptimized", "truncated", "residualized"}));
+      ->check(CLI::IsMember({"lqg", "reoptimized", "truncated", "residualized", "balanced"}));
   syn->add_option("--optimizer", a->optimizer, "bfgs|cg (default " + to_string(sj.optimizer.method) + ")")->check(parsed_by(parse_optimizer_method, "bfgs|cg"));
   syn->add_option("--max-iterations", sj.optimizer.max_iterations, "BFGS / CG iterations at the design point")
       ->check(CLI::PositiveNumber);

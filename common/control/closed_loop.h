@@ -17,6 +17,26 @@ namespace ase {
 Controller truncate_controller(const Controller& full, const std::vector<int>& keys);
 Controller residualize_controller(const Controller& full, const std::vector<int>& keys);
 
+/// The full-order controller reduced by closed-loop frequency-weighted
+/// balanced truncation (Enns 1984; the two-sided closed-loop weights of
+/// SLICOT SB16AD's family, Liu and Anderson 1986): the order-`order`
+/// truncation of the balanced realization of the weighted Gramians
+///   P_K = [P_cl]_cc,  A_cl P_cl + P_cl A_cl^T + B_r B_r^T = 0,  B_r = [G_u D; B],
+///   Q_K = [Q_cl]_cc,  A_cl^T Q_cl + Q_cl A_cl + C_u^T C_u = 0,  C_u = [D H, C],
+/// the controller-state blocks of the closed loop's Gramians with a signal
+/// injected at the controller's input (sensor side) and observed at its
+/// output (the control). They equal the Gramians of K V and of W K with
+/// V = (I - G K)^-1 and W = (I - K G)^-1 (the cascade's controller states
+/// follow the closed loop's exactly), so the truncation weighs
+/// (I - K G)^-1 (K - K_r) (I - G K)^-1, the first-order change of the
+/// closed-loop map K (I - G K)^-1 from sensor noise to control. K itself
+/// need not be stable; the closed loop must be.
+/// `sigma`: the weighted Hankel singular values (descending), when non-null.
+/// @throws InvalidInput when the closed loop is unstable, order is not in
+///   [1, full order], or the weighted Gramians have rank below order.
+Controller balanced_controller(const SynthesisPlant& plant, const Controller& full, int order,
+                               Eigen::VectorXd* sigma = nullptr);
+
 /// Closed-loop matrix with u = C x_c + D y: [[F + G_u D H, G_u C], [B H, A]].
 Eigen::MatrixXd closed_loop(const SynthesisPlant& plant, const Controller& k);
 

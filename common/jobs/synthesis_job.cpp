@@ -255,6 +255,34 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
         designs.push_back(d);
       }
     }
+    if (has("balanced")) {
+      // The full LQG controller reduced by closed-loop frequency-weighted
+      // balanced truncation (control/closed_loop.h). Not a start for the
+      // reoptimization: [N]'s parametrization (eqs 21-23) fixes the
+      // controller's A to the key states' block of the plant, and a balanced
+      // controller has its own A.
+      nlohmann::json d = base("balanced", job.order);
+      try {
+        Eigen::VectorXd sigma;
+        const Controller k = [&] {
+          TimedStage t(ctl, "closed-loop balanced controller reduction");
+          return balanced_controller(plant, lqg.controller, job.order, &sigma);
+        }();
+        const CostEvaluation e = evaluate_cost(plant, w, Ru, k);
+        d["J"] = e.stable ? nlohmann::json(e.J) : nlohmann::json(nullptr);
+        d["J_lqg"] = J_lqg_cov;
+        d["iterations"] = 0;
+        d["J_history"] = nlohmann::json::array();
+        d["weighted_hsv"] = std::vector<double>(sigma.data(), sigma.data() + sigma.size());
+        d["weights"] = "closed loop: (I - K G)^-1 (K - K_r) (I - G K)^-1, on the full LQG controller";
+        analyze(k, d);
+      } catch (const std::exception& ex) {
+        d["error"] = ex.what();
+        d["J"] = nullptr;
+        d["closed_loop_stable"] = false;
+      }
+      designs.push_back(d);
+    }
     if (has("reoptimized")) {
       nlohmann::json d = base("reoptimized", job.order);
       const ReducedOrderProblem prob(plant, w, Ru, keys);

@@ -4,9 +4,10 @@
 // open-loop flutter q -> design q -> for each R_u: full-order LQG, the
 // reoptimized order-M controller (with a start that stabilizes, by the
 // paper's remedies or a continuation in q), the truncated and residualized
-// LQG controllers, and a closed-loop analysis of each (rms by covariance,
-// gain and phase margins, closed-loop flutter q, command-pulse response,
-// transfer function).
+// LQG controllers, the LQG controller reduced by closed-loop weighted
+// balanced truncation (control/closed_loop.h), and a closed-loop analysis
+// of each (rms by covariance, gain and phase margins, closed-loop flutter q,
+// command-pulse response, transfer function).
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -35,7 +36,7 @@ struct SynthesizeJob {
   /// its own units (deg, its sensor).
   std::vector<double> Ru{0.0, 1e-5, 4e-4};
   std::vector<int> key_states;              ///< columns of the modal basis; empty = [N]'s choice
-  std::vector<std::string> methods{"lqg", "reoptimized", "truncated", "residualized"};
+  std::vector<std::string> methods{"lqg", "reoptimized", "truncated", "residualized", "balanced"};
   OptimizeOptions optimizer;
   int continuation_steps = 8;
 };

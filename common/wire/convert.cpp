@@ -662,8 +662,9 @@ SynthesizeJob from_wire(const ase_wire::SynthesizeParameters& p) {
   j.optimizer.max_iterations = p.max_iterations();
   j.optimizer.tolerance = p.tolerance();
   for (const auto& m : j.methods) {
-    if (m != "lqg" && m != "reoptimized" && m != "truncated" && m != "residualized") {
-      throw InvalidInput("synthesize: unknown method '" + m + "' (expected lqg, reoptimized, truncated, residualized)");
+    if (m != "lqg" && m != "reoptimized" && m != "truncated" && m != "residualized" && m != "balanced") {
+      throw InvalidInput("synthesize: unknown method '" + m +
+                         "' (expected lqg, reoptimized, truncated, residualized, balanced)");
     }
   }
   return j;

@@ -118,7 +118,7 @@ void print_table(const Case& c, const AseModel& m, const SynthesizeJob& job, con
   for (double ru : job.Ru) {
     const nlohmann::json* lqg = find_design(r, "lqg", ru);
     const double J_lqg = lqg ? (*lqg)["J"].get<double>() : NAN;
-    for (const char* method : {"lqg", "reoptimized", "residualized", "truncated"}) {
+    for (const char* method : {"lqg", "reoptimized", "residualized", "truncated", "balanced"}) {
       const nlohmann::json* dp = find_design(r, method, ru);
       if (!dp) continue;
       const nlohmann::json& d = *dp;

@@ -7,10 +7,14 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <functional>
 #include <map>
 #include <random>
 
+#include "control/closed_loop.h"
 #include "control/controller_synthesis.h"
+#include "linalg/lyapunov.h"
 #include "support/test_models.h"
 #include "jobs/synthesis_job.h"
 #include "aeroelastic/wing_generator.h"
@@ -357,6 +361,88 @@ TEST(Synthesis, ResidualizationKeepsTheSteadyStateGain) {
   EXPECT_EQ(t.D(0, 0), 0.0);
 }
 
+// Closed-loop weighted balanced truncation (balanced_controller): the
+// weighted Gramians are the closed loop's controller blocks, which must equal
+// the Gramians of the cascades K V and W K built explicitly (V = (I - G K)^-1,
+// W = (I - K G)^-1) for a stable controller; at full order the controller's
+// transfer function is unchanged; the weighted HSVs are invariant under a
+// change of the controller's state coordinates.
+TEST(Synthesis, BalancedControllerWeightsAreTheClosedLoopCascadesGramians) {
+  const SynthesisPlant p = random_plant(6, 21);
+  const LqgDesign lqg = design_lqg(p, unit_weights(), Eigen::MatrixXd::Zero(1, 1));
+  Controller k = lqg.controller;
+  k.D = Eigen::MatrixXd::Constant(1, 1, 0.05);  // exercise the D terms
+  ASSERT_LT(abscissa(k.A), 0.0) << "this check needs a stable controller (the cascades' Gramians)";
+  ASSERT_LT(abscissa(closed_loop(p, k)), 0.0);
+  const int n = p.n(), nc = k.order();
+  // V = (I - G K)^-1: input r at the controller's input, output s = H x + r.
+  const Eigen::MatrixXd Acl = closed_loop(p, k);
+  Eigen::MatrixXd Bv(n + nc, 1), Cv(1, n + nc);
+  Bv << p.Gu * k.D, k.B;
+  Cv << p.H, Eigen::MatrixXd::Zero(1, nc);
+  // K V: [z; xi], xi' = A xi + B (Cv z + r).
+  Eigen::MatrixXd Akv = Eigen::MatrixXd::Zero(n + 2 * nc, n + 2 * nc), Bkv(n + 2 * nc, 1);
+  Akv.topLeftCorner(n + nc, n + nc) = Acl;
+  Akv.bottomLeftCorner(nc, n + nc) = k.B * Cv;
+  Akv.bottomRightCorner(nc, nc) = k.A;
+  Bkv << Bv, k.B;
+  const Eigen::MatrixXd Pkv = solve_lyapunov(Akv, Bkv * Bkv.transpose(), LyapunovForm::kControllability);
+  // W = (I - K G)^-1: input e added to u, output u = C x_c + D H x + e;
+  // W K: K's output C xi + D v enters as e.
+  Eigen::MatrixXd Bw(n + nc, 1), Cw(1, n + nc);
+  Bw << p.Gu, Eigen::MatrixXd::Zero(nc, 1);
+  Cw << k.D * p.H, k.C;
+  Eigen::MatrixXd Awk = Eigen::MatrixXd::Zero(n + 2 * nc, n + 2 * nc), Cwk(1, n + 2 * nc);
+  Awk.topLeftCorner(n + nc, n + nc) = Acl;
+  Awk.topRightCorner(n + nc, nc) = Bw * k.C;
+  Awk.bottomRightCorner(nc, nc) = k.A;
+  Cwk << Cw, k.C;
+  const Eigen::MatrixXd Qwk = solve_lyapunov(Awk, Cwk.transpose() * Cwk, LyapunovForm::kObservability);
+  // The same blocks from the closed loop alone (what balanced_controller uses).
+  Eigen::MatrixXd Cu(1, n + nc);
+  Cu << k.D * p.H, k.C;
+  const Eigen::MatrixXd P = solve_lyapunov(Acl, Bv * Bv.transpose(), LyapunovForm::kControllability);
+  const Eigen::MatrixXd Q = solve_lyapunov(Acl, Cu.transpose() * Cu, LyapunovForm::kObservability);
+  const Eigen::MatrixXd Pkv_xi = Pkv.bottomRightCorner(nc, nc), Qwk_xi = Qwk.bottomRightCorner(nc, nc);
+  EXPECT_LT((P.bottomRightCorner(nc, nc) - Pkv_xi).norm(), 1e-10 * Pkv_xi.norm());
+  EXPECT_LT((Q.bottomRightCorner(nc, nc) - Qwk_xi).norm(), 1e-10 * Qwk_xi.norm());
+
+  Eigen::VectorXd sigma;
+  const Controller same = balanced_controller(p, k, nc, &sigma);
+  ASSERT_EQ(sigma.size(), nc);
+  // sigma_i^2 are the eigenvalues of P_K Q_K.
+  Eigen::VectorXd ev = Eigen::EigenSolver<Eigen::MatrixXd>(Pkv_xi * Qwk_xi, false).eigenvalues().real();
+  std::sort(ev.data(), ev.data() + ev.size(), std::greater<double>());
+  for (int i = 0; i < nc; ++i) EXPECT_NEAR(sigma(i) * sigma(i), ev(i), 1e-9 * ev(0)) << i;
+  for (double w : {0.0, 0.5, 3.0, 20.0}) {
+    const std::complex<double> s(0, w);
+    auto tf = [&](const Controller& c) {
+      const Eigen::MatrixXcd Z = s * Eigen::MatrixXcd::Identity(c.order(), c.order()) - c.A.cast<std::complex<double>>();
+      return (c.C.cast<std::complex<double>>() * Z.partialPivLu().solve(c.B.cast<std::complex<double>>()))(0, 0) +
+             c.D(0, 0);
+    };
+    EXPECT_LT(std::abs(tf(same) - tf(k)), 1e-9 * std::abs(tf(k))) << w;
+  }
+  // Coordinates of the controller do not change the weighted HSVs.
+  std::mt19937 gen(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const Eigen::MatrixXd T = Eigen::MatrixXd::NullaryExpr(nc, nc, [&] { return g(gen); }) +
+                            3 * Eigen::MatrixXd::Identity(nc, nc);
+  Controller kt = k;
+  kt.A = T.inverse() * k.A * T;
+  kt.B = T.inverse() * k.B;
+  kt.C = k.C * T;
+  Eigen::VectorXd sigma_t;
+  balanced_controller(p, kt, 2, &sigma_t);
+  EXPECT_LT((sigma_t - sigma).norm(), 1e-8 * sigma(0));
+  EXPECT_THAT(error_of([&] { balanced_controller(p, k, 0); }), HasSubstr("order 0 is not in [1, 6]"));
+  Controller bad = k;
+  bad.C *= -1e3;  // a closed loop that is not stable
+  if (abscissa(closed_loop(p, bad)) >= 0) {
+    EXPECT_THAT(error_of([&] { balanced_controller(p, bad, 2); }), HasSubstr("closed loop with the full controller is unstable"));
+  }
+}
+
 TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
   // The 25-state plant (5 modes, 2 lags, [N] eq 27 actuator, eq 28 Dryden)
   // at 1.3 and 1.44 x the open-loop flutter q: LQG and the 4th-order
@@ -389,7 +475,7 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       EXPECT_LT(ratio, 1.10) << "factor " << factor << " R_u " << ru;
       // The optimizer ends at a certified local minimum (Newton refinement).
       EXPECT_TRUE(re["converged"].get<bool>()) << re["stop_reason"];
-      for (const char* cmp : {"truncated", "residualized"}) {
+      for (const char* cmp : {"truncated", "residualized", "balanced"}) {
         const auto& c = by.at({cmp, ru});
         if (c.value("closed_loop_stable", false) && !c["J"].is_null()) {
           EXPECT_GE(c["J"].get<double>(), re["J"].get<double>() * (1 - 1e-9)) << cmp;
@@ -397,6 +483,21 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       }
       const auto& h = re["J_history"];
       for (size_t i = 1; i < h.size(); ++i) EXPECT_LE(h[i].get<double>(), h[i - 1].get<double>() * (1 + 1e-12));
+      // The closed-loop balanced controller (issue 30): reported at every
+      // R_u; stable wherever truncation is, and at R_u = 1e-5 within 1% of
+      // LQG (measured +0.41% / +0.49% at 1.3 / 1.44 q_f), at 4e-4 stable
+      // where truncation is not.
+      const auto& bal = by.at({"balanced", ru});
+      EXPECT_EQ(bal["order"], job.order);
+      if (by.at({"truncated", ru})["closed_loop_stable"].get<bool>()) {
+        EXPECT_TRUE(bal["closed_loop_stable"].get<bool>()) << factor << " " << ru;
+      }
+      if (ru == 1e-5) {
+        EXPECT_LT(bal["J"].get<double>() / lqg["J"].get<double>(), 1.01) << factor;
+      }
+      if (ru == 4e-4) {
+        EXPECT_TRUE(bal["closed_loop_stable"].get<bool>()) << factor;
+      }
     }
     if (factor == 1.3) {
       // The issue's robustness target for the largest R_u (the fictitious

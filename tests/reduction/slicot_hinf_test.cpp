@@ -25,6 +25,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -94,6 +95,9 @@ struct Case {
   std::string name;
   std::vector<int> orders;
 };
+
+// gtest prints the parameter in test names and logs: the model's name.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
 StateSpace model_of(const std::string& name) {
   if (name == "goland" || name == "wing40") return assemble(generate_wing(wing_preset(name)).model);
