@@ -31,10 +31,11 @@ constexpr Eigen::Index kMaxCertifiedStates = 300;
 
 // ||G - G_r||_inf certified (reduction/hinf_norm.h) on the balanced
 // realization of the stable part the job built (r.balanced_stable, of
-// balanced_order states) against the reduced stable part, the neglected tail
-// 2 sum_{i > balanced_order} sigma_i added to the upper end (G_s and its
-// balanced realization differ by at most that: the balanced-truncation
-// bound, Enns 1984 / Glover 1984).
+// balanced_order states) against the reduced stable part, widened on both
+// ends by the neglected tail t = 2 sum_{i > balanced_order} sigma_i: G_s and
+// its balanced realization G_q differ by at most t (the balanced-truncation
+// bound, Enns 1984 / Glover 1984), so by the triangle inequality
+// ||G_q - G_r|| - t <= ||G_s - G_r|| <= ||G_q - G_r|| + t.
 nlohmann::json certify_error(const BalancedTruncationResult& r, const StateSpace& reduced_stable, double omega_hint) {
   const StateSpace e = error_system(r.balanced_stable, reduced_stable);
   if (e.n() > kMaxCertifiedStates) {
@@ -51,7 +52,7 @@ nlohmann::json certify_error(const BalancedTruncationResult& r, const StateSpace
     return {{"certified", false}, {"reason", ex.what()}};
   }
   return {{"certified", true},
-          {"lower", c.lower},
+          {"lower", std::max(0.0, c.lower - tail)},
           {"upper", c.upper + tail},
           {"omega_peak", std::isfinite(c.omega_peak) ? nlohmann::json(c.omega_peak) : nlohmann::json("inf")},
           {"tolerance", c.tolerance},

@@ -141,7 +141,11 @@ TEST(CertifiedHinf, AReduceJobsDocumentCarriesTheCertifiedInterval) {
   const nlohmann::json& c = doc["hinf_error"];
   ASSERT_TRUE(c["certified"].get<bool>()) << c.dump();
   EXPECT_LE(doc["hinf_error_estimate"].get<double>(), c["upper"].get<double>() * (1 + 1e-12));
-  EXPECT_GE(c["lower"].get<double>(), doc["hinf_error_estimate"].get<double>() * (1 - 1e-9));
+  // Both ends are widened by the realization's neglected tail (the estimate
+  // is on the same realization): lower = attained - tail.
+  const double tail = c["tail_added"].get<double>();
+  EXPECT_GE(c["lower"].get<double>(), doc["hinf_error_estimate"].get<double>() * (1 - 1e-9) - tail);
+  EXPECT_LE(c["lower"].get<double>(), doc["hinf_error_estimate"].get<double>() * (1 + 2e-7) - tail * (1 - 1e-9));
   EXPECT_LE(c["upper"].get<double>(), doc["error_bound"].get<double>());
   EXPECT_NEAR(c["lower"].get<double>(), 6.3748, 1e-4);
   EXPECT_LE(c["realization_states"].get<int>(), 132);
