@@ -254,8 +254,12 @@ BalancedTruncationResult balanced_truncation(const StateSpace& sys,
   // To original coordinates: x = R x~ ([H] eq 63: T = R T~), x~ = V_s x_s.
   Eigen::MatrixXd V = rdiag.asDiagonal() * (sp.V_s * Vs) * c;
   Eigen::MatrixXd W = rinv.asDiagonal() * (sp.W_s * Ws) / c;
-  const Eigen::MatrixXd Vu = rdiag.asDiagonal() * sp.V_u;
-  const Eigen::MatrixXd Wu = rinv.asDiagonal() * sp.W_u;
+  Eigen::MatrixXd Vu = rdiag.asDiagonal() * sp.V_u;
+  Eigen::MatrixXd Wu = rinv.asDiagonal() * sp.W_u;
+  // Signs by a rule, not by the SVD's or the Schur form's rounding (the same
+  // request gives the same model on every server and BLAS thread count).
+  canonicalize_signs(V, W, sys.B, sys.C);
+  canonicalize_signs(Vu, Wu, sys.B, sys.C);
 
   // [H] eqs 65-68 on the ORIGINAL matrices, truncated.
   Eigen::MatrixXd Ar = W.transpose() * sys.A * V;

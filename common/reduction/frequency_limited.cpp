@@ -174,7 +174,8 @@ FrequencyLimitedResult frequency_limited_truncation(const StateSpace& sys, const
                        " is above the numerical rank of the band Gramians (" + std::to_string(rank) + ")");
   }
   const int r = select_order(s, rule, 0, rank, &out.notes);
-  const SquareRootBases bases = square_root_bases(Lc, Lo, bdc.matrixU(), bdc.matrixV(), s, r);
+  SquareRootBases bases = square_root_bases(Lc, Lo, bdc.matrixU(), bdc.matrixV(), s, r);
+  canonicalize_signs(bases.T_r, bases.T_l, ts.sys.B, ts.sys.C);  // signs by a rule (square_root.h)
   StateSpace red_tilde;
   red_tilde.A = bases.T_l.transpose() * A * bases.T_r;
   red_tilde.B = bases.T_l.transpose() * ts.sys.B;

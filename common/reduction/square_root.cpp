@@ -1,5 +1,6 @@
 #include "reduction/square_root.h"
 
+#include <cmath>
 #include <limits>
 #include <sstream>
 
@@ -63,6 +64,41 @@ SquareRootBases square_root_bases(const Eigen::Ref<const Eigen::MatrixXd>& L_c,
   b.T_r = L_c * V.leftCols(k) * isq.asDiagonal();
   b.T_l = L_o * U.leftCols(k) * isq.asDiagonal();
   return b;
+}
+
+namespace {
+
+// +1 or -1: the sign of the first entry of v within 1e-8 of its largest
+// magnitude; 0 when v is zero.
+double leading_sign(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  const double top = v.size() ? v.cwiseAbs().maxCoeff() : 0.0;
+  if (!(top > 0)) return 0.0;
+  for (Eigen::Index j = 0; j < v.size(); ++j) {
+    if (std::abs(v(j)) >= (1 - 1e-8) * top) return v(j) > 0 ? 1.0 : -1.0;
+  }
+  return 1.0;
+}
+
+}  // namespace
+
+Eigen::VectorXd canonicalize_signs(Eigen::MatrixXd& V, Eigen::MatrixXd& W, const Eigen::Ref<const Eigen::MatrixXd>& B,
+                                   const Eigen::Ref<const Eigen::MatrixXd>& C) {
+  const Eigen::Index k = V.cols();
+  Eigen::VectorXd signs = Eigen::VectorXd::Ones(k);
+  if (k == 0) return signs;
+  const Eigen::MatrixXd Br = W.transpose() * B;  // k x m
+  const Eigen::MatrixXd Cr = C * V;              // p x k
+  const double row_scale = Br.size() ? Br.rowwise().norm().maxCoeff() : 0.0;
+  for (Eigen::Index i = 0; i < k; ++i) {
+    double s = Br.cols() && Br.row(i).norm() > 1e-12 * row_scale ? leading_sign(Br.row(i).transpose()) : 0.0;
+    if (s == 0.0 && Cr.rows()) s = leading_sign(Cr.col(i));
+    if (s < 0) {
+      V.col(i) *= -1;
+      W.col(i) *= -1;
+      signs(i) = -1;
+    }
+  }
+  return signs;
 }
 
 }  // namespace ase

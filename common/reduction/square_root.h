@@ -56,6 +56,17 @@ struct SquareRootSvd {
 struct SquareRootBases {
   Eigen::MatrixXd T_r, T_l;
 };
+/// The canonical signs of a reduced model's states (issue 31: the SVD's
+/// singular-vector signs depend on the BLAS thread count, and a server and
+/// an --embedded run gave kept states of opposite sign). Flips the column
+/// pairs (V_i, W_i) so that row i of W^T B has its largest-magnitude entry
+/// positive; entries within 1e-8 (relative) of the largest count as tied and
+/// the first of them decides; a row of W^T B below 1e-12 of the largest row
+/// norm defers to column i of C V, by the same rule. The flip is a diagonal
+/// +-1 similarity: the transfer function is unchanged. Returns the signs.
+Eigen::VectorXd canonicalize_signs(Eigen::MatrixXd& V, Eigen::MatrixXd& W, const Eigen::Ref<const Eigen::MatrixXd>& B,
+                                   const Eigen::Ref<const Eigen::MatrixXd>& C);
+
 SquareRootBases square_root_bases(const Eigen::Ref<const Eigen::MatrixXd>& L_c,
                                   const Eigen::Ref<const Eigen::MatrixXd>& L_o,
                                   const Eigen::Ref<const Eigen::MatrixXd>& U,

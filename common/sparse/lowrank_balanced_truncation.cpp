@@ -215,6 +215,7 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
   const double c = std::sqrt(ts.alpha / ts.beta);
   out.V = ts.r.asDiagonal() * T_r * c;
   out.W = ts.r.cwiseInverse().asDiagonal() * T_l / c;
+  canonicalize_signs(out.V, out.W, model.B, model.C);  // signs by a rule (square_root.h)
   const Eigen::MatrixXd EV = model.identity_E() ? out.V : Eigen::MatrixXd(model.E * out.V);
   const Eigen::MatrixXd Er = out.W.transpose() * EV;
   out.projected_E_deviation = (Er - Eigen::MatrixXd::Identity(r, r)).norm();

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/blas_threads.h"
 #include "core/errors.h"
 #include "core/job_control.h"
 #include "reduction/frequency_response.h"
@@ -43,6 +44,49 @@ TEST(BalancedTruncation, ErrorStaysBelowTwiceTheTailForEveryMethod) {
       EXPECT_GE(err, res.hsv(r) * (1 - 1e-6)) << to_string(m) << " r=" << r;
     }
   }
+}
+
+// Issue 31: the same request gives the same reduced model whatever the BLAS
+// thread count (the SVD's singular-vector signs followed it: 21 of 40 kept
+// states flipped at n = 160 between 1 and 2 OpenBLAS threads) and whatever
+// the signs of the full model's states, by the rule of canonicalize_signs:
+// every row of B_r has its largest-magnitude entry positive.
+TEST(BalancedTruncation, SameReducedModelForAnyBlasThreadCountAndStateSigns) {
+  const int saved = lapack::blas_threads();
+  // Orders whose smallest kept HSV is above 1e-6 sigma_1: a balanced state's
+  // coordinates are determined to about eps sigma_1 / sigma_i only (at
+  // n = 60, r = 40, sigma_40 = 1.2e-8 sigma_1, A differed by 1.9e-10).
+  for (const auto& [n, order] : {std::pair<int, int>{60, 20}, {160, 40}}) {
+    const StateSpace g = test::random_stable_system(n, 2, 3, 100 + n);
+    BalancedTruncationOptions o;
+    o.order = order;
+    lapack::set_blas_threads(1);
+    const BalancedTruncationResult one = balanced_truncation(g, o);
+    lapack::set_blas_threads(2);
+    const BalancedTruncationResult two = balanced_truncation(g, o);
+    // The full model with some states' signs flipped: the same transfer
+    // function, other Lyapunov factors and singular vectors.
+    Eigen::VectorXd d = Eigen::VectorXd::Ones(n);
+    for (int i = 0; i < n; i += 3) d(i) = -1;
+    StateSpace flipped = g;
+    flipped.A = d.asDiagonal() * g.A * d.asDiagonal();
+    flipped.B = d.asDiagonal() * g.B;
+    flipped.C = g.C * d.asDiagonal();
+    const BalancedTruncationResult other = balanced_truncation(flipped, o);
+    for (const BalancedTruncationResult* r : {&two, &other}) {
+      // 1e-10 relative (measured 2e-13 at n = 160).
+      EXPECT_LT((r->reduced.A - one.reduced.A).norm(), 1e-10 * one.reduced.A.norm()) << n;
+      EXPECT_LT((r->reduced.B - one.reduced.B).norm(), 1e-10 * one.reduced.B.norm()) << n;
+      EXPECT_LT((r->reduced.C - one.reduced.C).norm(), 1e-10 * one.reduced.C.norm()) << n;
+    }
+    ASSERT_GT(one.hsv(order - 1), 1e-6 * one.hsv(0)) << n;
+    for (int i = 0; i < one.reduced.n(); ++i) {
+      Eigen::Index j;
+      one.reduced.B.row(i).cwiseAbs().maxCoeff(&j);
+      EXPECT_GT(one.reduced.B(i, j), 0.0) << "row " << i;
+    }
+  }
+  lapack::set_blas_threads(saved);
 }
 
 TEST(BalancedTruncation, SqrtReducedModelIsBalancedWithLeadingHankelValues) {
