@@ -26,8 +26,9 @@ using namespace jobs_detail;
 namespace {
 
 // Largest error realization certified (its Hamiltonian has twice as many
-// rows; Eigen's EigenSolver takes about 1 s at 600 rows here).
-constexpr Eigen::Index kMaxCertifiedStates = 300;
+// rows; LAPACK DGEEV takes 0.57 s at 1200 rows here, Eigen's EigenSolver
+// took 4.3 s).
+constexpr Eigen::Index kMaxCertifiedStates = 600;
 
 // ||G - G_r||_inf certified (reduction/hinf_norm.h) on the balanced
 // realization of the stable part the job built (r.balanced_stable, of

@@ -1,13 +1,12 @@
 #include "reduction/hinf_norm.h"
 
-#include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 #include "core/errors.h"
+#include "linalg/lapack.h"
 #include "reduction/frequency_response.h"
 
 namespace ase {
@@ -53,11 +52,7 @@ Eigen::MatrixXd hamiltonian(const StateSpace& s, double gamma) {
 // Admitting too many is safe (the level-set step evaluates sigma_max there
 // and only an attained value raises the lower bound); missing one is not.
 std::vector<double> imaginary_eigenvalues(const Eigen::MatrixXd& H) {
-  Eigen::EigenSolver<Eigen::MatrixXd> es(H, false);
-  if (es.info() != Eigen::Success) {
-    throw NumericalError("certified_hinf_norm: the Hamiltonian's eigenvalues did not converge");
-  }
-  const Eigen::VectorXcd& l = es.eigenvalues();
+  const Eigen::VectorXcd l = lapack::eigenvalues(H);  // DGEEV: balanced, then Hessenberg QR
   const double rho = l.cwiseAbs().maxCoeff();
   const double admit = std::sqrt(std::numeric_limits<double>::epsilon()) * std::sqrt(100 + rho);
   std::vector<double> w;
@@ -136,7 +131,7 @@ CertifiedHinf certify(const StateSpace& sys, double tol, const std::vector<doubl
     out.upper = d;
     return out;
   }
-  const Eigen::VectorXcd poles = Eigen::EigenSolver<Eigen::MatrixXd>(sys.A, false).eigenvalues();
+  const Eigen::VectorXcd poles = lapack::eigenvalues(sys.A);
   const double normA = std::max(1e-300, sys.A.cwiseAbs().colwise().sum().maxCoeff());
   for (Eigen::Index i = 0; i < poles.size(); ++i) {
     if (std::abs(poles(i).real()) <= 1e-12 * normA) {

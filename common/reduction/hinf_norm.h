@@ -59,7 +59,7 @@ struct CertifiedHinf {
 ///   model, an eigenvalue of A on the imaginary axis).
 /// @throws ase::NumericalError when 30 iterations do not certify it.
 /// Cost: O((2n)^3) per iteration (a real nonsymmetric eigenvalue problem of
-/// order 2n, Eigen::EigenSolver: Hessenberg QR), usually 2 to 5 iterations.
+/// order 2n, LAPACK DGEEV: 0.57 s at 2n = 1200 here), usually 1 to 5 iterations.
 CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol = 1e-7,
                                   const std::vector<double>& start_omegas = {});
 

@@ -17,7 +17,10 @@
 // compare_peers.sh runs it with the service unit's GLIBC_TUNABLES.
 // Each timing is the minimum of `repeats` runs (2 up to n = 1000, 1 above).
 // The HSVs of the job and of AB09AD are compared (relative to sigma_1).
-// Prints a Markdown table (tests/bench/compare_peers.sh puts it in the README).
+// The job's time includes its certified ||G - G_r||inf, which AB09AD does
+// not give: a second table times that certificate against SLICOT AB13DD on
+// the same error realization, so that the SLICOT side's user can add it.
+// Prints Markdown tables (tests/bench/compare_peers.sh puts them in the README).
 
 #include <Eigen/Dense>
 
@@ -34,6 +37,8 @@
 #include "core/job_control.h"
 #include "jobs/jobs.h"
 #include "linalg/lapack.h"
+#include "reduction/hinf_norm.h"
+#include "support/slicot_ab13dd.h"
 
 extern "C" void ab09ad_(const char* dico, const char* job, const char* equil, const char* ordsel,
                         const int* n, const int* m, const int* p, int* nr, double* a, const int* lda,
@@ -149,5 +154,28 @@ int main(int argc, char** argv) {
   }
   std::printf("\nStages of the reduce job (the timings it reports):\n\n");
   for (const auto& b : breakdowns) std::printf("- %s\n", b.c_str());
+
+  // The certified error on both sides: the job's certificate stage
+  // (certified_hinf_norm, relative tolerance 1e-7) against SLICOT AB13DD
+  // (TOL = 1e-7) on the same error realization, the balanced realization of
+  // the stable part at balanced_order states against the reduced model (what
+  // the job certifies), neither given a start frequency.
+  std::printf("\nCertified ||G - G_r||inf on the job's error realization (same matrices, tolerance 1e-7 on both "
+              "sides; time of that call alone):\n\n");
+  std::printf("| n | realization states | ours: [lower, upper] | ours | AB13DD value | AB13DD | AB13DD / ours |\n");
+  std::printf("|---:|---:|---|---:|---:|---:|---:|\n");
+  for (int n : sizes) {
+    const ase::StateSpace sys = ase::bench::make_random_stable_model(n);
+    ase::BalancedTruncationOptions o;
+    o.order = kOrder;
+    const ase::BalancedTruncationResult bt = ase::balanced_truncation(sys, o);
+    const ase::StateSpace e = ase::error_system(bt.balanced_stable, bt.reduced_stable_part);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ase::CertifiedHinf c = ase::certified_hinf_norm(e, 1e-7);
+    const double t_ours = seconds_since(t0);
+    const ase::test::Ab13dd ab = ase::test::slicot_ab13dd(e, 1e-7);
+    std::printf("| %d | %d | [%.9g, %.9g] | %.3f s | %.9g | %.3f s | %.2fx |\n", n, e.n(), c.lower, c.upper, t_ours,
+                ab.value, ab.seconds, ab.seconds / t_ours);
+  }
   return 0;
 }
