@@ -110,11 +110,13 @@ void print_reduce_text(const nlohmann::json& r) {
     std::cout << "||G-Gr||inf  in [" << fmt(cert["lower"]) << ", " << fmt(cert["upper"])
               << "]  certified, peak at omega = " << cert["omega_peak"].dump() << " rad/time unit\n";
   } else {
-    std::cout << "||G-Gr||inf  " << fmt(r["hinf_error_estimate"]) << "  (grid estimate";
-    if (r.contains("hinf_error_omega")) std::cout << ", peak at omega = " << r["hinf_error_omega"].dump();
-    std::cout << " rad/" << "time unit";
-    if (cert.contains("reason")) std::cout << "; not certified: " << cert["reason"].get<std::string>();
+    std::cout << "||G-Gr||inf  " << fmt(r["hinf_error_estimate"]) << "  (grid estimate, a lower bound";
+    if (r.contains("hinf_error_omega")) {
+      const nlohmann::json& w = r["hinf_error_omega"];
+      std::cout << "; peak at omega = " << (w.is_number() ? fmt(w.get<double>()) : w.dump()) << " rad/time unit";
+    }
     std::cout << ")\n";
+    if (cert.contains("reason")) print_wrapped("", "not certified: " + cert["reason"].get<std::string>());
   }
   const auto& d = r["diagnostics"];
   if (r.value("path", std::string()) == "lowrank") {

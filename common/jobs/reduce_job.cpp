@@ -400,27 +400,50 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
     hi = std::max(hi, std::abs(ev(i)));
   }
   if (!(lo > 0) || !std::isfinite(hi)) lo = hi = 1.0;
-  const Eigen::VectorXd w =
-      Eigen::VectorXd::LinSpaced(points, std::log10(lo) - 2, std::log10(hi) + 2).unaryExpr([](double x) {
-        return std::pow(10.0, x);
-      });
+  std::vector<double> ws;
+  for (int k = 0; k < points; ++k) {
+    ws.push_back(std::pow(10.0, std::log10(lo) - 2 + (std::log10(hi) - std::log10(lo) + 4) * k / std::max(1, points - 1)));
+  }
+  // Where a lightly damped peak may lie between the grid's points (issue 30:
+  // a grid misses a zeta = 1e-4 peak): the resonant frequency
+  // |l| sqrt(max(1/4, 1 - 2 zeta^2)) of every pole with zeta < 0.3 of the
+  // reduced model and of the ADI shifts (Ritz values of A: the full model's
+  // poles as the projection shifts see them). Still an estimate, a lower bound.
+  int resonances = 0;
+  auto add_resonance = [&](std::complex<double> l) {
+    const double mod = std::abs(l), zeta = mod > 0 ? -l.real() / mod : 1.0;
+    if (!(mod > 0) || !(zeta < 0.3) || l.imag() <= 0) return;
+    ws.push_back(mod * std::sqrt(std::max(0.25, 1 - 2 * zeta * zeta)));
+    ++resonances;
+  };
+  for (Eigen::Index i = 0; i < ev.size(); ++i) add_resonance(ev(i));
+  for (const auto& shifts : {r.adi_c.shifts_used, r.adi_o.shifts_used}) {
+    for (const std::complex<double>& l : shifts) add_resonance(l * r.alpha);  // shifts are in tau = alpha t
+  }
+  std::sort(ws.begin(), ws.end());
+  ws.erase(std::unique(ws.begin(), ws.end()), ws.end());
+  const Eigen::VectorXd w = Eigen::Map<const Eigen::VectorXd>(ws.data(), static_cast<Eigen::Index>(ws.size()));
   TimedStage hinf_stage(ctl, "H-infinity error estimate (sparse solves)");
   // The samples' sigma_max(G - G_r) is the estimate: one SVD per frequency.
   doc["frequency_response"] =
       frequency_samples(w, sparse_frequency_response(model, w), frequency_response(r.reduced, w).G);
   double err = 0, w_peak = 0;
   const nlohmann::json& errors = doc["frequency_response"]["sigma_max_error"];
-  for (int k = 0; k < points; ++k) {
+  for (Eigen::Index k = 0; k < w.size(); ++k) {
     if (errors[k].get<double>() > err) {
       err = errors[k].get<double>();
       w_peak = w(k);
     }
   }
   doc["hinf_error_estimate"] = err;
-  doc["hinf_error_method"] = "difference of the two responses, " + std::to_string(points) +
-                             " log-spaced frequencies around the reduced model's poles";
+  doc["hinf_error_method"] = "estimate (a lower bound, not certified): difference of the two responses at " +
+                             std::to_string(points) + " log-spaced frequencies around the reduced model's poles and " +
+                             std::to_string(resonances) +
+                             " resonant frequencies of lightly damped poles (the reduced model's and the ADI shifts)";
   doc["hinf_error_omega"] = w_peak;
-  doc["hinf_error_evaluations"] = points;
+  doc["hinf_error_evaluations"] = static_cast<int>(w.size());
+  doc["hinf_error"] = {{"certified", false},
+                       {"reason", "the low-rank path estimates (a lower bound)"}};
   doc["reduced"] = r.order > 0 ? state_space_to_json(r.reduced) : nlohmann::json(nullptr);
   doc["diagnostics"] = {{"adi", {{"controllability", adi_json(r.adi_c)}, {"observability", adi_json(r.adi_o)}}},
                         {"shift_strategy", to_string(job.adi.shift_strategy)},

@@ -12,6 +12,7 @@
 
 #include "reduction/balanced_truncation.h"
 #include "core/errors.h"
+#include "jobs/jobs.h"
 #include "sparse/lowrank_balanced_truncation.h"
 #include "sparse/sparse_model.h"
 #include "aeroelastic/sparse_wing.h"
@@ -130,6 +131,26 @@ TEST(SparseWing, LowRankBalancedTruncationAgreesWithDensePath) {
   EXPECT_LT(lr.adi_o.residual, 1e-13);
   EXPECT_EQ(lr.reduced.n(), 5);
   EXPECT_LT(dn.diagnostics.rel_residual_c, 1e-12);
+}
+
+// The low-rank reduce job's error (issue 30): labelled an estimate and not
+// certified, sampled also at the resonances of the lightly damped poles (the
+// reduced model's and the ADI shifts'), below the computed HSVs' bound; a
+// frequency band is refused there by name.
+TEST(SparseWing, LowRankJobLabelsItsErrorAnEstimateAndSamplesTheResonances) {
+  const SparseWing g = generate_sparse_wing(wing_with(30));
+  ReduceJob job;
+  job.options.order = 6;
+  job.path = ReducePath::kLowRank;
+  const nlohmann::json doc = run_reduce_job(g.model, job, nullptr).document;
+  ASSERT_EQ(doc["path"], "lowrank");
+  EXPECT_FALSE(doc["hinf_error"]["certified"].get<bool>());
+  EXPECT_THAT(doc["hinf_error_method"].get<std::string>(), HasSubstr("estimate (a lower bound, not certified)"));
+  EXPECT_GT(doc["hinf_error_evaluations"].get<int>(), 200) << "no resonant frequencies were added to the grid";
+  EXPECT_LE(doc["hinf_error_estimate"].get<double>(), doc["error_bound"].get<double>() * (1 + 1e-6));
+  job.bands = {FrequencyBand{0, 100}};
+  EXPECT_THAT([&] { run_reduce_job(g.model, job, nullptr); },
+              ::testing::ThrowsMessage<InvalidInput>(HasSubstr("runs on the dense path only")));
 }
 
 TEST(SparseWing, RejectsParametersItCannotBuild) {
