@@ -210,11 +210,18 @@ def case_failover(big):
     a = server("srvA", state=a_dir)
     b = server("srvB", state=b_dir)
     serving(a) and serving(b)
-    frank = background("--server", "srvA", "--failover", "--json", "sweep", big, "--points", "24", who="frank")
-    wait_load("running", 1)
+    # 96 points (about 8 s here): the kill must land while frank's job runs.
+    # With 24 (2 s) the two load polls below outlasted the job once under
+    # CI load, and frank's job ended on srvA before the kill.
+    frank = background("--server", "srvA", "--failover", "--json", "sweep", big, "--points", "96", who="frank")
+    if not wait_load("running", 1):
+        fail("frank's job never ran on srvA", a.log)
     gina = background("--server", "srvA", "--failover", "--json", "reduce", MODEL, "--order", "2", who="gina")
-    wait_load("queue_depth", 1)
+    if not wait_load("queue_depth", 1):
+        fail("gina's job never queued on srvA", a.log)
     time.sleep(0.5)
+    if frank.poll() is not None:
+        fail("frank's job ended before the kill: the failover is not exercised")
     t_kill = time.time()
     stop(a, signal.SIGKILL)
     for p in (frank, gina):
