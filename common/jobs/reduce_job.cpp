@@ -139,13 +139,15 @@ nlohmann::json certified_json(const StateSpace& e, const std::vector<FrequencyBa
 // The frequency-limited reduction of a band job (ReduceJob::bands) beside
 // ordinary balanced truncation at the same order (bt, the job's): the
 // in-band and all-frequency certified errors of both, on G - G_r formed
-// from the full model (n + r states).
+// from the full model (n + r states); ordinary truncation's all-frequency
+// error is the job's own certificate (`bt_certificate`, its hinf_error).
 struct BandOutcome {
   FrequencyLimitedResult fl;
   nlohmann::json doc;
 };
 BandOutcome frequency_limited_part(const StateSpace& sys, const ReduceJob& job, const BalancedTruncationOptions& options,
-                                   const BalancedTruncationResult& bt, const JobControl* ctl) {
+                                   const BalancedTruncationResult& bt, const nlohmann::json& bt_certificate,
+                                   const JobControl* ctl) {
   BandOutcome out;
   {
     TimedStage t(ctl, "frequency-limited balanced truncation");
@@ -174,7 +176,7 @@ BandOutcome frequency_limited_part(const StateSpace& sys, const ReduceJob& job, 
         {"balanced", certified_json(e_bt, job.bands, true)}}},
       {"all_frequencies",
        {{"frequency_limited", certified_json(e_fl, {all}, out.fl.reduced_stable)},
-        {"balanced", certified_json(e_bt, {all}, true)}}},
+        {"balanced", bt_certificate}}},
       {"error_bound_note",
        "frequency-limited balanced truncation has no a-priori error bound and need not keep stability: the "
        "certified in-band error is the figure to sign off; error_bound (2 sum of the tail HSVs) bounds ordinary "
@@ -275,7 +277,7 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
   // A band job returns the frequency-limited model (doc["frequency_limited"]).
   std::optional<BandOutcome> band;
   if (!job.bands.empty() && r.order > 0) {
-    band = frequency_limited_part(sys, job, options, r, ctl);
+    band = frequency_limited_part(sys, job, options, r, doc["hinf_error"], ctl);
     doc["frequency_limited"] = band->doc;
     doc["reduced_by"] = "frequency_limited";
   }

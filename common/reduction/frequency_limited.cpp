@@ -34,8 +34,6 @@ Eigen::MatrixXd band_edge(const Eigen::MatrixXd& A, double w) {
   return L.imag() / (2 * M_PI);
 }
 
-double fro(const Eigen::MatrixXd& M) { return M.norm(); }
-
 }  // namespace
 
 FrequencyBand parse_frequency_band(const std::string& text) {
@@ -60,33 +58,6 @@ FrequencyBand parse_frequency_band(const std::string& text) {
   if (!(b.low >= 0) || !std::isfinite(b.low)) throw bad("W1 must be a finite number >= 0");
   if (!(b.high > b.low)) throw bad("W2 must be above W1");
   return b;
-}
-
-std::string to_string(const FrequencyBand& band) {
-  std::ostringstream os;
-  os << band.low << ":";
-  if (std::isinf(band.high)) {
-    os << "inf";
-  } else {
-    os << band.high;
-  }
-  return os.str();
-}
-
-void validate_bands(const std::vector<FrequencyBand>& bands, const std::string& fn) {
-  if (bands.empty()) throw InvalidInput(fn + ": no frequency band");
-  for (const FrequencyBand& b : bands) {
-    if (!(b.low >= 0) || !std::isfinite(b.low) || !(b.high > b.low) || std::isnan(b.high)) {
-      throw InvalidInput(fn + ": band " + to_string(b) + " is not 0 <= W1 < W2");
-    }
-  }
-  std::vector<FrequencyBand> sorted = bands;
-  std::sort(sorted.begin(), sorted.end(), [](const FrequencyBand& a, const FrequencyBand& b) { return a.low < b.low; });
-  for (size_t k = 1; k < sorted.size(); ++k) {
-    if (sorted[k].low < sorted[k - 1].high) {
-      throw InvalidInput(fn + ": bands " + to_string(sorted[k - 1]) + " and " + to_string(sorted[k]) + " overlap");
-    }
-  }
 }
 
 Eigen::MatrixXd band_matrix(const Eigen::MatrixXd& A, const std::vector<FrequencyBand>& bands) {
@@ -114,7 +85,7 @@ FrequencyLimitedResult frequency_limited_truncation(const StateSpace& sys, const
   const Eigen::MatrixXd& A = ts.sys.A;
   if (ctl) ctl->report(0.05, "Schur form");
   const lapack::RealSchur schur = lapack::real_schur(A);
-  const double margin = options.marginal_tol * std::max(fro(A), 1e-300);
+  const double margin = options.marginal_tol * std::max(A.norm(), 1e-300);
   int unstable = 0;
   double max_real = -kInf;
   for (Eigen::Index i = 0; i < schur.eigenvalues.size(); ++i) {
@@ -154,10 +125,10 @@ FrequencyLimitedResult frequency_limited_truncation(const StateSpace& sys, const
     // [GJ]: A P_b + P_b A^T + (S B B^T + B B^T S^T) = 0, and its dual.
     const Eigen::MatrixXd SBB = S * ts.sys.B * ts.sys.B.transpose();
     const Eigen::MatrixXd Rc = A * Pb + Pb * A.transpose() + SBB + SBB.transpose();
-    out.rel_residual_c = fro(Rc) / std::max(1e-300, 2 * fro(A) * fro(Pb) + 2 * fro(SBB));
+    out.rel_residual_c = Rc.norm() / std::max(1e-300, 2 * A.norm() * Pb.norm() + 2 * SBB.norm());
     const Eigen::MatrixXd CCS = ts.sys.C.transpose() * ts.sys.C * S;
     const Eigen::MatrixXd Ro = A.transpose() * Qb + Qb * A + CCS + CCS.transpose();
-    out.rel_residual_o = fro(Ro) / std::max(1e-300, 2 * fro(A) * fro(Qb) + 2 * fro(CCS));
+    out.rel_residual_o = Ro.norm() / std::max(1e-300, 2 * A.norm() * Qb.norm() + 2 * CCS.norm());
   }
   if (ctl) {
     ctl->check(fn.c_str());

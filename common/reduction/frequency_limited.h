@@ -46,11 +46,6 @@ namespace ase {
 /// Parses "W1:W2" (W2 may be "inf"). @throws InvalidInput naming the text
 /// when it is not two numbers with 0 <= W1 < W2.
 FrequencyBand parse_frequency_band(const std::string& text);
-/// "W1:W2" with %g.
-std::string to_string(const FrequencyBand& band);
-/// @throws InvalidInput when empty, when a band is not 0 <= low < high, or
-/// when two bands overlap (their S would count the overlap twice).
-void validate_bands(const std::vector<FrequencyBand>& bands, const std::string& fn);
 
 /// S = sum over bands of S(high) - S(low) for a stable A (see the header
 /// comment), by the principal matrix logarithm of the complex matrix

@@ -75,6 +75,33 @@ std::vector<double> imaginary_eigenvalues(const Eigen::MatrixXd& H) {
 
 }  // namespace
 
+std::string to_string(const FrequencyBand& band) {
+  std::ostringstream os;
+  os << band.low << ":";
+  if (std::isinf(band.high)) {
+    os << "inf";
+  } else {
+    os << band.high;
+  }
+  return os.str();
+}
+
+void validate_bands(const std::vector<FrequencyBand>& bands, const std::string& fn) {
+  if (bands.empty()) throw InvalidInput(fn + ": no frequency band");
+  for (const FrequencyBand& b : bands) {
+    if (!(b.low >= 0) || !std::isfinite(b.low) || !(b.high > b.low) || std::isnan(b.high)) {
+      throw InvalidInput(fn + ": band " + to_string(b) + " is not 0 <= W1 < W2");
+    }
+  }
+  std::vector<FrequencyBand> sorted = bands;
+  std::sort(sorted.begin(), sorted.end(), [](const FrequencyBand& a, const FrequencyBand& b) { return a.low < b.low; });
+  for (size_t k = 1; k < sorted.size(); ++k) {
+    if (sorted[k].low < sorted[k - 1].high) {
+      throw InvalidInput(fn + ": bands " + to_string(sorted[k - 1]) + " and " + to_string(sorted[k]) + " overlap");
+    }
+  }
+}
+
 StateSpace error_system(const StateSpace& g, const StateSpace& gr) {
   if (g.B.cols() != gr.B.cols() || g.C.rows() != gr.C.rows()) {
     throw InvalidInput("error_system: G has " + std::to_string(g.B.cols()) + " inputs and " +
@@ -231,14 +258,7 @@ CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol, const std::
 
 CertifiedHinf certified_band_norm(const StateSpace& sys, const std::vector<FrequencyBand>& bands, double tol,
                                   const std::vector<double>& start_omegas) {
-  if (bands.empty()) throw InvalidInput("certified_band_norm: no frequency band");
-  for (const FrequencyBand& b : bands) {
-    if (!(b.low >= 0) || !std::isfinite(b.low) || !(b.high > b.low) || std::isnan(b.high)) {
-      std::ostringstream why;
-      why << "certified_band_norm: band " << b.low << ":" << b.high << " is not 0 <= W1 < W2";
-      throw InvalidInput(why.str());
-    }
-  }
+  validate_bands(bands, "certified_band_norm");
   CertifiedHinf c = certify(sys, tol, start_omegas, bands, "certified_band_norm");
   c.method = "Bruinsma-Steinbuch level set on the Hamiltonian restricted to the bands, relative tolerance";
   return c;

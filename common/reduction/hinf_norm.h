@@ -35,6 +35,13 @@ struct FrequencyBand {
   double high = 0;
 };
 
+/// "W1:W2" with %g (W2 "inf").
+std::string to_string(const FrequencyBand& band);
+/// @throws InvalidInput "<fn>: ..." when there is no band, when a band is not
+/// 0 <= low < high, or when two bands overlap (frequency_limited.h's S would
+/// count the overlap twice).
+void validate_bands(const std::vector<FrequencyBand>& bands, const std::string& fn);
+
 /// A certified interval for an H-infinity (L-infinity) norm.
 struct CertifiedHinf {
   double lower = 0;       ///< sigma_max(G(j omega_peak)), attained
@@ -67,9 +74,9 @@ CertifiedHinf certified_hinf_norm(const StateSpace& sys, double tol = 1e-7,
 /// certified_hinf_norm is: the band edges start the lower bound and bound
 /// the level set's intervals (hinf_norm.cpp). omega_peak is in a band.
 /// Bands may be given in any order; sigma_max(D) counts only when a band
-/// reaches infinity. @throws as certified_hinf_norm, and InvalidInput for no
-/// band or a band that is not 0 <= low < high; NumericalError when a level
-/// is a singular value of D.
+/// reaches infinity. @throws as certified_hinf_norm, and InvalidInput for
+/// bands validate_bands refuses; NumericalError when a level is a singular
+/// value of D.
 CertifiedHinf certified_band_norm(const StateSpace& sys, const std::vector<FrequencyBand>& bands,
                                   double tol = 1e-7, const std::vector<double>& start_omegas = {});
 
