@@ -5,8 +5,45 @@ option(ASE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ASE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(ASE_WARNINGS "Compile project targets with -Wall -Wextra" ON)
 
+# C++17 for every target (gcc 12 defaults to it, clang 14 to C++14).
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+# Sanitizer trees (deploy/sanitize.sh): every target of this project, the
+# generated wire types included, is instrumented; the Debian libraries (Fast
+# DDS, OpenBLAS, SuiteSparse, matio, SQLite) are not. Any report aborts the
+# process (-fno-sanitize-recover), so a test that triggers one fails.
+# ASE_FUZZ (clang only, with address,undefined) adds libFuzzer's coverage
+# instrumentation to every target and builds the fuzz targets (tests/fuzz/),
+# so one tree serves the sanitized test suite and the fuzzers.
+set(ASE_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined or thread (empty: none)")
+option(ASE_FUZZ "Build the libFuzzer targets (clang, ASE_SANITIZE=address,undefined)" OFF)
+# The TSan tree leaves the single-threaded numerics layers uninstrumented
+# (they still link into every program): it tests the service's threads, and
+# instrumenting those layers doubled their compile time for no thread.
+set(ASE_SANITIZE_SKIP "" CACHE STRING "Numerics layers (ase_layer names) compiled without the sanitizer")
+if(ASE_SANITIZE)
+  if(NOT ASE_SANITIZE MATCHES "^(address,undefined|thread)$")
+    message(FATAL_ERROR "ASE_SANITIZE=${ASE_SANITIZE}: use address,undefined or thread")
+  endif()
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    set(ase_debug_info -gline-tables-only)
+  else()
+    set(ase_debug_info -g1)
+  endif()
+  add_compile_options(-fsanitize=${ASE_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer
+                      ${ase_debug_info})
+  add_link_options(-fsanitize=${ASE_SANITIZE})
+endif()
+if(ASE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT ASE_SANITIZE STREQUAL "address,undefined")
+    message(FATAL_ERROR "ASE_FUZZ needs clang and ASE_SANITIZE=address,undefined (deploy/sanitize.sh asan)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -49,6 +86,9 @@ function(ase_layer name)
   add_library(${name} STATIC ${L_SOURCES})
   target_link_libraries(${name} PUBLIC ${L_DEPS} PRIVATE ${L_PRIVATE_DEPS})
   ase_warnings(${name})
+  if(name IN_LIST ASE_SANITIZE_SKIP)
+    target_compile_options(${name} PRIVATE -fno-sanitize=all)
+  endif()
 endfunction()
 
 ase_layer(ase_core

@@ -135,7 +135,7 @@ JobJournal::JobJournal(const std::string& dir, bool reset) : dir_(dir), path_((f
 }
 
 JobJournal::~JobJournal() {
-  if (db_ != nullptr) sqlite3_close(db_);
+  if (db_ != nullptr) sqlite3_close_v2(db_);
 }
 
 void JobJournal::exec(const char* sql) {
@@ -155,13 +155,16 @@ void JobJournal::open_checked() {
   std::error_code ec;
   const bool existed = fs::exists(path_, ec);
   // Not the journal's fault: said as it is, with no advice to set it aside.
+  // sqlite3_close_v2: these run while a Statement of the caller's scope may
+  // still be open, which sqlite3_close refuses (SQLITE_BUSY, the connection
+  // leaked: found by LeakSanitizer); v2 closes once it is finalized.
   auto unusable = [&](const std::string& why) {
-    if (db_ != nullptr) sqlite3_close(db_);
+    if (db_ != nullptr) sqlite3_close_v2(db_);
     db_ = nullptr;
     throw StateDirUnusable("the job journal " + path_ + " " + why);
   };
   auto fail = [&](const std::string& why) {
-    if (db_ != nullptr) sqlite3_close(db_);
+    if (db_ != nullptr) sqlite3_close_v2(db_);
     db_ = nullptr;
     throw std::runtime_error("the job journal " + path_ + " is unreadable (" + why +
                              "); it still holds the previous jobs and results: move it aside, or start with "

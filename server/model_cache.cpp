@@ -131,34 +131,45 @@ void ModelCache::loop() {
   }
 }
 
+ConvertedModel convert_model_sample(const ase_wire::ModelSample& m, const wire::RequestLimits& limits,
+                                    size_t wire_bytes) {
+  const std::string what = "model '" + wire::text(m.model_id()) + "'";
+  // Shapes and sizes first, before anything is allocated.
+  if (m.is_ase()) wire::check_model(m.ase(), limits, what);
+  else wire::check_model(m.model(), limits, what);
+  ConvertedModel c;
+  if (!m.is_ase() && wire::is_sparse(m.model())) {
+    c.sparse = std::make_shared<const SparseDescriptorModel>(
+        wire::sparse_from_wire(m.model(), what, limits.max_sparse_states));
+    c.hash = wire::content_hash(*c.sparse);
+    c.bytes = 16 * static_cast<size_t>(c.sparse->A.nonZeros() + c.sparse->E.nonZeros()) +
+              sizeof(double) * (c.sparse->B.size() + c.sparse->C.size() + c.sparse->D.size());
+  } else if (m.is_ase()) {
+    c.ase = std::make_shared<const AseModel>(wire::from_wire(m.ase(), what, limits.max_states));
+    c.sys = std::make_shared<const StateSpace>(assemble(*c.ase));
+    c.hash = wire::content_hash(*c.ase);
+  } else {
+    c.sys = std::make_shared<const StateSpace>(wire::from_wire(m.model(), what, limits.max_states));
+    c.hash = wire::content_hash(*c.sys);
+  }
+  if (c.sys) c.bytes = sizeof(double) * (c.sys->A.size() + c.sys->B.size() + c.sys->C.size() + c.sys->D.size());
+  // Every allocation it holds: the ASE ingredients are about the sample's
+  // size (modal matrices, RFA tables).
+  if (c.ase) c.bytes += wire_bytes;
+  return c;
+}
+
 void ModelCache::convert(ase_wire::ModelSample&& m, bool from_journal, size_t wire_bytes) {
   const std::string model_id = wire::text(m.model_id()), client_id = wire::text(m.client_id());
   const std::string k = key(client_id, model_id);
-  const std::string what = "model '" + model_id + "'";
   try {
-    // Shapes and sizes first, before anything is allocated.
-    if (m.is_ase()) wire::check_model(m.ase(), limits_, what);
-    else wire::check_model(m.model(), limits_, what);
+    ConvertedModel converted = convert_model_sample(m, limits_, wire_bytes);
     Cached c;
-    if (!m.is_ase() && wire::is_sparse(m.model())) {
-      c.sparse = std::make_shared<const SparseDescriptorModel>(
-          wire::sparse_from_wire(m.model(), what, limits_.max_sparse_states));
-      c.hash = wire::content_hash(*c.sparse);
-      c.bytes = 16 * static_cast<size_t>(c.sparse->A.nonZeros() + c.sparse->E.nonZeros()) +
-                sizeof(double) * (c.sparse->B.size() + c.sparse->C.size() + c.sparse->D.size());
-    } else if (m.is_ase()) {
-      c.ase = std::make_shared<const AseModel>(wire::from_wire(m.ase(), what, limits_.max_states));
-      c.sys = std::make_shared<const StateSpace>(assemble(*c.ase));
-      c.hash = wire::content_hash(*c.ase);
-    } else {
-      c.sys = std::make_shared<const StateSpace>(wire::from_wire(m.model(), what, limits_.max_states));
-      c.hash = wire::content_hash(*c.sys);
-    }
-    if (c.sys) c.bytes = sizeof(double) * (c.sys->A.size() + c.sys->B.size() + c.sys->C.size() + c.sys->D.size());
-    // Every allocation it holds: the ASE ingredients are about the sample's
-    // size (modal matrices, RFA tables), and the book-keeping.
-    if (c.ase) c.bytes += wire_bytes;
-    c.bytes += kModelOverhead;
+    c.hash = std::move(converted.hash);
+    c.sys = std::move(converted.sys);
+    c.ase = std::move(converted.ase);
+    c.sparse = std::move(converted.sparse);
+    c.bytes = converted.bytes + kModelOverhead;
     const Budget& b = budget_of(client_id);
     {
       // Room is made from the owner's own least recently used models only:

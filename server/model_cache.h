@@ -33,6 +33,22 @@
 
 namespace ase::server {
 
+/// A published model as the server holds it: converted and hashed.
+struct ConvertedModel {
+  std::string hash;
+  std::shared_ptr<const StateSpace> sys;  ///< dense models and assembled ASE models
+  std::shared_ptr<const AseModel> ase;
+  std::shared_ptr<const SparseDescriptorModel> sparse;
+  size_t bytes = 0;  ///< what it holds: matrices, and an ASE model's ingredients (`wire_bytes`)
+};
+
+/// What the cache does with every sample it takes (from ase/model or the
+/// journal): shapes and sizes against `limits` first (wire::check_model,
+/// nothing allocated), then the conversion and its checks.
+/// @throws InvalidInput naming the model and the problem.
+ConvertedModel convert_model_sample(const ase_wire::ModelSample& m, const wire::RequestLimits& limits,
+                                    size_t wire_bytes);
+
 class ModelCache {
  public:
   /// `journal` and `budgets` may be null. Starts the conversion thread.

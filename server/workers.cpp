@@ -61,7 +61,10 @@ void Workers::worker_loop() {
 }
 
 void Workers::run(const JobTable::Key& key, JobTable::Started started) {
-  const auto& [jid, cid] = key;
+  // Named references, not a structured binding: lambdas below capture them
+  // (capturing a binding is C++20; clang's C++17 refuses it).
+  const std::string& jid = key.first;
+  const std::string& cid = key.second;
   const ase_wire::JobRequest& r = *started.request;
   // The server's limit is a cap: a request may ask for less, never for
   // more; 0, negative and non-finite values mean the server's limit.

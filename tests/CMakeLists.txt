@@ -1,6 +1,16 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Time limits: T<seconds>, scaled by 5 in a sanitizer tree (its tests run
+# 2-10 times slower).
+set(ase_timeout_scale 1)
+if(ASE_SANITIZE)
+  set(ase_timeout_scale 5)
+endif()
+foreach(s 60 120 300 600 900 1200)
+  math(EXPR T${s} "${s} * ${ase_timeout_scale}")
+endforeach()
+
 # Reference data lives outside the repository (../shared/data relative to the
 # project root); tests read it from there and skip with a message when absent.
 set(ASE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "reference data folder")
@@ -33,12 +43,21 @@ set(ASE_UNIT_TESTS
   sparse/sparse_test
   control/controller_synthesis_test
 )
+# Labels (deploy/sanitize.sh): "concurrency" for the tests the TSan tree
+# runs (threads of the server, the thread pool, the two-thread Gramians);
+# "stress" for the long process-level tests the sanitizer CI run leaves to
+# the release suite.
+set(ASE_CONCURRENCY_UNIT_TESTS state_space_test lyapunov_test)
 foreach(path ${ASE_UNIT_TESTS})
   get_filename_component(t ${path} NAME)
   add_executable(${t} ${path}.cpp)
   target_link_libraries(${t} PRIVATE ase_test_support GTest::gmock GTest::gtest_main)
   ase_warnings(${t})
-  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  set(labels unit)
+  if(t IN_LIST ASE_CONCURRENCY_UNIT_TESTS)
+    list(APPEND labels concurrency)
+  endif()
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T600} LABELS "${labels}")
 endforeach()
 
 # Certified H-infinity against SLICOT AB13DD on the same error systems
@@ -48,7 +67,7 @@ if(ASE_SLICOT_LIBRARY)
   add_executable(slicot_hinf_test reduction/slicot_hinf_test.cpp)
   target_link_libraries(slicot_hinf_test PRIVATE ase_test_support ${ASE_SLICOT_LIBRARY} GTest::gtest_main)
   ase_warnings(slicot_hinf_test)
-  gtest_discover_tests(slicot_hinf_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(slicot_hinf_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T600})
 else()
   message(WARNING "libslicot not found: slicot_hinf_test (certified H-infinity against AB13DD) is not built")
 endif()
@@ -58,31 +77,31 @@ add_executable(dds_service_test service/dds_service_test.cpp)
 target_link_libraries(dds_service_test PRIVATE ase_test_support ase_server ase_client GTest::gmock GTest::gtest_main)
 ase_warnings(dds_service_test)
 gtest_discover_tests(dds_service_test DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+  PROPERTIES LABELS concurrency TIMEOUT ${T900} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # The wire conversion and the job dispatcher.
 add_executable(convert_test wire/convert_test.cpp)
 target_link_libraries(convert_test PRIVATE ase_wire GTest::gmock GTest::gtest_main)
 ase_warnings(convert_test)
-gtest_discover_tests(convert_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+gtest_discover_tests(convert_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T120})
 
 add_executable(job_handle_test service/job_handle_test.cpp)
 target_include_directories(job_handle_test PRIVATE ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(job_handle_test PRIVATE ase_idl GTest::gtest_main)
 ase_warnings(job_handle_test)
-gtest_discover_tests(job_handle_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+gtest_discover_tests(job_handle_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T60})
 
 add_executable(job_journal_test service/job_journal_test.cpp)
 target_link_libraries(job_journal_test PRIVATE ase_server GTest::gtest_main)
 ase_warnings(job_journal_test)
-gtest_discover_tests(job_journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+gtest_discover_tests(job_journal_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS concurrency TIMEOUT ${T60})
 
 # Per-analyst budgets: floods of jobs, models and refusals (domains 163-166).
 add_executable(budgets_test service/budgets_test.cpp)
 target_link_libraries(budgets_test PRIVATE ase_test_support ase_server ase_client GTest::gmock GTest::gtest_main)
 ase_warnings(budgets_test)
-gtest_discover_tests(budgets_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+gtest_discover_tests(budgets_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS concurrency TIMEOUT ${T300} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # Issue 29's floods at full scale against an asered process (domains 187-190).
@@ -90,31 +109,31 @@ add_executable(flood_test service/flood_test.cpp)
 target_link_libraries(flood_test PRIVATE ase_test_support ase_client GTest::gmock GTest::gtest)
 ase_warnings(flood_test)
 add_test(NAME dds_floods COMMAND flood_test $<TARGET_FILE:asered> 187)
-set_tests_properties(dds_floods PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+set_tests_properties(dds_floods PROPERTIES TIMEOUT ${T900} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 add_executable(job_table_test service/job_table_test.cpp)
 target_link_libraries(job_table_test PRIVATE ase_server GTest::gtest_main)
 ase_warnings(job_table_test)
-gtest_discover_tests(job_table_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+gtest_discover_tests(job_table_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS concurrency TIMEOUT ${T60})
 
 add_executable(fair_queue_test service/fair_queue_test.cpp)
 target_include_directories(fair_queue_test PRIVATE ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(fair_queue_test PRIVATE GTest::gtest_main Threads::Threads)
 ase_warnings(fair_queue_test)
-gtest_discover_tests(fair_queue_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+gtest_discover_tests(fair_queue_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS concurrency TIMEOUT ${T60})
 
 # The loopback transport's two sources (XML and code) are equal, field by field.
 add_executable(guarded_type_test service/guarded_type_test.cpp)
 target_link_libraries(guarded_type_test PRIVATE ase_dds ase_wire GTest::gtest_main)
 ase_warnings(guarded_type_test)
-gtest_discover_tests(guarded_type_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+gtest_discover_tests(guarded_type_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T60})
 
 add_executable(dds_profile_test service/dds_profile_test.cpp)
 target_link_libraries(dds_profile_test PRIVATE ase_dds GTest::gtest_main)
 target_compile_definitions(dds_profile_test PRIVATE ASE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ase_warnings(dds_profile_test)
-gtest_discover_tests(dds_profile_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+gtest_discover_tests(dds_profile_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T60})
 
 # Isolation proved with packets: in a private network namespace with a veth
 # pair, every shipped loopback configuration puts 0 packets on the veth and a
@@ -125,21 +144,21 @@ add_test(NAME dds_isolation_packets
           $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
 # Serial: its LAN-profile check waits for multicast discovery on a veth pair,
 # which missed its window once beside two other tests on this 2-core machine.
-set_tests_properties(dds_isolation_packets PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+set_tests_properties(dds_isolation_packets PROPERTIES TIMEOUT ${T300} SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
 # Separate processes: asered + ase-client over DDS, equal to --embedded bit
 # for bit, SIGTERM shutdown.
 add_test(NAME service_processes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/service_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
           ${PROJECT_SOURCE_DIR})
-set_tests_properties(service_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+set_tests_properties(service_processes PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # The same with DDS Security: a keystore, an enclave per analyst, an observer.
 add_test(NAME service_processes_secure
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/service_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
           ${PROJECT_SOURCE_DIR} secure)
-set_tests_properties(service_processes_secure PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+set_tests_properties(service_processes_secure PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # DDS Security: identities, per-analyst access, outsiders, encryption, removal.
@@ -148,13 +167,13 @@ target_link_libraries(security_probe PRIVATE ase_dds)
 add_test(NAME security_processes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/security_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
           $<TARGET_FILE:security_probe> ${PROJECT_SOURCE_DIR})
-set_tests_properties(security_processes PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+set_tests_properties(security_processes PROPERTIES TIMEOUT ${T600} RUN_SERIAL TRUE)
 
 # Processes killed without cleanup (kill -9): the server keeps serving.
 add_test(NAME crash_processes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/crash_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
           ${PROJECT_SOURCE_DIR})
-set_tests_properties(crash_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+set_tests_properties(crash_processes PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # Exactly one terminal state on the paths beside the crash path: a locked
@@ -164,7 +183,7 @@ set_tests_properties(crash_processes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
 add_test(NAME terminal_states
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/terminal_states_test.py $<TARGET_FILE:asered>
           $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
-set_tests_properties(terminal_states PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+set_tests_properties(terminal_states PROPERTIES TIMEOUT ${T600} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # Jobs through a server killed and restarted on its journal three times.
@@ -177,17 +196,17 @@ set_tests_properties(terminal_states PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
 add_test(NAME restart_stress
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/restart_stress.py $<TARGET_FILE:asered>
           $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
-set_tests_properties(restart_stress PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE)
+set_tests_properties(restart_stress PROPERTIES TIMEOUT ${T1200} RUN_SERIAL TRUE)
 
 # A Fast DDS Discovery Server, three servers and two clients, no multicast.
 add_test(NAME discovery_server
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/discovery_server_test.sh $<TARGET_FILE:asered>
           $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
-set_tests_properties(discovery_server PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+set_tests_properties(discovery_server PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE)
 
 # The Debian package: files, dependencies, conffile, maintainer scripts.
 add_test(NAME deb_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/deb_package_test.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(deb_package PROPERTIES TIMEOUT 300)
+set_tests_properties(deb_package PROPERTIES TIMEOUT ${T300})
 
 # The command line, end to end (exit codes, JSON document, error messages).
 add_test(NAME cli_reduce_json
@@ -201,6 +220,10 @@ add_test(NAME cli_ase_models
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_ase_test.cmake)
 set_tests_properties(cli_ase_models PROPERTIES
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+if(ASE_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
 # Low-rank (sparse) reduction timings: a program, not a test.
 add_executable(sparse_benchmark bench/sparse_benchmark.cpp)
 target_link_libraries(sparse_benchmark PRIVATE ase_test_support)
@@ -250,14 +273,14 @@ target_include_directories(hostile_client PRIVATE ${HOSTILE_OUT} ${CMAKE_CURRENT
 add_dependencies(hostile_client ase_idl)
 target_link_libraries(hostile_client PRIVATE fastrtps fastcdr GTest::gtest Threads::Threads)
 add_test(NAME dds_hostile_client COMMAND hostile_client $<TARGET_FILE:asered> 160)
-set_tests_properties(dds_hostile_client PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+set_tests_properties(dds_hostile_client PROPERTIES TIMEOUT ${T600} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # Figures of every job kind (ase-client plot, gnuplot): PNG, SVG, PDF files
 # and the failure paths.
 add_test(NAME plot_figures
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_test.py $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
-set_tests_properties(plot_figures PROPERTIES TIMEOUT 300
+set_tests_properties(plot_figures PROPERTIES TIMEOUT ${T300}
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # No option dropped silently, extensions mean formats, result follows a
@@ -265,11 +288,15 @@ set_tests_properties(plot_figures PROPERTIES TIMEOUT 300
 add_test(NAME cli_options
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_options_test.py $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
           ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_options PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+set_tests_properties(cli_options PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
 # The result documents of every job kind against idl/result-schema.json.
 add_test(NAME result_schema
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/result_schema_test.py $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
-set_tests_properties(result_schema PROPERTIES TIMEOUT 300
+set_tests_properties(result_schema PROPERTIES TIMEOUT ${T300}
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
+set_property(TEST dds_floods dds_isolation_packets security_processes crash_processes terminal_states
+             restart_stress discovery_server deb_package dds_hostile_client
+             APPEND PROPERTY LABELS stress)

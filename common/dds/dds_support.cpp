@@ -91,18 +91,6 @@ fdds::TypeSupport guarded(int leading_ids) {
   return fdds::TypeSupport(new GuardedType<PubSub, T>(leading_ids, MAX_ID_LENGTH));
 }
 
-// The second argument: how many identifier strings lead the type (ase.idl).
-fdds::TypeSupport type_for(const std::string& topic) {
-  using namespace ase_wire;
-  if (topic == kTopicServer) return guarded<ServerAnnouncementPubSubType, ServerAnnouncement>(1);
-  if (topic == kTopicModel) return guarded<ModelSamplePubSubType, ModelSample>(2);
-  if (topic == kTopicRequest) return guarded<JobRequestPubSubType, JobRequest>(4);
-  if (topic == kTopicStatus) return guarded<JobStatusPubSubType, JobStatus>(3);
-  if (topic == kTopicResult) return guarded<JobResultPubSubType, JobResult>(3);
-  if (topic == kTopicCancel) return guarded<CancelRequestPubSubType, CancelRequest>(2);
-  throw DdsError("unknown topic " + topic);
-}
-
 // Requests are transient-local too, keep last 1 per job: a request written
 // before the server's reader has matched (see DESIGN.md, Fast DDS notes) is
 // still delivered; the client unregisters it once the job has ended.
@@ -153,6 +141,18 @@ void set_common_qos(Qos& q, const std::string& topic, int depth) {
 }
 
 }  // namespace
+
+// The second argument: how many identifier strings lead the type (ase.idl).
+fdds::TypeSupport topic_type(const std::string& topic) {
+  using namespace ase_wire;
+  if (topic == kTopicServer) return guarded<ServerAnnouncementPubSubType, ServerAnnouncement>(1);
+  if (topic == kTopicModel) return guarded<ModelSamplePubSubType, ModelSample>(2);
+  if (topic == kTopicRequest) return guarded<JobRequestPubSubType, JobRequest>(4);
+  if (topic == kTopicStatus) return guarded<JobStatusPubSubType, JobStatus>(3);
+  if (topic == kTopicResult) return guarded<JobResultPubSubType, JobResult>(3);
+  if (topic == kTopicCancel) return guarded<CancelRequestPubSubType, CancelRequest>(2);
+  throw DdsError("unknown topic " + topic);
+}
 
 fdds::DomainParticipantQos loopback_qos(uint32_t shm_segment_bytes) {
   using namespace eprosima::fastdds::rtps;
@@ -565,7 +565,7 @@ fdds::Topic* Participant::topic(const std::string& name) {
   std::lock_guard<std::recursive_mutex> lock(entities_mu_);
   auto it = topics_.find(name);
   if (it != topics_.end()) return it->second;
-  fdds::TypeSupport type = type_for(name);
+  fdds::TypeSupport type = topic_type(name);
   check(type.register_type(participant_), "register_type " + name);
   fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   if (t == nullptr) throw DdsError("cannot create topic " + name);

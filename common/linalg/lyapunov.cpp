@@ -295,7 +295,9 @@ Eigen::MatrixXd hammarling_factor(const Eigen::Ref<const Eigen::MatrixXd>& T,
     for (const auto& [pos, G] : block_rot) {
       const int c = pos - j0;
       T11.middleRows(c, 2) = G.adjoint() * T11.middleRows(c, 2);
-      T12.middleRows(c, 2) = G.adjoint() * T12.middleRows(c, 2);
+      // Not on the last block's empty T12: Eigen's block of an empty matrix
+      // offsets a null pointer (UBSan: pointer-overflow).
+      if (n2 > 0) T12.middleRows(c, 2) = G.adjoint() * T12.middleRows(c, 2);
     }
     rotate_columns(T11, block_rot, j0);
     T11.triangularView<Eigen::StrictlyLower>().setZero();

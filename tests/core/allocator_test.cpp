@@ -22,7 +22,21 @@ long resident_bytes() {
   return got == 2 ? pages_resident * sysconf(_SC_PAGESIZE) : -1;
 }
 
+// Under AddressSanitizer or ThreadSanitizer malloc is the sanitizer's, not
+// glibc's: mallopt and malloc_trim do not reach it, and its quarantine keeps
+// freed blocks by design.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define ASE_SANITIZED_MALLOC 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define ASE_SANITIZED_MALLOC 1
+#endif
+#endif
+
 TEST(Allocator, FreedJobMemoryIsKeptUntilReleasedThenReturnedToTheKernel) {
+#ifdef ASE_SANITIZED_MALLOC
+  GTEST_SKIP() << "a sanitizer's malloc: glibc's mallopt and malloc_trim do not apply";
+#endif
   ASSERT_TRUE(tune_allocator_for_dense_jobs());
   // 40 blocks of 4 MiB (below kHeapBlockLimit: heap, not mmap), touched, then
   // freed in allocation order, as a job's matrices are.

@@ -1,5 +1,5 @@
 // DDS loopback integration tests of asered's core (ReductionServer) and
-// ase::Client: each test runs on its own domain id (150-179), loopback only.
+// ase::Client: each test runs on its own domain id (150-179, 191), loopback only.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "client.h"
+#include "core/blas_threads.h"
 #include "wire/text.h"
 #include "dds/dds_support.h"
 #include "io/json.h"
@@ -540,6 +541,77 @@ TEST(DdsService, SparseModelTravelsAsTripletsAndTakesTheLowRankPath) {
   EXPECT_NEAR(sd["points"][0]["hsv"][0].get<double>(), sd["points"][1]["hsv"][0].get<double>(),
               1e-5 * sd["points"][0]["hsv"][0].get<double>());
   EXPECT_GT(updates.load(), 0);
+}
+
+// Issue 31: the same request gives the same reduced model on a shared server
+// as on the embedded path (ase-client --embedded: the job layer in one
+// process, BLAS on every core), whatever the BLAS thread count. 8 analysts x
+// 25 jobs on a 2-worker server (one BLAS thread per job), on models of 3 to
+// 160 states; every reduced model within 1e-10 of the references, which are
+// computed with 1 and with 2 BLAS threads and agree with each other to that.
+// Before the canonical signs (square_root.h), 11-14 of 38-40 kept states came
+// out with the opposite sign at 160-200 states.
+TEST(DdsService, EightAnalystsGetTheEmbeddedPathsReducedModelsWhateverTheBlasThreads) {
+  struct Case {
+    StateSpace sys;
+    int order;
+    StateSpace reference;
+  };
+  std::vector<Case> cases;
+  // Orders whose smallest kept HSV is above 1e-6 sigma_1 (asserted below):
+  // beyond that, a balanced state is determined to eps sigma_1 / sigma_r only.
+  for (const auto& [n, order] : std::vector<std::pair<int, int>>{{3, 2}, {20, 8}, {60, 20}, {120, 30}, {160, 40}}) {
+    cases.push_back({test::random_stable_system(n, 2, 3, 300 + n), order, StateSpace()});
+  }
+  const auto reduced_of = [](const nlohmann::json& document) {
+    return state_space_from_json(document.at("reduced"), "reduced");
+  };
+  const auto close = [](const StateSpace& a, const StateSpace& b) {
+    for (const auto& [x, y] : {std::pair{&a.A, &b.A}, {&a.B, &b.B}, {&a.C, &b.C}, {&a.D, &b.D}}) {
+      if (x->rows() != y->rows() || x->cols() != y->cols()) return false;
+      if ((*x - *y).norm() > 1e-10 * std::max(1.0, y->norm())) return false;
+    }
+    return true;
+  };
+  const int saved = lapack::blas_threads();
+  for (Case& c : cases) {
+    const JobSpec spec = reduce_spec(c.sys, c.order);
+    lapack::set_blas_threads(2);
+    const ReduceJobResult two = run_reduce_job(c.sys, spec.reduce, nullptr, nullptr);
+    lapack::set_blas_threads(1);
+    const ReduceJobResult one = run_reduce_job(c.sys, spec.reduce, nullptr, nullptr);
+    c.reference = reduced_of(two.document);
+    ASSERT_GT(two.hsv(c.order - 1), 1e-6 * two.hsv(0)) << c.sys.n();
+    EXPECT_TRUE(close(reduced_of(one.document), c.reference)) << c.sys.n() << " states: 1 and 2 BLAS threads differ";
+  }
+  lapack::set_blas_threads(saved);
+
+  ReductionServer srv(server_options(191, "srv191"));
+  std::atomic<int> failures{0}, mismatches{0}, checked{0};
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 8; ++k) {
+    threads.emplace_back([&, k] {
+      Client client(client_options(191, "analyst" + std::to_string(k)));
+      std::vector<std::pair<std::string, int>> jobs;
+      for (int i = 0; i < 25; ++i) {
+        const int which = (k + i) % static_cast<int>(cases.size());
+        jobs.emplace_back(client.submit(reduce_spec(cases[which].sys, cases[which].order), 30s), which);
+      }
+      for (const auto& [job, which] : jobs) {
+        const auto out = client.wait(job, 600s);
+        if (!out || !out->succeeded()) {
+          ++failures;
+          continue;
+        }
+        ++checked;
+        if (!close(reduced_of(nlohmann::json::parse(out->document)), cases[which].reference)) ++mismatches;
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(checked.load(), 200);
+  EXPECT_EQ(mismatches.load(), 0);
 }
 
 }  // namespace

@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# The sanitizer trees (clang from Debian 12; README, "Sanitizers and fuzzing"):
+#   deploy/sanitize.sh asan [--ci|--build-only] [ctest arguments...]
+#       build-asan/: AddressSanitizer + UndefinedBehaviorSanitizer (and
+#       libFuzzer's coverage, so the fuzz targets of tests/fuzz/ build in
+#       the same tree); without --ci every test, with --ci every test but
+#       the long process-level ones (label "stress": floods, restarts, kills,
+#       packet captures, which the release suite runs) and a 30 s run of each fuzz
+#       target (deploy/fuzz.sh).
+#   deploy/sanitize.sh tsan [--ci|--build-only] [ctest arguments...]
+#       build-tsan/: ThreadSanitizer, only the targets of the service and
+#       concurrency tests (label "concurrency": the in-process DDS service
+#       suite, budgets, the job table and journal, the fair queue, the thread
+#       pool, the two-thread Gramians) and those tests.
+# Any report stops the process (-fno-sanitize-recover, halt_on_error), so a
+# test with a report fails. Suppressions: deploy/sanitizers/*.supp, each
+# entry with its reason (third-party code only).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+
+kind=${1:-}
+shift || true
+ci=0
+build_only=0
+if [ "${1:-}" = "--ci" ]; then
+  ci=1
+  shift
+elif [ "${1:-}" = "--build-only" ]; then
+  build_only=1
+  shift
+fi
+
+case "$kind" in
+  asan)
+    dir=build-asan
+    options=(-DASE_SANITIZE=address,undefined -DASE_FUZZ=ON)
+    ;;
+  tsan)
+    dir=build-tsan
+    # Threads live in core (the pool), reduction (the two Gramian threads),
+    # the wire, DDS, server and client code: the other layers are compiled
+    # without instrumentation (CMakeLists.txt, ASE_SANITIZE_SKIP).
+    options=(-DASE_SANITIZE=thread "-DASE_SANITIZE_SKIP=ase_linalg;ase_sparse;ase_aeroelastic;ase_control;ase_io;ase_jobs")
+    ;;
+  *)
+    echo "usage: deploy/sanitize.sh asan|tsan [--ci] [ctest arguments...]" >&2
+    exit 2
+    ;;
+esac
+
+bash deploy/install-deps.sh
+CC=clang CXX=clang++ cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_C_FLAGS_RELEASE="-O2 -DNDEBUG" -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
+  -DASE_BUILD_BENCHMARKS=OFF "${options[@]}" >/dev/null
+
+ROOT=$root
+source deploy/sanitizers/env.sh
+
+if [ "$kind" = tsan ]; then
+  # Only the programs of the concurrency tests.
+  targets=(dds_service_test budgets_test job_table_test job_journal_test fair_queue_test state_space_test
+           lyapunov_test)
+  cmake --build "$dir" -j"$(nproc)" --target "${targets[@]}"
+  if [ "$build_only" = 1 ]; then exit 0; fi
+  cd "$dir"
+  ctest --output-on-failure -j"$(nproc)" --timeout 1800 -L concurrency "$@"
+  exit
+fi
+
+cmake --build "$dir" -j"$(nproc)"
+if [ "$build_only" = 1 ]; then exit 0; fi
+cd "$dir"
+if [ "$ci" = 1 ]; then
+  # Also left to the release suite: the two slowest numerical tests under
+  # ASan (measured 223 s and 119 s here, 9 s and 3 s in the release tree);
+  # their code paths run in the other Rail1357 and NiconetAdi tests.
+  ctest --output-on-failure -j"$(nproc)" --timeout 1800 -LE stress \
+    -E 'Rail1357.ReducedModelErrorIsBelowTheComputedBound|NiconetAdi.BothGramiansConvergeWithTheDefaultShifts/ISS12A' "$@"
+  cd "$root"
+  # Two fuzz targets at a time (two cores), 30 s each.
+  failed=0
+  for pair in "wire_samples model_files" "mat_files journal"; do
+    pids=()
+    for t in $pair; do
+      bash deploy/fuzz.sh "$t" 30 &
+      pids+=($!)
+    done
+    for p in "${pids[@]}"; do wait "$p" || failed=1; done
+  done
+  exit "$failed"
+else
+  ctest --output-on-failure -j"$(nproc)" --timeout 1800 "$@"
+fi
