@@ -95,6 +95,11 @@ ase_layer(ase_core
   SOURCES common/core/state_space.cpp common/core/checks.cpp common/core/thread_pool.cpp
           common/core/blas_threads.cpp common/core/allocator.cpp
   DEPS Eigen3::Eigen Threads::Threads PkgConfig::OPENBLAS)
+if(ASE_SANITIZE STREQUAL "thread")
+  # What clang 14's TSan does not intercept (see the file).
+  target_sources(ase_core PRIVATE common/core/tsan_clocklock.cpp)
+  add_link_options(-Wl,--undefined=pthread_mutex_clocklock)
+endif()
 target_include_directories(ase_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_features(ase_core PUBLIC cxx_std_17)
 # Eigen hands its large matrix products to OpenBLAS's DGEMM (blocked,

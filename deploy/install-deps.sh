@@ -25,6 +25,9 @@ packages=(
   libslicot-dev
   # The result documents' JSON Schema test (tests/service/result_schema_test.py).
   python3 python3-jsonschema
+  # The sanitizer trees and the fuzz targets (deploy/sanitize.sh,
+  # deploy/fuzz.sh): clang with its ASan, UBSan, TSan and libFuzzer runtimes.
+  clang-14 libclang-rt-14-dev
   # Figures (ase-client plot, client/plot/plot.h): gnuplot's cairo PNG/PDF and
   # SVG terminals, and the font the figures name.
   gnuplot-nox fonts-dejavu-core

@@ -50,7 +50,7 @@ case "$kind" in
 esac
 
 bash deploy/install-deps.sh
-CC=clang CXX=clang++ cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release \
+CC=clang-14 CXX=clang++-14 cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_C_FLAGS_RELEASE="-O2 -DNDEBUG" -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
   -DASE_BUILD_BENCHMARKS=OFF "${options[@]}" >/dev/null
 
@@ -72,11 +72,16 @@ cmake --build "$dir" -j"$(nproc)"
 if [ "$build_only" = 1 ]; then exit 0; fi
 cd "$dir"
 if [ "$ci" = 1 ]; then
-  # Also left to the release suite: the two slowest numerical tests under
-  # ASan (measured 223 s and 119 s here, 9 s and 3 s in the release tree);
-  # their code paths run in the other Rail1357 and NiconetAdi tests.
-  ctest --output-on-failure -j"$(nproc)" --timeout 1800 -LE stress \
-    -E 'Rail1357.ReducedModelErrorIsBelowTheComputedBound|NiconetAdi.BothGramiansConvergeWithTheDefaultShifts/ISS12A' "$@"
+  # Also left to the release suite (and to a run without --ci), measured
+  # under ASan here: the two slowest numerical tests (223 s and 119 s; 9 s
+  # and 3 s in the release tree; their code paths run in the other Rail1357
+  # and NiconetAdi tests), and the longer command-line suites (cli_options
+  # 83 s, plot_figures 36 s, cli_ase_models 29 s, service_processes_secure
+  # 22 s, result_schema 17 s): the sanitized asered and ase-client still run
+  # in service_processes and cli_reduce_json.
+  slow='Rail1357.ReducedModelErrorIsBelowTheComputedBound|NiconetAdi.BothGramiansConvergeWithTheDefaultShifts/ISS12A'
+  slow="$slow|^cli_options\$|^plot_figures\$|^cli_ase_models\$|^service_processes_secure\$|^result_schema\$"
+  ctest --output-on-failure -j"$(nproc)" --timeout 1800 -LE stress -E "$slow" "$@"
   cd "$root"
   # Two fuzz targets at a time (two cores), 30 s each.
   failed=0
