@@ -14,7 +14,8 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -E make_directory ${ASE_IDL_OUT}
   COMMAND ${FASTDDSGEN} -replace -typeobject -d ${ASE_IDL_OUT} ${ASE_IDL}
   COMMAND ${CMAKE_COMMAND} -DFILE=${ASE_IDL_OUT}/aseTypeObject.cxx -P ${CMAKE_CURRENT_SOURCE_DIR}/register_once.cmake
-  DEPENDS ${ASE_IDL} ${CMAKE_CURRENT_SOURCE_DIR}/register_once.cmake
+  COMMAND ${CMAKE_COMMAND} -DFILE=${ASE_IDL_OUT}/ase.cxx -P ${CMAKE_CURRENT_SOURCE_DIR}/bounded_sequences.cmake
+  DEPENDS ${ASE_IDL} ${CMAKE_CURRENT_SOURCE_DIR}/register_once.cmake ${CMAKE_CURRENT_SOURCE_DIR}/bounded_sequences.cmake
   COMMENT "fastddsgen ase.idl"
   VERBATIM)
 add_library(ase_idl STATIC ${ASE_IDL_SOURCES})

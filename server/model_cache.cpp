@@ -133,6 +133,9 @@ void ModelCache::loop() {
 
 ConvertedModel convert_model_sample(const ase_wire::ModelSample& m, const wire::RequestLimits& limits,
                                     size_t wire_bytes) {
+  if (!wire::valid_utf8(wire::text(m.model_id())) || !wire::valid_utf8(wire::text(m.client_id()))) {
+    throw InvalidInput("a model sample whose model_id or client_id is not valid UTF-8");
+  }
   const std::string what = "model '" + wire::text(m.model_id()) + "'";
   // Shapes and sizes first, before anything is allocated.
   if (m.is_ase()) wire::check_model(m.ase(), limits, what);

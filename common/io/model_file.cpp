@@ -245,7 +245,13 @@ std::optional<SparseDescriptorModel> read_sparse_model_file(const std::string& p
   }
   if (ext == ".json") {
     const nlohmann::json j = read_json_document(path, "read_sparse_model_file: " + path);
-    if (!j.is_object() || j.value("format", std::string()) != "ase-sparse/1") return std::nullopt;
+    // Not nlohmann's value(): it throws a type_error for a "format" that is
+    // not a string (found by tests/fuzz/fuzz_model_files); such a file is not
+    // a sparse model, and read_model_file then names the problem.
+    const auto format = j.is_object() ? j.find("format") : j.end();
+    if (format == j.end() || !format->is_string() || format->get<std::string>() != "ase-sparse/1") {
+      return std::nullopt;
+    }
     SparseDescriptorModel m = sparse_model_from_json(j);
     if (m.name.empty()) m.name = fs::path(path).stem().string();
     return m;

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "wire/text.h"
 
 namespace ase::wire {
 
@@ -53,9 +54,24 @@ void check_sparse(const ase_wire::SparseMatrix& S, const std::string& context, c
   }
 }
 
+// A text that is not UTF-8 is refused here, before it reaches a JSON
+// document (nlohmann's writer throws on it: found by fuzz_wire_samples, an
+// ASE model's name); the message names the field, not the bytes.
+template <class Text>
+void check_text(const std::string& context, const std::string& field, const Text& value) {
+  size_t at = 0;
+  if (!valid_utf8(text(value), &at)) {
+    std::ostringstream os;
+    os << field << " is not valid UTF-8 (byte " << at << " of " << text(value).size() << ")";
+    refuse(context, os.str());
+  }
+}
+
 }  // namespace
 
 ModelSize check_model(const ase_wire::StateSpaceData& w, const RequestLimits& limits, const std::string& context) {
+  check_text(context, "name", w.name());
+  check_text(context, "time_unit", w.time_unit());
   ModelSize size;
   size.sparse = w.sparse() || w.has_e();
   size.n = w.sparse() ? w.a_sparse().rows() : w.a().rows();
@@ -100,6 +116,9 @@ ModelSize check_model(const ase_wire::StateSpaceData& w, const RequestLimits& li
 }
 
 ModelSize check_model(const ase_wire::AseModelData& w, const RequestLimits& limits, const std::string& context) {
+  check_text(context, "name", w.name());
+  check_text(context, "form", w.form());
+  for (const auto& c : w.controls()) check_text(context, "a control surface's name", c.name());
   const int64_t modes = w.mass().rows();
   check_count(context, "modes (rows of mass)", modes, limits.max_states / 2);
   check_dense(w.mass(), context, "mass", modes, modes);
@@ -129,6 +148,10 @@ ModelSize check_model(const ase_wire::AseModelData& w, const RequestLimits& limi
 
 ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limits) {
   const std::string ctx = "job parameters";
+  check_text("request", "job_id", r.job_id());
+  check_text("request", "client_id", r.client_id());
+  check_text("request", "target_server", r.target_server());
+  check_text("request", "model_id", r.model_id());
   switch (r.kind()) {
     case ase_wire::JOB_SWEEP: {
       const auto& p = r.sweep();
@@ -136,18 +159,26 @@ ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limi
       check_count("sweep", "alphas", static_cast<int64_t>(p.alphas().size()), limits.max_sweep_points);
       check_count("sweep", "output_kinds", static_cast<int64_t>(p.output_kinds().size()), 4);
       check_count("sweep", "adi_max_iterations", p.adi_max_iterations(), limits.max_iterations);
+      check_text("sweep", "path", p.path());
+      check_text("sweep", "adi_shifts", p.adi_shifts());
       break;
     }
     case ase_wire::JOB_REDUCE:
       check_count("reduce", "adi_max_iterations", r.reduce().adi_max_iterations(), limits.max_iterations);
       check_count("reduce", "bands (numbers, two per band)", static_cast<int64_t>(r.reduce().bands().size()), 32);
+      check_text("reduce", "path", r.reduce().path());
+      check_text("reduce", "adi_shifts", r.reduce().adi_shifts());
       break;
     case ase_wire::JOB_ANALYZE:
       check_count("analyze", "points", r.analyze().points(), limits.max_analyze_points);
+      check_text("analyze", "variable", r.analyze().variable());
       break;
     case ase_wire::JOB_STUDY:
       check_count("study", "values", static_cast<int64_t>(r.study().values().size()), limits.max_analyze_points);
       check_count("study", "frequency_points", r.study().frequency_points(), 100000);
+      check_text("study", "variable", r.study().variable());
+      check_text("study", "reduce.path", r.study().reduce().path());
+      check_text("study", "reduce.adi_shifts", r.study().reduce().adi_shifts());
       break;
     case ase_wire::JOB_SYNTHESIZE: {
       const auto& p = r.synthesize();
@@ -156,7 +187,9 @@ ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limi
       check_count("synthesize", "methods", static_cast<int64_t>(p.methods().size()), MAX_METHODS);
       for (const std::string& m : p.methods()) {
         if (m.size() > MAX_WORD_LENGTH) refuse("synthesize", "a method name of " + std::to_string(m.size()) + " characters");
+        check_text("synthesize", "a method name", m);
       }
+      check_text("synthesize", "optimizer", p.optimizer());
       check_count("synthesize", "key_states", static_cast<int64_t>(p.key_states().size()), limits.max_states);
       break;
     }

@@ -1,6 +1,7 @@
 // Tests of the model file readers and writers (io/json.h, io/mat.h,
 // io/model_file.h) and of the reference-data readers in test_data.h.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -336,6 +337,23 @@ TEST(JsonModelFile, RoundTripsStateKindsAndOutputKind) {
   EXPECT_EQ(back.sys.state_kinds, sys.state_kinds);
   EXPECT_EQ(back.sys.output_kind, ase::OutputKind::kAcceleration);
   EXPECT_EQ(back.sys.time_unit, "ms");
+}
+
+// Found by tests/fuzz/fuzz_model_files (regressions/model_files/
+// crash-format-is-a-number): a "format" that is not a string escaped from
+// read_sparse_model_file as nlohmann's type_error. It is not a sparse model;
+// read_model_file names the field.
+TEST(JsonModelFile, AFormatThatIsNotAStringIsNamed) {
+  TempDir dir;
+  const std::string path = dir.file("number.json");
+  write_text(path, "{\n  \"format\": 8830641219717}\n");
+  EXPECT_FALSE(ase::read_sparse_model_file(path).has_value());
+  try {
+    ase::read_model_file(path);
+    ADD_FAILURE() << "accepted";
+  } catch (const ase::InvalidInput& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("format"));
+  }
 }
 
 TEST(JsonModelFile, AcceptsAerodynamicLagAlias) {

@@ -3,11 +3,34 @@
 // thrown, when their identifiers exceed the bound or the payload is cut.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
+#include <new>
 #include <string>
+#include <vector>
 
 #include "asePubSubTypes.h"
 #include "dds/guarded_type.h"
 #include "wire/text.h"
+
+namespace {
+
+// The largest single allocation of this process (operator new replaced).
+std::atomic<size_t> g_largest_allocation{0};
+
+}  // namespace
+
+void* operator new(size_t n) {
+  size_t seen = g_largest_allocation.load();
+  while (n > seen && !g_largest_allocation.compare_exchange_weak(seen, n)) {
+  }
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -91,4 +114,35 @@ TEST(GuardedType, OversizeOrTruncatedSamplesAreRefusedAndLeaveAnEmptyObject) {
   EXPECT_EQ(ase::dds::refused_samples(), refused + 3);
 }
 
+// Found by tests/fuzz/fuzz_wire_samples (regressions/wire_samples/
+// oom-state-kinds-length): the generated code resized a sequence of enums to
+// the length the sample claims before reading it, so a 1 KB request claiming
+// 1.8e9 state kinds allocated 7 GB. idl/bounded_sequences.cmake checks the
+// payload first: the sample is refused and nothing near that size is
+// allocated.
+TEST(GuardedType, ASequenceLengthBeyondThePayloadIsRefusedBeforeAnyAllocation) {
+  using Request = GuardedType<ase_wire::JobRequestPubSubType, ase_wire::JobRequest>;
+  Request type(4, MAX_ID_LENGTH);
+  ase_wire::JobRequest r;
+  r.job_id("j");
+  r.client_id("alice");
+  r.has_inline_model(true);
+  r.inline_model().state_kinds({static_cast<ase_wire::WireStateKind>(2), static_cast<ase_wire::WireStateKind>(1),
+                                static_cast<ase_wire::WireStateKind>(2)});
+  SerializedPayload_t payload(type.getSerializedSizeProvider(&r)());
+  ASSERT_TRUE(type.serialize(&r, &payload));
+  // The sequence as CDR (little endian): length 3, then 2, 1, 2.
+  const unsigned char pattern[16] = {3, 0, 0, 0, 2, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0};
+  unsigned char* at = std::search(payload.data, payload.data + payload.length, pattern, pattern + 16);
+  ASSERT_NE(at, payload.data + payload.length) << "state kinds not found in the payload";
+  const uint32_t forged = 0x70000000u;  // 1.9e9 values, 7.5 GB as a vector
+  std::memcpy(at, &forged, 4);
+  ase_wire::JobRequest out;
+  g_largest_allocation = 0;
+  EXPECT_FALSE(type.deserialize(&payload, &out));
+  EXPECT_LT(g_largest_allocation.load(), size_t(1) << 20);
+  EXPECT_TRUE(out.inline_model().state_kinds().empty());
+}
+
 }  // namespace
+

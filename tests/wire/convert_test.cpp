@@ -13,6 +13,8 @@
 #include "core/errors.h"
 #include "jobs/job.h"
 #include "wire/convert.h"
+#include "wire/request_limits.h"
+#include "wire/text.h"
 
 namespace {
 
@@ -110,6 +112,32 @@ TEST(WireConvert, UnknownValuesAreRefusedNamingTheField) {
   r.kind(static_cast<ase_wire::JobKind>(42));
   EXPECT_THAT(error_of([&] { ase::wire::parameters_from_wire(r); }),
               HasSubstr("unknown job kind value 42 (supported: sweep, reduce, analyze, synthesize, study)"));
+}
+
+// Found by tests/fuzz/fuzz_wire_samples (regressions/wire_samples/
+// crash-ase-name-not-utf8): an ASE model sample whose name held the byte
+// 0x8D reached the content hash, whose JSON writer threw a type_error the
+// model cache did not expect. Every text of a request or a model is now
+// checked at admission, naming the field.
+TEST(WireConvert, TextThatIsNotUtf8IsRefusedAtAdmissionNamingTheField) {
+  EXPECT_TRUE(ase::wire::valid_utf8("wing \xC3\xA9\xE2\x82\xAC\xF0\x9F\x9B\xA9"));  // e-acute, euro, airplane
+  size_t at = 0;
+  for (const auto& [bad, offset] : std::vector<std::pair<std::string, size_t>>{
+           {"ab\x8D", 2}, {"\xC0\xAF", 0}, {"x\xED\xA0\x80", 1}, {"\xF4\x90\x80\x80", 0}, {"\xE2\x82", 0}}) {
+    EXPECT_FALSE(ase::wire::valid_utf8(bad, &at)) << bad;
+    EXPECT_EQ(at, offset) << bad;
+  }
+  const ase::wire::RequestLimits limits;
+  ase_wire::AseModelData ase = ase::wire::to_wire(ase::generate_wing(ase::wing_preset("goland")).model);
+  ase.name("wi\x8Dng");
+  EXPECT_THAT(error_of([&] { ase::wire::check_model(ase, limits, "model 'g'"); }),
+              HasSubstr("model 'g': name is not valid UTF-8 (byte 2 of 5)"));
+  ase_wire::JobRequest r;
+  r.kind(ase_wire::JOB_REDUCE);
+  r.reduce(ase::wire::to_wire(ase::ReduceJob{}));
+  r.client_id("al\xFFice");
+  EXPECT_THAT(error_of([&] { ase::wire::check_request(r, limits); }),
+              HasSubstr("request: client_id is not valid UTF-8 (byte 2 of 6)"));
 }
 
 TEST(WireConvert, OnlyTheRequestedKindsParametersAreRead) {
