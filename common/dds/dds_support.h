@@ -47,12 +47,12 @@ inline constexpr const char* kTopicRequest = "ase/job/request";
 inline constexpr const char* kTopicStatus = "ase/job/status";
 inline constexpr const char* kTopicResult = "ase/job/result";
 inline constexpr const char* kTopicCancel = "ase/job/cancel";
-/// The SPDP user_data of an asered participant.
 /// The type support of a topic (kTopic*): the generated type wrapped in a
 /// GuardedType (guarded_type.h), as every reader and writer registers it.
 /// @throws DdsError for an unknown topic name.
 fdds::TypeSupport topic_type(const std::string& topic);
 
+/// The SPDP user_data of an asered participant.
 inline constexpr const char* kServerUserData = "ase-server";
 /// Liveliness lease of ase/server (automatic), s.
 inline constexpr int kServerLeaseSeconds = 4;
