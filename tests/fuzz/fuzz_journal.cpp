@@ -42,10 +42,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                         &handed_over);
     (void)table.release_held();
     for (const auto& m : models) {
-      try {
-        (void)ase::server::convert_model_sample(m.sample, limits, 0);
-      } catch (const ase::InvalidInput&) {
-      }
+      ase::fuzz::run_entry_point([&] { (void)ase::server::convert_model_sample(m.sample, limits, 0); });
     }
   } catch (const std::runtime_error&) {
     // Refused, naming the file (asered exits with this message).

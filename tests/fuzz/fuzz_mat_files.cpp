@@ -12,20 +12,13 @@
 #include <cstdint>
 #include <string>
 
-#include "core/errors.h"
 #include "fuzz_support.h"
 #include "io/model_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const std::string path = ase::fuzz::scratch_path(".mat");
   if (!ase::fuzz::write_input(path, data, size)) return 0;
-  try {
-    (void)ase::read_model_file(path);
-  } catch (const ase::InvalidInput&) {
-  }
-  try {
-    (void)ase::read_sparse_model_file(path);
-  } catch (const ase::InvalidInput&) {
-  }
+  ase::fuzz::run_entry_point([&] { (void)ase::read_model_file(path); });
+  ase::fuzz::run_entry_point([&] { (void)ase::read_sparse_model_file(path); });
   return 0;
 }

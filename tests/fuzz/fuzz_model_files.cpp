@@ -13,7 +13,6 @@
 #include <string>
 
 #include "aeroelastic/ase_model.h"
-#include "core/errors.h"
 #include "fuzz_support.h"
 #include "io/ase_json.h"
 #include "io/model_file.h"
@@ -21,21 +20,9 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const std::string path = ase::fuzz::scratch_path(".json");
   if (!ase::fuzz::write_input(path, data, size)) return 0;
-  try {
-    (void)ase::read_model_file(path);
-  } catch (const ase::InvalidInput&) {
-  }
-  try {
-    (void)ase::read_sparse_model_file(path);
-  } catch (const ase::InvalidInput&) {
-  }
-  try {
-    (void)ase::read_ase_model_file(path);
-  } catch (const ase::InvalidInput&) {
-  }
-  try {
-    (void)ase::read_gaf_file(path);
-  } catch (const ase::InvalidInput&) {
-  }
+  ase::fuzz::run_entry_point([&] { (void)ase::read_model_file(path); });
+  ase::fuzz::run_entry_point([&] { (void)ase::read_sparse_model_file(path); });
+  ase::fuzz::run_entry_point([&] { (void)ase::read_ase_model_file(path); });
+  ase::fuzz::run_entry_point([&] { (void)ase::read_gaf_file(path); });
   return 0;
 }

@@ -16,6 +16,7 @@
 
 #include <unistd.h>
 
+#include "core/errors.h"
 #include "wire/request_limits.h"
 
 namespace ase::fuzz {
@@ -50,6 +51,16 @@ inline bool write_input(const std::string& path, const uint8_t* data, size_t siz
   if (f == nullptr) return false;
   const bool ok = std::fwrite(data, 1, size, f) == size;
   return std::fclose(f) == 0 && ok;
+}
+
+/// Runs one entry point on the input: ase::InvalidInput, its promised answer
+/// to bad input, ends it; any other exception escapes to libFuzzer.
+template <class EntryPoint>
+void run_entry_point(EntryPoint&& entry_point) {
+  try {
+    entry_point();
+  } catch (const InvalidInput&) {
+  }
 }
 
 }  // namespace ase::fuzz

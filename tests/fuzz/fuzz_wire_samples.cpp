@@ -67,10 +67,7 @@ void on_request(const ase_wire::JobRequest& r, const ase::wire::RequestLimits& l
 }
 
 void on_model(const ase_wire::ModelSample& m, size_t bytes, const ase::wire::RequestLimits& limits) {
-  try {
-    (void)ase::server::convert_model_sample(m, limits, bytes);
-  } catch (const InvalidInput&) {
-  }
+  ase::fuzz::run_entry_point([&] { (void)ase::server::convert_model_sample(m, limits, bytes); });
 }
 
 }  // namespace
