@@ -276,6 +276,27 @@ fdds::DataReaderQos reader_qos(const std::string& topic) {
   // asks for the data only after initialAcknackDelay (Fast DDS default 70 ms,
   // seen in a packet capture as 70 ms of a one-job command's 130). Ask at once.
   q.reliable_reader_qos().times.initialAcknackDelay = eprosima::fastrtps::Duration_t(0, 2000000);
+  // Every topic is keyed. Without the key hash in a sample's inline QoS, a
+  // Fast DDS 2.9 reader finds the instance by deserializing the whole sample
+  // into one object of its own (DataReaderHistory's get_key_object_), which
+  // then keeps the last sample's vectors: 128 MB for a 4000-state model,
+  // for good (issue 29, heaptrack on asered), and every request, model and
+  // result was deserialized twice. Asking for inline QoS makes every writer
+  // send the key hash (DataMsgUtils::serialize_inline_qos). A writer that
+  // sends a false hash only files its own sample under another instance:
+  // nothing on this side reads the instance handle for who sent what.
+  q.expects_inline_qos(true);
+  if (topic == kTopicModel) {
+    // A preallocated-with-realloc pool keeps every payload it held, at the
+    // largest size it grew to (TopicPayloadPool::release_payload returns it
+    // to a free list): a server kept 3 x 128 MB after three 4000-state
+    // models (issue 29). DYNAMIC_RESERVE frees each payload when its sample
+    // is returned (DynamicTopicPayloadPool::release_payload); models are few.
+    // Not for requests: with it a flood of 10 000 requests lost another
+    // analyst's 40 (tests/service/flood_test.cpp, measured once); their
+    // payloads are small (guarded_type.h, kPayloadFloor).
+    q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
+  }
   return q;
 }
 

@@ -35,6 +35,9 @@ bool leading_strings_within(const eprosima::fastrtps::rtps::SerializedPayload_t&
 uint64_t refused_samples();
 void count_refused_sample();
 
+/// The payload size a reader or writer pool starts a sample with (bytes).
+inline constexpr uint32_t kPayloadFloor = 512;
+
 template <class PubSub, class T>
 class GuardedType : public PubSub {
  public:
@@ -47,6 +50,15 @@ class GuardedType : public PubSub {
     // content filters use the locally registered TypeObject.
     this->auto_fill_type_object(false);
     this->auto_fill_type_information(false);
+    // m_typeSize is the payload size a preallocated-with-realloc pool gives
+    // every sample, however small (PreallocatedReallocTopicPayloadPool::
+    // get_payload takes the larger), and the pool keeps what it allocated:
+    // after a burst of 10 000 requests a server held 2283 payloads of the
+    // JobRequest bound, 398 KB each, for good (issue 29, heaptrack). With a
+    // small floor each payload is its sample's size; larger samples are
+    // reallocated as before. Fast DDS reads m_typeSize as a fixed size only in
+    // PREALLOCATED_MEMORY_MODE and for plain types, neither used here.
+    this->m_typeSize = std::min<uint32_t>(this->m_typeSize, kPayloadFloor);
   }
 
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {

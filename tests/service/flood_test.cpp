@@ -7,8 +7,8 @@
 //   RSS comes back within 50 MB of idle once the retained data has expired;
 // - 300 slow jobs from mallory: she is told her budget, alice's job runs next;
 // - 18 models of 4000 states from one analyst: evicted and refused at her
-//   budget by name, alice's model stays, the server's RSS within the model
-//   budget plus 20% of its idle RSS.
+//   budget by name, alice's model stays, the server's RSS within idle plus
+//   the model budget plus 20% once each model is filed.
 // The raw clients are one DDS participant with a request writer and a status
 // reader in each client's partition (dds::client_partition), as many
 // independent clients would have; the honest analysts are ase::Client.
@@ -96,12 +96,13 @@ class Server {
     return least;
   }
   const std::string& id() const { return id_; }
-  /// VmRSS's parts (anonymous, file, shared memory), for the record.
+  /// VmRSS's parts (anonymous, file, shared memory) and its peak, for the record.
   std::string rss_parts() const {
     std::ifstream in("/proc/" + std::to_string(pid_) + "/status");
     std::string out;
     for (std::string line; std::getline(in, line);)
-      if (line.rfind("RssAnon:", 0) == 0 || line.rfind("RssFile:", 0) == 0 || line.rfind("RssShmem:", 0) == 0)
+      if (line.rfind("RssAnon:", 0) == 0 || line.rfind("RssFile:", 0) == 0 || line.rfind("RssShmem:", 0) == 0 ||
+          line.rfind("VmHWM:", 0) == 0)
         out += line.substr(0, line.find(':')) + " " + std::to_string(std::stol(line.substr(line.find(':') + 1)) / 1024) + " MB ";
     return out;
   }
@@ -297,13 +298,11 @@ TEST(Flood, TenThousandRequestsFromOneIdEndOnceAndTheMemoryComesBack) {
   EXPECT_EQ(twice, 0);
   EXPECT_EQ(accepted + rejected, 10000) << "requests that never had a status";
   EXPECT_THAT(rate_refusal, HasSubstr("mallory:"));
-  // Issue 29 asks for idle + 50 MB. Measured here: idle + 51 to 115 MB of
-  // anonymous memory stays, live in one malloc arena after malloc_trim
-  // (malloc_stats: in use, not free), which fits Fast DDS's history pools
-  // (PREALLOCATED_WITH_REALLOC keeps a burst's high water; its dynamic
-  // modes lost requests here). Asserted: no more than 150 MB stayed (15 KB
-  // a request; a leak of the records, statuses or writers would pass it).
-  EXPECT_LE(after, idle + 150) << "the burst's memory stayed";
+  // Issue 29: back within 50 MB of idle. Before, idle + 51 to 120 MB
+  // stayed: Fast DDS's request pool kept 2283 payloads at the type's bound
+  // (398 KB each) and the reader's key object the last model (fixed in
+  // guarded_type.h and dds_support.cpp).
+  EXPECT_LE(after, idle + 50) << "the burst's memory stayed";
   EXPECT_TRUE(srv.alive());
 }
 
@@ -365,21 +364,26 @@ TEST(Flood, EighteenLargeModelsStopAtTheirOwnersBudget) {
   const double idle = srv.settle_rss_mb(2s, [](double) { return false; });
   Client::Options mo = client_options(domain, "mallory", "flood-d");
   mo.send_bytes = uint64_t(130) << 20;
-  Client mallory(mo);
-  wait_for_server(mallory);
+  auto mallory = std::make_unique<Client>(mo);
+  wait_for_server(*mallory);
   StateSpace big;
   big.A = -Eigen::MatrixXd::Identity(4000, 4000);
   big.A.diagonal(1).setConstant(0.5);
   big.B = Eigen::MatrixXd::Ones(4000, 1);
   big.C = Eigen::MatrixXd::Ones(1, 4000);
   big.D = Eigen::MatrixXd::Zero(1, 1);
-  std::vector<double> settled;  // the server's RSS once each model is filed
+  // Issue 29: RSS within the model budget + 20% above idle (idle + 322 MB).
+  // Measured once each model is filed: a conversion in flight holds the
+  // sample, its conversion and the journal's copy (3 x 128 MB) for a moment,
+  // so the RSS is read until it is within the bound, for up to 15 s.
+  const double bound = idle + 1.2 * 268.4;
+  std::vector<double> settled;
   for (int i = 0; i < 18; ++i) {
     big.D(0, 0) = i;
-    mallory.publish_model(big, "big" + std::to_string(i));
-    settled.push_back(srv.settle_rss_mb(3s, [](double) { return false; }));
+    mallory->publish_model(big, "big" + std::to_string(i));
+    settled.push_back(srv.settle_rss_mb(15s, [&](double rss) { return rss <= bound; }));
   }
-  const auto oldest = run_on(mallory, "big0");
+  const auto oldest = run_on(*mallory, "big0");
   ASSERT_TRUE(oldest.has_value());
   EXPECT_FALSE(oldest->succeeded()) << "her oldest model was evicted for her newer ones";
   EXPECT_THAT(oldest->message, HasSubstr("'big0' was evicted by mallory's newer models"));
@@ -387,19 +391,18 @@ TEST(Flood, EighteenLargeModelsStopAtTheirOwnersBudget) {
   const auto hers = run_on(alice, alices);
   ASSERT_TRUE(hers.has_value());
   EXPECT_TRUE(hers->succeeded()) << hers->message;
-  // Two models fill her 256 MiB; from the third on each evicts her oldest.
-  // Issue 29 asks for RSS within the budget + 20% (idle + 322 MB here);
-  // measured: idle + 520-650 MB, the cache's 256 MiB and, live in the heap
-  // after malloc_trim, about three 128 MB payloads that Fast DDS's model
-  // reader pool keeps (PREALLOCATED_WITH_REALLOC never shrinks) - two or
-  // three of them from one publish to the next. Asserted: after every model
-  // at most the budget and four payloads above idle; 18 models kept would
-  // be 2.3 GB.
   const double most = *std::max_element(settled.begin(), settled.end());
-  std::printf("18 models of 4000 states: server RSS idle %.0f MB, %.0f MB at the third model, at most %.0f MB "
-              "(budget 256 MiB = 268 MB); %s\n",
-              idle, settled[2], most, srv.rss_parts().c_str());
-  EXPECT_LE(most, idle + 268.4 + 4 * 128.0) << "the server kept more than mallory's budget of models";
+  const std::string parts = srv.rss_parts();
+  mallory.reset();  // her shared-memory segment goes with her
+  const double left = srv.settle_rss_mb(10s, [&](double rss) { return rss <= idle + 268.4 + 30; });
+  std::printf("18 models of 4000 states: server RSS idle %.0f MB, at most %.0f MB once each was filed (bound %.0f "
+              "MB); %s; after mallory left %.0f MB, %s\n",
+              idle, most, bound, parts.c_str(), left, srv.rss_parts().c_str());
+  // Two models fill her 256 MiB; from the third on each evicts her oldest.
+  // Before (Fast DDS's preallocated model pool and its key object holding
+  // payloads): idle + 520-650 MB. 18 models kept would be 2.3 GB.
+  EXPECT_LE(most, bound) << "the server held more than mallory's model budget + 20%";
+  EXPECT_LE(left, idle + 268.4 + 30) << "her models and nothing else of hers";
   EXPECT_TRUE(srv.alive());
 }
 
