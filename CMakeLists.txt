@@ -51,6 +51,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
@@ -139,9 +140,9 @@ ase_layer(ase_control
 
 ase_layer(ase_io
   SOURCES common/io/json.cpp common/io/mat.cpp common/io/model_file.cpp common/io/ase_json.cpp
-          common/io/sparse_file.cpp common/io/family_file.cpp
+          common/io/sparse_file.cpp common/io/family_file.cpp common/io/mat_check.cpp
   DEPS ase_aeroelastic nlohmann_json::nlohmann_json
-  PRIVATE_DEPS PkgConfig::MATIO)
+  PRIVATE_DEPS PkgConfig::MATIO ZLIB::ZLIB)
 
 ase_layer(ase_jobs
   SOURCES common/jobs/job.cpp common/jobs/job_support.cpp common/jobs/sweep_job.cpp common/jobs/reduce_job.cpp

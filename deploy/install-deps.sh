@@ -9,6 +9,8 @@ packages=(
   libopenblas-dev liblapacke-dev
   libsuitesparse-dev
   libmatio-dev
+  # The MAT-file size check before matio (common/io/mat_check.h).
+  zlib1g-dev
   nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools

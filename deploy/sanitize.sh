@@ -83,12 +83,9 @@ if [ "$ci" = 1 ]; then
   slow="$slow|^cli_options\$|^plot_figures\$|^cli_ase_models\$|^service_processes_secure\$|^result_schema\$"
   ctest --output-on-failure -j"$(nproc)" --timeout 1800 -LE stress -E "$slow" "$@"
   cd "$root"
-  # Two fuzz targets at a time (two cores), 30 s each. Not fuzz_mat_files:
-  # it finds, within seconds, a .mat file whose declared dimensions make
-  # matio 1.5.23 itself allocate and walk 8 GB (tests/fuzz/known/, README
-  # "Sanitizers and fuzzing"); its corpus still runs as a ctest.
+  # Two fuzz targets at a time (two cores), 30 s each.
   failed=0
-  for pair in "wire_samples model_files" "journal"; do
+  for pair in "wire_samples model_files" "journal mat_files"; do
     pids=()
     for t in $pair; do
       bash deploy/fuzz.sh "$t" 30 &

@@ -36,13 +36,16 @@ PubSub& type_support() {
   return type;
 }
 
+// Serializes `value` into `payload`, which is sized to it. No copy of the
+// value: TopicDataType::serialize takes a non-const pointer but only reads
+// (a copy, and a vector copy of the CDR, cost a 4000-state model 256 MB on
+// top of the journal's own; issue 29).
 template <class PubSub, class T>
-std::vector<unsigned char> to_cdr(const T& value) {
+void to_cdr(const T& value, eprosima::fastrtps::rtps::SerializedPayload_t& payload) {
   PubSub& type = type_support<PubSub>();
-  T copy = value;  // TopicDataType::serialize takes a non-const pointer
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
-  if (!type.serialize(&copy, &payload)) throw std::runtime_error("journal: CDR serialization failed");
-  return std::vector<unsigned char>(payload.data, payload.data + payload.length);
+  void* data = const_cast<T*>(&value);
+  payload.reserve(type.getSerializedSizeProvider(data)());
+  if (!type.serialize(data, &payload)) throw std::runtime_error("journal: CDR serialization failed");
 }
 
 template <class PubSub, class T>
@@ -82,8 +85,9 @@ class Statement {
     sqlite3_bind_int64(stmt_, i, v);
     return *this;
   }
-  Statement& blob(int i, const std::vector<unsigned char>& b) {
-    sqlite3_bind_blob(stmt_, i, b.data(), static_cast<int>(b.size()), SQLITE_TRANSIENT);
+  /// Binds the payload without a copy (SQLITE_STATIC): it must outlive run().
+  Statement& blob(int i, const eprosima::fastrtps::rtps::SerializedPayload_t& b) {
+    sqlite3_bind_blob64(stmt_, i, b.data, b.length, SQLITE_STATIC);
     return *this;
   }
   /// Runs a statement that returns no rows. @throws JournalError naming the file.
@@ -251,7 +255,8 @@ void JobJournal::set_server_id(const std::string& id) {
 }
 
 void JobJournal::queued(const ase_wire::JobRequest& request, const std::string& model, double received_unix_s) {
-  const auto cdr = to_cdr<ase_wire::JobRequestPubSubType>(request);
+  eprosima::fastrtps::rtps::SerializedPayload_t cdr;
+  to_cdr<ase_wire::JobRequestPubSubType>(request, cdr);
   std::lock_guard<std::mutex> lock(mu_);
   Statement(db_,
             "INSERT OR REPLACE INTO jobs (job_id, client_id, kind, model, state, received_unix, updated_unix, request)"
@@ -296,7 +301,8 @@ void JobJournal::running(const std::string& job_id, const std::string& client_id
 }
 
 void JobJournal::finished(const ase_wire::JobResult& result, uint64_t bytes) {
-  const auto cdr = to_cdr<ase_wire::JobResultPubSubType>(result);
+  eprosima::fastrtps::rtps::SerializedPayload_t cdr;
+  to_cdr<ase_wire::JobResultPubSubType>(result, cdr);
   std::lock_guard<std::mutex> lock(mu_);
   Statement(db_,
             "UPDATE jobs SET state = ?3, updated_unix = ?4, message = ?5, result = ?6, request = NULL, bytes = ?7"
@@ -375,7 +381,8 @@ void JobJournal::handed_over(const std::string& job_id, const std::string& clien
 }
 
 void JobJournal::put_model(const ase_wire::ModelSample& sample) {
-  const auto cdr = to_cdr<ase_wire::ModelSamplePubSubType>(sample);
+  eprosima::fastrtps::rtps::SerializedPayload_t cdr;
+  to_cdr<ase_wire::ModelSamplePubSubType>(sample, cdr);
   std::lock_guard<std::mutex> lock(mu_);
   Statement(db_, "INSERT OR REPLACE INTO models (client_id, model_id, updated_unix, sample) VALUES (?1, ?2, ?3, ?4)")
       .text(1, wire::text(sample.client_id()))

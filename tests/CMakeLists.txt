@@ -43,6 +43,8 @@ set(ASE_UNIT_TESTS
   sparse/sparse_test
   control/controller_synthesis_test
 )
+# io_test builds compressed MAT-file elements by hand.
+find_package(ZLIB REQUIRED)
 # Labels (deploy/sanitize.sh): "concurrency" for the tests the TSan tree
 # runs (threads of the server, the thread pool, the two-thread Gramians);
 # "stress" for the long process-level tests the sanitizer CI run leaves to
@@ -52,6 +54,9 @@ foreach(path ${ASE_UNIT_TESTS})
   get_filename_component(t ${path} NAME)
   add_executable(${t} ${path}.cpp)
   target_link_libraries(${t} PRIVATE ase_test_support GTest::gmock GTest::gtest_main)
+  if(t STREQUAL io_test)
+    target_link_libraries(${t} PRIVATE ZLIB::ZLIB)
+  endif()
   ase_warnings(${t})
   set(labels unit)
   if(t IN_LIST ASE_CONCURRENCY_UNIT_TESTS)

@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "io/mat_check.h"
 
 namespace ase {
 
@@ -39,6 +40,7 @@ MatPtr open_for_reading(const std::string& fn, const std::string& path) {
   if (std::filesystem::is_directory(status)) {
     throw InvalidInput(fn + ": " + path + ": is a directory, not a .mat file");
   }
+  check_mat_file_sizes(fn, path);
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) {
     throw InvalidInput(fn + ": " + path +

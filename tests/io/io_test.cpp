@@ -20,6 +20,7 @@
 #include <vector>
 
 #include <unistd.h>
+#include <zlib.h>
 
 #include "core/errors.h"
 #include "io/family_file.h"
@@ -702,6 +703,75 @@ TEST(MatModelFile, RejectsFileThatIsNotMat) {
   write_text(path, "this is not a MAT-file\n");
   EXPECT_TRUE(ThrowsInvalidInput([&] { ase::read_model_file(path); },
                                  "^read_model_file: " + re_escape(path) + ": cannot be opened as a MATLAB \\.mat file"));
+}
+
+// Level-5 files built byte by byte (MAT-File Format, MathWorks): a 128-byte
+// header and data elements, little-endian ("IM").
+std::string le32(uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); }
+std::string mat_tag(uint32_t type, uint32_t nbytes) { return le32(type) + le32(nbytes); }
+std::string mat_header() {
+  std::string h = "MATLAB 5.0 MAT-file, written by io_test";
+  h.resize(124, ' ');
+  return h + std::string("\x00\x01", 2) + "IM";
+}
+/// One uncompressed miMATRIX: a 2 x 2 double 'A' unless told otherwise.
+std::string mat_double(uint32_t dims_bytes = 8, uint32_t data_bytes = 32, uint32_t cls = 6) {
+  std::string m = mat_tag(6, 8) + le32(cls) + le32(0);
+  m += mat_tag(5, dims_bytes) + le32(2) + le32(2);
+  m += le32(1u << 16 | 1) + std::string("A\0\0\0", 4);  // small element: miINT8, 1 byte
+  m += mat_tag(9, data_bytes);
+  for (double v : {-1.0, 0.0, 0.0, -2.0}) m += std::string(reinterpret_cast<const char*>(&v), 8);
+  return mat_tag(14, static_cast<uint32_t>(m.size())) + m;
+}
+std::string mat_compressed(const std::string& element) {
+  uLongf n = compressBound(element.size());
+  std::string z(n, '\0');
+  EXPECT_EQ(compress(reinterpret_cast<Bytef*>(z.data()), &n, reinterpret_cast<const Bytef*>(element.data()),
+                     element.size()),
+            Z_OK);
+  z.resize(n);
+  return mat_tag(15, static_cast<uint32_t>(n)) + z;
+}
+
+// Found by tests/fuzz/fuzz_mat_files: matio 1.5.23 allocates what a file
+// declares before reading it (a 365-byte file: calloc 8 GB, 1 GB touched,
+// 43 s). Each declared size is checked against the bytes that hold it first,
+// and the refusal names the element; a well-formed file still reads.
+TEST(MatVariables, DeclaredSizesTheFileCannotHoldAreRefusedBeforeMatioReadsThem) {
+  TempDir dir;
+  const auto file = [&](const std::string& name, const std::string& bytes) {
+    const std::string path = dir.file(name);
+    write_text(path, bytes);
+    return path;
+  };
+  const std::string good = file("good.mat", mat_header() + mat_double());
+  EXPECT_EQ(ase::read_mat_variables(good, {"A"}).at("A")(1, 1), -2.0);
+  const std::string zgood = file("zgood.mat", mat_header() + mat_compressed(mat_double()));
+  EXPECT_EQ(ase::read_mat_variables(zgood, {"A"}).at("A")(0, 0), -1.0);
+
+  const auto refused = [&](const std::string& path, const std::string& why) {
+    return ThrowsInvalidInput([&] { ase::read_mat_variables(path, {"A"}); },
+                              "^read_mat_variables: " + re_escape(path) + ": .*" + why +
+                                  ".*refused before it is read");
+  };
+  // Dimensions that declare 4 GiB (the fuzz finding's shape), plain and compressed.
+  EXPECT_TRUE(refused(file("dims.mat", mat_header() + mat_double(0xF0000010u)),
+                      R"(\(dimensions\) declares 4026531856 bytes)"));
+  EXPECT_TRUE(refused(file("zdims.mat", mat_header() + mat_compressed(mat_double(0xF0000010u))),
+                      R"(\(dimensions\) declares 4026531856 bytes)"));
+  // Data that does not match the dimensions.
+  EXPECT_TRUE(refused(file("data.mat", mat_header() + mat_double(8, 24)),
+                      "variable 'A' declares 4 elements; its data holds 24 bytes"));
+  // A top-level element longer than the file.
+  std::string cut = mat_header() + mat_double();
+  cut.resize(cut.size() - 16);
+  EXPECT_TRUE(refused(file("cut.mat", cut), "data element 1 \\(at byte 128\\) declares 80 bytes; the file has 64"));
+  // A cell whose elements are not matrices.
+  EXPECT_TRUE(refused(file("cell.mat", mat_header() + mat_double(8, 32, 1)),
+                      R"(variable 'A' element 1 is not a matrix element \(type 9\))"));
+  // Level 4: a name of 1e9 bytes.
+  std::string v4 = le32(0) + le32(2) + le32(2) + le32(0) + le32(1000000000u) + "A";
+  EXPECT_TRUE(refused(file("v4.mat", v4), "matrix 1 \\(at byte 0\\) declares a name of 1000000000 bytes"));
 }
 
 TEST(MatVariables, MissingVariablesAreAbsentFromTheResult) {
