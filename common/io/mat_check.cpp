@@ -82,13 +82,17 @@ class Walker {
   /// data runs past its container's declared end; returns false when the
   /// tag itself is not among the visible bytes.
   bool tag(const Bytes& b, size_t at, const std::string& where, Tag* t) const {
-    if (at + 8 > b.declared) refuse_(where + ": its tag runs past the " + std::to_string(b.declared) + " bytes that hold it");
+    if (at + 8 > b.declared) {
+      refuse_(where + ": its tag runs past the " + std::to_string(b.declared) + " bytes that hold it");
+    }
     if (!b.visible(at, 8)) return false;
     const uint32_t first = u32(b, at);
     if ((first >> 16) != 0) {  // small data element: 2-byte type, 2-byte count, 4 bytes of data
       t->type = first & 0xffff;
       t->nbytes = first >> 16;
-      if (t->nbytes > 4) refuse_(where + ": a small data element declares " + std::to_string(t->nbytes) + " bytes (at most 4)");
+      if (t->nbytes > 4) {
+        refuse_(where + ": a small data element declares " + std::to_string(t->nbytes) + " bytes (at most 4)");
+      }
       t->data = at + 4;
       t->next = at + 8;
       return true;
@@ -330,7 +334,8 @@ void check_mat_file_sizes(const std::string& fn, const std::string& path) {
     const bool le = header[126] == 'I' && header[127] == 'M', be = header[126] == 'M' && header[127] == 'I';
     if (le || be) {
       const bool swap = be;  // this machine is little-endian (x86-64)
-      const uint16_t version = swap ? uint16_t(header[124] << 8 | header[125]) : uint16_t(header[125] << 8 | header[124]);
+      const uint16_t version =
+          swap ? uint16_t(header[124] << 8 | header[125]) : uint16_t(header[125] << 8 | header[124]);
       if (version == 0x0200) return;  // level 7.3: HDF5
       check_level5(in, size, swap, refuse);
       return;
