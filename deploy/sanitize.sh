@@ -83,12 +83,16 @@ if [ "$ci" = 1 ]; then
   slow="$slow|^cli_options\$|^plot_figures\$|^cli_ase_models\$|^service_processes_secure\$|^result_schema\$"
   ctest --output-on-failure -j"$(nproc)" --timeout 1800 -LE stress -E "$slow" "$@"
   cd "$root"
-  # Two fuzz targets at a time (two cores), 30 s each.
+  # Two fuzz targets at a time (two cores), 30 s each, from a fixed seed: the
+  # gate then fails for what a change exposes, not for what one run's luck
+  # finds in code nobody touched (a CI run's 30 s once found the journal's
+  # time overflow, after 15 441 runs). Fuzzing to explore is deploy/fuzz.sh
+  # without a seed, for minutes.
   failed=0
   for pair in "wire_samples model_files" "journal mat_files"; do
     pids=()
     for t in $pair; do
-      bash deploy/fuzz.sh "$t" 30 &
+      bash deploy/fuzz.sh "$t" 30 -seed=1 &
       pids+=($!)
     done
     for p in "${pids[@]}"; do wait "$p" || failed=1; done

@@ -16,8 +16,15 @@ std::vector<Publication> JobTable::recover(std::vector<JobJournal::Entry> entrie
                                            size_t* handed_over) {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<Publication> out;
+  // Ages within [0, 10 years]: a journal's time far from now (a clock set
+  // wrong, or a damaged row: fuzz_journal found 3.5e246 s) overflowed the
+  // steady clock's 64-bit nanoseconds in the conversion (UBSan). Such a job
+  // ended long ago and expires at once; NaN counts as now.
   auto age_of = [&](double unix_s) {
-    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(std::max(0.0, now_unix - unix_s)));
+    constexpr double kLongAgo = 10 * 365.25 * 86400;
+    const double age = now_unix - unix_s;
+    return std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(age > 0 ? std::min(age, kLongAgo) : 0.0));
   };
   for (JobJournal::Entry& e : entries) {
     remember_owner(e.job_id, e.client_id);

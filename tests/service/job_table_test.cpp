@@ -7,6 +7,9 @@
 #include "job_table.h"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
 #include <sys/mount.h>
 #include <unistd.h>
 
@@ -209,6 +212,28 @@ TEST_F(JobTableTest, RecoveredJobsAreHeldSilentUntilReleasedAndAHeldJobCanBeHand
   EXPECT_NE(std::string(released[1].second.status.message()).find("runs again from the start"), std::string::npos);
   EXPECT_TRUE(t.start({"q1", "alice"}).has_value());
   EXPECT_FALSE(t.start({"q2", "alice"}).has_value());
+}
+
+// Found by fuzz_journal (regressions/journal/crash-journal-time-far-from-now):
+// a time in the journal 3.5e246 s from now overflowed the conversion to the
+// steady clock. Recovered as ended long ago, past any retention.
+TEST_F(JobTableTest, AJournalTimeFarFromNowIsRecoveredAsLongAgoAndExpires) {
+  {
+    JobTable t("srv", journal_.get(), nullptr, {});
+    queued(t, "d1", "carol");
+    ASSERT_TRUE(t.start({"d1", "carol"}));
+    ASSERT_EQ(t.finish({"d1", "carol"}, ase_wire::JOB_SUCCEEDED, "", result("d1", "carol"), 10).size(), 1u);
+  }
+  for (const double now_unix : {std::numeric_limits<double>::quiet_NaN(), 3.5e246}) {
+    JobTable t("srv", journal_.get(), nullptr, {});
+    size_t held = 0, interrupted = 0, handed = 0;
+    const auto published = t.recover(journal_->load(), Clock::now(), now_unix, &held, &interrupted, &handed);
+    ASSERT_EQ(published.size(), 1u);
+    EXPECT_EQ(published[0].status.state(), ase_wire::JOB_SUCCEEDED);
+    // NaN counts as now: kept. 3.5e246 s ago is ten years ago: expired at once
+    // (and gone from the journal).
+    EXPECT_EQ(t.expire(Clock::now()).size(), std::isnan(now_unix) ? 0u : 1u) << now_unix;
+  }
 }
 
 TEST_F(JobTableTest, RetentionForgetsTheOldestEndedJobsInTheTableAndTheJournal) {
