@@ -111,7 +111,13 @@ class Walker {
   /// The content of a miMATRIX element (after its tag).
   void matrix(const Bytes& b, const std::string& where, int depth) const {
     if (depth > kMaxDepth) refuse_(where + ": cells or structs nested deeper than " + std::to_string(kMaxDepth));
-    if (b.declared == 0) return;  // an empty cell element
+    if (b.declared == 0) {
+      // An empty cell element holds nothing. A variable of 0 bytes has no
+      // name; matio reads its headers from the bytes after it all the same
+      // (fuzz_mat_files: a 3.6 GB calloc from them).
+      if (depth == 0) refuse_(where + ": a matrix element of 0 bytes (a variable has at least its headers)");
+      return;
+    }
     Tag flags, dims, name;
     if (!tag(b, 0, where + " (array flags)", &flags)) return;
     if (flags.type != kMiUint32 || flags.nbytes != 8) refuse_(where + ": its array flags are not 8 bytes of miUINT32");

@@ -766,6 +766,9 @@ TEST(MatVariables, DeclaredSizesTheFileCannotHoldAreRefusedBeforeMatioReadsThem)
   std::string cut = mat_header() + mat_double();
   cut.resize(cut.size() - 16);
   EXPECT_TRUE(refused(file("cut.mat", cut), "data element 1 \\(at byte 128\\) declares 80 bytes; the file has 64"));
+  // A variable of 0 bytes, headers after it (matio read them: 3.6 GB).
+  EXPECT_TRUE(refused(file("empty.mat", mat_header() + mat_compressed(mat_tag(14, 0) + mat_double().substr(8))),
+                      "a matrix element of 0 bytes"));
   // A cell whose elements are not matrices.
   EXPECT_TRUE(refused(file("cell.mat", mat_header() + mat_double(8, 32, 1)),
                       R"(variable 'A' element 1 is not a matrix element \(type 9\))"));
