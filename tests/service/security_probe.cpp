@@ -6,8 +6,8 @@
 //
 // Prints "refused: <why>" and exits 3 when its own permissions do not let it
 // create the reader (Fast DDS checks them locally, Permissions::
-// check_create_datareader); else reads for SECONDS and prints "received N
-// samples from M writers" (exit 0). The second form is a forged server: it
+// check_create_datareader); else reads until its first sample or for SECONDS
+// and prints "received N samples from M writers" (exit 0). The second form is a forged server: it
 // announces SERVER_ID on ase/server (accepting every kind of job, idle) every
 // 0.2 s for SECONDS, and prints "announced N times", or "refused: <why>"
 // when its permissions do not let it write there (check_create_datawriter).
@@ -45,7 +45,14 @@ int probe(ase::dds::Participant& p, const std::string& topic, const std::string&
     p.shutdown();
     return 3;
   }
-  std::this_thread::sleep_for(std::chrono::seconds(seconds));
+  // Until the first sample or the end of the window: the secure handshakes
+  // with every writer take longer on a loaded machine (a 2 s window saw no
+  // writer once in CI beside the sanitizer builds), and a reader that must
+  // receive nothing waits the whole window either way.
+  for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+       samples.load() == 0 && std::chrono::steady_clock::now() < until;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
   p.shutdown();
   std::cout << "received " << samples.load() << " samples from " << writers.size() << " writers\n";
   return 0;

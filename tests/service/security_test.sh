@@ -103,7 +103,7 @@ python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert len(d["hsv"]
 # The observer lists alice's jobs, reads no result, submits nothing.
 "$CLIENT" --domain $DOMAIN --security "$ks/auditor" jobs --all >"$tmp/audit.txt" || fail "the observer's job list"
 grep -q "^$job .* alice " "$tmp/audit.txt" || fail "the observer does not list alice's job: $(cat "$tmp/audit.txt")"
-out=$("$PROBE" $DOMAIN "$ks/auditor" ase/job/status "ase/client/*" 2 | tail -1) || fail "the observer's status reader: $out"
+out=$("$PROBE" $DOMAIN "$ks/auditor" ase/job/status "ase/client/*" 15 | tail -1) || fail "the observer's status reader: $out"
 [[ $out =~ ^received\ [1-9] ]] || fail "the observer's status reader: $out"
 out=$("$PROBE" $DOMAIN "$ks/auditor" ase/job/result "ase/client/*" 1 | tail -1) && rc=0 || rc=$?
 [ $rc -eq 3 ] || fail "the observer's result reader was not refused: $out"
