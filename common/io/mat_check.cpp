@@ -37,6 +37,9 @@ uint32_t type_size(uint32_t t) {
 
 size_t pad8(size_t n) { return (n + 7) & ~size_t{7}; }
 
+/// Classes whose elements matio walks when it reads a variable's info.
+bool is_container(uint32_t cls) { return cls == kCell || cls == kStruct || cls == kObject; }
+
 class Refusal {
  public:
   Refusal(const std::string& fn, const std::string& path) : prefix_(fn + ": " + path + ": ") {}
@@ -148,7 +151,7 @@ class Walker {
             ? "variable '" + std::string(reinterpret_cast<const char*>(b.p + name.data), name.nbytes) + "'"
             : where;
     size_t at = name.next;
-    if (cls == kCell || cls == kStruct || cls == kObject) {
+    if (is_container(cls)) {
       if (!b.complete()) refuse_(named + ": a cell, struct or object that could not be read whole");
       uint64_t fields = 1;
       if (cls == kObject) {
@@ -258,7 +261,6 @@ void check_level5(std::ifstream& in, uint64_t size, bool swap, const Refusal& re
       if (!in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(raw.size()))) break;
       Bytes content{raw.data(), raw.size(), nbytes, swap};
       std::vector<uint8_t> inflated;
-      const auto is_container = [](uint32_t cls) { return cls == kCell || cls == kStruct || cls == kObject; };
       if (type == kMiCompressed) {
         bool whole = false;
         inflated = inflate_prefix(raw, kHeaderPrefix, &whole);
