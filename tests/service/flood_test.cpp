@@ -195,7 +195,10 @@ TEST(Flood, TwoThousandClientIdsOneRequestEachAllSeeTheirTerminalState) {
   const int domain = g_first_domain;
   // Retention of 200 jobs for the server: most records expire before their
   // clients have matched the writers that carry them.
-  Server srv(domain, "flood-a", {"--workers", "2", "--retain-results", "200"});
+  // A queue for all of them: this test is about the statuses reaching 2000
+  // clients, not the server's capacity (under CI load, 7 once arrived
+  // faster than 2 workers ran them and met the default queue of 256).
+  Server srv(domain, "flood-a", {"--workers", "2", "--retain-results", "200", "--queue", "2000"});
   RawClients raw(domain);
   constexpr int kClients = 2000;
   for (int i = 0; i < kClients; ++i) raw.add("analyst" + std::to_string(i));
@@ -209,16 +212,19 @@ TEST(Flood, TwoThousandClientIdsOneRequestEachAllSeeTheirTerminalState) {
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
   const auto heard = raw.heard();
   int succeeded = 0, twice = 0;
+  std::string others;  // the first few jobs that ended otherwise, with why
   for (const std::string& j : jobs) {
     const auto it = heard.find(j);
     if (it == heard.end()) continue;
-    succeeded += it->second.terminal_states == std::set<int>{ase_wire::JOB_SUCCEEDED};
+    const bool ok = it->second.terminal_states == std::set<int>{ase_wire::JOB_SUCCEEDED};
+    succeeded += ok;
     twice += it->second.terminal_states.size() > 1;
+    if (!ok && it->second.terminal > 0 && others.size() < 2000) others += "  " + j + ": " + it->second.message + "\n";
   }
   std::printf("2000 client ids: %zu saw their terminal state, %d succeeded, in %.1f s; server RSS %.0f MB\n", ended,
               succeeded, s, srv.rss_mb());
   EXPECT_EQ(ended, size_t(kClients));
-  EXPECT_EQ(succeeded, kClients) << "one job from each of 2000 analysts fits every budget";
+  EXPECT_EQ(succeeded, kClients) << "one job from each of 2000 analysts fits every budget; the others:\n" << others;
   EXPECT_EQ(twice, 0) << "a job with two different terminal states";
   EXPECT_TRUE(srv.alive());
 }
