@@ -6,6 +6,8 @@
 extern "C" {
 void openblas_set_num_threads(int);
 int openblas_get_num_threads(void);
+char* openblas_get_config(void);
+char* openblas_get_corename(void);
 }
 
 namespace ase::lapack {
@@ -18,6 +20,8 @@ int saved_threads = 1;
 
 void set_blas_threads(int threads) { openblas_set_num_threads(std::max(1, threads)); }
 int blas_threads() { return openblas_get_num_threads(); }
+std::string blas_config() { return openblas_get_config(); }
+std::string blas_core() { return openblas_get_corename(); }
 
 SingleThreadedBlas::SingleThreadedBlas() {
   std::lock_guard<std::mutex> lock(scope_mutex);

@@ -1,4 +1,6 @@
 #pragma once
+
+#include <string>
 // The OpenBLAS thread count of the calling process (every caller shares it).
 // The thread pool sets it so that workers x BLAS threads <= cores.
 
@@ -6,6 +8,11 @@ namespace ase::lapack {
 
 void set_blas_threads(int threads);
 int blas_threads();
+/// OpenBLAS's build configuration (openblas_get_config: version, DYNAMIC_ARCH,
+/// ...) and the kernel it chose for this CPU (openblas_get_corename): with
+/// the thread count, what a result's last bits depend on.
+std::string blas_config();
+std::string blas_core();
 
 /// Single-threaded BLAS for the scope, for a computation that runs its own
 /// threads (two BLAS thread teams on two cores are slower than one: see

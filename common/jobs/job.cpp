@@ -3,6 +3,7 @@
 #include <chrono>
 #include <optional>
 
+#include "core/blas_threads.h"
 #include "core/errors.h"
 #include "jobs/job_support.h"
 
@@ -53,6 +54,7 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
   timed.timings = &timings;
   const JobControl* ctl = &timed;
   const auto start = std::chrono::steady_clock::now();
+  const int blas_threads = lapack::blas_threads();
   JobResult out;
   out.kind = p.kind;
   // --path lowrank on a dense model: run as asked, on A as a sparse matrix
@@ -122,7 +124,11 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
   out.document["timings"] = {
       {"job_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()},
       {"stages", stages},
-      {"note", "wall time per stage, summed over repeats; stages nest and may run in parallel"}};
+      {"note", "wall time per stage, summed over repeats; stages nest and may run in parallel"},
+      // What the last bits depend on (issue 31): the reduced model agrees
+      // to about 1e-12 relative across thread counts (the signs by rule,
+      // canonicalize_signs), bit for bit only on the same three.
+      {"blas", {{"threads", blas_threads}, {"config", lapack::blas_config()}, {"core", lapack::blas_core()}}}};
   return out;
 }
 

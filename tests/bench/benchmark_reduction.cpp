@@ -13,6 +13,9 @@
 //   BM_GramiansSharedBS/n         the same with LyapunovMethod::kBartelsStewart
 //   BM_BalancedTruncation/n       balanced_truncation(sys, {sqrt, order 20,
 //                                 alpha 1, Hammarling}): the headline number
+//   BM_BalancedTruncationOneBlasThread/n  the same on one BLAS thread (the
+//                                 cost of bit-identical results; counter
+//                                 rel_diff_2t: its distance to the 2-thread one)
 //   BM_TwoDenseLyapunovSolves/n   baseline: solve_lyapunov(A, B B^T, ctrb) +
 //                                 solve_lyapunov(A, C^T C, obsv), each one-shot
 //                                 (its own DGEES, then Bartels-Stewart/DTRSYL3),
@@ -221,6 +224,34 @@ void BM_BalancedTruncation(benchmark::State& state) {
   run_balanced_truncation(state, random_model(static_cast<int>(state.range(0))));
 }
 
+// What bit-identical results would cost (issue 31): the same balanced
+// truncation on ONE BLAS thread, as every job would have to run for its
+// result not to depend on the thread count (the two Gramian factors then run
+// one after the other too: compute_gramians overlaps them only with >= 2
+// BLAS threads). Counter rel_diff_2t: max over A_r, B_r, C_r of
+// ||X_1 - X_2||_F / ||X_2||_F against the result on kBlasThreads threads,
+// computed once outside the timed loop.
+void BM_BalancedTruncationOneBlasThread(benchmark::State& state) {
+  const ase::StateSpace sys = random_model(static_cast<int>(state.range(0)));
+  const ase::BalancedTruncationOptions o = bt_options();
+  const ase::StateSpace two = ase::balanced_truncation(sys, o).reduced;
+  ase::lapack::set_blas_threads(1);
+  ase::StateSpace one;
+  for (auto _ : state) {
+    ase::BalancedTruncationResult r = ase::balanced_truncation(sys, o);
+    benchmark::DoNotOptimize(r.reduced.A.data());
+    benchmark::ClobberMemory();
+    one = std::move(r.reduced);
+  }
+  ase::lapack::set_blas_threads(kBlasThreads);
+  double diff = 0;
+  for (const auto& [x, y] : {std::pair{&one.A, &two.A}, {&one.B, &two.B}, {&one.C, &two.C}}) {
+    diff = std::max(diff, (*x - *y).norm() / y->norm());
+  }
+  state.counters["n"] = sys.n();
+  state.counters["rel_diff_2t"] = diff;
+}
+
 void BM_TwoDenseLyapunovSolves(benchmark::State& state) {
   run_two_dense_solves(state, random_model(static_cast<int>(state.range(0))));
 }
@@ -354,6 +385,7 @@ int main(int argc, char** argv) {
   register_sized("BM_Schur", BM_Schur);
   register_sized("BM_GramiansShared", BM_GramiansShared);
   register_sized("BM_BalancedTruncation", BM_BalancedTruncation);
+  register_sized("BM_BalancedTruncationOneBlasThread", BM_BalancedTruncationOneBlasThread);
   register_sized("BM_TwoDenseLyapunovSolves", BM_TwoDenseLyapunovSolves);
   register_sized("BM_GramiansSharedBS", BM_GramiansSharedBS);
   register_sized("BM_LyapunovFactorGivenSchur", BM_LyapunovFactorGivenSchur);

@@ -547,7 +547,7 @@ TEST(DdsService, SparseModelTravelsAsTripletsAndTakesTheLowRankPath) {
 // as on the embedded path (ase-client --embedded: the job layer in one
 // process, BLAS on every core), whatever the BLAS thread count. 8 analysts x
 // 25 jobs on a 2-worker server (one BLAS thread per job), on models of 3 to
-// 160 states; every reduced model within 1e-10 of the references, which are
+// 200 states; every reduced model within 1e-10 of the references, which are
 // computed with 1 and with 2 BLAS threads and agree with each other to that.
 // Before the canonical signs (square_root.h), 11-14 of 38-40 kept states came
 // out with the opposite sign at 160-200 states.
@@ -560,7 +560,7 @@ TEST(DdsService, EightAnalystsGetTheEmbeddedPathsReducedModelsWhateverTheBlasThr
   std::vector<Case> cases;
   // Orders whose smallest kept HSV is above 1e-6 sigma_1 (asserted below):
   // beyond that, a balanced state is determined to eps sigma_1 / sigma_r only.
-  for (const auto& [n, order] : std::vector<std::pair<int, int>>{{3, 2}, {20, 8}, {60, 20}, {120, 30}, {160, 40}}) {
+  for (const auto& [n, order] : std::vector<std::pair<int, int>>{{3, 2}, {20, 8}, {60, 20}, {120, 30}, {160, 40}, {200, 40}}) {
     cases.push_back({test::random_stable_system(n, 2, 3, 300 + n), order, StateSpace()});
   }
   const auto reduced_of = [](const nlohmann::json& document) {
