@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Runs one fuzz target of tests/fuzz/ for a time (README, "Sanitizers and
-# fuzzing"):   deploy/fuzz.sh TARGET SECONDS [libFuzzer options...]
+# Runs one fuzz target of tests/fuzz/ for a time (docs/development.md,
+# "Sanitizers and fuzzing"):   deploy/fuzz.sh TARGET SECONDS [libFuzzer options...]
 # TARGET: wire_samples, model_files, mat_files or journal. Needs the asan
 # tree (deploy/sanitize.sh asan). Starts from the target's seed corpus and
 # regression inputs (read only: new inputs go to a scratch corpus under

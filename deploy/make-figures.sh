@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's example figures (docs/figures/*.png) from real
+# Regenerates the example figures of docs/user-guide.md (docs/figures/*.png) from real
 # jobs: each job runs on a server in this process (--embedded, loopback
 # profile) and its figure is drawn by `ase-client plot` (gnuplot).
 # Usage: deploy/make-figures.sh [BUILD_DIR]   (after deploy/build.sh)

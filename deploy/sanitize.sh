@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The sanitizer trees (clang from Debian 12; README, "Sanitizers and fuzzing"):
+# The sanitizer trees (clang from Debian 12; docs/development.md, "Sanitizers and fuzzing"):
 #   deploy/sanitize.sh asan [--ci|--build-only] [ctest arguments...]
 #       build-asan/: AddressSanitizer + UndefinedBehaviorSanitizer (and
 #       libFuzzer's coverage, so the fuzz targets of tests/fuzz/ build in

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's comparison with the peers, in one run:
+# Regenerates the comparison with the peers in docs/benchmarks.md, in one run:
 #  - dense: the reduce job, SLICOT AB09AD and LAPACK DGEES on the same
 #    matrices (tests/bench/slicot_compare.cpp);
 #  - sparse: the low-rank balanced truncation and M-M.E.S.S. 3.0 on the rail
@@ -9,10 +9,10 @@
 #
 #   tests/bench/compare_peers.sh [--update-readme] [n ...]
 #
-# With --update-readme the tables between the README's markers
-# <!-- slicot-table:begin/end --> and <!-- mess-table:begin/end --> are
-# replaced, with the date and the machine's CPU. Takes about 4 minutes on 2
-# cores.
+# With --update-readme (the option keeps its old name) the tables between the
+# markers <!-- slicot-table:begin/end --> and <!-- mess-table:begin/end --> of
+# docs/benchmarks.md are replaced, with the date and the machine's CPU. Takes
+# about 4 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 update=0
@@ -43,16 +43,16 @@ if [[ $update == 1 ]]; then
   SPARSE="$on, GNU Octave $(dpkg-query -W -f='${Version}' octave 2>/dev/null || echo '?'), M-M.E.S.S. 3.0 (median of 3, alternating):"$'\n\n'"$sparse" \
   python3 - <<'PY'
 import os
-p = "README.md"
+p = "docs/benchmarks.md"
 s = open(p).read()
 for tag, text in (("slicot-table", os.environ["DENSE"]), ("mess-table", os.environ["SPARSE"])):
     begin, end = f"<!-- {tag}:begin -->", f"<!-- {tag}:end -->"
     if begin not in s or end not in s:
-        raise SystemExit(f"README.md has no {tag} markers")
+        raise SystemExit(f"{p} has no {tag} markers")
     a = s.index(begin) + len(begin)
     b = s.index(end)
     s = s[:a] + "\n" + text.rstrip() + "\n" + s[b:]
 open(p, "w").write(s)
 PY
-  echo "README.md updated"
+  echo "docs/benchmarks.md updated"
 fi

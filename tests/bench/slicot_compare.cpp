@@ -20,7 +20,7 @@
 // The job's time includes its certified ||G - G_r||inf, which AB09AD does
 // not give: a second table times that certificate against SLICOT AB13DD on
 // the same error realization, so that the SLICOT side's user can add it.
-// Prints Markdown tables (tests/bench/compare_peers.sh puts them in the README).
+// Prints Markdown tables (tests/bench/compare_peers.sh puts them in docs/benchmarks.md).
 
 #include <Eigen/Dense>
 

@@ -1,4 +1,4 @@
-// Prints the README's tables of reduced-order flutter-suppression controllers
+// Prints the tables of docs/numerics.md of reduced-order flutter-suppression controllers
 // in the manner of [N]'s Tables I and II (V. Mukhopadhyay, J. R. Newsom,
 // I. Abel, NASA TP-1876, 1981): for the nasa-form Goland plants, per R_u and
 // method (full-order LQG, the 4th-order reoptimized controller, and the

@@ -16,7 +16,7 @@
 #  5. forged servers: an analyst's permissions refuse its writer on
 #     ase/server; a server identity of another CA announcing the smallest id
 #     is not listed and gets no job; in the open domain a forger is listed
-#     by `servers` (all the open domain can promise: see README).
+#     by `servers` (all the open domain can promise: see docs/team-server.md).
 source "$(dirname "$0")/lib.sh"
 ASERED=$1
 CLIENT=$2
@@ -227,7 +227,7 @@ cp -r "$ks/bob" "$tmp/bobs-machine/bob"
 "$KS" remove "$ks" bob >/dev/null
 [ ! -e "$ks/bob" ] || fail "remove left the enclave"
 "$CLIENT" --domain $DOMAIN --security "$tmp/bobs-machine/bob" --timeout 5 reduce "$MODEL" --order 1 >/dev/null ||
-  fail "the running server (started before the removal) refused bob already: README says it does not"
+  fail "the running server (started before the removal) refused bob already: docs/team-server.md says it does not"
 kill -TERM $server_pid
 wait $server_pid || fail "the secure server did not stop cleanly"
 start_server
