@@ -213,6 +213,8 @@ install(FILES deploy/asered.service DESTINATION lib/systemd/system)
 install(PROGRAMS deploy/security/keystore.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/security)
 install(FILES examples/hammerand3.json DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/examples)
 install(FILES README.md idl/result-schema.json DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# The pages README.md links to (docs/*.md) and their figures.
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs FILES_MATCHING PATTERN "*.md" PATTERN "*.png")
 install(FILES idl/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME wire-contract.md)
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME asered)

@@ -195,9 +195,9 @@ set_tests_properties(terminal_states PROPERTIES TIMEOUT ${T600} RUN_SERIAL TRUE
 # 1000 one-job commands through five kill -9 and restarts on the journal, in
 # the built-in configuration a user gets (one-job clients on UDPv4 only). With
 # the loopback profile's shared memory in every client, 2 of 320 commands in
-# two runs here found no server within 20 s while it was up (README, "When a
-# server or a client dies"); with the built-in configuration 0 of 1000 in a
-# run with 36 restarts.
+# two runs here found no server within 20 s while it was up
+# (docs/team-server.md, "When a server or a client dies"); with the built-in
+# configuration 0 of 1000 in a run with 36 restarts.
 add_test(NAME restart_stress
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/restart_stress.py $<TARGET_FILE:asered>
           $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
@@ -301,6 +301,14 @@ add_test(NAME result_schema
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/service/result_schema_test.py $<TARGET_FILE:ase-client> ${PROJECT_SOURCE_DIR})
 set_tests_properties(result_schema PROPERTIES TIMEOUT ${T300}
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
+# Every command shown in README.md and docs/*.md exists (each option in the
+# --help of its subcommand, or of asered), and every relative link leads to a
+# file (and heading). Runs only --help: no DDS.
+add_test(NAME docs_commands
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_commands_test.py $<TARGET_FILE:ase-client> $<TARGET_FILE:asered>
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(docs_commands PROPERTIES TIMEOUT ${T60} LABELS unit)
 
 set_property(TEST dds_floods dds_isolation_packets security_processes crash_processes terminal_states
              restart_stress discovery_server deb_package dds_hostile_client

@@ -12,7 +12,8 @@ deb=$(ls "$tmp"/asered_*.deb)
 dpkg-deb -c "$deb" | awk '{print $6}' > "$tmp/files"
 for f in ./usr/bin/asered ./usr/bin/ase-client ./usr/lib/systemd/system/asered.service ./etc/asered/fastdds.xml \
          ./usr/share/asered/fastdds-loopback.xml ./usr/share/asered/fastdds-lan.xml \
-         ./usr/share/asered/examples/hammerand3.json ./usr/share/asered/security/keystore.sh ./usr/share/doc/asered/README.md ./usr/share/doc/asered/wire-contract.md; do
+         ./usr/share/asered/examples/hammerand3.json ./usr/share/asered/security/keystore.sh ./usr/share/doc/asered/README.md ./usr/share/doc/asered/wire-contract.md \
+         ./usr/share/doc/asered/docs/user-guide.md ./usr/share/doc/asered/docs/figures/reduce.png; do
   grep -qx "$f" "$tmp/files" || { echo "FAIL: $f is not in the package:"; cat "$tmp/files"; exit 1; }
 done
 dpkg-deb -I "$deb" > "$tmp/info"
