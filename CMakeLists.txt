@@ -8,6 +8,9 @@ option(ASE_WARNINGS "Compile project targets with -Wall -Wextra" ON)
 # C++17 for every target (gcc 12 defaults to it, clang 14 to C++14).
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
+# Position-independent code everywhere: the static layers link into the
+# shared client library (libasered-client) as well as into the programs.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
@@ -196,11 +199,35 @@ target_link_libraries(ase_plot PUBLIC nlohmann_json::nlohmann_json)
 target_compile_features(ase_plot PUBLIC cxx_std_17)
 ase_warnings(ase_plot)
 
+# The job commands' options, one definition for ase-client and the library.
+add_library(ase_job_options client/cli/job_options.cpp)
+target_include_directories(ase_job_options PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client)
+target_link_libraries(ase_job_options PUBLIC ase_client ase_cli ase_plot)
+ase_warnings(ase_job_options)
+
 add_executable(ase-client client/main.cpp client/cli/job_commands.cpp client/cli/service_commands.cpp
                client/cli/local_commands.cpp client/cli/session.cpp client/cli/print.cpp
                client/cli/embedded.cpp)
-target_link_libraries(ase-client PRIVATE ase_client ase_server ase_cli ase_plot)
+target_link_libraries(ase-client PRIVATE ase_job_options ase_client ase_server ase_cli ase_plot)
 ase_warnings(ase-client)
+
+# The installed C++ client library (asered/client.h; docs/api.md): a shared
+# library exporting only namespace asered (client/api/asered-client.map),
+# with the DDS client, the wire and the job layer linked in privately.
+add_library(asered_client SHARED client/api/client_api.cpp)
+set_target_properties(asered_client PROPERTIES OUTPUT_NAME asered-client EXPORT_NAME client
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+                      LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/client/api/asered-client.map)
+target_include_directories(asered_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/client/include>
+                                                $<INSTALL_INTERFACE:include>)
+target_link_libraries(asered_client PUBLIC Eigen3::Eigen PRIVATE ase_job_options ase_client)
+target_link_options(asered_client PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/client/api/asered-client.map)
+if(NOT ASE_SANITIZE)
+  # (A sanitized shared library leaves the runtime's symbols to the program.)
+  target_link_options(asered_client PRIVATE -Wl,--no-undefined)
+endif()
+ase_warnings(asered_client)
+add_library(asered::client ALIAS asered_client)
 
 # Install rules and the Debian package (`cpack -G DEB` in the build folder):
 # the two programs, the profiles, the systemd unit with its user (postinst)
@@ -216,6 +243,23 @@ install(FILES README.md idl/result-schema.json DESTINATION ${CMAKE_INSTALL_DOCDI
 # The pages README.md links to (docs/*.md) and their figures.
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs FILES_MATCHING PATTERN "*.md" PATTERN "*.png")
 install(FILES idl/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME wire-contract.md)
+# The client library: find_package(asered CONFIG) (target asered::client)
+# and pkg-config asered-client.
+include(CMakePackageConfigHelpers)
+install(TARGETS asered_client EXPORT asered-targets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES client/include/asered/client.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/asered)
+install(FILES examples/cpp/CMakeLists.txt examples/cpp/reduce_example.cpp
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/examples/cpp)
+install(EXPORT asered-targets NAMESPACE asered:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered)
+configure_package_config_file(client/api/asered-config.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/asered-config.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/asered-config-version.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/asered-config.cmake ${CMAKE_CURRENT_BINARY_DIR}/asered-config-version.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered)
+file(RELATIVE_PATH ASE_PC_TO_PREFIX "/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/")
+configure_file(client/api/asered-client.pc.in ${CMAKE_CURRENT_BINARY_DIR}/asered-client.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/asered-client.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME asered)
 set(CPACK_PACKAGE_CONTACT "asered maintainers <asered@localhost>")

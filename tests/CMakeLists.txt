@@ -213,6 +213,16 @@ set_tests_properties(discovery_server PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE
 add_test(NAME deb_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/deb_package_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(deb_package PROPERTIES TIMEOUT ${T300})
 
+# The installed client library: header alone, exported symbols, examples/cpp
+# built against the install by find_package and by pkg-config, run against
+# asered (domain 197). Skipped in the sanitizer trees (a sanitized library
+# needs a sanitized program).
+add_test(NAME client_library
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/client_library_test.sh ${CMAKE_BINARY_DIR} $<TARGET_FILE:asered>
+          ${PROJECT_SOURCE_DIR} 197 "${ASE_SANITIZE}")
+set_tests_properties(client_library PROPERTIES TIMEOUT ${T300} SKIP_RETURN_CODE 77
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 # The command line, end to end (exit codes, JSON document, error messages).
 add_test(NAME cli_reduce_json
   COMMAND ${CMAKE_COMMAND} -DCLIENT=$<TARGET_FILE:ase-client> -DASERED=$<TARGET_FILE:asered>

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 
+#include "cli/job_options.h"
 #include "client.h"
 #include "io/model_file.h"
 #include "reduction_server.h"
@@ -53,17 +54,5 @@ Session open_session(GlobalOptions& global);
 /// document, without DDS; progress(fraction, stage) on this thread.
 JobOutcome run_embedded(const JobSpec& spec, const std::string& client_id,
                         const std::function<void(double, const std::string&)>& progress);
-
-/// A MODEL argument: a file read (and checked) before any DDS, or the id of a
-/// published model.
-struct ModelArgument {
-  std::optional<ModelFile> model;
-  std::optional<SparseDescriptorModel> sparse;
-  std::string model_id;
-};
-/// @throws InvalidInput for an unreadable file, a path that does not exist,
-/// or a model of the wrong kind for `command` (analyze and synthesize need an
-/// ASE model).
-ModelArgument read_model_argument(const std::string& command, const std::string& target);
 
 }  // namespace ase::cli

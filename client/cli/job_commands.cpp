@@ -1,162 +1,27 @@
-// The job commands: sweep, reduce, analyze and synthesize through a server
-// (or --embedded). Flags bind to the job layer's option structs; the
-// conversion to the wire is wire/convert's.
+// The job commands: sweep, reduce, study, analyze and synthesize through a
+// server (or --embedded). Their options are cli/job_options's (shared with
+// the client library); the conversion to the wire is wire/convert's.
 #include <unistd.h>
 
-#include <cstdlib>
-#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "cli/commands.h"
 #include "cli/print.h"
 #include "cli/cli_support.h"
-#include "aeroelastic/ase_model.h"
-#include "aeroelastic/flutter.h"
-#include "core/errors.h"
-#include "jobs/jobs.h"
 #include "wire/convert.h"
 #include "wire/text.h"
-#include "jobs/synthesis_job.h"
-#include "reduction/balanced_truncation.h"
-#include "reduction/frequency_limited.h"
 
 namespace ase::cli {
 
 namespace {
 
-constexpr const char* kSynthesizeHelp =
-    "usage: ase-client synthesize PLANT --order M [options]\n"
-    "  PLANT is a nasa-form ASE model (ase-client generate goland --modes 5 --lags 2\n"
-    "  --form nasa -o PLANT: actuator of [N] eq 27, Dryden gust of eq 28, tip\n"
-    "  accelerometer). Units: u and the flap in rad, the sensor in m/s^2.\n"
-    "  --design-q Q         design dynamic pressure, Pa\n"
-    "  --design-q-factor F  design at F x the open-loop flutter q at the plant's V (1.3)\n"
-    "  --q1 X  weight on y_D^2 = sensor^2 ([N]: 1e-4)\n"
-    "  --q2 X  weight on u^2 per rad^2 (default 1.64e8 = [N]'s 5e4 per deg^2)\n"
-    "  --rw X --rv X  gust and sensor noise intensities ([N]: 1, 1)\n"
-    "  --ru LIST  fictitious input-noise intensities, rad^2 s (default 0,1e-5,4e-4:\n"
-    "             from no effect to -5.1/+16.5 dB, -47.3/+48.3 deg on the Goland\n"
-    "             plant at 1.3 q_f; [N]'s 0, 1e-5, 1e-4 are in its own units)\n"
-    "  --key-states auto|LIST  columns of the plant's modal basis ([N]'s choice:\n"
-    "             the lowest-frequency structural modes and their rates)\n"
-    "  --methods LIST  any of lqg,reoptimized,truncated,residualized,balanced\n"
-    "  --optimizer bfgs|cg   (bfgs; either is followed by Newton steps on a\n"
-    "             difference Hessian to a certified local minimum)\n"
-    "  --max-iterations N    BFGS / CG iterations at the design point (400)\n";
-
-// A validator that accepts what the core's own parser accepts (one mapping
-// from text to enum, in the core), and reports its message otherwise.
-template <class Parse>
-CLI::Validator parsed_by(Parse parse, const std::string& what) {
-  return CLI::Validator(
-      [parse](std::string& text) {
-        try {
-          parse(text);
-          return std::string();
-        } catch (const std::exception& e) {
-          return std::string(e.what());
-        }
-      },
-      what);
-}
-
-// What one job command collects: the job, its MODEL and output file.
-struct JobArgs {
-  std::string command;
-  std::string target;
-  std::string out_path;
-  std::string plot_path;  // --plot FIGURE
-  JobSpec spec;
-  // Flags whose text is turned into the job's fields after parsing.
-  std::vector<std::string> output_kinds, methods;
-  std::string lyapunov, path, adi_shifts, alpha, method, optimizer, key_states, sweep_variable;
-  std::string speeds, q_grid;  // study: the grid of V or of q
-  CLI::Option *order = nullptr, *hsv_tol = nullptr, *error_bound = nullptr;
-};
-
-// Sparse-model and Lyapunov options shared by sweep and reduce; the ADI
-// options land in `adi` (the sweep's or the reduce job's).
-void add_sparse_options(CLI::App* c, JobArgs& a, LowRankAdiOptions& adi) {
-  c->add_option("--path", a.path, "sparse models: auto|dense|lowrank (default auto: low-rank above 500 states)")
-      ->check(parsed_by(parse_reduce_path, "auto|dense|lowrank"));
-  c->add_option("--adi-tol", adi.tol, "low-rank ADI relative residual tolerance, in (0, 1)")
-      ->check(CLI::Validator(
-          [](std::string& text) {
-            const double t = std::strtod(text.c_str(), nullptr);
-            return t > 0 && t < 1 ? std::string() : "--adi-tol must be in (0, 1), got " + text;
-          },
-          "in (0, 1)"));
-  c->add_option("--adi-shifts", a.adi_shifts,
-                "low-rank ADI shifts: projection|penzl (default " + to_string(LowRankAdiOptions{}.shift_strategy) + ")")
-      ->check(parsed_by(parse_adi_shift_strategy, "projection|penzl"));
-  c->add_option("--lyapunov", a.lyapunov,
-                "hammarling|bartels-stewart (default " + to_string(BalancedTruncationOptions{}.lyapunov) + ")")
-      ->check(parsed_by(parse_lyapunov_method, "hammarling|bartels-stewart"));
-}
-
-void add_time_limit(CLI::App* c, JobArgs& a) {
-  c->add_option("--time-limit", a.spec.time_limit_s, "this job's time limit, s (0: the server's --time-limit)")->check(CLI::PositiveNumber);
-}
-
-// Text flags -> the job's fields; the checks CLI11 cannot express.
-void finish(JobArgs& a) {
-  JobSpec& s = a.spec;
-  if (!a.lyapunov.empty()) s.sweep.options.lyapunov = s.reduce.options.lyapunov = parse_lyapunov_method(a.lyapunov);
-  if (!a.path.empty()) s.sweep.path = s.reduce.path = parse_reduce_path(a.path);
-  if (!a.adi_shifts.empty()) {
-    s.sweep.adi.shift_strategy = s.reduce.adi.shift_strategy = parse_adi_shift_strategy(a.adi_shifts);
-  }
-  for (const std::string& k : a.output_kinds) s.sweep.options.output_kinds.push_back(parse_output_kind(k));
-  if (a.command == "reduce") {
-    if (a.order->count() + a.hsv_tol->count() + a.error_bound->count() == 0) {
-      throw Usage("reduce: give --order, --hsv-tol or --error-bound");
-    }
-    if (a.alpha == "auto") s.reduce.auto_alpha = true;
-    else if (!a.alpha.empty()) s.reduce.options.alpha = std::stod(a.alpha);
-    if (!a.method.empty()) s.reduce.options.method = parse_balance_method(a.method);
-  }
-  if (a.command == "analyze") s.analyze.variable = parse_sweep_variable(a.sweep_variable);
-  if (a.command == "study") {
-    if (a.speeds.empty() == a.q_grid.empty()) throw Usage("study: give exactly one of --speeds and --q");
-    s.study.variable = a.speeds.empty() ? SweepVariable::kDynamicPressure : SweepVariable::kVelocity;
-    s.study.values = parse_grid(a.speeds.empty() ? a.q_grid : a.speeds);
-    if (!a.alpha.empty()) s.study.reduce.alpha = std::stod(a.alpha);
-    if (!a.method.empty()) s.study.reduce.method = parse_balance_method(a.method);
-    const std::string ext = std::filesystem::path(a.out_path).extension().string();
-    if (!a.out_path.empty() && ext != ".json" && ext != ".mat") {
-      throw Usage("study -o " + a.out_path + ": the family is written as .json (N stacked matrices) or .mat "
-                  "(A as r x r x N, the grid beside it)");
-    }
-  }
-  if (a.command == "synthesize") {
-    if (!a.optimizer.empty()) s.synthesize.optimizer.method = parse_optimizer_method(a.optimizer);
-    if (!a.methods.empty()) s.synthesize.methods = a.methods;
-    if (!a.key_states.empty()) {
-      s.synthesize.key_states.clear();
-      if (a.key_states != "auto") {
-        for (const std::string& k : CLI::detail::split(a.key_states, ',')) {
-          s.synthesize.key_states.push_back(static_cast<int>(std::stod(k)));
-        }
-      }
-    }
-  }
-}
-
 int run_job(JobArgs& a, GlobalOptions& global) {
   finish(a);
   // A MODEL file is read (and checked) here, before any DDS.
-  ModelArgument model = read_model_argument(a.command, a.target);
   JobSpec& spec = a.spec;
-  if (model.sparse) spec.sparse = std::move(*model.sparse);
-  else if (model.model && (a.command == "analyze" || a.command == "synthesize" || a.command == "study"))
-    spec.ase = *model.model->ase;
-  else if (model.model && model.model->ase && a.command == "sweep")
-    spec.model = assemble_for_outputs(*model.model->ase, spec.sweep.options.output_kinds);
-  else if (model.model) spec.model = model.model->sys;
-  else spec.model_id = model.model_id;
+  attach_model(spec, a.command, read_model_argument(a.command, a.target));
   if (global.embedded) {
     if (global.detach) throw Usage("--detach needs a server: --embedded runs the job in this process");
     std::string client_id = global.client.client_id;
@@ -201,124 +66,12 @@ int run_job(JobArgs& a, GlobalOptions& global) {
   return report(*outcome, global.json, a.command, a.out_path, a.plot_path);
 }
 
-CLI::App* add_job(CLI::App& app, GlobalOptions& global, Action& action, const std::string& name,
-                  const std::string& help, ase_wire::JobKind kind, std::shared_ptr<JobArgs>& a) {
-  a = std::make_shared<JobArgs>();
-  a->command = name;
-  a->spec.kind = kind;
-  CLI::App* c = app.add_subcommand(name, help);
-  c->add_option(name == "synthesize" ? "PLANT" : "MODEL", a->target,
-                "a model file (.json, .mat) or a published model_id")
-      ->required();
-  add_time_limit(c, *a);
-  c->add_option("--plot", a->plot_path, "draw the result's figure when the job succeeds (.svg, .png or .pdf)")
-      ->check(CLI::Validator(check_figure_path, "FIGURE"));
-  c->callback([a, &global, &action] { action = [a, &global] { return run_job(*a, global); }; });
-  return c;
-}
-
 }  // namespace
 
 void add_job_commands(CLI::App& app, GlobalOptions& global, Action& action) {
-  std::shared_ptr<JobArgs> a;
-
-  CLI::App* sweep = add_job(app, global, action, "sweep", "alpha sweep of the time-scale conversion ([H])",
-                            ase_wire::JOB_SWEEP, a);
-  AlphaSweepOptions& so = a->spec.sweep.options;
-  sweep->add_option("--alpha-min", so.alpha_min, "smallest alpha")->check(CLI::PositiveNumber);
-  sweep->add_option("--alpha-max", so.alpha_max, "largest alpha")->check(CLI::PositiveNumber);
-  sweep->add_option("--points", so.points, "alphas, log-spaced")->check(CLI::PositiveNumber);
-  sweep->add_option("--alpha", so.alphas, "explicit alphas a,b,..")->delimiter(',');
-  sweep->add_option("--output", a->output_kinds, "displacement|velocity|acceleration[,...]")
-      ->delimiter(',')
-      ->check(parsed_by(parse_output_kind, "displacement|velocity|acceleration"));
-  sweep->add_flag("--no-sensitivity", [&so](int64_t) { so.sensitivity = false; },
-                  "skip the sensitivity bound (eqs 71-72)");
-  add_sparse_options(sweep, *a, a->spec.sweep.adi);
-
-  CLI::App* reduce = add_job(app, global, action, "reduce", "balanced truncation ([H] sec. VI)",
-                             ase_wire::JOB_REDUCE, a);
-  BalancedTruncationOptions& bo = a->spec.reduce.options;
-  a->order = reduce->add_option_function<int>("--order", [&bo](const int& r) { bo.order = r; }, "reduced order");
-  a->hsv_tol = reduce->add_option_function<double>(
-      "--hsv-tol", [&bo](const double& t) { bo.hsv_tol = t; }, "keep HSVs above this");
-  a->error_bound = reduce->add_option_function<double>(
-      "--error-bound", [&bo](const double& e) { bo.error_bound = e; }, "largest 2*sum(tail HSV)");
-  reduce->add_option("--alpha", a->alpha,
-                     "time scale alpha, or auto (by an alpha sweep; default " +
-                         format_number(BalancedTruncationOptions{}.alpha) + ")")
-      ->check(CLI::PositiveNumber | CLI::IsMember({"auto"}));
-  reduce->add_option("--method", a->method,
-                     "eig|sqrt|bfsqrt|spa (default " + to_string(a->spec.reduce.options.method) + ")")
-      ->check(parsed_by(parse_balance_method, "eig|sqrt|bfsqrt|spa"));
-  reduce->add_option("--stability-boundary", bo.stability_boundary,
-                     "poles with Re >= this are kept exactly");
-  reduce->add_option("--marginal-tol", bo.marginal_tol,
-                     "dense path: |Re lambda| < T ||A~||_F is marginal (1e-10)");
-  reduce->add_option_function<std::vector<std::string>>(
-             "--band",
-             [a](const std::vector<std::string>& bands) {
-               for (const std::string& b : bands) a->spec.reduce.bands.push_back(parse_frequency_band(b));
-             },
-             "frequency-limited BT over W1:W2 rad/s (W2 may be inf; repeat for several bands; dense path, "
-             "stable models, needs --order)")
-      ->check(parsed_by(parse_frequency_band, "W1:W2"));
-  reduce->add_option("-o,--out", a->out_path, "write the reduced model (.json or .mat)");
-  add_sparse_options(reduce, *a, a->spec.reduce.adi);
-
-  CLI::App* study = add_job(app, global, action, "study",
-                            "an envelope study: the ASE model reduced at every speed (or q) of a grid, the "
-                            "reduced models in one basis, their interpolation checked at the midpoints",
-                            ase_wire::JOB_STUDY, a);
-  StudyJob& st = a->spec.study;
-  study->add_option("--speeds", a->speeds, "the grid of V, m/s: FIRST:LAST:COUNT or a,b,c");
-  study->add_option("--q", a->q_grid, "the grid of q, Pa (at the model's speed): FIRST:LAST:COUNT or a,b,c");
-  study->add_option_function<int>("--order", [&st](const int& r) { st.reduce.order = r; }, "reduced order")
-      ->required()
-      ->check(CLI::PositiveNumber);
-  study->add_option("--alpha", a->alpha, "time scale alpha of each point's reduction (default 1)")
-      ->check(CLI::PositiveNumber);
-  study->add_option("--method", a->method, "sqrt|bfsqrt (each point's balancing bases; default sqrt)")
-      ->check(CLI::IsMember({"sqrt", "bfsqrt"}));
-  study->add_option("--frequency-points", st.frequency_points, "grid of the error estimates (default 200)")
-      ->check(CLI::Range(8, 100000));
-  study->add_flag("--no-flutter", [&st](int64_t) { st.flutter = false; }, "skip the flutter comparison");
-  study->add_option("-o,--out", a->out_path, "write the family (.json: N stacked matrices; .mat: A as r x r x N, grid)");
-
-  CLI::App* analyze = add_job(app, global, action, "analyze",
-                              "flutter and root locus of an ASE model over a V or q sweep",
-                              ase_wire::JOB_ANALYZE, a);
-  FlutterOptions& fo = a->spec.analyze;
-  analyze->add_option("--sweep", a->sweep_variable, "V|q")
-      ->required()
-      ->check(parsed_by(parse_sweep_variable, "V|q"));
-  analyze->add_option("--from", fo.from, "sweep start (m/s or Pa)")->required();
-  analyze->add_option("--to", fo.to, "sweep end")->required();
-  analyze->add_option("--points", fo.points, "sweep points")->check(CLI::PositiveNumber);
-
-  CLI::App* syn = add_job(app, global, action, "synthesize",
-                          "reduced-order flutter-suppression control laws (NASA TP-1876)",
-                          ase_wire::JOB_SYNTHESIZE, a);
-  SynthesizeJob& sj = a->spec.synthesize;
-  syn->add_option("--order", sj.order, "controller order M")->required()->check(CLI::PositiveNumber);
-  syn->add_option_function<double>(
-      "--design-q", [&sj](const double& q) { sj.design_q = q; }, "design dynamic pressure, Pa");
-  syn->add_option("--design-q-factor", sj.design_q_factor, "design at F x the open-loop flutter q");
-  syn->add_option("--q1", sj.Q1, "weight on the sensor^2");
-  syn->add_option("--q2", sj.Q2, "weight on u^2 per rad^2");
-  syn->add_option("--rw", sj.Rw, "gust noise intensity");
-  syn->add_option("--rv", sj.Rv, "sensor noise intensity");
-  syn->add_option("--ru", sj.Ru, "fictitious input-noise intensities a,b,.. (rad^2 s)")->delimiter(',');
-  syn->add_option("--key-states", a->key_states, "auto|LIST of modal-basis columns");
-  syn->add_option("--methods", a->methods,
-                  "lqg,reoptimized,truncated,residualized,balanced (balanced: closed-loop weighted BT of the LQG "
-                  "controller)")
-      ->delimiter(',')
-      ->check(CLI::IsMember({"lqg", "reoptimized", "truncated", "residualized", "balanced"}));
-  syn->add_option("--optimizer", a->optimizer, "bfgs|cg (default " + to_string(sj.optimizer.method) + ")")->check(parsed_by(parse_optimizer_method, "bfgs|cg"));
-  syn->add_option("--max-iterations", sj.optimizer.max_iterations, "BFGS / CG iterations at the design point")
-      ->check(CLI::PositiveNumber);
-  syn->footer(kSynthesizeHelp);
+  add_job_options(app, [&global, &action](std::shared_ptr<JobArgs> a) {
+    action = [a, &global] { return run_job(*a, global); };
+  });
 }
 
 }  // namespace ase::cli

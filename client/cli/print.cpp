@@ -354,15 +354,6 @@ void print_timings(const nlohmann::json& r) {
   std::cout << line << "\n";
 }
 
-std::string check_figure_path(const std::string& path) {
-  try {
-    plot::format_of(path);
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
-
 int report(const JobOutcome& o, bool json, const std::string& command, const std::string& out_path,
            const std::string& plot_path) {
   if (isatty(2)) std::fprintf(stderr, "\r%80s\r", "");

@@ -30,7 +30,4 @@ void progress_bar(double fraction, const std::string& stage);
 int report(const JobOutcome& outcome, bool json, const std::string& command, const std::string& out_path,
            const std::string& plot_path = "");
 
-/// A CLI11 check that a figure path has a known extension (.svg, .png, .pdf).
-std::string check_figure_path(const std::string& path);
-
 }  // namespace ase::cli

@@ -31,29 +31,4 @@ Session open_session(GlobalOptions& global) {
   return s;
 }
 
-ModelArgument read_model_argument(const std::string& command, const std::string& target) {
-  ModelArgument a;
-  const bool needs_ase = command == "analyze" || command == "synthesize" || command == "study";
-  if (std::filesystem::exists(target) && (a.sparse = read_sparse_model_file(target))) {
-    if (needs_ase) {
-      throw InvalidInput(command + ": " + target + " is a sparse descriptor model; " + command +
-                         " needs an ASE model (ase-aeroelastic/1)");
-    }
-  } else if (std::filesystem::exists(target)) {
-    a.model = read_model_file(target);
-    if (needs_ase && !a.model->ase) {
-      throw InvalidInput(command + ": " + target + " is a plain state space; " + command +
-                         " needs an ASE model (ase-aeroelastic/1, e.g. from ase-client generate goland)");
-    }
-  } else if (command == "publish") {
-    throw InvalidInput("publish: cannot read " + target + ": no such file");
-  } else if (target.find('/') != std::string::npos || target.find(".json") != std::string::npos ||
-             target.find(".mat") != std::string::npos) {
-    throw InvalidInput("read_model_file: " + target + ": no such file");
-  } else {
-    a.model_id = target;
-  }
-  return a;
-}
-
 }  // namespace ase::cli
