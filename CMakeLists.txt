@@ -220,7 +220,7 @@ set_target_properties(asered_client PROPERTIES OUTPUT_NAME asered-client EXPORT_
                       LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/client/api/asered-client.map)
 target_include_directories(asered_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/client/include>
                                                 $<INSTALL_INTERFACE:include>)
-target_link_libraries(asered_client PUBLIC Eigen3::Eigen PRIVATE ase_job_options ase_client)
+target_link_libraries(asered_client PUBLIC Eigen3::Eigen PRIVATE ase_job_options ase_client ase_server)
 target_link_options(asered_client PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/client/api/asered-client.map)
 if(NOT ASE_SANITIZE)
   # (A sanitized shared library leaves the runtime's symbols to the program.)
@@ -228,6 +228,23 @@ if(NOT ASE_SANITIZE)
 endif()
 ase_warnings(asered_client)
 add_library(asered::client ALIAS asered_client)
+
+# The Python module `asered` (python/; docs/api.md): pybind11 over the client
+# library, built into build/python/asered (PYTHONPATH=build/python). Not in
+# the sanitizer trees: a sanitized extension needs a sanitized interpreter.
+if(NOT ASE_SANITIZE)
+  # Debian's interpreter, whose packages (python3-numpy, python3-pytest)
+  # deploy/install-deps.sh installs, rather than one first on PATH (pyenv).
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+  pybind11_add_module(_asered python/asered_module.cpp)
+  target_link_libraries(_asered PRIVATE asered_client)
+  set_target_properties(_asered PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/asered)
+  configure_file(python/asered/__init__.py ${CMAKE_BINARY_DIR}/python/asered/__init__.py COPYONLY)
+endif()
 
 # Install rules and the Debian package (`cpack -G DEB` in the build folder):
 # the two programs, the profiles, the systemd unit with its user (postinst)
@@ -250,6 +267,13 @@ install(TARGETS asered_client EXPORT asered-targets LIBRARY DESTINATION ${CMAKE_
 install(FILES client/include/asered/client.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/asered)
 install(FILES examples/cpp/CMakeLists.txt examples/cpp/reduce_example.cpp
         DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/examples/cpp)
+# The Python module where Debian's python3 looks for packages (prefix /usr:
+# /usr/lib/python3/dist-packages/asered; another prefix needs PYTHONPATH).
+if(TARGET _asered)
+  install(TARGETS _asered LIBRARY DESTINATION lib/python3/dist-packages/asered)
+  install(FILES python/asered/__init__.py DESTINATION lib/python3/dist-packages/asered)
+  install(FILES examples/python/reduce_niconet.py DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/examples/python)
+endif()
 install(EXPORT asered-targets NAMESPACE asered:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered)
 configure_package_config_file(client/api/asered-config.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/asered-config.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered)

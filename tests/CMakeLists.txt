@@ -213,6 +213,14 @@ set_tests_properties(discovery_server PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE
 add_test(NAME deb_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/deb_package_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(deb_package PROPERTIES TIMEOUT ${T300})
 
+# The Python module against a real asered (domain 199) and embedded: pytest.
+if(TARGET _asered)
+  add_test(NAME python_module
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;ASERED=$<TARGET_FILE:asered>;ASE_CLIENT=$<TARGET_FILE:ase-client>;ASE_DOMAIN=199;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+endif()
+
 # The installed client library: header alone, exported symbols, examples/cpp
 # built against the install by find_package and by pkg-config, run against
 # asered (domain 197). Skipped in the sanitizer trees (a sanitized library

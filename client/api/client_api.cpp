@@ -6,12 +6,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include <exception>
 #include <filesystem>
 #include <utility>
 
 #include "cli/job_options.h"
 #include "client.h"
+#include "reduction_server.h"
 #include "io/json.h"
 #include "wire/text.h"
 
@@ -152,9 +155,15 @@ std::vector<double> Result::hsv() const {
 // --- Client ------------------------------------------------------------------
 
 struct Client::Impl {
-  explicit Impl(ase::Client::Options o) : client(std::move(o)) {}
-  ase::Client client;
+  /// The in-process server of an embedded client (cli/session.cpp's
+  /// open_session does the same for ase-client --embedded).
+  std::unique_ptr<ase::server::ReductionServer> local;
+  std::unique_ptr<ase::Client> client;
   std::chrono::milliseconds server_timeout{10000};
+  ~Impl() {
+    client.reset();  // its participant before the server's
+    if (local) local->stop();
+  }
 };
 
 Client::Client(ClientOptions options) {
@@ -164,18 +173,32 @@ Client::Client(ClientOptions options) {
   o.client_id = options.client_id;
   o.security = options.security;
   o.server = options.server;
-  impl_ = translated([&] { return std::make_unique<Impl>(std::move(o)); });
+  impl_ = std::make_unique<Impl>();
   impl_->server_timeout = options.server_timeout;
+  translated([&] {
+    if (options.embedded) {
+      ase::server::ServerOptions so;
+      so.domain = 200 + static_cast<int>(getpid() % 30);  // private, loopback only
+      so.profile = options.profile;
+      so.id = "embedded-" + std::to_string(getpid());
+      impl_->local = std::make_unique<ase::server::ReductionServer>(so);
+      o.domain = so.domain;
+      o.server = so.id;
+      o.security.clear();
+    }
+    impl_->client = std::make_unique<ase::Client>(std::move(o));
+    return 0;
+  });
 }
 
 Client::~Client() = default;
 
-const std::string& Client::client_id() const { return impl_->client.client_id(); }
+const std::string& Client::client_id() const { return impl_->client->client_id(); }
 
 std::vector<ServerInfo> Client::servers(std::chrono::milliseconds wait) {
   return translated([&] {
     std::vector<ServerInfo> out;
-    for (const ase::ServerInfo& s : impl_->client.servers(wait)) {
+    for (const ase::ServerInfo& s : impl_->client->servers(wait)) {
       ServerInfo i;
       i.id = s.id;
       i.version = s.version;
@@ -195,9 +218,9 @@ std::vector<ServerInfo> Client::servers(std::chrono::milliseconds wait) {
 std::string Client::publish(const Model& model, const std::string& model_id) {
   return translated([&] {
     const ase::cli::ModelArgument& a = model.impl().argument;
-    if (a.sparse) return impl_->client.publish_model(*a.sparse, model_id);
-    if (a.model && a.model->ase) return impl_->client.publish_model(*a.model->ase, model_id);
-    if (a.model) return impl_->client.publish_model(a.model->sys, model_id);
+    if (a.sparse) return impl_->client->publish_model(*a.sparse, model_id);
+    if (a.model && a.model->ase) return impl_->client->publish_model(*a.model->ase, model_id);
+    if (a.model) return impl_->client->publish_model(a.model->sys, model_id);
     throw Error("publish: model '" + a.model_id + "' is a published one already");
   });
 }
@@ -214,14 +237,14 @@ std::string Client::submit(const std::string& command, const Model& model, const
                   " is not an ASE model (ase-aeroelastic/1); " + command + " needs one");
     }
     ase::cli::attach_model(spec, command, ase::cli::ModelArgument(a));
-    return impl_->client.submit(spec, impl_->server_timeout);
+    return impl_->client->submit(spec, impl_->server_timeout);
   });
 }
 
 std::optional<Result> Client::wait(const std::string& job_id, std::chrono::milliseconds timeout,
                                    const std::function<void(double, const std::string&)>& progress) {
   return translated([&]() -> std::optional<Result> {
-    const auto o = impl_->client.wait(job_id, timeout, progress);
+    const auto o = impl_->client->wait(job_id, timeout, progress);
     if (!o) return std::nullopt;
     return result_of(*o);
   });
@@ -237,7 +260,7 @@ Result Client::run(const std::string& command, const Model& model, const std::ve
 
 std::optional<JobStatus> Client::status(const std::string& job_id, std::chrono::milliseconds wait) {
   return translated([&]() -> std::optional<JobStatus> {
-    const auto s = impl_->client.status(job_id, wait);
+    const auto s = impl_->client->status(job_id, wait);
     if (!s) return std::nullopt;
     return status_of(*s);
   });
@@ -245,7 +268,7 @@ std::optional<JobStatus> Client::status(const std::string& job_id, std::chrono::
 
 std::optional<JobStatus> Client::cancel(const std::string& job_id, std::chrono::milliseconds wait) {
   return translated([&]() -> std::optional<JobStatus> {
-    const ase::Client::CancelOutcome c = impl_->client.cancel_and_wait(job_id, wait);
+    const ase::Client::CancelOutcome c = impl_->client->cancel_and_wait(job_id, wait);
     if (!c.status) return std::nullopt;
     return status_of(*c.status);
   });

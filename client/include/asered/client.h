@@ -125,6 +125,11 @@ struct ClientOptions {
   std::string server;
   /// How long submit() and publish() wait for a server to answer.
   std::chrono::milliseconds server_timeout{10000};
+  /// Runs a server inside this process, on a private loopback domain
+  /// (200-229, from the process id), as `ase-client --embedded` does for
+  /// its service commands: the same checks, limits and result documents,
+  /// no other process; `domain`, `server` and `security` are then unused.
+  bool embedded = false;
 };
 
 /// The client of one DDS domain's servers, with its own participant.

@@ -1,0 +1,174 @@
+"""The Python module `asered` against a real asered on loopback and in
+embedded mode (issue 34). Run by ctest (python_module) as
+
+    ASERED=build/asered ASE_CLIENT=build/ase-client ASE_DOMAIN=199 \
+    PYTHONPATH=build/python python3 -m pytest tests/python
+
+The NICONET building model (n = 48, m = p = 1) is read from
+../shared/data/niconet/building.mat, never copied.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import asered
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+BUILDING = os.path.join(HERE, "..", "..", "..", "shared", "data", "niconet", "building.mat")
+DOMAIN = int(os.environ.get("ASE_DOMAIN", "199"))
+
+
+def chain(n):
+    """A stable 'chain' model: -1 ... -n on the diagonal, 0.5 above."""
+    A = np.diag(-1.0 - np.arange(n)) + np.diag(0.5 * np.ones(n - 1), 1)
+    return A, np.ones((n, 1)), np.ones((1, n))
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    log = tmp_path_factory.mktemp("asered") / "asered.log"
+    with open(log, "w") as out:
+        p = subprocess.Popen([os.environ["ASERED"], "--domain", str(DOMAIN), "--workers", "2", "--id", "pytest"],
+                             stdout=out, stderr=subprocess.STDOUT)
+    yield p
+    p.terminate()
+    p.wait(timeout=60)
+
+
+@pytest.fixture(scope="module")
+def client(server):
+    c = asered.Client(DOMAIN)
+    assert [s.id for s in c.servers(wait=20)] == ["pytest"]
+    return c
+
+
+def ase_client_hsv(path, order):
+    assert os.path.exists(path), f"reference data missing: {path}"
+    out = subprocess.run([os.environ["ASE_CLIENT"], "--embedded", "--json", "reduce", path, "--order", str(order)],
+                         check=True, capture_output=True, text=True).stdout
+    return np.array(json.loads(out)["hsv"])
+
+
+def test_building_on_the_server(client):
+    reference = ase_client_hsv(BUILDING, 10)
+    r = client.reduce(model=BUILDING, order=10, timeout=120)
+    assert r.server_id == "pytest"
+    assert r.reduced.A.shape == (10, 10) and r.reduced.B.shape == (10, 1) and r.reduced.C.shape == (1, 10)
+    # The same HSVs as ase-client (the same job; 1e-12 of sigma_1 allows a
+    # different BLAS thread count, timings.blas).
+    assert np.max(np.abs(r.hsv - reference)) <= 1e-12 * reference[0]
+    # The bound of [H] / Glover: 2 * the sum of the truncated HSVs.
+    assert r.error_bound == pytest.approx(2 * reference[10:].sum(), rel=1e-10)
+    assert r.document["job"] == "reduce"
+
+
+def test_building_embedded():
+    reference = ase_client_hsv(BUILDING, 10)
+    c = asered.Client(embedded=True)
+    r = c.reduce(model=BUILDING, order=10, timeout=120)
+    assert r.server_id.startswith("embedded-")
+    assert np.max(np.abs(r.hsv - reference)) <= 1e-12 * reference[0]
+
+
+def test_numpy_arrays_and_a_statespace_like_object(client):
+    A, B, C = chain(30)
+    r = client.reduce(A, B, C, order=4, timeout=60)
+    Ar, Br, Cr, Dr = r.reduced
+    assert Ar.shape == (4, 4) and Br.shape == (4, 1) and Cr.shape == (1, 4) and Dr.shape == (1, 1)
+    assert np.all(np.diff(r.hsv) <= 0) and r.hsv[-1] >= 0
+    # The reduced model is stable (balanced truncation keeps stability).
+    assert np.max(np.linalg.eigvals(Ar).real) < 0
+    # DC gain within the bound: |G(0) - G_r(0)| <= 2 sum of the tail HSVs.
+    g0 = (C @ np.linalg.solve(-A, B))[0, 0]
+    gr0 = (Cr @ np.linalg.solve(-Ar, Br) + Dr)[0, 0]
+    assert abs(g0 - gr0) <= r.error_bound * (1 + 1e-9)
+    # The certified interval of ||G - G_r||inf holds the DC error, and its
+    # lower end (a value attained) is under the bound; the upper end may pass
+    # the bound by twice the relative tolerance (upper = (1 + 2 tol) lower, hinf_norm.h).
+    h = r.hinf_error
+    assert h["certified"], h
+    assert abs(g0 - gr0) <= h["upper"] * (1 + 1e-9)
+    assert h["lower"] <= r.error_bound * (1 + 1e-9)
+    assert h["lower"] <= h["upper"] <= r.error_bound * (1 + 2 * h["tolerance"] + 1e-9)
+
+    class Sys:  # scipy.signal.StateSpace's attributes
+        def __init__(self):
+            self.A, self.B, self.C, self.D = A, B, C, np.zeros((1, 1))
+            self.dt = None
+    r2 = client.reduce(model=Sys(), order=4, timeout=60)
+    assert np.allclose(r2.hsv, r.hsv, rtol=1e-12, atol=0)
+
+
+def test_progress_callback_and_job_handle(client):
+    seen = []
+    c = asered.Client(DOMAIN, progress=lambda f, s: seen.append((f, s)))
+    A, B, C = chain(300)
+    job = c.submit("sweep", (A, B, C), points=8)
+    r = job.result(timeout=300)
+    assert r.document["job"] == "sweep"
+    assert len(r.document["points"]) == 8
+    assert seen, "no progress reported for a 300-state sweep of 8 alphas"
+    assert all(0 <= f <= 1 for f, _ in seen)
+
+
+def test_a_running_sweep_is_cancelled(client):
+    A, B, C = chain(400)
+    job = client.submit("sweep", (A, B, C), points=60)
+    # Wait until it runs, then cancel.
+    for _ in range(200):
+        s = job.status(wait=1)
+        if s is not None and s.state == asered.JobState.RUNNING:
+            break
+        time.sleep(0.05)
+    ended = job.cancel(wait=30)
+    assert ended is not None and ended.state == asered.JobState.CANCELLED
+    with pytest.raises(asered.JobError) as e:
+        job.result(timeout=30)
+    assert e.value.state == asered.JobState.CANCELLED
+
+
+def test_a_nan_model_is_an_exception_naming_it(client):
+    A, B, C = chain(5)
+    A[2, 3] = np.nan
+    with pytest.raises(asered.Error) as e:
+        client.reduce(A, B, C, order=2)
+    assert "A" in str(e.value) and ("NaN" in str(e.value) or "finite" in str(e.value)), str(e.value)
+
+
+def test_a_bad_option_is_ase_clients_message(client):
+    A, B, C = chain(5)
+    with pytest.raises(asered.Error) as e:
+        client.reduce(A, B, C, order=2, method="fastest")
+    assert "--method" in str(e.value) and "fastest" in str(e.value)
+    with pytest.raises(asered.Error) as e:
+        client.reduce(A, B, C, ordr=2)
+    assert "--ordr" in str(e.value)
+
+
+def test_a_job_the_server_refuses_carries_its_message(client):
+    # An unstable model with --band (frequency-limited BT needs a stable model):
+    # refused or failed on the server, with its reason.
+    A, B, C = chain(6)
+    A[0, 0] = 0.5
+    with pytest.raises(asered.JobError) as e:
+        client.reduce(A, B, C, order=2, band="1:10", timeout=60)
+    assert e.value.state in (asered.JobState.FAILED, asered.JobState.REJECTED)
+    assert "stable" in e.value.message, e.value.message
+
+
+def test_the_example_script_reduces_cdplayer(tmp_path):
+    example = os.path.join(HERE, "..", "..", "examples", "python", "reduce_niconet.py")
+    out = subprocess.run([sys.executable, example, "-o", str(tmp_path / "cd.png")],
+                         check=True, capture_output=True, text=True, timeout=120).stdout
+    assert "CDplayer.mat: 120 -> 12 states on embedded-" in out, out
+    # Issue 30's certified value for CDplayer at order 12: 6.3748 (an
+    # independent refined search agreed to 1e-9).
+    lower = float(out.split("||G - G_r||inf in [")[1].split(",")[0])
+    assert abs(lower - 6.3748) < 1e-4, out
+    assert (tmp_path / "cd.png").stat().st_size > 1000
