@@ -250,6 +250,11 @@ endif()
 # the two programs, the profiles, the systemd unit with its user (postinst)
 # and state directory, the example.
 include(GNUInstallDirs)
+# Four Debian packages (components): asered (the server, ase-client, the
+# profiles, the unit, the docs: every rule without a COMPONENT),
+# libasered-client0.1 (the shared library), libasered-client-dev (header,
+# CMake package, pkg-config file, examples/cpp) and python3-asered.
+set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME server)
 install(TARGETS asered ase-client RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES deploy/fastdds-loopback.xml deploy/fastdds-lan.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/asered)
 install(FILES deploy/fastdds-loopback.xml DESTINATION /etc/asered RENAME fastdds.xml)
@@ -263,27 +268,29 @@ install(FILES idl/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME wire-cont
 # The client library: find_package(asered CONFIG) (target asered::client)
 # and pkg-config asered-client.
 include(CMakePackageConfigHelpers)
-install(TARGETS asered_client EXPORT asered-targets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES client/include/asered/client.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/asered)
+install(TARGETS asered_client EXPORT asered-targets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT lib NAMELINK_COMPONENT dev)
+install(FILES client/include/asered/client.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/asered COMPONENT dev)
 install(FILES examples/cpp/CMakeLists.txt examples/cpp/reduce_example.cpp
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/examples/cpp)
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/examples/cpp COMPONENT dev)
 # The Python module where Debian's python3 looks for packages (prefix /usr:
 # /usr/lib/python3/dist-packages/asered; another prefix needs PYTHONPATH).
 if(TARGET _asered)
-  install(TARGETS _asered LIBRARY DESTINATION lib/python3/dist-packages/asered)
-  install(FILES python/asered/__init__.py DESTINATION lib/python3/dist-packages/asered)
-  install(FILES examples/python/reduce_niconet.py DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/examples/python)
+  install(TARGETS _asered LIBRARY DESTINATION lib/python3/dist-packages/asered COMPONENT python)
+  install(FILES python/asered/__init__.py DESTINATION lib/python3/dist-packages/asered COMPONENT python)
+  install(FILES examples/python/reduce_niconet.py DESTINATION ${CMAKE_INSTALL_DATADIR}/asered/examples/python
+          COMPONENT python)
 endif()
-install(EXPORT asered-targets NAMESPACE asered:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered)
+install(EXPORT asered-targets NAMESPACE asered:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered COMPONENT dev)
 configure_package_config_file(client/api/asered-config.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/asered-config.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/asered-config-version.cmake
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/asered-config.cmake ${CMAKE_CURRENT_BINARY_DIR}/asered-config-version.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asered COMPONENT dev)
 file(RELATIVE_PATH ASE_PC_TO_PREFIX "/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/")
 configure_file(client/api/asered-client.pc.in ${CMAKE_CURRENT_BINARY_DIR}/asered-client.pc @ONLY)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/asered-client.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/asered-client.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig COMPONENT dev)
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME asered)
 set(CPACK_PACKAGE_CONTACT "asered maintainers <asered@localhost>")
@@ -292,12 +299,45 @@ set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser")
-set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "gnuplot-nox, fonts-dejavu-core, openssl")
-set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
+set(CPACK_DEB_COMPONENT_INSTALL ON)
+set(CPACK_DEBIAN_ENABLE_COMPONENT_DEPENDS ON)  # "Depends: libasered-client0.1 (= version)"
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+set(ase_lib_package libasered-client${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+# asered
+set(CPACK_DEBIAN_SERVER_PACKAGE_NAME asered)
+set(CPACK_DEBIAN_SERVER_PACKAGE_DEPENDS "adduser")
+set(CPACK_DEBIAN_SERVER_PACKAGE_RECOMMENDS "gnuplot-nox, fonts-dejavu-core, openssl")
+set(CPACK_DEBIAN_SERVER_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/deploy/debian/postinst ${CMAKE_CURRENT_SOURCE_DIR}/deploy/debian/prerm
     ${CMAKE_CURRENT_SOURCE_DIR}/deploy/debian/conffiles)
-set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+set(CPACK_DEBIAN_SERVER_DESCRIPTION
+    "aeroservoelastic model reduction and control-law synthesis server (Fast DDS)\n asered serves alpha sweeps, balanced truncation, envelope studies, flutter analyses and\n reduced-order controller synthesis over DDS; ase-client is its command line.")
+# libasered-client0.1: the runtime library (ldconfig in its maintainer scripts).
+set(CPACK_DEBIAN_LIB_PACKAGE_NAME ${ase_lib_package})
+set(CPACK_DEBIAN_LIB_PACKAGE_SECTION libs)
+set(CPACK_DEBIAN_LIB_PACKAGE_GENERATE_SHLIBS ON)
+set(CPACK_DEBIAN_LIB_DESCRIPTION "asered client library (runtime)\n The C++ client of the asered reduction service (libasered-client).")
+# libasered-client-dev: nothing to compute shlibs of (headers, CMake files).
+set(CPACK_DEBIAN_DEV_PACKAGE_NAME libasered-client-dev)
+set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
+set(CPACK_DEBIAN_DEV_PACKAGE_SHLIBDEPS OFF)
+set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS "libeigen3-dev (>= 3.4)")
+set(CPACK_COMPONENT_DEV_DEPENDS lib)
+set(CPACK_DEBIAN_DEV_DESCRIPTION
+    "asered client library (development files)\n asered/client.h, the CMake package (find_package(asered), asered::client), the\n pkg-config file asered-client and examples/cpp.")
+# python3-asered: its extension links the library of the package above,
+# which dpkg-shlibdeps cannot find before it is installed: the dependencies
+# are stated (the interpreter the module was built for, NumPy, the C++ runtime).
+set(CPACK_DEBIAN_PYTHON_PACKAGE_NAME python3-asered)
+set(CPACK_DEBIAN_PYTHON_PACKAGE_SECTION python)
+set(CPACK_DEBIAN_PYTHON_PACKAGE_SHLIBDEPS OFF)
+if(TARGET _asered)
+  set(CPACK_DEBIAN_PYTHON_PACKAGE_DEPENDS
+      "python3 (>= ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}), python3 (<< ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}.99), python3-numpy, libstdc++6, libc6")
+endif()
+set(CPACK_DEBIAN_PYTHON_PACKAGE_RECOMMENDS "python3-matplotlib")
+set(CPACK_COMPONENT_PYTHON_DEPENDS lib)
+set(CPACK_DEBIAN_PYTHON_DESCRIPTION "Python client of the asered reduction service\n import asered: jobs with NumPy arrays in and out.")
 include(CPack)
 
 if(ASE_BUILD_TESTS)
