@@ -94,6 +94,10 @@ void finish(JobArgs& a) {
     if (a.order->count() + a.hsv_tol->count() + a.error_bound->count() == 0) {
       throw Usage("reduce: give --order, --hsv-tol or --error-bound");
     }
+    const std::string ext = std::filesystem::path(a.out_path).extension().string();
+    if (!a.out_path.empty() && ext != ".json" && ext != ".mat") {
+      throw Usage("reduce -o " + a.out_path + ": the reduced model is written as .json or .mat");
+    }
     if (a.alpha == "auto") s.reduce.auto_alpha = true;
     else if (!a.alpha.empty()) s.reduce.options.alpha = std::stod(a.alpha);
     if (!a.method.empty()) s.reduce.options.method = parse_balance_method(a.method);
@@ -110,6 +114,17 @@ void finish(JobArgs& a) {
       throw Usage("study -o " + a.out_path + ": the family is written as .json (N stacked matrices) or .mat "
                   "(A as r x r x N, the grid beside it)");
     }
+  }
+  if (a.command == "sweep" && a.alpha_list->count() > 0) {
+    for (const CLI::Option* o : a.grid_options) {
+      if (o->count() > 0) {
+        throw Usage("sweep: --alpha gives the alphas, " + o->get_name() + " makes a grid: give one or the other");
+      }
+    }
+  }
+  if (a.command == "synthesize" && a.design_q->count() > 0 && a.design_q_factor->count() > 0) {
+    throw Usage("synthesize: give --design-q (a dynamic pressure) or --design-q-factor (a factor on the flutter q), "
+                "not both");
   }
   if (a.command == "synthesize") {
     if (!a.optimizer.empty()) s.synthesize.optimizer.method = parse_optimizer_method(a.optimizer);
@@ -151,10 +166,11 @@ void add_job_options(CLI::App& app, const std::function<void(std::shared_ptr<Job
   CLI::App* sweep = add_job(app, chosen, "sweep", "alpha sweep of the time-scale conversion ([H])",
                             ase_wire::JOB_SWEEP, a);
   AlphaSweepOptions& so = a->spec.sweep.options;
-  sweep->add_option("--alpha-min", so.alpha_min, "smallest alpha")->check(CLI::PositiveNumber);
-  sweep->add_option("--alpha-max", so.alpha_max, "largest alpha")->check(CLI::PositiveNumber);
-  sweep->add_option("--points", so.points, "alphas, log-spaced")->check(CLI::PositiveNumber);
-  sweep->add_option("--alpha", so.alphas, "explicit alphas a,b,..")->delimiter(',');
+  a->grid_options = {
+      sweep->add_option("--alpha-min", so.alpha_min, "smallest alpha")->check(CLI::PositiveNumber),
+      sweep->add_option("--alpha-max", so.alpha_max, "largest alpha")->check(CLI::PositiveNumber),
+      sweep->add_option("--points", so.points, "alphas, log-spaced")->check(CLI::PositiveNumber)};
+  a->alpha_list = sweep->add_option("--alpha", so.alphas, "explicit alphas a,b,.. (instead of the grid)")->delimiter(',');
   sweep->add_option("--output", a->output_kinds, "displacement|velocity|acceleration[,...]")
       ->delimiter(',')
       ->check(parsed_by(parse_output_kind, "displacement|velocity|acceleration"));
@@ -227,9 +243,10 @@ void add_job_options(CLI::App& app, const std::function<void(std::shared_ptr<Job
                           ase_wire::JOB_SYNTHESIZE, a);
   SynthesizeJob& sj = a->spec.synthesize;
   syn->add_option("--order", sj.order, "controller order M")->required()->check(CLI::PositiveNumber);
-  syn->add_option_function<double>(
+  a->design_q = syn->add_option_function<double>(
       "--design-q", [&sj](const double& q) { sj.design_q = q; }, "design dynamic pressure, Pa");
-  syn->add_option("--design-q-factor", sj.design_q_factor, "design at F x the open-loop flutter q");
+  a->design_q_factor =
+      syn->add_option("--design-q-factor", sj.design_q_factor, "design at F x the open-loop flutter q (instead of --design-q)");
   syn->add_option("--q1", sj.Q1, "weight on the sensor^2");
   syn->add_option("--q2", sj.Q2, "weight on u^2 per rad^2");
   syn->add_option("--rw", sj.Rw, "gust noise intensity");

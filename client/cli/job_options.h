@@ -30,6 +30,10 @@ struct JobArgs {
   std::string lyapunov, path, adi_shifts, alpha, method, optimizer, key_states, sweep_variable;
   std::string speeds, q_grid;  // study: the grid of V or of q
   CLI::Option *order = nullptr, *hsv_tol = nullptr, *error_bound = nullptr;
+  // Options that exclude each other (finish() refuses both rather than
+  // letting one win silently).
+  CLI::Option *alpha_grid = nullptr, *alpha_list = nullptr, *design_q = nullptr, *design_q_factor = nullptr;
+  std::vector<CLI::Option*> grid_options;  // --alpha-min, --alpha-max, --points
 };
 
 

@@ -368,6 +368,10 @@ int report(const JobOutcome& o, bool json, const std::string& command, const std
   }
   const nlohmann::json result = nlohmann::json::parse(o.document);
   const std::string kind = result.value("job", command);
+  // Options the job's path did not use: said, on stderr (the document has them too).
+  if (result.contains("unused_options")) {
+    for (const auto& note : result["unused_options"]) std::cerr << "ase-client: note: " << note.get<std::string>() << "\n";
+  }
   if (kind == "reduce" && !out_path.empty()) ase::write_reduce_result(out_path, result);
   if (kind == "study" && !out_path.empty()) write_study_family(out_path, result);
   if (json) {

@@ -9,6 +9,48 @@
 
 namespace ase {
 
+namespace {
+
+// The options a job was given that the path it ran on does not use (issue
+// 34: an option that cannot apply is said, never dropped): given = unlike
+// its default (an option given at its default value changes nothing). From
+// the document's "path" (the sparse-model jobs say which they took).
+std::vector<std::string> unused_options(const JobParameters& p, const nlohmann::json& doc) {
+  std::vector<std::string> out;
+  if (p.kind != JobKind::kReduce && p.kind != JobKind::kSweep) return out;
+  const bool lowrank = doc.value("path", "dense") == "lowrank";
+  const LowRankAdiOptions& adi = p.kind == JobKind::kReduce ? p.reduce.adi : p.sweep.adi;
+  const LowRankAdiOptions adi_default;
+  const std::string ran = lowrank ? "this job ran on the low-rank path" : "this job ran on the dense path";
+  if (!lowrank) {
+    if (adi.tol != adi_default.tol) out.push_back("--adi-tol: the low-rank path's ADI tolerance; " + ran);
+    if (adi.shift_strategy != adi_default.shift_strategy) {
+      out.push_back("--adi-shifts: the low-rank path's ADI shifts; " + ran);
+    }
+    return out;
+  }
+  const BalancedTruncationOptions bt_default;
+  const LyapunovMethod lyapunov = p.kind == JobKind::kReduce ? p.reduce.options.lyapunov : p.sweep.options.lyapunov;
+  if (lyapunov != bt_default.lyapunov) {
+    out.push_back("--lyapunov: the dense path's Lyapunov solver; " + ran +
+                  ", whose Gramian factors come from low-rank ADI (--adi-tol, --adi-shifts)");
+  }
+  if (p.kind == JobKind::kReduce) {
+    if (p.reduce.options.marginal_tol != bt_default.marginal_tol) {
+      out.push_back("--marginal-tol: the dense path's stable/unstable split; " + ran + ", which needs a stable model");
+    }
+    if (p.reduce.options.stability_boundary != bt_default.stability_boundary) {
+      out.push_back("--stability-boundary: the dense path's stable/unstable split; " + ran +
+                    ", which needs a stable model");
+    }
+  } else if (!p.sweep.options.sensitivity) {
+    out.push_back("--no-sensitivity: " + ran + ", whose sweep computes no sensitivity bound (eqs 71-72) anyway");
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string to_string(JobKind kind) {
   switch (kind) {
     case JobKind::kSweep: return "sweep";
@@ -111,6 +153,9 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
     case JobKind::kStudy:
       out.document = run_study_job(require_ase(p.kind, model), p.study, ctl);
       break;
+  }
+  if (std::vector<std::string> unused = unused_options(p, out.document); !unused.empty()) {
+    out.document["unused_options"] = unused;
   }
   if (as_sparse) {
     out.document["path_note"] = "the dense model was run on the low-rank path as asked (--path lowrank): A as a "

@@ -11,6 +11,8 @@ Usage: cli_options_test.py ASERED ASE_CLIENT SOURCE_DIR   (domain 186, loopback)
    singular values as the dense path to 1e-6 of sigma_1 (8.9e-9 measured).
 3. `result JOB --no-wait` on a running job prints its state and exits 3;
    `result JOB` waits for it (past --timeout) and prints the result.
+6. Every job option that its path or the other options make moot is noted
+   (the document's unused_options and stderr) or refused by name.
 """
 import json
 import os
@@ -33,6 +35,63 @@ def fail(msg):
 
 def run(*args, timeout=120):
     return subprocess.run([CLIENT] + list(args), capture_output=True, text=True, timeout=timeout)
+
+
+def options_that_cannot_apply():
+    """6. Every job option that the path or the other options make moot, on
+    a model where that is so: a note naming it (stderr and the document's
+    unused_options) or a refusal naming it, never silence."""
+    dense = os.path.join(SRC, "examples", "hammerand3.json")
+    sparse = os.path.join(tmp, "fe.json")  # ase-sparse/1, 10 N + 9 states: the low-rank path
+    run("generate", "fe-wing", "-o", sparse)
+    # (command, model, options, "note" or the exit code, what stderr must name)
+    cases = [
+        ("reduce", dense, ["--order", "2", "--adi-tol", "1e-8"], "note", "--adi-tol"),
+        ("reduce", dense, ["--order", "2", "--adi-shifts", "penzl"], "note", "--adi-shifts"),
+        ("sweep", dense, ["--points", "3", "--adi-tol", "1e-8"], "note", "--adi-tol"),
+        ("sweep", dense, ["--points", "3", "--adi-shifts", "penzl"], "note", "--adi-shifts"),
+        ("reduce", sparse, ["--order", "6", "--lyapunov", "bartels-stewart"], "note", "--lyapunov"),
+        ("reduce", sparse, ["--order", "6", "--marginal-tol", "1e-8"], "note", "--marginal-tol"),
+        ("reduce", sparse, ["--order", "6", "--stability-boundary", "-0.001"], "note", "--stability-boundary"),
+        ("sweep", sparse, ["--points", "2", "--lyapunov", "bartels-stewart"], "note", "--lyapunov"),
+        ("sweep", sparse, ["--points", "2", "--no-sensitivity"], "note", "--no-sensitivity"),
+        ("reduce", sparse, ["--order", "6", "--method", "eig"], 1, "square-root method only"),
+        ("reduce", sparse, ["--order", "6", "--band", "1:10"], 1, "--band"),
+        ("reduce", sparse, ["--order", "6", "--alpha", "auto"], 1, "auto alpha"),
+        ("reduce", dense, ["--order", "2", "-o", os.path.join(tmp, "r.txt")], 2, "written as .json or .mat"),
+        ("reduce", dense, ["--order", "2", "--plot", os.path.join(tmp, "r.txt")], 2, "--plot"),
+        ("sweep", dense, ["--alpha", "0.5,1", "--points", "9"], 2, "--points"),
+        ("sweep", dense, ["--alpha", "0.5,1", "--alpha-min", "0.1"], 2, "--alpha-min"),
+        ("analyze", dense, ["--sweep", "V", "--from", "1", "--to", "2"], 1, "needs an ASE model"),
+    ]
+    goland = os.path.join(tmp, "g.json")
+    run("generate", "goland", "--modes", "5", "--lags", "2", "--form", "nasa", "-o", goland)
+    cases.append(("synthesize", goland, ["--order", "4", "--design-q", "8000", "--design-q-factor", "1.2"], 2,
+                  "not both"))
+    cases.append(("study", goland, ["--order", "4", "--speeds", "60:100:3", "--q", "1000:2000:3"], 2,
+                  "exactly one of --speeds and --q"))
+    quiet = 0
+    for command, model, options, expect, name in cases:
+        r = run("--embedded", "--json", command, model, *options, timeout=300)
+        what = "%s %s %s" % (command, os.path.basename(model), " ".join(options))
+        if expect == "note":
+            try:
+                unused = json.loads(r.stdout).get("unused_options", [])
+            except ValueError:
+                unused = []
+            if r.returncode != 0 or not any(u.startswith(name) for u in unused) or \
+                    ("note: " + name) not in r.stderr:
+                fail("%s: no note naming %s (exit %d, unused_options %r, stderr %r)"
+                     % (what, name, r.returncode, unused, r.stderr[-300:]))
+        elif r.returncode != expect or name not in r.stderr:
+            fail("%s: expected exit %d naming %r, got exit %d: %r" % (what, expect, name, r.returncode,
+                                                                    r.stderr[-300:]))
+        quiet += 1
+    # And the same option on the path that uses it gets no note.
+    r = run("--embedded", "--json", "reduce", sparse, "--order", "6", "--adi-tol", "1e-8")
+    if r.returncode != 0 or "unused_options" in json.loads(r.stdout or "{}"):
+        fail("reduce fe-wing --adi-tol on the low-rank path: exit %d, a note where it applies" % r.returncode)
+    print("6. %d options that cannot apply: each noted or refused by name" % quiet)
 
 
 def main():
@@ -62,6 +121,8 @@ def main():
         print("2. --path lowrank on a dense model: ran low-rank, HSVs within %.1e of sigma_1 of the dense path" % err)
     except (ValueError, KeyError) as e:
         fail("reduce --path lowrank: %r (%s)" % (e, low.stderr[-300:]))
+
+    options_that_cannot_apply()
 
     env = dict(os.environ)
     big = os.path.join(tmp, "big.json")
