@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- Discovery through a Fast DDS Discovery Server, for sites where multicast
-     is blocked or many servers and analysts share a domain (README, "Many
+     is blocked or many servers and analysts share a domain (docs/team-server.md, "Many
      servers: a discovery server"). Every asered and ase-client with this
      profile is a CLIENT of the discovery server at DS_ADDRESS:11811, started
      on one machine with

@@ -2,7 +2,7 @@
 // conversions and document of asered's workers (server/job_execution.h) but
 // without DDS, so a command without a server costs its job, not a
 // participant and discovery (measured: 0.8 s median through an in-process
-// server over DDS before; see the README's service table for now).
+// server over DDS before; see the service table of docs/benchmarks.md).
 #include <unistd.h>
 
 #include <atomic>

@@ -11,7 +11,7 @@
 // elements (cairo's SVG surface, PLplot's svgcairo device, outlines glyphs
 // as paths); and multi-panel layouts, log axes, legends and colour maps are
 // one line each (PLplot's pllegend alone takes 28 arguments). The price is a
-// child process per figure, which a command line can pay (README: timings).
+// child process per figure, which a command line can pay (docs/benchmarks.md: timings).
 //
 // Panels, by kind:
 //   reduce      hsv, magnitude, phase

@@ -32,7 +32,7 @@ struct SynthesizeJob {
   /// and +/-45 deg for the 4th-order reoptimized controller on the 25-state
   /// Goland plant at 1.3 q_f (measured -5.11/+16.5 dB, -47.3/+48.3 deg, J
   /// 9.44% above LQG; 3e-4 gives -5.07 dB, -46.7 deg, +9.0%: less slack on
-  /// the tightest figure, the -5 dB; see README). [N]'s 0, 1e-5, 1e-4 are in
+  /// the tightest figure, the -5 dB; see docs/numerics.md). [N]'s 0, 1e-5, 1e-4 are in
   /// its own units (deg, its sensor).
   std::vector<double> Ru{0.0, 1e-5, 4e-4};
   std::vector<int> key_states;              ///< columns of the modal basis; empty = [N]'s choice

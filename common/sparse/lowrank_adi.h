@@ -87,7 +87,7 @@ struct LowRankAdiOptions {
   /// Projection shifts by default: on the FE wing of sparse_wing.h Penzl's
   /// cyclic set stalls above 1e-10 for the observability Gramian (4e-8 after
   /// 2000 iterations at n = 10009) where projection shifts converge in 113;
-  /// on the rail models both converge (README).
+  /// on the rail models both converge (docs/benchmarks.md).
   AdiShiftStrategy shift_strategy = AdiShiftStrategy::kProjection;
   /// kGiven: Re p < 0, conjugate pairs adjacent.
   std::vector<std::complex<double>> shifts;
@@ -108,7 +108,7 @@ struct LowRankAdiOptions {
   /// Ritz values are poor (many lie in the right half plane) and miss the
   /// modes the residual is made of. There the whole factor's Ritz values
   /// approximate those modes: NICONET iss converges in 475/531 iterations and
-  /// ISS12A in 3477/2382 where the latest block had not after 3000 (README).
+  /// ISS12A in 3477/2382 where the latest block had not after 3000 (docs/benchmarks.md).
   AdiProjectionSpace projection_space = AdiProjectionSpace::kAdaptive;
 };
 

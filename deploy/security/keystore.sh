@@ -11,7 +11,7 @@
 #       needs, and can be copied to the identity's machine as it is
 #   keystore.sh remove KEYSTORE NAME
 #       revokes NAME's certificate (CRL), deletes KEYSTORE/NAME, and copies
-#       the new CRL into every remaining enclave; see README "Security for a
+#       the new CRL into every remaining enclave; see docs/team-server.md "Security for a
 #       shared server" for when a removal takes effect
 #   keystore.sh list KEYSTORE
 #

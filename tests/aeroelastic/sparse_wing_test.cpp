@@ -32,7 +32,7 @@ SparseWingParameters wing_with(int elements) {
 TEST(SparseWing, NaturalFrequenciesMatchTheHermiteBeamModel) {
   // Two element families converging to the same beam: the Timoshenko
   // elements here (nearly rigid in shear) against wing_structure's
-  // Euler-Bernoulli Hermite elements (48.15 and 95.86 rad/s, README; Goland's
+  // Euler-Bernoulli Hermite elements (48.15 and 95.86 rad/s, docs/numerics.md; Goland's
   // published 49.6 and 97.0).
   const SparseWingParameters p = wing_with(120);
   const SparseWing g = generate_sparse_wing(p);
@@ -85,7 +85,7 @@ double max_real_part(SparseWingParameters p, double V) {
 TEST(SparseWing, GolandFlutterFromPhysicalCoordinates) {
   // Undamped structure, as Goland: flutter where the largest real part
   // crosses zero. Published 137.2 m/s (Goland 1945; Patil, Hodges, Cesnik
-  // 2001); the modal models of wing_generator give 136.6-137.4 (README).
+  // 2001); the modal models of wing_generator give 136.6-137.4 (docs/user-guide.md).
   SparseWingParameters p = wing_with(40);
   p.damping_ratio = 0.0;
   p.gust = false;

@@ -1,4 +1,4 @@
-// Prints the ASE reference tables of the README: the Goland wing (natural
+// Prints the ASE reference tables of docs/numerics.md: the Goland wing (natural
 // frequencies, RFA fit error per column class for 2, 4, 6 lags, flutter
 // speed and frequency from the eigenvalues, both forms) and the alpha sweeps
 // of the 40- and 120-state examples ([H] Sec. X.B, XI trends).

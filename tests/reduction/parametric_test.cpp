@@ -115,7 +115,7 @@ TEST(Study, GolandWingFifteenSpeedsInOneBasisInterpolateAndKeepTheFlutterSpeed) 
                 p["error"].get<double>(), p["local_error"].get<double>(), p["local_bound"].get<double>());
   }
   // The reference: the Goland wing's flutter speed, 136.8 m/s, from
-  // this project's [H]-form model (README, analyze); within 0.5 %.
+  // this project's [H]-form model (docs/numerics.md, analyze); within 0.5 %.
   EXPECT_NEAR(vf, 136.8, 0.5);
   EXPECT_LT(doc["flutter"]["relative_error"].get<double>(), 0.005);
   for (const auto& m : doc["midpoints"]) {
