@@ -64,6 +64,7 @@ if [ "$kind" = tsan ]; then
   cmake --build "$dir" -j"$(nproc)" --target "${targets[@]}"
   if [ "$build_only" = 1 ]; then exit 0; fi
   cd "$dir"
+fastdds shm clean >/dev/null 2>&1 || true  # zombie Fast DDS segments (deploy/run-tests.sh)
   ctest --output-on-failure -j"$(nproc)" --timeout 1800 -L concurrency "$@"
   exit
 fi
@@ -71,6 +72,7 @@ fi
 cmake --build "$dir" -j"$(nproc)"
 if [ "$build_only" = 1 ]; then exit 0; fi
 cd "$dir"
+fastdds shm clean >/dev/null 2>&1 || true  # zombie Fast DDS segments (deploy/run-tests.sh)
 if [ "$ci" = 1 ]; then
   # Also left to the release suite (and to a run without --ci), measured
   # under ASan here: the two slowest numerical tests (223 s and 119 s; 9 s

@@ -360,10 +360,12 @@ TEST(DdsService, TwoServersShareTwentyJobsAndNoneRunsTwice) {
   ReductionServer a(server_options(156, "srvA"));
   ReductionServer b(server_options(156, "srvB"));
   Client c(client_options(156, "hank"));
-  // Wait until both servers are announced.
-  for (int i = 0; i < 50 && c.servers(100ms).size() < 2; ++i) {
-  }
-  ASSERT_EQ(c.servers(100ms).size(), 2u);
+  // Wait until both servers are announced (asserted on the call that saw
+  // them: a second call once saw one, in a CI run whose /dev/shm was 74 %
+  // full of dead processes' Fast DDS segments).
+  size_t announced = 0;
+  for (int i = 0; i < 50 && announced < 2; ++i) announced = c.servers(100ms).size();
+  ASSERT_EQ(announced, 2u);
   const StateSpace sys = test::random_stable_system(10, 1, 1, 12);
   std::vector<std::string> jobs;
   for (int i = 0; i < 20; ++i) jobs.push_back(c.submit(reduce_spec(sys, 3), 10s));

@@ -26,6 +26,10 @@ cleanup() {
   [ "$BASHPID" = "$$" ] || return 0
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
   rm -rf "$tmp"
+  # Processes killed with SIGKILL leave their Fast DDS shared-memory segments
+  # (64 MiB each) in /dev/shm, which is RAM; this removes those no live
+  # process holds.
+  fastdds shm clean >/dev/null 2>&1 || true
 }
 trap cleanup EXIT
 

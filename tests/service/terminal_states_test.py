@@ -30,6 +30,12 @@ import shutil
 import signal
 import sqlite3
 import subprocess
+import atexit as _atexit
+
+# The processes this test kills with SIGKILL leave their Fast DDS shared-memory
+# segments (64 MiB each) in /dev/shm, which is RAM: removed at exit
+# (`fastdds shm clean` removes only segments no live process holds).
+_atexit.register(lambda: subprocess.run(["fastdds", "shm", "clean"], capture_output=True))
 import sys
 import tempfile
 import threading
