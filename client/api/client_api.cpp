@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <exception>
 #include <filesystem>
 #include <utility>
@@ -178,9 +179,13 @@ Client::Client(ClientOptions options) {
   translated([&] {
     if (options.embedded) {
       ase::server::ServerOptions so;
-      so.domain = 200 + static_cast<int>(getpid() % 30);  // private, loopback only
+      // A private loopback domain (200-229) and id per embedded client, so
+      // that two in one process do not share a domain under one server id.
+      static std::atomic<int> embedded_clients{0};
+      const int k = embedded_clients++;
+      so.domain = 200 + static_cast<int>((getpid() + k) % 30);
       so.profile = options.profile;
-      so.id = "embedded-" + std::to_string(getpid());
+      so.id = "embedded-" + std::to_string(getpid()) + (k > 0 ? "-" + std::to_string(k) : "");
       impl_->local = std::make_unique<ase::server::ReductionServer>(so);
       o.domain = so.domain;
       o.server = so.id;

@@ -172,3 +172,11 @@ def test_the_example_script_reduces_cdplayer(tmp_path):
     lower = float(out.split("||G - G_r||inf in [")[1].split(",")[0])
     assert abs(lower - 6.3748) < 1e-4, out
     assert (tmp_path / "cd.png").stat().st_size > 1000
+
+
+def test_two_embedded_clients_have_a_server_each():
+    A, B, C = chain(6)
+    a, b = asered.Client(embedded=True), asered.Client(embedded=True)
+    ra, rb = a.reduce(A, B, C, order=2, timeout=60), b.reduce(A, B, C, order=2, timeout=60)
+    assert ra.server_id != rb.server_id
+    assert np.allclose(ra.hsv, rb.hsv, rtol=1e-12, atol=0)
