@@ -29,7 +29,7 @@ packages=(
   python3 python3-jsonschema
   # The Python module (python/: pybind11 over the client library), its
   # pytest suite (tests/python/) and example (examples/python/: Matplotlib).
-  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+  pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-matplotlib
   # The sanitizer trees and the fuzz targets (deploy/sanitize.sh,
   # deploy/fuzz.sh): clang with its ASan, UBSan, TSan and libFuzzer runtimes.
   clang-14 libclang-rt-14-dev

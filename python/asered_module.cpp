@@ -30,10 +30,30 @@ PYBIND11_MODULE(_asered, m) {
       .def_readonly("C", &asered::StateSpaceModel::C)
       .def_readonly("D", &asered::StateSpaceModel::D);
 
+  // Triplets from NumPy arrays (the package converts scipy.sparse to COO).
+  using Indices = Eigen::Matrix<long long, Eigen::Dynamic, 1>;
+  py::class_<asered::SparseMatrix>(m, "SparseMatrix")
+      .def(py::init([](long long rows, long long cols, const Indices& row, const Indices& col,
+                       const Eigen::VectorXd& value) {
+             asered::SparseMatrix t;
+             t.rows = rows;
+             t.cols = cols;
+             t.row.assign(row.data(), row.data() + row.size());
+             t.col.assign(col.data(), col.data() + col.size());
+             t.value.assign(value.data(), value.data() + value.size());
+             return t;
+           }),
+           py::arg("rows"), py::arg("cols"), py::arg("row"), py::arg("col"), py::arg("value"))
+      .def(py::init<>())
+      .def_readonly("rows", &asered::SparseMatrix::rows)
+      .def_readonly("cols", &asered::SparseMatrix::cols);
+
   py::class_<asered::Model>(m, "Model")
       .def_static("file", &asered::Model::file, py::arg("path"))
       .def_static("state_space", &asered::Model::state_space, py::arg("A"), py::arg("B"), py::arg("C"),
                   py::arg("D") = Eigen::MatrixXd(), py::arg("name") = "")
+      .def_static("sparse", &asered::Model::sparse, py::arg("A"), py::arg("B"), py::arg("C"),
+                  py::arg("D") = Eigen::MatrixXd(), py::arg("E") = asered::SparseMatrix(), py::arg("name") = "")
       .def_static("published", &asered::Model::published, py::arg("model_id"))
       .def_property_readonly("states", &asered::Model::states);
 

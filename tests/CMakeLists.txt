@@ -327,6 +327,11 @@ add_test(NAME docs_commands
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_commands_test.py $<TARGET_FILE:ase-client> $<TARGET_FILE:asered>
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(docs_commands PROPERTIES TIMEOUT ${T60} LABELS unit)
+# The pages' <!-- docs-run --> blocks run as written (README's domain 5,
+# used by no other test; loopback profile).
+add_test(NAME docs_run
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_run_test.py ${CMAKE_BINARY_DIR})
+set_tests_properties(docs_run PROPERTIES TIMEOUT 600 LABELS stress)
 
 set_property(TEST dds_floods dds_isolation_packets security_processes crash_processes terminal_states
              restart_stress discovery_server deb_package dds_hostile_client

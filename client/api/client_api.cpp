@@ -122,6 +122,25 @@ Model Model::state_space(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, con
   });
 }
 
+Model Model::sparse(const SparseMatrix& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
+                    const Eigen::MatrixXd& D, const SparseMatrix& E, const std::string& name) {
+  return translated([&] {
+    ase::SparseDescriptorModel m;
+    m.A = ase::sparse_from_triplets(A.rows, A.cols, A.row, A.col, A.value, "A");
+    if (E.rows != 0 || E.cols != 0 || !E.value.empty()) {
+      m.E = ase::sparse_from_triplets(E.rows, E.cols, E.row, E.col, E.value, "E");
+    }
+    m.B = B;
+    m.C = C;
+    m.D = D;
+    m.name = name.empty() ? "sparse matrices" : name;
+    m.validate("Model::sparse");
+    auto impl = std::make_shared<Impl>();
+    impl->argument.sparse = std::move(m);
+    return Model(std::move(impl));
+  });
+}
+
 Model Model::published(const std::string& model_id) {
   if (model_id.empty()) throw Error("Model::published: empty model_id");
   auto impl = std::make_shared<Impl>();

@@ -14,7 +14,10 @@ Every job is one of ase-client's job commands (sweep, reduce, study, analyze,
 synthesize) and takes its options as keywords: alpha_min=0.1 is --alpha-min
 0.1, a list is comma-separated, True is a flag (`ase-client reduce --help`
 lists them). A model is a file path, arrays (A, B, C[, D]), any object with
-A, B, C, D attributes (scipy.signal.StateSpace), or a Model.
+A, B, C, D attributes (scipy.signal.StateSpace), or a Model; a scipy.sparse
+A (reduce(A, B, C, E=M) for a descriptor model) is a sparse model, as an
+ase-sparse/1 file is (path="auto" takes the low-rank path above 500 states,
+path="lowrank" always).
 
 Errors are exceptions: asered.Error for a bad option or model or no server
 (the message is ase-client's), asered.JobError for a job that failed, was
@@ -32,6 +35,7 @@ import numpy as np
 from ._asered import ClientOptions as _ClientOptions
 from ._asered import Client as _Client
 from ._asered import Error, JobState, Model
+from ._asered import SparseMatrix as _SparseMatrix
 
 __all__ = ["Client", "Error", "JobError", "Job", "Result", "JobState", "Model"]
 
@@ -78,16 +82,51 @@ def _matrix(x, name):
     return np.asfortranarray(a)
 
 
-def as_model(model):
-    """A Model from a path, (A, B, C[, D]), an object with A, B, C, D, or a Model."""
+def _is_sparse(x):
+    # scipy.sparse matrices and arrays, without importing SciPy for users who
+    # do not have it.
+    return hasattr(x, "tocoo") and hasattr(x, "nnz")
+
+
+def _triplets(x, name):
+    if not _is_sparse(x):
+        x = _matrix(x, name)
+        rows, cols = np.nonzero(x)
+        return _SparseMatrix(x.shape[0], x.shape[1], rows.astype(np.int64), cols.astype(np.int64),
+                             x[rows, cols].astype(float))
+    c = x.tocoo()
+    if len(c.shape) != 2:
+        raise Error(f"{name}: a matrix has 2 dimensions, got {len(c.shape)}")
+    return _SparseMatrix(c.shape[0], c.shape[1], np.asarray(c.row, dtype=np.int64),
+                         np.asarray(c.col, dtype=np.int64), np.asarray(c.data, dtype=float))
+
+
+def _dense(x, name):
+    return _matrix(x.toarray(), name) if _is_sparse(x) else _matrix(x, name)
+
+
+def as_model(model, E=None):
+    """A Model from a path, (A, B, C[, D]), an object with A, B, C, D, or a Model.
+
+    A scipy.sparse A (or a descriptor matrix E, sparse or not) makes a sparse
+    descriptor model E x' = A x + B u, y = C x + D u, as an ase-sparse/1
+    file is (path= chooses dense or low-rank); B, C and D are taken dense."""
     if isinstance(model, Model):
         return model
     if isinstance(model, (str, os.PathLike)):
         return Model.file(os.fspath(model))
     if isinstance(model, (tuple, list)) and len(model) in (3, 4):
-        A, B, C = (_matrix(m, n) for m, n in zip(model[:3], "ABC"))
-        D = _matrix(model[3], "D") if len(model) == 4 and model[3] is not None else np.zeros((0, 0))
+        D = model[3] if len(model) == 4 else None
+        if _is_sparse(model[0]) or E is not None:
+            B, C = _dense(model[1], "B"), _dense(model[2], "C")
+            D = _dense(D, "D") if D is not None else np.zeros((0, 0))
+            return Model.sparse(_triplets(model[0], "A"), B, C, D,
+                                _triplets(E, "E") if E is not None else _SparseMatrix())
+        A, B, C = (_dense(m, n) for m, n in zip(model[:3], "ABC"))
+        D = _dense(D, "D") if D is not None else np.zeros((0, 0))
         return Model.state_space(A, B, C, D)
+    if E is not None:
+        raise Error("E= goes with a model given as (A, B, C[, D])")
     if all(hasattr(model, k) for k in ("A", "B", "C", "D")):  # scipy.signal.StateSpace
         if getattr(model, "dt", None) not in (None,):
             raise Error("a discrete-time StateSpace: the service reduces continuous-time models")
@@ -229,13 +268,17 @@ class Client:
         """submit(...).result(timeout)."""
         return self.submit(command, model, **options).result(timeout)
 
-    def reduce(self, A=None, B=None, C=None, D=None, *, model=None, timeout=None, **options):
+    def reduce(self, A=None, B=None, C=None, D=None, *, E=None, model=None, timeout=None, **options):
         """Balanced truncation: reduce(A, B, C[, D], order=10, alpha="auto",
-        method="sqrt", ...) or reduce(model="wing.mat", order=10)."""
+        method="sqrt", ...) or reduce(model="wing.mat", order=10). A
+        scipy.sparse A, or a descriptor matrix E=, is a sparse model
+        (path="lowrank", adi_tol=, adi_shifts=...)."""
         if model is None:
             if A is None or B is None or C is None:
                 raise Error("reduce: give A, B and C, or model=")
-            model = (A, B, C, D)
+            model = as_model((A, B, C, D), E)
+        elif E is not None:
+            raise Error("reduce: E= goes with A, B, C, not with model=")
         return self.run("reduce", model, timeout, **options)
 
     def sweep(self, model, timeout=None, **options):

@@ -16,6 +16,8 @@ import time
 
 import numpy as np
 import pytest
+import scipy.signal
+import scipy.sparse
 
 import asered
 
@@ -103,6 +105,47 @@ def test_numpy_arrays_and_a_statespace_like_object(client):
             self.dt = None
     r2 = client.reduce(model=Sys(), order=4, timeout=60)
     assert np.allclose(r2.hsv, r.hsv, rtol=1e-12, atol=0)
+    r3 = client.reduce(model=scipy.signal.StateSpace(A, B, C, np.zeros((1, 1))), order=4, timeout=60)
+    assert np.allclose(r3.hsv, r.hsv, rtol=1e-12, atol=0)
+    with pytest.raises(asered.Error) as e:
+        client.reduce(model=scipy.signal.StateSpace(A, B, C, np.zeros((1, 1)), dt=0.1), order=4)
+    assert "discrete-time" in str(e.value)
+
+
+def test_scipy_sparse_and_descriptor_models_take_the_low_rank_path(client):
+    A, B, C = chain(120)
+    dense = client.reduce(A, B, C, order=6, timeout=60)
+    assert dense.document.get("path", "dense") == "dense"  # only sparse models say which path
+    # A sparse model of 120 states takes the dense path by default (auto:
+    # low-rank above 500 states), and says so.
+    auto = client.reduce(scipy.sparse.csr_matrix(A), B, C, order=6, timeout=60)
+    assert auto.document["path"] == "dense"
+    assert np.max(np.abs(auto.hsv - dense.hsv)) <= 1e-12 * dense.hsv[0]
+    for As in (scipy.sparse.csr_matrix(A), scipy.sparse.coo_array(A)):
+        r = client.reduce(As, B, C, order=6, path="lowrank", timeout=120)
+        assert r.document["path"] == "lowrank", r.document.get("path")
+        # The ADI factors' HSVs agree with the dense Gramians' to the ADI
+        # tolerance (relative to sigma_1; default --adi-tol 1e-10 on the
+        # residual): the leading ones to 1e-6 of sigma_1 is a loose check
+        # that still fails for a wrong matrix (a transposed A changes them at
+        # 1e-2).
+        k = min(len(r.hsv), 6)
+        assert np.max(np.abs(r.hsv[:k] - dense.hsv[:k])) <= 1e-6 * dense.hsv[0], (r.hsv[:k], dense.hsv[:k])
+        assert r.reduced.A.shape == (6, 6)
+    # A descriptor E = 2 I: E x' = A x + B u is x' = (A/2) x + (B/2) u.
+    E = scipy.sparse.identity(120, format="csc") * 2.0
+    rd = client.reduce(scipy.sparse.csc_matrix(A), B, C, E=E, order=6, path="lowrank", timeout=120)
+    half = client.reduce(A / 2, B / 2, C, order=6, timeout=60)
+    assert rd.document["path"] == "lowrank"
+    assert np.max(np.abs(rd.hsv[:6] - half.hsv[:6])) <= 1e-6 * half.hsv[0]
+    # Bad triplets are named before anything is sent.
+    bad = scipy.sparse.coo_matrix(([1.0, np.inf], ([0, 1], [0, 1])), shape=(120, 120))
+    with pytest.raises(asered.Error) as e:
+        client.reduce(bad, B, C, order=2)
+    assert "A(1,1)" in str(e.value) and "infinite" in str(e.value), str(e.value)
+    with pytest.raises(asered.Error) as e:
+        client.reduce(scipy.sparse.csr_matrix(A), B[:100], C, order=2)
+    assert "B" in str(e.value) and "100" in str(e.value), str(e.value)
 
 
 def test_progress_callback_and_job_handle(client):

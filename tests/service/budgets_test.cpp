@@ -81,10 +81,12 @@ TEST(Budgets, OneAnalystsFloodIsRefusedAtHerQueueBudgetAndAnotherAnalystIsServed
       EXPECT_THAT(wire::text(st->message()), HasSubstr("mallory: 6 queued jobs of 6 allowed on srv163"));
     }
   }
-  // One running (or done), six queued: 13 refused, give or take the one the
-  // worker took before the sixth was queued.
+  // Six queued, and the worker takes one or two of them out of the queue
+  // while the requests arrive: 12 to 14 refused. 14 when the worker had not
+  // yet taken the first when the seventh arrived (seen once in CI under
+  // load); fewer than 12 would mean more than six queued at once.
   EXPECT_GE(rejected, 12);
-  EXPECT_LE(rejected, 13);
+  EXPECT_LE(rejected, 14);
   Client alice(client_options(163, "alice"));
   const auto out = alice.wait(alice.submit(reduce_spec(test::random_stable_system(8, 1, 1, 5), 2), 10s), 120s);
   ASSERT_TRUE(out.has_value());

@@ -51,6 +51,13 @@ struct StateSpaceModel {
   Eigen::MatrixXd A, B, C, D;
 };
 
+/// A rows x cols sparse matrix as 0-based triplets (coordinate form).
+struct SparseMatrix {
+  long long rows = 0, cols = 0;
+  std::vector<long long> row, col;
+  std::vector<double> value;
+};
+
 /// What a job runs on: a model file (read and checked when made), matrices,
 /// or the id of a model published earlier.
 class Model {
@@ -62,6 +69,16 @@ class Model {
   /// A dense state space. @throws Error for wrong shapes or NaN / Inf.
   static Model state_space(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
                            const Eigen::MatrixXd& D = Eigen::MatrixXd(), const std::string& name = "");
+  /// A sparse descriptor model E x' = A x + B u, y = C x + D u, with A and
+  /// E as 0-based triplets (duplicates summed, as MATLAB's sparse(i, j, s);
+  /// an empty E is the identity): what an ase-sparse/1 file holds, and jobs
+  /// treat it as `ase-client reduce model.json` treats that file (--path
+  /// auto: the low-rank path, ADI Gramian factors, above 500 states).
+  /// @throws Error naming the matrix and the entry: wrong shapes, an index
+  ///   outside the shape, NaN / Inf.
+  static Model sparse(const SparseMatrix& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
+                      const Eigen::MatrixXd& D = Eigen::MatrixXd(), const SparseMatrix& E = SparseMatrix(),
+                      const std::string& name = "");
   /// A model published before (Client::publish, ase-client publish).
   static Model published(const std::string& model_id);
 
