@@ -29,6 +29,12 @@ option(ASE_FUZZ "Build the libFuzzer targets (clang, ASE_SANITIZE=address,undefi
 # (they still link into every program): it tests the service's threads, and
 # instrumenting those layers doubled their compile time for no thread.
 set(ASE_SANITIZE_SKIP "" CACHE STRING "Numerics layers (ase_layer names) compiled without the sanitizer")
+# ...or not compiled at all: the layers of ASE_SANITIZE_SKIP taken as they
+# are from a release tree built from the same sources (its lib<layer>.a,
+# gcc, uninstrumented as they would be here). CI's TSan tree does this after
+# the release build (deploy/sanitize.sh, ASE_TSAN_LAYERS_FROM): it saves
+# compiling 30 of the tree's translation units.
+set(ASE_PREBUILT_LAYERS_DIR "" CACHE PATH "A release build tree whose ASE_SANITIZE_SKIP layers are linked instead of built")
 if(ASE_SANITIZE)
   if(NOT ASE_SANITIZE MATCHES "^(address,undefined|thread)$")
     message(FATAL_ERROR "ASE_SANITIZE=${ASE_SANITIZE}: use address,undefined or thread")
@@ -86,9 +92,21 @@ endfunction()
 #                  <- control ------------------------------------^
 # No DDS in any of them.
 function(ase_layer name)
-  cmake_parse_arguments(L "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(L "" "" "SOURCES;DEPS;PRIVATE_DEPS;PRIVATE_INCLUDES" ${ARGN})
+  if(ASE_PREBUILT_LAYERS_DIR AND name IN_LIST ASE_SANITIZE_SKIP)
+    set(archive ${ASE_PREBUILT_LAYERS_DIR}/lib${name}.a)
+    if(NOT EXISTS ${archive})
+      message(FATAL_ERROR "ASE_PREBUILT_LAYERS_DIR: ${archive} does not exist (build the release tree first)")
+    endif()
+    add_library(${name} STATIC IMPORTED GLOBAL)
+    set_target_properties(${name} PROPERTIES IMPORTED_LOCATION ${archive})
+    # A static archive's private dependencies are its users' to link.
+    target_link_libraries(${name} INTERFACE ${L_DEPS} ${L_PRIVATE_DEPS})
+    return()
+  endif()
   add_library(${name} STATIC ${L_SOURCES})
   target_link_libraries(${name} PUBLIC ${L_DEPS} PRIVATE ${L_PRIVATE_DEPS})
+  target_include_directories(${name} PRIVATE ${L_PRIVATE_INCLUDES})
   ase_warnings(${name})
   if(name IN_LIST ASE_SANITIZE_SKIP)
     target_compile_options(${name} PRIVATE -fno-sanitize=all)
@@ -128,8 +146,8 @@ ase_layer(ase_sparse
   SOURCES common/sparse/shifted_solver.cpp common/sparse/sparse_model.cpp
           common/sparse/lowrank_adi.cpp common/sparse/lowrank_balanced_truncation.cpp
   DEPS ase_reduction
-  PRIVATE_DEPS ${UMFPACK_LIBRARY} ${CHOLMOD_LIBRARY} ${AMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
-target_include_directories(ase_sparse PRIVATE ${UMFPACK_INCLUDE_DIR})
+  PRIVATE_DEPS ${UMFPACK_LIBRARY} ${CHOLMOD_LIBRARY} ${AMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY}
+  PRIVATE_INCLUDES ${UMFPACK_INCLUDE_DIR})
 
 ase_layer(ase_aeroelastic
   SOURCES common/aeroelastic/aero_strip.cpp common/aeroelastic/rfa.cpp

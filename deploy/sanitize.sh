@@ -42,6 +42,11 @@ case "$kind" in
     # the wire, DDS, server and client code: the other layers are compiled
     # without instrumentation (CMakeLists.txt, ASE_SANITIZE_SKIP).
     options=(-DASE_SANITIZE=thread "-DASE_SANITIZE_SKIP=ase_linalg;ase_sparse;ase_aeroelastic;ase_control;ase_io;ase_jobs")
+    # ASE_TSAN_LAYERS_FROM=DIR (.ci/run: the release tree it has just
+    # built from the same sources): those layers are linked from DIR's
+    # archives instead of compiled again (CMakeLists.txt,
+    # ASE_PREBUILT_LAYERS_DIR); unset, they are compiled here.
+    options+=("-DASE_PREBUILT_LAYERS_DIR=${ASE_TSAN_LAYERS_FROM:-}")
     ;;
   *)
     echo "usage: deploy/sanitize.sh asan|tsan [--ci] [ctest arguments...]" >&2

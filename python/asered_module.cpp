@@ -107,5 +107,6 @@ PYBIND11_MODULE(_asered, m) {
       .def("wait", &asered::Client::wait, py::arg("job_id"), py::arg("timeout"), py::arg("progress") = nullptr,
            release())
       .def("status", &asered::Client::status, py::arg("job_id"), py::arg("wait"), release())
+      .def("jobs", &asered::Client::jobs, py::arg("wait"), release())
       .def("cancel", &asered::Client::cancel, py::arg("job_id"), py::arg("wait"), release());
 }

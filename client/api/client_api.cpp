@@ -290,6 +290,14 @@ std::optional<JobStatus> Client::status(const std::string& job_id, std::chrono::
   });
 }
 
+std::vector<JobStatus> Client::jobs(std::chrono::milliseconds wait) {
+  return translated([&] {
+    std::vector<JobStatus> out;
+    for (const auto& s : impl_->client->jobs(false, wait)) out.push_back(status_of(s));
+    return out;
+  });
+}
+
 std::optional<JobStatus> Client::cancel(const std::string& job_id, std::chrono::milliseconds wait) {
   return translated([&]() -> std::optional<JobStatus> {
     const ase::Client::CancelOutcome c = impl_->client->cancel_and_wait(job_id, wait);

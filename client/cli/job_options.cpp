@@ -196,7 +196,7 @@ void add_job_options(CLI::App& app, const std::function<void(std::shared_ptr<Job
   reduce->add_option("--stability-boundary", bo.stability_boundary,
                      "poles with Re >= this are kept exactly");
   reduce->add_option("--marginal-tol", bo.marginal_tol,
-                     "dense path: |Re lambda| < T ||A~||_F is marginal (1e-10)");
+                     "dense path: |Re lambda| < T ||A~||_F (A~ balanced, DGEBAL) is marginal (1e-10)");
   reduce->add_option_function<std::vector<std::string>>(
              "--band",
              [a](const std::vector<std::string>& bands) {

@@ -275,9 +275,22 @@ void dgeev_(const char* jobvl, const char* jobvr, const int* n, double* a, const
 void dggev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda, double* b,
             const int* ldb, double* alphar, double* alphai, double* beta, double* vl, const int* ldvl,
             double* vr, const int* ldvr, double* work, const int* lwork, int* info);
+void dgebal_(const char* job, const int* n, double* a, const int* lda, int* ilo, int* ihi, double* scale,
+             int* info);
 }
 
 namespace ase::lapack {
+
+double balanced_frobenius_norm(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const int n = static_cast<int>(M.rows());
+  if (n == 0) return 0;
+  Eigen::MatrixXd a = M;
+  std::vector<double> scale(n);
+  int ilo = 0, ihi = 0, info = 0;
+  dgebal_("S", &n, a.data(), &n, &ilo, &ihi, scale.data(), &info);
+  check_info("DGEBAL", info);
+  return a.norm();
+}
 
 Eigen::MatrixXd qr_q(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   const int m = static_cast<int>(M.rows()), n = static_cast<int>(M.cols());

@@ -97,6 +97,14 @@ namespace ase::lapack {
 /// have full column rank (no pivoting here).
 Eigen::MatrixXd qr_q(const Eigen::Ref<const Eigen::MatrixXd>& M);
 
+/// ||D^{-1} M D||_F for LAPACK's diagonal balancing D of a square M (DGEBAL
+/// with JOB = 'S': scaling only, powers of 2, so the eigenvalues and their
+/// rounding are unchanged). For a badly scaled model (an FE wing's stiffness
+/// and mass rows of 1e12 and 1) it is of the size of the spectrum where
+/// ||M||_F is not: the scale of the eigenvalues' rounding errors. O(n^2) per
+/// sweep, a few sweeps.
+double balanced_frobenius_norm(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
 /// Eigenvalues of a square M (DGEEV, no eigenvectors): Hessenberg reduction
 /// and the Francis QR algorithm, about 10 n^3 flops. Complex pairs adjacent,
 /// positive imaginary part first.

@@ -10,7 +10,11 @@ StableSplit stable_split(const Eigen::Ref<const Eigen::MatrixXd>& A,
                          double marginal_tol) {
   const Eigen::Index n = A.rows();
   StableSplit s;
-  const double edge = boundary - marginal_tol * A.norm();
+  // The margin scales with the balanced norm (lapack.h), the size of the
+  // eigenvalues' rounding errors: ||A||_F of a badly scaled model (generated
+  // FE wing, 999 states: 4.5e12 against a spectral radius of 2.1e8) put 423
+  // of its stable modes, Re <= -3.28, in the "unstable or marginal" part.
+  const double edge = boundary - marginal_tol * lapack::balanced_frobenius_norm(A);
   s.boundary = boundary;
   lapack::RealSchur schur =
       lapack::real_schur(A, [edge](std::complex<double> l) { return l.real() < edge; });

@@ -32,8 +32,10 @@ struct StableSplit {
 };
 
 /// Splits (A, B, C) at Re(lambda) = boundary. Eigenvalues with
-/// Re(lambda) >= boundary - marginal_tol * ||A||_F are put in the unstable part
-/// (so poles on the imaginary axis, e.g. rigid-body modes, are kept exactly).
+/// Re(lambda) >= boundary - marginal_tol * ||D^-1 A D||_F are put in the
+/// unstable part (so poles on the imaginary axis, e.g. rigid-body modes, are
+/// kept exactly); D is DGEBAL's diagonal scaling (balanced_frobenius_norm),
+/// so the margin does not grow with a model's units or row scaling.
 /// @throws NumericalError when the reordering or the Sylvester equation fails
 ///         (the two spectra overlap numerically).
 /// Cost: O(n^3).

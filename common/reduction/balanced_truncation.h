@@ -56,8 +56,9 @@ struct BalancedTruncationOptions {
   /// Eigenvalues with Re(lambda) < stability_boundary (original time units)
   /// are "stable"; the rest are kept exactly (SLICOT AB09MD's ALPHA).
   double stability_boundary = 0.0;
-  /// Eigenvalues within marginal_tol * ||A~||_F of the boundary count as
-  /// unstable (poles on the imaginary axis are kept, never reduced).
+  /// Eigenvalues within marginal_tol * ||D^-1 A~ D||_F of the boundary (D:
+  /// DGEBAL's balancing, stable_split.h) count as unstable (poles on the
+  /// imaginary axis are kept, never reduced).
   double marginal_tol = 1e-10;
   /// States whose sigma_i <= n * eps * sigma_1 are treated as uncontrollable
   /// or unobservable: they are never kept (the minimal-realization cut).

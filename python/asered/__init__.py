@@ -254,6 +254,11 @@ class Client:
         """The live servers (id, version, workers, running, capabilities...)."""
         return self._c.servers(_duration(wait))
 
+    def jobs(self, wait=3.0):
+        """This client id's jobs on the live servers: their last statuses
+        (job_id, server_id, state, progress, stage, message), oldest first."""
+        return self._c.jobs(_duration(wait))
+
     def publish(self, model, model_id=""):
         """Publishes a model for jobs to name; its id."""
         return self._c.publish(as_model(model), model_id)

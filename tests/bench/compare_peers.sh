@@ -31,6 +31,9 @@ command -v octave >/dev/null || install octave
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DASE_BUILD_TESTS=ON -DASE_BUILD_BENCHMARKS=ON >/dev/null
 cmake --build build -j2 --target slicot_compare sparse_benchmark >/dev/null
 # As deploy/asered.service runs the server (huge pages for malloc), for both.
+# The process column runs ase-client --embedded: loopback only, as every run here.
+export FASTRTPS_DEFAULT_PROFILES_FILE="$PWD/deploy/fastdds-loopback.xml"
+cmake --build build -j2 --target ase-client >/dev/null
 dense=$(GLIBC_TUNABLES=glibc.malloc.hugetlb=1 build/tests/slicot_compare "$@")
 echo "$dense"
 sparse=$(python3 tests/bench/mess_compare.py)

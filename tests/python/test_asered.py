@@ -174,6 +174,11 @@ def test_a_running_sweep_is_cancelled(client):
     with pytest.raises(asered.JobError) as e:
         job.result(timeout=30)
     assert e.value.state == asered.JobState.CANCELLED
+    # The job list of this client id holds it, cancelled, on this server.
+    listed = {j.job_id: j for j in client.jobs()}
+    assert job.job_id in listed, sorted(listed)
+    assert listed[job.job_id].state == asered.JobState.CANCELLED
+    assert listed[job.job_id].server_id == "pytest"
 
 
 def test_a_nan_model_is_an_exception_naming_it(client):

@@ -151,6 +151,59 @@ TEST(BalancedTruncation, UnstablePartIsKeptExactly) {
   EXPECT_LE((eg.evaluate_s(s0) - er.evaluate_s(s0)).norm(), 2 * r.error_bound);
 }
 
+// Lightly damped modes in badly scaled coordinates (a displacement and a
+// velocity-like state 1e8 apart, as an FE wing's mass and stiffness rows):
+// ||A||_F reaches 1e14 while the eigenvalues stay at |lambda| <= 1e3 and
+// Re = -zeta w in [-2, -0.02]. Every one is stable whatever the scaling: the
+// margin of the split is relative to the balanced norm (stable_split.h), not
+// to ||A||_F, which put all 40 modes in the unstable part (and, in the
+// generated 999-state FE wing, 423 of its stable modes). The unstable part's
+// own test is UnstablePartIsKeptExactly.
+TEST(BalancedTruncation, ABadlyScaledStableModelIsStable) {
+  const int modes = 20, n = 2 * modes;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  const double zeta = 0.002, s = 1e8;
+  for (int k = 0; k < modes; ++k) {
+    const double w = 10 * std::pow(100.0, k / double(modes - 1));  // 10 .. 1000 rad/s
+    // D [0 1; -w^2 -2 zeta w] D^-1 with D = diag(1, s).
+    A(2 * k, 2 * k + 1) = 1 / s;
+    A(2 * k + 1, 2 * k) = -w * w * s;
+    A(2 * k + 1, 2 * k + 1) = -2 * zeta * w;
+  }
+  std::mt19937 rng(3);
+  Eigen::MatrixXd B = test::gaussian(n, 1, rng), C = test::gaussian(1, n, rng);
+  for (int k = 0; k < modes; ++k) {
+    B(2 * k + 1, 0) *= s;
+    C(0, 2 * k + 1) /= s;
+  }
+  const StateSpace sys = make_state_space(A, B, C);
+  ASSERT_GT(A.norm(), 1e13);
+  BalancedTruncationOptions o;
+  o.order = 10;
+  const BalancedTruncationResult r = balanced_truncation(sys, o);
+  EXPECT_EQ(r.unstable_states, 0);
+  EXPECT_EQ(r.stable_states, n);
+  EXPECT_EQ(r.order, 10);
+  EXPECT_LT(r.reduced.A.eigenvalues().real().maxCoeff(), 0);
+  // Balanced truncation's bound holds on it, at points off the modes'
+  // resonances. G is evaluated in the unscaled coordinates (the same
+  // transfer function): the evaluator's singularity test is relative to
+  // ||s I - A|| and refuses the scaled s I - A as singular (noticed, not
+  // changed here).
+  Eigen::MatrixXd A0 = A, B0 = B, C0 = C;
+  for (int k = 0; k < modes; ++k) {
+    A0(2 * k, 2 * k + 1) *= s;
+    A0(2 * k + 1, 2 * k) /= s;
+    B0(2 * k + 1, 0) /= s;
+    C0(0, 2 * k + 1) *= s;
+  }
+  const FrequencyResponseEvaluator eg(make_state_space(A0, B0, C0)), er(r.reduced);
+  for (const std::complex<double> s0 : {std::complex<double>(0.5, 3), std::complex<double>(0.5, 30),
+                                        std::complex<double>(0.5, 300), std::complex<double>(0, 0)}) {
+    EXPECT_LE((eg.evaluate_s(s0) - er.evaluate_s(s0)).norm(), r.error_bound * (1 + 1e-6)) << s0;
+  }
+}
+
 TEST(BalancedTruncation, ErrorRealizationIsBalancedAndMatchesTheStablePart) {
   // balanced_stable, of order balanced_order, is the stable part balanced
   // (Gramians diag(sigma_1..sigma_q)) and truncated where the tail bound is

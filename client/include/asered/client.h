@@ -179,6 +179,10 @@ class Client {
              const std::function<void(double, const std::string&)>& progress = nullptr);
   /// The job's last status, waiting up to `wait` for one.
   std::optional<JobStatus> status(const std::string& job_id, std::chrono::milliseconds wait = std::chrono::seconds(2));
+  /// This client id's jobs on the live servers (their last statuses, as
+  /// `ase-client jobs` lists them), in the order the servers received them;
+  /// waits up to `wait` for the retained statuses to arrive.
+  std::vector<JobStatus> jobs(std::chrono::milliseconds wait = std::chrono::seconds(3));
   /// Cancels a job unless it has ended, and waits up to `wait` for its end;
   /// its last status (nullopt: no server knows it).
   std::optional<JobStatus> cancel(const std::string& job_id, std::chrono::milliseconds wait = std::chrono::seconds(10));
