@@ -179,8 +179,13 @@ capture() {  # capture PCAP DOMAIN ARGS...: publish the marked model, captured
   local cap=$!
   pids+=($cap)
   sleep 1
-  "$CLIENT" --domain "$domain" "$@" publish "$tmp/marked.json" --id marked >/dev/null || fail "publish for the capture"
-  "$CLIENT" --domain "$domain" "$@" --json reduce marked --order 1 >/dev/null || fail "reduce for the capture"
+  # The client's built-in transports (UDPv4 on loopback for a one-job
+  # client), whatever profile the environment names: with the loopback
+  # profile's shared memory the sample would not cross lo at all.
+  env -u FASTRTPS_DEFAULT_PROFILES_FILE "$CLIENT" --domain "$domain" "$@" publish "$tmp/marked.json" --id marked \
+    >/dev/null || fail "publish for the capture"
+  env -u FASTRTPS_DEFAULT_PROFILES_FILE "$CLIENT" --domain "$domain" "$@" --json reduce marked --order 1 \
+    >/dev/null || fail "reduce for the capture"
   sleep 0.5
   kill -INT $cap
   wait $cap 2>/dev/null || true
