@@ -210,8 +210,13 @@ add_test(NAME discovery_server
 set_tests_properties(discovery_server PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE)
 
 # The Debian package: files, dependencies, conffile, maintainer scripts.
-add_test(NAME deb_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/deb_package_test.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(deb_package PROPERTIES TIMEOUT ${T300})
+# Only from the release tree: the sanitizer trees build no Python module and
+# their programs need the sanitizer runtime, so they package nothing a user
+# would install (the test failed there on the missing python3-asered).
+if(NOT ASE_SANITIZE)
+  add_test(NAME deb_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/deb_package_test.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(deb_package PROPERTIES TIMEOUT ${T300} LABELS stress)
+endif()
 
 # The Python module against a real asered (domain 199) and embedded: pytest.
 if(TARGET _asered)
@@ -334,5 +339,5 @@ add_test(NAME docs_run
 set_tests_properties(docs_run PROPERTIES TIMEOUT 600 LABELS stress)
 
 set_property(TEST dds_floods dds_isolation_packets security_processes crash_processes terminal_states
-             restart_stress discovery_server deb_package dds_hostile_client
+             restart_stress discovery_server dds_hostile_client
              APPEND PROPERTY LABELS stress)

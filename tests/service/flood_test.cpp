@@ -37,6 +37,24 @@
 #include "wire/convert.h"
 #include "wire/text.h"
 
+// The RSS bounds measure glibc's allocator in the server (asered of the same
+// tree). Under AddressSanitizer the server's frees go to ASan's quarantine
+// (256 MB by default) and its allocator keeps what it maps: the bounds would
+// measure ASan. In the ASan tree every other assertion of these tests holds
+// and the memory ones are printed, not asserted (measured in that tree: 734
+// MB after the 10 000-request burst's expiry, idle 157 MB).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kMemoryBoundsHold = false;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kMemoryBoundsHold = false;
+#else
+constexpr bool kMemoryBoundsHold = true;
+#endif
+#else
+constexpr bool kMemoryBoundsHold = true;
+#endif
+
 namespace ase {
 namespace {
 
@@ -308,7 +326,7 @@ TEST(Flood, TenThousandRequestsFromOneIdEndOnceAndTheMemoryComesBack) {
   // stayed: Fast DDS's request pool kept 2283 payloads at the type's bound
   // (398 KB each) and the reader's key object the last model (fixed in
   // guarded_type.h and dds_support.cpp).
-  EXPECT_LE(after, idle + 50) << "the burst's memory stayed";
+  if (kMemoryBoundsHold) EXPECT_LE(after, idle + 50) << "the burst's memory stayed";
   EXPECT_TRUE(srv.alive());
 }
 
@@ -407,8 +425,10 @@ TEST(Flood, EighteenLargeModelsStopAtTheirOwnersBudget) {
   // Two models fill her 256 MiB; from the third on each evicts her oldest.
   // Before (Fast DDS's preallocated model pool and its key object holding
   // payloads): idle + 520-650 MB. 18 models kept would be 2.3 GB.
-  EXPECT_LE(most, bound) << "the server held more than mallory's model budget + 20%";
-  EXPECT_LE(left, idle + 268.4 + 30) << "her models and nothing else of hers";
+  if (kMemoryBoundsHold) {
+    EXPECT_LE(most, bound) << "the server held more than mallory's model budget + 20%";
+    EXPECT_LE(left, idle + 268.4 + 30) << "her models and nothing else of hers";
+  }
   EXPECT_TRUE(srv.alive());
 }
 

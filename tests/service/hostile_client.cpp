@@ -620,6 +620,16 @@ TEST(Hostile, ResidentMemoryStaysWithin50MB) {
   std::this_thread::sleep_for(2s);
   const long now = rss_kib(g_server);
   std::cerr << "asered RSS: " << g_rss_start_kib << " KiB after the first job, " << now << " KiB after the suite\n";
+  // Under AddressSanitizer the server's frees sit in ASan's quarantine and
+  // the bound would measure ASan (369 MB more there): printed, not asserted
+  // (as flood_test.cpp's memory bounds).
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "the RSS bound measures glibc's allocator, not ASan's";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  GTEST_SKIP() << "the RSS bound measures glibc's allocator, not ASan's";
+#endif
+#endif
   EXPECT_LT(now - g_rss_start_kib, 50 * 1024);
 }
 

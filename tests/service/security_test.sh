@@ -154,7 +154,7 @@ grep -q aaa-forged "$tmp/listed.json" && fail "alice listed the forged server: $
 grep -q sec-server "$tmp/listed.json" || fail "alice did not list sec-server"
 ASE_TRACE=1 alice reduce "$MODEL" --order 1 >/dev/null 2>"$tmp/forged-run.err" || fail "alice's job with a forger about"
 grep -q "chose server sec-server" "$tmp/forged-run.err" || fail "alice's job: $(grep 'chose server' "$tmp/forged-run.err")"
-wait $forger
+wait $forger || fail "the rogue server's probe exited $?: $(tail -40 "$tmp/forger.out")"
 grep -q "^announced [1-9]" "$tmp/forger.out" || fail "the rogue server did not announce: $(cat "$tmp/forger.out")"
 
 # 3. Encrypted payloads: a model with A(1,1) = 1234.56789, published by a
