@@ -32,28 +32,17 @@
 #include "client.h"
 #include "dds/dds_support.h"
 #include "support/proc.h"
+#include "support/sanitizers.h"
 #include "support/service_specs.h"
 #include "support/test_models.h"
 #include "wire/convert.h"
 #include "wire/text.h"
 
 // The RSS bounds measure glibc's allocator in the server (asered of the same
-// tree). Under AddressSanitizer the server's frees go to ASan's quarantine
-// (256 MB by default) and its allocator keeps what it maps: the bounds would
-// measure ASan. In the ASan tree every other assertion of these tests holds
-// and the memory ones are printed, not asserted (measured in that tree: 734
-// MB after the 10 000-request burst's expiry, idle 157 MB).
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kMemoryBoundsHold = false;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kMemoryBoundsHold = false;
-#else
-constexpr bool kMemoryBoundsHold = true;
-#endif
-#else
-constexpr bool kMemoryBoundsHold = true;
-#endif
+// tree): under ASan (support/sanitizers.h) every other assertion of these
+// tests holds and the memory ones are printed, not asserted (measured in that
+// tree: 734 MB after the 10 000-request burst's expiry, idle 157 MB).
+constexpr bool kMemoryBoundsHold = !ase::test::kAddressSanitizer;
 
 namespace ase {
 namespace {

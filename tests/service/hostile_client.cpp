@@ -39,6 +39,7 @@
 #include "ase.h"  // the unbounded copy
 #include "asePubSubTypes.h"
 #include "support/proc.h"
+#include "support/sanitizers.h"
 
 namespace {
 
@@ -623,13 +624,7 @@ TEST(Hostile, ResidentMemoryStaysWithin50MB) {
   // Under AddressSanitizer the server's frees sit in ASan's quarantine and
   // the bound would measure ASan (369 MB more there): printed, not asserted
   // (as flood_test.cpp's memory bounds).
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "the RSS bound measures glibc's allocator, not ASan's";
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-  GTEST_SKIP() << "the RSS bound measures glibc's allocator, not ASan's";
-#endif
-#endif
+  if (ase::test::kAddressSanitizer) GTEST_SKIP() << "the RSS bound measures glibc's allocator, not ASan's";
   EXPECT_LT(now - g_rss_start_kib, 50 * 1024);
 }
 
