@@ -185,7 +185,7 @@ ase_warnings(ase_dds)
 
 add_library(ase_server server/reduction_server.cpp server/job_execution.cpp server/job_journal.cpp
             server/state_dir.cpp server/job_table.cpp server/job_table_watch.cpp server/job_table_recovery.cpp
-            server/publisher.cpp server/peers.cpp
+            server/publisher.cpp server/peers.cpp server/study_points.cpp
             server/model_cache.cpp server/intake.cpp server/workers.cpp server/recovery.cpp server/budgets.cpp)
 target_include_directories(ase_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/server)
 target_link_libraries(ase_server PUBLIC ase_wire ase_dds PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json)

@@ -59,7 +59,7 @@ JobResult execute(const ase_wire::JobRequest& r, const ModelRef& model, const Jo
   const JobModel job_model{model.sys, model.ase, model.sparse,
                            wire::text(r.model_id()).empty() ? std::string("the inline model")
                                                             : wire::text(r.model_id())};
-  JobResult result = ase::run_job(parameters, job_model, ctl, JobLimits{limits.max_states});
+  JobResult result = ase::run_job(parameters, job_model, ctl, JobLimits{limits.max_states}, context.study_points);
   result.document["server"] = context.server_id;
   result.document["server_info"] = {{"id", context.server_id}, {"version", ASE_VERSION}, {"workers", context.workers}};
   nlohmann::json& t = result.document["timings"];

@@ -48,6 +48,7 @@ struct RunContext {
   std::chrono::steady_clock::time_point received;  ///< the request arrived
   std::chrono::steady_clock::time_point start;     ///< a worker took it
   double model_conversion_s = 0;
+  StudyPointRunner* study_points = nullptr;  ///< a study's points (null: run in the job)
 };
 
 /// Runs the request's job on `model` and completes its document: server,

@@ -48,11 +48,15 @@ const Budget& JobTable::budget_of(const std::string& client_id) const {
 
 void JobTable::set_live(Record& r, Record::Live live) {
   Usage& u = usage_[r.client_id];
+  // A running study holds no worker (it waits for its points, which count
+  // themselves, server/study_points.h): it counts in no running budget,
+  // else an analyst with a running budget of one would wait for ever.
+  const bool counts_running = r.kind != ase_wire::JOB_STUDY;
   if (r.live == Record::Live::kQueued && u.queued > 0) --u.queued;
-  if (r.live == Record::Live::kRunning && u.running > 0) --u.running;
+  if (r.live == Record::Live::kRunning && counts_running && u.running > 0) --u.running;
   r.live = live;
   if (live == Record::Live::kQueued) ++u.queued;
-  if (live == Record::Live::kRunning) ++u.running;
+  if (live == Record::Live::kRunning && counts_running) ++u.running;
 }
 
 void JobTable::count_retained(const Record& r, int sign) {
@@ -141,6 +145,7 @@ Publication JobTable::status_of(const Record& r) const {
   s.kind(r.kind);
   s.model(r.model);
   s.received_unix_s(r.received_unix);
+  s.study_id(r.study_id);
   p.version = r.version;
   return p;
 }
@@ -222,6 +227,7 @@ std::optional<Publication> JobTable::queue(std::shared_ptr<const ase_wire::JobRe
   r.client_id = cid;
   r.kind = req->kind();
   r.model = status_model(*req);
+  r.study_id = wire::text(req->study_id());
   r.request = std::move(req);
   r.state = ase_wire::JOB_QUEUED;
   r.stage = "queued";
@@ -489,7 +495,11 @@ std::optional<std::string> JobTable::owner(const std::string& job_id) {
 size_t JobTable::running() const {
   std::lock_guard<std::mutex> lock(mu_);
   return static_cast<size_t>(std::count_if(records_.begin(), records_.end(),
-                                           [](const auto& kv) { return kv.second.state == ase_wire::JOB_RUNNING; }));
+                                           [](const auto& kv) {
+                                             // A study holds no worker (set_live).
+                                             return kv.second.state == ase_wire::JOB_RUNNING &&
+                                                    kv.second.kind != ase_wire::JOB_STUDY;
+                                           }));
 }
 
 std::optional<ase_wire::JobState> JobTable::state(const Key& key) {

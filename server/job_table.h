@@ -192,6 +192,7 @@ class JobTable {
     std::shared_ptr<const ase_wire::JobRequest> request;  ///< while queued or running
     ase_wire::JobKind kind = ase_wire::JOB_REDUCE;
     std::string model;  ///< what its statuses name
+    std::string study_id;  ///< the study a point job belongs to (its statuses name it)
     ase_wire::JobState state = ase_wire::JOB_QUEUED;
     std::string message;
     bool held = false, recovered = false, interrupted = false;

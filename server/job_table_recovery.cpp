@@ -37,6 +37,7 @@ std::vector<Publication> JobTable::recover(std::vector<JobJournal::Entry> entrie
     r.client_id = e.client_id;
     r.kind = e.kind;
     r.model = e.model;
+    if (e.has_request) r.study_id = wire::text(e.request.study_id());
     r.received_unix = e.received_unix_s;
     r.received = now - age_of(e.received_unix_s);
     r.recovered = true;

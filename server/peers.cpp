@@ -1,5 +1,7 @@
 #include "peers.h"
 
+#include <algorithm>
+
 #include "wire/text.h"
 
 namespace ase::server {
@@ -54,9 +56,15 @@ void Peers::announce(const Load& load) {
   a.queue_capacity(load.queue_capacity);
   a.running(load.running);
   a.jobs_done(load.jobs_done);
-  a.capabilities({"sweep", "reduce", "analyze", "synthesize", "sparse", "study"});
+  a.capabilities({"sweep", "reduce", "analyze", "synthesize", "sparse", "study", "study-point"});
   a.accepting(load.accepting);
   a.budget(load.budget);
+  {
+    // This server is live to itself whether or not its own samples come back.
+    std::lock_guard<std::mutex> lock(mu_);
+    peers_[id_] = Clock::now();
+    loads_[id_] = Live{id_, load.workers, load.queue_depth, load.running, load.accepting, true};
+  }
   // A write asserts this writer's MANUAL_BY_TOPIC liveliness.
   dds::write_checked(writer_, &a, "asered " + id_ + ": announcement", dds::WriteImportance::kBestEffort);
 }
@@ -64,8 +72,32 @@ void Peers::announce(const Load& load) {
 void Peers::heard(const ase_wire::ServerAnnouncement& a, bool alive) {
   std::lock_guard<std::mutex> lock(mu_);
   const std::string id = wire::text(a.server_id());
-  if (alive) peers_[id] = Clock::now();
-  else if (id != id_) peers_.erase(id);
+  if (alive) {
+    peers_[id] = Clock::now();
+    Live& l = loads_[id];
+    l.id = id;
+    l.workers = a.workers();
+    l.queue_depth = a.queue_depth();
+    l.running = a.running();
+    l.accepting = a.accepting();
+    l.study_points = std::find(a.capabilities().begin(), a.capabilities().end(), "study-point") != a.capabilities().end();
+  } else if (id != id_) {
+    peers_.erase(id);
+    loads_.erase(id);
+  }
+}
+
+std::vector<Peers::Live> Peers::live() {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto now = Clock::now();
+  const auto fresh = std::chrono::duration<double>(3 * period_s_ + 1.0);
+  std::vector<Live> out;
+  for (const auto& [peer, seen] : peers_) {
+    if (now - seen >= fresh) continue;
+    const auto it = loads_.find(peer);
+    if (it != loads_.end()) out.push_back(it->second);
+  }
+  return out;
 }
 
 bool Peers::should_take(const ase_wire::JobRequest& r) {

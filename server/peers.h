@@ -21,6 +21,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "ase.h"
 #include "dds/dds_support.h"
@@ -52,6 +53,15 @@ class Peers {
   bool should_take(const ase_wire::JobRequest& r);
   /// Live servers other than this one (heard within the freshness window).
   size_t others_alive();
+  /// A live server as its last announcement described it.
+  struct Live {
+    std::string id;
+    uint32_t workers = 0, queue_depth = 0, running = 0;
+    bool accepting = true;
+    bool study_points = false;  ///< announces the "study-point" capability
+  };
+  /// Every live server (this one included), by id.
+  std::vector<Live> live();
   void flush();
 
  private:
@@ -61,6 +71,7 @@ class Peers {
   dds::fdds::DataWriter* writer_ = nullptr;
   std::mutex mu_;
   std::map<std::string, Clock::time_point> peers_;  // live servers, this one included
+  std::map<std::string, Live> loads_;               // their last announcements
   std::function<Load()> load_;
   std::mutex thread_mu_;
   std::condition_variable thread_cv_;

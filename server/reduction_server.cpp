@@ -116,7 +116,8 @@ ReductionServer::ReductionServer(ServerOptions options) : options_(std::move(opt
       });
   participant_->reader(dds::kTopicServer, server_listener_.get());
   intake_->start();
-  Workers::Context wc{id_, workers_count_, options_.limits, options_.time_limit_s, options_.orphan_grace_s};
+  Workers::Context wc{id_, workers_count_, options_.limits, options_.time_limit_s, options_.orphan_grace_s,
+                      participant_.get(), peers_.get()};
   workers_ = std::make_unique<Workers>(wc, *table_, *publisher_, *models_, *queue_);
   workers_->start();
   recovery_->start(options_.recovery_hold_s);

@@ -7,6 +7,7 @@
 #include "core/errors.h"
 #include "job_execution.h"
 #include "job_handle.h"
+#include "study_points.h"
 #include "wire/convert.h"
 #include "wire/text.h"
 
@@ -28,6 +29,7 @@ void Workers::start() {
 void Workers::stop() {
   for (auto& t : workers_) t.join();
   workers_.clear();
+  reap_studies(true);  // the table's stop has cancelled them
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
@@ -49,6 +51,10 @@ void Workers::worker_loop() {
       if (!key) return;  // closed
       started = table_.start(*key);
     }
+    if (started && started->request->kind() == ase_wire::JOB_STUDY && ctx_.peers != nullptr) {
+      run_study(*key, std::move(*started));
+      continue;
+    }
     ++busy_;
     // Not started: cancelled, rejected or handed over while it waited.
     if (started) run(*key, std::move(*started));
@@ -58,6 +64,32 @@ void Workers::worker_loop() {
     // client waits for it; tests/core/allocator_test.cpp measures it).
     if (--busy_ == 0 && queue_.size() == 0) release_free_heap();
   }
+}
+
+void Workers::run_study(const JobTable::Key& key, JobTable::Started started) {
+  auto done = std::make_shared<std::atomic<bool>>(false);
+  std::lock_guard<std::mutex> lock(studies_mu_);
+  studies_.push_back(Study{std::thread([this, key, done, s = std::move(started)]() mutable {
+                             run(key, std::move(s));
+                             *done = true;
+                           }),
+                           done});
+}
+
+void Workers::reap_studies(bool all) {
+  std::vector<Study> finished;
+  {
+    std::lock_guard<std::mutex> lock(studies_mu_);
+    for (auto it = studies_.begin(); it != studies_.end();) {
+      if (all || *it->done) {
+        finished.push_back(std::move(*it));
+        it = studies_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+  for (Study& s : finished) s.thread.join();
 }
 
 void Workers::run(const JobTable::Key& key, JobTable::Started started) {
@@ -119,6 +151,11 @@ void Workers::run(const JobTable::Key& key, JobTable::Started started) {
     context.received = started.received;
     context.start = start;
     context.model_conversion_s = std::chrono::duration<double>(Clock::now() - start).count();
+    std::unique_ptr<StudyPoints> points;
+    if (r.kind() == ase_wire::JOB_STUDY && ctx_.peers != nullptr && ctx_.participant != nullptr) {
+      points = std::make_unique<StudyPoints>(*ctx_.participant, *ctx_.peers, ctx_.server_id, r, started.recovered);
+      context.study_points = points.get();
+    }
     JobResult result = execute(r, model, &ctl, ctx_.limits, context);
     ase_wire::JobResult res = wire::to_wire(result);
     handle.succeed(res);
@@ -144,6 +181,7 @@ void Workers::watchdog_loop() {
     // even while its numerics sit in one long LAPACK call.
     publisher_.publish(table_.heartbeats(now, std::chrono::milliseconds(450)));
     publisher_.publish(table_.retry_pending());
+    reap_studies(false);
     // Retention: the oldest terminal jobs beyond the count, the bytes or the
     // age leave the table and the journal, and their instances are
     // unregistered; idle writers whose client has gone are deleted.

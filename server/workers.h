@@ -10,6 +10,7 @@
 // through the publisher.
 
 #include <atomic>
+#include <memory>
 #include <condition_variable>
 #include <mutex>
 #include <string>
@@ -19,6 +20,7 @@
 #include "fair_queue.h"
 #include "job_table.h"
 #include "model_cache.h"
+#include "peers.h"
 #include "publisher.h"
 #include "wire/request_limits.h"
 
@@ -32,6 +34,10 @@ class Workers {
     wire::RequestLimits limits;
     double time_limit_s = 3600;
     double orphan_grace_s = 60;
+    /// Where a study's points go (study_points.h); null: a study runs its
+    /// points on the worker that took it, one after the other.
+    dds::Participant* participant = nullptr;
+    Peers* peers = nullptr;
   };
   Workers(Context context, JobTable& table, Publisher& publisher, ModelCache& models,
           FairQueue<JobTable::Key>& queue);
@@ -45,6 +51,10 @@ class Workers {
  private:
   void worker_loop();
   void run(const JobTable::Key& key, JobTable::Started started);
+  /// A study on a thread of its own (it holds no worker while its points
+  /// run, study_points.h); finished ones are joined by the watchdog.
+  void run_study(const JobTable::Key& key, JobTable::Started started);
+  void reap_studies(bool all);
   void watchdog_loop();
 
   const Context ctx_;
@@ -59,6 +69,12 @@ class Workers {
   std::condition_variable cv_;
   bool stop_ = false;  // guarded by mu_ (the watchdog's)
   std::atomic<int> busy_{0};
+  struct Study {
+    std::thread thread;
+    std::shared_ptr<std::atomic<bool>> done;
+  };
+  std::mutex studies_mu_;
+  std::vector<Study> studies_;
 };
 
 }  // namespace ase::server

@@ -89,7 +89,7 @@ const StateSpace& require_state_space(const JobModel& model) {
 }  // namespace
 
 JobResult run_job(const JobParameters& p, const JobModel& model, const JobControl* caller_ctl,
-                  const JobLimits& limits) {
+                  const JobLimits& limits, StudyPointRunner* study_points) {
   // Every stage's wall time goes to the document's "timings".
   StageTimings timings;
   JobControl timed = caller_ctl ? *caller_ctl : JobControl{};
@@ -136,6 +136,18 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
       }
       break;
     case JobKind::kReduce: {
+      if (p.study_point) {
+        if (p.study.values.size() != 1) throw InvalidInput("study point: expected one value, got " + std::to_string(p.study.values.size()));
+        StudyPointResult pt = run_study_point(require_ase(p.kind, model), p.study, *p.study_point, p.study.values[0], ctl);
+        out.document = {{"job", "reduce"},
+                        {"study_point", {{"index", pt.index}, {"variable", to_string(p.study.variable)},
+                                         {"value", pt.value}, {"order", *p.study.reduce.order},
+                                         {"basis_columns", pt.V.cols()}, {"unstable_states", pt.unstable_states},
+                                         {"local_bound", pt.local_bound}, {"local_error", pt.local_error}}}};
+        out.hsv = pt.hsv;
+        out.study_point = std::move(pt);
+        break;
+      }
       ReduceJobResult r = sparse
                               ? run_reduce_job(*sparse, p.reduce, ctl, limits.max_dense_states)
                               : run_reduce_job(require_state_space(model), p.reduce, nullptr, ctl);
@@ -151,7 +163,7 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
       out.document = run_synthesize_job(require_ase(p.kind, model), p.synthesize, ctl);
       break;
     case JobKind::kStudy:
-      out.document = run_study_job(require_ase(p.kind, model), p.study, ctl);
+      out.document = run_study_job(require_ase(p.kind, model), p.study, ctl, study_points);
       break;
   }
   if (std::vector<std::string> unused = unused_options(p, out.document); !unused.empty()) {

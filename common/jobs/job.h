@@ -36,6 +36,9 @@ struct JobParameters {
   FlutterOptions analyze;
   SynthesizeJob synthesize;
   StudyJob study;
+  /// A study's point job (kind kReduce, submitted by the study's server):
+  /// its index; study.values holds its one value. Runs run_study_point.
+  std::optional<int> study_point;
 };
 
 /// The model a job runs on: an ASE model (which may also carry its assembled
@@ -61,13 +64,15 @@ struct JobResult {
   std::optional<StateSpace> reduced;      ///< reduce, order > 0
   Eigen::VectorXd hsv;                    ///< reduce
   std::optional<AlphaSweepResult> sweep;  ///< dense alpha sweeps
+  std::optional<StudyPointResult> study_point;  ///< a study's point job
 };
 
 /// Runs one job.
 /// @throws InvalidInput when the model does not suit the kind (analyze and
 ///   synthesize need an ASE model; synthesize one of the nasa form), or what
 ///   the job's numerics throw; Cancelled when ctl's cancel flag is set.
+/// A study's points go through `study_points` (nullptr: run here).
 JobResult run_job(const JobParameters& parameters, const JobModel& model, const JobControl* ctl,
-                  const JobLimits& limits);
+                  const JobLimits& limits, StudyPointRunner* study_points = nullptr);
 
 }  // namespace ase

@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <chrono>
 #include <complex>
 #include <sstream>
 
@@ -99,7 +100,7 @@ std::vector<double> parse_grid(const std::string& text) {
   return out;
 }
 
-nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const JobControl* ctl) {
+void check_study(const StudyJob& job) {
   const std::vector<double>& grid = job.values;
   const size_t N = grid.size();
   if (N < 3) throw InvalidInput("study: " + std::to_string(N) + " flight conditions; at least 3 (cubic interpolation)");
@@ -108,48 +109,107 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
     if (k > 0 && !(grid[k] > grid[k - 1])) throw InvalidInput("study: the grid is not strictly ascending at point " + std::to_string(k + 1));
   }
   if (!job.reduce.order) throw InvalidInput("study: the reduced order is required (--order)");
+}
+
+namespace {
+
+StateSpace model_at(const AseModel& model, SweepVariable variable, double x) {
+  try {
+    return assemble(model, sweep_condition(model, variable, x));
+  } catch (const std::exception& e) {
+    throw InvalidInput("study: the model at " + to_string(variable) + " = " + std::to_string(x) + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+StudyPointResult run_study_point(const AseModel& model, const StudyJob& job, int index, double value,
+                                 const JobControl* ctl) {
+  if (!job.reduce.order) throw InvalidInput("study point: the reduced order is required");
   const int r = *job.reduce.order;
-  auto at = [&](double x) {
-    try {
-      return assemble(model, sweep_condition(model, job.variable, x));
-    } catch (const std::exception& e) {
-      throw InvalidInput("study: the model at " + to_string(job.variable) + " = " + std::to_string(x) + ": " + e.what());
-    }
-  };
-  // 1. Each point's own balanced truncation, at twice the order (its leading
-  // columns are the order-r truncation, nested in balanced coordinates):
-  // the point's truncated Gramian factors L_c = V Sigma^{1/2}, L_o = W
-  // Sigma^{1/2} (reduction/parametric.h). Kept unstable states come first
-  // in V and W and are weighted above every stable direction, so that the
-  // global pair keeps them.
+  const StateSpace full = model_at(model, job.variable, value);
   BalancedTruncationOptions wide = job.reduce;
+  wide.order = std::min<int>(full.n(), 2 * r);
+  const BalancedTruncationResult bt = balanced_truncation(full, wide, ctl);
+  const int nu = bt.unstable_states, cols = static_cast<int>(bt.V.cols());
+  if (nu > r || cols < r) {
+    throw InvalidInput("study: at " + to_string(job.variable) + " = " + std::to_string(value) + " the model has " +
+                       std::to_string(nu) + " unstable states and a reduction of " + std::to_string(cols) +
+                       " states; the order " + std::to_string(r) + " does not fit");
+  }
+  StudyPointResult out;
+  out.index = index;
+  out.value = value;
+  out.V = bt.V;
+  out.W = bt.W;
+  out.hsv = bt.hsv;
+  out.unstable_states = nu;
+  for (Eigen::Index i = r - nu; i < bt.hsv.size(); ++i) out.local_bound += 2 * bt.hsv(i);
+  // The point's own order-r balanced truncation, for comparison.
+  const Reference ref(full, job.frequency_points);
+  out.local_error = ref.error(project(full, bt.V.leftCols(r), bt.W.leftCols(r)));
+  return out;
+}
+
+namespace {
+
+class LocalPoints : public StudyPointRunner {
+ public:
+  std::vector<StudyPointResult> run_points(const AseModel& model, const StudyJob& job, const JobControl* ctl) override {
+    std::vector<StudyPointResult> out;
+    const size_t N = job.values.size();
+    for (size_t k = 0; k < N; ++k) {
+      if (ctl) {
+        ctl->check("study: local reductions");
+        ctl->report(0.6 * k / N, "local balanced truncation " + std::to_string(k + 1) + " of " + std::to_string(N));
+      }
+      const auto start = std::chrono::steady_clock::now();
+      out.push_back(run_study_point(model, job, static_cast<int>(k), job.values[k], ctl));
+      out.back().elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const JobControl* ctl,
+                             StudyPointRunner* runner) {
+  check_study(job);
+  const std::vector<double>& grid = job.values;
+  const size_t N = grid.size();
+  const int r = *job.reduce.order;
+  auto at = [&](double x) { return model_at(model, job.variable, x); };
+  // 1. Each point's own balanced truncation at twice the order (its point
+  // job, run_study_point, wherever the runner puts it): the point's
+  // truncated Gramian factors L_c = V Sigma^{1/2}, L_o = W Sigma^{1/2}
+  // (reduction/parametric.h). Kept unstable states come first in V and W
+  // and are weighted above every stable direction, so that the global pair
+  // keeps them.
+  LocalPoints here;
+  const std::vector<StudyPointResult> local = (runner ? runner : &here)->run_points(model, job, ctl);
+  if (local.size() != N) throw NumericalError("study: " + std::to_string(local.size()) + " point results for " + std::to_string(N) + " points");
   std::vector<StateSpace> full, local_reduced;
-  std::vector<BalancedTruncationResult> local;
   std::vector<Eigen::MatrixXd> Lc, Lo;
   for (size_t k = 0; k < N; ++k) {
-    if (ctl) {
-      ctl->check("study: local reductions");
-      ctl->report(0.6 * k / N, "local balanced truncation " + std::to_string(k + 1) + " of " + std::to_string(N));
-    }
+    if (ctl) ctl->check("study: global basis");
+    const StudyPointResult& pt = local[k];
     full.push_back(at(grid[k]));
-    wide.order = std::min<int>(full.back().n(), 2 * r);
-    local.push_back(balanced_truncation(full.back(), wide, ctl));
-    const BalancedTruncationResult& bt = local.back();
-    const int nu = bt.unstable_states, cols = static_cast<int>(bt.V.cols());
-    if (nu > r || cols < r) {
-      throw InvalidInput("study: at " + to_string(job.variable) + " = " + std::to_string(grid[k]) + " the model has " +
-                         std::to_string(nu) + " unstable states and a reduction of " + std::to_string(cols) +
-                         " states; the order " + std::to_string(r) + " does not fit");
+    const int nu = pt.unstable_states, cols = static_cast<int>(pt.V.cols());
+    if (pt.V.rows() != full.back().n() || pt.W.rows() != pt.V.rows() || pt.W.cols() != cols || cols < r ||
+        pt.hsv.size() < cols - nu || pt.hsv.size() == 0) {
+      throw NumericalError("study: the result of point " + std::to_string(k + 1) + " does not fit the model (V " +
+                           std::to_string(pt.V.rows()) + " x " + std::to_string(cols) + ", " +
+                           std::to_string(pt.hsv.size()) + " HSVs, " + std::to_string(full.back().n()) + " states)");
     }
     Eigen::VectorXd weight(cols);
     // Each point's Gramians scaled by its sigma_1: every flight condition
     // counts by its relative Hankel singular values, as the relative error
     // is measured (unscaled, the high-gain points near flutter dominate).
-    for (int j = 0; j < cols; ++j) weight(j) = j < nu ? 10.0 : std::sqrt(bt.hsv(j - nu) / bt.hsv(0));
-    Lc.push_back(bt.V * weight.asDiagonal());
-    Lo.push_back(bt.W * weight.asDiagonal());
-    // The point's own order-r balanced truncation, for comparison.
-    local_reduced.push_back(project(full.back(), bt.V.leftCols(r), bt.W.leftCols(r)));
+    for (int j = 0; j < cols; ++j) weight(j) = j < nu ? 10.0 : std::sqrt(pt.hsv(j - nu) / pt.hsv(0));
+    Lc.push_back(pt.V * weight.asDiagonal());
+    Lo.push_back(pt.W * weight.asDiagonal());
+    local_reduced.push_back(project(full.back(), pt.V.leftCols(r), pt.W.leftCols(r)));
   }
   // 2. One Petrov-Galerkin pair for every point, and the family on it.
   const GlobalBasis basis = global_basis(Lc, Lo, r);
@@ -161,19 +221,23 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
       ctl->report(0.6 + 0.2 * k / N, "family in one basis, point " + std::to_string(k + 1));
     }
     family.push_back(project(full[k], basis.V, basis.W));
-    const BalancedTruncationResult& bt = local[k];
-    const int stable_kept = r - bt.unstable_states;
-    double bound = 0;
-    for (Eigen::Index i = stable_kept; i < bt.hsv.size(); ++i) bound += 2 * bt.hsv(i);
+    const StudyPointResult& pt = local[k];
     nlohmann::json hsv = nlohmann::json::array();
-    for (Eigen::Index i = 0; i < std::min<Eigen::Index>(bt.hsv.size(), r + 1); ++i) hsv.push_back(bt.hsv(i));
+    for (Eigen::Index i = 0; i < std::min<Eigen::Index>(pt.hsv.size(), r + 1); ++i) hsv.push_back(pt.hsv(i));
     const Reference ref(full[k], job.frequency_points);
-    points.push_back({{"value", grid[k]},
-                      {"hsv", hsv},
-                      {"unstable_states", bt.unstable_states},
-                      {"local_bound", bound},
-                      {"local_error", ref.error(local_reduced[k])},
-                      {"error", ref.error(family.back())}});
+    nlohmann::json point = {{"value", grid[k]},
+                            {"hsv", hsv},
+                            {"unstable_states", pt.unstable_states},
+                            {"local_bound", pt.local_bound},
+                            {"local_error", pt.local_error},
+                            {"error", ref.error(family.back())},
+                            {"elapsed_s", pt.elapsed_s}};
+    if (!pt.server.empty()) {
+      point["server"] = pt.server;
+      point["job_id"] = pt.job_id;
+      point["attempts"] = pt.attempts;
+    }
+    points.push_back(std::move(point));
   }
   // 2b. The alternative measured beside it: each point's own order-r
   // balanced truncation in consistent coordinates x~ = R^T x (Panzer,

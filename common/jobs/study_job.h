@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <string>
 #include <vector>
 
 #include "aeroelastic/ase_model.h"
@@ -23,7 +24,44 @@ struct StudyJob {
   bool flutter = true;               ///< compare the family's flutter point with the full model's
 };
 
-/// The study (see above). Document: job "study", variable, grid, order;
+/// One flight condition of a study as its point job computes it: the
+/// model assembled there, its balanced truncation at twice the order (the
+/// leading columns are the order-r truncation, nested in balanced
+/// coordinates), the balanced bases and every Hankel singular value.
+struct StudyPointResult {
+  int index = 0;                ///< in the study's grid
+  double value = 0;             ///< the flight condition (job.variable)
+  Eigen::MatrixXd V, W;         ///< n x k, W^T V = I: the point's balanced bases (unstable states first)
+  Eigen::VectorXd hsv;          ///< every Hankel singular value of the stable part, descending
+  int unstable_states = 0;      ///< kept exactly, first in V and W
+  double local_bound = 0;       ///< 2 sum of the discarded HSVs of the order-r truncation
+  double local_error = 0;       ///< relative ||G - G_r||_inf of the order-r truncation (lower bound)
+  // Where and how it ran (the server's runner fills these; "" when local).
+  std::string job_id, server;
+  double elapsed_s = 0;
+  int attempts = 1;             ///< submissions (more than 1: run again after its server left)
+};
+
+/// The point job: the model at `value`, reduced (see StudyPointResult).
+/// @throws InvalidInput when the model fails to assemble there, or its
+/// unstable states or its reduction do not fit the order (naming the value).
+/// Cost: one balanced truncation O(n^3) and one error estimate.
+StudyPointResult run_study_point(const AseModel& model, const StudyJob& job, int index, double value,
+                                 const JobControl* ctl);
+
+/// Who runs a study's points: the server spreads them over every live server
+/// as ordinary jobs (server/study_points.h); without one, run_study_job runs
+/// them here, one after the other.
+class StudyPointRunner {
+ public:
+  virtual ~StudyPointRunner() = default;
+  /// One result per grid point, in grid order.
+  /// @throws InvalidInput (a point failed, with its reason), Cancelled.
+  virtual std::vector<StudyPointResult> run_points(const AseModel& model, const StudyJob& job,
+                                                   const JobControl* ctl) = 0;
+};
+
+/// The study (see above); the points through `runner` (nullptr: here). Document: job "study", variable, grid, order;
 /// basis {sigma_V, sigma_W, cond_WtV}; points[] {value, hsv (leading
 /// order + 1), local_bound, local_error (the point's own balanced truncation,
 /// relative), error (the family's model there, relative ||G - G_r||_inf /
@@ -36,7 +74,12 @@ struct StudyJob {
 /// no order, or a model that fails to assemble (naming the value).
 /// Cost: N balanced truncations O(n^3) each, 2 N - 1 error estimates, two
 /// SVDs of n x N r.
-nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const JobControl* ctl);
+nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const JobControl* ctl,
+                             StudyPointRunner* runner = nullptr);
+
+/// The study's checks before any point runs (grid, order).
+/// @throws InvalidInput naming the problem.
+void check_study(const StudyJob& job);
 
 /// "60:200:15" (first:last:count, evenly spaced) or "60,80,100": the grid.
 /// @throws InvalidInput naming the text.

@@ -437,6 +437,67 @@ JobParameters parameters_from_wire(const ase_wire::JobRequest& r) {
     case JobKind::kSynthesize: p.synthesize = from_wire(r.synthesize()); break;
     case JobKind::kStudy: p.study = from_wire(r.study()); break;
   }
+  if (!text(r.study_id()).empty()) {
+    if (p.kind != JobKind::kReduce) {
+      throw InvalidInput("study_id is set on a " + to_string(r.kind()) + " job; a study's points are reduce jobs");
+    }
+    p.study = from_wire(r.study());
+    if (p.study.values.size() != 1 || !p.study.reduce.order || r.study_point() < 0) {
+      throw InvalidInput("study point " + std::to_string(r.study_point()) + " of " + text(r.study_id()) +
+                         ": expected one flight condition, an order and an index >= 0");
+    }
+    p.study_point = r.study_point();
+  }
+  return p;
+}
+
+ase_wire::JobRequest study_point_request(const ase_wire::JobRequest& study, const std::string& job_id, int index,
+                                         double value) {
+  ase_wire::JobRequest r;
+  r.job_id(job_id);
+  r.client_id(study.client_id());
+  r.kind(ase_wire::JOB_REDUCE);
+  r.model_id(study.model_id());
+  r.has_inline_model(study.has_inline_model());
+  if (study.has_inline_model()) r.inline_model(study.inline_model());
+  r.has_inline_ase(study.has_inline_ase());
+  if (study.has_inline_ase()) r.inline_ase(study.inline_ase());
+  r.time_limit_s(study.time_limit_s());
+  ase_wire::StudyParameters sp = study.study();
+  sp.values({value});
+  r.study(sp);
+  r.study_id(study.job_id());
+  r.study_point(index);
+  return r;
+}
+
+StudyPointResult study_point_from_wire(const ase_wire::JobResult& w) {
+  const nlohmann::json doc = nlohmann::json::parse(w.document(), nullptr, false);
+  const std::string context = "study point result " + text(w.job_id());
+  if (doc.is_discarded() || !doc.contains("study_point") || w.factors().size() != 2) {
+    throw InvalidInput(context + ": not a study point's result (document or factors missing)");
+  }
+  const nlohmann::json& d = doc["study_point"];
+  StudyPointResult p;
+  try {
+    p.index = d.at("index").get<int>();
+    p.value = d.at("value").get<double>();
+    p.unstable_states = d.at("unstable_states").get<int>();
+    p.local_bound = d.at("local_bound").get<double>();
+    p.local_error = d.at("local_error").get<double>();
+  } catch (const std::exception& e) {
+    throw InvalidInput(context + ": " + e.what());
+  }
+  p.V = from_wire(w.factors()[0], context + ": V");
+  p.W = from_wire(w.factors()[1], context + ": W");
+  p.hsv = Eigen::Map<const Eigen::VectorXd>(w.hsv().data(), static_cast<Eigen::Index>(w.hsv().size()));
+  p.job_id = text(w.job_id());
+  p.server = text(w.server_id());
+  p.elapsed_s = w.elapsed_s();
+  if (p.V.rows() != p.W.rows() || p.V.cols() != p.W.cols() || !p.V.allFinite() || !p.W.allFinite() ||
+      !p.hsv.allFinite()) {
+    throw InvalidInput(context + ": V and W differ in shape or hold non-finite values");
+  }
   return p;
 }
 
@@ -451,6 +512,7 @@ ase_wire::JobResult to_wire(const JobResult& result) {
   if (result.kind == JobKind::kReduce) {
     w.hsv(std::vector<double>(result.hsv.data(), result.hsv.data() + result.hsv.size()));
   }
+  if (result.study_point) w.factors({to_wire(result.study_point->V), to_wire(result.study_point->W)});
   if (result.sweep) {
     std::vector<ase_wire::SweepPointData> points;
     for (const AlphaPoint& p : result.sweep->points) {

@@ -152,6 +152,13 @@ ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limi
   check_text("request", "client_id", r.client_id());
   check_text("request", "target_server", r.target_server());
   check_text("request", "model_id", r.model_id());
+  check_text("request", "study_id", r.study_id());
+  if (!text(r.study_id()).empty()) {
+    check_count("study point", "study.values", static_cast<int64_t>(r.study().values().size()), 1);
+    check_count("study point", "study.frequency_points", r.study().frequency_points(), 100000);
+    check_count("study point", "study_point", r.study_point(), limits.max_analyze_points);
+    check_text("study point", "study.variable", r.study().variable());
+  }
   switch (r.kind()) {
     case ase_wire::JOB_SWEEP: {
       const auto& p = r.sweep();

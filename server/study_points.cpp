@@ -1,0 +1,299 @@
+#include "study_points.h"
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <iomanip>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "core/errors.h"
+#include "wire/convert.h"
+#include "wire/text.h"
+
+namespace ase::server {
+
+namespace fdds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+std::string study_point_id(const std::string& study_id, int index) {
+  const std::string id = study_id + ".p" + std::to_string(index);
+  if (id.size() > MAX_ID_LENGTH) {
+    throw InvalidInput("study " + study_id + ": its point ids would exceed " + std::to_string(MAX_ID_LENGTH) +
+                       " characters; use a shorter job id");
+  }
+  return id;
+}
+
+namespace {
+
+// What the readers heard, handed from the DDS threads to the coordinator.
+struct Event {
+  int index = -1;
+  std::string server;
+  ase_wire::JobState state = ase_wire::JOB_QUEUED;
+  std::string message;
+  std::shared_ptr<ase_wire::JobResult> result;  ///< terminal, from the result topic
+};
+
+struct Point {
+  enum class Phase { kPending, kInFlight, kDone };
+  Phase phase = Phase::kPending;
+  std::string server;                 ///< where it is (in flight) or ran (done)
+  std::set<std::string> tried;        ///< servers it was taken off (left, refused, cancelled)
+  int attempts = 0;
+  Clock::time_point submitted{}, not_before{};
+  bool heard = false;                 ///< a status from its server since the submission
+  std::optional<StudyPointResult> result;
+};
+
+}  // namespace
+
+struct StudyPoints::State {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::deque<Event> events;
+};
+
+StudyPoints::StudyPoints(dds::Participant& participant, Peers& peers, std::string server_id,
+                         const ase_wire::JobRequest& study, bool recovered, double recovered_hold_s)
+    : participant_(participant),
+      peers_(peers),
+      server_id_(std::move(server_id)),
+      study_(study),
+      recovered_(recovered),
+      recovered_hold_s_(recovered_hold_s) {}
+
+StudyPoints::~StudyPoints() = default;
+
+std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: inline in the request*/,
+                                                      const StudyJob& job, const JobControl* ctl) {
+  const std::string study_id = wire::text(study_.job_id());
+  const std::string owner = wire::text(study_.client_id());
+  const std::string partition = dds::client_partition(owner);
+  const size_t N = job.values.size();
+  const std::string prefix = study_id + ".p";
+  std::vector<std::string> ids;
+  for (size_t k = 0; k < N; ++k) ids.push_back(study_point_id(study_id, static_cast<int>(k)));
+  auto index_of = [&](const std::string& job_id) -> int {
+    if (job_id.compare(0, prefix.size(), prefix) != 0) return -1;
+    try {
+      size_t used = 0;
+      const int k = std::stoi(job_id.substr(prefix.size()), &used);
+      return used == job_id.size() - prefix.size() && k >= 0 && static_cast<size_t>(k) < N ? k : -1;
+    } catch (const std::exception&) {
+      return -1;
+    }
+  };
+
+  State state;
+  auto push = [&](Event&& e) {
+    {
+      std::lock_guard<std::mutex> lock(state.mu);
+      state.events.push_back(std::move(e));
+    }
+    state.cv.notify_one();
+  };
+  dds::TakeAllListener<ase_wire::JobStatus> status_listener([&](ase_wire::JobStatus&& s, const fdds::SampleInfo&) {
+    const int k = index_of(wire::text(s.job_id()));
+    if (k < 0 || wire::text(s.client_id()) != owner) return;
+    push(Event{k, wire::text(s.server_id()), s.state(), wire::text(s.message()), nullptr});
+  });
+  dds::TakeAllListener<ase_wire::JobResult> result_listener([&](ase_wire::JobResult&& r, const fdds::SampleInfo&) {
+    const int k = index_of(wire::text(r.job_id()));
+    if (k < 0 || wire::text(r.client_id()) != owner) return;
+    Event e{k, wire::text(r.server_id()), r.state(), wire::text(r.message()), nullptr};
+    e.result = std::make_shared<ase_wire::JobResult>(std::move(r));
+    push(std::move(e));
+  });
+  // The DDS entities of this study, deleted on every way out (readers
+  // first: no listener runs on the stack's state afterwards).
+  struct Entities {
+    dds::Participant& p;
+    fdds::DataWriter *requests = nullptr, *cancels = nullptr;
+    fdds::DataReader *statuses = nullptr, *results = nullptr;
+    ~Entities() {
+      if (statuses) p.delete_reader(statuses);
+      if (results) p.delete_reader(results);
+      if (cancels) p.delete_writer(cancels);
+      if (requests) p.delete_writer(requests);
+    }
+  } dds_entities{participant_};
+  dds_entities.statuses = participant_.reader(dds::kTopicStatus, &status_listener, partition);
+  dds_entities.results = participant_.reader(dds::kTopicResult, &result_listener, partition);
+  dds_entities.requests = participant_.writer(dds::kTopicRequest, nullptr, 1, partition);
+  dds_entities.cancels = participant_.writer(dds::kTopicCancel, nullptr, 1, partition);
+
+  std::vector<Point> points(N);
+  size_t done = 0;
+  std::map<std::string, int> in_flight;  // server -> this study's points there
+  std::string failure;
+  auto release = [&](Point& p) {
+    if (p.phase == Point::Phase::kInFlight && in_flight[p.server] > 0) --in_flight[p.server];
+  };
+  auto requeue = [&](Point& p, const std::string& why_server, Clock::duration delay) {
+    release(p);
+    p.tried.insert(why_server);
+    p.phase = Point::Phase::kPending;
+    p.not_before = Clock::now() + delay;
+    if (p.attempts >= kMaxAttempts && failure.empty()) {
+      failure = "study " + study_id + ": point " + std::to_string(&p - points.data() + 1) + " (" +
+                to_string(job.variable) + " = " + std::to_string(job.values[&p - points.data()]) + ") was tried " +
+                std::to_string(p.attempts) + " times without a result";
+    }
+  };
+  auto handle = [&](Event& e) {
+    Point& p = points[e.index];
+    if (p.phase == Point::Phase::kDone) return;  // its first result is the one kept
+    if (e.result && e.state == ase_wire::JOB_SUCCEEDED) {
+      StudyPointResult r = wire::study_point_from_wire(*e.result);
+      if (r.index != e.index) throw NumericalError("study: point " + ids[e.index] + " answered for index " + std::to_string(r.index));
+      release(p);
+      r.attempts = std::max(p.attempts, 1);
+      p.result = std::move(r);
+      p.server = e.server;
+      p.phase = Point::Phase::kDone;
+      ++done;
+      // Its request is answered: unregistered, as a client does at a terminal state.
+      ase_wire::JobRequest key;
+      key.job_id(ids[e.index]);
+      key.client_id(owner);
+      dds_entities.requests->unregister_instance(&key, fdds::HANDLE_NIL);
+      return;
+    }
+    if (p.phase == Point::Phase::kPending && !recovered_) return;  // an old word from a server it left
+    if (p.phase == Point::Phase::kInFlight && e.server != p.server) return;
+    switch (e.state) {
+      case ase_wire::JOB_QUEUED:
+      case ase_wire::JOB_RUNNING:
+        if (p.phase == Point::Phase::kPending) {
+          // Heard while listening after a recovery: it is there already.
+          p.phase = Point::Phase::kInFlight;
+          p.server = e.server;
+          p.attempts = std::max(p.attempts, 1);
+          ++in_flight[p.server];
+        }
+        p.heard = true;
+        break;
+      case ase_wire::JOB_FAILED:
+        if (failure.empty()) {
+          failure = "study " + study_id + ": point " + std::to_string(e.index + 1) + " (" + to_string(job.variable) +
+                    " = " + std::to_string(job.values[e.index]) + ") failed on " + e.server + ": " + e.message;
+        }
+        break;
+      case ase_wire::JOB_REJECTED:
+      case ase_wire::JOB_CANCELLED:
+        if (p.phase == Point::Phase::kInFlight) requeue(p, e.server, std::chrono::milliseconds(200));
+        break;
+      default:
+        break;
+    }
+  };
+  auto drain = [&](Clock::time_point until) {
+    std::deque<Event> batch;
+    {
+      std::unique_lock<std::mutex> lock(state.mu);
+      state.cv.wait_until(lock, until, [&] { return !state.events.empty(); });
+      batch.swap(state.events);
+    }
+    for (Event& e : batch) handle(e);
+  };
+  auto cancel_in_flight = [&] {
+    for (size_t k = 0; k < N; ++k) {
+      if (points[k].phase != Point::Phase::kInFlight) continue;
+      ase_wire::CancelRequest c;
+      c.job_id(ids[k]);
+      c.client_id(owner);
+      dds::write_checked(dds_entities.cancels, &c, "study " + study_id + ": cancel " + ids[k],
+                         dds::WriteImportance::kMustArrive);
+    }
+  };
+
+  if (recovered_) {
+    // What the other servers still hold of this study's points.
+    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(recovered_hold_s_));
+    while (Clock::now() < until) drain(until);
+  }
+  const auto started = Clock::now();
+  auto last_report = Clock::now() - std::chrono::seconds(1);
+  try {
+    while (done < N) {
+      if (ctl) ctl->check("study: points");
+      if (!failure.empty()) throw InvalidInput(failure);
+      const std::vector<Peers::Live> live = peers_.live();
+      std::map<std::string, const Peers::Live*> by_id;
+      for (const Peers::Live& l : live) by_id[l.id] = &l;
+      // A point whose server left goes elsewhere.
+      for (Point& p : points) {
+        if (p.phase == Point::Phase::kInFlight && by_id.count(p.server) == 0) requeue(p, p.server, Clock::duration::zero());
+      }
+      if (!failure.empty()) throw InvalidInput(failure);
+      // Submit pending points to the servers with free slots.
+      const auto now = Clock::now();
+      for (size_t k = 0; k < N; ++k) {
+        Point& p = points[k];
+        if (p.phase != Point::Phase::kPending || p.not_before > now) continue;
+        const Peers::Live* best = nullptr;
+        int best_free = 0;
+        for (const Peers::Live& l : live) {
+          if (!l.accepting || !l.study_points) continue;
+          const int free = static_cast<int>(std::max<uint32_t>(l.workers, 1)) + 1 - in_flight[l.id];
+          if (free <= 0) continue;
+          // Servers the point was taken off come last.
+          const bool tried = p.tried.count(l.id) > 0;
+          const bool best_tried = best && p.tried.count(best->id) > 0;
+          if (!best || (best_tried && !tried) ||
+              (tried == best_tried && (free > best_free || (free == best_free && l.queue_depth < best->queue_depth)))) {
+            best = &l;
+            best_free = free;
+          }
+        }
+        if (!best) break;  // every slot taken: wait for an answer
+        ase_wire::JobRequest r = wire::study_point_request(study_, ids[k], static_cast<int>(k), job.values[k]);
+        r.target_server(best->id);
+        if (!dds::write_checked(dds_entities.requests, &r, "study " + study_id + ": point " + ids[k],
+                                dds::WriteImportance::kMustArrive)) {
+          p.not_before = now + std::chrono::milliseconds(200);
+          continue;
+        }
+        p.phase = Point::Phase::kInFlight;
+        p.server = best->id;
+        p.submitted = now;
+        p.heard = false;
+        ++p.attempts;
+        ++in_flight[best->id];
+      }
+      if (ctl && Clock::now() - last_report > std::chrono::milliseconds(200)) {
+        last_report = Clock::now();
+        std::set<std::string> servers;
+        const StudyPointResult* slowest = nullptr;
+        for (const Point& p : points) {
+          if (p.phase != Point::Phase::kPending) servers.insert(p.server);
+          if (p.result && (!slowest || p.result->elapsed_s > slowest->elapsed_s)) slowest = &*p.result;
+        }
+        std::ostringstream stage;
+        stage << "points " << done << " / " << N << " done on " << servers.size() << " server"
+              << (servers.size() == 1 ? "" : "s");
+        if (slowest) {
+          stage << "; slowest " << to_string(job.variable) << " = " << slowest->value << " (" << std::fixed
+                << std::setprecision(2) << slowest->elapsed_s << " s on " << slowest->server << ")";
+        }
+        ctl->report(0.6 * done / N, stage.str());
+      }
+      drain(Clock::now() + std::chrono::milliseconds(50));
+    }
+  } catch (...) {
+    cancel_in_flight();
+    throw;
+  }
+  (void)started;
+  std::vector<StudyPointResult> out;
+  for (Point& p : points) out.push_back(std::move(*p.result));
+  return out;
+}
+
+}  // namespace ase::server
