@@ -30,6 +30,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "cli/commands.h"
 #include "cli/cli_support.h"
@@ -82,8 +83,18 @@ int main(int argc, char** argv) {
       "assembled at its nominal flight condition for sweep and reduce; a descriptor or second-order\n"
       ".mat (E, or M and K) and ase-sparse/1 stay sparse. 'ase-client COMMAND --help' for a command.\n"
       "Exit status: 0 success, 1 the job failed or no server answered, 2 a usage error.");
+  // "study status|result|cancel STUDY" are the job commands on the study's
+  // job id (a study is one job; its points are jobs of their own).
+  std::vector<char*> args(argv, argv + argc);
+  for (size_t i = 1; i + 1 < args.size(); ++i) {
+    const std::string word = args[i], next = args[i + 1];
+    if (word == "study" && (next == "status" || next == "result" || next == "cancel")) {
+      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
+      break;
+    }
+  }
   try {
-    app.parse(argc, argv);
+    app.parse(static_cast<int>(args.size()), args.data());
   } catch (const CLI::ParseError& e) {
     return report_parse_error(app, e);
   }

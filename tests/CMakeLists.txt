@@ -341,3 +341,11 @@ set_tests_properties(docs_run PROPERTIES TIMEOUT 600 LABELS stress)
 set_property(TEST dds_floods dds_isolation_packets security_processes crash_processes terminal_states
              restart_stress discovery_server dds_hostile_client
              APPEND PROPERTY LABELS stress)
+
+# Envelope studies over three servers: points spread, a point server killed
+# with kill -9 under a detached study, another analyst served meanwhile.
+add_test(NAME study_processes
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service/study_test.sh $<TARGET_FILE:asered> $<TARGET_FILE:ase-client>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(study_processes PROPERTIES TIMEOUT ${T300} RUN_SERIAL TRUE
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")

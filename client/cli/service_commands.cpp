@@ -92,7 +92,8 @@ void print_jobs(const std::vector<ase_wire::JobStatus>& jobs, bool all, bool jso
                    {"progress", s.progress()},
                    {"stage", wire::text(s.stage())},
                    {"message", wire::text(s.message())},
-                   {"received_unix_s", s.received_unix_s()}});
+                   {"received_unix_s", s.received_unix_s()},
+                   {"study_id", wire::text(s.study_id())}});
     }
     std::cout << nlohmann::json{{"jobs", a}}.dump(2) << "\n";
     return;

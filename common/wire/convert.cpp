@@ -479,12 +479,17 @@ StudyPointResult study_point_from_wire(const ase_wire::JobResult& w) {
   }
   const nlohmann::json& d = doc["study_point"];
   StudyPointResult p;
+  // A NaN is written as null (nlohmann::json): read back as NaN.
+  const auto number = [&](const char* key) {
+    const nlohmann::json& v = d.at(key);
+    return v.is_null() ? std::nan("") : v.get<double>();
+  };
   try {
     p.index = d.at("index").get<int>();
     p.value = d.at("value").get<double>();
     p.unstable_states = d.at("unstable_states").get<int>();
-    p.local_bound = d.at("local_bound").get<double>();
-    p.local_error = d.at("local_error").get<double>();
+    p.local_bound = number("local_bound");
+    p.local_error = number("local_error");
   } catch (const std::exception& e) {
     throw InvalidInput(context + ": " + e.what());
   }

@@ -1,0 +1,132 @@
+#!/usr/bin/env bash
+# Envelope studies over several servers (server/study_points.h), domain 188,
+# loopback only:
+#  1. a 15-point speed study of the Goland wing on three servers: its points
+#     ran on at least two of them, each once, and the family equals the one
+#     --embedded computes in one process (the same numerics); interpolation
+#     error at the midpoints below 0.9 V_f and the family's flutter speed;
+#     the points are in the owner's job list with the study id;
+#  2. a study started with --detach, one of its point servers killed with
+#     kill -9 midway: the study ends SUCCEEDED, read by a new client process
+#     after the starting one has exited; every point exactly once, the dead
+#     server's unfinished points ran elsewhere (attempts 2);
+#  3. another analyst's single job submitted during a study waits at most
+#     about two point jobs (the study queues at most workers + 1 points per
+#     server, and the fair queue serves analysts in turn).
+source "$(dirname "$0")/lib.sh"
+ASERED=$1
+CLIENT=$2
+SRC=$3
+DOMAIN=188
+fail_log=$tmp/a.log
+
+start_server() {  # start_server NAME
+  "$ASERED" --domain $DOMAIN --id "$1" --workers 1 --state-dir "$tmp/state-$1" 2>"$tmp/$1.log" &
+  pids+=("$!")
+  eval "pid_$1=$!"
+}
+for s in a b c; do start_server "$s"; done
+wait_for_servers '"id": "c"'
+wait_for_servers '"id": "b"'
+wait_for_servers '"id": "a"'
+
+# --- 1. the Goland study on three servers ------------------------------------
+"$CLIENT" generate goland -o "$tmp/goland.json" >/dev/null
+"$CLIENT" --domain $DOMAIN --client-id ann --timeout 60 --json study "$tmp/goland.json" --speeds 60:200:15 --order 12 \
+  > "$tmp/s1.json" 2>"$tmp/s1.err" || fail "study on three servers" "$tmp/s1.err"
+"$CLIENT" --embedded --json study "$tmp/goland.json" --speeds 60:200:15 --order 12 > "$tmp/e1.json" 2>"$tmp/e1.err" ||
+  fail "embedded study" "$tmp/e1.err"
+"$CLIENT" --domain $DOMAIN --client-id ann --json jobs > "$tmp/jobs.json" 2>&1 || fail "jobs" "$tmp/jobs.json"
+python3 - "$tmp/s1.json" "$tmp/e1.json" "$tmp/jobs.json" <<'EOF' || fail "study on three servers: checks"
+import json, sys
+d, e, jobs = (json.load(open(p)) for p in sys.argv[1:4])
+pts = d["points"]
+assert len(pts) == 15, len(pts)
+ids = [p["job_id"] for p in pts]
+assert len(set(ids)) == 15 and all(i.endswith(".p%d" % k) for k, i in enumerate(ids)), ids
+servers = {p["server"] for p in pts}
+print("points per server:", {s: sum(p["server"] == s for p in pts) for s in sorted(servers)})
+assert len(servers) >= 2, servers
+# The same numerics in one process: the family to 1e-8 of its largest entry
+# (the points' bases from BLAS runs with other thread counts differ in the
+# last digits only), the errors to 1e-6 relative.
+for M in "ABCD":
+    for k in range(15):
+        a, b = d["family"][M][k], e["family"][M][k]
+        scale = max(abs(x) for row in b for x in row) or 1.0
+        worst = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
+        assert worst <= 1e-8 * scale, (M, k, worst, scale)
+for p, q in zip(pts, e["points"]):
+    assert abs(p["error"] - q["error"]) <= 1e-6 * q["error"] + 1e-12, (p["value"], p["error"], q["error"])
+# Order 12, cubic interpolation at the midpoints below 0.9 V_f (136.764 m/s,
+# flutter.h): at most 2.9e-3 relative H-infinity error (parametric_test).
+vf = d["flutter"]["full"]["value"]
+assert abs(vf - 136.764) < 0.05, vf
+for m in d["midpoints"]:
+    print("midpoint V = %.0f: cubic %.2e linear %.2e" % (m["value"], m["cubic_error"], m["linear_error"]))
+    if m["value"] < 0.9 * vf:
+        assert m["cubic_error"] < 0.02, m
+fam = d["flutter"]["family"]["value"]
+assert abs(fam - vf) / vf < 0.005, (fam, vf)
+print("flutter: full %.3f, family %.3f m/s" % (vf, fam))
+listed = [j for j in jobs["jobs"] if j["study_id"] == d["job_id"]]
+assert len(listed) == 15, len(listed)
+assert all(j["kind"] == "reduce" and j["state"] == "succeeded" for j in listed), listed[:2]
+EOF
+echo "1. study on three servers: ok"
+
+# --- 2. --detach, a point server killed, a new client reads the result ------
+cat > "$tmp/p80.json" <<'EOF'
+{"elements": 80}
+EOF
+"$CLIENT" generate goland --params "$tmp/p80.json" --modes 80 --lags 2 -o "$tmp/wing.json" >/dev/null
+study=$("$CLIENT" --domain $DOMAIN --client-id ann --server a --detach study "$tmp/wing.json" --speeds 60:126:12 \
+          --order 8 --no-flutter --frequency-points 40 2>"$tmp/s2.err") || fail "detached study" "$tmp/s2.err"
+[ -n "$study" ] || fail "detached study: no id printed" "$tmp/s2.err"
+# Until b runs a point of it, then kill -9.
+for _ in $(seq 100); do
+  "$CLIENT" --domain $DOMAIN --client-id ann --json jobs 2>/dev/null > "$tmp/j2.json" || true
+  python3 - "$tmp/j2.json" "$study" <<'EOF' && break
+import json, sys
+jobs = json.load(open(sys.argv[1]))["jobs"]
+sys.exit(0 if any(j["study_id"] == sys.argv[2] and j["server"] == "b" and j["state"] == "running" for j in jobs) else 1)
+EOF
+  sleep 0.1
+done
+kill -KILL "$pid_b"; wait "$pid_b" 2>/dev/null || true; reaped "$pid_b"
+"$CLIENT" --domain $DOMAIN --client-id ann --timeout 300 --json study result "$study" > "$tmp/s2.json" 2>"$tmp/s2r.err" ||
+  fail "the detached study after kill -9 of b" "$tmp/s2r.err"
+python3 - "$tmp/s2.json" <<'EOF' || fail "the detached study after kill -9 of b: checks"
+import json, sys
+d = json.load(open(sys.argv[1]))
+pts = d["points"]
+assert len(pts) == 12 and [p["job_id"].rsplit(".p", 1)[1] for p in pts] == [str(k) for k in range(12)], pts
+print("points:", [(p["server"], p["attempts"]) for p in pts])
+moved = [p for p in pts if p["attempts"] > 1]
+assert moved, "no point was run again after b was killed"
+assert all(p["server"] != "b" for p in moved), moved
+assert d["server"] == "a", d["server"]
+EOF
+echo "2. detached study, kill -9 of a point server: ok"
+
+# --- 3. another analyst during a study --------------------------------------
+start_server b
+wait_for_servers '"id": "b"'
+"$CLIENT" --domain $DOMAIN --client-id ann --json study "$tmp/wing.json" --speeds 60:126:12 --order 8 --no-flutter \
+  --frequency-points 40 > "$tmp/s3.json" 2>"$tmp/s3.err" &
+study_client=$!
+pids+=("$study_client")
+sleep 1.5
+"$CLIENT" --domain $DOMAIN --client-id bob --json reduce "$tmp/wing.json" --order 8 > "$tmp/bob.json" 2>"$tmp/bob.err" ||
+  fail "bob's job during the study" "$tmp/bob.err"
+wait "$study_client" || fail "the third study" "$tmp/s3.err"
+reaped "$study_client"
+python3 - "$tmp/s3.json" "$tmp/bob.json" <<'EOF' || fail "bob's wait"
+import json, sys
+d, b = (json.load(open(p)) for p in sys.argv[1:3])
+run = max(p["elapsed_s"] for p in d["points"])  # a point's time from its request to its end
+wait = b["timings"]["queue_wait_s"]
+print("bob waited %.2f s; the longest point took %.2f s from request to end" % (wait, run))
+assert wait <= 2.5 * run, (wait, run)
+EOF
+echo "3. another analyst during a study: ok"
