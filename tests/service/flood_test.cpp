@@ -315,7 +315,9 @@ TEST(Flood, TenThousandRequestsFromOneIdEndOnceAndTheMemoryComesBack) {
   // stayed: Fast DDS's request pool kept 2283 payloads at the type's bound
   // (398 KB each) and the reader's key object the last model (fixed in
   // guarded_type.h and dds_support.cpp).
-  if (kMemoryBoundsHold) EXPECT_LE(after, idle + 50) << "the burst's memory stayed";
+  if (kMemoryBoundsHold) {
+    EXPECT_LE(after, idle + 50) << "the burst's memory stayed";
+  }
   EXPECT_TRUE(srv.alive());
 }
 

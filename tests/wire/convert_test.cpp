@@ -173,6 +173,62 @@ TEST(WireConvert, AStudysGridOrderAndOptionsSurviveTheRoundTripAndABadOneIsNamed
   EXPECT_THAT(error_of([&] { ase::wire::from_wire(bad); }), HasSubstr("frequency_points = -3 is not in [0, 100000]"));
 }
 
+// A study's point job (server/study_points.h) from the study's request: the
+// study's model and parameters with one value; its result carries the
+// point's balanced bases V, W and every HSV back bit for bit.
+TEST(WireConvert, AStudyPointJobRunsOneConditionAndItsBasesComeBackThroughTheWire) {
+  ase::StudyJob j;
+  j.values = {80, 100, 120};
+  j.reduce.order = 6;
+  ase_wire::JobRequest study;
+  study.job_id("s1");
+  study.client_id("ann");
+  study.kind(ase_wire::JOB_STUDY);
+  study.has_inline_ase(true);
+  study.inline_ase(ase::wire::to_wire(ase::generate_wing(ase::wing_preset("goland")).model));
+  study.study(ase::wire::to_wire(j));
+  const ase_wire::JobRequest point = ase::wire::study_point_request(study, "s1.p1", 1, 100);
+  EXPECT_EQ(point.kind(), ase_wire::JOB_REDUCE);
+  EXPECT_EQ(ase::wire::text(point.study_id()), "s1");
+  EXPECT_EQ(ase::wire::text(point.client_id()), "ann");
+  const ase::JobParameters p = ase::wire::parameters_from_wire(point);
+  ASSERT_TRUE(p.study_point.has_value());
+  EXPECT_EQ(*p.study_point, 1);
+  ASSERT_EQ(p.study.values, std::vector<double>{100});
+  ase::JobModel model;
+  model.ase = std::make_shared<ase::AseModel>(ase::wire::from_wire(point.inline_ase(), "test"));
+  model.name = "goland";
+  const ase::JobResult result = ase::run_job(p, model, nullptr, ase::JobLimits{});
+  ASSERT_TRUE(result.study_point.has_value());
+  ase_wire::JobResult w = ase::wire::to_wire(result);
+  w.job_id("s1.p1");
+  w.server_id("srv");
+  const ase::StudyPointResult back = ase::wire::study_point_from_wire(w);
+  EXPECT_EQ(back.index, 1);
+  EXPECT_EQ(back.value, 100);
+  EXPECT_EQ(back.V, result.study_point->V);  // bit for bit
+  EXPECT_EQ(back.W, result.study_point->W);
+  EXPECT_EQ(back.hsv, result.study_point->hsv);
+  EXPECT_EQ(back.server, "srv");
+  // Twice the order (the family's basis is built from these), W^T V = I.
+  EXPECT_EQ(back.V.cols(), 12);
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(12, 12);
+  EXPECT_LE((back.W.transpose() * back.V - I).norm(), 1e-9);
+  // The order-6 truncation's bound (2 sum of the discarded HSVs) and its
+  // measured relative error, as the point computed them.
+  EXPECT_NEAR(back.local_bound, 2 * back.hsv.tail(back.hsv.size() - 6).sum(), 1e-12 * back.local_bound);
+  EXPECT_GT(back.local_error, 0);
+  EXPECT_LT(back.local_error, 1);
+  // Not a point's result: refused naming it.
+  ase_wire::JobResult plain = w;
+  plain.factors({});
+  EXPECT_THAT(error_of([&] { ase::wire::study_point_from_wire(plain); }), HasSubstr("s1.p1: not a study point"));
+  // study_id on another kind of job.
+  ase_wire::JobRequest odd = point;
+  odd.kind(ase_wire::JOB_SWEEP);
+  EXPECT_THAT(error_of([&] { ase::wire::parameters_from_wire(odd); }), HasSubstr("study_id is set on a sweep job"));
+}
+
 TEST(WireConvert, ReduceResultReachesTheWireTyped) {
   ase::JobParameters p;
   p.kind = ase::JobKind::kReduce;
