@@ -4,6 +4,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <iomanip>
 #include <map>
 #include <mutex>
@@ -48,7 +49,7 @@ struct Point {
   int attempts = 0;
   Clock::time_point submitted{}, not_before{};
   bool heard = false;                 ///< a status from its server since the submission
-  std::optional<StudyPointResult> result;
+  double elapsed_s = -1;              ///< done: from its request to its end
 };
 
 }  // namespace
@@ -73,21 +74,66 @@ StudyPoints::~StudyPoints() = default;
 std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: inline in the request*/,
                                                       const StudyJob& job, const JobControl* ctl) {
   const std::string study_id = wire::text(study_.job_id());
+  const size_t N = job.values.size();
+  std::vector<std::string> ids, names;
+  for (size_t k = 0; k < N; ++k) {
+    ids.push_back(study_point_id(study_id, static_cast<int>(k)));
+    names.push_back("point " + std::to_string(k + 1) + " (" + to_string(job.variable) + " = " +
+                    std::to_string(job.values[k]) + ")");
+  }
+  std::vector<StudyPointResult> out(N);
+  run_wave(
+      "points", ids, names,
+      [&](size_t k) { return wire::study_point_request(study_, ids[k], static_cast<int>(k), job.values[k]); },
+      [&](size_t k, const ase_wire::JobResult& w, int attempts) {
+        StudyPointResult r = wire::study_point_from_wire(w);
+        if (r.index != static_cast<int>(k)) throw NumericalError("study: " + ids[k] + " answered for point " + std::to_string(r.index));
+        r.attempts = attempts;
+        out[k] = std::move(r);
+        return out[k].elapsed_s;
+      },
+      ctl, 0.0, 0.6);
+  return out;
+}
+
+std::vector<StudyCheckResult> StudyPoints::run_checks(const AseModel& /*model*/, const StudyJob& job,
+                                                      const std::vector<StudyCheckTask>& tasks,
+                                                      const JobControl* ctl) {
+  const std::string study_id = wire::text(study_.job_id());
+  std::vector<std::string> ids, names;
+  for (const StudyCheckTask& t : tasks) {
+    ids.push_back(study_point_id(study_id, t.index).replace(study_id.size(), 2, ".c"));
+    names.push_back("check " + std::to_string(t.index + 1) + " (" + to_string(job.variable) + " = " +
+                    std::to_string(t.value) + ")");
+  }
+  std::vector<StudyCheckResult> out(tasks.size());
+  run_wave(
+      "checks", ids, names, [&](size_t k) { return wire::study_check_request(study_, ids[k], tasks[k]); },
+      [&](size_t k, const ase_wire::JobResult& w, int attempts) {
+        StudyCheckResult r = wire::study_check_from_wire(w);
+        if (r.index != tasks[k].index) throw NumericalError("study: " + ids[k] + " answered for check " + std::to_string(r.index));
+        r.attempts = attempts;
+        out[k] = std::move(r);
+        return out[k].elapsed_s;
+      },
+      ctl, 0.6, 0.95);
+  return out;
+}
+
+void StudyPoints::run_wave(const std::string& what, const std::vector<std::string>& ids,
+                           const std::vector<std::string>& names,
+                           const std::function<ase_wire::JobRequest(size_t)>& request,
+                           const std::function<double(size_t, const ase_wire::JobResult&, int)>& accept,
+                           const JobControl* ctl, double progress_from, double progress_to) {
+  const std::string study_id = wire::text(study_.job_id());
   const std::string owner = wire::text(study_.client_id());
   const std::string partition = dds::client_partition(owner);
-  const size_t N = job.values.size();
-  const std::string prefix = study_id + ".p";
-  std::vector<std::string> ids;
-  for (size_t k = 0; k < N; ++k) ids.push_back(study_point_id(study_id, static_cast<int>(k)));
+  const size_t N = ids.size();
+  std::map<std::string, int> index;
+  for (size_t k = 0; k < N; ++k) index[ids[k]] = static_cast<int>(k);
   auto index_of = [&](const std::string& job_id) -> int {
-    if (job_id.compare(0, prefix.size(), prefix) != 0) return -1;
-    try {
-      size_t used = 0;
-      const int k = std::stoi(job_id.substr(prefix.size()), &used);
-      return used == job_id.size() - prefix.size() && k >= 0 && static_cast<size_t>(k) < N ? k : -1;
-    } catch (const std::exception&) {
-      return -1;
-    }
+    const auto it = index.find(job_id);
+    return it == index.end() ? -1 : it->second;
   };
 
   State state;
@@ -141,20 +187,16 @@ std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: i
     p.phase = Point::Phase::kPending;
     p.not_before = Clock::now() + delay;
     if (p.attempts >= kMaxAttempts && failure.empty()) {
-      failure = "study " + study_id + ": point " + std::to_string(&p - points.data() + 1) + " (" +
-                to_string(job.variable) + " = " + std::to_string(job.values[&p - points.data()]) + ") was tried " +
-                std::to_string(p.attempts) + " times without a result";
+      failure = "study " + study_id + ": " + names[&p - points.data()] + " was tried " + std::to_string(p.attempts) +
+                " times without a result";
     }
   };
   auto handle = [&](Event& e) {
     Point& p = points[e.index];
     if (p.phase == Point::Phase::kDone) return;  // its first result is the one kept
     if (e.result && e.state == ase_wire::JOB_SUCCEEDED) {
-      StudyPointResult r = wire::study_point_from_wire(*e.result);
-      if (r.index != e.index) throw NumericalError("study: point " + ids[e.index] + " answered for index " + std::to_string(r.index));
       release(p);
-      r.attempts = std::max(p.attempts, 1);
-      p.result = std::move(r);
+      p.elapsed_s = accept(e.index, *e.result, std::max(p.attempts, 1));
       p.server = e.server;
       p.phase = Point::Phase::kDone;
       ++done;
@@ -181,8 +223,7 @@ std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: i
         break;
       case ase_wire::JOB_FAILED:
         if (failure.empty()) {
-          failure = "study " + study_id + ": point " + std::to_string(e.index + 1) + " (" + to_string(job.variable) +
-                    " = " + std::to_string(job.values[e.index]) + ") failed on " + e.server + ": " + e.message;
+          failure = "study " + study_id + ": " + names[e.index] + " failed on " + e.server + ": " + e.message;
         }
         break;
       case ase_wire::JOB_REJECTED:
@@ -222,7 +263,7 @@ std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: i
   auto last_report = Clock::now() - std::chrono::seconds(1);
   try {
     while (done < N) {
-      if (ctl) ctl->check("study: points");
+      if (ctl) ctl->check(what == "points" ? "study: points" : "study: checks");
       if (!failure.empty()) throw InvalidInput(failure);
       const std::vector<Peers::Live> live = peers_.live();
       std::map<std::string, const Peers::Live*> by_id;
@@ -253,7 +294,7 @@ std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: i
           }
         }
         if (!best) break;  // every slot taken: wait for an answer
-        ase_wire::JobRequest r = wire::study_point_request(study_, ids[k], static_cast<int>(k), job.values[k]);
+        ase_wire::JobRequest r = request(k);
         r.target_server(best->id);
         if (!dds::write_checked(dds_entities.requests, &r, "study " + study_id + ": point " + ids[k],
                                 dds::WriteImportance::kMustArrive)) {
@@ -270,19 +311,19 @@ std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: i
       if (ctl && Clock::now() - last_report > std::chrono::milliseconds(200)) {
         last_report = Clock::now();
         std::set<std::string> servers;
-        const StudyPointResult* slowest = nullptr;
+        const Point* slowest = nullptr;
         for (const Point& p : points) {
           if (p.phase != Point::Phase::kPending) servers.insert(p.server);
-          if (p.result && (!slowest || p.result->elapsed_s > slowest->elapsed_s)) slowest = &*p.result;
+          if (p.phase == Point::Phase::kDone && (!slowest || p.elapsed_s > slowest->elapsed_s)) slowest = &p;
         }
         std::ostringstream stage;
-        stage << "points " << done << " / " << N << " done on " << servers.size() << " server"
+        stage << what << " " << done << " / " << N << " done on " << servers.size() << " server"
               << (servers.size() == 1 ? "" : "s");
         if (slowest) {
-          stage << "; slowest " << to_string(job.variable) << " = " << slowest->value << " (" << std::fixed
-                << std::setprecision(2) << slowest->elapsed_s << " s on " << slowest->server << ")";
+          stage << "; slowest " << names[slowest - points.data()] << ": " << std::fixed << std::setprecision(2)
+                << slowest->elapsed_s << " s on " << slowest->server;
         }
-        ctl->report(0.6 * done / N, stage.str());
+        ctl->report(progress_from + (progress_to - progress_from) * done / N, stage.str());
       }
       drain(Clock::now() + std::chrono::milliseconds(50));
     }
@@ -291,9 +332,6 @@ std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: i
     throw;
   }
   (void)started;
-  std::vector<StudyPointResult> out;
-  for (Point& p : points) out.push_back(std::move(*p.result));
-  return out;
 }
 
 }  // namespace ase::server

@@ -7,7 +7,9 @@
 // study_point_request), written by this server in the study owner's
 // partition with the owner's client id, so that they count in the owner's
 // fair-queue lane and budgets on whichever server runs them, and show in
-// the owner's `ase-client jobs`. Point k's job id is "<study id>.p<k>".
+// the owner's `ase-client jobs`. Point k's job id is "<study id>.p<k>"; the family's
+// checks (StudyCheckTask: the errors at the grid points and midpoints) are a
+// second wave of such jobs, "<study id>.c<k>", placed the same way.
 //
 // Placement: each point names its target server. A point goes to the live
 // server (its announcement says "study-point" and accepting) with the most
@@ -36,6 +38,7 @@
 // submits only the points nobody has. A study whose coordinator never comes
 // back is moved like any job: by its client's --failover.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -58,8 +61,17 @@ class StudyPoints : public StudyPointRunner {
 
   std::vector<StudyPointResult> run_points(const AseModel& model, const StudyJob& job,
                                            const JobControl* ctl) override;
+  /// The family's checks (StudyCheckTask), job ids "<study id>.c<k>".
+  std::vector<StudyCheckResult> run_checks(const AseModel& model, const StudyJob& job,
+                                           const std::vector<StudyCheckTask>& tasks,
+                                           const JobControl* ctl) override;
 
  private:
+  /// One wave of jobs (points or checks) through to one result each.
+  void run_wave(const std::string& what, const std::vector<std::string>& ids, const std::vector<std::string>& names,
+                const std::function<ase_wire::JobRequest(size_t)>& request,
+                const std::function<double(size_t, const ase_wire::JobResult&, int)>& accept,
+                const JobControl* ctl, double progress_from, double progress_to);
   struct State;
   dds::Participant& participant_;
   Peers& peers_;

@@ -136,6 +136,19 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
       }
       break;
     case JobKind::kReduce: {
+      if (p.study_check) {
+        StudyCheckResult c = run_study_check(require_ase(p.kind, model), p.study, *p.study_check, ctl);
+        nlohmann::json modes = nlohmann::json::array();
+        for (const StudyMode& m : c.modes) modes.push_back({{"frequency", m.frequency}, {"damping", m.damping}});
+        out.document = {{"job", "reduce"},
+                        {"study_check", {{"index", c.index}, {"variable", to_string(p.study.variable)},
+                                         {"value", c.value}, {"projection_error", c.projection_error},
+                                         {"errors", c.errors},
+                                         {"full_mode", {{"frequency", c.full_mode.frequency}, {"damping", c.full_mode.damping}}},
+                                         {"modes", modes}}}};
+        out.study_check = std::move(c);
+        break;
+      }
       if (p.study_point) {
         if (p.study.values.size() != 1) throw InvalidInput("study point: expected one value, got " + std::to_string(p.study.values.size()));
         StudyPointResult pt = run_study_point(require_ase(p.kind, model), p.study, *p.study_point, p.study.values[0], ctl);

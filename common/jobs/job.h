@@ -39,6 +39,8 @@ struct JobParameters {
   /// A study's point job (kind kReduce, submitted by the study's server):
   /// its index; study.values holds its one value. Runs run_study_point.
   std::optional<int> study_point;
+  /// A study's check job (kind kReduce): runs run_study_check.
+  std::optional<StudyCheckTask> study_check;
 };
 
 /// The model a job runs on: an ASE model (which may also carry its assembled
@@ -65,6 +67,7 @@ struct JobResult {
   Eigen::VectorXd hsv;                    ///< reduce
   std::optional<AlphaSweepResult> sweep;  ///< dense alpha sweeps
   std::optional<StudyPointResult> study_point;  ///< a study's point job
+  std::optional<StudyCheckResult> study_check;  ///< a study's check job
 };
 
 /// Runs one job.

@@ -151,6 +151,41 @@ StudyPointResult run_study_point(const AseModel& model, const StudyJob& job, int
   return out;
 }
 
+StudyCheckResult run_study_check(const AseModel& model, const StudyJob& job, const StudyCheckTask& task,
+                                 const JobControl* ctl) {
+  const StateSpace G = model_at(model, job.variable, task.value);
+  if (task.V.rows() != G.n() || task.W.rows() != G.n() || task.V.cols() != task.W.cols() || task.V.cols() == 0) {
+    throw InvalidInput("study check at " + to_string(job.variable) + " = " + std::to_string(task.value) + ": a pair V " +
+                       std::to_string(task.V.rows()) + " x " + std::to_string(task.V.cols()) + ", W " +
+                       std::to_string(task.W.rows()) + " x " + std::to_string(task.W.cols()) + " for a model of " +
+                       std::to_string(G.n()) + " states");
+  }
+  StudyCheckResult out;
+  out.index = task.index;
+  out.value = task.value;
+  if (ctl) ctl->check("study check");
+  const Reference ref(G, job.frequency_points);
+  out.projection_error = ref.error(project(G, task.V, task.W));
+  if (task.modes) {
+    const Mode m = least_damped(G.A);
+    out.full_mode = {m.frequency, m.damping};
+  }
+  for (const StateSpace& c : task.candidates) {
+    if (ctl) ctl->check("study check");
+    if (c.m() != G.m() || c.p() != G.p()) {
+      throw InvalidInput("study check: a candidate with " + std::to_string(c.m()) + " inputs and " +
+                         std::to_string(c.p()) + " outputs for a model of " + std::to_string(G.m()) + " and " +
+                         std::to_string(G.p()));
+    }
+    out.errors.push_back(ref.error(c));
+    if (task.modes) {
+      const Mode m = least_damped(c.A);
+      out.modes.push_back({m.frequency, m.damping});
+    }
+  }
+  return out;
+}
+
 namespace {
 
 class LocalPoints : public StudyPointRunner {
@@ -165,6 +200,17 @@ class LocalPoints : public StudyPointRunner {
       }
       const auto start = std::chrono::steady_clock::now();
       out.push_back(run_study_point(model, job, static_cast<int>(k), job.values[k], ctl));
+      out.back().elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+    return out;
+  }
+  std::vector<StudyCheckResult> run_checks(const AseModel& model, const StudyJob& job,
+                                           const std::vector<StudyCheckTask>& tasks, const JobControl* ctl) override {
+    std::vector<StudyCheckResult> out;
+    for (size_t k = 0; k < tasks.size(); ++k) {
+      if (ctl) ctl->report(0.6 + 0.35 * k / tasks.size(), "checks " + std::to_string(k) + " / " + std::to_string(tasks.size()));
+      const auto start = std::chrono::steady_clock::now();
+      out.push_back(run_study_check(model, job, tasks[k], ctl));
       out.back().elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     return out;
@@ -214,31 +260,7 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
   // 2. One Petrov-Galerkin pair for every point, and the family on it.
   const GlobalBasis basis = global_basis(Lc, Lo, r);
   std::vector<StateSpace> family;
-  nlohmann::json points = nlohmann::json::array();
-  for (size_t k = 0; k < N; ++k) {
-    if (ctl) {
-      ctl->check("study: family");
-      ctl->report(0.6 + 0.2 * k / N, "family in one basis, point " + std::to_string(k + 1));
-    }
-    family.push_back(project(full[k], basis.V, basis.W));
-    const StudyPointResult& pt = local[k];
-    nlohmann::json hsv = nlohmann::json::array();
-    for (Eigen::Index i = 0; i < std::min<Eigen::Index>(pt.hsv.size(), r + 1); ++i) hsv.push_back(pt.hsv(i));
-    const Reference ref(full[k], job.frequency_points);
-    nlohmann::json point = {{"value", grid[k]},
-                            {"hsv", hsv},
-                            {"unstable_states", pt.unstable_states},
-                            {"local_bound", pt.local_bound},
-                            {"local_error", pt.local_error},
-                            {"error", ref.error(family.back())},
-                            {"elapsed_s", pt.elapsed_s}};
-    if (!pt.server.empty()) {
-      point["server"] = pt.server;
-      point["job_id"] = pt.job_id;
-      point["attempts"] = pt.attempts;
-    }
-    points.push_back(std::move(point));
-  }
+  for (size_t k = 0; k < N; ++k) family.push_back(project(full[k], basis.V, basis.W));
   // 2b. The alternative measured beside it: each point's own order-r
   // balanced truncation in consistent coordinates x~ = R^T x (Panzer,
   // Mohring, Eid & Lohmann, "Parametric model order reduction by matrix
@@ -264,29 +286,61 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
       aligned.push_back(std::move(t));
     }
   }
-  // 3. The interpolated family at every midpoint, against the full model there.
+  // 3. The checks (check jobs, wherever the runner puts them): at every
+  // grid point the family's model against the full one, at every midpoint
+  // the interpolants of both families against the full model assembled there.
+  std::vector<StudyCheckTask> tasks;
+  for (size_t k = 0; k < N; ++k) tasks.push_back({static_cast<int>(k), grid[k], basis.V, basis.W, {}, false});
+  for (size_t k = 0; k + 1 < N; ++k) {
+    const double x = 0.5 * (grid[k] + grid[k + 1]);
+    tasks.push_back({static_cast<int>(N + k), x, basis.V, basis.W,
+                     {interpolate(grid, family, x, Interpolation::kLinear),
+                      interpolate(grid, family, x, Interpolation::kCubic),
+                      interpolate(grid, aligned, x, Interpolation::kLinear),
+                      interpolate(grid, aligned, x, Interpolation::kCubic)},
+                     true});
+  }
+  const std::vector<StudyCheckResult> checks = (runner ? runner : &here)->run_checks(model, job, tasks, ctl);
+  if (checks.size() != tasks.size()) throw NumericalError("study: " + std::to_string(checks.size()) + " check results for " + std::to_string(tasks.size()) + " checks");
+  nlohmann::json points = nlohmann::json::array();
+  for (size_t k = 0; k < N; ++k) {
+    const StudyPointResult& pt = local[k];
+    nlohmann::json hsv = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < std::min<Eigen::Index>(pt.hsv.size(), r + 1); ++i) hsv.push_back(pt.hsv(i));
+    nlohmann::json point = {{"value", grid[k]},
+                            {"hsv", hsv},
+                            {"unstable_states", pt.unstable_states},
+                            {"local_bound", pt.local_bound},
+                            {"local_error", pt.local_error},
+                            {"error", checks[k].projection_error},
+                            {"elapsed_s", pt.elapsed_s}};
+    if (!pt.server.empty()) {
+      point["server"] = pt.server;
+      point["job_id"] = pt.job_id;
+      point["attempts"] = pt.attempts;
+      point["check"] = {{"server", checks[k].server}, {"job_id", checks[k].job_id}, {"elapsed_s", checks[k].elapsed_s}};
+    }
+    points.push_back(std::move(point));
+  }
   nlohmann::json midpoints = nlohmann::json::array();
   for (size_t k = 0; k + 1 < N; ++k) {
-    if (ctl) {
-      ctl->check("study: midpoints");
-      ctl->report(0.8 + 0.15 * k / N, "interpolation at midpoint " + std::to_string(k + 1));
+    const StudyCheckResult& c = checks[N + k];
+    if (c.errors.size() != 4 || c.modes.size() != 4) throw NumericalError("study: midpoint check " + std::to_string(k + 1) + " is incomplete");
+    nlohmann::json m = {{"value", c.value},
+                        {"projection_error", c.projection_error},
+                        {"linear_error", c.errors[0]},
+                        {"cubic_error", c.errors[1]},
+                        {"aligned_linear_error", c.errors[2]},
+                        {"aligned_cubic_error", c.errors[3]},
+                        {"full_mode", {{"frequency", c.full_mode.frequency}, {"damping", c.full_mode.damping}}},
+                        {"cubic_mode", {{"frequency", c.modes[1].frequency}, {"damping", c.modes[1].damping}}},
+                        {"elapsed_s", c.elapsed_s}};
+    if (!c.server.empty()) {
+      m["server"] = c.server;
+      m["job_id"] = c.job_id;
+      m["attempts"] = c.attempts;
     }
-    const double x = 0.5 * (grid[k] + grid[k + 1]);
-    const StateSpace G = at(x);
-    const StateSpace lin = interpolate(grid, family, x, Interpolation::kLinear);
-    const StateSpace cub = interpolate(grid, family, x, Interpolation::kCubic);
-    const Mode mf = least_damped(G.A), mc = least_damped(cub.A);
-    const Reference ref(G, job.frequency_points);
-    midpoints.push_back({{"value", x},
-                         {"projection_error", ref.error(project(G, basis.V, basis.W))},
-                         {"linear_error", ref.error(lin)},
-                         {"cubic_error", ref.error(cub)},
-                         {"aligned_linear_error",
-                          ref.error(interpolate(grid, aligned, x, Interpolation::kLinear))},
-                         {"aligned_cubic_error",
-                          ref.error(interpolate(grid, aligned, x, Interpolation::kCubic))},
-                         {"full_mode", {{"frequency", mf.frequency}, {"damping", mf.damping}}},
-                         {"cubic_mode", {{"frequency", mc.frequency}, {"damping", mc.damping}}}});
+    midpoints.push_back(std::move(m));
   }
   nlohmann::json doc = {{"job", "study"},
                         {"variable", to_string(job.variable)},

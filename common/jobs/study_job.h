@@ -49,6 +49,39 @@ struct StudyPointResult {
 StudyPointResult run_study_point(const AseModel& model, const StudyJob& job, int index, double value,
                                  const JobControl* ctl);
 
+/// One check of a study's family at a flight condition, as its check job
+/// computes it: the full model assembled at `value` against the family's
+/// pair (V, W) (the projection error) and against reduced models given.
+struct StudyCheckTask {
+  int index = 0;          ///< 0..N-1: the grid points; N..2N-2: the midpoints
+  double value = 0;
+  Eigen::MatrixXd V, W;   ///< the family's pair, n x r
+  std::vector<StateSpace> candidates;  ///< measured there (the interpolants at a midpoint)
+  bool modes = false;     ///< the least-damped mode of the full model and of each candidate
+};
+struct StudyMode {
+  double frequency = 0, damping = 0;
+};
+struct StudyCheckResult {
+  int index = 0;
+  double value = 0;
+  double projection_error = 0;  ///< relative ||G - W^T G V||_inf (the family's model there)
+  std::vector<double> errors;   ///< relative ||G - candidate||_inf, one per candidate
+  StudyMode full_mode;
+  std::vector<StudyMode> modes;  ///< one per candidate (when asked)
+  std::string job_id, server;
+  double elapsed_s = 0;
+  int attempts = 1;
+};
+
+/// The check job (see StudyCheckTask). Errors are lower bounds from the
+/// frequency grid with refinement (estimate_hinf_error), relative to
+/// ||G||_inf there. @throws InvalidInput when the model fails to assemble
+/// at `value` or a candidate's shape does not fit it.
+/// Cost: 1 + candidates error estimates of the full model.
+StudyCheckResult run_study_check(const AseModel& model, const StudyJob& job, const StudyCheckTask& task,
+                                 const JobControl* ctl);
+
 /// Who runs a study's points: the server spreads them over every live server
 /// as ordinary jobs (server/study_points.h); without one, run_study_job runs
 /// them here, one after the other.
@@ -58,6 +91,10 @@ class StudyPointRunner {
   /// One result per grid point, in grid order.
   /// @throws InvalidInput (a point failed, with its reason), Cancelled.
   virtual std::vector<StudyPointResult> run_points(const AseModel& model, const StudyJob& job,
+                                                   const JobControl* ctl) = 0;
+  /// One result per task, in the tasks' order.
+  virtual std::vector<StudyCheckResult> run_checks(const AseModel& model, const StudyJob& job,
+                                                   const std::vector<StudyCheckTask>& tasks,
                                                    const JobControl* ctl) = 0;
 };
 

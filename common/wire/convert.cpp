@@ -446,9 +446,62 @@ JobParameters parameters_from_wire(const ase_wire::JobRequest& r) {
       throw InvalidInput("study point " + std::to_string(r.study_point()) + " of " + text(r.study_id()) +
                          ": expected one flight condition, an order and an index >= 0");
     }
-    p.study_point = r.study_point();
+    if (r.study_check()) {
+      StudyCheckTask t;
+      t.index = r.study_point();
+      t.value = p.study.values[0];
+      t.modes = r.study_modes();
+      if (r.study_basis().size() != 2) {
+        throw InvalidInput("study check " + text(r.job_id()) + ": study_basis holds " +
+                           std::to_string(r.study_basis().size()) + " matrices, expected V and W");
+      }
+      t.V = from_wire(r.study_basis()[0], "study check " + text(r.job_id()) + ": V");
+      t.W = from_wire(r.study_basis()[1], "study check " + text(r.job_id()) + ": W");
+      if (!t.V.allFinite() || !t.W.allFinite()) throw InvalidInput("study check " + text(r.job_id()) + ": V or W is not finite");
+      for (size_t i = 0; i < r.study_models().size(); ++i) {
+        t.candidates.push_back(from_wire(r.study_models()[i], "study check " + text(r.job_id()) + ": model " + std::to_string(i + 1)));
+      }
+      p.study_check = std::move(t);
+    } else {
+      p.study_point = r.study_point();
+    }
   }
   return p;
+}
+
+ase_wire::JobRequest study_check_request(const ase_wire::JobRequest& study, const std::string& job_id,
+                                         const StudyCheckTask& task) {
+  ase_wire::JobRequest r = study_point_request(study, job_id, task.index, task.value);
+  r.study_check(true);
+  r.study_modes(task.modes);
+  r.study_basis({to_wire(task.V), to_wire(task.W)});
+  std::vector<ase_wire::StateSpaceData> models;
+  for (const StateSpace& c : task.candidates) models.push_back(to_wire(c));
+  r.study_models(models);
+  return r;
+}
+
+StudyCheckResult study_check_from_wire(const ase_wire::JobResult& w) {
+  const nlohmann::json doc = nlohmann::json::parse(w.document(), nullptr, false);
+  const std::string context = "study check result " + text(w.job_id());
+  if (doc.is_discarded() || !doc.contains("study_check")) throw InvalidInput(context + ": not a study check's result");
+  const nlohmann::json& d = doc["study_check"];
+  const auto number = [](const nlohmann::json& v) { return v.is_null() ? std::nan("") : v.get<double>(); };
+  StudyCheckResult c;
+  try {
+    c.index = d.at("index").get<int>();
+    c.value = d.at("value").get<double>();
+    c.projection_error = number(d.at("projection_error"));
+    for (const auto& e : d.at("errors")) c.errors.push_back(number(e));
+    c.full_mode = {number(d.at("full_mode").at("frequency")), number(d.at("full_mode").at("damping"))};
+    for (const auto& m : d.at("modes")) c.modes.push_back({number(m.at("frequency")), number(m.at("damping"))});
+  } catch (const std::exception& e) {
+    throw InvalidInput(context + ": " + e.what());
+  }
+  c.job_id = text(w.job_id());
+  c.server = text(w.server_id());
+  c.elapsed_s = w.elapsed_s();
+  return c;
 }
 
 ase_wire::JobRequest study_point_request(const ase_wire::JobRequest& study, const std::string& job_id, int index,

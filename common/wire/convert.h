@@ -77,6 +77,12 @@ ase_wire::JobRequest study_point_request(const ase_wire::JobRequest& study, cons
 /// A point job's result back (its document's study_point, factors V and W,
 /// every HSV). @throws InvalidInput for a result that is not one.
 StudyPointResult study_point_from_wire(const ase_wire::JobResult& result);
+/// A study's check job: study_point_request with the task's pair, models
+/// and index (study_check set).
+ase_wire::JobRequest study_check_request(const ase_wire::JobRequest& study, const std::string& job_id,
+                                         const StudyCheckTask& task);
+/// A check job's result back. @throws InvalidInput for one that is not.
+StudyCheckResult study_check_from_wire(const ase_wire::JobResult& result);
 /// The typed parts of a result (document, reduced model, HSVs, sweep
 /// points); the caller sets the job's id, client, server and state.
 ase_wire::JobResult to_wire(const JobResult& result);

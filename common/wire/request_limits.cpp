@@ -158,6 +158,14 @@ ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limi
     check_count("study point", "study.frequency_points", r.study().frequency_points(), 100000);
     check_count("study point", "study_point", r.study_point(), limits.max_analyze_points);
     check_text("study point", "study.variable", r.study().variable());
+    check_count("study check", "study_basis", static_cast<int64_t>(r.study_basis().size()), 2);
+    check_count("study check", "study_models", static_cast<int64_t>(r.study_models().size()), 8);
+    for (const ase_wire::DenseMatrix& M : r.study_basis()) {
+      const int64_t rows = M.rows(), cols = M.cols();
+      if (rows > limits.max_states || cols > rows) refuse("study check", "a basis of " + shape(M.rows(), M.cols()));
+      check_dense(M, "study check", "a basis matrix", rows, cols);
+    }
+    for (const ase_wire::StateSpaceData& m : r.study_models()) check_model(m, limits, "study check: a reduced model");
   }
   switch (r.kind()) {
     case ase_wire::JOB_SWEEP: {

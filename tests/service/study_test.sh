@@ -2,7 +2,7 @@
 # Envelope studies over several servers (server/study_points.h), domain 188,
 # loopback only:
 #  1. a 15-point speed study of the Goland wing on three servers: its points
-#     ran on at least two of them, each once, and the family equals the one
+#     and the family's 29 checks ran on at least two of them, each once, and the family equals the one
 #     --embedded computes in one process (the same numerics); interpolation
 #     error at the midpoints below 0.9 V_f and the family's flutter speed;
 #     the points are in the owner's job list with the study id;
@@ -69,8 +69,13 @@ for m in d["midpoints"]:
 fam = d["flutter"]["family"]["value"]
 assert abs(fam - vf) / vf < 0.005, (fam, vf)
 print("flutter: full %.3f, family %.3f m/s" % (vf, fam))
+# The family's checks: a second wave, N grid points + N - 1 midpoints.
+checks = [p["check"] for p in pts] + d["midpoints"]
+assert len({c["job_id"] for c in checks}) == 29 and all(".c" in c["job_id"] for c in checks), checks[:2]
+print("checks per server:", {s: sum(c["server"] == s for c in checks) for s in sorted({c["server"] for c in checks})})
+assert len({c["server"] for c in checks}) >= 2
 listed = [j for j in jobs["jobs"] if j["study_id"] == d["job_id"]]
-assert len(listed) == 15, len(listed)
+assert len(listed) == 15 + 29, len(listed)
 assert all(j["kind"] == "reduce" and j["state"] == "succeeded" for j in listed), listed[:2]
 EOF
 echo "1. study on three servers: ok"
