@@ -6,6 +6,7 @@
 #include <cmath>
 #include <chrono>
 #include <complex>
+#include <map>
 #include <sstream>
 
 #include "core/errors.h"
@@ -200,7 +201,7 @@ class LocalPoints : public StudyPointRunner {
       }
       const auto start = std::chrono::steady_clock::now();
       out.push_back(run_study_point(model, job, static_cast<int>(k), job.values[k], ctl));
-      out.back().elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      out.back().elapsed_s = out.back().run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     return out;
   }
@@ -211,7 +212,7 @@ class LocalPoints : public StudyPointRunner {
       if (ctl) ctl->report(0.6 + 0.35 * k / tasks.size(), "checks " + std::to_string(k) + " / " + std::to_string(tasks.size()));
       const auto start = std::chrono::steady_clock::now();
       out.push_back(run_study_check(model, job, tasks[k], ctl));
-      out.back().elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      out.back().elapsed_s = out.back().run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     return out;
   }
@@ -233,7 +234,10 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
   // and are weighted above every stable direction, so that the global pair
   // keeps them.
   LocalPoints here;
+  using Seconds = std::chrono::duration<double>;
+  const auto points_start = std::chrono::steady_clock::now();
   const std::vector<StudyPointResult> local = (runner ? runner : &here)->run_points(model, job, ctl);
+  const double points_wall = Seconds(std::chrono::steady_clock::now() - points_start).count();
   if (local.size() != N) throw NumericalError("study: " + std::to_string(local.size()) + " point results for " + std::to_string(N) + " points");
   std::vector<StateSpace> full, local_reduced;
   std::vector<Eigen::MatrixXd> Lc, Lo;
@@ -300,7 +304,22 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
                       interpolate(grid, aligned, x, Interpolation::kCubic)},
                      true});
   }
+  const auto checks_start = std::chrono::steady_clock::now();
   const std::vector<StudyCheckResult> checks = (runner ? runner : &here)->run_checks(model, job, tasks, ctl);
+  const double checks_wall = Seconds(std::chrono::steady_clock::now() - checks_start).count();
+  // Each wave's wall time beside the sum of its jobs' own run times, and
+  // where they ran: on k servers, (k wall - sum run) / jobs is the time per
+  // job beyond the jobs themselves (submission, transport, idle tails).
+  auto wave = [&](double wall, const auto& results) {
+    double run = 0;
+    std::map<std::string, int> where;
+    for (const auto& x : results) {
+      run += x.run_s;
+      ++where[x.server.empty() ? std::string("(this job)") : x.server];
+    }
+    return nlohmann::json{{"wall_s", wall}, {"jobs", results.size()}, {"run_s", run}, {"jobs_per_server", where}};
+  };
+  const nlohmann::json waves = {{"points", wave(points_wall, local)}, {"checks", wave(checks_wall, checks)}};
   if (checks.size() != tasks.size()) throw NumericalError("study: " + std::to_string(checks.size()) + " check results for " + std::to_string(tasks.size()) + " checks");
   nlohmann::json points = nlohmann::json::array();
   for (size_t k = 0; k < N; ++k) {
@@ -359,6 +378,7 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
                         {"family", {{"A", stack(family, &StateSpace::A)}, {"B", stack(family, &StateSpace::B)},
                                     {"C", stack(family, &StateSpace::C)}, {"D", stack(family, &StateSpace::D)}}},
                         {"midpoints", midpoints},
+                        {"waves", waves},
                         {"aligned", {{"worst_cond_M", worst_alignment}}}};
   // 4. The family's flutter point (the cubic interpolant's first crossing of
   // max Re lambda = 0) against the full model's (flutter.h).

@@ -38,7 +38,8 @@ struct StudyPointResult {
   double local_error = 0;       ///< relative ||G - G_r||_inf of the order-r truncation (lower bound)
   // Where and how it ran (the server's runner fills these; "" when local).
   std::string job_id, server;
-  double elapsed_s = 0;
+  double elapsed_s = 0;         ///< from its request to its end (queue wait included)
+  double run_s = 0;             ///< the job's own run time (its document's timings.job_s)
   int attempts = 1;             ///< submissions (more than 1: run again after its server left)
 };
 
@@ -71,6 +72,7 @@ struct StudyCheckResult {
   std::vector<StudyMode> modes;  ///< one per candidate (when asked)
   std::string job_id, server;
   double elapsed_s = 0;
+  double run_s = 0;
   int attempts = 1;
 };
 

@@ -501,6 +501,7 @@ StudyCheckResult study_check_from_wire(const ase_wire::JobResult& w) {
   c.job_id = text(w.job_id());
   c.server = text(w.server_id());
   c.elapsed_s = w.elapsed_s();
+  c.run_s = doc.contains("timings") ? doc["timings"].value("job_s", 0.0) : 0.0;
   return c;
 }
 
@@ -552,6 +553,7 @@ StudyPointResult study_point_from_wire(const ase_wire::JobResult& w) {
   p.job_id = text(w.job_id());
   p.server = text(w.server_id());
   p.elapsed_s = w.elapsed_s();
+  p.run_s = doc.contains("timings") ? doc["timings"].value("job_s", 0.0) : 0.0;
   if (p.V.rows() != p.W.rows() || p.V.cols() != p.W.cols() || !p.V.allFinite() || !p.W.allFinite() ||
       !p.hsv.allFinite()) {
     throw InvalidInput(context + ": V and W differ in shape or hold non-finite values");

@@ -42,6 +42,37 @@ TEST(GlobalBasis, IsAPetrovGalerkinPairAndOnOnePointSpansItsBalancedTruncation) 
   EXPECT_THROW(global_basis({bt.V}, {bt.W}, 31), InvalidInput);
 }
 
+// Many points of a small model (more factor columns than states): the
+// factors are compressed to n x n ones of the same Gramians first. The
+// Hankel singular values and the oblique projector V W^T (unique when
+// sigma_r > sigma_r+1) equal those of the uncompressed square-root method,
+// computed here from its definition.
+TEST(GlobalBasis, ManyMoreColumnsThanStatesGiveTheSamePairAsTheUncompressedFactors) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal;
+  const int n = 9, r = 4;
+  std::vector<Eigen::MatrixXd> Lc, Lo;
+  for (int i = 0; i < 12; ++i) {  // 12 points x 5 columns = 60 > 9
+    Lc.push_back(Eigen::MatrixXd::NullaryExpr(n, 5, [&] { return normal(rng); }));
+    Lo.push_back(Eigen::MatrixXd::NullaryExpr(n, 5, [&] { return normal(rng); }));
+  }
+  const GlobalBasis g = global_basis(Lc, Lo, r);
+  Eigen::MatrixXd Xc(n, 60), Xo(n, 60);
+  for (int i = 0; i < 12; ++i) {
+    Xc.middleCols(5 * i, 5) = Lc[i];
+    Xo.middleCols(5 * i, 5) = Lo[i];
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Xo.transpose() * Xc, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd S = svd.singularValues();
+  ASSERT_GT(S(r - 1), 1.01 * S(r));
+  for (int i = 0; i < n; ++i) EXPECT_NEAR(g.sigma(i) * 12, S(i), 1e-10 * S(0)) << i;
+  const Eigen::VectorXd s = S.head(r).array().rsqrt();
+  const Eigen::MatrixXd V = Xc * svd.matrixV().leftCols(r) * s.asDiagonal();
+  const Eigen::MatrixXd W = Xo * svd.matrixU().leftCols(r) * s.asDiagonal();
+  EXPECT_LT((g.W.transpose() * g.V - Eigen::MatrixXd::Identity(r, r)).norm(), 1e-10);
+  EXPECT_LT((g.V * g.W.transpose() - V * W.transpose()).norm(), 1e-9 * (V * W.transpose()).norm());
+}
+
 TEST(Interpolate, LinearFamiliesAreReproducedExactlyByBothAndCubicBeatsLinearOnAQuadraticOne) {
   std::mt19937 rng(3);
   std::normal_distribution<double> g;
