@@ -53,12 +53,12 @@ struct GenerateArgs {
   std::string kind, out, params_path, gaf_path;
   int modes_v = 0, lags_v = 0, elements_v = 0;
   long states_v = 0;
-  double velocity_v = 0, q_v = 0;
+  double velocity_v = 0, q_v = 0, mach_v = 0;
   std::vector<double> lag_values_v;
   std::string output_kind_v, form_v;
   bool gust = false;
   CLI::Option *modes_o, *lags_o, *elements_o, *states_o, *velocity_o, *q_o, *lag_values_o, *output_kind_o,
-      *form_o;
+      *form_o, *mach_o;
 };
 
 int run_generate(const GenerateArgs& a, bool json) {
@@ -131,6 +131,7 @@ int run_generate(const GenerateArgs& a, bool json) {
     p.lags = static_cast<int>(lag_values->size());
   }
   if (velocity) p.velocity = *velocity;
+  if (a.mach_o->count()) p.mach = a.mach_v;
   if (q && !velocity) p.velocity = std::sqrt(2.0 * *q / p.rho);
   // A flutter-suppression plant: at 160 m/s the constant-V q root locus of the
   // Goland wing has a flutter crossing (at 100 m/s divergence comes first).
@@ -266,6 +267,9 @@ void add_local_commands(CLI::App& app, const GlobalOptions& global, Action& acti
                         ->delimiter(',');
   g->velocity_o = gen->add_option("--velocity", g->velocity_v, "nominal speed, m/s");
   g->q_o = gen->add_option("--q", g->q_v, "nominal dynamic pressure, Pa");
+  g->mach_o = gen->add_option("--mach", g->mach_v,
+                              "Mach number of the strip aerodynamics: Prandtl-Glauert 1/sqrt(1 - M^2) on the "
+                              "circulatory terms (test data for Mach axes, not compressible aerodynamics)");
   g->output_kind_o = gen->add_option("--output-kind", g->output_kind_v, "displacement|velocity|acceleration");
   g->form_o = gen->add_option("--form", g->form_v, "hammerand|nasa");
   gen->add_flag("--gust", g->gust, "add the Dryden gust input to the hammerand form");

@@ -59,6 +59,13 @@ FlapFunctions flap_functions(double c, double a) {
   return f;
 }
 
+double prandtl_glauert_factor(double mach) {
+  if (!(mach >= 0.0 && mach < 0.95)) {
+    throw InvalidInput("Prandtl-Glauert factor: Mach " + std::to_string(mach) + " is not in [0, 0.95)");
+  }
+  return 1.0 / std::sqrt(1.0 - mach * mach);
+}
+
 Eigen::Matrix<cdouble, 3, 4> section_loads(const AirfoilSection& sec, double k) {
   const double b = sec.semi_chord, a = sec.a, c = sec.hinge;
   if (!(b > 0.0) || !std::isfinite(b)) {
@@ -72,12 +79,12 @@ Eigen::Matrix<cdouble, 3, 4> section_loads(const AirfoilSection& sec, double k) 
   const bool flap = c < 1.0;
   const cdouble p(0.0, k);
   const cdouble p2 = p * p;
-  const cdouble C = theodorsen_function(k);
+  const cdouble C = sec.circulation_factor * theodorsen_function(k);
   // Gust referred to the leading edge: the gust front reaches the mid-chord
   // b/V later, a factor exp(-i k) on Sears' mid-chord function. (This also
   // makes the columns far easier to fit by a rational function: with two
   // lags the worst error drops from 5.6% to 2.1% on the Goland wing.)
-  const cdouble S = sears_function(k) * std::exp(cdouble(0.0, -k));
+  const cdouble S = sec.circulation_factor * sears_function(k) * std::exp(cdouble(0.0, -k));
 
   // Work in Theodorsen's variables H = h / b (h = -w positive down), alpha,
   // beta, with s = p V / b; every load is divided by q = rho V^2 / 2, so

@@ -55,7 +55,18 @@ struct AirfoilSection {
   double semi_chord = 1.0;  ///< b (m)
   double a = 0.0;           ///< elastic axis aft of mid-chord, semi-chords
   double hinge = 1.0;       ///< flap hinge aft of mid-chord, semi-chords (1: no flap)
+  /// Factor on the circulatory terms (the lift slope 2 pi and its moments,
+  /// with C(k) and S(k)): 1 / sqrt(1 - M^2) for the Prandtl-Glauert rule at
+  /// Mach M (prandtl_glauert_factor), 1 incompressible. A strip-theory
+  /// stand-in for test data, not a compressible unsteady aerodynamics code:
+  /// the apparent-mass terms and the reduced-frequency dependence stay those
+  /// of incompressible flow.
+  double circulation_factor = 1.0;
 };
+
+/// 1 / sqrt(1 - M^2): the Prandtl-Glauert factor on a lift slope at Mach M.
+/// @throws ase::InvalidInput unless 0 <= M < 0.95 (the rule fails near M = 1).
+double prandtl_glauert_factor(double mach);
 
 /// The 3 x 4 complex matrix S with [L; M_alpha; M_beta] / q = S [w; alpha;
 /// beta; alpha_g] at reduced frequency k, where alpha_g = w_g / V is the

@@ -113,6 +113,9 @@ double a_ea(const WingParameters& p) { return 2.0 * p.elastic_axis - 1.0; }
 
 void WingParameters::validate() const {
   const std::string ctx = "wing parameters";
+  if (!(mach >= 0.0 && mach < 0.95)) {
+    throw InvalidInput(ctx + ": mach = " + format_number(mach) + " must be in [0, 0.95) (Prandtl-Glauert)");
+  }
   auto positive = [&](double v, const char* what) {
     if (!(v > 0.0) || !std::isfinite(v)) {
       throw InvalidInput(ctx + ": " + what + " = " + format_number(v) + " must be a finite value > 0");
@@ -240,6 +243,7 @@ void apply_wing_overrides(WingParameters& p, const nlohmann::json& o) {
     else if (key == "rho") p.rho = number();
     else if (key == "damping_ratio") p.damping_ratio = number();
     else if (key == "velocity") p.velocity = number();
+    else if (key == "mach") p.mach = number();
     else if (key == "gust_sigma") p.gust_sigma = number();
     else if (key == "gust_scale_length") p.gust_scale_length = number();
     else if (key == "elements") {
@@ -284,6 +288,7 @@ std::string wing_override_help() {
          "    actuator_stiffness (N m/rad, 2e5; [H] eq 17 k)   rate_feedback (s, 0.002;\n"
          "    [H] eq 17 a)   damping_ratio (modal, 0)   elements (beam elements, 20)\n"
          "    velocity (nominal, m/s, 100)   gust_sigma (m/s, 1)   gust_scale_length (m, 30.48)\n"
+         "    mach (0: the strip theory's circulatory terms times 1/sqrt(1 - M^2), Prandtl-Glauert)\n"
          "  Defaults are the Goland wing (flutter 137.2 m/s, 70.7 rad/s).\n";
 }
 
@@ -354,7 +359,7 @@ GafTable wing_gaf_table(const WingParameters& p, const Eigen::MatrixXd& Phi, boo
   for (double k : t.k) {
     Eigen::MatrixXcd Q = Eigen::MatrixXcd::Zero(nm, nm + nc + ng);
     for (const auto& m : ms) {
-      AirfoilSection sec{b_semi(p), a_ea(p), 1.0};
+      AirfoilSection sec{b_semi(p), a_ea(p), 1.0, prandtl_glauert_factor(p.mach)};
       if (m.flap >= 0) sec.hinge = 1.0 - 2.0 * p.flaps[m.flap].chord_fraction;
       const Eigen::Matrix<cdouble, 3, 4> Sx = section_loads(sec, k);
       const Eigen::MatrixXcd psi = m.psi.cast<cdouble>();
@@ -450,6 +455,7 @@ GeneratedWing generate_wing(const WingParameters& p) {
       {"lags", m.aero.lags},
       {"lags_optimized", fo.optimize_lags},
       {"elements", p.elements},
+      {"mach", p.mach},
   };
   m.validate("generate_wing");
   return g;

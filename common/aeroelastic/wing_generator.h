@@ -69,6 +69,10 @@ struct WingParameters {
   double gust_sigma = 1.0;
   double gust_scale_length = 30.48;
   double velocity = 100.0;         ///< nominal flight condition, m/s
+  /// Mach number of the strip aerodynamics: the circulatory terms scaled by
+  /// the Prandtl-Glauert factor 1 / sqrt(1 - M^2) (AirfoilSection); 0:
+  /// incompressible. Test data for Mach axes, not compressible aerodynamics.
+  double mach = 0.0;
   OutputKind output_kind = OutputKind::kAcceleration;
   /// Checks ranges (positive sizes, fractions in (0, 1), flap spans inside the
   /// wing and not overlapping, cg and elastic axis inside the chord, counts).
@@ -87,7 +91,7 @@ WingParameters wing_preset(const std::string& kind);
 /// flap_chord_fraction, flap_span [start, end] (all flaps get the chord
 /// fraction; flap_span applies to a single flap), flap_inertia,
 /// actuator_stiffness, rate_feedback, damping_ratio, elements, velocity,
-/// gust_sigma, gust_scale_length).
+/// gust_sigma, gust_scale_length, mach).
 /// @throws ase::InvalidInput naming an unknown key or a value of the wrong type.
 void apply_wing_overrides(WingParameters& p, const nlohmann::json& overrides);
 /// The help text for the overrides (for `ase-client generate --help`).

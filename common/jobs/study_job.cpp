@@ -22,14 +22,14 @@ namespace {
 // several reduced models measured against it.
 struct Reference {
   Reference(const StateSpace& full, int points)
-      : G(full), grid(default_frequency_grid(full, points)), norm(estimate_hinf_norm(full, grid).value) {}
+      : grid(default_frequency_grid(full, points)), hinf(full, grid), norm(hinf.norm().value) {}
   /// Relative ||G - Gr||_inf (absolute when ||G||_inf is 0).
   double error(const StateSpace& Gr) const {
-    const double e = estimate_hinf_error(G, Gr, grid).value;
+    const double e = hinf.error(Gr).value;
     return norm > 0 ? e / norm : e;
   }
-  const StateSpace& G;
   Eigen::VectorXd grid;
+  HinfReference hinf;  // G's Hessenberg form and pole frequencies, once for every Gr
   double norm;
 };
 

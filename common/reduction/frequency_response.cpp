@@ -539,27 +539,74 @@ Eigen::VectorXd default_frequency_grid(const StateSpace& sys, int points) {
   return w;
 }
 
+namespace {
+void check_refine(int refine_iterations, const char* fn) {
+  if (refine_iterations < 0) {
+    throw InvalidInput(std::string(fn) + ": refine_iterations = " + std::to_string(refine_iterations) +
+                       " must be >= 0");
+  }
+}
+}  // namespace
+
+HinfReference::HinfReference(const StateSpace& G, const Eigen::VectorXd& omega_grid) : G_(G), ev_(G) {
+  check_grid(omega_grid, "hinf_reference");
+  candidates_.assign(omega_grid.data(), omega_grid.data() + omega_grid.size());
+  add_pole_frequencies(ev_.hessenberg(), "hinf_reference", &candidates_);
+}
+
+HinfEstimate HinfReference::norm(int refine_iterations) const {
+  check_refine(refine_iterations, "hinf_reference");
+  const auto f = [this](double w) -> Sample {
+    try {
+      return {Status::kFinite, sigma_max(ev_.evaluate(w))};
+    } catch (const NumericalError&) {
+      return {Status::kInfinite, kInf};
+    }
+  };
+  return grid_and_refine(f, candidates_, sigma_max(G_.D), refine_iterations);
+}
+
+HinfEstimate HinfReference::error(const StateSpace& Gr, int refine_iterations) const {
+  const char* fn = "estimate_hinf_error";
+  Gr.validate("estimate_hinf_error: Gr");
+  if (G_.m() != Gr.m() || G_.p() != Gr.p()) {
+    throw InvalidInput(std::string(fn) + ": G has " + std::to_string(G_.m()) + " inputs and " +
+                       std::to_string(G_.p()) + " outputs but Gr has " + std::to_string(Gr.m()) +
+                       " inputs and " + std::to_string(Gr.p()) +
+                       " outputs (they must be equal)");
+  }
+  check_refine(refine_iterations, fn);
+  const FrequencyResponseEvaluator evr(Gr);
+  std::vector<double> candidates = candidates_;
+  add_pole_frequencies(evr.hessenberg(), fn, &candidates);
+  const auto f = [this, &evr](double w) -> Sample {
+    Eigen::MatrixXcd g, gr;
+    bool singular = false, singular_r = false;
+    try {
+      g = ev_.evaluate(w);
+    } catch (const NumericalError&) {
+      singular = true;
+    }
+    try {
+      gr = evr.evaluate(w);
+    } catch (const NumericalError&) {
+      singular_r = true;
+    }
+    if (singular && singular_r) return {Status::kSkip, 0.0};
+    if (singular || singular_r) return {Status::kInfinite, kInf};
+    return {Status::kFinite, sigma_max(Eigen::MatrixXcd(g - gr))};
+  };
+  const Eigen::MatrixXd dD = G_.D - Gr.D;
+  return grid_and_refine(f, std::move(candidates), sigma_max(dD), refine_iterations);
+}
+
 HinfEstimate estimate_hinf_norm(const StateSpace& sys, const Eigen::VectorXd& omega_grid,
                                 int refine_iterations) {
   const char* fn = "estimate_hinf_norm";
   sys.validate(fn);
   check_grid(omega_grid, fn);
-  if (refine_iterations < 0) {
-    throw InvalidInput(std::string(fn) + ": refine_iterations = " +
-                       std::to_string(refine_iterations) + " must be >= 0");
-  }
-  const FrequencyResponseEvaluator ev(sys);
-  std::vector<double> candidates(omega_grid.data(), omega_grid.data() + omega_grid.size());
-  add_pole_frequencies(ev.hessenberg(), fn, &candidates);
-
-  const auto f = [&ev](double w) -> Sample {
-    try {
-      return {Status::kFinite, sigma_max(ev.evaluate(w))};
-    } catch (const NumericalError&) {
-      return {Status::kInfinite, kInf};
-    }
-  };
-  return grid_and_refine(f, std::move(candidates), sigma_max(sys.D), refine_iterations);
+  check_refine(refine_iterations, fn);
+  return HinfReference(sys, omega_grid).norm(refine_iterations);
 }
 
 HinfEstimate estimate_hinf_error(const StateSpace& G, const StateSpace& Gr,
@@ -574,35 +621,8 @@ HinfEstimate estimate_hinf_error(const StateSpace& G, const StateSpace& Gr,
                        " outputs (they must be equal)");
   }
   check_grid(omega_grid, fn);
-  if (refine_iterations < 0) {
-    throw InvalidInput(std::string(fn) + ": refine_iterations = " +
-                       std::to_string(refine_iterations) + " must be >= 0");
-  }
-  const FrequencyResponseEvaluator ev(G);
-  const FrequencyResponseEvaluator evr(Gr);
-  std::vector<double> candidates(omega_grid.data(), omega_grid.data() + omega_grid.size());
-  add_pole_frequencies(ev.hessenberg(), fn, &candidates);
-  add_pole_frequencies(evr.hessenberg(), fn, &candidates);
-
-  const auto f = [&ev, &evr](double w) -> Sample {
-    Eigen::MatrixXcd g, gr;
-    bool singular = false, singular_r = false;
-    try {
-      g = ev.evaluate(w);
-    } catch (const NumericalError&) {
-      singular = true;
-    }
-    try {
-      gr = evr.evaluate(w);
-    } catch (const NumericalError&) {
-      singular_r = true;
-    }
-    if (singular && singular_r) return {Status::kSkip, 0.0};
-    if (singular || singular_r) return {Status::kInfinite, kInf};
-    return {Status::kFinite, sigma_max(Eigen::MatrixXcd(g - gr))};
-  };
-  const Eigen::MatrixXd dD = G.D - Gr.D;
-  return grid_and_refine(f, std::move(candidates), sigma_max(dD), refine_iterations);
+  check_refine(refine_iterations, fn);
+  return HinfReference(G, omega_grid).error(Gr, refine_iterations);
 }
 
 }  // namespace ase

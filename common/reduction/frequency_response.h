@@ -217,6 +217,26 @@ HinfEstimate estimate_hinf_norm(const StateSpace& sys, const Eigen::VectorXd& om
 HinfEstimate estimate_hinf_error(const StateSpace& G, const StateSpace& Gr,
                                  const Eigen::VectorXd& omega_grid, int refine_iterations = 40);
 
+/// G's evaluator (its Hessenberg form) and its pole frequencies made once,
+/// for the norm of G and many errors against it: norm() is
+/// estimate_hinf_norm(G, omega_grid) and error(Gr) is estimate_hinf_error(G,
+/// Gr, omega_grid), the same candidates, evaluations and results, without
+/// G's O(n^3) setup again for every Gr (a study's check measures five
+/// reduced models against one full model; at n = 600 the setup is most of
+/// an estimate's time). Immutable after construction; thread-safe.
+/// @throws as the two functions (messages starting "hinf_reference").
+class HinfReference {
+ public:
+  HinfReference(const StateSpace& G, const Eigen::VectorXd& omega_grid);
+  HinfEstimate norm(int refine_iterations = 40) const;
+  HinfEstimate error(const StateSpace& Gr, int refine_iterations = 40) const;
+
+ private:
+  const StateSpace& G_;
+  FrequencyResponseEvaluator ev_;
+  std::vector<double> candidates_;  ///< omega_grid and G's pole frequencies
+};
+
 }  // namespace ase
 
 namespace ase {

@@ -301,6 +301,29 @@ TEST(FrequencyResponse, ErrorEstimate) {
   EXPECT_LT(est.value, fine_max * (1.0 + 1e-4));
 }
 
+// One reference for many errors (a study's check): the same candidates and
+// evaluations as the free functions, so the same values bit for bit, for
+// reduced models of other sizes; the size check names both models.
+TEST(FrequencyResponse, OneReferenceGivesTheFreeFunctionsValuesForEveryReducedModel) {
+  const StateSpace G = random_stable(40, 2, 3, 77u);
+  const Eigen::VectorXd grid = default_frequency_grid(G, 80);
+  const HinfReference ref(G, grid);
+  const HinfEstimate n1 = ref.norm(), n2 = estimate_hinf_norm(G, grid);
+  EXPECT_EQ(n1.value, n2.value);
+  EXPECT_EQ(n1.omega_peak, n2.omega_peak);
+  EXPECT_EQ(n1.evaluations, n2.evaluations);
+  for (int r : {3, 8, 15}) {
+    const StateSpace Gr = random_stable(r, 2, 3, 100u + r);
+    const HinfEstimate e1 = ref.error(Gr), e2 = estimate_hinf_error(G, Gr, grid);
+    EXPECT_EQ(e1.value, e2.value) << r;
+    EXPECT_EQ(e1.omega_peak, e2.omega_peak) << r;
+    EXPECT_EQ(e1.evaluations, e2.evaluations) << r;
+    EXPECT_GT(e1.value, 0);
+  }
+  EXPECT_THAT([&] { ref.error(random_stable(4, 1, 3, 5u)); },
+              ::testing::ThrowsMessage<InvalidInput>(::testing::HasSubstr("G has 2 inputs and 3 outputs but Gr has 1")));
+}
+
 TEST(FrequencyResponse, DefaultGridCoversModes) {
   const StateSpace sys = second_order(3.0, 0.1);  // |lambda| = 3 (both)
   const Eigen::VectorXd w = default_frequency_grid(sys, 41);

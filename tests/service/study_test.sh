@@ -78,6 +78,25 @@ listed = [j for j in jobs["jobs"] if j["study_id"] == d["job_id"]]
 assert len(listed) == 15 + 29, len(listed)
 assert all(j["kind"] == "reduce" and j["state"] == "succeeded" for j in listed), listed[:2]
 EOF
+# The study's document and one point's and one check's (fetched as the jobs
+# they are) validate against idl/result-schema.json.
+sid=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["job_id"])' "$tmp/s1.json")
+"$CLIENT" --domain $DOMAIN --client-id ann --json result "$sid.p3" > "$tmp/p3.json" 2>"$tmp/p3.err" || fail "result of a point" "$tmp/p3.err"
+"$CLIENT" --domain $DOMAIN --client-id ann --json result "$sid.c20" > "$tmp/c20.json" 2>"$tmp/c20.err" || fail "result of a check" "$tmp/c20.err"
+python3 - "$SRC/idl/result-schema.json" "$tmp/s1.json" "$tmp/p3.json" "$tmp/c20.json" <<'EOF' || fail "schema of the study's documents"
+import json, sys, jsonschema
+schema = json.load(open(sys.argv[1]))
+v = jsonschema.Draft202012Validator(schema)
+for path, layout in zip(sys.argv[2:], ("study", "study_point", "study_check")):
+    doc = json.load(open(path))
+    errors = list(jsonschema.Draft202012Validator(schema["$defs"][layout]).iter_errors(doc)) or list(v.iter_errors(doc))
+    assert not errors, (layout, errors[0].message[:300])
+    print("schema:", layout, "ok")
+p = json.load(open(sys.argv[3]))
+assert p["study_point"]["index"] == 3 and p["study_point"]["basis_columns"] == 20, p["study_point"]
+c = json.load(open(sys.argv[4]))
+assert c["study_check"]["index"] == 20 and len(c["study_check"]["errors"]) == 4, c["study_check"]
+EOF
 echo "1. study on three servers: ok"
 
 # --- 2. --detach, a point server killed, a new client reads the result ------
