@@ -96,6 +96,34 @@ std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: i
   return out;
 }
 
+std::vector<nlohmann::json> StudyPoints::run_analyses(const std::vector<const AseModel*>& models,
+                                                      const StudyJob& job, const FlutterOptions& sweep,
+                                                      const JobControl* ctl) {
+  const std::string study_id = wire::text(study_.job_id());
+  std::vector<std::string> ids, names;
+  for (size_t k = 0; k < models.size(); ++k) {
+    ids.push_back(study_point_id(study_id, static_cast<int>(k)));
+    names.push_back("the flutter sweep at Mach " + std::to_string(job.mach.at(k)));
+  }
+  std::vector<nlohmann::json> out(models.size());
+  run_wave(
+      "points", ids, names,
+      [&](size_t k) { return wire::study_analyze_request(study_, ids[k], static_cast<int>(k), sweep); },
+      [&](size_t k, const ase_wire::JobResult& w, int attempts) {
+        nlohmann::json doc = nlohmann::json::parse(w.document(), nullptr, false);
+        if (doc.is_discarded() || doc.value("job", "") != "analyze") {
+          throw NumericalError("study: " + ids[k] + " did not answer with an analyze document");
+        }
+        doc["server"] = wire::text(w.server_id());
+        doc["job_id"] = ids[k];
+        doc["attempts"] = attempts;
+        out[k] = std::move(doc);
+        return w.elapsed_s();
+      },
+      ctl, 0.0, 0.95);
+  return out;
+}
+
 std::vector<StudyCheckResult> StudyPoints::run_checks(const AseModel& /*model*/, const StudyJob& job,
                                                       const std::vector<StudyCheckTask>& tasks,
                                                       const JobControl* ctl) {

@@ -61,6 +61,9 @@ class StudyPoints : public StudyPointRunner {
 
   std::vector<StudyPointResult> run_points(const AseModel& model, const StudyJob& job,
                                            const JobControl* ctl) override;
+  /// An analyze study's flutter sweeps: ordinary analyze jobs "<study id>.p<k>".
+  std::vector<nlohmann::json> run_analyses(const std::vector<const AseModel*>& models, const StudyJob& job,
+                                           const FlutterOptions& sweep, const JobControl* ctl) override;
   /// The family's checks (StudyCheckTask), job ids "<study id>.c<k>".
   std::vector<StudyCheckResult> run_checks(const AseModel& model, const StudyJob& job,
                                            const std::vector<StudyCheckTask>& tasks,

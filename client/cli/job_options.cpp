@@ -3,6 +3,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -109,6 +110,23 @@ void finish(JobArgs& a) {
     s.study.values = parse_grid(a.speeds.empty() ? a.q_grid : a.speeds);
     if (!a.alpha.empty()) s.study.reduce.alpha = std::stod(a.alpha);
     if (!a.method.empty()) s.study.reduce.method = parse_balance_method(a.method);
+    s.study.analyze = a.study_do == "analyze";
+    if (!s.study.analyze && !s.study.reduce.order) throw Usage("study: --do reduce needs --order");
+    if (!s.study.analyze && (!a.mach.empty() || !a.mach_models.empty())) {
+      throw Usage("study: a Mach axis (--mach, --mach-models) is for --do analyze");
+    }
+    s.study.mach = a.mach;
+    std::stringstream list(a.mach_models);
+    for (std::string path; std::getline(list, path, ',');) {
+      if (path.empty()) continue;
+      const ModelFile f = read_model_file(path);
+      if (!f.ase) throw Usage("study --mach-models: " + path + " is not an ASE model (ase-aeroelastic/1)");
+      s.study.mach_models.push_back(*f.ase);
+    }
+    if (s.study.analyze && s.study.mach.size() != 1 + s.study.mach_models.size()) {
+      throw Usage("study: --mach gives " + std::to_string(s.study.mach.size()) + " Mach numbers for " +
+                  std::to_string(1 + s.study.mach_models.size()) + " models (MODEL and --mach-models)");
+    }
     const std::string ext = std::filesystem::path(a.out_path).extension().string();
     if (!a.out_path.empty() && ext != ".json" && ext != ".mat") {
       throw Usage("study -o " + a.out_path + ": the family is written as .json (N stacked matrices) or .mat "
@@ -215,9 +233,16 @@ void add_job_options(CLI::App& app, const std::function<void(std::shared_ptr<Job
   StudyJob& st = a->spec.study;
   study->add_option("--speeds", a->speeds, "the grid of V, m/s: FIRST:LAST:COUNT or a,b,c");
   study->add_option("--q", a->q_grid, "the grid of q, Pa (at the model's speed): FIRST:LAST:COUNT or a,b,c");
-  study->add_option_function<int>("--order", [&st](const int& r) { st.reduce.order = r; }, "reduced order")
-      ->required()
+  study->add_option_function<int>("--order", [&st](const int& r) { st.reduce.order = r; },
+                                  "reduced order (--do reduce)")
       ->check(CLI::PositiveNumber);
+  study->add_option("--do", a->study_do,
+                    "reduce: the family in one basis; analyze: each Mach model's flutter sweep over the grid, "
+                    "the flutter boundary")
+      ->check(CLI::IsMember({"reduce", "analyze"}));
+  study->add_option("--mach-models", a->mach_models,
+                    "a Mach axis (--do analyze): the ASE models at the Mach numbers after MODEL's, M2.json,M3.json,...");
+  study->add_option("--mach", a->mach, "the Mach numbers of MODEL and the --mach-models, ascending")->delimiter(',');
   study->add_option("--alpha", a->alpha, "time scale alpha of each point's reduction (default 1)")
       ->check(CLI::PositiveNumber);
   study->add_option("--method", a->method, "sqrt|bfsqrt (each point's balancing bases; default sqrt)")

@@ -155,6 +155,23 @@ void print_reduce_text(const nlohmann::json& r) {
 }
 
 void print_study_text(const nlohmann::json& r) {
+  if (r.value("do", "reduce") == "analyze") {
+    std::cout << "study        flutter boundary over " << r["mach"].size() << " Mach numbers, "
+              << r["variable"].get<std::string>() << " from " << fmt(r["grid"].front()) << " to "
+              << fmt(r["grid"].back()) << " (" << r["grid"].size() << " points each)\n"
+              << "  Mach   flutter speed   dynamic pressure   frequency   server\n";
+    for (const auto& b : r["boundary"]) {
+      const nlohmann::json& f = b["flutter"];
+      if (f.is_object() && f.contains("speed")) {
+        std::printf("  %-6s %-15s %-18s %-11s %s\n", fmt(b["mach"]).c_str(), fmt(f["speed"]).c_str(),
+                    fmt(f["dynamic_pressure"]).c_str(), fmt(f["frequency"]).c_str(),
+                    b.value("server", std::string("-")).c_str());
+      } else {
+        std::printf("  %-6s no flutter in the sweep\n", fmt(b["mach"]).c_str());
+      }
+    }
+    return;
+  }
   const auto& pts = r["points"];
   std::cout << "study        " << pts.size() << " points of " << r["variable"].get<std::string>() << " from "
             << fmt(r["grid"].front()) << " to " << fmt(r["grid"].back()) << ", order " << r["order"]
@@ -373,7 +390,7 @@ int report(const JobOutcome& o, bool json, const std::string& command, const std
     for (const auto& note : result["unused_options"]) std::cerr << "ase-client: note: " << note.get<std::string>() << "\n";
   }
   if (kind == "reduce" && !out_path.empty()) ase::write_reduce_result(out_path, result);
-  if (kind == "study" && !out_path.empty()) write_study_family(out_path, result);
+  if (kind == "study" && !out_path.empty() && result.contains("family")) write_study_family(out_path, result);
   if (json) {
     std::cout << result.dump(2) << "\n";
   } else if (kind == "sweep") {

@@ -12,6 +12,7 @@
 #include "core/errors.h"
 #include "io/json.h"
 #include "reduction/frequency_response.h"
+#include "jobs/jobs.h"
 #include "reduction/parametric.h"
 
 namespace ase {
@@ -205,6 +206,15 @@ class LocalPoints : public StudyPointRunner {
     }
     return out;
   }
+  std::vector<nlohmann::json> run_analyses(const std::vector<const AseModel*>& models, const StudyJob& job,
+                                           const FlutterOptions& sweep, const JobControl* ctl) override {
+    std::vector<nlohmann::json> out;
+    for (size_t k = 0; k < models.size(); ++k) {
+      if (ctl) ctl->report(0.9 * k / models.size(), "flutter sweep at Mach " + std::to_string(job.mach[k]));
+      out.push_back(run_analyze_job(*models[k], sweep, nullptr, ctl));
+    }
+    return out;
+  }
   std::vector<StudyCheckResult> run_checks(const AseModel& model, const StudyJob& job,
                                            const std::vector<StudyCheckTask>& tasks, const JobControl* ctl) override {
     std::vector<StudyCheckResult> out;
@@ -220,8 +230,56 @@ class LocalPoints : public StudyPointRunner {
 
 }  // namespace
 
+namespace {
+
+// An analyze study: the flutter boundary over a Mach axis.
+nlohmann::json run_analyze_study(const AseModel& model, const StudyJob& job, const JobControl* ctl,
+                                 StudyPointRunner* runner, StudyPointRunner& here) {
+  std::vector<const AseModel*> models{&model};
+  for (const AseModel& m : job.mach_models) models.push_back(&m);
+  if (job.mach.size() != models.size()) {
+    throw InvalidInput("study: " + std::to_string(job.mach.size()) + " Mach numbers for " +
+                       std::to_string(models.size()) + " models (the model and --mach-models)");
+  }
+  for (size_t k = 0; k < job.mach.size(); ++k) {
+    if (!(job.mach[k] >= 0 && job.mach[k] < 5) || (k > 0 && !(job.mach[k] > job.mach[k - 1]))) {
+      throw InvalidInput("study: the Mach numbers are not ascending in [0, 5) at " + std::to_string(k + 1));
+    }
+  }
+  FlutterOptions sweep;
+  sweep.variable = job.variable;
+  sweep.from = job.values.front();
+  sweep.to = job.values.back();
+  sweep.points = static_cast<int>(job.values.size());
+  const std::vector<nlohmann::json> docs = (runner ? runner : &here)->run_analyses(models, job, sweep, ctl);
+  if (docs.size() != models.size()) throw NumericalError("study: " + std::to_string(docs.size()) + " analyses for " + std::to_string(models.size()) + " models");
+  nlohmann::json boundary = nlohmann::json::array();
+  for (size_t k = 0; k < docs.size(); ++k) {
+    nlohmann::json b = {{"mach", job.mach[k]}, {"flutter", docs[k].value("flutter", nlohmann::json())}};
+    if (docs[k].contains("server")) b["server"] = docs[k]["server"];
+    if (docs[k].contains("job_id")) b["job_id"] = docs[k]["job_id"];
+    boundary.push_back(std::move(b));
+  }
+  return {{"job", "study"},
+          {"do", "analyze"},
+          {"variable", to_string(job.variable)},
+          {"grid", job.values},
+          {"mach", job.mach},
+          {"method", "each Mach model's flutter sweep (analyze job, flutter.h) over the grid; the boundary is "
+                     "the first crossing of each"},
+          {"boundary", boundary},
+          {"analyses", docs}};
+}
+
+}  // namespace
+
 nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const JobControl* ctl,
                              StudyPointRunner* runner) {
+  if (job.analyze) {
+    if (job.values.size() < 2) throw InvalidInput("study: an analyze study needs a grid of at least 2 values");
+    LocalPoints here;
+    return run_analyze_study(model, job, ctl, runner, here);
+  }
   check_study(job);
   const std::vector<double>& grid = job.values;
   const size_t N = grid.size();

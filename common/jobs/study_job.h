@@ -22,6 +22,12 @@ struct StudyJob {
   BalancedTruncationOptions reduce;  ///< each point's local balanced truncation (order required)
   int frequency_points = 200;        ///< grid of every ||G - G_r||_inf estimate (with refinement)
   bool flutter = true;               ///< compare the family's flutter point with the full model's
+  /// An analyze study over a Mach axis (run_study_job's model at mach[0],
+  /// mach_models at mach[1..]): each model's flutter sweep over the grid,
+  /// the flutter boundary (V_f or q_f, and the frequency, against Mach).
+  bool analyze = false;
+  std::vector<double> mach;
+  std::vector<AseModel> mach_models;
 };
 
 /// One flight condition of a study as its point job computes it: the
@@ -93,6 +99,12 @@ class StudyPointRunner {
   /// One result per grid point, in grid order.
   /// @throws InvalidInput (a point failed, with its reason), Cancelled.
   virtual std::vector<StudyPointResult> run_points(const AseModel& model, const StudyJob& job,
+                                                   const JobControl* ctl) = 0;
+  /// An analyze study's flutter sweeps: one analyze document per model
+  /// (models[k] at job.mach[k]), in order; `where` gets each job's id and
+  /// server (empty when run here).
+  virtual std::vector<nlohmann::json> run_analyses(const std::vector<const AseModel*>& models,
+                                                   const StudyJob& job, const FlutterOptions& sweep,
                                                    const JobControl* ctl) = 0;
   /// One result per task, in the tasks' order.
   virtual std::vector<StudyCheckResult> run_checks(const AseModel& model, const StudyJob& job,

@@ -552,16 +552,39 @@ HinfReference::HinfReference(const StateSpace& G, const Eigen::VectorXd& omega_g
   check_grid(omega_grid, "hinf_reference");
   candidates_.assign(omega_grid.data(), omega_grid.data() + omega_grid.size());
   add_pole_frequencies(ev_.hessenberg(), "hinf_reference", &candidates_);
+  // G at every shared candidate (and DC, which grid_and_refine adds), once.
+  for (double w : candidates_) {
+    if (table_.count(w)) continue;
+    try {
+      table_.emplace(w, ev_.evaluate(w));
+    } catch (const NumericalError&) {
+      table_.emplace(w, std::nullopt);
+    }
+  }
+  if (!table_.count(0.0)) {
+    try {
+      table_.emplace(0.0, ev_.evaluate(0.0));
+    } catch (const NumericalError&) {
+      table_.emplace(0.0, std::nullopt);
+    }
+  }
+}
+
+std::optional<Eigen::MatrixXcd> HinfReference::response(double omega) const {
+  const auto it = table_.find(omega);
+  if (it != table_.end()) return it->second;
+  try {
+    return ev_.evaluate(omega);
+  } catch (const NumericalError&) {
+    return std::nullopt;
+  }
 }
 
 HinfEstimate HinfReference::norm(int refine_iterations) const {
   check_refine(refine_iterations, "hinf_reference");
   const auto f = [this](double w) -> Sample {
-    try {
-      return {Status::kFinite, sigma_max(ev_.evaluate(w))};
-    } catch (const NumericalError&) {
-      return {Status::kInfinite, kInf};
-    }
+    const std::optional<Eigen::MatrixXcd> g = response(w);
+    return g ? Sample{Status::kFinite, sigma_max(*g)} : Sample{Status::kInfinite, kInf};
   };
   return grid_and_refine(f, candidates_, sigma_max(G_.D), refine_iterations);
 }
@@ -580,21 +603,17 @@ HinfEstimate HinfReference::error(const StateSpace& Gr, int refine_iterations) c
   std::vector<double> candidates = candidates_;
   add_pole_frequencies(evr.hessenberg(), fn, &candidates);
   const auto f = [this, &evr](double w) -> Sample {
-    Eigen::MatrixXcd g, gr;
-    bool singular = false, singular_r = false;
-    try {
-      g = ev_.evaluate(w);
-    } catch (const NumericalError&) {
-      singular = true;
-    }
+    const std::optional<Eigen::MatrixXcd> g = response(w);
+    Eigen::MatrixXcd gr;
+    bool singular_r = false;
     try {
       gr = evr.evaluate(w);
     } catch (const NumericalError&) {
       singular_r = true;
     }
-    if (singular && singular_r) return {Status::kSkip, 0.0};
-    if (singular || singular_r) return {Status::kInfinite, kInf};
-    return {Status::kFinite, sigma_max(Eigen::MatrixXcd(g - gr))};
+    if (!g && singular_r) return {Status::kSkip, 0.0};
+    if (!g || singular_r) return {Status::kInfinite, kInf};
+    return {Status::kFinite, sigma_max(Eigen::MatrixXcd(*g - gr))};
   };
   const Eigen::MatrixXd dD = G_.D - Gr.D;
   return grid_and_refine(f, std::move(candidates), sigma_max(dD), refine_iterations);

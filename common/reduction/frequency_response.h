@@ -18,6 +18,8 @@
 #include <Eigen/Dense>
 
 #include <complex>
+#include <optional>
+#include <unordered_map>
 #include <vector>
 
 #include "core/state_space.h"
@@ -217,13 +219,14 @@ HinfEstimate estimate_hinf_norm(const StateSpace& sys, const Eigen::VectorXd& om
 HinfEstimate estimate_hinf_error(const StateSpace& G, const StateSpace& Gr,
                                  const Eigen::VectorXd& omega_grid, int refine_iterations = 40);
 
-/// G's evaluator (its Hessenberg form) and its pole frequencies made once,
+/// G's evaluator (its Hessenberg form), its pole frequencies and G(j omega)
+/// at the shared candidates (omega_grid, DC, G's pole frequencies) made once,
 /// for the norm of G and many errors against it: norm() is
 /// estimate_hinf_norm(G, omega_grid) and error(Gr) is estimate_hinf_error(G,
 /// Gr, omega_grid), the same candidates, evaluations and results, without
-/// G's O(n^3) setup again for every Gr (a study's check measures five
-/// reduced models against one full model; at n = 600 the setup is most of
-/// an estimate's time). Immutable after construction; thread-safe.
+/// G's O(n^3) setup and its O(n^2) evaluations at the shared candidates
+/// again for every Gr (a study's check measures five reduced models against
+/// one full model). Immutable after construction; thread-safe.
 /// @throws as the two functions (messages starting "hinf_reference").
 class HinfReference {
  public:
@@ -232,9 +235,12 @@ class HinfReference {
   HinfEstimate error(const StateSpace& Gr, int refine_iterations = 40) const;
 
  private:
+  /// G(j omega), from the table at the shared candidates (nullopt: singular there).
+  std::optional<Eigen::MatrixXcd> response(double omega) const;
   const StateSpace& G_;
   FrequencyResponseEvaluator ev_;
   std::vector<double> candidates_;  ///< omega_grid and G's pole frequencies
+  std::unordered_map<double, std::optional<Eigen::MatrixXcd>> table_;
 };
 
 }  // namespace ase

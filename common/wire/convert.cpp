@@ -437,9 +437,11 @@ JobParameters parameters_from_wire(const ase_wire::JobRequest& r) {
     case JobKind::kSynthesize: p.synthesize = from_wire(r.synthesize()); break;
     case JobKind::kStudy: p.study = from_wire(r.study()); break;
   }
-  if (!text(r.study_id()).empty()) {
+  if (!text(r.study_id()).empty() && p.kind == JobKind::kAnalyze) {
+    // An analyze study's point: an ordinary analyze job (its own parameters).
+  } else if (!text(r.study_id()).empty()) {
     if (p.kind != JobKind::kReduce) {
-      throw InvalidInput("study_id is set on a " + to_string(r.kind()) + " job; a study's points are reduce jobs");
+      throw InvalidInput("study_id is set on a " + to_string(r.kind()) + " job; a study's points are reduce or analyze jobs");
     }
     p.study = from_wire(r.study());
     if (p.study.values.size() != 1 || !p.study.reduce.order || r.study_point() < 0) {
@@ -467,6 +469,27 @@ JobParameters parameters_from_wire(const ase_wire::JobRequest& r) {
     }
   }
   return p;
+}
+
+ase_wire::JobRequest study_analyze_request(const ase_wire::JobRequest& study, const std::string& job_id, int index,
+                                           const FlutterOptions& sweep) {
+  ase_wire::JobRequest r;
+  r.job_id(job_id);
+  r.client_id(study.client_id());
+  r.kind(ase_wire::JOB_ANALYZE);
+  r.time_limit_s(study.time_limit_s());
+  if (index == 0) {
+    r.model_id(study.model_id());
+    r.has_inline_ase(study.has_inline_ase());
+    if (study.has_inline_ase()) r.inline_ase(study.inline_ase());
+  } else {
+    r.has_inline_ase(true);
+    r.inline_ase(study.study().mach_models().at(static_cast<size_t>(index - 1)));
+  }
+  r.analyze(to_wire(sweep));
+  r.study_id(study.job_id());
+  r.study_point(index);
+  return r;
 }
 
 ase_wire::JobRequest study_check_request(const ase_wire::JobRequest& study, const std::string& job_id,
@@ -723,6 +746,18 @@ StudyJob from_wire(const ase_wire::StudyParameters& p) {
   }
   if (p.frequency_points() > 0) j.frequency_points = p.frequency_points();
   j.flutter = p.flutter();
+  const std::string action = text(p.action());
+  if (action != "" && action != "reduce" && action != "analyze") {
+    throw InvalidInput("study parameters: action '" + action + "' is not reduce or analyze");
+  }
+  j.analyze = action == "analyze";
+  j.mach = p.mach();
+  for (size_t k = 0; k < p.mach_models().size(); ++k) {
+    j.mach_models.push_back(from_wire(p.mach_models()[k], "study parameters: Mach model " + std::to_string(k + 2)));
+  }
+  if (!j.analyze && (!j.mach.empty() || !j.mach_models.empty())) {
+    throw InvalidInput("study parameters: a Mach axis (mach, mach_models) is for analyze studies (--do analyze)");
+  }
   return j;
 }
 
@@ -735,6 +770,11 @@ ase_wire::StudyParameters to_wire(const StudyJob& j) {
   p.reduce(to_wire(r));
   p.frequency_points(j.frequency_points);
   p.flutter(j.flutter);
+  p.action(j.analyze ? "analyze" : "reduce");
+  p.mach(j.mach);
+  std::vector<ase_wire::AseModelData> models;
+  for (const AseModel& m : j.mach_models) models.push_back(to_wire(m));
+  p.mach_models(models);
   return p;
 }
 

@@ -77,6 +77,10 @@ ase_wire::JobRequest study_point_request(const ase_wire::JobRequest& study, cons
 /// A point job's result back (its document's study_point, factors V and W,
 /// every HSV). @throws InvalidInput for a result that is not one.
 StudyPointResult study_point_from_wire(const ase_wire::JobResult& result);
+/// An analyze study's point: an ordinary analyze job of the Mach model
+/// `index` (0: the study's model, k: study.mach_models[k - 1]) over `sweep`.
+ase_wire::JobRequest study_analyze_request(const ase_wire::JobRequest& study, const std::string& job_id, int index,
+                                           const FlutterOptions& sweep);
 /// A study's check job: study_point_request with the task's pair, models
 /// and index (study_check set).
 ase_wire::JobRequest study_check_request(const ase_wire::JobRequest& study, const std::string& job_id,

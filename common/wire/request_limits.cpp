@@ -194,6 +194,12 @@ ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limi
       check_text("study", "variable", r.study().variable());
       check_text("study", "reduce.path", r.study().reduce().path());
       check_text("study", "reduce.adi_shifts", r.study().reduce().adi_shifts());
+      check_text("study", "action", r.study().action());
+      check_count("study", "mach", static_cast<int64_t>(r.study().mach().size()), 16);
+      check_count("study", "mach_models", static_cast<int64_t>(r.study().mach_models().size()), 15);
+      for (size_t k = 0; k < r.study().mach_models().size(); ++k) {
+        check_model(r.study().mach_models()[k], limits, "study: Mach model " + std::to_string(k + 2));
+      }
       break;
     case ase_wire::JOB_SYNTHESIZE: {
       const auto& p = r.synthesize();

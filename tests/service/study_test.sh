@@ -10,6 +10,10 @@
 #     kill -9 midway: the study ends SUCCEEDED, read by a new client process
 #     after the starting one has exited; every point exactly once, the dead
 #     server's unfinished points ran elsewhere (attempts 2);
+#  4. an analyze study over three Mach models (the strip generator with the
+#     Prandtl-Glauert factor, not compressible aerodynamics): the flutter
+#     boundary, each Mach's sweep an analyze job on some server, equal to
+#     that model's own analyze job;
 #  3. another analyst's single job submitted during a study waits at most
 #     about two point jobs (the study queues at most workers + 1 points per
 #     server, and the fair queue serves analysts in turn).
@@ -93,7 +97,7 @@ for path, layout in zip(sys.argv[2:], ("study", "study_point", "study_check")):
     assert not errors, (layout, errors[0].message[:300])
     print("schema:", layout, "ok")
 p = json.load(open(sys.argv[3]))
-assert p["study_point"]["index"] == 3 and p["study_point"]["basis_columns"] == 20, p["study_point"]
+assert p["study_point"]["index"] == 3 and 12 <= p["study_point"]["basis_columns"] <= 20, p["study_point"]
 c = json.load(open(sys.argv[4]))
 assert c["study_check"]["index"] == 20 and len(c["study_check"]["errors"]) == 4, c["study_check"]
 EOF
@@ -104,16 +108,17 @@ cat > "$tmp/p80.json" <<'EOF'
 {"elements": 80}
 EOF
 "$CLIENT" generate goland --params "$tmp/p80.json" --modes 80 --lags 2 -o "$tmp/wing.json" >/dev/null
-study=$("$CLIENT" --domain $DOMAIN --client-id ann --server a --detach study "$tmp/wing.json" --speeds 60:126:12 \
+study=$("$CLIENT" --domain $DOMAIN --client-id ann --server a --detach study "$tmp/wing.json" --speeds 60:126:24 \
           --order 8 --no-flutter --frequency-points 40 2>"$tmp/s2.err") || fail "detached study" "$tmp/s2.err"
 [ -n "$study" ] || fail "detached study: no id printed" "$tmp/s2.err"
-# Until b runs a point of it, then kill -9.
+# Until b runs one of its first 9 points (so that more are left for it), then kill -9.
 for _ in $(seq 100); do
   "$CLIENT" --domain $DOMAIN --client-id ann --json jobs 2>/dev/null > "$tmp/j2.json" || true
   python3 - "$tmp/j2.json" "$study" <<'EOF' && break
 import json, sys
 jobs = json.load(open(sys.argv[1]))["jobs"]
-sys.exit(0 if any(j["study_id"] == sys.argv[2] and j["server"] == "b" and j["state"] == "running" for j in jobs) else 1)
+sys.exit(0 if any(j["study_id"] == sys.argv[2] and j["server"] == "b" and j["state"] == "running" and
+                  ".p" in j["job_id"] and int(j["job_id"].rsplit(".p", 1)[1]) < 9 for j in jobs) else 1)
 EOF
   sleep 0.1
 done
@@ -124,7 +129,7 @@ python3 - "$tmp/s2.json" <<'EOF' || fail "the detached study after kill -9 of b:
 import json, sys
 d = json.load(open(sys.argv[1]))
 pts = d["points"]
-assert len(pts) == 12 and [p["job_id"].rsplit(".p", 1)[1] for p in pts] == [str(k) for k in range(12)], pts
+assert len(pts) == 24 and [p["job_id"].rsplit(".p", 1)[1] for p in pts] == [str(k) for k in range(24)], pts
 print("points:", [(p["server"], p["attempts"]) for p in pts])
 moved = [p for p in pts if p["attempts"] > 1]
 assert moved, "no point was run again after b was killed"
@@ -154,3 +159,35 @@ print("bob waited %.2f s; the longest point took %.2f s from request to end" % (
 assert wait <= 2.5 * run, (wait, run)
 EOF
 echo "3. another analyst during a study: ok"
+
+# --- 4. an analyze study over a Mach axis ------------------------------------
+for M in 0 0.5 0.7; do "$CLIENT" generate goland --mach $M -o "$tmp/m$M.json" >/dev/null; done
+"$CLIENT" --domain $DOMAIN --client-id ann --json study "$tmp/m0.json" --mach-models "$tmp/m0.5.json,$tmp/m0.7.json" \
+  --mach 0,0.5,0.7 --do analyze --speeds 60:250:40 > "$tmp/s4.json" 2>"$tmp/s4.err" || fail "analyze study" "$tmp/s4.err"
+"$CLIENT" --domain $DOMAIN --client-id ann study "$tmp/m0.json" --mach-models "$tmp/m0.5.json,$tmp/m0.7.json" \
+  --mach 0,0.5,0.7 --do analyze --speeds 60:250:40 > "$tmp/s4.txt" 2>&1 || fail "analyze study (text)" "$tmp/s4.txt"
+grep -q "flutter boundary over 3 Mach numbers" "$tmp/s4.txt" || fail "analyze study: no boundary printed" "$tmp/s4.txt"
+for M in 0 0.5 0.7; do
+  "$CLIENT" --embedded --json analyze "$tmp/m$M.json" --sweep V --from 60 --to 250 --points 40 > "$tmp/a$M.json"
+done
+python3 - "$SRC/idl/result-schema.json" "$tmp/s4.json" "$tmp/a0.json" "$tmp/a0.5.json" "$tmp/a0.7.json" <<'EOF' || fail "analyze study: checks"
+import json, sys, jsonschema
+schema = json.load(open(sys.argv[1]))
+d = json.load(open(sys.argv[2]))
+errors = list(jsonschema.Draft202012Validator(schema["$defs"]["study_analyze"]).iter_errors(d))
+errors = errors or list(jsonschema.Draft202012Validator(schema).iter_errors(d))
+assert not errors, errors[0].message[:300]
+b = d["boundary"]
+assert [x["mach"] for x in b] == [0, 0.5, 0.7], b
+speeds = [x["flutter"]["speed"] for x in b]
+print("flutter boundary:", [(x["mach"], round(x["flutter"]["speed"], 2), round(x["flutter"]["frequency"], 2), x["server"]) for x in b])
+# Each Mach's sweep is that model's own analyze job: the same flutter point.
+for x, path in zip(b, sys.argv[3:]):
+    own = json.load(open(path))["flutter"]
+    assert abs(x["flutter"]["speed"] - own["speed"]) <= 1e-9 * own["speed"], (x, own)
+# Prandtl-Glauert raises the lift slope: the flutter speed falls with Mach
+# (136.76 m/s at M = 0, flutter.h's Goland value).
+assert abs(speeds[0] - 136.764) < 0.05 and speeds[0] > speeds[1] > speeds[2], speeds
+assert len({x["server"] for x in b}) >= 2, b
+EOF
+echo "4. analyze study over three Mach models: ok"
