@@ -61,8 +61,9 @@ ReductionServer::ReductionServer(ServerOptions options) : options_(std::move(opt
     lock_->set_holder(id_);
   }
   workers_count_ = options_.workers > 0 ? options_.workers : ThreadPool::hardware_cores();
-  // Workers x BLAS threads <= cores (see thread_pool.h): each job runs serially.
-  lapack::set_blas_threads(std::max(1, ThreadPool::hardware_cores() / workers_count_));
+  // Workers x BLAS threads <= cores (see thread_pool.h): each job runs
+  // serially; an OPENBLAS_NUM_THREADS in the environment is kept.
+  lapack::set_blas_threads_by_policy(std::max(1, ThreadPool::hardware_cores() / workers_count_));
 
   JobTable::Limits limits;
   limits.retention_count = options_.result_retention_count;

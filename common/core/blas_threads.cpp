@@ -1,5 +1,7 @@
 #include "core/blas_threads.h"
 
+#include <cstdlib>
+
 #include <algorithm>
 #include <mutex>
 
@@ -20,6 +22,11 @@ int saved_threads = 1;
 
 void set_blas_threads(int threads) { openblas_set_num_threads(std::max(1, threads)); }
 int blas_threads() { return openblas_get_num_threads(); }
+int set_blas_threads_by_policy(int threads) {
+  const char* chosen = std::getenv("OPENBLAS_NUM_THREADS");
+  if (chosen == nullptr || *chosen == '\0') set_blas_threads(threads);
+  return blas_threads();
+}
 std::string blas_config() { return openblas_get_config(); }
 std::string blas_core() { return openblas_get_corename(); }
 

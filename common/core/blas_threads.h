@@ -7,6 +7,11 @@
 namespace ase::lapack {
 
 void set_blas_threads(int threads);
+/// The thread policy's count (workers x BLAS threads <= cores), unless the
+/// environment names one (OPENBLAS_NUM_THREADS, read by OpenBLAS at load):
+/// then that count stays, as the user chose it (several servers on one
+/// machine, one BLAS thread each). Returns the count in effect.
+int set_blas_threads_by_policy(int threads);
 int blas_threads();
 /// OpenBLAS's build configuration (openblas_get_config: version, DYNAMIC_ARCH,
 /// ...) and the kernel it chose for this CPU (openblas_get_corename): with

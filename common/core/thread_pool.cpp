@@ -15,7 +15,7 @@ int ThreadPool::hardware_cores() {
 
 ThreadPool::ThreadPool(int workers, bool set_blas_policy) {
   if (workers <= 0) workers = hardware_cores();
-  if (set_blas_policy) lapack::set_blas_threads(std::max(1, hardware_cores() / workers));
+  if (set_blas_policy) lapack::set_blas_threads_by_policy(std::max(1, hardware_cores() / workers));
   threads_.reserve(workers);
   for (int i = 0; i < workers; ++i) threads_.emplace_back([this] { worker_loop(); });
 }

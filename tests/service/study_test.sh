@@ -14,6 +14,13 @@
 #     Prandtl-Glauert factor, not compressible aerodynamics): the flutter
 #     boundary, each Mach's sweep an analyze job on some server, equal to
 #     that model's own analyze job;
+#  5. the coordinating server killed with kill -9 midway and restarted on
+#     its --state-dir: the study (its journal's row) runs on and ends
+#     SUCCEEDED, read by a new client, every point once; the points listed
+#     as ended before the kill keep their server and one submission (taken
+#     from their servers' retained results, not run again);
+#  6. 'study cancel': the study ends CANCELLED and its points in flight are
+#     cancelled with it (none left queued or running);
 #  3. another analyst's single job submitted during a study waits at most
 #     about two point jobs (the study queues at most workers + 1 points per
 #     server, and the fair queue serves analysts in turn).
@@ -111,17 +118,9 @@ EOF
 study=$("$CLIENT" --domain $DOMAIN --client-id ann --server a --detach study "$tmp/wing.json" --speeds 60:126:24 \
           --order 8 --no-flutter --frequency-points 40 2>"$tmp/s2.err") || fail "detached study" "$tmp/s2.err"
 [ -n "$study" ] || fail "detached study: no id printed" "$tmp/s2.err"
-# Until b runs one of its first 9 points (so that more are left for it), then kill -9.
-for _ in $(seq 100); do
-  "$CLIENT" --domain $DOMAIN --client-id ann --json jobs 2>/dev/null > "$tmp/j2.json" || true
-  python3 - "$tmp/j2.json" "$study" <<'EOF' && break
-import json, sys
-jobs = json.load(open(sys.argv[1]))["jobs"]
-sys.exit(0 if any(j["study_id"] == sys.argv[2] and j["server"] == "b" and j["state"] == "running" and
-                  ".p" in j["job_id"] and int(j["job_id"].rsplit(".p", 1)[1]) < 9 for j in jobs) else 1)
-EOF
-  sleep 0.1
-done
+# One second in: every server holds two points of the 24 (workers + 1) and
+# has ended one or two, so b has points in flight when it is killed.
+sleep 1
 kill -KILL "$pid_b"; wait "$pid_b" 2>/dev/null || true; reaped "$pid_b"
 "$CLIENT" --domain $DOMAIN --client-id ann --timeout 300 --json study result "$study" > "$tmp/s2.json" 2>"$tmp/s2r.err" ||
   fail "the detached study after kill -9 of b" "$tmp/s2r.err"
@@ -191,3 +190,48 @@ assert abs(speeds[0] - 136.764) < 0.05 and speeds[0] > speeds[1] > speeds[2], sp
 assert len({x["server"] for x in b}) >= 2, b
 EOF
 echo "4. analyze study over three Mach models: ok"
+
+# --- 5. the coordinator killed and restarted on its journal ------------------
+study=$("$CLIENT" --domain $DOMAIN --client-id ann --server a --detach study "$tmp/wing.json" --speeds 60:126:24 \
+          --order 8 --no-flutter --frequency-points 40 2>"$tmp/s5.err") || fail "detached study (5)" "$tmp/s5.err"
+# Its job list two seconds in (a client's own view, taken while a runs),
+# then kill -9 of the coordinator.
+sleep 1
+"$CLIENT" --domain $DOMAIN --client-id ann --json jobs 2>/dev/null > "$tmp/j5.json" || echo '{"jobs": []}' > "$tmp/j5.json"
+kill -KILL "$pid_a"; wait "$pid_a" 2>/dev/null || true; reaped "$pid_a"
+cp "$tmp/j5.json" "$tmp/before-kill.json"
+start_server a
+"$CLIENT" --domain $DOMAIN --client-id ann --timeout 300 --json study result "$study" > "$tmp/s5.json" 2>"$tmp/s5r.err" ||
+  fail "the study after kill -9 and restart of its coordinator" "$tmp/s5r.err" "$tmp/a.log"
+python3 - "$tmp/s5.json" "$tmp/before-kill.json" "$study" <<'EOF' || fail "the study after its coordinator's restart: checks" "$tmp/a.log"
+import json, sys
+d = json.load(open(sys.argv[1]))
+before = {j["job_id"]: j for j in json.load(open(sys.argv[2]))["jobs"] if j["study_id"] == sys.argv[3]}
+pts = d["points"]
+assert len(pts) == 24 and [p["job_id"].rsplit(".p", 1)[1] for p in pts] == [str(k) for k in range(24)], pts
+ended = [p for p in pts if before.get(p["job_id"], {}).get("state") == "succeeded"]
+print("points ended before the kill (as listed): %d, taken back from: %s" % (len(ended), sorted({p["server"] for p in ended})))
+for p in ended:  # the same run: its server, submitted once
+    assert p["server"] == before[p["job_id"]]["server"] and p["attempts"] == 1, (p, before[p["job_id"]])
+assert d["server"] == "a", d["server"]
+EOF
+echo "5. the coordinator killed and restarted: ok"
+
+# --- 6. study cancel -----------------------------------------------------------
+study=$("$CLIENT" --domain $DOMAIN --client-id ann --detach study "$tmp/wing.json" --speeds 60:126:24 \
+          --order 8 --no-flutter --frequency-points 40 2>"$tmp/s6.err") || fail "detached study (6)" "$tmp/s6.err"
+sleep 1.5
+"$CLIENT" --domain $DOMAIN --client-id ann study cancel "$study" > "$tmp/c6.txt" 2>&1 || fail "study cancel" "$tmp/c6.txt"
+"$CLIENT" --domain $DOMAIN --client-id ann --json study status "$study" > "$tmp/st6.json" 2>&1 || true
+grep -qi "cancelled" "$tmp/st6.json" || fail "the cancelled study's status" "$tmp/st6.json"
+sleep 2
+"$CLIENT" --domain $DOMAIN --client-id ann --json jobs > "$tmp/j6.json"
+python3 - "$tmp/j6.json" "$study" <<'EOF' || fail "points left after the study's cancel" "$tmp/j6.json"
+import json, sys
+pts = [j for j in json.load(open(sys.argv[1]))["jobs"] if j["study_id"] == sys.argv[2]]
+states = [j["state"] for j in pts]
+print("after the cancel:", {s: states.count(s) for s in sorted(set(states))})
+assert pts and all(s in ("succeeded", "cancelled") for s in states), states
+assert len(pts) < 24, "every point had run: the cancel came too late to test anything"
+EOF
+echo "6. study cancel: ok"
