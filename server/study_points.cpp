@@ -48,7 +48,6 @@ struct Point {
   std::set<std::string> tried;        ///< servers it was taken off (left, refused, cancelled)
   int attempts = 0;
   Clock::time_point submitted{}, not_before{};
-  bool heard = false;                 ///< a status from its server since the submission
   double elapsed_s = -1;              ///< done: from its request to its end
 };
 
@@ -247,7 +246,6 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
           p.attempts = std::max(p.attempts, 1);
           ++in_flight[p.server];
         }
-        p.heard = true;
         break;
       case ase_wire::JOB_FAILED:
         if (failure.empty()) {
@@ -287,7 +285,6 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
     const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(recovered_hold_s_));
     while (Clock::now() < until) drain(until);
   }
-  const auto started = Clock::now();
   auto last_report = Clock::now() - std::chrono::seconds(1);
   try {
     while (done < N) {
@@ -332,7 +329,6 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
         p.phase = Point::Phase::kInFlight;
         p.server = best->id;
         p.submitted = now;
-        p.heard = false;
         ++p.attempts;
         ++in_flight[best->id];
       }
@@ -359,7 +355,6 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
     cancel_in_flight();
     throw;
   }
-  (void)started;
 }
 
 }  // namespace ase::server
