@@ -84,10 +84,11 @@ if [ "$ci" = 1 ]; then
   # and 3 s in the release tree; their code paths run in the other Rail1357
   # and NiconetAdi tests), and the longer command-line suites (cli_options
   # 83 s, plot_figures 36 s, cli_ase_models 29 s, service_processes_secure
-  # 22 s, result_schema 17 s): the sanitized asered and ase-client still run
-  # in service_processes and cli_reduce_json.
+  # 22 s, result_schema 17 s; study_processes, 55 s in the release tree, its
+  # six studies over three servers numerics-bound): the sanitized asered and
+  # ase-client still run in service_processes and cli_reduce_json.
   slow='Rail1357.ReducedModelErrorIsBelowTheComputedBound|NiconetAdi.BothGramiansConvergeWithTheDefaultShifts/ISS12A'
-  slow="$slow|^cli_options\$|^plot_figures\$|^cli_ase_models\$|^service_processes_secure\$|^result_schema\$"
+  slow="$slow|^cli_options\$|^plot_figures\$|^cli_ase_models\$|^service_processes_secure\$|^result_schema\$|^study_processes\$"
   ctest --output-on-failure -j"$(nproc)" --timeout 1800 -LE stress -E "$slow" "$@"
   cd "$root"
   # Two fuzz targets at a time (two cores), 30 s each, from a fixed seed: the
