@@ -48,10 +48,7 @@ const Budget& JobTable::budget_of(const std::string& client_id) const {
 
 void JobTable::set_live(Record& r, Record::Live live) {
   Usage& u = usage_[r.client_id];
-  // A running study holds no worker (it waits for its points, which count
-  // themselves, server/study_points.h): it counts in no running budget,
-  // else an analyst with a running budget of one would wait for ever.
-  const bool counts_running = r.kind != ase_wire::JOB_STUDY;
+  const bool counts_running = r.holds_worker();
   if (r.live == Record::Live::kQueued && u.queued > 0) --u.queued;
   if (r.live == Record::Live::kRunning && counts_running && u.running > 0) --u.running;
   r.live = live;
@@ -496,9 +493,8 @@ size_t JobTable::running() const {
   std::lock_guard<std::mutex> lock(mu_);
   return static_cast<size_t>(std::count_if(records_.begin(), records_.end(),
                                            [](const auto& kv) {
-                                             // A study holds no worker (set_live).
                                              return kv.second.state == ase_wire::JOB_RUNNING &&
-                                                    kv.second.kind != ase_wire::JOB_STUDY;
+                                                    kv.second.holds_worker();
                                            }));
 }
 

@@ -191,6 +191,11 @@ class JobTable {
     std::string job_id, client_id;
     std::shared_ptr<const ase_wire::JobRequest> request;  ///< while queued or running
     ase_wire::JobKind kind = ase_wire::JOB_REDUCE;
+    /// Whether it holds a worker while running, and so counts in its
+    /// client's running budget. A study does not: it waits for its points,
+    /// which count themselves (server/study_points.h); counted, an analyst
+    /// with a running budget of one would wait for ever.
+    bool holds_worker() const { return kind != ase_wire::JOB_STUDY; }
     std::string model;  ///< what its statuses name
     std::string study_id;  ///< the study a point job belongs to (its statuses name it)
     ase_wire::JobState state = ase_wire::JOB_QUEUED;

@@ -546,6 +546,14 @@ void check_refine(int refine_iterations, const char* fn) {
                        " must be >= 0");
   }
 }
+// G - Gr needs the same inputs and outputs on both sides.
+void check_same_io(const StateSpace& G, const StateSpace& Gr, const char* fn) {
+  if (G.m() != Gr.m() || G.p() != Gr.p()) {
+    throw InvalidInput(std::string(fn) + ": G has " + std::to_string(G.m()) + " inputs and " +
+                       std::to_string(G.p()) + " outputs but Gr has " + std::to_string(Gr.m()) +
+                       " inputs and " + std::to_string(Gr.p()) + " outputs (they must be equal)");
+  }
+}
 }  // namespace
 
 HinfReference::HinfReference(const StateSpace& G, const Eigen::VectorXd& omega_grid) : G_(G), ev_(G) {
@@ -592,12 +600,7 @@ HinfEstimate HinfReference::norm(int refine_iterations) const {
 HinfEstimate HinfReference::error(const StateSpace& Gr, int refine_iterations) const {
   const char* fn = "estimate_hinf_error";
   Gr.validate("estimate_hinf_error: Gr");
-  if (G_.m() != Gr.m() || G_.p() != Gr.p()) {
-    throw InvalidInput(std::string(fn) + ": G has " + std::to_string(G_.m()) + " inputs and " +
-                       std::to_string(G_.p()) + " outputs but Gr has " + std::to_string(Gr.m()) +
-                       " inputs and " + std::to_string(Gr.p()) +
-                       " outputs (they must be equal)");
-  }
+  check_same_io(G_, Gr, fn);
   check_refine(refine_iterations, fn);
   const FrequencyResponseEvaluator evr(Gr);
   std::vector<double> candidates = candidates_;
@@ -633,12 +636,7 @@ HinfEstimate estimate_hinf_error(const StateSpace& G, const StateSpace& Gr,
   const char* fn = "estimate_hinf_error";
   G.validate("estimate_hinf_error: G");
   Gr.validate("estimate_hinf_error: Gr");
-  if (G.m() != Gr.m() || G.p() != Gr.p()) {
-    throw InvalidInput(std::string(fn) + ": G has " + std::to_string(G.m()) + " inputs and " +
-                       std::to_string(G.p()) + " outputs but Gr has " + std::to_string(Gr.m()) +
-                       " inputs and " + std::to_string(Gr.p()) +
-                       " outputs (they must be equal)");
-  }
+  check_same_io(G, Gr, fn);
   check_grid(omega_grid, fn);
   check_refine(refine_iterations, fn);
   return HinfReference(G, omega_grid).error(Gr, refine_iterations);
