@@ -211,7 +211,8 @@ ase_warnings(ase_client)
 
 # Figures of result documents (gnuplot at run time; see client/plot/plot.h).
 add_library(ase_plot client/plot/gnuplot.cpp client/plot/figure.cpp client/plot/plot_reduce.cpp
-            client/plot/plot_sweep.cpp client/plot/plot_analyze.cpp client/plot/plot_synthesis.cpp)
+            client/plot/plot_sweep.cpp client/plot/plot_analyze.cpp client/plot/plot_synthesis.cpp
+            client/plot/plot_study.cpp)
 target_include_directories(ase_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/client ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(ase_plot PUBLIC nlohmann_json::nlohmann_json)
 target_compile_features(ase_plot PUBLIC cxx_std_17)

@@ -65,7 +65,12 @@ JobResult execute(const ase_wire::JobRequest& r, const ModelRef& model, const Jo
   nlohmann::json& t = result.document["timings"];
   t["queue_wait_s"] = Seconds(context.start - context.received).count();
   t["model_conversion_s"] = context.model_conversion_s;
-  t["total_s"] = Seconds(std::chrono::steady_clock::now() - context.received).count();
+  const auto now = std::chrono::steady_clock::now();
+  t["total_s"] = Seconds(now - context.received).count();
+  // When a worker took it, on the server's wall clock (a study's points are
+  // placed in time against other jobs with it: tests/service/study_test.sh).
+  t["started_unix_s"] =
+      Seconds(std::chrono::system_clock::now().time_since_epoch()).count() - Seconds(now - context.start).count();
   // Which job and which model exactly: a result is traceable on its own.
   result.document["job_id"] = wire::text(r.job_id());
   result.document["model_hash"] = model.hash;

@@ -53,7 +53,7 @@ struct RunContext {
 
 /// Runs the request's job on `model` and completes its document: server,
 /// server_info {id, version, workers}, timings (queue wait, model
-/// conversion, total), job_id and model_hash.
+/// conversion, total, the start on the wall clock), job_id and model_hash.
 /// @throws what the job layer throws (InvalidInput, Cancelled, ...).
 JobResult execute(const ase_wire::JobRequest& r, const ModelRef& model, const JobControl* ctl,
                   const wire::RequestLimits& limits, const RunContext& context);

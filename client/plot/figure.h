@@ -94,10 +94,19 @@ Curve vertical(Figure& f, double x, double y0, double y1, const std::string& tit
 /// A horizontal marker line at y from x0 to x1, as a curve.
 Curve horizontal(Figure& f, double x0, double x1, double y, const std::string& title, const std::string& color);
 
+/// An analyze document's panels (damping, frequency, root-locus) and what
+/// its title says (the sweep, the flutter or divergence point).
+struct AnalyzePanels {
+  std::string what;
+  Panel damping, frequency, locus;
+};
+AnalyzePanels analyze_panels(const nlohmann::json& r, Figure& f);  // plot_analyze.cpp
+
 /// The panels of each kind's figure (plot.h's table), one file each.
 void reduce_figure(const nlohmann::json& r, Figure& f);     // plot_reduce.cpp
 void sweep_figure(const nlohmann::json& r, Figure& f);      // plot_sweep.cpp
 void analyze_figure(const nlohmann::json& r, Figure& f);    // plot_analyze.cpp
 void synthesize_figure(const nlohmann::json& r, Figure& f); // plot_synthesis.cpp
+void study_figure(const nlohmann::json& r, Figure& f);      // plot_study.cpp
 
 }  // namespace ase::plot::detail

@@ -46,7 +46,7 @@ std::string quote(const std::string& s) {
 void build(const nlohmann::json& r, Figure& f) {
   if (!r.is_object() || !r.contains("job") || !r["job"].is_string()) {
     throw InvalidInput("plot: not a result document (no \"job\" kind; expected the --json output of sweep, reduce, "
-                       "analyze or synthesize)");
+                       "analyze, synthesize or study)");
   }
   const std::string kind = r["job"].get<std::string>();
   if (kind == "reduce") {
@@ -57,8 +57,11 @@ void build(const nlohmann::json& r, Figure& f) {
     detail::analyze_figure(r, f);
   } else if (kind == "synthesize") {
     detail::synthesize_figure(r, f);
+  } else if (kind == "study") {
+    detail::study_figure(r, f);
   } else {
-    throw InvalidInput("plot: unknown job kind '" + kind + "' (plots exist for sweep, reduce, analyze, synthesize)");
+    throw InvalidInput("plot: unknown job kind '" + kind +
+                       "' (plots exist for sweep, reduce, analyze, synthesize, study)");
   }
 }
 
@@ -66,7 +69,7 @@ void write_panel(std::ostream& s, const Panel& p) {
   s << "\n# panel: " << p.name << "\n"
     << "unset logscale; unset arrow; unset label; unset object; unset colorbox; unset xzeroaxis\n"
     << "set autoscale; set offsets 0, 0, 0, 0; set format x \"% h\"; set format y \"% h\"; set size noratio\n"
-    << "set xtics autofreq; set ytics autofreq\n"
+    << "set xtics autofreq; set ytics mirror autofreq; unset y2tics; unset y2label\n"
     << "set key default; set key box opaque; set grid lc rgb \"#d0d0d0\"\n"
     << "set title \"" << quote(p.title) << "\"\n"
     << "set xlabel \"" << quote(p.xlabel) << "\"\n"

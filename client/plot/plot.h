@@ -19,6 +19,8 @@
 //   analyze     damping, frequency, root-locus
 //   synthesize  nyquist, cost, gain-margins, phase-margins, control, surface,
 //               rate, sensor
+//   study       reduce: hsv, errors, flutter-mode (when the midpoints carry
+//               modes); analyze over Mach: boundary, vg-M<mach> per model
 
 #include <nlohmann/json.hpp>
 

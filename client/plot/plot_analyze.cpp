@@ -1,6 +1,8 @@
 // The figure of an analyze document (flutter): damping and frequency of the
 // tracked modes against airspeed or dynamic pressure (the flutter or
 // divergence point in the title), and their root locus. Calls figure.h only.
+// An analyze study's figure (plot_study.cpp) draws each Mach model's V-g
+// diagram with analyze_panels.
 #include "plot/figure.h"
 #include "plot/plot.h"
 
@@ -12,7 +14,7 @@
 
 namespace ase::plot::detail {
 
-void analyze_figure(const nlohmann::json& r, Figure& f) {
+AnalyzePanels analyze_panels(const nlohmann::json& r, Figure& f) {
   const nlohmann::json& points = field(r, "points", "analyze");
   const std::string variable = r.contains("sweep") ? r["sweep"].value("variable", std::string("V")) : "V";
   const bool by_q = variable == "q";
@@ -37,7 +39,6 @@ void analyze_figure(const nlohmann::json& r, Figure& f) {
   } else {
     what += ": no flutter in the range";
   }
-  f.title = header_title(r, what);
 
   Panel pg{"damping", x_name + "-g diagram", xlabel, "g = -2ζ  (> 0: unstable)"};
   Panel pf{"frequency", x_name + "-f diagram", xlabel, "frequency (Hz)"};
@@ -76,9 +77,15 @@ void analyze_figure(const nlohmann::json& r, Figure& f) {
   pf.settings.push_back("set key top left font \",9\"");
   pl.settings.push_back("set key top left font \",9\"");
   pg.empty_note = pf.empty_note = pl.empty_note = "no tracked modes in this document";
-  f.panels.push_back(pg);
-  f.panels.push_back(pf);
-  f.panels.push_back(pl);
+  return {what, pg, pf, pl};
+}
+
+void analyze_figure(const nlohmann::json& r, Figure& f) {
+  AnalyzePanels a = analyze_panels(r, f);
+  f.title = header_title(r, a.what);
+  f.panels.push_back(std::move(a.damping));
+  f.panels.push_back(std::move(a.frequency));
+  f.panels.push_back(std::move(a.locus));
 }
 
 }  // namespace ase::plot::detail

@@ -156,7 +156,8 @@ JobResult run_job(const JobParameters& p, const JobModel& model, const JobContro
                         {"study_point", {{"index", pt.index}, {"variable", to_string(p.study.variable)},
                                          {"value", pt.value}, {"order", *p.study.reduce.order},
                                          {"basis_columns", pt.V.cols()}, {"unstable_states", pt.unstable_states},
-                                         {"local_bound", pt.local_bound}, {"local_error", pt.local_error}}}};
+                                         {"local_bound", pt.local_bound}, {"local_error", pt.local_error},
+                                         {"norm", pt.norm}}}};
         out.hsv = pt.hsv;
         out.study_point = std::move(pt);
         break;

@@ -150,6 +150,7 @@ StudyPointResult run_study_point(const AseModel& model, const StudyJob& job, int
   // The point's own order-r balanced truncation, for comparison.
   const Reference ref(full, job.frequency_points);
   out.local_error = ref.error(project(full, bt.V.leftCols(r), bt.W.leftCols(r)));
+  out.norm = ref.norm;
   return out;
 }
 
@@ -388,6 +389,8 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
                             {"hsv", hsv},
                             {"unstable_states", pt.unstable_states},
                             {"local_bound", pt.local_bound},
+                            {"norm", pt.norm},
+                            {"relative_bound", pt.norm > 0 ? pt.local_bound / pt.norm : pt.local_bound},
                             {"local_error", pt.local_error},
                             {"error", checks[k].projection_error},
                             {"elapsed_s", pt.elapsed_s}};
@@ -395,7 +398,13 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
       point["server"] = pt.server;
       point["job_id"] = pt.job_id;
       point["attempts"] = pt.attempts;
-      point["check"] = {{"server", checks[k].server}, {"job_id", checks[k].job_id}, {"elapsed_s", checks[k].elapsed_s}};
+      point["run_s"] = pt.run_s;
+      point["started_unix_s"] = pt.started_unix_s;
+      point["check"] = {{"server", checks[k].server},
+                        {"job_id", checks[k].job_id},
+                        {"elapsed_s", checks[k].elapsed_s},
+                        {"run_s", checks[k].run_s},
+                        {"started_unix_s", checks[k].started_unix_s}};
     }
     points.push_back(std::move(point));
   }
@@ -416,6 +425,8 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
       m["server"] = c.server;
       m["job_id"] = c.job_id;
       m["attempts"] = c.attempts;
+      m["run_s"] = c.run_s;
+      m["started_unix_s"] = c.started_unix_s;
     }
     midpoints.push_back(std::move(m));
   }

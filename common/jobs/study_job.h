@@ -42,10 +42,12 @@ struct StudyPointResult {
   int unstable_states = 0;      ///< kept exactly, first in V and W
   double local_bound = 0;       ///< 2 sum of the discarded HSVs of the order-r truncation
   double local_error = 0;       ///< relative ||G - G_r||_inf of the order-r truncation (lower bound)
+  double norm = 0;              ///< ||G||_inf at this point (the errors' denominator; a lower bound)
   // Where and how it ran (the server's runner fills these; "" when local).
   std::string job_id, server;
   double elapsed_s = 0;         ///< from its request to its end (queue wait included)
   double run_s = 0;             ///< the job's own run time (its document's timings.job_s)
+  double started_unix_s = 0;    ///< when a worker took it, on its server's clock (0: local)
   int attempts = 1;             ///< submissions (more than 1: run again after its server left)
 };
 
@@ -79,6 +81,7 @@ struct StudyCheckResult {
   std::string job_id, server;
   double elapsed_s = 0;
   double run_s = 0;
+  double started_unix_s = 0;  ///< when a worker took it, on its server's clock (0: local)
   int attempts = 1;
 };
 

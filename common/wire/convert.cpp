@@ -133,6 +133,10 @@ ase_wire::WireLyapunov lyap_to_wire(LyapunovMethod m) {
                                           : ase_wire::LYAP_BARTELS_STEWART;
 }
 
+// A number of a study point's or check's document: nlohmann::json writes a
+// NaN as null, which is read back as NaN.
+double number_or_nan(const nlohmann::json& v) { return v.is_null() ? std::nan("") : v.get<double>(); }
+
 }  // namespace
 
 ase_wire::StateSpaceData to_wire(const StateSpace& sys) {
@@ -509,15 +513,14 @@ StudyCheckResult study_check_from_wire(const ase_wire::JobResult& w) {
   const std::string context = "study check result " + text(w.job_id());
   if (doc.is_discarded() || !doc.contains("study_check")) throw InvalidInput(context + ": not a study check's result");
   const nlohmann::json& d = doc["study_check"];
-  const auto number = [](const nlohmann::json& v) { return v.is_null() ? std::nan("") : v.get<double>(); };
   StudyCheckResult c;
   try {
     c.index = d.at("index").get<int>();
     c.value = d.at("value").get<double>();
-    c.projection_error = number(d.at("projection_error"));
-    for (const auto& e : d.at("errors")) c.errors.push_back(number(e));
-    c.full_mode = {number(d.at("full_mode").at("frequency")), number(d.at("full_mode").at("damping"))};
-    for (const auto& m : d.at("modes")) c.modes.push_back({number(m.at("frequency")), number(m.at("damping"))});
+    c.projection_error = number_or_nan(d.at("projection_error"));
+    for (const auto& e : d.at("errors")) c.errors.push_back(number_or_nan(e));
+    c.full_mode = {number_or_nan(d.at("full_mode").at("frequency")), number_or_nan(d.at("full_mode").at("damping"))};
+    for (const auto& m : d.at("modes")) c.modes.push_back({number_or_nan(m.at("frequency")), number_or_nan(m.at("damping"))});
   } catch (const std::exception& e) {
     throw InvalidInput(context + ": " + e.what());
   }
@@ -525,6 +528,7 @@ StudyCheckResult study_check_from_wire(const ase_wire::JobResult& w) {
   c.server = text(w.server_id());
   c.elapsed_s = w.elapsed_s();
   c.run_s = doc.contains("timings") ? doc["timings"].value("job_s", 0.0) : 0.0;
+  c.started_unix_s = doc.contains("timings") ? doc["timings"].value("started_unix_s", 0.0) : 0.0;
   return c;
 }
 
@@ -556,17 +560,13 @@ StudyPointResult study_point_from_wire(const ase_wire::JobResult& w) {
   }
   const nlohmann::json& d = doc["study_point"];
   StudyPointResult p;
-  // A NaN is written as null (nlohmann::json): read back as NaN.
-  const auto number = [&](const char* key) {
-    const nlohmann::json& v = d.at(key);
-    return v.is_null() ? std::nan("") : v.get<double>();
-  };
   try {
     p.index = d.at("index").get<int>();
     p.value = d.at("value").get<double>();
     p.unstable_states = d.at("unstable_states").get<int>();
-    p.local_bound = number("local_bound");
-    p.local_error = number("local_error");
+    p.local_bound = number_or_nan(d.at("local_bound"));
+    p.local_error = number_or_nan(d.at("local_error"));
+    p.norm = number_or_nan(d.value("norm", nlohmann::json()));  // absent from servers before it was sent
   } catch (const std::exception& e) {
     throw InvalidInput(context + ": " + e.what());
   }
@@ -577,6 +577,7 @@ StudyPointResult study_point_from_wire(const ase_wire::JobResult& w) {
   p.server = text(w.server_id());
   p.elapsed_s = w.elapsed_s();
   p.run_s = doc.contains("timings") ? doc["timings"].value("job_s", 0.0) : 0.0;
+  p.started_unix_s = doc.contains("timings") ? doc["timings"].value("started_unix_s", 0.0) : 0.0;
   if (p.V.rows() != p.W.rows() || p.V.cols() != p.W.cols() || !p.V.allFinite() || !p.W.allFinite() ||
       !p.hsv.allFinite()) {
     throw InvalidInput(context + ": V and W differ in shape or hold non-finite values");

@@ -63,6 +63,7 @@ def svg_text_and_curves(path):
 run("generate", "goland", "-o", "goland.json")
 run("generate", "goland", "--modes", "5", "--lags", "2", "--form", "nasa", "-o", "plant.json")
 run("generate", "fe-wing", "--elements", "30", "-o", "fw.json")
+run("generate", "goland", "--mach", "0.5", "-o", "goland-m05.json")
 h3 = os.path.join(src, "examples", "hammerand3.json")
 docs = {
     "reduce": doc_of("reduce", "goland.json", "--order", "10"),
@@ -71,6 +72,9 @@ docs = {
     "sweep-lowrank": doc_of("sweep", "fw.json", "--points", "3", "--path", "lowrank"),
     "analyze": doc_of("analyze", "goland.json", "--sweep", "V", "--from", "60", "--to", "200", "--points", "15"),
     "synthesize": doc_of("synthesize", "plant.json", "--order", "4", "--ru", "0,1e-5"),
+    "study": doc_of("study", "goland.json", "--speeds", "60:200:6", "--do", "reduce", "--order", "10"),
+    "study-analyze": doc_of("study", "goland.json", "--speeds", "60:200:15", "--do", "analyze",
+                            "--mach-models", "goland-m05.json", "--mach", "0,0.5"),
 }
 panels = {
     "reduce": ["hsv", "magnitude", "phase"],
@@ -79,6 +83,8 @@ panels = {
     "sweep-lowrank": ["iterations", "residuals"],
     "analyze": ["damping", "frequency", "root-locus"],
     "synthesize": ["nyquist", "cost", "gain-margins", "phase-margins", "control", "surface", "rate", "sensor"],
+    "study": ["hsv", "errors", "flutter-mode"],
+    "study-analyze": ["boundary", "vg-M0", "vg-M0.5"],
 }
 # What each figure must name (legends, titles, axes), and at least how many
 # curves it draws.
@@ -89,6 +95,11 @@ names = {
     "sweep-lowrank": (["ADI iterations", "controllability", "observability", "recommended"], 2),
     "analyze": (["goland", "flutter V =", "mode 1", "mode 2", "V-g diagram", "V-f diagram", "airspeed V (m/s)"], 8),
     "synthesize": (["critical point -1", "lqg (25)", "reoptimized (4)", "J / J", "flap rate", "time t (s)"], 12),
+    # (gnuplot's enhanced text: σ_{r+1} is drawn as σ, then r+1 lowered)
+    "study": (["envelope study, 6 points", "σr+1 (first truncated)", "cubic interpolation, at the midpoints",
+               "each point's own truncation", "ζ, cubic interpolant", "flutter, family"], 8),
+    "study-analyze": (["flutter boundary over 2 Mach models (2 with flutter", "V-g diagram at M = 0.5: flutter at V",
+                       "Mach number M", "flutter frequency (Hz, right axis)"], 2),
 }
 for kind, doc in docs.items():
     path = save(kind + ".json", doc)
@@ -106,6 +117,16 @@ for kind, doc in docs.items():
     check(curves >= names[kind][1], f"{kind}: SVG draws {curves} curves (>= {names[kind][1]})")
     check("no " not in text.split(" | ")[0] and "no frequency samples" not in text and "no tracked" not in text,
           f"{kind}: no placeholder panel")
+
+# The study's figure draws sigma_1 .. sigma_{r+1} of every point (11 HSV
+# curves at order 10), the six error series and the mode panel's four.
+run("plot", os.path.join(tmp, "study.json"), "-o", "st.png", "--script", "st.gp")
+with open(os.path.join(tmp, "st.gp")) as f:
+    script = f.read()
+hsv_part = script.split("# panel: hsv")[1].split("# panel: errors")[0]
+check(hsv_part.count("$d") == 11, f"study: {hsv_part.count('$d')} HSV curves (11)")
+err_part = script.split("# panel: errors")[1].split("# panel: flutter-mode")[0]
+check(err_part.count("$d") >= 6, f"study: {err_part.count('$d')} error curves (>= 6)")
 
 # PDF, one panel alone, and the editable script.
 run("plot", save("reduce.json", docs["reduce"]), "-o", "reduce.pdf")

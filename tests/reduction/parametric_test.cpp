@@ -156,6 +156,16 @@ TEST(Study, GolandWingFifteenSpeedsInOneBasisInterpolateAndKeepTheFlutterSpeed) 
     // The projection error dominates: the cubic interpolant adds little.
     EXPECT_LT(m["cubic_error"].get<double>(), 1.5 * m["projection_error"].get<double>() + 1e-6) << m.dump();
   }
+  for (const auto& p : doc["points"]) {
+    // Each point's own truncation within its a-priori bound, relative to
+    // ||G||inf there (the measured error is a lower bound of the true one).
+    // Here the bound is attained to 8 digits, and G - G_r evaluated in
+    // floating point carries about 1e4 eps of ||G||: 1e-12 of slack.
+    EXPECT_GT(p["norm"].get<double>(), 0) << p.dump();
+    EXPECT_NEAR(p["relative_bound"].get<double>(), p["local_bound"].get<double>() / p["norm"].get<double>(),
+                1e-12 * p["relative_bound"].get<double>());
+    EXPECT_LE(p["local_error"].get<double>(), p["relative_bound"].get<double>() + 1e-12) << p.dump();
+  }
 }
 
 }  // namespace

@@ -26,6 +26,25 @@ TEST(FairQueue, ServesClientsInTurnAndEachClientInOrder) {
   EXPECT_EQ(q.size(), 0u);
 }
 
+// A study keeps one point queued behind the running one; an analyst who
+// arrives then is served next, not after that point (least recently served
+// first). Plain round robin would serve the study's point first.
+TEST(FairQueue, AClientWhoArrivesGoesAheadOfOneJustServed) {
+  Queue q(100);
+  ASSERT_TRUE(q.push("study", 1));
+  ASSERT_TRUE(q.push("study", 2));
+  EXPECT_EQ(q.pop(), 1);  // running; 2 waits (the lookahead)
+  ASSERT_TRUE(q.push("bob", 10));
+  EXPECT_EQ(q.pop(), 10);
+  // bob was served after the study: now it goes behind it, and the two
+  // busy clients alternate.
+  ASSERT_TRUE(q.push("bob", 11));
+  ASSERT_TRUE(q.push("bob", 12));
+  ASSERT_TRUE(q.push("study", 3));
+  for (int e : {2, 11, 3, 12}) EXPECT_EQ(q.pop(), e);
+  EXPECT_EQ(q.size(), 0u);
+}
+
 TEST(FairQueue, RefusesBeyondCapacityAndAfterClose) {
   Queue q(2);
   EXPECT_TRUE(q.push("a", 1));

@@ -21,9 +21,10 @@
 #     from their servers' retained results, not run again);
 #  6. 'study cancel': the study ends CANCELLED and its points in flight are
 #     cancelled with it (none left queued or running);
-#  3. another analyst's single job submitted during a study waits at most
-#     about two point jobs (the study queues at most workers + 1 points per
-#     server, and the fair queue serves analysts in turn).
+#  3. another analyst's single job submitted during a 200-point study starts
+#     when the job running on its server ends (the study queues at most
+#     workers + 1 points per server; the fair queue puts a client who joins
+#     ahead of one just served).
 source "$(dirname "$0")/lib.sh"
 ASERED=$1
 CLIENT=$2
@@ -137,27 +138,50 @@ assert d["server"] == "a", d["server"]
 EOF
 echo "2. detached study, kill -9 of a point server: ok"
 
-# --- 3. another analyst during a study --------------------------------------
+# --- 3. another analyst during a 200-point study -----------------------------
+# ann's 200-point study of a generated 80-state wing (200 point jobs, then 399
+# check jobs, about 10 s) on the three servers; bob's single job, submitted during it, starts
+# when the job running on its server ends: no job of ann's starts on that
+# server between bob's arrival and bob's start (one worker; the study keeps
+# one point queued per worker, and a client who joins the fair queue goes
+# ahead of one just served, server/fair_queue.h).
 start_server b
 wait_for_servers '"id": "b"'
-"$CLIENT" --domain $DOMAIN --client-id ann --json study "$tmp/wing.json" --speeds 60:126:12 --order 8 --no-flutter \
-  --frequency-points 40 > "$tmp/s3.json" 2>"$tmp/s3.err" &
+echo '{"elements": 20}' > "$tmp/p20.json"
+"$CLIENT" generate goland --params "$tmp/p20.json" --modes 20 --lags 2 -o "$tmp/wing80.json" >/dev/null
+"$CLIENT" --domain $DOMAIN --client-id ann --timeout 300 --json study "$tmp/wing80.json" --speeds 60:126:200 \
+  --order 10 --no-flutter > "$tmp/s3.json" 2>"$tmp/s3.err" &
 study_client=$!
 pids+=("$study_client")
-sleep 1.5
-"$CLIENT" --domain $DOMAIN --client-id bob --json reduce "$tmp/wing.json" --order 8 > "$tmp/bob.json" 2>"$tmp/bob.err" ||
-  fail "bob's job during the study" "$tmp/bob.err"
-wait "$study_client" || fail "the third study" "$tmp/s3.err"
+sleep 2
+"$CLIENT" --domain $DOMAIN --client-id bob --json reduce "$tmp/wing80.json" --order 10 > "$tmp/bob.json" \
+  2>"$tmp/bob.err" || fail "bob's job during the study" "$tmp/bob.err"
+wait "$study_client" || fail "the 200-point study" "$tmp/s3.err"
 reaped "$study_client"
 python3 - "$tmp/s3.json" "$tmp/bob.json" <<'EOF' || fail "bob's wait"
 import json, sys
 d, b = (json.load(open(p)) for p in sys.argv[1:3])
-run = max(p["elapsed_s"] for p in d["points"])  # a point's time from its request to its end
-wait = b["timings"]["queue_wait_s"]
-print("bob waited %.2f s; the longest point took %.2f s from request to end" % (wait, run))
-assert wait <= 2.5 * run, (wait, run)
+assert len(d["points"]) == 200 and len(d["midpoints"]) == 199, (len(d["points"]), len(d["midpoints"]))
+jobs = [(p["server"], p["started_unix_s"], p["run_s"]) for p in d["points"]]
+jobs += [(p["check"]["server"], p["check"]["started_unix_s"], p["check"]["run_s"]) for p in d["points"]]
+jobs += [(m["server"], m["started_unix_s"], m["run_s"]) for m in d["midpoints"]]
+t = b["timings"]
+start, wait, srv = t["started_unix_s"], t["queue_wait_s"], b["server"]
+arrived = start - wait
+mine = sorted((s0, r) for s, s0, r in jobs if s == srv)
+assert mine and mine[0][0] < arrived < mine[-1][0], "bob's job did not arrive during the study on its server"
+between = [j for j in mine if arrived < j[0] < start]
+running = [s0 + r for s0, r in mine if s0 <= arrived < s0 + r]
+rest = max(running) - arrived if running else 0.0
+runs = sorted(r for _, _, r in jobs)
+print("bob arrived on %s with %d of ann's jobs there; waited %.3f s, the running job had %.3f s left; "
+      "ann's jobs %.3f s (median), %.3f s (longest)" % (srv, len(mine), wait, rest, runs[len(runs) // 2], runs[-1]))
+assert not between, "ann's jobs started on %s while bob's waited: %s" % (srv, between)
+# Its wait is what was left of the running job, and the dispatch (0.2 s
+# of slack for a loaded machine).
+assert wait <= rest + 0.2, (wait, rest)
 EOF
-echo "3. another analyst during a study: ok"
+echo "3. another analyst during a 200-point study: ok"
 
 # --- 4. an analyze study over a Mach axis ------------------------------------
 for M in 0 0.5 0.7; do "$CLIENT" generate goland --mach $M -o "$tmp/m$M.json" >/dev/null; done

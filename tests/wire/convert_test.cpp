@@ -219,6 +219,12 @@ TEST(WireConvert, AStudyPointJobRunsOneConditionAndItsBasesComeBackThroughTheWir
   EXPECT_NEAR(back.local_bound, 2 * back.hsv.tail(back.hsv.size() - 6).sum(), 1e-12 * back.local_bound);
   EXPECT_GT(back.local_error, 0);
   EXPECT_LT(back.local_error, 1);
+  // ||G||inf travels too; the measured error (a lower bound of the true
+  // one) is within the a-priori bound 2 sum sigma_i (Glover 1984).
+  EXPECT_EQ(back.norm, result.study_point->norm);
+  EXPECT_GT(back.norm, 0);
+  // (Slack: G - G_r in floating point carries about 1e4 eps of ||G||.)
+  EXPECT_LE(back.local_error, back.local_bound / back.norm + 1e-12);
   // Not a point's result: refused naming it.
   ase_wire::JobResult plain = w;
   plain.factors({});
