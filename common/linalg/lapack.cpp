@@ -292,6 +292,18 @@ double balanced_frobenius_norm(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   return a.norm();
 }
 
+Eigen::VectorXd balancing_scaling(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  const int n = static_cast<int>(M.rows());
+  if (M.cols() != n) throw InvalidInput("balancing_scaling: M must be square");
+  Eigen::VectorXd scale = Eigen::VectorXd::Ones(n);
+  if (n == 0) return scale;
+  Eigen::MatrixXd a = M;
+  int ilo = 0, ihi = 0, info = 0;
+  dgebal_("S", &n, a.data(), &n, &ilo, &ihi, scale.data(), &info);
+  check_info("DGEBAL", info);
+  return scale;
+}
+
 Eigen::MatrixXd qr_q(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   const int m = static_cast<int>(M.rows()), n = static_cast<int>(M.cols());
   const int k = std::min(m, n);

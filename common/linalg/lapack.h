@@ -105,6 +105,13 @@ Eigen::MatrixXd qr_q(const Eigen::Ref<const Eigen::MatrixXd>& M);
 /// sweep, a few sweeps.
 double balanced_frobenius_norm(const Eigen::Ref<const Eigen::MatrixXd>& M);
 
+/// LAPACK's diagonal balancing of a square M (DGEBAL with JOB = 'S'): the
+/// scaling d, powers of 2, with D^{-1} M D of rows and columns of equal
+/// 1-norm as far as powers of 2 allow (M itself is not changed). Exact in
+/// floating point: applied to a state space, (D^{-1} A D, D^{-1} B, C D)
+/// has the same transfer function, rounding included.
+Eigen::VectorXd balancing_scaling(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
 /// Eigenvalues of a square M (DGEEV, no eigenvectors): Hessenberg reduction
 /// and the Francis QR algorithm, about 10 n^3 flops. Complex pairs adjacent,
 /// positive imaginary part first.

@@ -272,21 +272,32 @@ void check_finite_response(const Eigen::MatrixXcd& G, const char* function, bool
 FrequencyResponseEvaluator::FrequencyResponseEvaluator(const StateSpace& sys, EvaluatorForm form) {
   sys.validate("FrequencyResponseEvaluator");
   const Index n = sys.A.rows();
-  if (n == 1 || is_upper_hessenberg(sys.A)) {
-    H_ = sys.A;
-    B_ = sys.B;
-    C_ = sys.C;
+  // Diagonal balancing first (LAPACK DGEBAL, JOB = 'S'; SLICOT TB05AD
+  // balances A the same way before its Hessenberg form): A~ = D^-1 A D,
+  // B~ = D^-1 B, C~ = C D, exact in floating point (powers of 2), the same
+  // G. A modal ASE model's stiffness rows (omega^2, 1e12 for a 200-mode FE
+  // wing) otherwise set ||H||_1 and so the singularity tolerance below, which
+  // then refuses regular low frequencies. A Hessenberg or quasi-triangular A
+  // stays one.
+  const Eigen::VectorXd d = n > 1 ? lapack::balancing_scaling(sys.A) : Eigen::VectorXd::Ones(n);
+  const Eigen::MatrixXd A = d.cwiseInverse().asDiagonal() * sys.A * d.asDiagonal();
+  const Eigen::MatrixXd B = d.cwiseInverse().asDiagonal() * sys.B;
+  const Eigen::MatrixXd C = sys.C * d.asDiagonal();
+  if (n == 1 || is_upper_hessenberg(A)) {
+    H_ = A;
+    B_ = B;
+    C_ = C;
   } else if (form == EvaluatorForm::kSchur) {
-    lapack::RealSchur schur = lapack::real_schur(sys.A);  // A = U T U^T
+    lapack::RealSchur schur = lapack::real_schur(A);  // A~ = U T U^T
     H_ = std::move(schur.T);
-    B_ = schur.U.transpose() * sys.B;
-    C_ = sys.C * schur.U;
+    B_ = schur.U.transpose() * B;
+    C_ = C * schur.U;
   } else {
-    Eigen::HessenbergDecomposition<Eigen::MatrixXd> hess(sys.A);
+    Eigen::HessenbergDecomposition<Eigen::MatrixXd> hess(A);
     H_ = hess.matrixH();
-    // B^ = Q^T B and C^ = C Q, applying the Householder sequence directly.
-    B_ = hess.matrixQ().adjoint() * sys.B;
-    C_ = sys.C * hess.matrixQ();
+    // B^ = Q^T B~ and C^ = C~ Q, applying the Householder sequence directly.
+    B_ = hess.matrixQ().adjoint() * B;
+    C_ = C * hess.matrixQ();
   }
   D_ = sys.D;
   norm1_H_ = H_.cwiseAbs().colwise().sum().maxCoeff();
@@ -556,7 +567,15 @@ void check_same_io(const StateSpace& G, const StateSpace& Gr, const char* fn) {
 }
 }  // namespace
 
-HinfReference::HinfReference(const StateSpace& G, const Eigen::VectorXd& omega_grid) : G_(G), ev_(G) {
+// The real Schur form (EvaluatorForm::kSchur): the reference evaluates G at
+// every candidate, hundreds of points, where the quasi-triangular solve pays
+// for DGEES; it reads H alone, with no n x n complex LU (16 MB at n = 1000),
+// and the pole frequencies come from its diagonal blocks. Measured on a
+// 1000-state wing's study checks: 2.2 s per check instead of 5.4 s alone,
+// and with two servers at once 1.5 s each instead of 19 s (the LU's working
+// set, two of them in this machine's cache; docs/benchmarks.md).
+HinfReference::HinfReference(const StateSpace& G, const Eigen::VectorXd& omega_grid)
+    : G_(G), ev_(G, EvaluatorForm::kSchur) {
   check_grid(omega_grid, "hinf_reference");
   candidates_.assign(omega_grid.data(), omega_grid.data() + omega_grid.size());
   add_pole_frequencies(ev_.hessenberg(), "hinf_reference", &candidates_);

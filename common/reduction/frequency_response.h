@@ -43,9 +43,13 @@ enum class EvaluatorForm {
 /// solve of EvaluatorForm::kSchur.
 class FrequencyResponseEvaluator {
  public:
-  /// Reduces A to upper Hessenberg form H = Q^T A Q with
-  /// Eigen::HessenbergDecomposition (Householder reflections, the LAPACK
-  /// dgehrd algorithm) and stores B^ = Q^T B, C^ = C Q, D and ||H||_1.
+  /// Balances A by a diagonal similarity (LAPACK DGEBAL, JOB = 'S': powers
+  /// of 2, exact; A~ = D^-1 A D, B~ = D^-1 B, C~ = C D), reduces A~ to upper
+  /// Hessenberg form H = Q^T A~ Q with Eigen::HessenbergDecomposition
+  /// (Householder reflections, the LAPACK dgehrd algorithm) and stores
+  /// B^ = Q^T B~, C^ = C~ Q, D and ||H||_1. The balancing keeps ||H||_1 of
+  /// the size of the spectrum for badly scaled models (a modal model's
+  /// stiffness rows), and with it the singularity tolerance of evaluate().
   /// Preconditions: sys passes StateSpace::validate(); A may be unstable.
   /// @throws ase::InvalidInput (message starting
   /// "FrequencyResponseEvaluator") when sys fails validate().
@@ -80,7 +84,8 @@ class FrequencyResponseEvaluator {
   int n() const { return static_cast<int>(H_.rows()); }
   int m() const { return static_cast<int>(B_.cols()); }
   int p() const { return static_cast<int>(C_.rows()); }
-  /// The upper Hessenberg H = Q^T A Q (entries below the subdiagonal are 0).
+  /// The upper Hessenberg H = Q^T D^-1 A D Q (entries below the subdiagonal
+  /// are 0): similar to A.
   const Eigen::MatrixXd& hessenberg() const { return H_; }
   const Eigen::MatrixXd& D() const { return D_; }
 
@@ -219,7 +224,7 @@ HinfEstimate estimate_hinf_norm(const StateSpace& sys, const Eigen::VectorXd& om
 HinfEstimate estimate_hinf_error(const StateSpace& G, const StateSpace& Gr,
                                  const Eigen::VectorXd& omega_grid, int refine_iterations = 40);
 
-/// G's evaluator (its Hessenberg form), its pole frequencies and G(j omega)
+/// G's evaluator (its real Schur form), its pole frequencies and G(j omega)
 /// at the shared candidates (omega_grid, DC, G's pole frequencies) made once,
 /// for the norm of G and many errors against it: norm() is
 /// estimate_hinf_norm(G, omega_grid) and error(Gr) is estimate_hinf_error(G,

@@ -2,11 +2,17 @@
 # Envelope studies over several servers on loopback (server/study_points.h):
 # prints two tables for docs/benchmarks.md.
 #  A. a 200-point study of the Goland wing ([H] form, 20 states, order 10) on
-#     8 servers with one worker each: each wave's wall time, the sum of its
-#     jobs' own run times, the spread of jobs over the servers, and the time
-#     per job beyond the jobs themselves, (k wall - sum run) / jobs;
+#     8 servers with one worker each: each wave's wall time and the spread of
+#     jobs over the servers, against the same study --embedded (the same
+#     jobs' numerics run one after another in one process, one BLAS thread:
+#     what the jobs themselves cost). Two measures of the time per job beyond
+#     the jobs: (wall - embedded / P) / jobs, P = min(servers, cores), the
+#     wall time the distribution adds to a perfect spread of the same work
+#     over the cores there are; and (k wall - sum run) / jobs, each server's
+#     idle time between its jobs (run = a job's own wall time on its server;
+#     with more servers than cores both are dilated by the sharing);
 #  B. a 16-point study of a generated wing (goland planform, 80 elements,
-#     120 modes, 3 lags: 600 states, order 10) on 1 and on 2 servers with one
+#     200 modes, 3 lags: 1000 states, order 10) on 1 and on 2 servers with one
 #     worker and one BLAS thread each: the study's wall time and the speed-up.
 # Both with --no-flutter: the flutter comparison of the family (a sweep of
 # the full model's eigenvalues) runs on the coordinating server alone.
@@ -45,19 +51,32 @@ stop_servers() {
   for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
   pids=()
 }
-report() {  # report DOC.json SERVERS WALL_S
+report() {  # report DOC.json SERVERS WALL_S [EMBEDDED.json]
   python3 - "$@" <<'EOF'
-import json, sys
+import json, os, sys
 d = json.load(open(sys.argv[1])); k = int(sys.argv[2]); wall = float(sys.argv[3])
+e = json.load(open(sys.argv[4])) if len(sys.argv) > 4 else None
+P = min(k, os.cpu_count())
 print("  study: %d points, order %d, %d server(s): %.2f s from the command's start to its end (job %.2f s)"
       % (len(d["points"]), d["order"], k, wall, d["timings"]["job_s"]))
-print("  | wave | jobs | wall s | sum of run s | beyond the jobs, ms per job | jobs per server |")
-print("  |---|---:|---:|---:|---:|---|")
+if e:
+    print("  --embedded, one process: job %.2f s" % e["timings"]["job_s"])
+    print("  | wave | jobs | wall s | embedded s | beyond embedded / %d, ms per job | sum of run s | idle per server, ms per job | jobs per server |" % P)
+    print("  |---|---:|---:|---:|---:|---:|---:|---|")
+else:
+    print("  | wave | jobs | wall s | sum of run s | idle per server, ms per job | jobs per server |")
+    print("  |---|---:|---:|---:|---:|---|")
 for name in ("points", "checks"):
     w = d["waves"][name]
-    over = (k * w["wall_s"] - w["run_s"]) / w["jobs"] * 1e3
+    idle = (k * w["wall_s"] - w["run_s"]) / w["jobs"] * 1e3
     spread = ", ".join("%s %d" % kv for kv in sorted(w["jobs_per_server"].items()))
-    print("  | %s | %d | %.2f | %.2f | %.2f | %s |" % (name, w["jobs"], w["wall_s"], w["run_s"], over, spread))
+    if e:
+        ew = e["waves"][name]["wall_s"]
+        beyond = (w["wall_s"] - ew / P) / w["jobs"] * 1e3
+        print("  | %s | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %s |" % (name, w["jobs"], w["wall_s"], ew, beyond,
+                                                                 w["run_s"], idle, spread))
+    else:
+        print("  | %s | %d | %.2f | %.2f | %.2f | %s |" % (name, w["jobs"], w["wall_s"], w["run_s"], idle, spread))
 EOF
 }
 now() { date +%s.%N; }
@@ -65,19 +84,20 @@ now() { date +%s.%N; }
 "$CLIENT" generate goland -o "$tmp/goland.json" >/dev/null
 if [[ $PARTS == *A* ]]; then
   echo "A. 200 points of the Goland wing (20 states) on 8 servers, one worker each"
+  "$CLIENT" --embedded --json study "$tmp/goland.json" --speeds 60:200:200 --order 10 --no-flutter > "$tmp/a-embedded.json"
   servers 230 8
   t0=$(now)
   "$CLIENT" --domain 230 --timeout 600 --json study "$tmp/goland.json" --speeds 60:200:200 --order 10 --no-flutter \
     > "$tmp/a.json"
-  report "$tmp/a.json" 8 "$(echo "$(now) - $t0" | bc)"
+  report "$tmp/a.json" 8 "$(echo "$(now) - $t0" | bc)" "$tmp/a-embedded.json"
   stop_servers
 fi
 if [[ $PARTS == *B* ]]; then
   echo '{"elements": 80}' > "$tmp/p80.json"
-  "$CLIENT" generate goland --params "$tmp/p80.json" --modes 120 --lags 3 --output-kind displacement \
+  "$CLIENT" generate goland --params "$tmp/p80.json" --modes 200 --lags 3 --output-kind displacement \
     -o "$tmp/wing.json" >/dev/null
   for k in 1 2; do
-    echo "B. 16 points of a 600-state wing on $k server(s), one worker and one BLAS thread each"
+    echo "B. 16 points of a 1000-state wing on $k server(s), one worker and one BLAS thread each"
     servers 231 "$k"
     t0=$(now)
     "$CLIENT" --domain 231 --timeout 3600 --json study "$tmp/wing.json" --speeds 60:120:16 --order 10 --no-flutter \

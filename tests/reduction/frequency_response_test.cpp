@@ -225,6 +225,40 @@ TEST(FrequencyResponse, LightlyDampedSecondOrderPeak) {
   }
 }
 
+// A modal model as an FE wing gives it: x = (q, q'), A = [0 I; -W^2 -2 zeta W],
+// modes from 0.5 to 1e8 rad/s, so the stiffness rows hold 1e16 and the
+// damping and identity rows 1. Unbalanced, ||H||_1 ~ 1e16 sets the
+// singularity tolerance n eps ||H||_1 ~ 30 and every low frequency is refused
+// as "singular"; balanced (DGEBAL, as SLICOT TB05AD does) the response is the
+// modal sum sum_i 1 / (w_i^2 - w^2 + 2 j zeta w_i w) to rounding.
+TEST(FrequencyResponse, ABadlyScaledModalModelIsEvaluatedAtLowFrequencies) {
+  const std::vector<double> w_modes{0.5, 2.0, 10.0, 1e3, 1e5, 1e7, 1e8};
+  const double zeta = 0.02;
+  const int k = static_cast<int>(w_modes.size()), n = 2 * k;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n), B = Eigen::MatrixXd::Zero(n, 1), C = Eigen::MatrixXd::Zero(1, n);
+  for (int i = 0; i < k; ++i) {
+    A(i, k + i) = 1.0;
+    A(k + i, i) = -w_modes[i] * w_modes[i];
+    A(k + i, k + i) = -2.0 * zeta * w_modes[i];
+    B(k + i, 0) = 1.0;
+    C(0, i) = 1.0;
+  }
+  const StateSpace sys = make(A, B, C);
+  const FrequencyResponseEvaluator ev(sys);
+  for (const double w : {0.3, 0.5, 1.7, 50.0, 2e3, 3e7}) {
+    cd exact = 0;
+    for (double wi : w_modes) exact += 1.0 / cd(wi * wi - w * w, 2.0 * zeta * wi * w);
+    const cd g = ev.evaluate(w)(0, 0);
+    EXPECT_LT(std::abs(g - exact) / std::abs(exact), 1e-10) << "omega = " << w;
+  }
+  // The norm: the first mode's peak, near 1 / (2 zeta w_1^2) = 100.
+  const HinfEstimate est = estimate_hinf_norm(sys, default_frequency_grid(sys, 200));
+  const double at_first = std::abs(ev.evaluate(0.5)(0, 0));
+  EXPECT_TRUE(std::isfinite(est.value));
+  EXPECT_GE(est.value, at_first * (1 - 1e-12));
+  EXPECT_LT(est.value, 1.01 * at_first);
+}
+
 TEST(FrequencyResponse, LightlyDampedPeakFoundWithoutPoleHintsOnGrid) {
   // A coarse grid without any point near the resonance: the damped natural
   // frequency candidate must still find the peak.
@@ -284,10 +318,12 @@ TEST(FrequencyResponse, ErrorEstimate) {
   HinfEstimate est = estimate_hinf_error(g, gr, grid);
   EXPECT_NEAR(est.value, 0.5, 4 * kEps);
   EXPECT_EQ(est.omega_peak, 0.0);
-  // Different state dimensions, same I/O; G - G = 0.
+  // Different state dimensions, same I/O; G - G = 0 up to rounding (G is
+  // evaluated through its real Schur form, the Gr side through its
+  // Hessenberg form): within 1e3 eps of ||G||inf.
   const StateSpace big = random_stable(12, 2, 3, 3u);
   est = estimate_hinf_error(big, big, grid);
-  EXPECT_EQ(est.value, 0.0);
+  EXPECT_LE(est.value, 1e3 * kEps * estimate_hinf_norm(big, grid).value);
   // Second-order minus first-order, compared with the dense difference on a fine grid.
   const StateSpace so = second_order(2.0, 0.05);
   const StateSpace fo = scalar(-1.0);
