@@ -40,8 +40,8 @@ JobOutcome run_embedded(const JobSpec& spec, const std::string& client_id,
     return out;
   }
   // One job on the whole machine: BLAS may use every core (asered divides
-  // them among its workers).
-  lapack::set_blas_threads(ThreadPool::hardware_cores());
+  // them among its workers), unless OPENBLAS_NUM_THREADS says otherwise.
+  lapack::set_blas_threads_by_policy(ThreadPool::hardware_cores());
   // The time limit as asered applies it: a request may lower it, never raise it.
   const double requested = r.time_limit_s();
   const bool lowered = std::isfinite(requested) && requested > 0 && requested < defaults.time_limit_s;

@@ -571,7 +571,7 @@ void check_same_io(const StateSpace& G, const StateSpace& Gr, const char* fn) {
 // every candidate, hundreds of points, where the quasi-triangular solve pays
 // for DGEES; it reads H alone, with no n x n complex LU (16 MB at n = 1000),
 // and the pole frequencies come from its diagonal blocks. Measured on a
-// 1000-state wing's study checks: 2.2 s per check instead of 5.4 s alone,
+// 1000-state wing's study checks: 2.2 s per check instead of 5.5 s alone,
 // and with two servers at once 1.5 s each instead of 19 s (the LU's working
 // set, two of them in this machine's cache; docs/benchmarks.md).
 HinfReference::HinfReference(const StateSpace& G, const Eigen::VectorXd& omega_grid)

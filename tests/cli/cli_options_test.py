@@ -122,6 +122,23 @@ def main():
     except (ValueError, KeyError) as e:
         fail("reduce --path lowrank: %r (%s)" % (e, low.stderr[-300:]))
 
+    # --embedded keeps an OPENBLAS_NUM_THREADS the user set, as asered does
+    # (common/core/blas_threads.h); without one it takes every core.
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    one = subprocess.run([CLIENT, "--embedded", "--json", "reduce", g, "--order", "6"], capture_output=True,
+                         text=True, timeout=120, env=env)
+    env.pop("OPENBLAS_NUM_THREADS")
+    every = subprocess.run([CLIENT, "--embedded", "--json", "reduce", g, "--order", "6"], capture_output=True,
+                           text=True, timeout=120, env=env)
+    try:
+        t1 = json.loads(one.stdout)["timings"]["blas"]["threads"]
+        tn = json.loads(every.stdout)["timings"]["blas"]["threads"]
+        if t1 != 1 or tn != os.cpu_count():
+            fail("--embedded BLAS threads: %r with OPENBLAS_NUM_THREADS=1 (1), %r without (%d)" % (t1, tn, os.cpu_count()))
+        print("7. --embedded BLAS threads: %d with OPENBLAS_NUM_THREADS=1, %d without" % (t1, tn))
+    except (ValueError, KeyError) as e:
+        fail("--embedded BLAS threads: %r (%s)" % (e, one.stderr[-300:]))
+
     options_that_cannot_apply()
 
     env = dict(os.environ)
