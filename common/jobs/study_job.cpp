@@ -390,7 +390,10 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
                             {"unstable_states", pt.unstable_states},
                             {"local_bound", pt.local_bound},
                             {"norm", pt.norm},
-                            {"relative_bound", pt.norm > 0 ? pt.local_bound / pt.norm : pt.local_bound},
+                            // (absolute where G is 0, as the errors are; null where ||G|| is unknown)
+                            {"relative_bound", pt.norm > 0    ? pt.local_bound / pt.norm
+                                               : pt.norm == 0 ? pt.local_bound
+                                                              : std::nan("")},
                             {"local_error", pt.local_error},
                             {"error", checks[k].projection_error},
                             {"elapsed_s", pt.elapsed_s}};
