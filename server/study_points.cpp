@@ -73,17 +73,20 @@ StudyPoints::~StudyPoints() = default;
 std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: inline in the request*/,
                                                       const StudyJob& job, const JobControl* ctl) {
   const std::string study_id = wire::text(study_.job_id());
-  const size_t N = job.values.size();
+  const size_t Nv = job.values.size(), N = Nv * (job.mach_models.size() + 1);
   std::vector<std::string> ids, names;
   for (size_t k = 0; k < N; ++k) {
     ids.push_back(study_point_id(study_id, static_cast<int>(k)));
-    names.push_back("point " + std::to_string(k + 1) + " (" + to_string(job.variable) + " = " +
-                    std::to_string(job.values[k]) + ")");
+    names.push_back("point " + std::to_string(k + 1) + " (" +
+                    (job.mach.size() > 1 ? "Mach " + std::to_string(job.mach.at(k / Nv)) + ", " : std::string()) +
+                    to_string(job.variable) + " = " + std::to_string(job.values[k % Nv]) + ")");
   }
   std::vector<StudyPointResult> out(N);
   run_wave(
       "points", ids, names,
-      [&](size_t k) { return wire::study_point_request(study_, ids[k], static_cast<int>(k), job.values[k]); },
+      [&](size_t k) {
+        return wire::study_point_request(study_, ids[k], static_cast<int>(k), job.values[k % Nv], static_cast<int>(k / Nv));
+      },
       [&](size_t k, const ase_wire::JobResult& w, int attempts) {
         StudyPointResult r = wire::study_point_from_wire(w);
         if (r.index != static_cast<int>(k)) throw NumericalError("study: " + ids[k] + " answered for point " + std::to_string(r.index));
@@ -101,7 +104,8 @@ std::vector<nlohmann::json> StudyPoints::run_analyses(const std::vector<const As
   const std::string study_id = wire::text(study_.job_id());
   std::vector<std::string> ids, names;
   for (size_t k = 0; k < models.size(); ++k) {
-    ids.push_back(study_point_id(study_id, static_cast<int>(k)));
+    // ".a<k>": apart from the points of the family such a study may also have
+    ids.push_back(study_point_id(study_id, static_cast<int>(k)).replace(study_id.size(), 2, ".a"));
     names.push_back("the flutter sweep at Mach " + std::to_string(job.mach.at(k)));
   }
   std::vector<nlohmann::json> out(models.size());
@@ -130,8 +134,10 @@ std::vector<StudyCheckResult> StudyPoints::run_checks(const AseModel& /*model*/,
   std::vector<std::string> ids, names;
   for (const StudyCheckTask& t : tasks) {
     ids.push_back(study_point_id(study_id, t.index).replace(study_id.size(), 2, ".c"));
-    names.push_back("check " + std::to_string(t.index + 1) + " (" + to_string(job.variable) + " = " +
-                    std::to_string(t.value) + ")");
+    names.push_back("check " + std::to_string(t.index + 1) + " (" +
+                    (job.mach.size() > 1 ? "Mach " + std::to_string(job.mach.at(static_cast<size_t>(t.mach_index))) + ", "
+                                         : std::string()) +
+                    to_string(job.variable) + " = " + std::to_string(t.value) + ")");
   }
   std::vector<StudyCheckResult> out(tasks.size());
   run_wave(

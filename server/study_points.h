@@ -61,7 +61,7 @@ class StudyPoints : public StudyPointRunner {
 
   std::vector<StudyPointResult> run_points(const AseModel& model, const StudyJob& job,
                                            const JobControl* ctl) override;
-  /// An analyze study's flutter sweeps: ordinary analyze jobs "<study id>.p<k>".
+  /// An analyze study's flutter sweeps: ordinary analyze jobs "<study id>.a<k>".
   std::vector<nlohmann::json> run_analyses(const std::vector<const AseModel*>& models, const StudyJob& job,
                                            const FlutterOptions& sweep, const JobControl* ctl) override;
   /// The family's checks (StudyCheckTask), job ids "<study id>.c<k>".

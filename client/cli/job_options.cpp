@@ -112,9 +112,7 @@ void finish(JobArgs& a) {
     if (!a.method.empty()) s.study.reduce.method = parse_balance_method(a.method);
     s.study.analyze = a.study_do == "analyze";
     if (!s.study.analyze && !s.study.reduce.order) throw Usage("study: --do reduce needs --order");
-    if (!s.study.analyze && (!a.mach.empty() || !a.mach_models.empty())) {
-      throw Usage("study: a Mach axis (--mach, --mach-models) is for --do analyze");
-    }
+    if (!a.study_basis.empty()) s.study.basis = a.study_basis == "global" ? StudyBasis::kGlobal : StudyBasis::kAligned;
     s.study.mach = a.mach;
     std::stringstream list(a.mach_models);
     for (std::string path; std::getline(list, path, ',');) {
@@ -123,7 +121,9 @@ void finish(JobArgs& a) {
       if (!f.ase) throw Usage("study --mach-models: " + path + " is not an ASE model (ase-aeroelastic/1)");
       s.study.mach_models.push_back(*f.ase);
     }
-    if (s.study.analyze && s.study.mach.size() != 1 + s.study.mach_models.size()) {
+    if (s.study.analyze && s.study.mach.empty()) throw Usage("study: --do analyze needs --mach (and --mach-models)");
+    if ((!s.study.mach.empty() || !s.study.mach_models.empty()) &&
+        s.study.mach.size() != 1 + s.study.mach_models.size()) {
       throw Usage("study: --mach gives " + std::to_string(s.study.mach.size()) + " Mach numbers for " +
                   std::to_string(1 + s.study.mach_models.size()) + " models (MODEL and --mach-models)");
     }
@@ -234,14 +234,19 @@ void add_job_options(CLI::App& app, const std::function<void(std::shared_ptr<Job
   study->add_option("--speeds", a->speeds, "the grid of V, m/s: FIRST:LAST:COUNT or a,b,c");
   study->add_option("--q", a->q_grid, "the grid of q, Pa (at the model's speed): FIRST:LAST:COUNT or a,b,c");
   study->add_option_function<int>("--order", [&st](const int& r) { st.reduce.order = r; },
-                                  "reduced order (--do reduce)")
+                                  "reduced order (--do reduce; --do analyze: also the family's flutter)")
       ->check(CLI::PositiveNumber);
   study->add_option("--do", a->study_do,
                     "reduce: the family in one basis; analyze: each Mach model's flutter sweep over the grid, "
-                    "the flutter boundary")
+                    "the flutter boundary (with --order also the family's flutter point at each Mach)")
       ->check(CLI::IsMember({"reduce", "analyze"}));
+  study->add_option("--basis", a->study_basis,
+                    "the family's common coordinates: aligned (each point's own truncation, turned onto its "
+                    "neighbour's basis; default) or global (one projection pair for every point)")
+      ->check(CLI::IsMember({"aligned", "global"}));
   study->add_option("--mach-models", a->mach_models,
-                    "a Mach axis (--do analyze): the ASE models at the Mach numbers after MODEL's, M2.json,M3.json,...");
+                    "a Mach axis: the ASE models at the Mach numbers after MODEL's, M2.json,M3.json,... "
+                    "(--do reduce: one family over every Mach and value; --do analyze: the flutter boundary)");
   study->add_option("--mach", a->mach, "the Mach numbers of MODEL and the --mach-models, ascending")->delimiter(',');
   study->add_option("--alpha", a->alpha, "time scale alpha of each point's reduction (default 1)")
       ->check(CLI::PositiveNumber);

@@ -30,6 +30,7 @@ struct JobArgs {
   std::string lyapunov, path, adi_shifts, alpha, method, optimizer, key_states, sweep_variable;
   std::string speeds, q_grid;  // study: the grid of V or of q
   std::string study_do = "reduce", mach_models;  // study: --do, --mach-models M2,M3,...
+  std::string study_basis;                       // study: --basis aligned|global
   std::vector<double> mach;                      // study: --mach
   CLI::Option *order = nullptr, *hsv_tol = nullptr, *error_bound = nullptr;
   // Options that exclude each other (finish() refuses both rather than

@@ -25,6 +25,8 @@ std::string fmt(double x) {
   std::snprintf(b, sizeof b, "%.6g", x);
   return b;
 }
+// A number of a document, "-" where it is null or absent (a NaN written as null).
+std::string fmt(const nlohmann::json& x) { return x.is_number() ? fmt(x.get<double>()) : std::string("-"); }
 
 // Prints `text` from column 15 on, wrapped at 100 columns (label first).
 void print_wrapped(const std::string& label, const std::string& text) {
@@ -156,16 +158,23 @@ void print_reduce_text(const nlohmann::json& r) {
 
 void print_study_text(const nlohmann::json& r) {
   if (r.value("do", "reduce") == "analyze") {
+    const bool family = r.contains("family_study");
     std::cout << "study        flutter boundary over " << r["mach"].size() << " Mach numbers, "
               << r["variable"].get<std::string>() << " from " << fmt(r["grid"].front()) << " to "
-              << fmt(r["grid"].back()) << " (" << r["grid"].size() << " points each)\n"
-              << "  Mach   flutter speed   dynamic pressure   frequency   server\n";
+              << fmt(r["grid"].back()) << " (" << r["grid"].size() << " points each)";
+    if (family) std::cout << "; the family of order " << r["order"] << " beside it";
+    std::cout << "\n  Mach   flutter speed   dynamic pressure   frequency   server" << (family ? "   family (relative error)" : "")
+              << "\n";
     for (const auto& b : r["boundary"]) {
       const nlohmann::json& f = b["flutter"];
       if (f.is_object() && f.contains("speed")) {
-        std::printf("  %-6s %-15s %-18s %-11s %s\n", fmt(b["mach"]).c_str(), fmt(f["speed"]).c_str(),
+        std::printf("  %-6s %-15s %-18s %-11s %-8s", fmt(b["mach"]).c_str(), fmt(f["speed"]).c_str(),
                     fmt(f["dynamic_pressure"]).c_str(), fmt(f["frequency"]).c_str(),
                     b.value("server", std::string("-")).c_str());
+        if (b.contains("family")) {
+          std::printf(" %s (%s)", fmt(b["family"]["value"]).c_str(), fmt(b["family"].value("relative_error", nlohmann::json())).c_str());
+        }
+        std::printf("\n");
       } else {
         std::printf("  %-6s no flutter in the sweep\n", fmt(b["mach"]).c_str());
       }
@@ -173,25 +182,39 @@ void print_study_text(const nlohmann::json& r) {
     return;
   }
   const auto& pts = r["points"];
+  const bool aligned = r["basis"].value("kind", "global") == "aligned";
+  const bool over_mach = r.contains("mach");
   std::cout << "study        " << pts.size() << " points of " << r["variable"].get<std::string>() << " from "
-            << fmt(r["grid"].front()) << " to " << fmt(r["grid"].back()) << ", order " << r["order"]
-            << ", one basis (balanced for the summed Gramians; cond(V) = " << fmt(r["basis"]["cond_V"]) << ")\n";
-  std::cout << "  value        family err   local BT err  local bound\n";
+            << fmt(r["grid"].front()) << " to " << fmt(r["grid"].back());
+  if (over_mach) std::cout << " at " << r["mach"].size() << " Mach numbers";
+  std::cout << ", order " << r["order"]
+            << (aligned ? ", each point's own truncation in consistent coordinates (aligned)"
+                        : ", one basis (balanced for the summed Gramians; cond(V) = " + fmt(r["basis"]["cond_V"]) + ")")
+            << "\n";
+  std::cout << (over_mach ? "  Mach   " : "  ") << "value        family err   local BT err  local bound\n";
   for (const auto& p : pts) {
+    if (over_mach) std::printf("  %-6s", fmt(p["mach"]).c_str());
     std::printf("  %-12s %-12s %-13s %s\n", fmt(p["value"]).c_str(), fmt(p["error"]).c_str(),
                 fmt(p["local_error"]).c_str(), fmt(p["local_bound"]).c_str());
   }
   std::cout << "midpoints    relative ||G - G_interp||inf (full model assembled there)\n"
-            << "  value        projection   linear       cubic\n";
+            << (over_mach ? "  Mach   " : "  ") << "value        linear       cubic        "
+            << (aligned ? "global pair's cubic" : "aligned cubic") << "\n";
   for (const auto& m : r["midpoints"]) {
-    std::printf("  %-12s %-12s %-12s %s\n", fmt(m["value"]).c_str(), fmt(m["projection_error"]).c_str(),
-                fmt(m["linear_error"]).c_str(), fmt(m["cubic_error"]).c_str());
+    if (over_mach) std::printf("  %-6s", fmt(m["mach"]).c_str());
+    std::printf("  %-12s %-12s %-12s %s\n", fmt(m["value"]).c_str(), fmt(m["linear_error"]).c_str(),
+                fmt(m["cubic_error"]).c_str(), fmt(m.value(aligned ? "global_cubic_error" : "aligned_cubic_error", nlohmann::json())).c_str());
   }
-  if (r.contains("flutter") && r["flutter"].contains("full")) {
-    std::cout << "flutter      full model " << fmt(r["flutter"]["full"]["value"]);
-    if (r["flutter"].contains("family")) {
-      std::cout << ", family (cubic) " << fmt(r["flutter"]["family"]["value"]) << " (relative error "
-                << fmt(r["flutter"]["relative_error"]) << ")";
+  std::vector<nlohmann::json> flutter;
+  if (r.contains("flutter")) flutter.push_back(r["flutter"]);
+  if (r.contains("flutter_by_mach")) for (const auto& f : r["flutter_by_mach"]) flutter.push_back(f);
+  for (const auto& f : flutter) {
+    if (!f.contains("full")) continue;
+    std::cout << "flutter      ";
+    if (f.contains("mach")) std::cout << "Mach " << fmt(f["mach"]) << ": ";
+    std::cout << "full model " << fmt(f["full"]["value"]);
+    if (f.contains("family")) {
+      std::cout << ", family (cubic) " << fmt(f["family"]["value"]) << " (relative error " << fmt(f["relative_error"]) << ")";
     }
     std::cout << "\n";
   }

@@ -12,6 +12,7 @@ namespace ase::cli {
 
 /// %.6g
 std::string fmt(double x);
+std::string fmt(const nlohmann::json& x);  ///< "-" for null (a NaN) or absent
 void print_reduce_text(const nlohmann::json& r);
 void print_sweep_text(const nlohmann::json& r);
 void print_study_text(const nlohmann::json& r);

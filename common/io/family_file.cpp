@@ -40,10 +40,11 @@ void write_family_file(const std::string& path, const nlohmann::json& study) {
   if (ext == ".json") {
     std::ofstream out(path);
     if (!out) throw InvalidInput(ctx + ": cannot write the file");
-    out << nlohmann::json{{"format", "ase-family/1"}, {"variable", study["variable"]}, {"grid", study["grid"]},
-                          {"order", study["order"]}, {"A", f["A"]}, {"B", f["B"]}, {"C", f["C"]}, {"D", f["D"]}}
-               .dump(1)
-        << "\n";
+    nlohmann::json out_doc = {{"format", "ase-family/1"}, {"variable", study["variable"]}, {"grid", study["grid"]},
+                              {"order", study["order"]}, {"A", f["A"]}, {"B", f["B"]}, {"C", f["C"]}, {"D", f["D"]}};
+    // Over a Mach axis: the stacks hold Mach-major points, k * grid + j.
+    if (study.contains("mach")) out_doc["mach"] = study["mach"];
+    out << out_doc.dump(1) << "\n";
     if (!out) throw InvalidInput(ctx + ": the write failed");
     return;
   }
@@ -52,12 +53,26 @@ void write_family_file(const std::string& path, const nlohmann::json& study) {
   grid.dims = {study["grid"].size(), 1};
   for (const auto& v : study["grid"]) grid.re.push_back(v.get<double>());
   const std::string variable = study.value("variable", std::string("V"));
-  write_mat_arrays(path, {{"A", stack_array(f["A"], "A", ctx)},
-                          {"B", stack_array(f["B"], "B", ctx)},
-                          {"C", stack_array(f["C"], "C", ctx)},
-                          {"D", stack_array(f["D"], "D", ctx)},
-                          {"grid", grid},
-                          {variable == "q" ? "q" : "V", grid}});
+  std::vector<std::pair<std::string, MatArray>> arrays = {{"A", stack_array(f["A"], "A", ctx)},
+                                                          {"B", stack_array(f["B"], "B", ctx)},
+                                                          {"C", stack_array(f["C"], "C", ctx)},
+                                                          {"D", stack_array(f["D"], "D", ctx)},
+                                                          {"grid", grid},
+                                                          {variable == "q" ? "q" : "V", grid}};
+  if (study.contains("mach") && study["mach"].is_array() && study["mach"].size() > 1) {
+    // Over a Mach axis: A(:, :, j, k) is the model at grid(j) and mach(k).
+    const size_t M = study["mach"].size(), Nv = grid.re.size();
+    MatArray mach;
+    mach.dims = {M, 1};
+    for (const auto& m : study["mach"]) mach.re.push_back(m.get<double>());
+    for (size_t i = 0; i < 4; ++i) {
+      MatArray& a = arrays[i].second;
+      if (a.dims[2] != M * Nv) throw InvalidInput(ctx + ": the family holds " + std::to_string(a.dims[2]) + " models, not " + std::to_string(M * Nv));
+      a.dims = {a.dims[0], a.dims[1], Nv, M};
+    }
+    arrays.push_back({"mach", mach});
+  }
+  write_mat_arrays(path, arrays);
 }
 
 }  // namespace ase

@@ -1,12 +1,15 @@
 #include "jobs/study_job.h"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <chrono>
 #include <complex>
 #include <map>
+#include <optional>
+#include <utility>
 #include <sstream>
 
 #include "core/errors.h"
@@ -125,6 +128,15 @@ StateSpace model_at(const AseModel& model, SweepVariable variable, double x) {
 
 }  // namespace
 
+const AseModel& study_model(const AseModel& model, const StudyJob& job, int mach_index) {
+  if (mach_index == 0) return model;
+  if (mach_index < 0 || static_cast<size_t>(mach_index) > job.mach_models.size()) {
+    throw InvalidInput("study: no model at Mach index " + std::to_string(mach_index) + " (" +
+                       std::to_string(job.mach_models.size() + 1) + " models)");
+  }
+  return job.mach_models[static_cast<size_t>(mach_index) - 1];
+}
+
 StudyPointResult run_study_point(const AseModel& model, const StudyJob& job, int index, double value,
                                  const JobControl* ctl) {
   if (!job.reduce.order) throw InvalidInput("study point: the reduced order is required");
@@ -195,14 +207,15 @@ class LocalPoints : public StudyPointRunner {
  public:
   std::vector<StudyPointResult> run_points(const AseModel& model, const StudyJob& job, const JobControl* ctl) override {
     std::vector<StudyPointResult> out;
-    const size_t N = job.values.size();
-    for (size_t k = 0; k < N; ++k) {
+    const size_t Nv = job.values.size(), N = Nv * (job.mach_models.size() + 1);
+    for (size_t i = 0; i < N; ++i) {
       if (ctl) {
         ctl->check("study: local reductions");
-        ctl->report(0.6 * k / N, "local balanced truncation " + std::to_string(k + 1) + " of " + std::to_string(N));
+        ctl->report(0.6 * i / N, "local balanced truncation " + std::to_string(i + 1) + " of " + std::to_string(N));
       }
       const auto start = std::chrono::steady_clock::now();
-      out.push_back(run_study_point(model, job, static_cast<int>(k), job.values[k], ctl));
+      out.push_back(run_study_point(study_model(model, job, static_cast<int>(i / Nv)), job, static_cast<int>(i),
+                                    job.values[i % Nv], ctl));
       out.back().elapsed_s = out.back().run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     return out;
@@ -222,94 +235,86 @@ class LocalPoints : public StudyPointRunner {
     for (size_t k = 0; k < tasks.size(); ++k) {
       if (ctl) ctl->report(0.6 + 0.35 * k / tasks.size(), "checks " + std::to_string(k) + " / " + std::to_string(tasks.size()));
       const auto start = std::chrono::steady_clock::now();
-      out.push_back(run_study_check(model, job, tasks[k], ctl));
+      out.push_back(run_study_check(study_model(model, job, tasks[k].mach_index), job, tasks[k], ctl));
       out.back().elapsed_s = out.back().run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     return out;
   }
 };
 
-}  // namespace
-
-namespace {
-
-// An analyze study: the flutter boundary over a Mach axis.
-nlohmann::json run_analyze_study(const AseModel& model, const StudyJob& job, const JobControl* ctl,
-                                 StudyPointRunner* runner, StudyPointRunner& here) {
-  std::vector<const AseModel*> models{&model};
-  for (const AseModel& m : job.mach_models) models.push_back(&m);
-  if (job.mach.size() != models.size()) {
+// The Mach axis: one Mach number per model, ascending (none without mach_models).
+void check_mach_axis(const StudyJob& job) {
+  if (job.mach.empty() && job.mach_models.empty()) return;
+  if (job.mach.size() != job.mach_models.size() + 1) {
     throw InvalidInput("study: " + std::to_string(job.mach.size()) + " Mach numbers for " +
-                       std::to_string(models.size()) + " models (the model and --mach-models)");
+                       std::to_string(job.mach_models.size() + 1) + " models (the model and --mach-models)");
   }
   for (size_t k = 0; k < job.mach.size(); ++k) {
     if (!(job.mach[k] >= 0 && job.mach[k] < 5) || (k > 0 && !(job.mach[k] > job.mach[k - 1]))) {
       throw InvalidInput("study: the Mach numbers are not ascending in [0, 5) at " + std::to_string(k + 1));
     }
   }
-  FlutterOptions sweep;
-  sweep.variable = job.variable;
-  sweep.from = job.values.front();
-  sweep.to = job.values.back();
-  sweep.points = static_cast<int>(job.values.size());
-  const std::vector<nlohmann::json> docs = (runner ? runner : &here)->run_analyses(models, job, sweep, ctl);
-  if (docs.size() != models.size()) throw NumericalError("study: " + std::to_string(docs.size()) + " analyses for " + std::to_string(models.size()) + " models");
-  nlohmann::json boundary = nlohmann::json::array();
-  for (size_t k = 0; k < docs.size(); ++k) {
-    nlohmann::json b = {{"mach", job.mach[k]}, {"flutter", docs[k].value("flutter", nlohmann::json())}};
-    if (docs[k].contains("server")) b["server"] = docs[k]["server"];
-    if (docs[k].contains("job_id")) b["job_id"] = docs[k]["job_id"];
-    boundary.push_back(std::move(b));
-  }
-  return {{"job", "study"},
-          {"do", "analyze"},
-          {"variable", to_string(job.variable)},
-          {"grid", job.values},
-          {"mach", job.mach},
-          {"method", "each Mach model's flutter sweep (analyze job, flutter.h) over the grid; the boundary is "
-                     "the first crossing of each"},
-          {"boundary", boundary},
-          {"analyses", docs}};
 }
 
-}  // namespace
-
-nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const JobControl* ctl,
-                             StudyPointRunner* runner) {
-  if (job.analyze) {
-    if (job.values.size() < 2) throw InvalidInput("study: an analyze study needs a grid of at least 2 values");
-    LocalPoints here;
-    return run_analyze_study(model, job, ctl, runner, here);
+// The first crossing of max Re lambda = 0 by the cubic interpolant of a
+// family over the grid (bisected to 1e-9 relative): the family's flutter point.
+std::optional<std::pair<double, double>> family_flutter(const std::vector<double>& grid,
+                                                        const std::vector<StateSpace>& family) {
+  auto growth = [&](double x) { return least_damped(interpolate(grid, family, x, Interpolation::kCubic).A).max_real; };
+  const int scan = 20 * static_cast<int>(grid.size());
+  double lo = grid.front(), g_lo = growth(lo);
+  for (int i = 1; i <= scan; ++i) {
+    const double hi = grid.front() + (grid.back() - grid.front()) * i / scan, g_hi = growth(hi);
+    if (g_lo < 0 && g_hi >= 0) {
+      double a = lo, b = hi;
+      for (int it = 0; it < 100 && b - a > 1e-9 * b; ++it) {
+        const double c = 0.5 * (a + b);
+        (growth(c) < 0 ? a : b) = c;
+      }
+      const double x = 0.5 * (a + b);
+      return std::make_pair(x, least_damped(interpolate(grid, family, x, Interpolation::kCubic).A).frequency);
+    }
+    lo = hi;
+    g_lo = g_hi;
   }
+  return std::nullopt;
+}
+
+const char* to_string(StudyBasis b) { return b == StudyBasis::kAligned ? "aligned" : "global"; }
+
+// A reduce study: the family over the grid (and the Mach axis), checked.
+nlohmann::json run_family_study(const AseModel& model, const StudyJob& job, const JobControl* ctl,
+                                StudyPointRunner& runner) {
   check_study(job);
+  check_mach_axis(job);
   const std::vector<double>& grid = job.values;
-  const size_t N = grid.size();
+  const size_t Nv = grid.size(), M = job.mach_models.size() + 1, N = M * Nv;
   const int r = *job.reduce.order;
-  auto at = [&](double x) { return model_at(model, job.variable, x); };
+  auto model_of = [&](size_t i) -> const AseModel& { return study_model(model, job, static_cast<int>(i / Nv)); };
   // 1. Each point's own balanced truncation at twice the order (its point
   // job, run_study_point, wherever the runner puts it): the point's
   // truncated Gramian factors L_c = V Sigma^{1/2}, L_o = W Sigma^{1/2}
   // (reduction/parametric.h). Kept unstable states come first in V and W
   // and are weighted above every stable direction, so that the global pair
   // keeps them.
-  LocalPoints here;
   using Seconds = std::chrono::duration<double>;
   const auto points_start = std::chrono::steady_clock::now();
-  const std::vector<StudyPointResult> local = (runner ? runner : &here)->run_points(model, job, ctl);
+  const std::vector<StudyPointResult> local = runner.run_points(model, job, ctl);
   const double points_wall = Seconds(std::chrono::steady_clock::now() - points_start).count();
   if (local.size() != N) throw NumericalError("study: " + std::to_string(local.size()) + " point results for " + std::to_string(N) + " points");
   std::vector<StateSpace> full, local_reduced;
   std::vector<Eigen::MatrixXd> Lc, Lo;
-  for (size_t k = 0; k < N; ++k) {
+  for (size_t i = 0; i < N; ++i) {
     if (ctl) ctl->check("study: global basis");
-    const StudyPointResult& pt = local[k];
-    full.push_back(at(grid[k]));
+    const StudyPointResult& pt = local[i];
+    full.push_back(model_at(model_of(i), job.variable, grid[i % Nv]));
     const int nu = pt.unstable_states, cols = static_cast<int>(pt.V.cols());
     if (pt.V.rows() != full.back().n() || pt.W.rows() != pt.V.rows() || pt.W.cols() != cols || cols < r ||
-        pt.hsv.size() < cols - nu || pt.hsv.size() == 0) {
-      throw NumericalError("study: the result of point " + std::to_string(k + 1) + " does not fit the model (V " +
+        pt.hsv.size() < cols - nu || pt.hsv.size() == 0 || (i > 0 && full.back().n() != full.front().n())) {
+      throw NumericalError("study: the result of point " + std::to_string(i + 1) + " does not fit the model (V " +
                            std::to_string(pt.V.rows()) + " x " + std::to_string(cols) + ", " +
-                           std::to_string(pt.hsv.size()) + " HSVs, " + std::to_string(full.back().n()) + " states)");
+                           std::to_string(pt.hsv.size()) + " HSVs, " + std::to_string(full.back().n()) +
+                           " states; every model of a study has as many states as the first)");
     }
     Eigen::VectorXd weight(cols);
     // Each point's Gramians scaled by its sigma_1: every flight condition
@@ -322,49 +327,69 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
   }
   // 2. One Petrov-Galerkin pair for every point, and the family on it.
   const GlobalBasis basis = global_basis(Lc, Lo, r);
-  std::vector<StateSpace> family;
-  for (size_t k = 0; k < N; ++k) family.push_back(project(full[k], basis.V, basis.W));
-  // 2b. The alternative measured beside it: each point's own order-r
-  // balanced truncation in consistent coordinates x~ = R^T x (Panzer,
-  // Mohring, Eid & Lohmann, "Parametric model order reduction by matrix
-  // interpolation", at - Automatisierungstechnik 58(8), 2010): R the leading
-  // r left singular vectors of [V_1 ... V_N], M_i = R^T V_i, and the local
-  // model transformed by M_i (A~ = M A_r M^-1, B~ = M B_r, C~ = C_r M^-1).
-  std::vector<StateSpace> aligned;
-  double worst_alignment = 1;
+  std::vector<StateSpace> global;
+  for (size_t i = 0; i < N; ++i) global.push_back(project(full[i], basis.V, basis.W));
+  // 2b. Each point's own order-r balanced truncation in consistent
+  // coordinates (Amsallem & Farhat, "An online method for interpolating
+  // linear parametric reduced-order models", SIAM J. Sci. Comput. 33(5),
+  // 2011, sec. 3): the local pair made orthonormal on the V side (V_i =
+  // Q_i R_i, V'_i = Q_i, W'_i = W_i R_i^T: the same transfer function), then
+  // turned by the orthogonal T_i closest to its predecessor's aligned basis
+  // (orthogonal Procrustes: Q_i^T V~_prev = U S Z^T, T_i = U Z^T, V~_i =
+  // Q_i T_i, W~_i = W'_i T_i), the predecessor being the previous grid point
+  // (the first point of the previous Mach number for a grid's first point):
+  // neighbours, which are interpolated together, are aligned with each
+  // other. Orthogonal turns keep each local model as well conditioned as
+  // its R_i. Measured against the global pair in parametric.h's comment.
+  std::vector<StateSpace> aligned(N);
+  double worst_cond_R = 1;
   {
-    Eigen::MatrixXd X(full.front().n(), static_cast<Eigen::Index>(N) * r);
-    for (size_t k = 0; k < N; ++k) X.middleCols(static_cast<Eigen::Index>(k) * r, r) = local[k].V.leftCols(r).colwise().normalized();
-    Eigen::BDCSVD<Eigen::MatrixXd> sv(X, Eigen::ComputeThinU);
-    const Eigen::MatrixXd R = sv.matrixU().leftCols(r);
-    for (size_t k = 0; k < N; ++k) {
-      const Eigen::MatrixXd M = R.transpose() * local[k].V.leftCols(r);
-      Eigen::JacobiSVD<Eigen::MatrixXd> sm(M);
-      worst_alignment = std::max(worst_alignment, sm.singularValues()(0) / sm.singularValues()(r - 1));
-      const Eigen::PartialPivLU<Eigen::MatrixXd> lu(M);
-      StateSpace t = local_reduced[k];
-      t.A = M * local_reduced[k].A * lu.inverse();
-      t.B = M * local_reduced[k].B;
-      t.C = local_reduced[k].C * lu.inverse();
-      aligned.push_back(std::move(t));
+    std::vector<Eigen::MatrixXd> V_aligned(N);
+    for (size_t i = 0; i < N; ++i) {
+      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(local[i].V.leftCols(r));
+      const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(full[i].n(), r);
+      const Eigen::MatrixXd R = qr.matrixQR().topRows(r).triangularView<Eigen::Upper>();
+      const Eigen::JacobiSVD<Eigen::MatrixXd> sr(R);
+      worst_cond_R = std::max(worst_cond_R, sr.singularValues()(0) / sr.singularValues()(r - 1));
+      Eigen::MatrixXd T = Eigen::MatrixXd::Identity(r, r);
+      const std::optional<size_t> prev = i % Nv > 0 ? std::optional<size_t>(i - 1)
+                                         : i >= Nv  ? std::optional<size_t>(i - Nv)
+                                                    : std::nullopt;
+      if (prev) {
+        const Eigen::JacobiSVD<Eigen::MatrixXd> sp(Q.transpose() * V_aligned[*prev], Eigen::ComputeFullU | Eigen::ComputeFullV);
+        T = sp.matrixU() * sp.matrixV().transpose();
+      }
+      V_aligned[i] = Q * T;
+      aligned[i] = project(full[i], V_aligned[i], local[i].W.leftCols(r) * R.transpose() * T);
     }
   }
+  const bool use_aligned = job.basis == StudyBasis::kAligned;
+  const std::vector<StateSpace>& family = use_aligned ? aligned : global;
+  auto slice = [&](const std::vector<StateSpace>& f, size_t k) {
+    return std::vector<StateSpace>(f.begin() + static_cast<std::ptrdiff_t>(k * Nv),
+                                   f.begin() + static_cast<std::ptrdiff_t>((k + 1) * Nv));
+  };
   // 3. The checks (check jobs, wherever the runner puts them): at every
-  // grid point the family's model against the full one, at every midpoint
-  // the interpolants of both families against the full model assembled there.
+  // point the global pair's model against the full one (the aligned
+  // family's model there is the point's own truncation, measured by its
+  // point job), at every midpoint of every Mach number's grid the
+  // interpolants of both families against the full model assembled there.
   std::vector<StudyCheckTask> tasks;
-  for (size_t k = 0; k < N; ++k) tasks.push_back({static_cast<int>(k), grid[k], basis.V, basis.W, {}, false});
-  for (size_t k = 0; k + 1 < N; ++k) {
-    const double x = 0.5 * (grid[k] + grid[k + 1]);
-    tasks.push_back({static_cast<int>(N + k), x, basis.V, basis.W,
-                     {interpolate(grid, family, x, Interpolation::kLinear),
-                      interpolate(grid, family, x, Interpolation::kCubic),
-                      interpolate(grid, aligned, x, Interpolation::kLinear),
-                      interpolate(grid, aligned, x, Interpolation::kCubic)},
-                     true});
+  for (size_t i = 0; i < N; ++i) {
+    tasks.push_back({static_cast<int>(i), static_cast<int>(i / Nv), grid[i % Nv], basis.V, basis.W, {}, false});
+  }
+  for (size_t k = 0; k < M; ++k) {
+    const std::vector<StateSpace> g = slice(global, k), a = slice(aligned, k);
+    for (size_t j = 0; j + 1 < Nv; ++j) {
+      const double x = 0.5 * (grid[j] + grid[j + 1]);
+      tasks.push_back({static_cast<int>(N + k * (Nv - 1) + j), static_cast<int>(k), x, basis.V, basis.W,
+                       {interpolate(grid, g, x, Interpolation::kLinear), interpolate(grid, g, x, Interpolation::kCubic),
+                        interpolate(grid, a, x, Interpolation::kLinear), interpolate(grid, a, x, Interpolation::kCubic)},
+                       true});
+    }
   }
   const auto checks_start = std::chrono::steady_clock::now();
-  const std::vector<StudyCheckResult> checks = (runner ? runner : &here)->run_checks(model, job, tasks, ctl);
+  const std::vector<StudyCheckResult> checks = runner.run_checks(model, job, tasks, ctl);
   const double checks_wall = Seconds(std::chrono::steady_clock::now() - checks_start).count();
   // Each wave's wall time beside the sum of its jobs' own run times, and
   // where they ran: on k servers, (k wall - sum run) / jobs is the time per
@@ -380,12 +405,13 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
   };
   const nlohmann::json waves = {{"points", wave(points_wall, local)}, {"checks", wave(checks_wall, checks)}};
   if (checks.size() != tasks.size()) throw NumericalError("study: " + std::to_string(checks.size()) + " check results for " + std::to_string(tasks.size()) + " checks");
+  const bool over_mach = M > 1;
   nlohmann::json points = nlohmann::json::array();
-  for (size_t k = 0; k < N; ++k) {
-    const StudyPointResult& pt = local[k];
+  for (size_t i = 0; i < N; ++i) {
+    const StudyPointResult& pt = local[i];
     nlohmann::json hsv = nlohmann::json::array();
-    for (Eigen::Index i = 0; i < std::min<Eigen::Index>(pt.hsv.size(), r + 1); ++i) hsv.push_back(pt.hsv(i));
-    nlohmann::json point = {{"value", grid[k]},
+    for (Eigen::Index h = 0; h < std::min<Eigen::Index>(pt.hsv.size(), r + 1); ++h) hsv.push_back(pt.hsv(h));
+    nlohmann::json point = {{"value", grid[i % Nv]},
                             {"hsv", hsv},
                             {"unstable_states", pt.unstable_states},
                             {"local_bound", pt.local_bound},
@@ -395,35 +421,44 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
                                                : pt.norm == 0 ? pt.local_bound
                                                               : std::nan("")},
                             {"local_error", pt.local_error},
-                            {"error", checks[k].projection_error},
+                            {"error", use_aligned ? pt.local_error : checks[i].projection_error},
+                            {"global_error", checks[i].projection_error},
                             {"elapsed_s", pt.elapsed_s}};
+    if (over_mach) point["mach"] = job.mach[i / Nv];
     if (!pt.server.empty()) {
       point["server"] = pt.server;
       point["job_id"] = pt.job_id;
       point["attempts"] = pt.attempts;
       point["run_s"] = pt.run_s;
       point["started_unix_s"] = pt.started_unix_s;
-      point["check"] = {{"server", checks[k].server},
-                        {"job_id", checks[k].job_id},
-                        {"elapsed_s", checks[k].elapsed_s},
-                        {"run_s", checks[k].run_s},
-                        {"started_unix_s", checks[k].started_unix_s}};
+      point["check"] = {{"server", checks[i].server},
+                        {"job_id", checks[i].job_id},
+                        {"elapsed_s", checks[i].elapsed_s},
+                        {"run_s", checks[i].run_s},
+                        {"started_unix_s", checks[i].started_unix_s}};
     }
     points.push_back(std::move(point));
   }
   nlohmann::json midpoints = nlohmann::json::array();
-  for (size_t k = 0; k + 1 < N; ++k) {
-    const StudyCheckResult& c = checks[N + k];
-    if (c.errors.size() != 4 || c.modes.size() != 4) throw NumericalError("study: midpoint check " + std::to_string(k + 1) + " is incomplete");
+  for (size_t t = N; t < checks.size(); ++t) {
+    const StudyCheckResult& c = checks[t];
+    if (c.errors.size() != 4 || c.modes.size() != 4) throw NumericalError("study: midpoint check " + std::to_string(t - N + 1) + " is incomplete");
+    const size_t lin = use_aligned ? 2 : 0, cub = lin + 1;
+    auto mode = [](const StudyMode& m) { return nlohmann::json{{"frequency", m.frequency}, {"damping", m.damping}}; };
     nlohmann::json m = {{"value", c.value},
                         {"projection_error", c.projection_error},
-                        {"linear_error", c.errors[0]},
-                        {"cubic_error", c.errors[1]},
+                        {"linear_error", c.errors[lin]},
+                        {"cubic_error", c.errors[cub]},
+                        {"global_linear_error", c.errors[0]},
+                        {"global_cubic_error", c.errors[1]},
                         {"aligned_linear_error", c.errors[2]},
                         {"aligned_cubic_error", c.errors[3]},
-                        {"full_mode", {{"frequency", c.full_mode.frequency}, {"damping", c.full_mode.damping}}},
-                        {"cubic_mode", {{"frequency", c.modes[1].frequency}, {"damping", c.modes[1].damping}}},
+                        {"full_mode", mode(c.full_mode)},
+                        {"cubic_mode", mode(c.modes[cub])},
+                        {"global_cubic_mode", mode(c.modes[1])},
+                        {"aligned_cubic_mode", mode(c.modes[3])},
                         {"elapsed_s", c.elapsed_s}};
+    if (over_mach) m["mach"] = job.mach[tasks[t].mach_index];
     if (!c.server.empty()) {
       m["server"] = c.server;
       m["job_id"] = c.job_id;
@@ -433,64 +468,133 @@ nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const J
     }
     midpoints.push_back(std::move(m));
   }
-  nlohmann::json doc = {{"job", "study"},
-                        {"variable", to_string(job.variable)},
-                        {"grid", grid},
-                        {"order", r},
-                        {"method", "one Petrov-Galerkin pair: square-root balanced truncation of the summed Gramians "
-                                   "of the points (their truncated factors V_i Sigma_i^1/2, W_i Sigma_i^1/2; Baur & "
-                                   "Benner 2009), W^T V = I; elementwise linear and natural cubic interpolation"},
-                        {"basis",
-                         {{"sigma", std::vector<double>(basis.sigma.data(), basis.sigma.data() + basis.sigma.size())},
-                          {"cond_V", [&] {
-                             Eigen::JacobiSVD<Eigen::MatrixXd> sv(basis.V);
-                             return sv.singularValues()(0) / sv.singularValues()(sv.singularValues().size() - 1);
-                           }()}}},
-                        {"points", points},
-                        {"family", {{"A", stack(family, &StateSpace::A)}, {"B", stack(family, &StateSpace::B)},
-                                    {"C", stack(family, &StateSpace::C)}, {"D", stack(family, &StateSpace::D)}}},
-                        {"midpoints", midpoints},
-                        {"waves", waves},
-                        {"aligned", {{"worst_cond_M", worst_alignment}}}};
-  // 4. The family's flutter point (the cubic interpolant's first crossing of
-  // max Re lambda = 0) against the full model's (flutter.h).
+  nlohmann::json doc = {
+      {"job", "study"},
+      {"variable", to_string(job.variable)},
+      {"grid", grid},
+      {"order", r},
+      {"method", use_aligned ? "each point's own balanced truncation in consistent coordinates: V_i = Q_i R_i, "
+                               "turned by the orthogonal Procrustes rotation onto its neighbour's basis (Amsallem & "
+                               "Farhat 2011); elementwise linear and natural cubic interpolation"
+                             : "one Petrov-Galerkin pair: square-root balanced truncation of the summed Gramians "
+                               "of the points (their truncated factors V_i Sigma_i^1/2, W_i Sigma_i^1/2; Baur & "
+                               "Benner 2009), W^T V = I; elementwise linear and natural cubic interpolation"},
+      {"basis",
+       {{"kind", to_string(job.basis)},
+        {"sigma", std::vector<double>(basis.sigma.data(), basis.sigma.data() + basis.sigma.size())},
+        {"cond_V", [&] {
+           Eigen::JacobiSVD<Eigen::MatrixXd> sv(basis.V);
+           return sv.singularValues()(0) / sv.singularValues()(sv.singularValues().size() - 1);
+         }()}}},
+      {"points", points},
+      {"family", {{"A", stack(family, &StateSpace::A)}, {"B", stack(family, &StateSpace::B)},
+                  {"C", stack(family, &StateSpace::C)}, {"D", stack(family, &StateSpace::D)}}},
+      {"midpoints", midpoints},
+      {"waves", waves},
+      {"aligned", {{"worst_cond_R", worst_cond_R}}}};
+  if (over_mach) doc["mach"] = job.mach;
+  // 4. Each Mach number's family flutter point (the cubic interpolant's
+  // first crossing of max Re lambda = 0) against the full model's (flutter.h).
   if (job.flutter) {
-    if (ctl) ctl->report(0.95, "flutter of the family");
-    FlutterOptions fo;
-    fo.variable = job.variable;
-    fo.from = grid.front();
-    fo.to = grid.back();
-    fo.points = static_cast<int>(std::max<size_t>(4 * N, 40));
-    const FlutterResult fr = analyze_flutter(model, fo, nullptr, ctl);
-    nlohmann::json fl = nlohmann::json::object();
-    if (fr.flutter) fl["full"] = {{"value", job.variable == SweepVariable::kVelocity ? fr.flutter->velocity
-                                                                                    : fr.flutter->dynamic_pressure},
-                                  {"frequency", fr.flutter->frequency}};
-    auto growth = [&](double x) { return least_damped(interpolate(grid, family, x, Interpolation::kCubic).A).max_real; };
-    const int scan = 20 * static_cast<int>(N);
-    double lo = grid.front(), g_lo = growth(lo);
-    std::optional<double> crossing;
-    for (int i = 1; i <= scan && !crossing; ++i) {
-      const double hi = grid.front() + (grid.back() - grid.front()) * i / scan, g_hi = growth(hi);
-      if (g_lo < 0 && g_hi >= 0) {
-        double a = lo, b = hi;
-        for (int it = 0; it < 100 && b - a > 1e-9 * b; ++it) {
-          const double c = 0.5 * (a + b);
-          (growth(c) < 0 ? a : b) = c;
-        }
-        crossing = 0.5 * (a + b);
+    nlohmann::json by_mach = nlohmann::json::array();
+    for (size_t k = 0; k < M; ++k) {
+      if (ctl) ctl->report(0.95, "flutter of the family");
+      FlutterOptions fo;
+      fo.variable = job.variable;
+      fo.from = grid.front();
+      fo.to = grid.back();
+      fo.points = static_cast<int>(std::max<size_t>(4 * Nv, 40));
+      const FlutterResult fr = analyze_flutter(study_model(model, job, static_cast<int>(k)), fo, nullptr, ctl);
+      nlohmann::json fl = nlohmann::json::object();
+      if (fr.flutter) fl["full"] = {{"value", job.variable == SweepVariable::kVelocity ? fr.flutter->velocity
+                                                                                      : fr.flutter->dynamic_pressure},
+                                    {"frequency", fr.flutter->frequency}};
+      if (const auto crossing = family_flutter(grid, slice(family, k))) {
+        fl["family"] = {{"value", crossing->first}, {"frequency", crossing->second}};
+        if (fr.flutter) fl["relative_error"] = std::abs(crossing->first - fl["full"]["value"].get<double>()) / fl["full"]["value"].get<double>();
       }
-      lo = hi;
-      g_lo = g_hi;
+      if (over_mach) fl["mach"] = job.mach[k];
+      by_mach.push_back(std::move(fl));
     }
-    if (crossing) {
-      fl["family"] = {{"value", *crossing},
-                      {"frequency", least_damped(interpolate(grid, family, *crossing, Interpolation::kCubic).A).frequency}};
-      if (fr.flutter) fl["relative_error"] = std::abs(*crossing - fl["full"]["value"].get<double>()) / fl["full"]["value"].get<double>();
+    if (over_mach) {
+      doc["flutter_by_mach"] = by_mach;
+    } else {
+      doc["flutter"] = by_mach[0];
     }
-    doc["flutter"] = fl;
   }
   return doc;
+}
+
+// An analyze study: the flutter boundary over a Mach axis, and with an
+// order the reduced family's flutter point at each Mach number beside it.
+nlohmann::json run_analyze_study(const AseModel& model, const StudyJob& job, const JobControl* ctl,
+                                 StudyPointRunner& runner) {
+  if (job.mach.empty() && job.mach_models.empty()) {
+    throw InvalidInput("study: an analyze study takes a Mach axis (--mach, and --mach-models for more than one)");
+  }
+  check_mach_axis(job);
+  std::vector<const AseModel*> models{&model};
+  for (const AseModel& m : job.mach_models) models.push_back(&m);
+  FlutterOptions sweep;
+  sweep.variable = job.variable;
+  sweep.from = job.values.front();
+  sweep.to = job.values.back();
+  sweep.points = static_cast<int>(job.values.size());
+  const std::vector<nlohmann::json> docs = runner.run_analyses(models, job, sweep, ctl);
+  if (docs.size() != models.size()) throw NumericalError("study: " + std::to_string(docs.size()) + " analyses for " + std::to_string(models.size()) + " models");
+  nlohmann::json boundary = nlohmann::json::array();
+  for (size_t k = 0; k < docs.size(); ++k) {
+    nlohmann::json b = {{"mach", job.mach[k]}, {"flutter", docs[k].value("flutter", nlohmann::json())}};
+    if (docs[k].contains("server")) b["server"] = docs[k]["server"];
+    if (docs[k].contains("job_id")) b["job_id"] = docs[k]["job_id"];
+    boundary.push_back(std::move(b));
+  }
+  nlohmann::json doc = {{"job", "study"},
+                        {"do", "analyze"},
+                        {"variable", to_string(job.variable)},
+                        {"grid", job.values},
+                        {"mach", job.mach},
+                        {"method", "each Mach model's flutter sweep (analyze job, flutter.h) over the grid; the boundary is "
+                                   "the first crossing of each"},
+                        {"boundary", boundary},
+                        {"analyses", docs}};
+  if (job.reduce.order) {
+    // The reduced family over the same (Mach, grid) points: its flutter
+    // point at each Mach number against the sweep's (the analyze job's).
+    StudyJob reduce = job;
+    reduce.analyze = false;
+    reduce.flutter = true;
+    nlohmann::json fam = run_family_study(model, reduce, ctl, runner);
+    for (size_t k = 0; k < boundary.size(); ++k) {
+      const nlohmann::json& f = fam["flutter_by_mach"].at(k);
+      nlohmann::json& b = doc["boundary"][k];
+      if (f.contains("family")) {
+        b["family"] = f["family"];
+        const nlohmann::json& full = b["flutter"];
+        const char* key = job.variable == SweepVariable::kVelocity ? "speed" : "dynamic_pressure";
+        if (full.is_object() && full.contains(key) && full[key].is_number()) {
+          b["family"]["relative_error"] = std::abs(f["family"]["value"].get<double>() - full[key].get<double>()) /
+                                          full[key].get<double>();
+        }
+      }
+    }
+    doc["order"] = *job.reduce.order;
+    doc["family_study"] = std::move(fam);
+  }
+  return doc;
+}
+
+}  // namespace
+
+nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const JobControl* ctl,
+                             StudyPointRunner* runner) {
+  LocalPoints here;
+  StudyPointRunner& run = runner ? *runner : here;
+  if (job.analyze) {
+    if (job.values.size() < 2) throw InvalidInput("study: an analyze study needs a grid of at least 2 values");
+    return run_analyze_study(model, job, ctl, run);
+  }
+  return run_family_study(model, job, ctl, run);
 }
 
 }  // namespace ase

@@ -16,15 +16,24 @@
 
 namespace ase {
 
+/// The family's common coordinates (reduction/parametric.h, study_job.cpp).
+enum class StudyBasis {
+  kAligned,  ///< each point's own balanced truncation, aligned to its neighbour (orthogonal Procrustes)
+  kGlobal,   ///< one Petrov-Galerkin pair from the summed Gramians of the points
+};
+
 struct StudyJob {
   SweepVariable variable = SweepVariable::kVelocity;
   std::vector<double> values;        ///< the grid, strictly ascending, >= 3 points
   BalancedTruncationOptions reduce;  ///< each point's local balanced truncation (order required)
   int frequency_points = 200;        ///< grid of every ||G - G_r||_inf estimate (with refinement)
   bool flutter = true;               ///< compare the family's flutter point with the full model's
-  /// An analyze study over a Mach axis (run_study_job's model at mach[0],
-  /// mach_models at mach[1..]): each model's flutter sweep over the grid,
-  /// the flutter boundary (V_f or q_f, and the frequency, against Mach).
+  StudyBasis basis = StudyBasis::kAligned;
+  /// A Mach axis: run_study_job's model at mach[0], mach_models at
+  /// mach[1..]. A reduce study reduces every (Mach, grid value) point into
+  /// one family; an analyze study runs each model's flutter sweep over the
+  /// grid and gives the flutter boundary (V_f or q_f, and the frequency,
+  /// against Mach), and with an order also the family's flutter per Mach.
   bool analyze = false;
   std::vector<double> mach;
   std::vector<AseModel> mach_models;
@@ -35,7 +44,7 @@ struct StudyJob {
 /// leading columns are the order-r truncation, nested in balanced
 /// coordinates), the balanced bases and every Hankel singular value.
 struct StudyPointResult {
-  int index = 0;                ///< in the study's grid
+  int index = 0;                ///< mach_index * grid size + the index in the grid
   double value = 0;             ///< the flight condition (job.variable)
   Eigen::MatrixXd V, W;         ///< n x k, W^T V = I: the point's balanced bases (unstable states first)
   Eigen::VectorXd hsv;          ///< every Hankel singular value of the stable part, descending
@@ -51,6 +60,10 @@ struct StudyPointResult {
   int attempts = 1;             ///< submissions (more than 1: run again after its server left)
 };
 
+/// The model of a study at Mach index k (0: `model`, k: job.mach_models[k - 1]).
+/// @throws InvalidInput when there is no such model.
+const AseModel& study_model(const AseModel& model, const StudyJob& job, int mach_index);
+
 /// The point job: the model at `value`, reduced (see StudyPointResult).
 /// @throws InvalidInput when the model fails to assemble there, or its
 /// unstable states or its reduction do not fit the order (naming the value).
@@ -62,7 +75,8 @@ StudyPointResult run_study_point(const AseModel& model, const StudyJob& job, int
 /// computes it: the full model assembled at `value` against the family's
 /// pair (V, W) (the projection error) and against reduced models given.
 struct StudyCheckTask {
-  int index = 0;          ///< 0..N-1: the grid points; N..2N-2: the midpoints
+  int index = 0;          ///< 0..N-1: the points; N..: the midpoints (N = Mach numbers x grid values)
+  int mach_index = 0;     ///< the model checked (0: the study's model, k: mach_models[k - 1])
   double value = 0;
   Eigen::MatrixXd V, W;   ///< the family's pair, n x r
   std::vector<StateSpace> candidates;  ///< measured there (the interpolants at a midpoint)
@@ -99,7 +113,8 @@ StudyCheckResult run_study_check(const AseModel& model, const StudyJob& job, con
 class StudyPointRunner {
  public:
   virtual ~StudyPointRunner() = default;
-  /// One result per grid point, in grid order.
+  /// One result per point, Mach-major (point i: job.values[i % grid size]
+  /// of the model mach_index = i / grid size), in that order.
   /// @throws InvalidInput (a point failed, with its reason), Cancelled.
   virtual std::vector<StudyPointResult> run_points(const AseModel& model, const StudyJob& job,
                                                    const JobControl* ctl) = 0;

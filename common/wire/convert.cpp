@@ -498,7 +498,7 @@ ase_wire::JobRequest study_analyze_request(const ase_wire::JobRequest& study, co
 
 ase_wire::JobRequest study_check_request(const ase_wire::JobRequest& study, const std::string& job_id,
                                          const StudyCheckTask& task) {
-  ase_wire::JobRequest r = study_point_request(study, job_id, task.index, task.value);
+  ase_wire::JobRequest r = study_point_request(study, job_id, task.index, task.value, task.mach_index);
   r.study_check(true);
   r.study_modes(task.modes);
   r.study_basis({to_wire(task.V), to_wire(task.W)});
@@ -533,19 +533,26 @@ StudyCheckResult study_check_from_wire(const ase_wire::JobResult& w) {
 }
 
 ase_wire::JobRequest study_point_request(const ase_wire::JobRequest& study, const std::string& job_id, int index,
-                                         double value) {
+                                         double value, int mach_index) {
   ase_wire::JobRequest r;
   r.job_id(job_id);
   r.client_id(study.client_id());
   r.kind(ase_wire::JOB_REDUCE);
-  r.model_id(study.model_id());
-  r.has_inline_model(study.has_inline_model());
-  if (study.has_inline_model()) r.inline_model(study.inline_model());
-  r.has_inline_ase(study.has_inline_ase());
-  if (study.has_inline_ase()) r.inline_ase(study.inline_ase());
+  if (mach_index == 0) {
+    r.model_id(study.model_id());
+    r.has_inline_model(study.has_inline_model());
+    if (study.has_inline_model()) r.inline_model(study.inline_model());
+    r.has_inline_ase(study.has_inline_ase());
+    if (study.has_inline_ase()) r.inline_ase(study.inline_ase());
+  } else {
+    r.has_inline_ase(true);
+    r.inline_ase(study.study().mach_models().at(static_cast<size_t>(mach_index - 1)));
+  }
   r.time_limit_s(study.time_limit_s());
   ase_wire::StudyParameters sp = study.study();
   sp.values({value});
+  sp.mach({});  // the point's model is the request's own
+  sp.mach_models({});
   r.study(sp);
   r.study_id(study.job_id());
   r.study_point(index);
@@ -756,9 +763,11 @@ StudyJob from_wire(const ase_wire::StudyParameters& p) {
   for (size_t k = 0; k < p.mach_models().size(); ++k) {
     j.mach_models.push_back(from_wire(p.mach_models()[k], "study parameters: Mach model " + std::to_string(k + 2)));
   }
-  if (!j.analyze && (!j.mach.empty() || !j.mach_models.empty())) {
-    throw InvalidInput("study parameters: a Mach axis (mach, mach_models) is for analyze studies (--do analyze)");
+  const std::string basis = text(p.basis());
+  if (basis != "" && basis != "aligned" && basis != "global") {
+    throw InvalidInput("study parameters: basis '" + basis + "' is not aligned or global");
   }
+  j.basis = basis == "global" ? StudyBasis::kGlobal : StudyBasis::kAligned;
   return j;
 }
 
@@ -772,6 +781,7 @@ ase_wire::StudyParameters to_wire(const StudyJob& j) {
   p.frequency_points(j.frequency_points);
   p.flutter(j.flutter);
   p.action(j.analyze ? "analyze" : "reduce");
+  p.basis(j.basis == StudyBasis::kGlobal ? "global" : "aligned");
   p.mach(j.mach);
   std::vector<ase_wire::AseModelData> models;
   for (const AseModel& m : j.mach_models) models.push_back(to_wire(m));

@@ -69,11 +69,12 @@ ase_wire::JobKind to_wire(JobKind kind);
 /// The kind and the parameters of that kind (only those are read and
 /// validated). @throws InvalidInput naming the field.
 JobParameters parameters_from_wire(const ase_wire::JobRequest& request);
-/// A study's point job (kind JOB_REDUCE, the study's model and parameters,
-/// study.values = {value}, study_id = the study's job id), in the study's
-/// client partition.
+/// A study's point job (kind JOB_REDUCE, the study's model at `mach_index`
+/// (0: its own, k: study.mach_models[k - 1], inline) and parameters without
+/// the Mach axis, study.values = {value}, study_id = the study's job id), in
+/// the study's client partition.
 ase_wire::JobRequest study_point_request(const ase_wire::JobRequest& study, const std::string& job_id, int index,
-                                         double value);
+                                         double value, int mach_index = 0);
 /// A point job's result back (its document's study_point, factors V and W,
 /// every HSV). @throws InvalidInput for a result that is not one.
 StudyPointResult study_point_from_wire(const ase_wire::JobResult& result);

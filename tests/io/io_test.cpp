@@ -1171,4 +1171,30 @@ TEST(FamilyFile, AMatFamilyStacksTheModelsAlongTheThirdDimensionBesideTheGrid) {
   EXPECT_THROW(ase::write_family_file(mat, doc), ase::InvalidInput);
 }
 
+// Over a Mach axis (Mach-major points): A(:, :, j, k) is the model at
+// grid(j) and mach(k), and a stack of another length is refused.
+TEST(FamilyFile, AFamilyOverAMachAxisIsAFourDimensionalArray) {
+  const std::string mat = ::testing::TempDir() + "/family_mach_" + std::to_string(getpid()) + ".mat";
+  nlohmann::json doc = {{"job", "study"}, {"variable", "V"}, {"grid", {60.0, 80.0, 100.0}}, {"order", 1},
+                        {"mach", {0.0, 0.5}}};
+  nlohmann::json A = nlohmann::json::array(), B = A, C = A, D = A;
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 3; ++j) {
+      A.push_back({{10.0 * k + j}});
+      B.push_back({{1.0}});
+      C.push_back({{1.0}});
+      D.push_back({{0.0}});
+    }
+  doc["family"] = {{"A", A}, {"B", B}, {"C", C}, {"D", D}};
+  ase::write_family_file(mat, doc);
+  const ase::MatArray a = ase::read_mat_array(mat, "A");
+  ASSERT_EQ(a.dims, (std::vector<size_t>{1, 1, 3, 2}));
+  EXPECT_EQ(a.re[2 + 3 * 1], 12.0);  // A(1, 1, 3, 2): V = 100, Mach 0.5
+  EXPECT_EQ(ase::read_mat_array(mat, "mach").re, (std::vector<double>{0.0, 0.5}));
+  EXPECT_EQ(ase::read_mat_array(mat, "V").re, (std::vector<double>{60, 80, 100}));
+  doc["family"]["A"].erase(5);
+  EXPECT_THROW(ase::write_family_file(mat, doc), ase::InvalidInput);
+  std::filesystem::remove(mat);
+}
+
 }  // namespace

@@ -112,28 +112,16 @@ TEST(Interpolate, LinearFamiliesAreReproducedExactlyByBothAndCubicBeatsLinearOnA
               ::testing::ThrowsMessage<InvalidInput>(HasSubstr("outside the grid")));
 }
 
-// The Goland wing ([H] form, 20 states) at 15 speeds from 60 to 200 m/s,
-// reduced to 12 states in one basis. What is measured (and printed): at each
-// midpoint the relative ||G - G_interp||_inf of the cubic and linear
-// interpolants against the full model assembled there, and the family's
-// flutter speed against the full model's. At order 10 one basis for the
-// whole envelope is not enough (0.044-0.28 below 125 m/s; the other method
-// measured, aligned local models, 0.010-0.57: reduction/parametric.h).
-TEST(Study, GolandWingFifteenSpeedsInOneBasisInterpolateAndKeepTheFlutterSpeed) {
-  AseModel wing = generate_wing(wing_preset("goland")).model;
-  StudyJob job;
-  job.values = parse_grid("60:200:15");
-  job.reduce.order = 12;
-  const nlohmann::json doc = run_study_job(wing, job, nullptr);
-  ASSERT_EQ(doc["points"].size(), 15u);
-  ASSERT_EQ(doc["family"]["A"].size(), 15u);
-  EXPECT_EQ(doc["family"]["A"][0].size(), 12u);
+// The relative H-infinity errors at the midpoints printed, and the checks
+// every family shares: the reference flutter speed, the family's
+// within 0.5 %, each point's truncation within its a-priori bound.
+void print_and_check_common(const nlohmann::json& doc) {
   ASSERT_TRUE(doc["flutter"].contains("full"));
   const double vf = doc["flutter"]["full"]["value"];
   ASSERT_TRUE(doc["flutter"].contains("family")) << doc["flutter"].dump();
-  std::printf("full model flutter %.3f m/s, family %.3f m/s (relative %.2e); cond(V) = %.3g\n", vf,
-              doc["flutter"]["family"]["value"].get<double>(), doc["flutter"]["relative_error"].get<double>(),
-              doc["basis"]["cond_V"].get<double>());
+  std::printf("%s basis: full model flutter %.3f m/s, family %.3f m/s (relative %.2e)\n",
+              doc["basis"]["kind"].get<std::string>().c_str(), vf, doc["flutter"]["family"]["value"].get<double>(),
+              doc["flutter"]["relative_error"].get<double>());
   for (const auto& m : doc["midpoints"]) {
     std::printf("  V = %6.1f  projection %.2e  linear %.2e  cubic %.2e  mode f %.3f/%.3f zeta %.4f/%.4f\n",
                 m["value"].get<double>(), m["projection_error"].get<double>(), m["linear_error"].get<double>(),
@@ -141,21 +129,10 @@ TEST(Study, GolandWingFifteenSpeedsInOneBasisInterpolateAndKeepTheFlutterSpeed) 
                 m["cubic_mode"]["frequency"].get<double>(), m["full_mode"]["damping"].get<double>(),
                 m["cubic_mode"]["damping"].get<double>());
   }
-  for (const auto& p : doc["points"]) {
-    std::printf("  point V = %6.1f  family error %.2e  local BT error %.2e (bound %.2e)\n", p["value"].get<double>(),
-                p["error"].get<double>(), p["local_error"].get<double>(), p["local_bound"].get<double>());
-  }
   // The reference: the Goland wing's flutter speed, 136.8 m/s, from
   // this project's [H]-form model (docs/numerics.md, analyze); within 0.5 %.
   EXPECT_NEAR(vf, 136.8, 0.5);
   EXPECT_LT(doc["flutter"]["relative_error"].get<double>(), 0.005);
-  for (const auto& m : doc["midpoints"]) {
-    // Below 0.9 V_f within 2 % (measured: at most 2.9e-3); everywhere
-    // within 2 % too (measured: at most 7.1e-4 above 125 m/s).
-    EXPECT_LT(m["cubic_error"].get<double>(), 0.02) << m.dump();
-    // The projection error dominates: the cubic interpolant adds little.
-    EXPECT_LT(m["cubic_error"].get<double>(), 1.5 * m["projection_error"].get<double>() + 1e-6) << m.dump();
-  }
   for (const auto& p : doc["points"]) {
     // Each point's own truncation within its a-priori bound, relative to
     // ||G||inf there (the measured error is a lower bound of the true one).
@@ -166,6 +143,156 @@ TEST(Study, GolandWingFifteenSpeedsInOneBasisInterpolateAndKeepTheFlutterSpeed) 
                 1e-12 * p["relative_bound"].get<double>());
     EXPECT_LE(p["local_error"].get<double>(), p["relative_bound"].get<double>() + 1e-12) << p.dump();
   }
+}
+
+StateSpace family_member(const nlohmann::json& doc, size_t k) {
+  auto matrix = [&](const char* name) {
+    const nlohmann::json& M = doc["family"][name][k];
+    Eigen::MatrixXd X(M.size(), M.empty() ? 0 : M[0].size());
+    for (Eigen::Index i = 0; i < X.rows(); ++i)
+      for (Eigen::Index j = 0; j < X.cols(); ++j) X(i, j) = M[i][j].get<double>();
+    return X;
+  };
+  StateSpace s;
+  s.A = matrix("A");
+  s.B = matrix("B");
+  s.C = matrix("C");
+  s.D = matrix("D");
+  return s;
+}
+
+// The study: the Goland wing ([H] form, 20 states) at 15 speeds
+// from 60 to 200 m/s, reduced to 10 states, the family in consistent
+// coordinates (the default, --basis aligned). Measured: cubic 0.07-0.18 %
+// at the midpoints below 0.9 V_f (linear 0.23-0.50 %); 0.58 % at 125 m/s;
+// 40 % at 135 m/s, the midpoint of the interval holding the flutter point,
+// where the error is that of the nearly undamped mode (its damping and
+// frequency printed); the family's flutter speed 136.29 m/s against 136.76
+// (3.4e-3). One global pair at order 10 gives 4.4-28 % (below).
+TEST(Study, GolandWingFifteenSpeedsAtOrderTenInConsistentCoordinates) {
+  AseModel wing = generate_wing(wing_preset("goland")).model;
+  StudyJob job;
+  job.values = parse_grid("60:200:15");
+  job.reduce.order = 10;
+  const nlohmann::json doc = run_study_job(wing, job, nullptr);
+  ASSERT_EQ(doc["points"].size(), 15u);
+  ASSERT_EQ(doc["family"]["A"].size(), 15u);
+  EXPECT_EQ(doc["family"]["A"][0].size(), 10u);
+  EXPECT_EQ(doc["basis"]["kind"], "aligned");
+  print_and_check_common(doc);
+  const double vf = doc["flutter"]["full"]["value"];
+  for (const auto& m : doc["midpoints"]) {
+    if (m["value"].get<double>() < 0.9 * vf) {
+      EXPECT_LT(m["cubic_error"].get<double>(), 0.02) << m.dump();
+    }
+    EXPECT_EQ(m["cubic_error"], m["aligned_cubic_error"]);
+  }
+  // Each member of the family IS its point's own order-10 balanced
+  // truncation, only in other coordinates: the same transfer function
+  // (to 1e-9 of its size) at frequencies across the modes, and so the
+  // family's error at a point is the point's own.
+  for (size_t k = 0; k < doc["points"].size(); k += 7) {
+    const StateSpace full = assemble(wing, sweep_condition(wing, SweepVariable::kVelocity, job.values[k]));
+    BalancedTruncationOptions o;
+    o.order = 10;
+    const BalancedTruncationResult bt = balanced_truncation(full, o);
+    const StateSpace own = project(full, bt.V.leftCols(10), bt.W.leftCols(10));
+    const FrequencyResponseEvaluator a(own), b(family_member(doc, k));
+    for (double w : {1.0, 30.0, 70.0, 300.0, 3000.0}) {
+      const Eigen::MatrixXcd ga = a.evaluate(w), gb = b.evaluate(w);
+      EXPECT_LT((ga - gb).norm(), 1e-9 * ga.norm()) << "V = " << job.values[k] << ", omega = " << w;
+    }
+    EXPECT_EQ(doc["points"][k]["error"], doc["points"][k]["local_error"]);
+  }
+}
+
+// The alternative, one Petrov-Galerkin pair from the summed Gramians
+// (--basis global): at order 10 not enough (measured 4.4-28 % below
+// 125 m/s), at order 12 at most 0.29 % below 125 m/s and 0.071 % above,
+// and the cubic interpolant's error is the projection error to 3 digits.
+TEST(Study, GolandWingFifteenSpeedsInOneGlobalBasisAtOrderTwelve) {
+  AseModel wing = generate_wing(wing_preset("goland")).model;
+  StudyJob job;
+  job.values = parse_grid("60:200:15");
+  job.reduce.order = 12;
+  job.basis = StudyBasis::kGlobal;
+  const nlohmann::json doc = run_study_job(wing, job, nullptr);
+  ASSERT_EQ(doc["family"]["A"].size(), 15u);
+  EXPECT_EQ(doc["family"]["A"][0].size(), 12u);
+  EXPECT_EQ(doc["basis"]["kind"], "global");
+  print_and_check_common(doc);
+  for (const auto& m : doc["midpoints"]) {
+    EXPECT_LT(m["cubic_error"].get<double>(), 0.02) << m.dump();
+    EXPECT_EQ(m["cubic_error"], m["global_cubic_error"]);
+    // The projection error dominates: the cubic interpolant adds little.
+    EXPECT_LT(m["cubic_error"].get<double>(), 1.5 * m["projection_error"].get<double>() + 1e-6) << m.dump();
+  }
+  for (const auto& p : doc["points"]) EXPECT_EQ(p["error"], p["global_error"]);
+}
+
+// A reduce study over a Mach axis: the strip-theory wing at Mach 0, 0.5 and
+// 0.7 (the Prandtl-Glauert factor on the circulatory terms: a stand-in for
+// a doublet-lattice code's GAF tables, not compressible aerodynamics), 15
+// speeds each, one family of 45 models. Measured: cubic at most 0.18 %,
+// 0.21 %, 0.38 % below 0.9 V_f of each Mach; flutter speeds 136.29 / 124.41
+// / 107.83 m/s against the full models' 136.76 / 124.71 / 107.70 (3.4e-3,
+// 2.4e-3, 1.2e-3).
+TEST(Study, AReduceStudyOverThreeMachNumbersKeepsEachFlutterSpeed) {
+  std::vector<AseModel> models;
+  for (double mach : {0.0, 0.5, 0.7}) {
+    WingParameters spec = wing_preset("goland");
+    spec.mach = mach;
+    models.push_back(generate_wing(spec).model);
+  }
+  StudyJob job;
+  job.values = parse_grid("60:200:15");
+  job.reduce.order = 10;
+  job.mach = {0.0, 0.5, 0.7};
+  job.mach_models = {models[1], models[2]};
+  const nlohmann::json doc = run_study_job(models[0], job, nullptr);
+  ASSERT_EQ(doc["points"].size(), 45u);
+  ASSERT_EQ(doc["family"]["A"].size(), 45u);
+  ASSERT_EQ(doc["midpoints"].size(), 42u);
+  ASSERT_EQ(doc["flutter_by_mach"].size(), 3u);
+  double previous = 1e300;
+  for (size_t k = 0; k < 3; ++k) {
+    const nlohmann::json& f = doc["flutter_by_mach"][k];
+    ASSERT_TRUE(f.contains("full") && f.contains("family")) << f.dump();
+    const double vf = f["full"]["value"];
+    std::printf("Mach %.1f: flutter %.3f m/s, family %.3f m/s (%.2e)\n", f["mach"].get<double>(), vf,
+                f["family"]["value"].get<double>(), f["relative_error"].get<double>());
+    EXPECT_LT(f["relative_error"].get<double>(), 0.005) << f.dump();
+    EXPECT_LT(vf, previous) << "the flutter speed falls with Mach (Prandtl-Glauert raises the lift slope)";
+    previous = vf;
+    for (size_t j = 0; j < 15; ++j) {
+      const nlohmann::json& p = doc["points"][k * 15 + j];
+      EXPECT_EQ(p["mach"].get<double>(), job.mach[k]);
+      EXPECT_EQ(p["value"].get<double>(), job.values[j]);
+    }
+    for (size_t j = 0; j < 14; ++j) {
+      const nlohmann::json& m = doc["midpoints"][k * 14 + j];
+      EXPECT_EQ(m["mach"].get<double>(), job.mach[k]);
+      if (m["value"].get<double>() < 0.9 * vf) {
+      EXPECT_LT(m["cubic_error"].get<double>(), 0.02) << m.dump();
+    }
+    }
+  }
+  // The Mach-0.5 model's own flutter sweep (no family) gives what the study calls its full flutter speed.
+  FlutterOptions fo;
+  fo.from = 60;
+  fo.to = 200;
+  fo.points = 60;
+  const FlutterResult own = analyze_flutter(models[1], fo);
+  ASSERT_TRUE(own.flutter);
+  EXPECT_NEAR(own.flutter->velocity, doc["flutter_by_mach"][1]["full"]["value"].get<double>(), 1e-4 * own.flutter->velocity);
+  // Models of another size on the axis are refused, naming the point.
+  StudyJob bad = job;
+  WingParameters fewer = wing_preset("goland");
+  fewer.mach = 0.7;
+  fewer.modes = 4;
+  bad.mach_models[1] = generate_wing(fewer).model;
+  EXPECT_THAT([&] { run_study_job(models[0], bad, nullptr); },
+              ::testing::ThrowsMessage<NumericalError>(HasSubstr("every model of a study has as many states as the first")));
 }
 
 }  // namespace

@@ -44,9 +44,9 @@ wait_for_servers '"id": "a"'
 
 # --- 1. the Goland study on three servers ------------------------------------
 "$CLIENT" generate goland -o "$tmp/goland.json" >/dev/null
-"$CLIENT" --domain $DOMAIN --client-id ann --timeout 60 --json study "$tmp/goland.json" --speeds 60:200:15 --order 12 \
+"$CLIENT" --domain $DOMAIN --client-id ann --timeout 60 --json study "$tmp/goland.json" --speeds 60:200:15 --order 10 \
   > "$tmp/s1.json" 2>"$tmp/s1.err" || fail "study on three servers" "$tmp/s1.err"
-"$CLIENT" --embedded --json study "$tmp/goland.json" --speeds 60:200:15 --order 12 > "$tmp/e1.json" 2>"$tmp/e1.err" ||
+"$CLIENT" --embedded --json study "$tmp/goland.json" --speeds 60:200:15 --order 10 > "$tmp/e1.json" 2>"$tmp/e1.err" ||
   fail "embedded study" "$tmp/e1.err"
 "$CLIENT" --domain $DOMAIN --client-id ann --json jobs > "$tmp/jobs.json" 2>&1 || fail "jobs" "$tmp/jobs.json"
 python3 - "$tmp/s1.json" "$tmp/e1.json" "$tmp/jobs.json" <<'EOF' || fail "study on three servers: checks"
@@ -70,8 +70,8 @@ for M in "ABCD":
         assert worst <= 1e-8 * scale, (M, k, worst, scale)
 for p, q in zip(pts, e["points"]):
     assert abs(p["error"] - q["error"]) <= 1e-6 * q["error"] + 1e-12, (p["value"], p["error"], q["error"])
-# Order 12, cubic interpolation at the midpoints below 0.9 V_f (136.764 m/s,
-# flutter.h): at most 2.9e-3 relative H-infinity error (parametric_test).
+# Order 10 (the aligned family), cubic interpolation at the midpoints below 0.9 V_f (136.764 m/s,
+# flutter.h): at most 1.8e-3 relative H-infinity error (parametric_test).
 vf = d["flutter"]["full"]["value"]
 assert abs(vf - 136.764) < 0.05, vf
 for m in d["midpoints"]:
@@ -185,8 +185,10 @@ echo "3. another analyst during a 200-point study: ok"
 
 # --- 4. an analyze study over a Mach axis ------------------------------------
 for M in 0 0.5 0.7; do "$CLIENT" generate goland --mach $M -o "$tmp/m$M.json" >/dev/null; done
-"$CLIENT" --domain $DOMAIN --client-id ann --json study "$tmp/m0.json" --mach-models "$tmp/m0.5.json,$tmp/m0.7.json" \
-  --mach 0,0.5,0.7 --do analyze --speeds 60:250:40 > "$tmp/s4.json" 2>"$tmp/s4.err" || fail "analyze study" "$tmp/s4.err"
+# With --order 10, also the reduced family over the 3 x 40 (Mach, V) points
+# (point and check jobs on the servers) and its flutter point at each Mach.
+"$CLIENT" --domain $DOMAIN --client-id ann --timeout 120 --json study "$tmp/m0.json" --mach-models "$tmp/m0.5.json,$tmp/m0.7.json" \
+  --mach 0,0.5,0.7 --do analyze --speeds 60:250:40 --order 10 > "$tmp/s4.json" 2>"$tmp/s4.err" || fail "analyze study" "$tmp/s4.err"
 "$CLIENT" --domain $DOMAIN --client-id ann study "$tmp/m0.json" --mach-models "$tmp/m0.5.json,$tmp/m0.7.json" \
   --mach 0,0.5,0.7 --do analyze --speeds 60:250:40 > "$tmp/s4.txt" 2>&1 || fail "analyze study (text)" "$tmp/s4.txt"
 grep -q "flutter boundary over 3 Mach numbers" "$tmp/s4.txt" || fail "analyze study: no boundary printed" "$tmp/s4.txt"
@@ -212,6 +214,18 @@ for x, path in zip(b, sys.argv[3:]):
 # (136.76 m/s at M = 0, flutter.h's Goland value).
 assert abs(speeds[0] - 136.764) < 0.05 and speeds[0] > speeds[1] > speeds[2], speeds
 assert len({x["server"] for x in b}) >= 2, b
+assert all(x["job_id"].endswith(".a%d" % k) for k, x in enumerate(b)), b
+# The family (order 10, aligned) over the 120 points: its flutter point at
+# each Mach within 0.5 % of the sweep's (parametric_test measures 1.2e-3 to
+# 3.4e-3 on 15 speeds from 60 to 200 m/s).
+f = d["family_study"]
+assert len(f["points"]) == 120 and len(f["midpoints"]) == 117 and len(f["family"]["A"]) == 120, len(f["points"])
+assert [p["mach"] for p in f["points"][::40]] == [0, 0.5, 0.7], [p["mach"] for p in f["points"][::40]]
+assert len({p["job_id"] for p in f["points"]}) == 120 and len({p["server"] for p in f["points"]}) >= 2
+for x in b:
+    print("Mach %.1f: flutter %.3f m/s, family %.3f m/s (%.2e)" % (x["mach"], x["flutter"]["speed"], x["family"]["value"],
+                                                                x["family"]["relative_error"]))
+    assert x["family"]["relative_error"] < 0.005, x
 EOF
 echo "4. analyze study over three Mach models: ok"
 

@@ -168,9 +168,55 @@ TEST(WireConvert, AStudysGridOrderAndOptionsSurviveTheRoundTripAndABadOneIsNamed
   EXPECT_EQ(back.reduce.alpha, 20);
   EXPECT_EQ(back.frequency_points, 90);
   EXPECT_FALSE(back.flutter);
+  EXPECT_EQ(back.basis, ase::StudyBasis::kAligned);  // the default
+  j.basis = ase::StudyBasis::kGlobal;
+  EXPECT_EQ(ase::wire::from_wire(ase::wire::to_wire(j)).basis, ase::StudyBasis::kGlobal);
   ase_wire::StudyParameters bad = ase::wire::to_wire(j);
   bad.frequency_points(-3);
   EXPECT_THAT(error_of([&] { ase::wire::from_wire(bad); }), HasSubstr("frequency_points = -3 is not in [0, 100000]"));
+  ase_wire::StudyParameters odd_basis = ase::wire::to_wire(j);
+  odd_basis.basis("pod");
+  EXPECT_THAT(error_of([&] { ase::wire::from_wire(odd_basis); }), HasSubstr("basis 'pod' is not aligned or global"));
+}
+
+// Over a Mach axis a point or check job carries the model of its Mach
+// number inline, and not the whole axis (each point would carry every model).
+TEST(WireConvert, AStudyPointOverAMachAxisCarriesItsOwnMachModelOnly) {
+  ase::WingParameters w = ase::wing_preset("goland");
+  const ase::AseModel m0 = ase::generate_wing(w).model;
+  w.mach = 0.7;
+  const ase::AseModel m7 = ase::generate_wing(w).model;
+  ase::StudyJob j;
+  j.values = {80, 100, 120};
+  j.reduce.order = 6;
+  j.mach = {0, 0.7};
+  j.mach_models = {m7};
+  ase_wire::JobRequest study;
+  study.job_id("s1");
+  study.client_id("ann");
+  study.kind(ase_wire::JOB_STUDY);
+  study.has_inline_ase(true);
+  study.inline_ase(ase::wire::to_wire(m0));
+  study.study(ase::wire::to_wire(j));
+  const ase_wire::JobRequest p0 = ase::wire::study_point_request(study, "s1.p1", 1, 100, 0);
+  const ase_wire::JobRequest p1 = ase::wire::study_point_request(study, "s1.p4", 4, 100, 1);
+  for (const ase_wire::JobRequest* r : {&p0, &p1}) {
+    EXPECT_TRUE(r->study().mach_models().empty());
+    EXPECT_TRUE(r->study().mach().empty());
+    ASSERT_TRUE(r->has_inline_ase());
+  }
+  const ase::AseModel back0 = ase::wire::from_wire(p0.inline_ase(), "p0"), back1 = ase::wire::from_wire(p1.inline_ase(), "p1");
+  const ase::StateSpace a0 = ase::assemble(back0), a7 = ase::assemble(m7), b1 = ase::assemble(back1);
+  EXPECT_EQ(b1.A, a7.A);  // Mach 0.7's model, bit for bit
+  EXPECT_GT((a0.A - a7.A).norm(), 1e-3 * a7.A.norm());
+  ase::StudyCheckTask t;
+  t.index = 7;
+  t.mach_index = 1;
+  t.value = 110;
+  t.V = t.W = Eigen::MatrixXd::Identity(a7.n(), 6);
+  const ase_wire::JobRequest c = ase::wire::study_check_request(study, "s1.c7", t);
+  EXPECT_EQ(ase::assemble(ase::wire::from_wire(c.inline_ase(), "c")).A, a7.A);
+  EXPECT_THROW(ase::wire::study_point_request(study, "s1.p9", 9, 100, 2), std::out_of_range);
 }
 
 // A study's point job (server/study_points.h) from the study's request: the
