@@ -20,13 +20,14 @@ mkdir -p "$out"
 "$client" --embedded --json sweep examples/hammerand3.json --points 11 > "$tmp/sweep.json"
 "$client" --embedded --json analyze "$tmp/goland.json" --sweep V --from 60 --to 200 --points 15 > "$tmp/analyze.json"
 "$client" --embedded --json synthesize "$tmp/plant.json" --order 4 --ru 0,1e-5 > "$tmp/synthesize.json"
-# A 15-point speed study of the Goland wing at order 12; an analyze study over
-# three Mach models (the strip generator with the Prandtl-Glauert factor).
-"$client" --embedded --json study "$tmp/goland.json" --speeds 60:200:15 --order 12 > "$tmp/study.json"
+# A 15-point speed study of the Goland wing at order 10 (the aligned family);
+# an analyze study over three Mach models (the strip generator with the
+# Prandtl-Glauert factor) with the order-10 family's flutter point per Mach.
+"$client" --embedded --json study "$tmp/goland.json" --speeds 60:200:15 --order 10 > "$tmp/study.json"
 "$client" generate goland --mach 0.5 -o "$tmp/goland-m05.json" > /dev/null
 "$client" generate goland --mach 0.7 -o "$tmp/goland-m07.json" > /dev/null
 "$client" --embedded --json study "$tmp/goland.json" --speeds 60:200:15 --do analyze \
-  --mach-models "$tmp/goland-m05.json,$tmp/goland-m07.json" --mach 0,0.5,0.7 > "$tmp/study-analyze.json"
+  --mach-models "$tmp/goland-m05.json,$tmp/goland-m07.json" --mach 0,0.5,0.7 --order 10 > "$tmp/study-analyze.json"
 for kind in reduce sweep analyze synthesize study study-analyze; do
   "$client" plot "$tmp/$kind.json" -o "$out/$kind.png"
 done

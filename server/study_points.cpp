@@ -10,6 +10,7 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <iostream>
 #include <sstream>
 
 #include "core/errors.h"
@@ -127,6 +128,33 @@ std::vector<nlohmann::json> StudyPoints::run_analyses(const std::vector<const As
   return out;
 }
 
+std::vector<nlohmann::json> StudyPoints::run_syntheses(const AseModel& /*model: inline in the request*/,
+                                                       const StudyJob& job, const JobControl* ctl) {
+  const std::string study_id = wire::text(study_.job_id());
+  std::vector<std::string> ids, names;
+  for (size_t k = 0; k < job.values.size(); ++k) {
+    ids.push_back(study_point_id(study_id, static_cast<int>(k)).replace(study_id.size(), 2, ".s"));
+    names.push_back("the synthesis at q = " + std::to_string(job.values[k]));
+  }
+  std::vector<nlohmann::json> out(job.values.size());
+  run_wave(
+      "points", ids, names,
+      [&](size_t k) { return wire::study_synthesize_request(study_, ids[k], static_cast<int>(k), job.values[k]); },
+      [&](size_t k, const ase_wire::JobResult& w, int attempts) {
+        nlohmann::json doc = nlohmann::json::parse(w.document(), nullptr, false);
+        if (doc.is_discarded() || doc.value("job", "") != "synthesize") {
+          throw NumericalError("study: " + ids[k] + " did not answer with a synthesize document");
+        }
+        doc["server"] = wire::text(w.server_id());
+        doc["job_id"] = ids[k];
+        doc["attempts"] = attempts;
+        out[k] = std::move(doc);
+        return w.elapsed_s();
+      },
+      ctl, 0.0, 0.95);
+  return out;
+}
+
 std::vector<StudyCheckResult> StudyPoints::run_checks(const AseModel& /*model*/, const StudyJob& job,
                                                       const std::vector<StudyCheckTask>& tasks,
                                                       const JobControl* ctl) {
@@ -170,9 +198,13 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
   };
 
   State state;
+  // Samples this thread took itself (poll below), not the listener.
+  static thread_local bool polling = false;
+  size_t polled = 0;
   auto push = [&](Event&& e) {
     {
       std::lock_guard<std::mutex> lock(state.mu);
+      if (polling) ++polled;
       state.events.push_back(std::move(e));
     }
     state.cv.notify_one();
@@ -206,6 +238,23 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
   dds_entities.results = participant_.reader(dds::kTopicResult, &result_listener, partition);
   dds_entities.requests = participant_.writer(dds::kTopicRequest, nullptr, 1, partition);
   dds_entities.cancels = participant_.writer(dds::kTopicCancel, nullptr, 1, partition);
+
+  // What the listeners were not told: Fast DDS 2.9 can leave a sample in a
+  // reader's history without a data-available call when it arrives while
+  // the listener is finishing a take (measured: 2 of 3 runs of
+  // study_processes left one or two of 120 point results unheard, the
+  // study waiting for good). So the readers are also taken from here,
+  // every 500 ms; and a point whose SUCCEEDED status came without its
+  // result for 5 s has the results read again by a new reader (the
+  // servers' transient-local writers send what they hold).
+  auto poll = [&] {
+    polling = true;
+    status_listener.on_data_available(dds_entities.statuses);
+    result_listener.on_data_available(dds_entities.results);
+    polling = false;
+  };
+  size_t rereads = 0;
+  std::vector<Clock::time_point> succeeded_heard(N);
 
   std::vector<Point> points(N);
   size_t done = 0;
@@ -253,6 +302,10 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
           ++in_flight[p.server];
         }
         break;
+      case ase_wire::JOB_SUCCEEDED:
+        // Its status without its result (the result is written first).
+        if (succeeded_heard[e.index] == Clock::time_point{}) succeeded_heard[e.index] = Clock::now();
+        break;
       case ase_wire::JOB_FAILED:
         if (failure.empty()) {
           failure = "study " + study_id + ": " + names[e.index] + " failed on " + e.server + ": " + e.message;
@@ -292,6 +345,7 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
     while (Clock::now() < until) drain(until);
   }
   auto last_report = Clock::now() - std::chrono::seconds(1);
+  auto last_poll = Clock::now();
   try {
     while (done < N) {
       if (ctl) ctl->check(what == "points" ? "study: points" : "study: checks");
@@ -356,6 +410,32 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
         ctl->report(progress_from + (progress_to - progress_from) * done / N, stage.str());
       }
       drain(Clock::now() + std::chrono::milliseconds(50));
+      const auto now2 = Clock::now();
+      if (now2 - last_poll > std::chrono::milliseconds(500)) {
+        last_poll = now2;
+        poll();
+        std::vector<std::string> unheard;
+        for (size_t k = 0; k < N; ++k) {
+          if (points[k].phase == Point::Phase::kDone || succeeded_heard[k] == Clock::time_point{}) continue;
+          if (now2 - succeeded_heard[k] > std::chrono::seconds(5)) unheard.push_back(ids[k]);
+        }
+        if (!unheard.empty()) {
+          ++rereads;
+          std::cerr << "asered " << server_id_ << ": study " << study_id << ": " << unheard.size()
+                    << " result(s) not heard 5 s after their SUCCEEDED status (" << unheard.front()
+                    << (unheard.size() > 1 ? ", ..." : "") << "); reading the results again\n";
+          participant_.delete_reader(dds_entities.results);
+          dds_entities.results = nullptr;
+          dds_entities.results = participant_.reader(dds::kTopicResult, &result_listener, partition);
+          for (size_t k = 0; k < N; ++k) {
+            if (succeeded_heard[k] != Clock::time_point{}) succeeded_heard[k] = now2;
+          }
+        }
+      }
+    }
+    if (polled > 0 || rereads > 0) {
+      std::cerr << "asered " << server_id_ << ": study " << study_id << ": " << what << ": " << polled
+                << " sample(s) taken by the poll, not the listener; results read again " << rereads << " time(s)\n";
     }
   } catch (...) {
     cancel_in_flight();

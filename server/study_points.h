@@ -64,6 +64,9 @@ class StudyPoints : public StudyPointRunner {
   /// An analyze study's flutter sweeps: ordinary analyze jobs "<study id>.a<k>".
   std::vector<nlohmann::json> run_analyses(const std::vector<const AseModel*>& models, const StudyJob& job,
                                            const FlutterOptions& sweep, const JobControl* ctl) override;
+  /// A synthesize study's designs: ordinary synthesize jobs "<study id>.s<k>".
+  std::vector<nlohmann::json> run_syntheses(const AseModel& model, const StudyJob& job,
+                                            const JobControl* ctl) override;
   /// The family's checks (StudyCheckTask), job ids "<study id>.c<k>".
   std::vector<StudyCheckResult> run_checks(const AseModel& model, const StudyJob& job,
                                            const std::vector<StudyCheckTask>& tasks,

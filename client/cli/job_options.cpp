@@ -111,7 +111,15 @@ void finish(JobArgs& a) {
     if (!a.alpha.empty()) s.study.reduce.alpha = std::stod(a.alpha);
     if (!a.method.empty()) s.study.reduce.method = parse_balance_method(a.method);
     s.study.analyze = a.study_do == "analyze";
-    if (!s.study.analyze && !s.study.reduce.order) throw Usage("study: --do reduce needs --order");
+    s.study.synthesize = a.study_do == "synthesize";
+    if (!s.study.analyze && !s.study.reduce.order) throw Usage("study: --do " + a.study_do + " needs --order");
+    if (s.study.synthesize) {
+      // Each point's design: the synthesize job's options, the controller order --order.
+      if (a.q_grid.empty()) throw Usage("study --do synthesize: give the grid of dynamic pressures (--q); [N] designs at a q");
+      s.synthesize.order = *s.study.reduce.order;
+      if (!a.methods.empty()) s.synthesize.methods = a.methods;
+      s.study.synthesis = s.synthesize;
+    }
     if (!a.study_basis.empty()) s.study.basis = a.study_basis == "global" ? StudyBasis::kGlobal : StudyBasis::kAligned;
     s.study.mach = a.mach;
     std::stringstream list(a.mach_models);
@@ -238,8 +246,16 @@ void add_job_options(CLI::App& app, const std::function<void(std::shared_ptr<Job
       ->check(CLI::PositiveNumber);
   study->add_option("--do", a->study_do,
                     "reduce: the family in one basis; analyze: each Mach model's flutter sweep over the grid, "
-                    "the flutter boundary (with --order also the family's flutter point at each Mach)")
-      ->check(CLI::IsMember({"reduce", "analyze"}));
+                    "the flutter boundary (with --order also the family's flutter point at each Mach); "
+                    "synthesize: [N]'s control laws of order --order at every q of --q, a gain schedule")
+      ->check(CLI::IsMember({"reduce", "analyze", "synthesize"}));
+  study->add_option("--ru", a->spec.synthesize.Ru,
+                    "--do synthesize: fictitious input-noise intensities a,b,.. (rad^2 s) of every design")
+      ->delimiter(',');
+  study->add_option("--methods", a->methods,
+                    "--do synthesize: lqg,reoptimized,truncated,residualized,balanced (default all)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"lqg", "reoptimized", "truncated", "residualized", "balanced"}));
   study->add_option("--basis", a->study_basis,
                     "the family's common coordinates: aligned (each point's own truncation, turned onto its "
                     "neighbour's basis; default) or global (one projection pair for every point)")

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <string>
 
@@ -156,7 +157,43 @@ void print_reduce_text(const nlohmann::json& r) {
   }
 }
 
+// The smallest |value| of a list of margins ({value, frequency}), "-" for none.
+std::string governing_margin(const nlohmann::json& ms) {
+  double best = std::numeric_limits<double>::infinity(), v = 0;
+  if (ms.is_array()) {
+    for (const auto& m : ms) {
+      if (m.contains("value") && m["value"].is_number() && std::abs(m["value"].get<double>()) < best) {
+        v = m["value"].get<double>();
+        best = std::abs(v);
+      }
+    }
+  }
+  return std::isfinite(best) ? fmt(v) : std::string("-");
+}
+
 void print_study_text(const nlohmann::json& r) {
+  if (r.value("do", "reduce") == "synthesize") {
+    std::cout << "study        control laws of order " << r["order"] << " at " << r["grid"].size()
+              << " dynamic pressures from " << fmt(r["grid"].front()) << " to " << fmt(r["grid"].back()) << " Pa\n"
+              << "  q (Pa)       method        R_u        J/J_LQG      stable  gain margin (dB)  phase margin (deg)  server\n";
+    for (const auto& p : r["points"]) {
+      for (const auto& d : p["designs"]) {
+        std::printf("  %-12s %-13s %-10s %-12s %-7s %-17s %-19s %s\n", fmt(p["value"]).c_str(),
+                    d.value("method", std::string("?")).c_str(), fmt(d.value("R_u", nlohmann::json())).c_str(),
+                    fmt(d.value("J_over_J_lqg", nlohmann::json())).c_str(),
+                    d.value("closed_loop_stable", false) ? "yes" : "no",
+                    governing_margin(d.value("gain_margins_db", nlohmann::json())).c_str(),
+                    governing_margin(d.value("phase_margins_deg", nlohmann::json())).c_str(),
+                    p.value("server", std::string("-")).c_str());
+      }
+    }
+    for (const auto& sc : r["schedules"]) {
+      std::cout << "schedule     " << sc["method"].get<std::string>() << " at R_u = " << fmt(sc["R_u"]) << ": stable at "
+                << sc["stable_at"] << " of " << r["grid"].size() << " points; coordinates "
+                << sc["coordinates"].get<std::string>() << "\n";
+    }
+    return;
+  }
   if (r.value("do", "reduce") == "analyze") {
     const bool family = r.contains("family_study");
     std::cout << "study        flutter boundary over " << r["mach"].size() << " Mach numbers, "

@@ -45,6 +45,13 @@ std::vector<double> column(const nlohmann::json& rows, const char* sub, const ch
   return out;
 }
 
+// A second y axis on the right for the curves drawn "axes x1y2".
+void right_axis(Panel& p, const std::string& label) {
+  p.settings.push_back("set ytics nomirror");
+  p.settings.push_back("set y2tics");
+  p.settings.push_back("set y2label \"" + label + "\"");
+}
+
 void analyze_study_figure(const nlohmann::json& r, Figure& f) {
   const Axis ax = axis_of(r);
   const std::vector<double> mach = nums(field(r, "mach", "study"));
@@ -70,9 +77,14 @@ void analyze_study_figure(const nlohmann::json& r, Figure& f) {
                          ax.name + "_f (each Mach model's own analyze job)"});
     pb.curves.push_back({f.data({bm, hz_f}), "1:2 axes x1y2", "linespoints pt 5 ps 1 lw 1.5 dt 2 lc rgb \"#dd181f\"",
                          "flutter frequency (Hz, right axis)"});
-    pb.settings.push_back("set ytics nomirror");
-    pb.settings.push_back("set y2tics");
-    pb.settings.push_back("set y2label \"flutter frequency (Hz)\"");
+    // With an order: the reduced family's flutter point at each Mach.
+    const std::vector<double> x_fam = column(boundary, "family", "value");
+    if (any_finite(x_fam)) {
+      pb.curves.push_back({f.data({bm, x_fam}), "1:2", "points pt 6 ps 2 lw 2 lc rgb \"#00a000\"",
+                           ax.name + "_f of the reduced family (order " + std::to_string(r.value("order", 0)) +
+                               ", cubic interpolant)"});
+    }
+    right_axis(pb, "flutter frequency (Hz)");
     pb.settings.push_back("set offsets graph 0.05, graph 0.05, graph 0.1, graph 0.1");
     pb.settings.push_back("set key below font \",9\"");
     for (size_t k = 0; k < bm.size() && k < x_f.size(); ++k) {
@@ -94,13 +106,10 @@ void analyze_study_figure(const nlohmann::json& r, Figure& f) {
   }
 }
 
-}  // namespace
 
-void study_figure(const nlohmann::json& r, Figure& f) {
-  if (r.value("do", std::string("reduce")) == "analyze") {
-    analyze_study_figure(r, f);
-    return;
-  }
+// The panels of one reduce study (one Mach number's points and midpoints
+// when `suffix` names it), appended to f; the figure's title when `title`.
+void reduce_study_panels(const nlohmann::json& r, Figure& f, const std::string& suffix, bool title) {
   const Axis ax = axis_of(r);
   const nlohmann::json& points = field(r, "points", "study");
   const nlohmann::json& midpoints = field(r, "midpoints", "study");
@@ -112,16 +121,21 @@ void study_figure(const nlohmann::json& r, Figure& f) {
   const double full_f = fl.is_object() && fl.contains("full") ? num(fl["full"].value("value", nlohmann::json())) : kNaN;
   const double family_f =
       fl.is_object() && fl.contains("family") ? num(fl["family"].value("value", nlohmann::json())) : kNaN;
+  const bool aligned = r.contains("basis") && r["basis"].value("kind", "global") == "aligned";
+  const std::string family_name = aligned ? "the family (aligned local truncations)" : "the family (one basis)";
   std::string what = "envelope study, " + std::to_string(points.size()) + " points " + ax.name + " = " + g4(x0) +
-                     " .. " + g4(x1) + ", one basis of order " + std::to_string(order);
+                     " .. " + g4(x1) + (aligned ? ", aligned local truncations" : ", one basis") + " of order " +
+                     std::to_string(order);
   if (std::isfinite(full_f)) {
     what += "; flutter " + ax.name + " = " + g4(full_f) + " (full), " + g4(family_f) + " (family)";
   }
-  f.title = header_title(r, what);
+  if (title) f.title = header_title(r, what);
+  const std::string at = suffix.empty() ? std::string() : " at M = " + suffix;
 
   // 1. Hankel singular values over the envelope: sigma_1 .. sigma_r kept,
   // sigma_{r+1} the first one the order discards.
-  Panel ph{"hsv", "Hankel singular values over the envelope", ax.label, "σ_i", false, true};
+  Panel ph{"hsv" + (suffix.empty() ? "" : "-M" + suffix), "Hankel singular values over the envelope" + at, ax.label,
+           "σ_i", false, true};
   size_t rows = points.empty() ? 0 : std::numeric_limits<size_t>::max();
   for (const auto& p : points) rows = std::min(rows, p.value("hsv", nlohmann::json::array()).size());
   for (size_t i = 0; i < rows; ++i) {
@@ -143,8 +157,8 @@ void study_figure(const nlohmann::json& r, Figure& f) {
   ph.empty_note = "no positive Hankel singular values";
 
   // 2. Errors over the envelope, relative to ||G||inf at each condition.
-  Panel pe{"errors", "relative H-infinity errors over the envelope", ax.label, "||G - G_r||_∞ / ||G||_∞", false,
-           true};
+  Panel pe{"errors" + (suffix.empty() ? "" : "-M" + suffix), "relative H-infinity errors over the envelope" + at,
+           ax.label, "||G - G_r||_∞ / ||G||_∞", false, true};
   struct Series {
     std::vector<double> xs, ys;
     std::string style, title;
@@ -154,9 +168,9 @@ void study_figure(const nlohmann::json& r, Figure& f) {
        "bound 2 Σ_{i>r} σ_i / ||G||, each point's own truncation"},
       {x, column(points, "local_error"), "linespoints pt 6 ps 0.8 lw 1 lc rgb \"#909090\"",
        "each point's own truncation"},
-      {x, column(points, "error"), "linespoints pt 7 ps 0.8 lw 2 lc rgb \"#0060ad\"", "the family (one basis), at the points"},
+      {x, column(points, "error"), "linespoints pt 7 ps 0.8 lw 2 lc rgb \"#0060ad\"", family_name + ", at the points"},
       {xm, column(midpoints, "projection_error"), "points pt 4 ps 1 lc rgb \"#0060ad\"",
-       "the one basis projected at the midpoints"},
+       "one global basis projected at the midpoints"},
       {xm, column(midpoints, "linear_error"), "linespoints pt 9 ps 0.9 lw 1 lc rgb \"#e69f00\"",
        "linear interpolation, at the midpoints"},
       {xm, column(midpoints, "cubic_error"), "linespoints pt 5 ps 0.9 lw 1.5 lc rgb \"#00a000\"",
@@ -188,7 +202,8 @@ void study_figure(const nlohmann::json& r, Figure& f) {
   const std::vector<double> zf = column(midpoints, "full_mode", "damping");
   const std::vector<double> zc = column(midpoints, "cubic_mode", "damping");
   if (any_finite(zf)) {
-    Panel pm{"flutter-mode", "least-damped mode at the midpoints: full model against the cubic interpolant", ax.label,
+    Panel pm{"flutter-mode" + (suffix.empty() ? "" : "-M" + suffix),
+             "least-damped mode at the midpoints: full model against the cubic interpolant" + at, ax.label,
              "damping ratio ζ"};
     std::vector<double> hz_f = column(midpoints, "full_mode", "frequency"),
                         hz_c = column(midpoints, "cubic_mode", "frequency");
@@ -208,12 +223,40 @@ void study_figure(const nlohmann::json& r, Figure& f) {
                            "flutter, family"});
     }
     pm.settings.push_back("set xzeroaxis lt -1 lw 1");
-    pm.settings.push_back("set ytics nomirror");
-    pm.settings.push_back("set y2tics");
-    pm.settings.push_back("set y2label \"frequency (Hz)\"");
+    right_axis(pm, "frequency (Hz)");
     pm.settings.push_back("set key bottom left width -4 font \",9\"");
     f.panels.push_back(pm);
   }
+}
+
+}  // namespace
+
+void study_figure(const nlohmann::json& r, Figure& f) {
+  if (r.value("do", std::string("reduce")) == "analyze") {
+    analyze_study_figure(r, f);
+    return;
+  }
+  const std::vector<double> mach = r.contains("mach") ? nums(r["mach"]) : std::vector<double>{};
+  if (mach.size() <= 1) {
+    reduce_study_panels(r, f, "", true);
+    return;
+  }
+  // Over a Mach axis: each Mach number's points, midpoints and flutter as a
+  // study of its own, its panels named "-M<mach>".
+  const nlohmann::json& points = field(r, "points", "study");
+  const nlohmann::json& midpoints = field(r, "midpoints", "study");
+  for (size_t k = 0; k < mach.size(); ++k) {
+    nlohmann::json slice = r;
+    slice.erase("mach");
+    slice["points"] = nlohmann::json::array();
+    slice["midpoints"] = nlohmann::json::array();
+    for (const auto& p : points) if (num(p.value("mach", nlohmann::json())) == mach[k]) slice["points"].push_back(p);
+    for (const auto& m : midpoints) if (num(m.value("mach", nlohmann::json())) == mach[k]) slice["midpoints"].push_back(m);
+    if (r.contains("flutter_by_mach") && k < r["flutter_by_mach"].size()) slice["flutter"] = r["flutter_by_mach"][k];
+    reduce_study_panels(slice, f, g4(mach[k]), false);
+  }
+  f.title = header_title(r, "envelope study over " + std::to_string(mach.size()) + " Mach numbers, " +
+                                std::to_string(points.size()) + " points, order " + std::to_string(r.value("order", 0)));
 }
 
 }  // namespace ase::plot::detail

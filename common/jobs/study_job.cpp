@@ -229,6 +229,17 @@ class LocalPoints : public StudyPointRunner {
     }
     return out;
   }
+  std::vector<nlohmann::json> run_syntheses(const AseModel& model, const StudyJob& job,
+                                            const JobControl* ctl) override {
+    std::vector<nlohmann::json> out;
+    for (size_t k = 0; k < job.values.size(); ++k) {
+      if (ctl) ctl->report(0.9 * k / job.values.size(), "synthesis at q = " + std::to_string(job.values[k]));
+      SynthesizeJob s = job.synthesis;
+      s.design_q = job.values[k];
+      out.push_back(run_synthesize_job(model, s, ctl));
+    }
+    return out;
+  }
   std::vector<StudyCheckResult> run_checks(const AseModel& model, const StudyJob& job,
                                            const std::vector<StudyCheckTask>& tasks, const JobControl* ctl) override {
     std::vector<StudyCheckResult> out;
@@ -584,12 +595,107 @@ nlohmann::json run_analyze_study(const AseModel& model, const StudyJob& job, con
   return doc;
 }
 
+// A synthesize study: [N]'s designs at every dynamic pressure of the grid
+// (each an ordinary synthesize job), side by side, and each (method, R_u)'s
+// controllers stacked over q. The reoptimized controllers of [N]'s
+// parametrization (eqs 21-23) share the plant's key modal states as their
+// state, so their stacks are in common coordinates; the others' are each
+// design's own (documented per schedule).
+nlohmann::json run_synthesize_study(const AseModel& model, const StudyJob& job, const JobControl* ctl,
+                                    StudyPointRunner& runner) {
+  if (job.variable != SweepVariable::kDynamicPressure) {
+    throw InvalidInput("study: a synthesize study is over the dynamic pressure (--q): [N] designs at a q, at the "
+                       "model's speed");
+  }
+  if (!job.mach.empty() || !job.mach_models.empty()) {
+    throw InvalidInput("study: a synthesize study takes no Mach axis (one plant, designed at every q)");
+  }
+  const std::vector<nlohmann::json> docs = runner.run_syntheses(model, job, ctl);
+  if (docs.size() != job.values.size()) {
+    throw NumericalError("study: " + std::to_string(docs.size()) + " designs for " + std::to_string(job.values.size()) + " points");
+  }
+  const std::vector<std::string> kept = {"method", "order", "R_u", "J", "J_lqg", "closed_loop_stable",
+                                         "closed_loop_spectral_abscissa", "gain_margins_db", "phase_margins_deg",
+                                         "closed_loop_flutter_q", "rms", "iterations", "error"};
+  nlohmann::json points = nlohmann::json::array();
+  // (method, R_u) -> the controllers over the grid, in order.
+  std::map<std::pair<std::string, double>, std::vector<nlohmann::json>> schedules;
+  std::map<std::pair<std::string, double>, int> stable;
+  for (size_t k = 0; k < docs.size(); ++k) {
+    const nlohmann::json& d = docs[k];
+    nlohmann::json designs = nlohmann::json::array();
+    std::map<double, double> j_lqg;  // R_u -> the LQG design's J at this q
+    for (const auto& des : d.value("designs", nlohmann::json::array())) {
+      if (des.value("method", "") == "lqg" && des.contains("J") && des["J"].is_number()) j_lqg[des.value("R_u", 0.0)] = des["J"];
+    }
+    for (const auto& des : d.value("designs", nlohmann::json::array())) {
+      nlohmann::json s = nlohmann::json::object();
+      for (const std::string& key : kept) {
+        if (des.contains(key)) s[key] = des[key];
+      }
+      const double ru = des.value("R_u", 0.0);
+      if (j_lqg.count(ru) && des.contains("J") && des["J"].is_number() && j_lqg[ru] > 0) {
+        s["J_over_J_lqg"] = des["J"].get<double>() / j_lqg[ru];
+      }
+      designs.push_back(std::move(s));
+      const auto key = std::make_pair(des.value("method", std::string()), ru);
+      schedules[key].push_back(des.contains("controller") ? des["controller"] : nlohmann::json());
+      if (des.value("closed_loop_stable", false)) ++stable[key];
+    }
+    nlohmann::json pt = {{"value", job.values[k]},
+                         {"design_q", d.value("design_q", nlohmann::json())},
+                         {"open_loop_flutter_q", d.value("open_loop_flutter_q", nlohmann::json())},
+                         {"designs", designs}};
+    for (const char* key : {"server", "job_id", "attempts"}) {
+      if (d.contains(key)) pt[key] = d[key];
+    }
+    if (d.contains("timings")) pt["run_s"] = d["timings"].value("job_s", 0.0);
+    points.push_back(std::move(pt));
+  }
+  nlohmann::json out_schedules = nlohmann::json::array();
+  for (const auto& [key, controllers] : schedules) {
+    if (controllers.size() != docs.size()) continue;  // not designed at every point
+    bool complete = true;
+    for (const auto& c : controllers) complete = complete && c.is_object() && c.contains("A");
+    nlohmann::json sc = {{"method", key.first},
+                         {"R_u", key.second},
+                         {"stable_at", stable[key]},
+                         {"coordinates", key.first == "reoptimized"
+                                             ? "the plant's key modal states ([N] eqs 21-23): common to every q"
+                                             : "each design's own"}};
+    if (complete) {
+      for (const char* M : {"A", "B", "C", "D"}) {
+        nlohmann::json stack_m = nlohmann::json::array();
+        for (const auto& c : controllers) stack_m.push_back(c[M]);
+        sc[M] = std::move(stack_m);
+      }
+    }
+    out_schedules.push_back(std::move(sc));
+  }
+  return {{"job", "study"},
+          {"do", "synthesize"},
+          {"variable", to_string(job.variable)},
+          {"grid", job.values},
+          {"order", job.synthesis.order},
+          {"method", "[N]'s designs (synthesize job, synthesis_job.h) at every q of the grid; each (method, R_u)'s "
+                     "controllers stacked over q"},
+          {"points", points},
+          {"schedules", out_schedules}};
+}
+
 }  // namespace
 
 nlohmann::json run_study_job(const AseModel& model, const StudyJob& job, const JobControl* ctl,
                              StudyPointRunner* runner) {
   LocalPoints here;
   StudyPointRunner& run = runner ? *runner : here;
+  if (job.synthesize) {
+    if (job.values.empty()) throw InvalidInput("study: a synthesize study needs at least one q");
+    for (size_t k = 0; k < job.values.size(); ++k) {
+      if (!(std::isfinite(job.values[k]) && job.values[k] > 0)) throw InvalidInput("study: q = " + std::to_string(job.values[k]) + " is not positive");
+    }
+    return run_synthesize_study(model, job, ctl, run);
+  }
   if (job.analyze) {
     if (job.values.size() < 2) throw InvalidInput("study: an analyze study needs a grid of at least 2 values");
     return run_analyze_study(model, job, ctl, run);

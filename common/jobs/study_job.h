@@ -12,6 +12,7 @@
 #include "aeroelastic/ase_model.h"
 #include "aeroelastic/flutter.h"
 #include "core/job_control.h"
+#include "jobs/synthesis_job.h"
 #include "reduction/balanced_truncation.h"
 
 namespace ase {
@@ -35,6 +36,11 @@ struct StudyJob {
   /// grid and gives the flutter boundary (V_f or q_f, and the frequency,
   /// against Mach), and with an order also the family's flutter per Mach.
   bool analyze = false;
+  /// A synthesize study: at every q of the grid an ordinary synthesize job
+  /// (`synthesis` with design_q = that q), the designs side by side and each
+  /// (method, R_u)'s controllers stacked over the grid (a gain schedule).
+  bool synthesize = false;
+  SynthesizeJob synthesis;
   std::vector<double> mach;
   std::vector<AseModel> mach_models;
 };
@@ -124,6 +130,10 @@ class StudyPointRunner {
   virtual std::vector<nlohmann::json> run_analyses(const std::vector<const AseModel*>& models,
                                                    const StudyJob& job, const FlutterOptions& sweep,
                                                    const JobControl* ctl) = 0;
+  /// A synthesize study's designs: one synthesize document per grid value
+  /// (job.synthesis at design_q = job.values[k]), in order.
+  virtual std::vector<nlohmann::json> run_syntheses(const AseModel& model, const StudyJob& job,
+                                                    const JobControl* ctl) = 0;
   /// One result per task, in the tasks' order.
   virtual std::vector<StudyCheckResult> run_checks(const AseModel& model, const StudyJob& job,
                                                    const std::vector<StudyCheckTask>& tasks,

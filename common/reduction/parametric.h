@@ -22,26 +22,30 @@
 // V enter linearly and quadratically), and so is A_r(p), which is why
 // elementwise interpolation of the family is meaningful.
 //
-// Chosen by measurement on the Goland wing ([H] form, 20 states, 15 speeds
-// from 60 to 200 m/s, tests/reduction/parametric_test.cpp), relative
-// H-infinity error of the cubic interpolant at the 14 midpoints:
+// Measured on the Goland wing ([H] form, 20 states, 15 speeds from 60 to
+// 200 m/s, tests/reduction/parametric_test.cpp), relative H-infinity error of
+// the cubic interpolant at the 14 midpoints:
 //  - pairing the concatenated local bases by their leading singular vectors
 //    (first tried): nearly oblique spans, cond(U_W^T U_V) = 4.5e3, errors
 //    1.2 to 10 at order 10;
 //  - this pair, order 10: 0.044-0.28 below 125 m/s, 0.024-0.077 above;
-//    order 12: at most 2.9e-3 below 125 m/s and 7.1e-4 above;
-//  - each point's own balanced truncation in consistent coordinates (Panzer,
-//    Mohring, Eid & Lohmann 2010; reported beside it by the study job as
-//    aligned_*_error), order 10: 0.010-0.016 from 85 to 125 m/s but 0.041-
-//    0.095 at 65-75 m/s and 0.11-0.57 from 135 m/s on, where the alignment
-//    matrices R^T V_i reach cond 1.9e5 (the local bases turn near flutter);
-//    order 12: up to 2.7.
-// So: one pair for the whole envelope. Its projected family is exactly
-// W^T A(p) V at every p, so the error at a midpoint is the projection error
-// there plus that of interpolating a low-degree polynomial (measured: the
-// cubic interpolant's error equals the projection error to 3 digits); the
-// order it needs is the one at which the summed Gramians' Hankel singular
-// values (GlobalBasis::sigma) fall, 2 more than a single point needs here.
+//    order 12: at most 2.9e-3 below 125 m/s and 7.1e-4 above (the cubic
+//    interpolant's error equals the projection error to 3 digits);
+//  - each point's own balanced truncation in consistent coordinates
+//    (jobs/study_job.cpp), order 10: with Panzer, Mohring, Eid & Lohmann's
+//    alignment (2010; M_i = R^T V_i, R from the SVD of [V_1 ... V_N])
+//    0.010-0.57, the matrices M_i reaching cond 1.9e5 near flutter; with
+//    orthogonal Procrustes rotations onto the neighbour's basis (Amsallem &
+//    Farhat 2011) 7e-4 to 1.8e-3 below 0.9 V_f, 0.40 at the midpoint of the
+//    interval holding the flutter point, 0.024-0.10 above it; order 12: at
+//    most 1.7e-3 below 125 m/s.
+// So a study's default family is the aligned local truncations (--basis
+// aligned): at the order a single point needs, it is as good as that point's
+// own truncation; this pair (--basis global) needs 2 more states here (the
+// order at which the summed Gramians' Hankel singular values GlobalBasis::
+// sigma fall), but its family is exactly W^T A(p) V at every p, a
+// low-degree polynomial in p, so it interpolates past the flutter point
+// without the local bases turning there.
 
 #include <Eigen/Dense>
 #include <vector>

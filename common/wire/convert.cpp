@@ -439,13 +439,18 @@ JobParameters parameters_from_wire(const ase_wire::JobRequest& r) {
     case JobKind::kReduce: p.reduce = from_wire(r.reduce()); break;
     case JobKind::kAnalyze: p.analyze = from_wire(r.analyze()); break;
     case JobKind::kSynthesize: p.synthesize = from_wire(r.synthesize()); break;
-    case JobKind::kStudy: p.study = from_wire(r.study()); break;
+    case JobKind::kStudy:
+      p.study = from_wire(r.study());
+      // A synthesize study's designs: the request's synthesize parameters.
+      if (p.study.synthesize) p.study.synthesis = from_wire(r.synthesize());
+      break;
   }
-  if (!text(r.study_id()).empty() && p.kind == JobKind::kAnalyze) {
-    // An analyze study's point: an ordinary analyze job (its own parameters).
+  if (!text(r.study_id()).empty() && (p.kind == JobKind::kAnalyze || p.kind == JobKind::kSynthesize)) {
+    // An analyze or synthesize study's point: an ordinary job (its own parameters).
   } else if (!text(r.study_id()).empty()) {
     if (p.kind != JobKind::kReduce) {
-      throw InvalidInput("study_id is set on a " + to_string(r.kind()) + " job; a study's points are reduce or analyze jobs");
+      throw InvalidInput("study_id is set on a " + to_string(r.kind()) + " job; a study's points are reduce, analyze "
+                         "or synthesize jobs");
     }
     p.study = from_wire(r.study());
     if (p.study.values.size() != 1 || !p.study.reduce.order || r.study_point() < 0) {
@@ -491,6 +496,25 @@ ase_wire::JobRequest study_analyze_request(const ase_wire::JobRequest& study, co
     r.inline_ase(study.study().mach_models().at(static_cast<size_t>(index - 1)));
   }
   r.analyze(to_wire(sweep));
+  r.study_id(study.job_id());
+  r.study_point(index);
+  return r;
+}
+
+ase_wire::JobRequest study_synthesize_request(const ase_wire::JobRequest& study, const std::string& job_id, int index,
+                                              double q) {
+  ase_wire::JobRequest r;
+  r.job_id(job_id);
+  r.client_id(study.client_id());
+  r.kind(ase_wire::JOB_SYNTHESIZE);
+  r.time_limit_s(study.time_limit_s());
+  r.model_id(study.model_id());
+  r.has_inline_ase(study.has_inline_ase());
+  if (study.has_inline_ase()) r.inline_ase(study.inline_ase());
+  ase_wire::SynthesizeParameters sp = study.synthesize();
+  sp.has_design_q(true);
+  sp.design_q(q);
+  r.synthesize(sp);
   r.study_id(study.job_id());
   r.study_point(index);
   return r;
@@ -755,10 +779,11 @@ StudyJob from_wire(const ase_wire::StudyParameters& p) {
   if (p.frequency_points() > 0) j.frequency_points = p.frequency_points();
   j.flutter = p.flutter();
   const std::string action = text(p.action());
-  if (action != "" && action != "reduce" && action != "analyze") {
-    throw InvalidInput("study parameters: action '" + action + "' is not reduce or analyze");
+  if (action != "" && action != "reduce" && action != "analyze" && action != "synthesize") {
+    throw InvalidInput("study parameters: action '" + action + "' is not reduce, analyze or synthesize");
   }
   j.analyze = action == "analyze";
+  j.synthesize = action == "synthesize";
   j.mach = p.mach();
   for (size_t k = 0; k < p.mach_models().size(); ++k) {
     j.mach_models.push_back(from_wire(p.mach_models()[k], "study parameters: Mach model " + std::to_string(k + 2)));
@@ -780,7 +805,7 @@ ase_wire::StudyParameters to_wire(const StudyJob& j) {
   p.reduce(to_wire(r));
   p.frequency_points(j.frequency_points);
   p.flutter(j.flutter);
-  p.action(j.analyze ? "analyze" : "reduce");
+  p.action(j.analyze ? "analyze" : j.synthesize ? "synthesize" : "reduce");
   p.basis(j.basis == StudyBasis::kGlobal ? "global" : "aligned");
   p.mach(j.mach);
   std::vector<ase_wire::AseModelData> models;

@@ -82,6 +82,11 @@ StudyPointResult study_point_from_wire(const ase_wire::JobResult& result);
 /// `index` (0: the study's model, k: study.mach_models[k - 1]) over `sweep`.
 ase_wire::JobRequest study_analyze_request(const ase_wire::JobRequest& study, const std::string& job_id, int index,
                                            const FlutterOptions& sweep);
+/// A synthesize study's design at grid point `index`: an ordinary synthesize
+/// job on the study's model with the study request's synthesize parameters
+/// at design_q = q.
+ase_wire::JobRequest study_synthesize_request(const ase_wire::JobRequest& study, const std::string& job_id, int index,
+                                              double q);
 /// A study's check job: study_point_request with the task's pair, models
 /// and index (study_check set).
 ase_wire::JobRequest study_check_request(const ase_wire::JobRequest& study, const std::string& job_id,

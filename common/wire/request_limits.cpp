@@ -200,7 +200,8 @@ ModelSize check_request(const ase_wire::JobRequest& r, const RequestLimits& limi
       for (size_t k = 0; k < r.study().mach_models().size(); ++k) {
         check_model(r.study().mach_models()[k], limits, "study: Mach model " + std::to_string(k + 2));
       }
-      break;
+      check_text("study", "basis", r.study().basis());
+      [[fallthrough]];  // a synthesize study's designs: the request's synthesize parameters
     case ase_wire::JOB_SYNTHESIZE: {
       const auto& p = r.synthesize();
       check_count("synthesize", "max_iterations", p.max_iterations(), limits.max_iterations);

@@ -74,7 +74,9 @@ docs = {
     "synthesize": doc_of("synthesize", "plant.json", "--order", "4", "--ru", "0,1e-5"),
     "study": doc_of("study", "goland.json", "--speeds", "60:200:6", "--do", "reduce", "--order", "10"),
     "study-analyze": doc_of("study", "goland.json", "--speeds", "60:200:15", "--do", "analyze",
-                            "--mach-models", "goland-m05.json", "--mach", "0,0.5"),
+                            "--mach-models", "goland-m05.json", "--mach", "0,0.5", "--order", "10"),
+    "study-mach": doc_of("study", "goland.json", "--speeds", "60:200:6", "--order", "10",
+                         "--mach-models", "goland-m05.json", "--mach", "0,0.5"),
 }
 panels = {
     "reduce": ["hsv", "magnitude", "phase"],
@@ -85,6 +87,7 @@ panels = {
     "synthesize": ["nyquist", "cost", "gain-margins", "phase-margins", "control", "surface", "rate", "sensor"],
     "study": ["hsv", "errors", "flutter-mode"],
     "study-analyze": ["boundary", "vg-M0", "vg-M0.5"],
+    "study-mach": ["hsv-M0", "errors-M0", "flutter-mode-M0", "hsv-M0.5", "errors-M0.5", "flutter-mode-M0.5"],
 }
 # What each figure must name (legends, titles, axes), and at least how many
 # curves it draws.
@@ -99,7 +102,11 @@ names = {
     "study": (["envelope study, 6 points", "σr+1 (first truncated)", "cubic interpolation, at the midpoints",
                "each point's own truncation", "ζ, cubic interpolant", "flutter, family"], 8),
     "study-analyze": (["flutter boundary over 2 Mach models (2 with flutter", "V-g diagram at M = 0.5: flutter at V",
-                       "Mach number M", "flutter frequency (Hz, right axis)"], 2),
+                       "Mach number M", "flutter frequency (Hz, right axis)",
+                       "Vf of the reduced family (order 10, cubic interpolant)"], 3),
+    "study-mach": (["envelope study over 2 Mach numbers, 12 points, order 10",
+                    "relative H-infinity errors over the envelope at M = 0.5", "the family (aligned local truncations), at the points",
+                    "flutter, family"], 16),
 }
 for kind, doc in docs.items():
     path = save(kind + ".json", doc)

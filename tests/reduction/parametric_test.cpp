@@ -295,5 +295,65 @@ TEST(Study, AReduceStudyOverThreeMachNumbersKeepsEachFlutterSpeed) {
               ::testing::ThrowsMessage<NumericalError>(HasSubstr("every model of a study has as many states as the first")));
 }
 
+// A synthesize study: [N]'s designs at three dynamic pressures above the
+// open-loop flutter q of the [N]-form Goland plant (25 states, 5 modes,
+// 2 lags, V = 160 m/s: q_f = 1.035e4 Pa), each an ordinary synthesize job.
+// Invariants: every point's design is the synthesize job's own at that q;
+// no reduced-order law has a lower cost than the full-order LQG law (J_LQG
+// is the minimum over all controllers, [N] eq 11); the reoptimized laws'
+// schedule stacks one 4 x 4 A per q, the key-state block (eqs 21-23).
+TEST(Study, ASynthesizeStudyDesignsAtEveryQAndStacksTheLaws) {
+  WingParameters p = wing_preset("goland");
+  p.form = AseForm::kNasa;
+  p.modes = 5;
+  p.lags = 2;
+  p.velocity = 160.0;
+  const AseModel plant = generate_wing(p).model;
+  StudyJob job;
+  job.variable = SweepVariable::kDynamicPressure;
+  job.values = {1.1 * 10348.9, 1.2 * 10348.9, 1.3 * 10348.9};
+  job.synthesize = true;
+  job.synthesis.order = 4;
+  job.synthesis.Ru = {1e-5};
+  job.synthesis.methods = {"lqg", "reoptimized"};
+  const nlohmann::json doc = run_study_job(plant, job, nullptr);
+  ASSERT_EQ(doc["points"].size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    const nlohmann::json& pt = doc["points"][k];
+    EXPECT_EQ(pt["design_q"].get<double>(), job.values[k]);
+    ASSERT_EQ(pt["designs"].size(), 2u) << pt.dump();
+    double j_lqg = 0;
+    for (const auto& d : pt["designs"]) {
+      EXPECT_TRUE(d["closed_loop_stable"].get<bool>()) << d.dump();
+      if (d["method"] == "lqg") j_lqg = d["J"];
+      std::printf("q = %.0f Pa: %s J/J_LQG = %.4f\n", job.values[k], d["method"].get<std::string>().c_str(),
+                  d["J_over_J_lqg"].get<double>());
+      EXPECT_GE(d["J_over_J_lqg"].get<double>(), 1 - 1e-9) << d.dump();
+    }
+    // The synthesize job at that q, on its own: the same design.
+    SynthesizeJob own = job.synthesis;
+    own.design_q = job.values[k];
+    const nlohmann::json alone = run_synthesize_job(plant, own, nullptr);
+    for (const auto& d : alone["designs"]) {
+      if (d["method"] == "lqg") EXPECT_NEAR(d["J"].get<double>(), j_lqg, 1e-9 * j_lqg);
+    }
+  }
+  bool found = false;
+  for (const auto& sc : doc["schedules"]) {
+    if (sc["method"] != "reoptimized") continue;
+    found = true;
+    EXPECT_EQ(sc["stable_at"], 3);
+    ASSERT_EQ(sc["A"].size(), 3u);
+    EXPECT_EQ(sc["A"][0].size(), 4u);
+    EXPECT_EQ(sc["A"][0][0].size(), 4u);
+  }
+  EXPECT_TRUE(found) << doc["schedules"].dump();
+  // Over V it is refused, naming why.
+  StudyJob by_v = job;
+  by_v.variable = SweepVariable::kVelocity;
+  EXPECT_THAT([&] { run_study_job(plant, by_v, nullptr); },
+              ::testing::ThrowsMessage<InvalidInput>(HasSubstr("over the dynamic pressure (--q)")));
+}
+
 }  // namespace
 }  // namespace ase

@@ -229,6 +229,36 @@ for x in b:
 EOF
 echo "4. analyze study over three Mach models: ok"
 
+# --- 4b. a synthesize study: [N]'s laws at three q, spread over the servers --
+"$CLIENT" generate goland --modes 5 --lags 2 --form nasa -o "$tmp/plant.json" >/dev/null
+"$CLIENT" --domain $DOMAIN --client-id ann --timeout 120 --json study "$tmp/plant.json" --q 11000:13000:3 \
+  --do synthesize --order 4 --ru 1e-5 --methods lqg,reoptimized > "$tmp/s4b.json" 2>"$tmp/s4b.err" ||
+  fail "synthesize study" "$tmp/s4b.err"
+"$CLIENT" --embedded --json synthesize "$tmp/plant.json" --order 4 --ru 1e-5 --methods lqg,reoptimized \
+  --design-q 12000 > "$tmp/syn12.json" 2>"$tmp/syn12.err" || fail "synthesize at 12000 Pa" "$tmp/syn12.err"
+python3 - "$SRC/idl/result-schema.json" "$tmp/s4b.json" "$tmp/syn12.json" <<'EOF' || fail "synthesize study: checks"
+import json, sys, jsonschema
+schema = json.load(open(sys.argv[1]))
+d, own = json.load(open(sys.argv[2])), json.load(open(sys.argv[3]))
+errors = list(jsonschema.Draft202012Validator(schema["$defs"]["study_synthesize"]).iter_errors(d))
+errors = errors or list(jsonschema.Draft202012Validator(schema).iter_errors(d))
+assert not errors, errors[0].message[:300]
+pts = d["points"]
+assert [p["design_q"] for p in pts] == [11000, 12000, 13000], pts
+assert all(p["job_id"].endswith(".s%d" % k) for k, p in enumerate(pts)), [p["job_id"] for p in pts]
+assert len({p["server"] for p in pts}) >= 2, [p["server"] for p in pts]
+# The point at 12000 Pa is the synthesize job at 12000 Pa (another process,
+# the same numerics): the same J to 1e-6.
+for a, b in zip(pts[1]["designs"], own["designs"]):
+    assert a["method"] == b["method"] and abs(a["J"] - b["J"]) <= 1e-6 * abs(b["J"]), (a, b)
+sched = [s for s in d["schedules"] if s["method"] == "reoptimized"]
+assert sched and sched[0]["stable_at"] == 3 and len(sched[0]["A"]) == 3, d["schedules"]
+print("synthesize study:", [(p["design_q"], p["server"], [round(x["J_over_J_lqg"], 4) for x in p["designs"]]) for p in pts])
+EOF
+echo "4b. synthesize study: ok"
+# Results the coordinators had to take themselves or read again (study_points.cpp).
+grep -h "taken by the poll\|reading the results again" "$tmp"/[abc].log || true
+
 # --- 5. the coordinator killed and restarted on its journal ------------------
 study=$("$CLIENT" --domain $DOMAIN --client-id ann --server a --detach study "$tmp/wing.json" --speeds 60:126:24 \
           --order 8 --no-flutter --frequency-points 40 2>"$tmp/s5.err") || fail "detached study (5)" "$tmp/s5.err"
