@@ -6,11 +6,11 @@
 #include <deque>
 #include <functional>
 #include <iomanip>
+#include <iostream>
 #include <map>
 #include <mutex>
 #include <optional>
 #include <set>
-#include <iostream>
 #include <sstream>
 
 #include "core/errors.h"
@@ -239,14 +239,21 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
   dds_entities.requests = participant_.writer(dds::kTopicRequest, nullptr, 1, partition);
   dds_entities.cancels = participant_.writer(dds::kTopicCancel, nullptr, 1, partition);
 
-  // What the listeners were not told: Fast DDS 2.9 can leave a sample in a
-  // reader's history without a data-available call when it arrives while
-  // the listener is finishing a take (measured: 2 of 3 runs of
-  // study_processes left one or two of 120 point results unheard, the
-  // study waiting for good). So the readers are also taken from here,
-  // every 500 ms; and a point whose SUCCEEDED status came without its
-  // result for 5 s has the results read again by a new reader (the
-  // servers' transient-local writers send what they hold).
+  // Results the coordinator was not told of. Measured before this guard:
+  // in 3 of 9 runs of study_processes the coordinator never heard one or
+  // two points (of 120, and of 3) that had SUCCEEDED on their servers
+  // (`jobs` listed them so), neither their status nor their result, and the
+  // study waited for good; in the one case looked into, the point had run
+  // on the coordinator's own server (the same participant). The cause is
+  // not established; with the guard, 3 runs of 3 passed, one of them after
+  // a re-read that brought the missing check back (the poll took nothing). So the readers are also taken from here every 500 ms
+  // (a sample left in a reader without a data-available call), and when a
+  // point in flight has been silent for longer than a running job ever is
+  // (its server republishes a running job's status every 0.5 s; queued
+  // behind one job at most: 5 s plus 3 x the longest point so far) the
+  // statuses and results are read again by new readers (the servers'
+  // transient-local writers send what they hold). Both are logged, with
+  // counts, at the end of the wave.
   auto poll = [&] {
     polling = true;
     status_listener.on_data_available(dds_entities.statuses);
@@ -254,7 +261,8 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
     polling = false;
   };
   size_t rereads = 0;
-  std::vector<Clock::time_point> succeeded_heard(N);
+  std::vector<Clock::time_point> last_heard(N);
+  double longest_s = 0;
 
   std::vector<Point> points(N);
   size_t done = 0;
@@ -276,9 +284,11 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
   auto handle = [&](Event& e) {
     Point& p = points[e.index];
     if (p.phase == Point::Phase::kDone) return;  // its first result is the one kept
+    last_heard[e.index] = Clock::now();
     if (e.result && e.state == ase_wire::JOB_SUCCEEDED) {
       release(p);
       p.elapsed_s = accept(e.index, *e.result, std::max(p.attempts, 1));
+      longest_s = std::max(longest_s, p.elapsed_s);
       p.server = e.server;
       p.phase = Point::Phase::kDone;
       ++done;
@@ -301,10 +311,6 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
           p.attempts = std::max(p.attempts, 1);
           ++in_flight[p.server];
         }
-        break;
-      case ase_wire::JOB_SUCCEEDED:
-        // Its status without its result (the result is written first).
-        if (succeeded_heard[e.index] == Clock::time_point{}) succeeded_heard[e.index] = Clock::now();
         break;
       case ase_wire::JOB_FAILED:
         if (failure.empty()) {
@@ -389,6 +395,7 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
         p.phase = Point::Phase::kInFlight;
         p.server = best->id;
         p.submitted = now;
+        last_heard[k] = now;
         ++p.attempts;
         ++in_flight[best->id];
       }
@@ -414,28 +421,33 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
       if (now2 - last_poll > std::chrono::milliseconds(500)) {
         last_poll = now2;
         poll();
-        std::vector<std::string> unheard;
+        const auto silence = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(5.0 + 3 * longest_s));
+        std::vector<std::string> silent;
         for (size_t k = 0; k < N; ++k) {
-          if (points[k].phase == Point::Phase::kDone || succeeded_heard[k] == Clock::time_point{}) continue;
-          if (now2 - succeeded_heard[k] > std::chrono::seconds(5)) unheard.push_back(ids[k]);
+          if (points[k].phase == Point::Phase::kInFlight && now2 - last_heard[k] > silence) silent.push_back(ids[k]);
         }
-        if (!unheard.empty()) {
+        if (!silent.empty()) {
           ++rereads;
-          std::cerr << "asered " << server_id_ << ": study " << study_id << ": " << unheard.size()
-                    << " result(s) not heard 5 s after their SUCCEEDED status (" << unheard.front()
-                    << (unheard.size() > 1 ? ", ..." : "") << "); reading the results again\n";
+          std::cerr << "asered " << server_id_ << ": study " << study_id << ": " << silent.size()
+                    << " point(s) in flight not heard of for " << std::chrono::duration<double>(silence).count()
+                    << " s (" << silent.front() << (silent.size() > 1 ? ", ..." : "")
+                    << "); reading the statuses and results again\n";
+          participant_.delete_reader(dds_entities.statuses);
+          dds_entities.statuses = nullptr;
           participant_.delete_reader(dds_entities.results);
           dds_entities.results = nullptr;
+          dds_entities.statuses = participant_.reader(dds::kTopicStatus, &status_listener, partition);
           dds_entities.results = participant_.reader(dds::kTopicResult, &result_listener, partition);
           for (size_t k = 0; k < N; ++k) {
-            if (succeeded_heard[k] != Clock::time_point{}) succeeded_heard[k] = now2;
+            if (points[k].phase == Point::Phase::kInFlight) last_heard[k] = now2;
           }
         }
       }
     }
     if (polled > 0 || rereads > 0) {
       std::cerr << "asered " << server_id_ << ": study " << study_id << ": " << what << ": " << polled
-                << " sample(s) taken by the poll, not the listener; results read again " << rereads << " time(s)\n";
+                << " sample(s) taken by the poll, not the listener; statuses and results read again " << rereads
+                << " time(s)\n";
     }
   } catch (...) {
     cancel_in_flight();

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <sstream>
+#include <tuple>
+#include <utility>
 
 #include "core/errors.h"
 #include "io/ase_json.h"
@@ -532,6 +534,15 @@ ase_wire::JobRequest study_check_request(const ase_wire::JobRequest& study, cons
   return r;
 }
 
+namespace {
+// A study job's own run time and start (its document's timings.job_s and
+// started_unix_s; 0 where a server did not send them).
+std::pair<double, double> run_and_start(const nlohmann::json& doc) {
+  if (!doc.contains("timings") || !doc["timings"].is_object()) return {0.0, 0.0};
+  return {doc["timings"].value("job_s", 0.0), doc["timings"].value("started_unix_s", 0.0)};
+}
+}  // namespace
+
 StudyCheckResult study_check_from_wire(const ase_wire::JobResult& w) {
   const nlohmann::json doc = nlohmann::json::parse(w.document(), nullptr, false);
   const std::string context = "study check result " + text(w.job_id());
@@ -551,8 +562,7 @@ StudyCheckResult study_check_from_wire(const ase_wire::JobResult& w) {
   c.job_id = text(w.job_id());
   c.server = text(w.server_id());
   c.elapsed_s = w.elapsed_s();
-  c.run_s = doc.contains("timings") ? doc["timings"].value("job_s", 0.0) : 0.0;
-  c.started_unix_s = doc.contains("timings") ? doc["timings"].value("started_unix_s", 0.0) : 0.0;
+  std::tie(c.run_s, c.started_unix_s) = run_and_start(doc);
   return c;
 }
 
@@ -607,8 +617,7 @@ StudyPointResult study_point_from_wire(const ase_wire::JobResult& w) {
   p.job_id = text(w.job_id());
   p.server = text(w.server_id());
   p.elapsed_s = w.elapsed_s();
-  p.run_s = doc.contains("timings") ? doc["timings"].value("job_s", 0.0) : 0.0;
-  p.started_unix_s = doc.contains("timings") ? doc["timings"].value("started_unix_s", 0.0) : 0.0;
+  std::tie(p.run_s, p.started_unix_s) = run_and_start(doc);
   if (p.V.rows() != p.W.rows() || p.V.cols() != p.W.cols() || !p.V.allFinite() || !p.W.allFinite() ||
       !p.hsv.allFinite()) {
     throw InvalidInput(context + ": V and W differ in shape or hold non-finite values");

@@ -228,3 +228,26 @@ def test_two_embedded_clients_have_a_server_each():
     ra, rb = a.reduce(A, B, C, order=2, timeout=60), b.reduce(A, B, C, order=2, timeout=60)
     assert ra.server_id != rb.server_id
     assert np.allclose(ra.hsv, rb.hsv, rtol=1e-12, atol=0)
+
+
+def test_a_study_over_a_mach_axis_returns_one_family_as_arrays(client, tmp_path):
+    """Issue 33 through the module: a reduce study over two Mach models on the
+    server; the family (aligned local truncations, the default) as one
+    stack of 2 x 15 models, and each Mach's family flutter speed within 0.5 %
+    of its full model's (parametric_test measures 3.4e-3 and 2.4e-3)."""
+    paths = []
+    for mach in ("0", "0.5"):
+        path = tmp_path / f"goland-m{mach}.json"
+        subprocess.run([os.environ["ASE_CLIENT"], "generate", "goland", "--mach", mach, "-o", str(path)],
+                       check=True, capture_output=True)
+        paths.append(str(path))
+    r = client.study(paths[0], speeds="60:200:15", order=10, mach_models=paths[1], mach=[0, 0.5], timeout=120)
+    d = r.document
+    assert d["basis"]["kind"] == "aligned" and d["mach"] == [0, 0.5]
+    A = np.array(d["family"]["A"])
+    assert A.shape == (30, 10, 10), A.shape
+    assert [p["mach"] for p in d["points"][::15]] == [0, 0.5]
+    assert len(d["midpoints"]) == 28
+    for f in d["flutter_by_mach"]:
+        assert f["relative_error"] < 0.005, f
+    assert d["flutter_by_mach"][0]["full"]["value"] > d["flutter_by_mach"][1]["full"]["value"]

@@ -256,8 +256,6 @@ assert sched and sched[0]["stable_at"] == 3 and len(sched[0]["A"]) == 3, d["sche
 print("synthesize study:", [(p["design_q"], p["server"], [round(x["J_over_J_lqg"], 4) for x in p["designs"]]) for p in pts])
 EOF
 echo "4b. synthesize study: ok"
-# Results the coordinators had to take themselves or read again (study_points.cpp).
-grep -h "taken by the poll\|reading the results again" "$tmp"/[abc].log || true
 
 # --- 5. the coordinator killed and restarted on its journal ------------------
 study=$("$CLIENT" --domain $DOMAIN --client-id ann --server a --detach study "$tmp/wing.json" --speeds 60:126:24 \
@@ -303,3 +301,5 @@ assert pts and all(s in ("succeeded", "cancelled") for s in states), states
 assert len(pts) < 24, "every point had run: the cancel came too late to test anything"
 EOF
 echo "6. study cancel: ok"
+# Results the coordinators had to take themselves or read again (study_points.cpp).
+grep -h "taken by the poll\|reading the statuses and results again" "$tmp"/[abc].log || true
