@@ -106,7 +106,6 @@ void analyze_study_figure(const nlohmann::json& r, Figure& f) {
   }
 }
 
-
 // The panels of one reduce study (one Mach number's points and midpoints
 // when `suffix` names it), appended to f; the figure's title when `title`.
 void reduce_study_panels(const nlohmann::json& r, Figure& f, const std::string& suffix, bool title) {
@@ -131,10 +130,11 @@ void reduce_study_panels(const nlohmann::json& r, Figure& f, const std::string& 
   }
   if (title) f.title = header_title(r, what);
   const std::string at = suffix.empty() ? std::string() : " at M = " + suffix;
+  auto name = [&](const std::string& base) { return suffix.empty() ? base : base + "-M" + suffix; };
 
   // 1. Hankel singular values over the envelope: sigma_1 .. sigma_r kept,
   // sigma_{r+1} the first one the order discards.
-  Panel ph{"hsv" + (suffix.empty() ? "" : "-M" + suffix), "Hankel singular values over the envelope" + at, ax.label,
+  Panel ph{name("hsv"), "Hankel singular values over the envelope" + at, ax.label,
            "σ_i", false, true};
   size_t rows = points.empty() ? 0 : std::numeric_limits<size_t>::max();
   for (const auto& p : points) rows = std::min(rows, p.value("hsv", nlohmann::json::array()).size());
@@ -157,7 +157,7 @@ void reduce_study_panels(const nlohmann::json& r, Figure& f, const std::string& 
   ph.empty_note = "no positive Hankel singular values";
 
   // 2. Errors over the envelope, relative to ||G||inf at each condition.
-  Panel pe{"errors" + (suffix.empty() ? "" : "-M" + suffix), "relative H-infinity errors over the envelope" + at,
+  Panel pe{name("errors"), "relative H-infinity errors over the envelope" + at,
            ax.label, "||G - G_r||_∞ / ||G||_∞", false, true};
   struct Series {
     std::vector<double> xs, ys;
@@ -202,7 +202,7 @@ void reduce_study_panels(const nlohmann::json& r, Figure& f, const std::string& 
   const std::vector<double> zf = column(midpoints, "full_mode", "damping");
   const std::vector<double> zc = column(midpoints, "cubic_mode", "damping");
   if (any_finite(zf)) {
-    Panel pm{"flutter-mode" + (suffix.empty() ? "" : "-M" + suffix),
+    Panel pm{name("flutter-mode"),
              "least-damped mode at the midpoints: full model against the cubic interpolant" + at, ax.label,
              "damping ratio ζ"};
     std::vector<double> hz_f = column(midpoints, "full_mode", "frequency"),

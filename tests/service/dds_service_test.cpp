@@ -362,9 +362,16 @@ TEST(DdsService, TwoServersShareTwentyJobsAndNoneRunsTwice) {
   Client c(client_options(156, "hank"));
   // Wait until both servers are announced (asserted on the call that saw
   // them: a second call once saw one, in a CI run whose /dev/shm was 74 %
-  // full of dead processes' Fast DDS segments).
+  // full of dead processes' Fast DDS segments). Polled for 10 s of wall
+  // time: servers() returns at once when every participant discovered so
+  // far has announced, so 50 calls once took 0.58 s, before srvB was
+  // discovered, and the test failed in CI.
   size_t announced = 0;
-  for (int i = 0; i < 50 && announced < 2; ++i) announced = c.servers(100ms).size();
+  const auto until = std::chrono::steady_clock::now() + 10s;
+  while (announced < 2 && std::chrono::steady_clock::now() < until) {
+    announced = c.servers(100ms).size();
+    if (announced < 2) std::this_thread::sleep_for(100ms);
+  }
   ASSERT_EQ(announced, 2u);
   const StateSpace sys = test::random_stable_system(10, 1, 1, 12);
   std::vector<std::string> jobs;
