@@ -22,8 +22,8 @@ namespace ase::server {
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
-std::string study_point_id(const std::string& study_id, int index) {
-  const std::string id = study_id + ".p" + std::to_string(index);
+std::string study_point_id(const std::string& study_id, int index, char tag) {
+  const std::string id = study_id + "." + tag + std::to_string(index);
   if (id.size() > MAX_ID_LENGTH) {
     throw InvalidInput("study " + study_id + ": its point ids would exceed " + std::to_string(MAX_ID_LENGTH) +
                        " characters; use a shorter job id");
@@ -99,6 +99,23 @@ std::vector<StudyPointResult> StudyPoints::run_points(const AseModel& /*model: i
   return out;
 }
 
+namespace {
+
+// The result of an analyze or synthesize point: its document, with where it
+// ran. @throws NumericalError when it is not a `kind` document.
+nlohmann::json point_document(const ase_wire::JobResult& w, const std::string& id, const char* kind, int attempts) {
+  nlohmann::json doc = nlohmann::json::parse(w.document(), nullptr, false);
+  if (doc.is_discarded() || doc.value("job", "") != kind) {
+    throw NumericalError("study: " + id + " did not answer with a document of kind " + std::string(kind));
+  }
+  doc["server"] = wire::text(w.server_id());
+  doc["job_id"] = id;
+  doc["attempts"] = attempts;
+  return doc;
+}
+
+}  // namespace
+
 std::vector<nlohmann::json> StudyPoints::run_analyses(const std::vector<const AseModel*>& models,
                                                       const StudyJob& job, const FlutterOptions& sweep,
                                                       const JobControl* ctl) {
@@ -106,7 +123,7 @@ std::vector<nlohmann::json> StudyPoints::run_analyses(const std::vector<const As
   std::vector<std::string> ids, names;
   for (size_t k = 0; k < models.size(); ++k) {
     // ".a<k>": apart from the points of the family such a study may also have
-    ids.push_back(study_point_id(study_id, static_cast<int>(k)).replace(study_id.size(), 2, ".a"));
+    ids.push_back(study_point_id(study_id, static_cast<int>(k), 'a'));
     names.push_back("the flutter sweep at Mach " + std::to_string(job.mach.at(k)));
   }
   std::vector<nlohmann::json> out(models.size());
@@ -114,14 +131,7 @@ std::vector<nlohmann::json> StudyPoints::run_analyses(const std::vector<const As
       "points", ids, names,
       [&](size_t k) { return wire::study_analyze_request(study_, ids[k], static_cast<int>(k), sweep); },
       [&](size_t k, const ase_wire::JobResult& w, int attempts) {
-        nlohmann::json doc = nlohmann::json::parse(w.document(), nullptr, false);
-        if (doc.is_discarded() || doc.value("job", "") != "analyze") {
-          throw NumericalError("study: " + ids[k] + " did not answer with an analyze document");
-        }
-        doc["server"] = wire::text(w.server_id());
-        doc["job_id"] = ids[k];
-        doc["attempts"] = attempts;
-        out[k] = std::move(doc);
+        out[k] = point_document(w, ids[k], "analyze", attempts);
         return w.elapsed_s();
       },
       ctl, 0.0, 0.95);
@@ -133,7 +143,7 @@ std::vector<nlohmann::json> StudyPoints::run_syntheses(const AseModel& /*model: 
   const std::string study_id = wire::text(study_.job_id());
   std::vector<std::string> ids, names;
   for (size_t k = 0; k < job.values.size(); ++k) {
-    ids.push_back(study_point_id(study_id, static_cast<int>(k)).replace(study_id.size(), 2, ".s"));
+    ids.push_back(study_point_id(study_id, static_cast<int>(k), 's'));
     names.push_back("the synthesis at q = " + std::to_string(job.values[k]));
   }
   std::vector<nlohmann::json> out(job.values.size());
@@ -141,14 +151,7 @@ std::vector<nlohmann::json> StudyPoints::run_syntheses(const AseModel& /*model: 
       "points", ids, names,
       [&](size_t k) { return wire::study_synthesize_request(study_, ids[k], static_cast<int>(k), job.values[k]); },
       [&](size_t k, const ase_wire::JobResult& w, int attempts) {
-        nlohmann::json doc = nlohmann::json::parse(w.document(), nullptr, false);
-        if (doc.is_discarded() || doc.value("job", "") != "synthesize") {
-          throw NumericalError("study: " + ids[k] + " did not answer with a synthesize document");
-        }
-        doc["server"] = wire::text(w.server_id());
-        doc["job_id"] = ids[k];
-        doc["attempts"] = attempts;
-        out[k] = std::move(doc);
+        out[k] = point_document(w, ids[k], "synthesize", attempts);
         return w.elapsed_s();
       },
       ctl, 0.0, 0.95);
@@ -161,7 +164,7 @@ std::vector<StudyCheckResult> StudyPoints::run_checks(const AseModel& /*model*/,
   const std::string study_id = wire::text(study_.job_id());
   std::vector<std::string> ids, names;
   for (const StudyCheckTask& t : tasks) {
-    ids.push_back(study_point_id(study_id, t.index).replace(study_id.size(), 2, ".c"));
+    ids.push_back(study_point_id(study_id, t.index, 'c'));
     names.push_back("check " + std::to_string(t.index + 1) + " (" +
                     (job.mach.size() > 1 ? "Mach " + std::to_string(job.mach.at(static_cast<size_t>(t.mach_index))) + ", "
                                          : std::string()) +

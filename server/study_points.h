@@ -87,8 +87,9 @@ class StudyPoints : public StudyPointRunner {
   const double recovered_hold_s_;
 };
 
-/// Point k's job id: "<study id>.p<k>". @throws InvalidInput when it would
-/// exceed the id length.
-std::string study_point_id(const std::string& study_id, int index);
+/// Point k's job id: "<study id>.<tag><k>" (p: a point, c: a check, a: an
+/// analyze study's sweep, s: a synthesize study's design). @throws
+/// InvalidInput when it would exceed the id length.
+std::string study_point_id(const std::string& study_id, int index, char tag = 'p');
 
 }  // namespace ase::server
