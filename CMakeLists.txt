@@ -145,6 +145,7 @@ ase_layer(ase_reduction
 ase_layer(ase_sparse
   SOURCES common/sparse/shifted_solver.cpp common/sparse/sparse_model.cpp
           common/sparse/lowrank_adi.cpp common/sparse/lowrank_balanced_truncation.cpp
+          common/sparse/lowrank_frequency_limited.cpp
   DEPS ase_reduction
   PRIVATE_DEPS ${UMFPACK_LIBRARY} ${CHOLMOD_LIBRARY} ${AMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY}
   PRIVATE_INCLUDES ${UMFPACK_INCLUDE_DIR})

@@ -41,6 +41,7 @@ set(ASE_UNIT_TESTS
   aeroelastic/ase_model_test
   aeroelastic/sparse_wing_test
   sparse/sparse_test
+  sparse/lowrank_frequency_limited_test
   control/controller_synthesis_test
 )
 # io_test builds compressed MAT-file elements by hand.

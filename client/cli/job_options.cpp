@@ -228,8 +228,8 @@ void add_job_options(CLI::App& app, const std::function<void(std::shared_ptr<Job
              [a](const std::vector<std::string>& bands) {
                for (const std::string& b : bands) a->spec.reduce.bands.push_back(parse_frequency_band(b));
              },
-             "frequency-limited BT over W1:W2 rad/s (W2 may be inf; repeat for several bands; dense path, "
-             "stable models, needs --order)")
+             "frequency-limited BT over W1:W2 rad/s (W2 may be inf; repeat for several bands; stable models, "
+             "needs --order; certified errors on the dense path, estimates on the low-rank one)")
       ->check(parsed_by(parse_frequency_band, "W1:W2"));
   reduce->add_option("-o,--out", a->out_path, "write the reduced model (.json or .mat)");
   add_sparse_options(reduce, *a, a->spec.reduce.adi);

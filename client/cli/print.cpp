@@ -47,9 +47,11 @@ void print_wrapped(const std::string& label, const std::string& text) {
   }
 }
 
-// "<= X certified" or "~ X (not certified: why)" for a certified_json entry.
+// "<= X certified", "~ X (grid estimate)" (the low-rank path) or "not
+// certified (why)" for an entry of a band job's document.
 std::string certified_text(const nlohmann::json& c) {
   if (c.value("certified", false)) return "<= " + fmt(c["upper"]) + " certified";
+  if (c.contains("estimate")) return "~ " + fmt(c["estimate"]) + " (grid estimate)";
   return "not certified (" + c.value("reason", std::string("?")) + ")";
 }
 
@@ -68,6 +70,12 @@ void print_frequency_limited(const nlohmann::json& r) {
             << certified_text(f["in_band"]["balanced"]) << "\n";
   std::cout << "all omega    FL " << certified_text(f["all_frequencies"]["frequency_limited"]) << "; ordinary BT "
             << certified_text(f["all_frequencies"]["balanced"]) << "\n";
+  if (f.contains("quadrature")) {
+    const nlohmann::json& q = f["quadrature"];
+    std::cout << "quadrature   band Gramians from " << q["nodes"] << " nodes (sparse LUs), ranks " << q["rank_c"]
+              << " / " << q["rank_o"] << ", est. errors " << fmt(q["estimated_error_c"]) << " / "
+              << fmt(q["estimated_error_o"]) << "\n";
+  }
   print_wrapped("", f["error_bound_note"].get<std::string>());
 }
 

@@ -62,10 +62,11 @@ struct ReduceJob {
   /// stores its ||G - G_r|| grid instead).
   int plot_frequency_points = 120;
   /// Frequency-limited balanced truncation over these bands (rad per time
-  /// unit of the model; dense path, stable models, fixed order): the
-  /// result's model is then the frequency-limited one and the document's
-  /// "frequency_limited" section compares it with ordinary balanced
-  /// truncation at the same order (reduction/frequency_limited.h).
+  /// unit of the model; stable models, fixed order): the result's model is
+  /// then the frequency-limited one and the document's "frequency_limited"
+  /// section compares it with ordinary balanced truncation at the same order
+  /// (reduction/frequency_limited.h, certified errors; on the low-rank path
+  /// sparse/lowrank_frequency_limited.h, grid estimates).
   std::vector<FrequencyBand> bands;
 };
 

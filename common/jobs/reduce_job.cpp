@@ -14,10 +14,12 @@
 #include "io/json.h"
 #include "io/mat.h"
 #include "jobs/job_support.h"
+#include "linalg/lapack.h"
 #include "reduction/frequency_response.h"
 #include "reduction/frequency_limited.h"
 #include "reduction/hinf_norm.h"
 #include "sparse/lowrank_balanced_truncation.h"
+#include "sparse/lowrank_frequency_limited.h"
 
 namespace ase {
 
@@ -183,6 +185,86 @@ BandOutcome frequency_limited_part(const StateSpace& sys, const ReduceJob& job, 
        "balanced truncation's error at this order, not this model's"}};
   if (!out.fl.notes.empty()) out.doc["notes"] = out.fl.notes;
   return out;
+}
+
+// The largest sigma_max(G - G_r) over the grid's frequencies inside `bands`
+// (all of them when bands is empty), and where.
+struct GridPeak {
+  double value = 0, omega = 0;
+  int evaluations = 0;
+};
+GridPeak grid_peak(const Eigen::VectorXd& w, const std::vector<Eigen::MatrixXcd>& G,
+                   const std::vector<Eigen::MatrixXcd>& Gr, const std::vector<FrequencyBand>& bands) {
+  GridPeak p;
+  for (Eigen::Index k = 0; k < w.size(); ++k) {
+    bool inside = bands.empty();
+    for (const FrequencyBand& b : bands) inside = inside || (w(k) >= b.low && w(k) <= b.high);
+    if (!inside) continue;
+    ++p.evaluations;
+    const double e = Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k] - Gr[k]).singularValues()(0);
+    if (e > p.value) {
+      p.value = e;
+      p.omega = w(k);
+    }
+  }
+  return p;
+}
+
+// 60 frequencies in each band: log-spaced from its low edge (from lo / 100
+// for a band from 0) to its high edge (to hi * 100 for one up to infinity).
+std::vector<double> in_band_grid(const std::vector<FrequencyBand>& bands, double lo, double hi) {
+  std::vector<double> out;
+  for (const FrequencyBand& b : bands) {
+    const double a = b.low > 0 ? b.low : std::min(lo / 100, b.high / 1e4);
+    const double c = std::isfinite(b.high) ? b.high : std::max(hi * 100, a * 1e4);
+    for (int k = 0; k < 60; ++k) out.push_back(a * std::pow(c / a, k / 59.0));
+  }
+  return out;
+}
+
+// The low-rank band job's frequency_limited section: as the dense one's, with
+// grid estimates (labelled so) in place of certificates.
+nlohmann::json lowrank_band_document(const LowRankFrequencyLimitedResult& fl, const std::vector<FrequencyBand>& bands,
+                                     const GridPeak& fl_in, const GridPeak& bt_in, const GridPeak& fl_all,
+                                     const GridPeak& bt_all) {
+  auto estimate = [](const GridPeak& p) {
+    return nlohmann::json{{"certified", false},
+                          {"estimate", p.value},
+                          {"omega_peak", p.omega},
+                          {"evaluations", p.evaluations},
+                          {"reason", "the low-rank path estimates (a lower bound, on a grid of sparse solves)"}};
+  };
+  nlohmann::json band_list = nlohmann::json::array();
+  for (const FrequencyBand& b : bands) {
+    band_list.push_back({b.low, std::isfinite(b.high) ? nlohmann::json(b.high) : nlohmann::json("inf")});
+  }
+  const BandGramianFactors& f = fl.factors;
+  nlohmann::json doc = {
+      {"method", "frequency-limited balanced truncation (Gawronski and Juang 1990), low-rank band Gramians by "
+                 "adaptive Gauss-Kronrod (7, 15) quadrature of the band integrals, square root"},
+      {"bands", band_list},
+      {"order", fl.order},
+      {"sigma", vec(fl.sigma)},
+      {"reduced_stable", fl.reduced_stable},
+      {"reduced_max_real", fl.reduced_max_real},
+      {"projected_E_deviation", fl.projected_E_deviation},
+      {"quadrature",
+       {{"nodes", f.nodes},
+        {"intervals", f.intervals},
+        {"bisections", f.bisections},
+        {"pole_hints_used", f.hints_used},
+        {"estimated_error_c", f.error_c},
+        {"estimated_error_o", f.error_o},
+        {"rank_c", static_cast<int>(f.Zc.cols())},
+        {"rank_o", static_cast<int>(f.Zo.cols())}}},
+      {"in_band", {{"frequency_limited", estimate(fl_in)}, {"balanced", estimate(bt_in)}}},
+      {"all_frequencies", {{"frequency_limited", estimate(fl_all)}, {"balanced", estimate(bt_all)}}},
+      {"error_bound_note",
+       "frequency-limited balanced truncation has no a-priori error bound and need not keep stability: the in-band "
+       "error is the figure to sign off (here a grid estimate, a lower bound); error_bound (2 sum of the tail HSVs) "
+       "bounds ordinary balanced truncation's error at this order, not this model's"}};
+  if (!fl.notes.empty()) doc["notes"] = fl.notes;
+  return doc;
 }
 
 }  // namespace
@@ -351,9 +433,11 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
   model.validate("reduce");
   const bool lowrank = take_lowrank(model, job.path, job.lowrank_threshold, max_dense_states);
   if (lowrank && !job.bands.empty()) {
-    throw InvalidInput("reduce --band: frequency-limited balanced truncation runs on the dense path only (the "
-                       "low-rank frequency-limited Gramians are not built); give --path dense (up to " +
-                       std::to_string(max_dense_states) + " states)");
+    validate_bands(job.bands, "reduce --band");
+    if (!job.options.order) {
+      throw InvalidInput("reduce --band: give --order (the frequency-limited and the ordinary reductions are "
+                         "compared at one order; the method has no error bound to choose it by)");
+    }
   }
   if (!lowrank) {
     ReduceJobResult out = run_reduce_job(densified(model), job, nullptr, ctl);
@@ -422,20 +506,39 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
   for (const auto& shifts : {r.adi_c.shifts_used, r.adi_o.shifts_used}) {
     for (const std::complex<double>& l : shifts) add_resonance(l * r.alpha);  // shifts are in tau = alpha t
   }
+  // A band job: the frequency-limited reduction at the same order, its poles'
+  // and the in-band frequencies added to the grid (in_band_grid).
+  std::optional<LowRankFrequencyLimitedResult> fl;
+  if (!job.bands.empty()) {
+    if (ctl) ctl->report(0.9, "frequency-limited balanced truncation (low rank)");
+    BandQuadratureOptions q;
+    for (Eigen::Index i = 0; i < ev.size(); ++i) q.pole_hints.push_back(ev(i));
+    for (const auto& shifts : {r.adi_c.shifts_used, r.adi_o.shifts_used}) {
+      for (const std::complex<double>& l : shifts) q.pole_hints.push_back(l * r.alpha);
+    }
+    LowRankBalancedTruncationOptions fo = o;
+    fo.order = r.order;
+    const JobControl fl_ctl = sub_range(ctl, 0.9, 0.95);
+    fl = lowrank_frequency_limited_truncation(model, job.bands, fo, q, ctl ? &fl_ctl : nullptr);
+    const Eigen::VectorXcd fev = lapack::eigenvalues(fl->reduced.A);
+    for (Eigen::Index i = 0; i < fev.size(); ++i) add_resonance(fev(i));
+    for (double x : in_band_grid(job.bands, lo, hi)) ws.push_back(x);
+  }
   std::sort(ws.begin(), ws.end());
   ws.erase(std::unique(ws.begin(), ws.end()), ws.end());
   const Eigen::VectorXd w = Eigen::Map<const Eigen::VectorXd>(ws.data(), static_cast<Eigen::Index>(ws.size()));
   TimedStage hinf_stage(ctl, "H-infinity error estimate (sparse solves)");
   // The samples' sigma_max(G - G_r) is the estimate: one SVD per frequency.
-  doc["frequency_response"] =
-      frequency_samples(w, sparse_frequency_response(model, w), frequency_response(r.reduced, w).G);
-  double err = 0, w_peak = 0;
-  const nlohmann::json& errors = doc["frequency_response"]["sigma_max_error"];
-  for (Eigen::Index k = 0; k < w.size(); ++k) {
-    if (errors[k].get<double>() > err) {
-      err = errors[k].get<double>();
-      w_peak = w(k);
-    }
+  const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(model, w);
+  const std::vector<Eigen::MatrixXcd> Gr = frequency_response(r.reduced, w).G;
+  doc["frequency_response"] = frequency_samples(w, G, fl ? frequency_response(fl->reduced, w).G : Gr);
+  const GridPeak all = grid_peak(w, G, Gr, {});
+  const double err = all.value, w_peak = all.omega;
+  if (fl) {
+    const std::vector<Eigen::MatrixXcd> Gf = frequency_response(fl->reduced, w).G;
+    doc["frequency_limited"] = lowrank_band_document(*fl, job.bands, grid_peak(w, G, Gf, job.bands),
+                                                     grid_peak(w, G, Gr, job.bands), grid_peak(w, G, Gf, {}), all);
+    doc["reduced_by"] = "frequency_limited";
   }
   doc["hinf_error_estimate"] = err;
   doc["hinf_error_method"] = "estimate (a lower bound, not certified): difference of the two responses at " +
@@ -446,7 +549,8 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
   doc["hinf_error_evaluations"] = static_cast<int>(w.size());
   doc["hinf_error"] = {{"certified", false},
                        {"reason", "the low-rank path estimates (a lower bound)"}};
-  doc["reduced"] = r.order > 0 ? state_space_to_json(r.reduced) : nlohmann::json(nullptr);
+  const StateSpace& returned = fl ? fl->reduced : r.reduced;
+  doc["reduced"] = r.order > 0 ? state_space_to_json(returned) : nlohmann::json(nullptr);
   doc["diagnostics"] = {{"adi", {{"controllability", adi_json(r.adi_c)}, {"observability", adi_json(r.adi_o)}}},
                         {"shift_strategy", to_string(job.adi.shift_strategy)},
                         {"adi_tol", job.adi.tol},
@@ -454,7 +558,7 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
                         {"time_scaling", model.state_kinds.empty()
                                              ? "no state kinds: plain scaling A/alpha (R = I)"
                                              : "R from the state kinds ([H] eq 35), kept sparse"}};
-  return finish_reduce(std::move(doc), r.notes, sparse_model_json(model), r.order, r.reduced, r.hsv, ctl);
+  return finish_reduce(std::move(doc), r.notes, sparse_model_json(model), r.order, returned, r.hsv, ctl);
 }
 
 

@@ -17,6 +17,46 @@
 
 namespace ase {
 
+LowRankSquareRoot lowrank_square_root(const SparseDescriptorModel& model, const SparseTimeScaledModel& ts,
+                                      const Eigen::MatrixXd& Zc, const Eigen::MatrixXd& Zo, const OrderRule& rule,
+                                      const std::string& fn) {
+  LowRankSquareRoot out;
+  const SparseDescriptorModel& mt = ts.model;
+  // 3. Square root: Z_o^T E~ Z_c = U S V^T.
+  const Eigen::MatrixXd EZc = mt.identity_E() ? Zc : Eigen::MatrixXd(mt.E * Zc);
+  const lapack::Svd svd = lapack::svd(Zo.transpose() * EZc);
+  if (svd.s.size() == 0 || !(svd.s(0) > 0)) {
+    throw NumericalError(fn + ": Z_o^T E Z_c is zero: no state is both controllable and observable");
+  }
+  const Eigen::VectorXd& s = svd.s;
+  out.hsv = ts.beta * s;
+  const int minimal = numerical_rank(s);
+  // A reduced model needs at least one state to project onto.
+  const int r = std::max(1, select_order(out.hsv, rule, 0, minimal, &out.notes));
+  out.order = r;
+  out.error_bound = truncation_bound(out.hsv, r);
+  const SquareRootBases sr = square_root_bases(Zc, Zo, svd.U, svd.V, s, r);
+
+  // 4. Back to the original coordinates and time units ([H] eq 63).
+  const double c = std::sqrt(ts.alpha / ts.beta);
+  out.V = ts.r.asDiagonal() * sr.T_r * c;
+  out.W = ts.r.cwiseInverse().asDiagonal() * sr.T_l / c;
+  canonicalize_signs(out.V, out.W, model.B, model.C);  // signs by a rule (square_root.h)
+  const Eigen::MatrixXd EV = model.identity_E() ? out.V : Eigen::MatrixXd(model.E * out.V);
+  const Eigen::MatrixXd Er = out.W.transpose() * EV;
+  out.projected_E_deviation = (Er - Eigen::MatrixXd::Identity(r, r)).norm();
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu(Er);
+  StateSpace& red = out.reduced;
+  red.A = lu.solve(out.W.transpose() * (model.A * out.V));
+  red.B = lu.solve(out.W.transpose() * model.B);
+  red.C = model.C * out.V;
+  red.D = model.feedthrough();
+  red.output_kind = model.output_kind;
+  red.name = model.name.empty() ? std::string("reduced") : model.name + "_reduced";
+  red.validate(fn + ": reduced model");
+  return out;
+}
+
 LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescriptorModel& model,
                                                             const LowRankBalancedTruncationOptions& options,
                                                             const JobControl* ctl) {
@@ -190,44 +230,15 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
   solver.clear();
 
   TimedStage projection_stage(ctl, "SVD and projection");
-  // 3. Square root: Z_o^T E~ Z_c = U S V^T.
-  const Eigen::MatrixXd& Zc = out.adi_c.Z;
-  const Eigen::MatrixXd& Zo = out.adi_o.Z;
-  const Eigen::MatrixXd EZc = mt.identity_E() ? Zc : Eigen::MatrixXd(mt.E * Zc);
-  const lapack::Svd svd = lapack::svd(Zo.transpose() * EZc);
-  if (svd.s.size() == 0 || !(svd.s(0) > 0)) {
-    throw NumericalError(fn + ": Z_o^T E Z_c is zero: no state is both controllable and observable");
-  }
-  const Eigen::VectorXd& s = svd.s;
-  out.hsv = ts.beta * s;
-  const int minimal = numerical_rank(s);
-  std::string cap_note;
-  // A reduced model needs at least one state to project onto.
-  const int r = std::max(1, select_order(out.hsv, options.order_rule(), 0, minimal, &cap_note));
-  if (!cap_note.empty()) out.notes += std::string(out.notes.empty() ? "" : "; ") + cap_note;
-  out.order = r;
-  out.error_bound = truncation_bound(out.hsv, r);
-  const SquareRootBases sr = square_root_bases(Zc, Zo, svd.U, svd.V, s, r);
-  const Eigen::MatrixXd& T_l = sr.T_l;
-  const Eigen::MatrixXd& T_r = sr.T_r;
-
-  // 4. Back to the original coordinates and time units ([H] eq 63).
-  const double c = std::sqrt(ts.alpha / ts.beta);
-  out.V = ts.r.asDiagonal() * T_r * c;
-  out.W = ts.r.cwiseInverse().asDiagonal() * T_l / c;
-  canonicalize_signs(out.V, out.W, model.B, model.C);  // signs by a rule (square_root.h)
-  const Eigen::MatrixXd EV = model.identity_E() ? out.V : Eigen::MatrixXd(model.E * out.V);
-  const Eigen::MatrixXd Er = out.W.transpose() * EV;
-  out.projected_E_deviation = (Er - Eigen::MatrixXd::Identity(r, r)).norm();
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu(Er);
-  StateSpace& red = out.reduced;
-  red.A = lu.solve(out.W.transpose() * (model.A * out.V));
-  red.B = lu.solve(out.W.transpose() * model.B);
-  red.C = model.C * out.V;
-  red.D = model.feedthrough();
-  red.output_kind = model.output_kind;
-  red.name = model.name.empty() ? std::string("reduced") : model.name + "_reduced";
-  red.validate(fn + ": reduced model");
+  LowRankSquareRoot sr = lowrank_square_root(model, ts, out.adi_c.Z, out.adi_o.Z, options.order_rule(), fn);
+  out.reduced = std::move(sr.reduced);
+  out.hsv = std::move(sr.hsv);
+  out.order = sr.order;
+  out.error_bound = sr.error_bound;
+  out.V = std::move(sr.V);
+  out.W = std::move(sr.W);
+  out.projected_E_deviation = sr.projected_E_deviation;
+  if (!sr.notes.empty()) out.notes += std::string(out.notes.empty() ? "" : "; ") + sr.notes;
   if (ctl != nullptr) ctl->report(1.0, "low-rank balanced truncation done");
   return out;
 }

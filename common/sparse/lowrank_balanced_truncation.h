@@ -82,4 +82,25 @@ LowRankBalancedTruncationResult lowrank_balanced_truncation(const SparseDescript
                                                             const LowRankBalancedTruncationOptions& options,
                                                             const JobControl* ctl = nullptr);
 
+/// Steps 3 and 4 for given factors Z_c, Z_o of two Gramians of the recast
+/// pencil ts.model (the ordinary ones, or the band Gramians of
+/// lowrank_frequency_limited.h): the SVD of Z_o^T E~ Z_c, the order by `rule`
+/// (capped at the numerical rank, with a note), the bases and the reduced
+/// model in the original coordinates and time units. `hsv` are beta times
+/// the singular values; error_bound = 2 sum beyond the order (meaningful for
+/// the ordinary Gramians only). `fn` names the caller in errors.
+/// @throws NumericalError when Z_o^T E Z_c is zero.
+struct LowRankSquareRoot {
+  StateSpace reduced;
+  Eigen::VectorXd hsv;
+  int order = 0;
+  double error_bound = 0;
+  Eigen::MatrixXd V, W;
+  double projected_E_deviation = 0;
+  std::string notes;
+};
+LowRankSquareRoot lowrank_square_root(const SparseDescriptorModel& model, const SparseTimeScaledModel& ts,
+                                      const Eigen::MatrixXd& Zc, const Eigen::MatrixXd& Zo, const OrderRule& rule,
+                                      const std::string& fn);
+
 }  // namespace ase

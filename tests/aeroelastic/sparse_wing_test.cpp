@@ -135,8 +135,7 @@ TEST(SparseWing, LowRankBalancedTruncationAgreesWithDensePath) {
 
 // The low-rank reduce job's error (issue 30): labelled an estimate and not
 // certified, sampled also at the resonances of the lightly damped poles (the
-// reduced model's and the ADI shifts'), below the computed HSVs' bound; a
-// frequency band is refused there by name.
+// reduced model's and the ADI shifts'), below the computed HSVs' bound.
 TEST(SparseWing, LowRankJobLabelsItsErrorAnEstimateAndSamplesTheResonances) {
   const SparseWing g = generate_sparse_wing(wing_with(30));
   ReduceJob job;
@@ -148,9 +147,6 @@ TEST(SparseWing, LowRankJobLabelsItsErrorAnEstimateAndSamplesTheResonances) {
   EXPECT_THAT(doc["hinf_error_method"].get<std::string>(), HasSubstr("estimate (a lower bound, not certified)"));
   EXPECT_GT(doc["hinf_error_evaluations"].get<int>(), 200) << "no resonant frequencies were added to the grid";
   EXPECT_LE(doc["hinf_error_estimate"].get<double>(), doc["error_bound"].get<double>() * (1 + 1e-6));
-  job.bands = {FrequencyBand{0, 100}};
-  EXPECT_THAT([&] { run_reduce_job(g.model, job, nullptr); },
-              ::testing::ThrowsMessage<InvalidInput>(HasSubstr("runs on the dense path only")));
 }
 
 TEST(SparseWing, RejectsParametersItCannotBuild) {

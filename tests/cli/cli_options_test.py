@@ -56,7 +56,7 @@ def options_that_cannot_apply():
         ("sweep", sparse, ["--points", "2", "--lyapunov", "bartels-stewart"], "note", "--lyapunov"),
         ("sweep", sparse, ["--points", "2", "--no-sensitivity"], "note", "--no-sensitivity"),
         ("reduce", sparse, ["--order", "6", "--method", "eig"], 1, "square-root method only"),
-        ("reduce", sparse, ["--order", "6", "--band", "1:10"], 1, "--band"),
+        ("reduce", sparse, ["--hsv-tol", "1e-3", "--band", "1:10"], 1, "--band: give --order"),
         ("reduce", sparse, ["--order", "6", "--alpha", "auto"], 1, "auto alpha"),
         ("reduce", dense, ["--order", "2", "-o", os.path.join(tmp, "r.txt")], 2, "written as .json or .mat"),
         ("reduce", dense, ["--order", "2", "--plot", os.path.join(tmp, "r.txt")], 2, "--plot"),

@@ -31,6 +31,8 @@ docs = {
     "reduce (dense)": run("--embedded", "--json", "reduce", h3, "--order", "2", "--alpha", "1000"),
     "reduce (band)": run("--embedded", "--json", "reduce", "goland.json", "--order", "8", "--band", "0:150"),
     "reduce (low-rank)": run("--embedded", "--json", "reduce", "fw.json", "--order", "6", "--path", "lowrank"),
+    "reduce (low-rank band)": run("--embedded", "--json", "reduce", "fw.json", "--order", "6", "--path", "lowrank",
+                                  "--band", "0:60"),
     "sweep (dense)": run("--embedded", "--json", "sweep", h3, "--points", "5"),
     "sweep (low-rank)": run("--embedded", "--json", "sweep", "fw.json", "--points", "3", "--path", "lowrank"),
     "analyze": run("--embedded", "--json", "analyze", "goland.json", "--sweep", "V", "--from", "60", "--to", "200",
