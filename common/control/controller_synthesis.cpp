@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <numeric>
 
 #include "core/errors.h"
@@ -160,6 +161,91 @@ Controller ReducedOrderProblem::controller(const Eigen::MatrixXd& B, const Eigen
 void ReducedOrderProblem::initial(const LqgDesign& lqg, Eigen::MatrixXd* B, Eigen::MatrixXd* C) const {
   *B = select_rows(lqg.B0, keys_);  // eq 22
   *C = select_cols(lqg.C0, keys_);  // eq 23
+}
+
+ReducedOrderProblem::Realization ReducedOrderProblem::realize(const Controller& k, Eigen::MatrixXd* B,
+                                                              Eigen::MatrixXd* C) const {
+  Realization out;
+  const int M = order();
+  if (k.order() != M || k.B.rows() != M || k.C.cols() != M || k.B.cols() != HRt_.rows() ||
+      k.C.rows() != RGu_.cols()) {
+    out.why = "the controller's shape does not match the problem (order " + std::to_string(M) + ")";
+    return out;
+  }
+  if (k.D.size() > 0 && k.D.cwiseAbs().maxCoeff() > 0) {
+    out.why = "the controller has a feedthrough D, which eq 24 does not have";
+    return out;
+  }
+  const Eigen::MatrixXd Q = k.B * HRt_, S = RGu_ * k.C;
+  Eigen::MatrixXd Ham(2 * M, 2 * M);
+  Ham << -k.A, -Q, -S, -RFRt_;
+  const Eigen::EigenSolver<Eigen::MatrixXd> es(Ham);
+  if (es.info() != Eigen::Success) {
+    out.why = "the eigenvalues of the Riccati equation's matrix did not converge";
+    return out;
+  }
+  const Eigen::VectorXcd& lambda = es.eigenvalues();
+  const Eigen::MatrixXcd& vectors = es.eigenvectors();
+  // Units: a real eigenvalue (1 column) or a conjugate pair (2 columns: the
+  // real and imaginary parts of the upper one's eigenvector).
+  std::vector<std::vector<Eigen::VectorXd>> units;
+  for (int i = 0; i < 2 * M; ++i) {
+    const double scale = std::max(1.0, std::abs(lambda(i)));
+    if (std::abs(lambda(i).imag()) <= 1e-12 * scale) {
+      units.push_back({vectors.col(i).real()});
+    } else if (lambda(i).imag() > 0) {
+      units.push_back({vectors.col(i).real(), vectors.col(i).imag()});
+    }
+  }
+  const double normA = std::max(k.A.norm(), std::numeric_limits<double>::min());
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<int> chosen;
+  std::function<void(size_t, int)> search = [&](size_t next, int columns) {
+    if (out.subspaces >= 20000) return;
+    if (columns == M) {
+      ++out.subspaces;
+      Eigen::MatrixXd U(2 * M, M);
+      int c = 0;
+      for (int u : chosen)
+        for (const Eigen::VectorXd& v : units[u]) U.col(c++) = v;
+      const Eigen::MatrixXd U1 = U.topRows(M), U2 = U.bottomRows(M);
+      const Eigen::JacobiSVD<Eigen::MatrixXd> s1(U1);
+      if (!(s1.singularValues()(M - 1) > 1e-12 * s1.singularValues()(0))) return;
+      const Eigen::MatrixXd T = U1.transpose().partialPivLu().solve(U2.transpose()).transpose();  // U2 U1^-1
+      const Eigen::JacobiSVD<Eigen::MatrixXd> st(T);
+      const double smin = st.singularValues()(M - 1);
+      if (!(smin > 0) || !T.allFinite()) return;
+      const double cond = st.singularValues()(0) / smin;
+      if (!(cond < best)) return;
+      const Eigen::PartialPivLU<Eigen::MatrixXd> lu(T);
+      const Eigen::MatrixXd Bt = T * k.B;
+      // C_k T^-1 = (T^-T C_k^T)^T.
+      const Eigen::MatrixXd Cs = T.transpose().partialPivLu().solve(k.C.transpose()).transpose();
+      const Eigen::MatrixXd target = T * k.A * lu.inverse();
+      const double residual = (RFRt_ - Bt * HRt_ + RGu_ * Cs - target).norm() / std::max(normA, target.norm());
+      if (!(residual < 1e-8)) return;
+      best = cond;
+      out.found = true;
+      out.cond_T = cond;
+      out.residual = residual;
+      *B = Bt;
+      *C = Cs;
+      return;
+    }
+    for (size_t u = next; u < units.size(); ++u) {
+      const int w = static_cast<int>(units[u].size());
+      if (columns + w > M) continue;
+      chosen.push_back(static_cast<int>(u));
+      search(u + 1, columns + w);
+      chosen.pop_back();
+    }
+  };
+  search(0, 0);
+  if (!out.found) {
+    out.why = "no invariant subspace of the Riccati equation's matrix gave a nonsingular T (" +
+              std::to_string(out.subspaces) + " tried)";
+  }
+  return out;
 }
 
 ReducedOrderProblem::Value ReducedOrderProblem::evaluate(const Eigen::MatrixXd& B, const Eigen::MatrixXd& C) const {

@@ -37,6 +37,25 @@ class ReducedOrderProblem {
   Controller controller(const Eigen::MatrixXd& B, const Eigen::MatrixXd& C) const;
   /// Eqs 21-23 from the full-order gains: B = R B0, C = C0 R^T.
   void initial(const LqgDesign& lqg, Eigen::MatrixXd* B, Eigen::MatrixXd* C) const;
+  /// The controller k (order() states, D = 0) in eq 24's structure: (B, C) =
+  /// (T B_k, C_k T^-1) with A(B, C) = T A_k T^-1, the same transfer function.
+  /// T solves the nonsymmetric algebraic Riccati equation
+  ///   T A_k - P T + T Q T - S = 0,  P = R F R^T, Q = B_k H R^T, S = R G_u C_k,
+  /// which is eq 24 multiplied by T; its solutions are T = U2 U1^-1 for the
+  /// M-dimensional invariant subspaces [U1; U2] of [-A_k, -Q; -S, -P]
+  /// (Bini, Iannazzo, Meini, "Numerical solution of algebraic Riccati
+  /// equations", SIAM 2012, ch. 2), spanned by real bases of eigenvectors.
+  /// Every conjugate-closed choice of M of the 2M eigenvalues is tried (up to
+  /// 20000 choices) and the T of smallest condition number is kept. Used to
+  /// start the reoptimization from a balanced controller (control/closed_loop.h).
+  struct Realization {
+    bool found = false;
+    double cond_T = 0;          ///< 2-norm condition number of the T kept
+    double residual = 0;        ///< ||A(B, C) - T A_k T^-1||_F / ||A_k||_F
+    int subspaces = 0;          ///< invariant subspaces tried
+    std::string why;            ///< when not found
+  };
+  Realization realize(const Controller& k, Eigen::MatrixXd* B, Eigen::MatrixXd* C) const;
   /// J and the total gradients dJ/dB, dJ/dC of eq 26 (partials by eqs 16-18
   /// combined by eq 25).
   struct Value {

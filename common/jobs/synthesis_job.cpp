@@ -3,6 +3,8 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <optional>
 
 #include "core/errors.h"
 #include "core/checks.h"
@@ -11,6 +13,12 @@
 
 namespace ase {
 namespace {
+
+std::string fmt_g(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", x);
+  return b;
+}
 
 double spectral_abscissa(const Eigen::MatrixXd& A) {
   return max_real_part(Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues());
@@ -255,19 +263,25 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
         designs.push_back(d);
       }
     }
+    // The full LQG controller reduced by closed-loop frequency-weighted
+    // balanced truncation (control/closed_loop.h): a design of its own, and
+    // the reoptimization's start when it stabilizes.
+    std::optional<Controller> balanced;
+    std::string balanced_error;
+    Eigen::VectorXd sigma;
+    if (has("balanced") || (has("reoptimized") && job.reoptimize_from_balanced)) {
+      try {
+        TimedStage t(ctl, "closed-loop balanced controller reduction");
+        balanced = balanced_controller(plant, lqg.controller, job.order, &sigma);
+      } catch (const std::exception& ex) {
+        balanced_error = ex.what();
+      }
+    }
     if (has("balanced")) {
-      // The full LQG controller reduced by closed-loop frequency-weighted
-      // balanced truncation (control/closed_loop.h). Not a start for the
-      // reoptimization: [N]'s parametrization (eqs 21-23) fixes the
-      // controller's A to the key states' block of the plant, and a balanced
-      // controller has its own A.
       nlohmann::json d = base("balanced", job.order);
       try {
-        Eigen::VectorXd sigma;
-        const Controller k = [&] {
-          TimedStage t(ctl, "closed-loop balanced controller reduction");
-          return balanced_controller(plant, lqg.controller, job.order, &sigma);
-        }();
+        if (!balanced) throw InvalidInput(balanced_error);
+        const Controller& k = *balanced;
         const CostEvaluation e = evaluate_cost(plant, w, Ru, k);
         d["J"] = e.stable ? nlohmann::json(e.J) : nlohmann::json(nullptr);
         d["J_lqg"] = J_lqg_cov;
@@ -287,10 +301,10 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
       nlohmann::json d = base("reoptimized", job.order);
       const ReducedOrderProblem prob(plant, w, Ru, keys);
       Eigen::MatrixXd B, C;
-      prob.initial(lqg, &B, &C);
       std::string start = "eqs 21-23 at the design point";
       OptimizeResult opt;
       int iterations = 0, evaluations = 0, steps = 0;
+      prob.initial(lqg, &B, &C);
       bool ok = prob.evaluate(B, C).stable;
       if (!ok) {
         // [N] step 5 says: another R_u or other key states. A start that does
@@ -370,6 +384,65 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
         TimedStage t(ctl, "optimizer at the design q");
         opt = optimize_controller(prob, B, C, job.optimizer, ctl ? &inner : nullptr);
       }
+      // A second start: the balanced controller in eq 24's structure (the
+      // same transfer function, so the same J, when it stabilizes). Both
+      // runs are kept apart and the lower J is the design: on the 25-state
+      // plant at 1.3 q_f the balanced start needs 35 + 6 iterations where
+      // [N]'s needs 302 + 14 for the same J, but at 1.44 q_f, R_u = 4e-4, it
+      // ends in another local minimum (+11.9% against +8.7% above LQG).
+      nlohmann::json balanced_start = {{"used", false}};
+      nlohmann::json paper_start = {{"start", start},
+                                    {"J", opt.J},
+                                    {"iterations", opt.iterations + iterations},
+                                    {"newton_steps", opt.newton_steps},
+                                    {"evaluations", opt.evaluations + evaluations},
+                                    {"continuation_steps", steps}};
+      int extra_iterations = 0, extra_evaluations = 0;
+      if (job.reoptimize_from_balanced) {
+        Eigen::MatrixXd Bb, Cb;
+        if (!balanced) {
+          balanced_start["why_not"] = "no balanced controller: " + balanced_error;
+        } else if (!(evaluate_cost(plant, w, Ru, *balanced).stable)) {
+          balanced_start["why_not"] = "the balanced controller does not stabilize the plant";
+        } else {
+          const ReducedOrderProblem::Realization z = prob.realize(*balanced, &Bb, &Cb);
+          balanced_start["subspaces_tried"] = z.subspaces;
+          if (!z.found) {
+            balanced_start["why_not"] = z.why;
+          } else if (!prob.evaluate(Bb, Cb).stable) {
+            balanced_start["why_not"] = "its eq 24 realization does not stabilize (rounding; cond T " + fmt_g(z.cond_T) + ")";
+          } else {
+            OptimizeResult ob;
+            {
+              TimedStage t(ctl, "optimizer at the design q (from the balanced controller)");
+              ob = optimize_controller(prob, Bb, Cb, job.optimizer, nullptr);
+            }
+            balanced_start = {{"used", true},
+                              {"cond_T", z.cond_T},
+                              {"realization_residual", z.residual},
+                              {"subspaces_tried", z.subspaces},
+                              {"J_start", prob.evaluate(Bb, Cb).J},
+                              {"J", ob.J},
+                              {"iterations", ob.iterations},
+                              {"newton_steps", ob.newton_steps},
+                              {"evaluations", ob.evaluations},
+                              {"converged", ob.converged}};
+            if (ob.J < opt.J) {
+              // The balanced start's run is the design; [N]'s counts as extra work.
+              extra_iterations = opt.iterations + iterations;
+              extra_evaluations = opt.evaluations + evaluations;
+              opt = ob;
+              iterations = evaluations = 0;
+              steps = 0;
+              start = "the closed-loop balanced controller in eq 24's structure (T of the Riccati equation "
+                      "T A_b - P T + T Q T - S = 0, cond " + fmt_g(z.cond_T) + ")";
+            } else {
+              extra_iterations = ob.iterations;
+              extra_evaluations = ob.evaluations;
+            }
+          }
+        }
+      }
       if (ctl) ctl->report(0.05 + 0.9 * (ri + 0.99) / nru, "R_u " + std::to_string(ri + 1) + "/" + std::to_string(nru) + ": reoptimized controller found");
       d["J"] = opt.J;
       d["J_lqg"] = J_lqg_cov;
@@ -383,6 +456,9 @@ nlohmann::json run_synthesize_job(const AseModel& model, const SynthesizeJob& jo
       d["stop_reason"] = opt.stop_reason;
       d["termination"] = to_string(opt.termination);
       d["start"] = start;
+      d["starts"] = {{"paper", paper_start}, {"balanced", balanced_start}};
+      d["other_start_iterations"] = extra_iterations;
+      d["other_start_evaluations"] = extra_evaluations;
       d["key_states"] = keys;
       analyze(prob.controller(opt.B, opt.C), d);
       designs.push_back(d);

@@ -39,6 +39,13 @@ struct SynthesizeJob {
   std::vector<std::string> methods{"lqg", "reoptimized", "truncated", "residualized", "balanced"};
   OptimizeOptions optimizer;
   int continuation_steps = 8;
+  /// Also start the reoptimization from the closed-loop balanced controller
+  /// (control/closed_loop.h) put in eq 24's structure
+  /// (ReducedOrderProblem::realize) when that stabilizes the plant, beside
+  /// [N]'s start (eqs 21-23, else the continuation in q and Q2); the design
+  /// is the lower J of the two runs, and the document gives both
+  /// (designs[].starts). False: [N]'s start only.
+  bool reoptimize_from_balanced = true;
 };
 
 /// @throws ase::InvalidInput for a model that is not of the nasa form, bad

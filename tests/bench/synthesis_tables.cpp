@@ -179,12 +179,41 @@ int main() {
     bool converged[2];
   };
   std::vector<Comparison> comparisons;
+  // The reoptimization from the balanced controller (the default) against
+  // the start of [N] (eqs 21-23, else the continuation in q and Q2).
+  struct Starts {
+    int plant_order;
+    double factor, ru, J_lqg;
+    bool balanced_used;
+    double J[2];
+    int iterations[2], newton[2], evaluations[2], continuation[2];
+  };
+  std::vector<Starts> starts;
   for (const Case& c : cases) {
     const AseModel m = goland_nasa(c.modes, c.lags);
     SynthesizeJob job;
     job.design_q_factor = c.factor;
     const Run bfgs = run(m, job);
     print_table(c, m, job, bfgs);
+    for (double ru : job.Ru) {
+      const nlohmann::json& d = *find_design(bfgs.result, "reoptimized", ru);
+      Starts k{bfgs.result["plant_order"].get<int>(), c.factor, ru,
+               (*find_design(bfgs.result, "lqg", ru))["J"].get<double>(), false, {}, {}, {}, {}, {}};
+      k.balanced_used = d["starts"]["balanced"]["used"].get<bool>();
+      int i = 0;
+      for (const char* which : {"balanced", "paper"}) {
+        const nlohmann::json& r = d["starts"][which];
+        if (r.value("used", true)) {
+          k.J[i] = r["J"];
+          k.newton[i] = r["newton_steps"];
+          k.iterations[i] = r["iterations"].get<int>() - k.newton[i];
+          k.evaluations[i] = r["evaluations"];
+          k.continuation[i] = r.value("continuation_steps", 0);
+        }
+        ++i;
+      }
+      starts.push_back(k);
+    }
     if (c.factor != 1.3) continue;
     // The same reoptimization by conjugate gradients ([N]'s method).
     SynthesizeJob cg = job;
@@ -221,6 +250,24 @@ int main() {
                   k.converged[i] ? "" : " (not converged)", k.iterations[i], k.newton[i], k.evaluations[i]);
     }
     std::printf("\n");
+  }
+  std::printf("\nThe reoptimization's two starts (both run by the job, the lower J kept): the closed-loop "
+              "balanced controller in eq 24's structure, where it stabilizes, and [N]'s (eqs 21-23, else the "
+              "continuation in q and Q2); BFGS iterations (continuation included) + Newton steps, J + gradient "
+              "evaluations:\n\n");
+  std::printf("| plant | q / q_f | R_u (rad^2 s) | from balanced: J / J_LQG - 1 | iterations + Newton / evaluations | "
+              "from [N]'s start: J / J_LQG - 1 | iterations + Newton / evaluations (continuation steps) |\n"
+              "|---|---:|---|---:|---:|---:|---:|\n");
+  for (const Starts& k : starts) {
+    if (k.balanced_used) {
+      std::printf("| %d states | %.2f | %g | %+.3f%% | %d + %d / %d |", k.plant_order, k.factor, k.ru,
+                  100.0 * (k.J[0] / k.J_lqg - 1.0), k.iterations[0], k.newton[0], k.evaluations[0]);
+    } else {
+      std::printf("| %d states | %.2f | %g | not used (the balanced controller does not stabilize) | |", k.plant_order,
+                  k.factor, k.ru);
+    }
+    std::printf(" %+.3f%% | %d + %d / %d (%d) |\n", 100.0 * (k.J[1] / k.J_lqg - 1.0), k.iterations[1], k.newton[1],
+                k.evaluations[1], k.continuation[1]);
   }
   return 0;
 }

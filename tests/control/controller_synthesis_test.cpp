@@ -443,6 +443,51 @@ TEST(Synthesis, BalancedControllerWeightsAreTheClosedLoopCascadesGramians) {
   }
 }
 
+// A controller in eq 24's structure (ReducedOrderProblem::realize): a
+// controller built in that structure and then given other state coordinates
+// is found again with the same transfer function, and its (B, C) give the
+// same J; a controller with a feedthrough is refused by name.
+TEST(Synthesis, RealizeFindsEq24CoordinatesWithTheSameTransferFunction) {
+  const SynthesisPlant p = random_plant(7, 5);
+  const SynthesisWeights w = unit_weights();
+  const Eigen::MatrixXd Ru = Eigen::MatrixXd::Constant(1, 1, 1e-3);
+  const ReducedOrderProblem prob(p, w, Ru, {0, 2, 3});
+  std::mt19937 gen(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const Eigen::MatrixXd B0 = Eigen::MatrixXd::NullaryExpr(3, 1, [&] { return g(gen); });
+  const Eigen::MatrixXd C0 = Eigen::MatrixXd::NullaryExpr(1, 3, [&] { return g(gen); });
+  const Controller k0 = prob.controller(B0, C0);
+  const Eigen::MatrixXd T = Eigen::MatrixXd::NullaryExpr(3, 3, [&] { return g(gen); }) + 2 * Eigen::MatrixXd::Identity(3, 3);
+  Controller k = k0;  // other coordinates: A = T^-1 A0 T, B = T^-1 B0, C = C0 T
+  k.A = T.inverse() * k0.A * T;
+  k.B = T.inverse() * k0.B;
+  k.C = k0.C * T;
+  Eigen::MatrixXd B, C;
+  const ReducedOrderProblem::Realization z = prob.realize(k, &B, &C);
+  ASSERT_TRUE(z.found) << z.why;
+  EXPECT_LT(z.residual, 1e-8);
+  EXPECT_GT(z.subspaces, 0);
+  const Controller kr = prob.controller(B, C);
+  auto tf = [](const Controller& c, double w) {
+    const std::complex<double> s(0, w);
+    const Eigen::MatrixXcd Z = s * Eigen::MatrixXcd::Identity(c.order(), c.order()) - c.A.cast<std::complex<double>>();
+    return (c.C.cast<std::complex<double>>() * Z.partialPivLu().solve(c.B.cast<std::complex<double>>()))(0, 0);
+  };
+  for (double om : {0.0, 0.3, 2.0, 15.0}) {
+    EXPECT_LT(std::abs(tf(kr, om) - tf(k, om)), 1e-8 * std::abs(tf(k, om))) << om;
+  }
+  const ReducedOrderProblem::Value v0 = prob.evaluate(B0, C0), v = prob.evaluate(B, C);
+  ASSERT_EQ(v0.stable, v.stable);
+  if (v0.stable) {
+    EXPECT_NEAR(v.J, v0.J, 1e-8 * v0.J);
+  }
+  Controller with_d = k;
+  with_d.D = Eigen::MatrixXd::Constant(1, 1, 0.1);
+  const ReducedOrderProblem::Realization zd = prob.realize(with_d, &B, &C);
+  EXPECT_FALSE(zd.found);
+  EXPECT_THAT(zd.why, HasSubstr("feedthrough"));
+}
+
 TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
   // The 25-state plant (5 modes, 2 lags, [N] eq 27 actuator, eq 28 Dryden)
   // at 1.3 and 1.44 x the open-loop flutter q: LQG and the 4th-order
@@ -497,6 +542,28 @@ TEST(Synthesis, FlutterPlantAtTheDesignPointsOfTheIssue) {
       }
       if (ru == 4e-4) {
         EXPECT_TRUE(bal["closed_loop_stable"].get<bool>()) << factor;
+      }
+      // The reoptimization's two starts (issue 30): the balanced controller
+      // in eq 24's structure is used wherever it stabilizes (R_u = 1e-5 and
+      // 4e-4 here), starts at its own J, and the design is the lower J of the
+      // two runs. At 1.3 q_f, R_u = 4e-4 both reach the same J, the balanced
+      // start in a quarter of the evaluations (measured 168 against 755); at
+      // 1.44 q_f it ends in another minimum (+11.9% against +8.7%).
+      const auto& starts = re["starts"];
+      const auto& sb = starts["balanced"];
+      const auto& sp = starts["paper"];
+      EXPECT_LE(re["J"].get<double>(), sp["J"].get<double>() * (1 + 1e-12));
+      if (bal["closed_loop_stable"].get<bool>()) {
+        ASSERT_TRUE(sb["used"].get<bool>()) << sb.dump();
+        EXPECT_NEAR(sb["J_start"].get<double>(), bal["J"].get<double>(), 1e-7 * bal["J"].get<double>());
+        EXPECT_LE(sb["J"].get<double>(), sb["J_start"].get<double>() * (1 + 1e-12));
+        EXPECT_LE(re["J"].get<double>(), sb["J"].get<double>() * (1 + 1e-12));
+        if (factor == 1.3 && ru == 4e-4) {
+          EXPECT_NEAR(sb["J"].get<double>(), sp["J"].get<double>(), 1e-6 * sp["J"].get<double>());
+          EXPECT_LT(sb["evaluations"].get<int>(), sp["evaluations"].get<int>() / 2);
+        }
+      } else {
+        EXPECT_FALSE(sb["used"].get<bool>());
       }
     }
     if (factor == 1.3) {
