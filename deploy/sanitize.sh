@@ -88,6 +88,13 @@ if [ "$ci" = 1 ]; then
   # six studies over three servers numerics-bound): the sanitized asered and
   # ase-client still run in service_processes and cli_reduce_json.
   slow='Rail1357.ReducedModelErrorIsBelowTheComputedBound|NiconetAdi.BothGramiansConvergeWithTheDefaultShifts/ISS12A'
+  # Also (ASan 55, 29, 20, 18 s; the same code on smaller models in the other
+  # SparseWing, AgainstAb13dd and NiconetAdi tests) and rail_5177's band job
+  # (8 s in the release tree; the quadrature runs on the FE wing and the
+  # random models of lowrank_frequency_limited_test).
+  slow="$slow|SparseWing.GolandFlutterFromPhysicalCoordinates|AgainstAb13dd.CertifiedErrorAgreesTo1e8AtTwoOrders/beam"
+  slow="$slow|NiconetAdi.BothGramiansConvergeWithTheDefaultShifts/beam|NiconetAdi.BothGramiansConvergeWithTheDefaultShifts/rail_1357"
+  slow="$slow|LowRankFrequencyLimited.Rail5177BandJobReportsItsInBandError"
   slow="$slow|^cli_options\$|^plot_figures\$|^cli_ase_models\$|^service_processes_secure\$|^result_schema\$|^study_processes\$"
   ctest --output-on-failure -j"$(nproc)" --timeout 1800 -LE stress -E "$slow" "$@"
   cd "$root"

@@ -411,6 +411,18 @@ void print_synthesize_text(const nlohmann::json& r) {
                 num(d.contains("closed_loop_flutter_q") ? d["closed_loop_flutter_q"] : nlohmann::json(nullptr)).c_str(),
                 d.value("iterations", 0));
     if (d.contains("start")) print_wrapped("  start", d["start"].get<std::string>());
+    if (d.contains("starts")) {
+      // Both runs of the reoptimization (the lower J is the design).
+      const nlohmann::json& b = d["starts"]["balanced"];
+      const nlohmann::json& p = d["starts"]["paper"];
+      std::string text = "[N]'s start J " + num(p["J"]) + " in " + std::to_string(p.value("iterations", 0)) +
+                         " iterations; balanced start ";
+      text += b.value("used", false) ? "J " + num(b["J"]) + " in " + std::to_string(b.value("iterations", 0)) +
+                                           " iterations"
+                                     : "not used (" + b.value("why_not", std::string("?")) + ")";
+      print_wrapped("  starts", text);
+    }
+    if (d.contains("weights")) print_wrapped("  weights", d["weights"].get<std::string>());
     if (d.contains("error")) print_wrapped("  error", d["error"].get<std::string>());
   }
 }

@@ -56,8 +56,14 @@ void reduce_figure(const nlohmann::json& r, Figure& f) {
     const std::vector<double> full = positive(nums(fr.value("sigma_max_full", nlohmann::json())));
     const std::vector<double> red = positive(nums(fr.value("sigma_max_reduced", nlohmann::json())));
     const std::vector<double> err = positive(nums(fr.value("sigma_max_error", nlohmann::json())));
-    if (any_finite(full)) mag.curves.push_back({f.data({w, full}), "1:2", "lines lw 2 lc rgb \"#0060ad\"",
-                                                "G, full (" + std::to_string(n) + " states)"});
+    // The low-rank path samples the full model through its rank-K balanced
+    // realization (reduce_job.cpp): the legend says so.
+    const std::string full_label =
+        fr.contains("full_model_states")
+            ? "G, full (" + std::to_string(n) + " states, by its rank-" +
+                  std::to_string(fr["full_model_states"].get<int>()) + " realization)"
+            : "G, full (" + std::to_string(n) + " states)";
+    if (any_finite(full)) mag.curves.push_back({f.data({w, full}), "1:2", "lines lw 2 lc rgb \"#0060ad\"", full_label});
     if (any_finite(red)) mag.curves.push_back({f.data({w, red}), "1:2", "lines lw 1.5 dt 2 lc rgb \"#dd181f\"",
                                                "G_r, reduced (" + std::to_string(order) + ")"});
     if (any_finite(err)) mag.curves.push_back({f.data({w, err}), "1:2", "lines lw 1.5 lc rgb \"#00a000\"",

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -185,6 +186,12 @@ BandOutcome frequency_limited_part(const StateSpace& sys, const ReduceJob& job, 
        "balanced truncation's error at this order, not this model's"}};
   if (!out.fl.notes.empty()) out.doc["notes"] = out.fl.notes;
   return out;
+}
+
+std::string fmt_short(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", x);
+  return b;
 }
 
 // The largest sigma_max(G - G_r) over the grid's frequencies inside `bands`
@@ -527,28 +534,113 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
   std::sort(ws.begin(), ws.end());
   ws.erase(std::unique(ws.begin(), ws.end()), ws.end());
   const Eigen::VectorXd w = Eigen::Map<const Eigen::VectorXd>(ws.data(), static_cast<Eigen::Index>(ws.size()));
-  TimedStage hinf_stage(ctl, "H-infinity error estimate (sparse solves)");
-  // The samples' sigma_max(G - G_r) is the estimate: one SVD per frequency.
-  const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(model, w);
-  const std::vector<Eigen::MatrixXcd> Gr = frequency_response(r.reduced, w).G;
-  doc["frequency_response"] = frequency_samples(w, G, fl ? frequency_response(fl->reduced, w).G : Gr);
-  const GridPeak all = grid_peak(w, G, Gr, {});
+  TimedStage hinf_stage(ctl, "H-infinity error estimate (reference model and sparse solves, all)");
+  // ||G - G_r||_inf (issue 32: the estimate was 2.7 s of rail_5177's 3.2 s
+  // job, one sparse complex LU at each of 200+ frequencies). The reference
+  // G_K is the square-root truncation at every computed HSV (K of them,
+  // beyond which the factors hold nothing): the best model of G the job has,
+  // dense and small. The peaks of G_K - G_r (and G_K - G_fl), refined on the
+  // grid w and certified by the level set where the realization is small
+  // enough, choose the few frequencies where G itself is solved; the
+  // estimate is the largest sigma_max(G - G_r) there (a lower bound, G's
+  // own values), and G_K's distance from G at them is reported.
+  std::optional<TimedStage> stage;
+  stage.emplace(ctl, "estimate: reference model G_K");
+  const SparseTimeScaledModel ts = time_scale(model, r.alpha);
+  OrderRule every;
+  every.order = static_cast<int>(r.hsv.size());
+  const StateSpace GK = lowrank_square_root(model, ts, r.adi_c.Z, r.adi_o.Z, every, "reduce (reference model)").reduced;
+  stage.emplace(ctl, "estimate: peaks of G_K - G_r (dense)");
+  const FrequencyResponse GKw = frequency_response(GK, w);
+  std::vector<double> checks{0.0};
+  // The refined peak, the 8 largest local maxima on w, and (within `bands`)
+  // the largest sample in each band, of G_K - M.
+  auto add_peaks = [&](const StateSpace& M) {
+    const HinfEstimate e = estimate_hinf_error(GK, M, w);
+    if (std::isfinite(e.omega_peak)) checks.push_back(e.omega_peak);
+    const std::vector<Eigen::MatrixXcd> Mw = frequency_response(M, w).G;
+    std::vector<std::pair<double, double>> maxima;  // (value, omega)
+    for (double x : e.local_maxima) {
+      const Eigen::Index k = std::lower_bound(w.data(), w.data() + w.size(), x) - w.data();
+      if (k < w.size() && w(k) == x) {
+        maxima.emplace_back(Eigen::JacobiSVD<Eigen::MatrixXcd>(GKw.G[k] - Mw[k]).singularValues()(0), x);
+      }
+    }
+    std::sort(maxima.rbegin(), maxima.rend());
+    for (size_t i = 0; i < maxima.size() && i < 8; ++i) checks.push_back(maxima[i].second);
+    for (const FrequencyBand& b : job.bands) {
+      const GridPeak in = grid_peak(w, GKw.G, Mw, {b});
+      if (in.evaluations > 0) checks.push_back(in.omega);
+    }
+    return e;
+  };
+  const HinfEstimate ref_bt = add_peaks(r.reduced);
+  if (fl) add_peaks(fl->reduced);
+  // Certified on the reference (its realization: K + r states).
+  stage.emplace(ctl, "estimate: certified ||G_K - G_r||");
+  nlohmann::json ref_cert;
+  const FrequencyBand all_omega{0, std::numeric_limits<double>::infinity()};
+  const StateSpace e_ref = error_system(GK, r.reduced);
+  ref_cert = certified_json(e_ref, {all_omega}, true);
+  if (ref_cert.value("certified", false) && ref_cert["omega_peak"].is_number()) {
+    checks.push_back(ref_cert["omega_peak"].get<double>());
+  }
+  if (fl && fl->reduced_stable) {
+    for (const std::vector<FrequencyBand>& bs : {job.bands, std::vector<FrequencyBand>{all_omega}}) {
+      const nlohmann::json c = certified_json(error_system(GK, fl->reduced), bs, true);
+      if (c.value("certified", false) && c["omega_peak"].is_number()) checks.push_back(c["omega_peak"].get<double>());
+    }
+  }
+  // And 4 frequencies spread over the grid, where G_K is checked against G.
+  for (int k = 0; k < 4 && w.size() > 0; ++k) checks.push_back(w((w.size() - 1) * (2 * k + 1) / 8));
+  std::sort(checks.begin(), checks.end());
+  checks.erase(std::unique(checks.begin(), checks.end()), checks.end());
+  const Eigen::VectorXd wc = Eigen::Map<const Eigen::VectorXd>(checks.data(), static_cast<Eigen::Index>(checks.size()));
+  stage.emplace(ctl, "estimate: sparse solves of G");
+  const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(model, wc);
+  const std::vector<Eigen::MatrixXcd> Gr = frequency_response(r.reduced, wc).G;
+  const std::vector<Eigen::MatrixXcd> GKc = frequency_response(GK, wc).G;
+  double apart = 0, scale = 0;
+  for (size_t k = 0; k < G.size(); ++k) {
+    apart = std::max(apart, Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k] - GKc[k]).singularValues()(0));
+    scale = std::max(scale, Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k]).singularValues()(0));
+  }
+  const GridPeak all = grid_peak(wc, G, Gr, {});
   const double err = all.value, w_peak = all.omega;
   if (fl) {
-    const std::vector<Eigen::MatrixXcd> Gf = frequency_response(fl->reduced, w).G;
-    doc["frequency_limited"] = lowrank_band_document(*fl, job.bands, grid_peak(w, G, Gf, job.bands),
-                                                     grid_peak(w, G, Gr, job.bands), grid_peak(w, G, Gf, {}), all);
+    const std::vector<Eigen::MatrixXcd> Gf = frequency_response(fl->reduced, wc).G;
+    doc["frequency_limited"] = lowrank_band_document(*fl, job.bands, grid_peak(wc, G, Gf, job.bands),
+                                                     grid_peak(wc, G, Gr, job.bands), grid_peak(wc, G, Gf, {}), all);
     doc["reduced_by"] = "frequency_limited";
   }
+  // The figure's samples: G_K on the whole grid (labelled), the model returned.
+  stage.emplace(ctl, "frequency samples (plot)");
+  doc["frequency_response"] = frequency_samples(w, GKw.G, frequency_response(fl ? fl->reduced : r.reduced, w).G);
+  doc["frequency_response"]["full_model"] =
+      "the full model's rank-" + std::to_string(GK.n()) + " balanced realization (every computed HSV), within " +
+      fmt_short(apart) + " of the full model at the " + std::to_string(wc.size()) + " frequencies solved sparsely";
+  doc["frequency_response"]["full_model_states"] = GK.n();
+  stage.reset();
   doc["hinf_error_estimate"] = err;
-  doc["hinf_error_method"] = "estimate (a lower bound, not certified): difference of the two responses at " +
-                             std::to_string(points) + " log-spaced frequencies around the reduced model's poles and " +
-                             std::to_string(resonances) +
-                             " resonant frequencies of lightly damped poles (the reduced model's and the ADI shifts)";
+  doc["hinf_error_method"] =
+      "estimate (a lower bound, not certified): sigma_max(G - G_r) by sparse solves at " + std::to_string(wc.size()) +
+      " frequencies, the peaks of G_K - G_r (G_K the rank-" + std::to_string(GK.n()) +
+      " balanced realization of the computed factors) on " + std::to_string(w.size()) +
+      " frequencies (log-spaced around the reduced model's poles and " + std::to_string(resonances) +
+      " resonant frequencies of lightly damped poles, the reduced model's and the ADI shifts), refined, and certified";
   doc["hinf_error_omega"] = w_peak;
-  doc["hinf_error_evaluations"] = static_cast<int>(w.size());
+  doc["hinf_error_evaluations"] = static_cast<int>(wc.size());
   doc["hinf_error"] = {{"certified", false},
                        {"reason", "the low-rank path estimates (a lower bound)"}};
+  doc["hinf_error_reference"] = {{"states", GK.n()},
+                                 {"estimate", ref_bt.value},
+                                 {"certified", ref_cert},
+                                 {"sparse_frequencies", static_cast<int>(wc.size())},
+                                 {"max_difference_from_full", apart},
+                                 {"relative_difference_from_full", scale > 0 ? apart / scale : 0.0},
+                                 {"note", "||G_K - G_r||inf; G_K and G differ by the HSVs the factors do not hold "
+                                          "(of the order of the ADI tolerance) and by max_difference_from_full at "
+                                          "the frequencies checked"}};
   const StateSpace& returned = fl ? fl->reduced : r.reduced;
   doc["reduced"] = r.order > 0 ? state_space_to_json(returned) : nlohmann::json(nullptr);
   doc["diagnostics"] = {{"adi", {{"controllability", adi_json(r.adi_c)}, {"observability", adi_json(r.adi_o)}}},

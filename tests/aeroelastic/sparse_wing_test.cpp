@@ -9,8 +9,11 @@
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
+#include <cstdio>
 
 #include "reduction/balanced_truncation.h"
+#include "reduction/frequency_response.h"
+#include "io/json.h"
 #include "core/errors.h"
 #include "jobs/jobs.h"
 #include "sparse/lowrank_balanced_truncation.h"
@@ -145,8 +148,40 @@ TEST(SparseWing, LowRankJobLabelsItsErrorAnEstimateAndSamplesTheResonances) {
   ASSERT_EQ(doc["path"], "lowrank");
   EXPECT_FALSE(doc["hinf_error"]["certified"].get<bool>());
   EXPECT_THAT(doc["hinf_error_method"].get<std::string>(), HasSubstr("estimate (a lower bound, not certified)"));
-  EXPECT_GT(doc["hinf_error_evaluations"].get<int>(), 200) << "no resonant frequencies were added to the grid";
   EXPECT_LE(doc["hinf_error_estimate"].get<double>(), doc["error_bound"].get<double>() * (1 + 1e-6));
+  // Few sparse solves (issue 32), chosen at the peaks of the rank-K
+  // reference G_K - G_r: the estimate is at least what sparse solves at
+  // every frequency of the old grid (200 log-spaced and the resonances the
+  // reference model's grid holds) give, and G_K is G to 1e-6 there
+  // (measured 3.6e-8 at the chosen frequencies: the ADI tolerance 1e-10 on
+  // the residuals, K = 26).
+  const int checked = doc["hinf_error_evaluations"].get<int>();
+  EXPECT_LT(checked, 40);
+  const nlohmann::json& ref = doc["hinf_error_reference"];
+  EXPECT_LT(ref["relative_difference_from_full"].get<double>(), 1e-6);
+  ASSERT_TRUE(ref["certified"]["certified"].get<bool>());
+  EXPECT_LE(ref["certified"]["lower"].get<double>(), ref["certified"]["upper"].get<double>());
+  const nlohmann::json& fr = doc["frequency_response"];
+  Eigen::VectorXd w(fr["omega"].size());
+  for (Eigen::Index k = 0; k < w.size(); ++k) w(k) = fr["omega"][k].get<double>();
+  const std::vector<Eigen::MatrixXcd> G = sparse_frequency_response(g.model, w);
+  const StateSpace red = state_space_from_json(doc["reduced"], "test");
+  const FrequencyResponse Gr = frequency_response(red, w);
+  double everywhere = 0, curve = 0, peak = 0;
+  for (Eigen::Index k = 0; k < w.size(); ++k) {
+    everywhere = std::max(everywhere, Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k] - Gr.G[k]).singularValues()(0));
+    // The figure's full-model curve is G_K: G to 1e-6 of its peak here too.
+    const double s = Eigen::JacobiSVD<Eigen::MatrixXcd>(G[k]).singularValues()(0);
+    curve = std::max(curve, std::abs(fr["sigma_max_full"][k].get<double>() - s));
+    peak = std::max(peak, s);
+  }
+  EXPECT_LT(curve, 1e-6 * peak);
+  EXPECT_GE(doc["hinf_error_estimate"].get<double>(), everywhere * (1 - 1e-9))
+      << "sparse solves at " << w.size() << " frequencies found a larger error than the " << checked << " chosen";
+  std::printf("FE wing 309 -> 6, low rank: estimate %.6g from %d sparse solves; %.6g from %d; reference [%.6g, %.6g]; "
+              "curve %.3g of %.3g\n",
+              doc["hinf_error_estimate"].get<double>(), checked, everywhere, static_cast<int>(w.size()),
+              ref["certified"]["lower"].get<double>(), ref["certified"]["upper"].get<double>(), curve, peak);
 }
 
 TEST(SparseWing, RejectsParametersItCannotBuild) {

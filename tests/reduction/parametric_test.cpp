@@ -335,7 +335,9 @@ TEST(Study, ASynthesizeStudyDesignsAtEveryQAndStacksTheLaws) {
     own.design_q = job.values[k];
     const nlohmann::json alone = run_synthesize_job(plant, own, nullptr);
     for (const auto& d : alone["designs"]) {
-      if (d["method"] == "lqg") EXPECT_NEAR(d["J"].get<double>(), j_lqg, 1e-9 * j_lqg);
+      if (d["method"] == "lqg") {
+        EXPECT_NEAR(d["J"].get<double>(), j_lqg, 1e-9 * j_lqg);
+      }
     }
   }
   bool found = false;
