@@ -95,8 +95,10 @@ ReduceJobResult run_reduce_job(const StateSpace& sys, const ReduceJob& job, Thre
 /// dense one's fields (hsv are the computed ones, error_bound covers their
 /// tail) plus diagnostics.adi {controllability, observability: iterations,
 /// residual, rank, factorizations, residual_history}, the LU pivot ratio, and
-/// hinf_error_estimate on a grid of sparse solves (frequency_points, capped
-/// at 60 above 2e4 states). The dense path densifies E^-1 A (to_dense_state_space).
+/// hinf_error_estimate: G solved sparsely at the peaks of G_K - G_r, G_K the
+/// rank-K balanced realization of the computed factors, found on a grid of
+/// frequency_points (capped at 60 above 2e4 states) and refined
+/// (hinf_error_reference). The dense path densifies E^-1 A (to_dense_state_space).
 /// @throws what the chosen path throws; InvalidInput for kDense above
 /// max_dense_states.
 ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJob& job,

@@ -239,7 +239,8 @@ nlohmann::json lowrank_band_document(const LowRankFrequencyLimitedResult& fl, co
                           {"estimate", p.value},
                           {"omega_peak", p.omega},
                           {"evaluations", p.evaluations},
-                          {"reason", "the low-rank path estimates (a lower bound, on a grid of sparse solves)"}};
+                          {"reason", "the low-rank path estimates (a lower bound: G solved sparsely at the peaks of the "
+                                     "reference model's errors)"}};
   };
   nlohmann::json band_list = nlohmann::json::array();
   for (const FrequencyBand& b : bands) {
@@ -484,7 +485,7 @@ ReduceJobResult run_reduce_job(const SparseDescriptorModel& model, const ReduceJ
   doc["error_bound"] = r.error_bound;
   doc["error_bound_note"] = "2 sum of the computed HSVs beyond the order (the factors' rank " +
                             std::to_string(r.hsv.size()) + "); the neglected part is of the order of the ADI tolerance";
-  // ||G - G_r||_inf on a grid of sparse solves: one complex LU per frequency.
+  // The grid on which the reference model's error peaks are found (below).
   const int points = model.n() > 20000 ? std::min(job.frequency_points, 60) : std::min(job.frequency_points, 200);
   double lo = 1e300, hi = 0;
   const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(r.reduced.A, false).eigenvalues();
