@@ -85,6 +85,12 @@ void Publisher::publish(const Publication& p) {
     std::cerr << "asered " << id_ << ": the terminal status of job " << jid << " (" << wire::to_string(s.state())
               << ") never went out\n";
   }
+  if (observer_) observer_(s, p.result);
+}
+
+void Publisher::set_observer(Observer observer) {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  observer_ = std::move(observer);
 }
 
 Publisher::Readers Publisher::readers(const ClientWriters& cw, Clock::time_point now) {

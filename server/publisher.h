@@ -22,6 +22,7 @@
 // status its record has outrun (lock order: this lock, then the table's).
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <deque>
@@ -55,6 +56,13 @@ class Publisher {
   /// How long a writer that never matched a reader waits for one.
   static constexpr std::chrono::seconds kMatchGrace{10};
 
+  /// Called with every status this server publishes (after its result, if
+  /// any, and the status have been written), under the publisher's lock:
+  /// the study coordinators hear this server's own jobs in process
+  /// (StudyHub::local). Set before the server serves; null: none.
+  using Observer = std::function<void(const ase_wire::JobStatus&, const std::shared_ptr<const ase_wire::JobResult>&)>;
+  void set_observer(Observer observer);
+
   /// Lets the final statuses and results reach their readers (shutdown).
   void flush();
 
@@ -63,6 +71,7 @@ class Publisher {
   size_t result_writers() const;
 
  private:
+  Observer observer_;  // guarded by write_mu_
   struct ClientWriters {
     dds::fdds::DataWriter* status = nullptr;
     dds::fdds::DataWriter* result = nullptr;

@@ -33,20 +33,25 @@ std::string study_point_id(const std::string& study_id, int index, char tag) {
 
 namespace {
 
-// What the readers heard, handed from the DDS threads to the coordinator.
-struct Event {
-  int index = -1;
-  std::string server;
-  ase_wire::JobState state = ase_wire::JOB_QUEUED;
-  std::string message;
-  std::shared_ptr<ase_wire::JobResult> result;  ///< terminal, from the result topic
-};
+// Whether a job id is a study's point, check, sweep or design
+// ("<study id>.<p|c|a|s><k>", study_point_id): the ids the hub remembers.
+bool is_study_job_id(const std::string& id) {
+  const size_t dot = id.rfind('.');
+  if (dot == std::string::npos || dot == 0 || dot + 2 >= id.size()) return false;
+  const char tag = id[dot + 1];
+  if (tag != 'p' && tag != 'c' && tag != 'a' && tag != 's') return false;
+  return std::all_of(id.begin() + static_cast<std::ptrdiff_t>(dot + 2), id.end(),
+                     [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// Samples taken by StudyHub::poll on this thread (not by a listener).
+thread_local size_t* t_poll_counter = nullptr;
 
 struct Point {
   enum class Phase { kPending, kInFlight, kDone };
   Phase phase = Phase::kPending;
   std::string server;                 ///< where it is (in flight) or ran (done)
-  std::set<std::string> tried;        ///< servers it was taken off (left, refused, cancelled)
+  std::set<std::string> tried;        ///< servers it was taken off (left, refused, cancelled, silent)
   int attempts = 0;
   Clock::time_point submitted{}, not_before{};
   double elapsed_s = -1;              ///< done: from its request to its end
@@ -54,15 +59,158 @@ struct Point {
 
 }  // namespace
 
+struct StudyHub::Channel {
+  std::unique_ptr<dds::TakeAllListener<ase_wire::JobStatus>> status_listener;
+  std::unique_ptr<dds::TakeAllListener<ase_wire::JobResult>> result_listener;
+  fdds::DataReader* statuses = nullptr;
+  fdds::DataReader* results = nullptr;
+  fdds::DataWriter* requests = nullptr;
+  fdds::DataWriter* cancels = nullptr;
+};
+
+StudyHub::StudyHub(dds::Participant& participant) : participant_(participant) {}
+
+StudyHub::~StudyHub() {
+  // After the participant's shutdown (ReductionServer::stop) these are
+  // gone already and delete_* does nothing; otherwise the readers go before
+  // their listeners.
+  for (auto& [owner, c] : channels_) {
+    if (c->statuses) participant_.delete_reader(c->statuses);
+    if (c->results) participant_.delete_reader(c->results);
+    if (c->requests) participant_.delete_writer(c->requests);
+    if (c->cancels) participant_.delete_writer(c->cancels);
+  }
+}
+
+StudyHub::Channel& StudyHub::channel(const std::string& owner) {
+  // Made with make_mu_ held, not mu_: creating a reader matches this
+  // server's own writers, whose writes hold their locks while delivering to
+  // the hub's listeners (which take mu_).
+  std::lock_guard<std::mutex> make(make_mu_);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto it = channels_.find(owner);
+    if (it != channels_.end()) return *it->second;
+  }
+  auto c = std::make_unique<Channel>();
+  c->status_listener = std::make_unique<dds::TakeAllListener<ase_wire::JobStatus>>(
+      [this, owner](ase_wire::JobStatus&& st, const fdds::SampleInfo&) {
+        if (t_poll_counter) ++*t_poll_counter;
+        if (wire::text(st.client_id()) != owner) return;
+        dispatch(owner, StudyEvent{wire::text(st.job_id()), wire::text(st.server_id()), st.state(),
+                                   wire::text(st.message()), nullptr});
+      });
+  c->result_listener = std::make_unique<dds::TakeAllListener<ase_wire::JobResult>>(
+      [this, owner](ase_wire::JobResult&& r, const fdds::SampleInfo&) {
+        if (t_poll_counter) ++*t_poll_counter;
+        if (wire::text(r.client_id()) != owner) return;
+        const std::string jid = wire::text(r.job_id());
+        if (!is_study_job_id(jid)) return;  // not a study's: not copied
+        StudyEvent e{jid, wire::text(r.server_id()), r.state(), wire::text(r.message()), nullptr};
+        e.result = std::make_shared<const ase_wire::JobResult>(std::move(r));
+        dispatch(owner, std::move(e));
+      });
+  const std::string partition = dds::client_partition(owner);
+  c->requests = participant_.writer(dds::kTopicRequest, nullptr, 1, partition);
+  c->cancels = participant_.writer(dds::kTopicCancel, nullptr, 1, partition);
+  c->statuses = participant_.reader(dds::kTopicStatus, c->status_listener.get(), partition);
+  c->results = participant_.reader(dds::kTopicResult, c->result_listener.get(), partition);
+  std::lock_guard<std::mutex> lock(mu_);
+  return *channels_.emplace(owner, std::move(c)).first->second;
+}
+
+std::unique_ptr<StudyHub::Subscription> StudyHub::subscribe(const std::string& owner,
+                                                            const std::vector<std::string>& ids, Sink sink) {
+  std::unique_ptr<Subscription> sub(new Subscription(*this, owner, ids));
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const std::string& id : ids) sinks_[{owner, id}] = sink;
+    for (const std::string& id : ids) {
+      const auto it = remembered_.find({owner, id});
+      if (it == remembered_.end()) continue;
+      for (StudyEvent& e : it->second) sink(std::move(e));
+      remembered_.erase(it);
+    }
+  }
+  // After the sinks: a sample that comes as the readers are made finds its sink.
+  channel(owner);
+  return sub;
+}
+
+StudyHub::Subscription::~Subscription() { hub_.unsubscribe(owner_, ids_); }
+
+void StudyHub::unsubscribe(const std::string& owner, const std::vector<std::string>& ids) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const std::string& id : ids) sinks_.erase({owner, id});
+}
+
+fdds::DataWriter* StudyHub::requests(const std::string& owner) { return channel(owner).requests; }
+
+fdds::DataWriter* StudyHub::cancels(const std::string& owner) { return channel(owner).cancels; }
+
+size_t StudyHub::poll(const std::string& owner) {
+  // With no lock of the hub held (the listeners dispatch under mu_, from
+  // DDS threads too); a channel lives as long as the hub.
+  Channel& c = channel(owner);
+  size_t taken = 0;
+  t_poll_counter = &taken;
+  c.status_listener->on_data_available(c.statuses);
+  c.result_listener->on_data_available(c.results);
+  t_poll_counter = nullptr;
+  return taken;
+}
+
+void StudyHub::local(const ase_wire::JobStatus& status, const std::shared_ptr<const ase_wire::JobResult>& result) {
+  const std::string owner = wire::text(status.client_id()), jid = wire::text(status.job_id());
+  if (!is_study_job_id(jid)) return;
+  if (result) {
+    dispatch(owner, StudyEvent{jid, wire::text(result->server_id()), result->state(), wire::text(result->message()),
+                               result});
+  }
+  dispatch(owner, StudyEvent{jid, wire::text(status.server_id()), status.state(), wire::text(status.message()),
+                             nullptr});
+}
+
+void StudyHub::dispatch(const std::string& owner, StudyEvent&& e) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const std::pair<std::string, std::string> key{owner, e.job_id};
+  const auto it = sinks_.find(key);
+  if (it != sinks_.end()) {
+    it->second(std::move(e));
+    return;
+  }
+  if (!is_study_job_id(e.job_id)) return;
+  // Remembered: the last status and the last result of the id.
+  auto [r, fresh] = remembered_.try_emplace(key);
+  if (fresh) {
+    remembered_order_.push_back(key);
+    while (remembered_order_.size() > kRemembered) {
+      remembered_.erase(remembered_order_.front());
+      remembered_order_.pop_front();
+    }
+  }
+  std::vector<StudyEvent>& held = remembered_[key];
+  const bool is_result = e.result != nullptr;
+  held.erase(std::remove_if(held.begin(), held.end(),
+                            [&](const StudyEvent& x) { return (x.result != nullptr) == is_result; }),
+             held.end());
+  held.push_back(std::move(e));
+}
+
+size_t StudyHub::remembered() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return remembered_.size();
+}
+
 struct StudyPoints::State {
   std::mutex mu;
   std::condition_variable cv;
-  std::deque<Event> events;
+  std::deque<StudyEvent> events;
 };
 
-StudyPoints::StudyPoints(dds::Participant& participant, Peers& peers, std::string server_id,
-                         const ase_wire::JobRequest& study, bool recovered, double recovered_hold_s)
-    : participant_(participant),
+StudyPoints::StudyPoints(StudyHub& hub, Peers& peers, std::string server_id, const ase_wire::JobRequest& study,
+                         bool recovered, double recovered_hold_s)
+    : hub_(hub),
       peers_(peers),
       server_id_(std::move(server_id)),
       study_(study),
@@ -191,7 +339,6 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
                            const JobControl* ctl, double progress_from, double progress_to) {
   const std::string study_id = wire::text(study_.job_id());
   const std::string owner = wire::text(study_.client_id());
-  const std::string partition = dds::client_partition(owner);
   const size_t N = ids.size();
   std::map<std::string, int> index;
   for (size_t k = 0; k < N; ++k) index[ids[k]] = static_cast<int>(k);
@@ -201,71 +348,40 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
   };
 
   State state;
-  // Samples this thread took itself (poll below), not the listener.
-  static thread_local bool polling = false;
-  size_t polled = 0;
-  auto push = [&](Event&& e) {
+  std::vector<Clock::time_point> last_heard(N);
+  double longest_s = 0;
+  size_t polled = 0, silences = 0;
+  auto push = [&](StudyEvent&& e) {
     {
       std::lock_guard<std::mutex> lock(state.mu);
-      if (polling) ++polled;
       state.events.push_back(std::move(e));
     }
     state.cv.notify_one();
   };
-  dds::TakeAllListener<ase_wire::JobStatus> status_listener([&](ase_wire::JobStatus&& s, const fdds::SampleInfo&) {
-    const int k = index_of(wire::text(s.job_id()));
-    if (k < 0 || wire::text(s.client_id()) != owner) return;
-    push(Event{k, wire::text(s.server_id()), s.state(), wire::text(s.message()), nullptr});
-  });
-  dds::TakeAllListener<ase_wire::JobResult> result_listener([&](ase_wire::JobResult&& r, const fdds::SampleInfo&) {
-    const int k = index_of(wire::text(r.job_id()));
-    if (k < 0 || wire::text(r.client_id()) != owner) return;
-    Event e{k, wire::text(r.server_id()), r.state(), wire::text(r.message()), nullptr};
-    e.result = std::make_shared<ase_wire::JobResult>(std::move(r));
-    push(std::move(e));
-  });
-  // The DDS entities of this study, deleted on every way out (readers
-  // first: no listener runs on the stack's state afterwards).
-  struct Entities {
-    dds::Participant& p;
-    fdds::DataWriter *requests = nullptr, *cancels = nullptr;
-    fdds::DataReader *statuses = nullptr, *results = nullptr;
-    ~Entities() {
-      if (statuses) p.delete_reader(statuses);
-      if (results) p.delete_reader(results);
-      if (cancels) p.delete_writer(cancels);
-      if (requests) p.delete_writer(requests);
-    }
-  } dds_entities{participant_};
-  dds_entities.statuses = participant_.reader(dds::kTopicStatus, &status_listener, partition);
-  dds_entities.results = participant_.reader(dds::kTopicResult, &result_listener, partition);
-  dds_entities.requests = participant_.writer(dds::kTopicRequest, nullptr, 1, partition);
-  dds_entities.cancels = participant_.writer(dds::kTopicCancel, nullptr, 1, partition);
-
-  // Results the coordinator was not told of. Measured before this guard:
-  // in 3 of 9 runs of study_processes the coordinator never heard one or
-  // two points (of 120, and of 3) that had SUCCEEDED on their servers
-  // (`jobs` listed them so), neither their status nor their result, and the
-  // study waited for good; in the one case looked into, the point had run
-  // on the coordinator's own server (the same participant). The cause is
-  // not established; with the guard, 3 runs of 3 passed, one of them after
-  // a re-read that brought the missing check back (the poll took nothing). So the readers are also taken from here every 500 ms
-  // (a sample left in a reader without a data-available call), and when a
-  // point in flight has been silent for longer than a running job ever is
-  // (its server republishes a running job's status every 0.5 s; queued
-  // behind one job at most: 5 s plus 3 x the longest point so far) the
-  // statuses and results are read again by new readers (the servers'
-  // transient-local writers send what they hold). Both are logged, with
-  // counts, at the end of the wave.
-  auto poll = [&] {
-    polling = true;
-    status_listener.on_data_available(dds_entities.statuses);
-    result_listener.on_data_available(dds_entities.results);
-    polling = false;
+  // Events for the wave's ids until it ends (on every way out: the
+  // subscription's destructor). The owner's readers and writers are the
+  // hub's, shared with every other wave of the owner's studies.
+  const std::unique_ptr<StudyHub::Subscription> subscription = hub_.subscribe(owner, ids, push);
+  fdds::DataWriter* const requests = hub_.requests(owner);
+  fdds::DataWriter* const cancels = hub_.cancels(owner);
+  // A request this wave wrote and has not unregistered: unregistered when
+  // the point ends or the wave does (as a client does at a terminal state;
+  // a wave's own writer used to do it by its deletion).
+  std::vector<bool> registered(N, false);
+  auto unregister = [&](size_t k) {
+    if (!registered[k]) return;
+    registered[k] = false;
+    ase_wire::JobRequest key;
+    key.job_id(ids[k]);
+    key.client_id(owner);
+    requests->unregister_instance(&key, fdds::HANDLE_NIL);
   };
-  size_t rereads = 0;
-  std::vector<Clock::time_point> last_heard(N);
-  double longest_s = 0;
+  struct UnregisterAll {
+    std::function<void()> f;
+    ~UnregisterAll() { f(); }
+  } unregister_all{[&] {
+    for (size_t k = 0; k < N; ++k) unregister(k);
+  }};
 
   std::vector<Point> points(N);
   size_t done = 0;
@@ -284,22 +400,20 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
                 " times without a result";
     }
   };
-  auto handle = [&](Event& e) {
-    Point& p = points[e.index];
+  auto handle = [&](StudyEvent& e) {
+    const int at = index_of(e.job_id);
+    if (at < 0) return;
+    Point& p = points[at];
     if (p.phase == Point::Phase::kDone) return;  // its first result is the one kept
-    last_heard[e.index] = Clock::now();
+    last_heard[at] = Clock::now();
     if (e.result && e.state == ase_wire::JOB_SUCCEEDED) {
       release(p);
-      p.elapsed_s = accept(e.index, *e.result, std::max(p.attempts, 1));
+      p.elapsed_s = accept(at, *e.result, std::max(p.attempts, 1));
       longest_s = std::max(longest_s, p.elapsed_s);
       p.server = e.server;
       p.phase = Point::Phase::kDone;
       ++done;
-      // Its request is answered: unregistered, as a client does at a terminal state.
-      ase_wire::JobRequest key;
-      key.job_id(ids[e.index]);
-      key.client_id(owner);
-      dds_entities.requests->unregister_instance(&key, fdds::HANDLE_NIL);
+      unregister(at);  // its request is answered
       return;
     }
     if (p.phase == Point::Phase::kPending && !recovered_) return;  // an old word from a server it left
@@ -317,7 +431,7 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
         break;
       case ase_wire::JOB_FAILED:
         if (failure.empty()) {
-          failure = "study " + study_id + ": " + names[e.index] + " failed on " + e.server + ": " + e.message;
+          failure = "study " + study_id + ": " + names[at] + " failed on " + e.server + ": " + e.message;
         }
         break;
       case ase_wire::JOB_REJECTED:
@@ -329,13 +443,13 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
     }
   };
   auto drain = [&](Clock::time_point until) {
-    std::deque<Event> batch;
+    std::deque<StudyEvent> batch;
     {
       std::unique_lock<std::mutex> lock(state.mu);
       state.cv.wait_until(lock, until, [&] { return !state.events.empty(); });
       batch.swap(state.events);
     }
-    for (Event& e : batch) handle(e);
+    for (StudyEvent& e : batch) handle(e);
   };
   auto cancel_in_flight = [&] {
     for (size_t k = 0; k < N; ++k) {
@@ -343,7 +457,7 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
       ase_wire::CancelRequest c;
       c.job_id(ids[k]);
       c.client_id(owner);
-      dds::write_checked(dds_entities.cancels, &c, "study " + study_id + ": cancel " + ids[k],
+      dds::write_checked(cancels, &c, "study " + study_id + ": cancel " + ids[k],
                          dds::WriteImportance::kMustArrive);
     }
   };
@@ -390,11 +504,12 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
         if (!best) break;  // every slot taken: wait for an answer
         ase_wire::JobRequest r = request(k);
         r.target_server(best->id);
-        if (!dds::write_checked(dds_entities.requests, &r, "study " + study_id + ": point " + ids[k],
+        if (!dds::write_checked(requests, &r, "study " + study_id + ": point " + ids[k],
                                 dds::WriteImportance::kMustArrive)) {
           p.not_before = now + std::chrono::milliseconds(200);
           continue;
         }
+        registered[k] = true;
         p.phase = Point::Phase::kInFlight;
         p.server = best->id;
         p.submitted = now;
@@ -423,34 +538,34 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
       const auto now2 = Clock::now();
       if (now2 - last_poll > std::chrono::milliseconds(500)) {
         last_poll = now2;
-        poll();
+        polled += hub_.poll(owner);
+        // A point in flight silent for longer than a running job ever is
+        // (its server republishes a running job's status every 0.5 s;
+        // queued behind one job at most: 5 s plus 3 x the longest point so
+        // far) goes to another server as if its server had left: its
+        // server, if it still has it, hands it over when it hears the new
+        // target (intake.cpp), so it runs to one result. A point that ran
+        // here is heard in process (StudyHub::local); with no other server
+        // to take it, it waits.
         const auto silence = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(5.0 + 3 * longest_s));
-        std::vector<std::string> silent;
         for (size_t k = 0; k < N; ++k) {
-          if (points[k].phase == Point::Phase::kInFlight && now2 - last_heard[k] > silence) silent.push_back(ids[k]);
-        }
-        if (!silent.empty()) {
-          ++rereads;
-          std::cerr << "asered " << server_id_ << ": study " << study_id << ": " << silent.size()
-                    << " point(s) in flight not heard of for " << std::chrono::duration<double>(silence).count()
-                    << " s (" << silent.front() << (silent.size() > 1 ? ", ..." : "")
-                    << "); reading the statuses and results again\n";
-          participant_.delete_reader(dds_entities.statuses);
-          dds_entities.statuses = nullptr;
-          participant_.delete_reader(dds_entities.results);
-          dds_entities.results = nullptr;
-          dds_entities.statuses = participant_.reader(dds::kTopicStatus, &status_listener, partition);
-          dds_entities.results = participant_.reader(dds::kTopicResult, &result_listener, partition);
-          for (size_t k = 0; k < N; ++k) {
-            if (points[k].phase == Point::Phase::kInFlight) last_heard[k] = now2;
-          }
+          Point& p = points[k];
+          if (p.phase != Point::Phase::kInFlight || now2 - last_heard[k] <= silence) continue;
+          last_heard[k] = now2;
+          const bool elsewhere = std::any_of(live.begin(), live.end(), [&](const Peers::Live& l) {
+            return l.accepting && l.study_points && l.id != p.server && p.tried.count(l.id) == 0;
+          });
+          ++silences;
+          std::cerr << "asered " << server_id_ << ": study " << study_id << ": " << ids[k] << " on " << p.server
+                    << " not heard of for " << std::chrono::duration<double>(silence).count() << " s; "
+                    << (elsewhere ? "submitted to another server" : "no other server to take it: waiting") << "\n";
+          if (elsewhere) requeue(p, p.server, Clock::duration::zero());
         }
       }
     }
-    if (polled > 0 || rereads > 0) {
+    if (polled > 0 || silences > 0) {
       std::cerr << "asered " << server_id_ << ": study " << study_id << ": " << what << ": " << polled
-                << " sample(s) taken by the poll, not the listener; statuses and results read again " << rereads
-                << " time(s)\n";
+                << " sample(s) taken by the poll, not the listener; " << silences << " silent point(s)\n";
     }
   } catch (...) {
     cancel_in_flight();

@@ -38,8 +38,11 @@
 // submits only the points nobody has. A study whose coordinator never comes
 // back is moved like any job: by its client's --failover.
 
+#include <deque>
 #include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -50,12 +53,104 @@
 
 namespace ase::server {
 
+/// What a coordinator hears of one of its jobs: a status, or (with `result`)
+/// a terminal result, from the point's server.
+struct StudyEvent {
+  std::string job_id;
+  std::string server;
+  ase_wire::JobState state = ase_wire::JOB_QUEUED;
+  std::string message;
+  std::shared_ptr<const ase_wire::JobResult> result;
+};
+
+/// The DDS entities every study coordinator of this server shares: per
+/// study owner (partition, dds::client_partition) one status reader, one
+/// result reader, one request writer and one cancel writer, made at that
+/// owner's first wave and kept until the participant shuts down. A wave
+/// subscribes its job ids and hears their statuses and results.
+///
+/// Why not entities per wave (as before): Fast DDS 2.9.1 races when a
+/// DataReader is deleted while discovery or liveliness work on it (WLP::
+/// remove_local_reader erases from the readers list without the PDP lock
+/// that WLP::sub_liveliness_changed iterates it under, fixed in 2.9.2 by
+/// eProsima/Fast-DDS#3370; EDP's onReaderMatched reads the reader's listener
+/// while deletion clears it, eProsima/Fast-DDS#3303). A coordinating asered
+/// died of SIGSEGV in one CI run of study_processes (3 readers made and
+/// deleted per wave, 2 more per re-read); with these readers no server
+/// deletes a DataReader while it serves.
+///
+/// This server's own statuses and results also come in process (local(),
+/// called by the Publisher for every publication), so a point that ran here
+/// never depends on DDS delivery within one participant (where a point was
+/// seen lost before, study_points.cpp).
+///
+/// Events for ids no wave has subscribed are kept, the last per id and at
+/// most kRemembered of them, when the id is a study point's: a study
+/// recovered after a restart, or a wave subscribing after its points' first
+/// words, still hears what came before.
+class StudyHub {
+ public:
+  static constexpr size_t kRemembered = 4096;
+  using Sink = std::function<void(StudyEvent&&)>;
+  explicit StudyHub(dds::Participant& participant);
+  ~StudyHub();
+  StudyHub(const StudyHub&) = delete;
+  StudyHub& operator=(const StudyHub&) = delete;
+
+  /// A wave's hold on its ids: events for them reach `sink` (on DDS or
+  /// publishing threads, with a lock of the hub held: sink must not call
+  /// the hub) until this object is destroyed.
+  class Subscription {
+   public:
+    ~Subscription();
+    Subscription(const Subscription&) = delete;
+    Subscription& operator=(const Subscription&) = delete;
+
+   private:
+    friend class StudyHub;
+    Subscription(StudyHub& hub, std::string owner, std::vector<std::string> ids)
+        : hub_(hub), owner_(std::move(owner)), ids_(std::move(ids)) {}
+    StudyHub& hub_;
+    const std::string owner_;
+    const std::vector<std::string> ids_;
+  };
+  /// Subscribes `ids` of `owner`'s jobs; what the hub remembers of them is
+  /// handed to `sink` before this returns. Makes the owner's entities if
+  /// needed. @throws DdsError when they cannot be made.
+  std::unique_ptr<Subscription> subscribe(const std::string& owner, const std::vector<std::string>& ids, Sink sink);
+  /// The owner's request and cancel writers (made by subscribe).
+  dds::fdds::DataWriter* requests(const std::string& owner);
+  dds::fdds::DataWriter* cancels(const std::string& owner);
+  /// Takes what the owner's readers hold without a data-available call
+  /// having come (a sample left in a reader); returns how many samples it
+  /// took.
+  size_t poll(const std::string& owner);
+  /// A status (and result) this server publishes: Publisher's observer.
+  void local(const ase_wire::JobStatus& status, const std::shared_ptr<const ase_wire::JobResult>& result);
+  /// Events this hub remembers (tests).
+  size_t remembered() const;
+
+ private:
+  struct Channel;
+  /// The owner's channel, made at its first use.
+  Channel& channel(const std::string& owner);
+  void dispatch(const std::string& owner, StudyEvent&& e);
+  void unsubscribe(const std::string& owner, const std::vector<std::string>& ids);
+  dds::Participant& participant_;
+  std::mutex make_mu_;  // channel making, one at a time (before mu_)
+  mutable std::mutex mu_;  // the maps below
+  std::map<std::string, std::unique_ptr<Channel>> channels_;  // by owner
+  std::map<std::pair<std::string, std::string>, Sink> sinks_;  // (owner, job id)
+  std::map<std::pair<std::string, std::string>, std::vector<StudyEvent>> remembered_;
+  std::deque<std::pair<std::string, std::string>> remembered_order_;
+};
+
 class StudyPoints : public StudyPointRunner {
  public:
   static constexpr int kMaxAttempts = 4;
   /// `study`: the study's request (its id, owner, model and parameters).
   /// `recovered`: the study was read back from the journal (listen first).
-  StudyPoints(dds::Participant& participant, Peers& peers, std::string server_id, const ase_wire::JobRequest& study,
+  StudyPoints(StudyHub& hub, Peers& peers, std::string server_id, const ase_wire::JobRequest& study,
               bool recovered, double recovered_hold_s = 2.0);
   ~StudyPoints() override;
 
@@ -79,7 +174,7 @@ class StudyPoints : public StudyPointRunner {
                 const std::function<double(size_t, const ase_wire::JobResult&, int)>& accept,
                 const JobControl* ctl, double progress_from, double progress_to);
   struct State;
-  dds::Participant& participant_;
+  StudyHub& hub_;
   Peers& peers_;
   const std::string server_id_;
   const ase_wire::JobRequest& study_;

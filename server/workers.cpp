@@ -17,9 +17,20 @@ using Clock = std::chrono::steady_clock;
 
 Workers::Workers(Context context, JobTable& table, Publisher& publisher, ModelCache& models,
                  FairQueue<JobTable::Key>& queue)
-    : ctx_(std::move(context)), table_(table), publisher_(publisher), models_(models), queue_(queue) {}
+    : ctx_(std::move(context)), table_(table), publisher_(publisher), models_(models), queue_(queue) {
+  if (ctx_.participant != nullptr && ctx_.peers != nullptr) {
+    study_hub_ = std::make_unique<StudyHub>(*ctx_.participant);
+    publisher_.set_observer([hub = study_hub_.get()](const ase_wire::JobStatus& s,
+                                                     const std::shared_ptr<const ase_wire::JobResult>& r) {
+      hub->local(s, r);
+    });
+  }
+}
 
-Workers::~Workers() { stop(); }
+Workers::~Workers() {
+  stop();
+  if (study_hub_) publisher_.set_observer(nullptr);
+}
 
 void Workers::start() {
   for (int i = 0; i < ctx_.workers; ++i) workers_.emplace_back([this] { worker_loop(); });
@@ -152,8 +163,8 @@ void Workers::run(const JobTable::Key& key, JobTable::Started started) {
     context.start = start;
     context.model_conversion_s = std::chrono::duration<double>(Clock::now() - start).count();
     std::unique_ptr<StudyPoints> points;
-    if (r.kind() == ase_wire::JOB_STUDY && ctx_.peers != nullptr && ctx_.participant != nullptr) {
-      points = std::make_unique<StudyPoints>(*ctx_.participant, *ctx_.peers, ctx_.server_id, r, started.recovered);
+    if (r.kind() == ase_wire::JOB_STUDY && study_hub_ != nullptr) {
+      points = std::make_unique<StudyPoints>(*study_hub_, *ctx_.peers, ctx_.server_id, r, started.recovered);
       context.study_points = points.get();
     }
     JobResult result = execute(r, model, &ctl, ctx_.limits, context);

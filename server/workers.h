@@ -22,6 +22,7 @@
 #include "model_cache.h"
 #include "peers.h"
 #include "publisher.h"
+#include "study_points.h"
 #include "wire/request_limits.h"
 
 namespace ase::server {
@@ -75,6 +76,9 @@ class Workers {
   };
   std::mutex studies_mu_;
   std::vector<Study> studies_;
+  /// The studies' DDS entities (with a participant and peers), kept for the
+  /// server's life.
+  std::unique_ptr<StudyHub> study_hub_;
 };
 
 }  // namespace ase::server

@@ -301,5 +301,5 @@ assert pts and all(s in ("succeeded", "cancelled") for s in states), states
 assert len(pts) < 24, "every point had run: the cancel came too late to test anything"
 EOF
 echo "6. study cancel: ok"
-# Results the coordinators had to take themselves or read again (study_points.cpp).
-grep -h "taken by the poll\|reading the statuses and results again" "$tmp"/[abc].log || true
+# Samples the coordinators took themselves, and points that went silent (study_points.cpp).
+grep -h "taken by the poll\|not heard of for" "$tmp"/[abc].log || true
