@@ -64,7 +64,7 @@ source deploy/sanitizers/env.sh
 
 if [ "$kind" = tsan ]; then
   # Only the programs of the concurrency tests.
-  targets=(dds_service_test budgets_test job_table_test job_journal_test fair_queue_test state_space_test
+  targets=(dds_service_test study_hub_test budgets_test job_table_test job_journal_test fair_queue_test state_space_test
            lyapunov_test)
   cmake --build "$dir" -j"$(nproc)" --target "${targets[@]}"
   if [ "$build_only" = 1 ]; then exit 0; fi

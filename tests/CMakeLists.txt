@@ -86,6 +86,14 @@ gtest_discover_tests(dds_service_test DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS concurrency TIMEOUT ${T900} RUN_SERIAL TRUE
   ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
 
+# The study coordinators' shared DDS entities (server/study_points.h).
+add_executable(study_hub_test service/study_hub_test.cpp)
+target_link_libraries(study_hub_test PRIVATE ase_server GTest::gtest_main)
+ase_warnings(study_hub_test)
+gtest_discover_tests(study_hub_test DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS concurrency TIMEOUT ${T60}
+  ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/fastdds-loopback.xml")
+
 # The wire conversion and the job dispatcher.
 add_executable(convert_test wire/convert_test.cpp)
 target_link_libraries(convert_test PRIVATE ase_wire GTest::gmock GTest::gtest_main)

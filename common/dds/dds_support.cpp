@@ -668,6 +668,11 @@ void Participant::delete_reader(fdds::DataReader* r) {
   const_cast<fdds::Subscriber*>(r->get_subscriber())->delete_datareader(r);
 }
 
+size_t Participant::reader_count() const {
+  std::lock_guard<std::recursive_mutex> lock(entities_mu_);
+  return readers_.size();
+}
+
 fdds::DataReader* Participant::reader(fdds::TopicDescription* topic, fdds::DataReaderListener* listener,
                                       const std::string& partition, bool history) {
   std::lock_guard<std::recursive_mutex> lock(entities_mu_);

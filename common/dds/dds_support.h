@@ -238,6 +238,8 @@ class Participant {
   }
   /// Deletes a reader made by reader(); its listener is not called again.
   void delete_reader(fdds::DataReader* reader);
+  /// The DataReaders made by reader() and not deleted (tests).
+  size_t reader_count() const;
   /// Newcomers whose answer ParticipantOptions::answer_newcomers held.
   uint64_t newcomer_holds() const;
   /// Deletes every entity (readers first so no listener runs afterwards).
@@ -257,7 +259,7 @@ class Participant {
   fdds::Subscriber* subscriber_ = nullptr;
   // Guards the entity lists below: a server makes and deletes result
   // writers from its worker and watchdog threads. Never taken by a listener.
-  std::recursive_mutex entities_mu_;
+  mutable std::recursive_mutex entities_mu_;
   std::map<std::string, fdds::Publisher*> partition_publishers_;
   std::map<std::string, fdds::Subscriber*> partition_subscribers_;
   std::map<std::string, fdds::Topic*> topics_;
