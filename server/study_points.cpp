@@ -180,6 +180,7 @@ void StudyHub::dispatch(const std::string& owner, StudyEvent&& e) {
     return;
   }
   if (!is_study_job_id(e.job_id)) return;
+  if (ours_ && !ours_(owner, e.job_id.substr(0, e.job_id.rfind('.')))) return;
   // Remembered: the last status and the last result of the id.
   auto [r, fresh] = remembered_.try_emplace(key);
   if (fresh) {

@@ -84,10 +84,11 @@ struct StudyEvent {
 /// never depends on DDS delivery within one participant (where a point was
 /// seen lost before, study_points.cpp).
 ///
-/// Events for ids no wave has subscribed are kept, the last per id and at
-/// most kRemembered of them, when the id is a study point's: a study
-/// recovered after a restart, or a wave subscribing after its points' first
-/// words, still hears what came before.
+/// Events for ids no wave has subscribed are kept, the last status and
+/// result per id and at most kRemembered ids, when the id is a point of a
+/// study of this server's (set_ours): a study recovered after a restart, or
+/// a wave subscribing after its points' first words, still hears what came
+/// before.
 class StudyHub {
  public:
   static constexpr size_t kRemembered = 4096;
@@ -127,6 +128,13 @@ class StudyHub {
   size_t poll(const std::string& owner);
   /// A status (and result) this server publishes: Publisher's observer.
   void local(const ase_wire::JobStatus& status, const std::shared_ptr<const ase_wire::JobResult>& result);
+  /// Which studies' events are worth keeping while no wave holds their ids:
+  /// `ours(owner, study_id)`, called with the hub's lock held (it must not
+  /// call the hub). The server's: the studies queued or running in its job
+  /// table (the owner's partition also carries the points of studies other
+  /// servers coordinate). Unset: every study's. Set before the hub is used.
+  using Ours = std::function<bool(const std::string& owner, const std::string& study_id)>;
+  void set_ours(Ours ours) { ours_ = std::move(ours); }
   /// Events this hub remembers (tests).
   size_t remembered() const;
 
@@ -141,6 +149,7 @@ class StudyHub {
   mutable std::mutex mu_;  // the maps below
   std::map<std::string, std::unique_ptr<Channel>> channels_;  // by owner
   std::map<std::pair<std::string, std::string>, Sink> sinks_;  // (owner, job id)
+  Ours ours_;
   std::map<std::pair<std::string, std::string>, std::vector<StudyEvent>> remembered_;
   std::deque<std::pair<std::string, std::string>> remembered_order_;
 };

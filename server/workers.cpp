@@ -20,6 +20,10 @@ Workers::Workers(Context context, JobTable& table, Publisher& publisher, ModelCa
     : ctx_(std::move(context)), table_(table), publisher_(publisher), models_(models), queue_(queue) {
   if (ctx_.participant != nullptr && ctx_.peers != nullptr) {
     study_hub_ = std::make_unique<StudyHub>(*ctx_.participant);
+    study_hub_->set_ours([this](const std::string& owner, const std::string& study_id) {
+      const std::optional<ase_wire::JobState> s = table_.state({study_id, owner});
+      return s && !wire::is_terminal(*s);
+    });
     publisher_.set_observer([hub = study_hub_.get()](const ase_wire::JobStatus& s,
                                                      const std::shared_ptr<const ase_wire::JobResult>& r) {
       hub->local(s, r);

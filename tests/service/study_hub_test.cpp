@@ -77,6 +77,8 @@ bool eventually(F f, std::chrono::milliseconds within = 10s) {
 TEST(StudyHub, AWaveHearsItsIdsAndWhatCameBeforeItAndNothingElse) {
   dds::Participant server(kDomain, "", "hub-server");
   StudyHub hub(server);
+  // The server's studies: s1, s2 (s9 is another server's).
+  hub.set_ours([](const std::string&, const std::string& study) { return study != "s9"; });
   dds::Participant remote(kDomain, "", "hub-remote");
   const std::string partition = dds::client_partition("ann");
   dds::fdds::DataWriter* statuses = remote.writer(dds::kTopicStatus, nullptr, 1, partition);
@@ -97,8 +99,10 @@ TEST(StudyHub, AWaveHearsItsIdsAndWhatCameBeforeItAndNothingElse) {
   ASSERT_TRUE(dds::write_checked(statuses, &plain, "test", dds::WriteImportance::kMustArrive));
   auto untagged = status("s1.q1", "ann", ase_wire::JOB_RUNNING);
   ASSERT_TRUE(dds::write_checked(statuses, &untagged, "test", dds::WriteImportance::kMustArrive));
+  auto theirs = result("s9.p0", "ann");
+  ASSERT_TRUE(dds::write_checked(results, &theirs, "test", dds::WriteImportance::kMustArrive));
   ASSERT_TRUE(eventually([&] { return hub.remembered() >= 1; }));
-  std::this_thread::sleep_for(300ms);  // the other three samples, had they been kept
+  std::this_thread::sleep_for(300ms);  // the other four samples, had they been kept
   EXPECT_EQ(hub.remembered(), 1u);  // s1.p0 only
   {
     Heard wave;
