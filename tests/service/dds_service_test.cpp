@@ -107,17 +107,26 @@ TEST(DdsService, FourAnalystsAtOnceEachGetExactlyTheirOwnTenResults) {
   std::vector<std::thread> threads;
   for (int k = 0; k < 4; ++k) {
     threads.emplace_back([&, k] {
-      Client c(client_options(151, "analyst" + std::to_string(k)));
-      std::vector<std::string> jobs;
-      for (int i = 0; i < 10; ++i) {
-        const JobSpec spec = (i % 2) ? sweep_spec(sys, 3) : reduce_spec(sys, 2 + i % 5);
-        jobs.push_back(c.submit(spec, 10s));
-        submitted[k].insert(jobs.back());
-      }
-      for (const std::string& j : jobs) {
-        const auto out = c.wait(j, 60s);
-        if (!out || !out->succeeded()) ++failures;
-        else got[k].insert(out->job_id);
+      // Five participants discovering each other at once: under TSan one
+      // client once heard no server within 10 s (CI, 2026-12-25), and the
+      // exception ended the process. The wait is for discovery, not a
+      // measured time; a submit that throws is a failure of this analyst.
+      try {
+        Client c(client_options(151, "analyst" + std::to_string(k)));
+        std::vector<std::string> jobs;
+        for (int i = 0; i < 10; ++i) {
+          const JobSpec spec = (i % 2) ? sweep_spec(sys, 3) : reduce_spec(sys, 2 + i % 5);
+          jobs.push_back(c.submit(spec, 30s));
+          submitted[k].insert(jobs.back());
+        }
+        for (const std::string& j : jobs) {
+          const auto out = c.wait(j, 60s);
+          if (!out || !out->succeeded()) ++failures;
+          else got[k].insert(out->job_id);
+        }
+      } catch (const std::exception& e) {
+        ++failures;
+        ADD_FAILURE() << "analyst " << k << ": " << e.what();
       }
     });
   }
