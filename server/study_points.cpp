@@ -53,6 +53,9 @@ struct Point {
   std::string server;                 ///< where it is (in flight) or ran (done)
   std::set<std::string> tried;        ///< servers it was taken off (left, refused, cancelled, silent)
   int attempts = 0;
+  /// Its server has said QUEUED (and not RUNNING since): it waits its turn
+  /// there, behind any analyst's jobs, and is not heard of meanwhile.
+  bool queued = false;
   Clock::time_point submitted{}, not_before{};
   double elapsed_s = -1;              ///< done: from its request to its end
 };
@@ -422,6 +425,7 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
     switch (e.state) {
       case ase_wire::JOB_QUEUED:
       case ase_wire::JOB_RUNNING:
+        p.queued = e.state == ase_wire::JOB_QUEUED;
         if (p.phase == Point::Phase::kPending) {
           // Heard while listening after a recovery: it is there already.
           p.phase = Point::Phase::kInFlight;
@@ -511,6 +515,7 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
           continue;
         }
         registered[k] = true;
+        p.queued = false;
         p.phase = Point::Phase::kInFlight;
         p.server = best->id;
         p.submitted = now;
@@ -540,18 +545,21 @@ void StudyPoints::run_wave(const std::string& what, const std::vector<std::strin
       if (now2 - last_poll > std::chrono::milliseconds(500)) {
         last_poll = now2;
         polled += hub_.poll(owner);
-        // A point in flight silent for longer than a running job ever is
-        // (its server republishes a running job's status every 0.5 s;
-        // queued behind one job at most: 5 s plus 3 x the longest point so
-        // far) goes to another server as if its server had left: its
-        // server, if it still has it, hands it over when it hears the new
-        // target (intake.cpp), so it runs to one result. A point that ran
-        // here is heard in process (StudyHub::local); with no other server
-        // to take it, it waits.
+        // A point in flight that is running, or was never acknowledged,
+        // and is silent for longer than a running job ever is (its server
+        // republishes a running job's status every 0.5 s; the bound: 5 s
+        // plus 3 x the longest point so far) goes to another server as if
+        // its server had left: its server, if it still has it, hands it
+        // over when it hears the new target (intake.cpp), so it runs to one
+        // result. A point its server has queued is left there (it waits for
+        // its turn behind any analyst's jobs, and its server's death is
+        // seen by its announcement). A point that ran here is heard in
+        // process (StudyHub::local); with no other server to take it, it
+        // waits.
         const auto silence = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(5.0 + 3 * longest_s));
         for (size_t k = 0; k < N; ++k) {
           Point& p = points[k];
-          if (p.phase != Point::Phase::kInFlight || now2 - last_heard[k] <= silence) continue;
+          if (p.phase != Point::Phase::kInFlight || p.queued || now2 - last_heard[k] <= silence) continue;
           last_heard[k] = now2;
           const bool elsewhere = std::any_of(live.begin(), live.end(), [&](const Peers::Live& l) {
             return l.accepting && l.study_points && l.id != p.server && p.tried.count(l.id) == 0;

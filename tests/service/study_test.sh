@@ -21,6 +21,8 @@
 #     from their servers' retained results, not run again);
 #  6. 'study cancel': the study ends CANCELLED and its points in flight are
 #     cancelled with it (none left queued or running);
+#  7. a study whose points queue behind another analyst's long jobs: each
+#     point waits where it is (attempts 1), not moved for silence;
 #  3. another analyst's single job submitted during a 200-point study starts
 #     when the job running on its server ends (the study queues at most
 #     workers + 1 points per server; the fair queue puts a client who joins
@@ -301,5 +303,39 @@ assert pts and all(s in ("succeeded", "cancelled") for s in states), states
 assert len(pts) < 24, "every point had run: the cancel came too late to test anything"
 EOF
 echo "6. study cancel: ok"
+# --- 7. a study queued behind another analyst's long jobs -------------------
+# bob's dense reductions of a 2009-state FE wing (several seconds each) hold
+# the workers of b and c; ann's 5-point study, coordinated by a, queues
+# points behind them for longer than the 5 s a running point may be silent.
+# A queued point is waited for where it is, not moved (study_points.cpp):
+# every point once (attempts 1), none "not heard of". (Measured without that
+# rule: 3 of 5 points moved after 5.1 s, attempts 2.)
+"$CLIENT" generate fe-wing --states 2000 -o "$tmp/fe.json" >/dev/null
+for s in b c; do
+  "$CLIENT" --domain $DOMAIN --client-id bob --server $s --detach reduce "$tmp/fe.json" --order 10 --path dense \
+    > "$tmp/bob-$s.id" 2>"$tmp/s7.err" || fail "bob's job on $s" "$tmp/s7.err"
+done
+sleep 1
+: > "$tmp/before7"
+for s in a b c; do grep -c "not heard of for" "$tmp/$s.log" >> "$tmp/before7" || true; done
+t7=$(date +%s.%N)
+"$CLIENT" --domain $DOMAIN --client-id ann --server a --timeout 120 --json study "$tmp/goland.json" --speeds 60:100:5 \
+  --order 4 --no-flutter > "$tmp/s7.json" 2>"$tmp/s7.err" || fail "a study behind bob's jobs" "$tmp/s7.err"
+t7=$(python3 -c "import sys; print(float(sys.argv[2]) - float(sys.argv[1]))" "$t7" "$(date +%s.%N)")
+: > "$tmp/after7"
+for s in a b c; do grep -c "not heard of for" "$tmp/$s.log" >> "$tmp/after7" || true; done
+cmp -s "$tmp/before7" "$tmp/after7" || fail "a queued point was taken for a silent one" "$tmp"/[abc].log
+python3 - "$tmp/s7.json" "$t7" <<'EOF' || fail "a study behind bob's jobs: checks"
+import json, sys
+pts, wall = json.load(open(sys.argv[1]))["points"], float(sys.argv[2])
+print("behind bob's jobs: study %.1f s, points (server, attempts):" % wall, [(p["server"], p["attempts"]) for p in pts])
+assert all(p["attempts"] == 1 for p in pts), pts
+# Exercised: points waited on b and c past the 5 s a running point may be
+# silent (the points themselves take 0.1 s; measured 9.0 s).
+assert wall > 5.5, "bob's jobs did not hold the points past 5 s (the study took %.1f s)" % wall
+assert {"b", "c"} & {p["server"] for p in pts}, "no point waited behind bob's jobs"
+EOF
+echo "7. a study queued behind another analyst's long jobs: ok"
+
 # Samples the coordinators took themselves, and points that went silent (study_points.cpp).
 grep -h "taken by the poll\|not heard of for" "$tmp"/[abc].log || true
